@@ -1,0 +1,1 @@
+"""The `clearstereo` console script."""

@@ -1,0 +1,124 @@
+"""`clearstereo` console script. Each subcommand imports its heavy libraries itself, so `preview` never loads
+torch and `train` never loads a renderer. User errors print one line and exit with status 2."""
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import sys
+
+EXIT_USER_ERROR = 2
+
+
+class UserError(Exception):
+    """Bad input from the user: reported in one line, no traceback."""
+
+
+def _user_errors() -> tuple[type[BaseException], ...]:
+    from render.backend import BackendUnavailable
+    from render.dataset import DatasetError
+    from scenes.schema import SchemaError
+
+    return (UserError, SchemaError, DatasetError, BackendUnavailable)
+
+
+def cmd_render(args) -> int:
+    from render.dataset import generate, load_config, parse_shard
+
+    if args.preset and args.config:
+        raise UserError("give either --preset or --config (a config file may name its preset)")
+    cfg = load_config(args.preset, args.config, args.set, num_scenes=args.num_scenes, seed=args.seed, backend=args.backend,
+                      spp=args.spp, width=args.width, height=args.height, variant=args.variant, exr=args.exr or None)
+    shard = parse_shard(args.shard)
+    if args.workers < 1:
+        raise UserError("--workers: expected >= 1")
+    summary = generate(args.out, cfg, shard=shard, workers=args.workers, overwrite=args.overwrite, progress=not args.quiet)
+    logging.getLogger("clearstereo").info("done: %s", json.dumps(summary))
+    return 0
+
+
+def cmd_preview(args) -> int:
+    from pathlib import Path
+
+    from render.preview import contact_sheet
+
+    root = Path(args.dataset)
+    if not (root / "scenes").is_dir():
+        raise UserError(f"{root}: not a clearstereo dataset (no scenes/ folder)")
+    try:
+        out = contact_sheet(root, Path(args.out) if args.out else root / "preview.png", args.max_samples)
+    except ValueError as e:
+        raise UserError(str(e)) from None
+    print(out)
+    return 0
+
+
+def cmd_check(args) -> int:
+    from pathlib import Path
+
+    from render.check import check_dataset
+
+    root = Path(args.dataset)
+    if not root.is_dir():
+        raise UserError(f"{root}: no such directory")
+    bad = check_dataset(root)
+    n = len(list((root / "scenes").glob("[0-9]" * 6))) if (root / "scenes").is_dir() else 0
+    for name, problems in bad.items():
+        for p in problems:
+            print(f"BAD {name}: {p}")
+    print(f"{n - len([k for k in bad if k != 'manifest.json'])} of {n} samples good" + ("" if not bad else f", {len(bad)} problem entries"))
+    return 1 if bad else 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="clearstereo", description="Transparent/specular stereo datasets, training and evaluation.")
+    p.add_argument("-v", "--verbose", action="store_true", help="debug logging")
+    sub = p.add_subparsers(dest="command", required=True)
+
+    r = sub.add_parser("render", help="generate a dataset of rendered stereo pairs with exact ground truth")
+    r.add_argument("--preset", choices=None, help="tiny | tabletop | flying (default tabletop)")
+    r.add_argument("--config", help="YAML/TOML/JSON dataset config (see README)")
+    r.add_argument("--out", required=True, help="output dataset folder")
+    r.add_argument("--num-scenes", type=int)
+    r.add_argument("--seed", type=int)
+    r.add_argument("--backend", choices=["mitsuba", "blender"])
+    r.add_argument("--spp", type=int, help="samples per pixel")
+    r.add_argument("--width", type=int)
+    r.add_argument("--height", type=int)
+    r.add_argument("--variant", help="Mitsuba variant (default: cuda, else llvm, else scalar)")
+    r.add_argument("--exr", action="store_true", help="also write linear left.exr / right.exr")
+    r.add_argument("--shard", help="I/N: render every N-th sample starting at I (default: SLURM array, else all)")
+    r.add_argument("--workers", type=int, default=1, help="parallel render processes")
+    r.add_argument("--overwrite", action="store_true", help="re-render samples that exist")
+    r.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override any config field, e.g. scene.objects.count=[2,4]")
+    r.add_argument("--quiet", action="store_true", help="no progress bar")
+    r.set_defaults(fn=cmd_render)
+
+    v = sub.add_parser("preview", help="write a contact sheet PNG of a dataset")
+    v.add_argument("dataset")
+    v.add_argument("--out", help="PNG path (default DATASET/preview.png)")
+    v.add_argument("--max-samples", type=int, default=16)
+    v.set_defaults(fn=cmd_preview)
+
+    c = sub.add_parser("check", help="validate every sample of a dataset; non-zero exit naming bad samples")
+    c.add_argument("dataset")
+    c.set_defaults(fn=cmd_check)
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    logging.basicConfig(level=logging.DEBUG if args.verbose else logging.INFO, format="%(asctime)s %(name)s: %(message)s", datefmt="%H:%M:%S")
+    errors = _user_errors()
+    try:
+        return args.fn(args)
+    except errors as e:
+        print(f"clearstereo: error: {e}", file=sys.stderr)
+        return EXIT_USER_ERROR
+    except KeyboardInterrupt:
+        print("clearstereo: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,118 @@
+"""Material templates (YAML) and sampling concrete `Material`s from them.
+
+A template is a Material whose numbers may be ranges and whose colours may be random, so a new material
+class (frosted glass, coloured liquid, brushed metal) is a YAML entry plus a weight in a preset.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from materials.spec import Material, Texture
+from scenes.schema import SchemaError, from_dict, read_mapping
+
+BUILTIN = Path(__file__).with_name("builtin.yaml")
+
+
+def _number(rng: np.random.Generator, spec: Any, where: str) -> float:
+    if isinstance(spec, (int, float)) and not isinstance(spec, bool):
+        return float(spec)
+    if isinstance(spec, (list, tuple)) and len(spec) == 2 and all(isinstance(v, (int, float)) for v in spec):
+        lo, hi = float(spec[0]), float(spec[1])
+        if hi < lo:
+            raise SchemaError(f"{where}: range [lo, hi] has hi < lo")
+        return float(rng.uniform(lo, hi))
+    raise SchemaError(f"{where}: expected a number or a [lo, hi] range, got {spec!r}")
+
+
+def _color(rng: np.random.Generator, spec: Any, where: str) -> tuple[float, float, float]:
+    if spec == "random":
+        return tuple(float(c) for c in rng.uniform(0.03, 0.9, 3))
+    if isinstance(spec, dict):
+        if set(spec) == {"choices"} and isinstance(spec["choices"], list) and spec["choices"]:
+            return _color(rng, spec["choices"][int(rng.integers(len(spec["choices"])))], f"{where}.choices")
+        if set(spec) == {"min", "max"}:
+            lo, hi = np.asarray(spec["min"], float), np.asarray(spec["max"], float)
+            if lo.shape != (3,) or hi.shape != (3,):
+                raise SchemaError(f"{where}: min and max must be [r, g, b]")
+            return tuple(float(c) for c in rng.uniform(lo, hi))
+    if isinstance(spec, (list, tuple)) and len(spec) == 3 and all(isinstance(v, (int, float)) for v in spec):
+        return tuple(float(v) for v in spec)
+    raise SchemaError(f"{where}: expected [r, g, b], 'random', {{min, max}} or {{choices}}, got {spec!r}")
+
+
+def _texture(rng: np.random.Generator, spec: Any, where: str) -> Texture | None:
+    if spec is None:
+        return None
+    if not isinstance(spec, dict):
+        raise SchemaError(f"{where}: expected a mapping or null")
+    allowed = {"kinds", "scale", "colors", "paths", "resolution"}
+    bad = sorted(set(spec) - allowed)
+    if bad:
+        raise SchemaError(f"{where}: unknown field {bad[0]!r} (expected one of: {', '.join(sorted(allowed))})")
+    kinds = spec.get("kinds", ["noise"])
+    if not isinstance(kinds, list) or not kinds:
+        raise SchemaError(f"{where}.kinds: expected a non-empty list")
+    kind = kinds[int(rng.integers(len(kinds)))]
+    colors = spec.get("colors", "random")
+    if colors == "random":
+        # A dark and a light colour: contrast is what makes texture useful to a matcher.
+        c0 = tuple(float(c) for c in rng.uniform(0.01, 0.25, 3))
+        c1 = tuple(float(c) for c in rng.uniform(0.35, 0.9, 3))
+    elif isinstance(colors, list) and len(colors) == 2:
+        c0, c1 = _color(rng, colors[0], f"{where}.colors[0]"), _color(rng, colors[1], f"{where}.colors[1]")
+    else:
+        raise SchemaError(f"{where}.colors: expected 'random' or two colours")
+    path = None
+    if kind == "image":
+        paths = spec.get("paths")
+        if not isinstance(paths, list) or not paths:
+            raise SchemaError(f"{where}.paths: an image texture needs a list of image files")
+        path = str(paths[int(rng.integers(len(paths)))])
+    data = {"kind": kind, "colors": [list(c0), list(c1)], "scale": _number(rng, spec.get("scale", 8.0), f"{where}.scale"),
+            "seed": int(rng.integers(2**31)), "angle": float(rng.choice([0.0, 90.0])), "path": path,
+            "resolution": int(spec.get("resolution", 256))}
+    return from_dict(Texture, data, where)
+
+
+def material_rand(rng: np.random.Generator, template: dict, where: str = "material") -> Material:
+    """Sample one concrete Material from a template."""
+    t = dict(template)
+    data: dict[str, Any] = {"kind": t.pop("kind", None)}
+    if data["kind"] is None:
+        raise SchemaError(f"{where}.kind: missing required field")
+    for key in ("roughness", "ior"):
+        if key in t:
+            data[key] = _number(rng, t.pop(key), f"{where}.{key}")
+    for key in ("color", "tint"):
+        if key in t:
+            data[key] = list(_color(rng, t.pop(key), f"{where}.{key}"))
+    if "texture" in t:
+        tex = _texture(rng, t.pop("texture"), f"{where}.texture")
+        data["texture"] = None if tex is None else _plain(tex)
+    if "booster_class" in t:
+        data["booster_class"] = t.pop("booster_class")
+    if t:
+        raise SchemaError(f"{where}: unknown field {sorted(t)[0]!r}")
+    return from_dict(Material, data, where)
+
+
+def _plain(obj):
+    from scenes.schema import to_dict
+
+    return to_dict(obj)
+
+
+def load_library(paths: list[str] = ()) -> dict[str, dict]:
+    """Built-in templates plus user YAML files (later files override earlier names). Each is test-sampled."""
+    library: dict[str, dict] = {}
+    for path in [BUILTIN, *map(Path, paths)]:
+        data = read_mapping(path)
+        for name, template in data.items():
+            if not isinstance(template, dict):
+                raise SchemaError(f"{path}: {name}: expected a mapping of material fields")
+            material_rand(np.random.default_rng(0), template, f"{path}: {name}")  # fail early, name the file
+            library[name] = template
+    return library

@@ -1,0 +1,65 @@
+"""Material specs: what a surface is, not how a renderer draws it. Each backend maps these to its own BSDFs."""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Literal
+
+# Booster's material classes (mask_cat.png): opaque matte -> transparent.
+BOOSTER_CLASSES = {0: "matte/textured opaque", 1: "glossy opaque", 2: "metal/mirror", 3: "transparent"}
+_DEFAULT_CLASS = {"diffuse": 0, "emitter": 0, "plastic": 1, "conductor": 2, "dielectric": 3}
+
+RGB = tuple[float, float, float]
+
+
+@dataclass
+class Texture:
+    """A procedural or image texture, regenerated bit-identically from these fields by `texture_image`."""
+
+    kind: Literal["checker", "stripes", "noise", "image"]
+    colors: tuple[RGB, RGB] = ((0.05, 0.05, 0.05), (0.8, 0.8, 0.8))  # linear RGB; the pattern blends the two
+    scale: float = 8.0  # pattern periods across the texture image
+    seed: int = 0  # noise only
+    angle: float = 0.0  # stripes only, degrees
+    path: str | None = None  # image only
+    resolution: int = 256
+
+    def __post_init__(self):
+        if self.kind == "image" and not self.path:
+            raise ValueError("texture.path: required for an image texture")
+        if self.resolution < 2 or self.scale <= 0:
+            raise ValueError("texture: resolution must be >= 2 and scale > 0")
+
+
+@dataclass
+class Material:
+    """One surface type.
+
+    kind: diffuse (Lambert), plastic (diffuse base under a dielectric coat), conductor (metal; mirror at
+    roughness 0), dielectric (glass/liquid), emitter (area light; `color` is its radiance).
+    roughness is the GGX alpha. `booster_class` overrides the class implied by `kind`.
+    """
+
+    kind: Literal["diffuse", "plastic", "conductor", "dielectric", "emitter"]
+    color: RGB = (0.8, 0.8, 0.8)  # albedo / metal reflectance / emitted radiance
+    texture: Texture | None = None  # replaces `color` for diffuse and plastic
+    roughness: float = 0.0
+    ior: float = 1.5
+    tint: RGB = (1.0, 1.0, 1.0)  # dielectric transmittance per interface
+    booster_class: int | None = None
+
+    def __post_init__(self):
+        if not 0.0 <= self.roughness <= 1.0:
+            raise ValueError(f"roughness: expected 0..1, got {self.roughness}")
+        if not 1.0 < self.ior < 4.0:
+            raise ValueError(f"ior: expected 1 < ior < 4, got {self.ior}")
+        if self.booster_class is not None and self.booster_class not in BOOSTER_CLASSES:
+            raise ValueError(f"booster_class: expected 0..3, got {self.booster_class}")
+
+    @property
+    def transparent(self) -> bool:
+        """Seen through by the 'behind' ground truth."""
+        return self.kind == "dielectric"
+
+
+def material_class(m: Material) -> int:
+    return _DEFAULT_CLASS[m.kind] if m.booster_class is None else m.booster_class

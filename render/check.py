@@ -1,0 +1,164 @@
+"""Validation of dataset samples: files, shapes, dtypes, and the geometric/photometric consistency of the GT."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from render.io import read_exr, read_json, read_pfm, read_png
+from render.sample import SAMPLE_FILES
+
+LR_TOLERANCE_PX = 1.0  # left/right disparity agreement at corresponding points
+LR_MIN_AGREEMENT = 0.97  # share of visible pixels that must agree (interpolation fails only at edges)
+# Photometric check on visible matte pixels: the median |left - warped right| (sRGB in [0, 1]) must be small,
+# or clearly smaller than with the disparity off by 1 px either way (render noise at low spp can exceed the
+# absolute bound while the warp is still right; a wrong warp loses the texture alignment).
+PHOTO_MAX_MEDIAN = 0.03
+PHOTO_MAX_RATIO = 0.8
+PHOTO_MIN_PIXELS = 30
+
+
+def load_sample(folder: Path) -> dict:
+    folder = Path(folder)
+    s = {"calib": read_json(folder / "calib.json")}
+    for name in ("left", "right"):
+        s[name] = read_png(folder / f"{name}.png")
+    for name in ("disp_left", "disp_right", "disp_left_behind"):
+        s[name] = read_pfm(folder / f"{name}.pfm")
+    exr = read_exr(folder / "depth_left.exr")
+    if "Z" not in exr:
+        raise ValueError(f"{folder / 'depth_left.exr'}: no channel 'Z' (has {', '.join(exr)})")
+    s["depth_left"] = exr["Z"]
+    for name in ("occ_left", "class_left", "instance_left"):
+        s[name] = read_png(folder / f"{name}.png")
+    return s
+
+
+def sample_right_at(right: np.ndarray, disp: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Bilinear lookup of `right` (H, W[, C]) at x - disp along each row; returns values and an in-bounds mask.
+    Pixel centres sit at integer + 0.5 in both images, so the shift is exactly the disparity."""
+    h, w = disp.shape
+    x = np.arange(w, dtype=np.float64)[None, :] - disp
+    ok = (x >= 0) & (x <= w - 1)
+    x0 = np.clip(np.floor(x).astype(int), 0, w - 2)
+    f = np.clip(x - x0, 0, 1)
+    rows = np.arange(h)[:, None]
+    a, b = right[rows, x0].astype(np.float64), right[rows, x0 + 1].astype(np.float64)
+    if right.ndim == 3:
+        f = f[..., None]
+    return a * (1 - f) + b * f, ok
+
+
+def photometric_error(left: np.ndarray, right: np.ndarray, disp: np.ndarray, mask: np.ndarray) -> tuple[float, float]:
+    """Median |left - right warped by disp| on `mask`, and the smaller of the same with disp +- 1 px."""
+    def med(d):
+        warped, _ = sample_right_at(right, d)
+        return float(np.median(np.abs(warped - left.astype(np.float64)).mean(axis=2)[mask]) / 255.0)
+
+    return med(disp), min(med(disp + 1.0), med(disp - 1.0))
+
+
+def _interior(mask: np.ndarray, disp: np.ndarray, max_step: float = 0.5) -> np.ndarray:
+    """Pixels of `mask` whose 4-neighbours are in the mask and have nearly the same disparity."""
+    m = mask.copy()
+    m[0, :] = m[-1, :] = m[:, 0] = m[:, -1] = False
+    for dy, dx in ((0, 1), (0, -1), (1, 0), (-1, 0)):
+        nb_mask = np.roll(mask, (dy, dx), (0, 1))
+        nb = np.roll(disp, (dy, dx), (0, 1))
+        m &= nb_mask & (np.abs(nb - disp) < max_step)
+    return m
+
+
+def check_sample(folder: Path) -> list[str]:
+    """Problems found in one sample folder (empty = good)."""
+    folder = Path(folder)
+    missing = [f for f in SAMPLE_FILES if not (folder / f).is_file()]
+    if missing:
+        return [f"missing {', '.join(missing)}"]
+    try:
+        s = load_sample(folder)
+    except ValueError as e:
+        return [str(e)]
+    problems = []
+    c = s["calib"]
+    try:
+        h, w, fx, baseline = int(c["height"]), int(c["width"]), float(c["fx"]), float(c["baseline"])
+    except (KeyError, TypeError, ValueError):
+        return ["calib.json: expected width, height, fx, fy, cx, cy, baseline"]
+    expect = {"left": (h, w, 3), "right": (h, w, 3), "disp_left": (h, w), "disp_right": (h, w), "disp_left_behind": (h, w),
+              "depth_left": (h, w), "occ_left": (h, w), "class_left": (h, w), "instance_left": (h, w)}
+    dtypes = {"left": np.uint8, "right": np.uint8, "occ_left": np.uint8, "class_left": np.uint8, "instance_left": np.uint16}
+    for k, shape in expect.items():
+        if s[k].shape != shape:
+            problems.append(f"{k}: shape {s[k].shape}, expected {shape}")
+        elif k in dtypes and s[k].dtype != dtypes[k]:
+            problems.append(f"{k}: dtype {s[k].dtype}, expected {np.dtype(dtypes[k])}")
+        elif k not in dtypes and s[k].dtype != np.float32:
+            problems.append(f"{k}: dtype {s[k].dtype}, expected float32")
+    if problems:
+        return problems
+    for k in ("disp_left", "disp_right", "disp_left_behind", "depth_left"):
+        if not np.isfinite(s[k]).all() or (s[k] < 0).any():
+            problems.append(f"{k}: values must be finite and >= 0")
+    if not np.isin(s["occ_left"], (0, 255)).all():
+        problems.append("occ_left: values must be 0 or 255")
+    if not np.isin(s["class_left"], (0, 1, 2, 3, 255)).all():
+        problems.append("class_left: values must be 0-3 or 255")
+    if problems:
+        return problems
+
+    dl, dr, db, z = s["disp_left"], s["disp_right"], s["disp_left_behind"], s["depth_left"]
+    hit = z > 0
+    if (hit != (dl > 0)).any() or (hit != (s["class_left"] != 255)).any() or (hit != (s["instance_left"] > 0)).any():
+        problems.append("depth, disparity, class and instance maps disagree on which pixels hit a surface")
+    expected = np.where(hit, fx * baseline / np.where(hit, z, 1), 0)
+    if np.abs(dl - expected).max(initial=0) > 1e-4 * max(1.0, float(dl.max(initial=0))):
+        problems.append("disp_left != fx * baseline / depth_left")
+    opaque = hit & (s["class_left"] != 3)
+    if (np.abs(db - dl)[opaque] > 1e-6).any():
+        problems.append("disp_left_behind differs from disp_left on non-transparent pixels")
+    both = (db > 0) & hit
+    if (db[both] > dl[both] * (1 + 1e-6) + 1e-6).any():
+        problems.append("disp_left_behind is nearer than the first surface")
+
+    vis = s["occ_left"] == 255
+    if vis.any():
+        dr_at, ok = sample_right_at(dr, dl)
+        inner = _interior(vis, dl) & ok
+        if inner.sum() >= 10:
+            agree = (np.abs(dr_at - dl) < LR_TOLERANCE_PX)[inner].mean()
+            if agree < LR_MIN_AGREEMENT:
+                problems.append(f"left-right disparity consistency: {agree:.1%} of visible pixels agree within {LR_TOLERANCE_PX} px")
+        matte = inner & (s["class_left"] == 0)
+        if matte.sum() >= PHOTO_MIN_PIXELS:
+            err, off = photometric_error(s["left"], s["right"], dl, matte)
+            if err > PHOTO_MAX_MEDIAN and err > PHOTO_MAX_RATIO * off:
+                problems.append(f"photometric: median |left - warped right| = {err:.3f} on matte pixels, {off:.3f} with the "
+                                f"disparity off by 1 px (need <= {PHOTO_MAX_MEDIAN} or <= {PHOTO_MAX_RATIO} x that)")
+    return problems
+
+
+def check_dataset(root: Path) -> dict[str, list[str]]:
+    """{sample name: problems} for every bad sample, plus dataset-level problems under 'manifest.json'."""
+    root = Path(root)
+    bad: dict[str, list[str]] = {}
+    if not (root / "manifest.json").is_file():
+        bad["manifest.json"] = ["missing"]
+        manifest = None
+    else:
+        try:
+            manifest = read_json(root / "manifest.json")
+        except ValueError as e:
+            bad["manifest.json"] = [str(e)]
+            manifest = None
+    folders = sorted((root / "scenes").glob("[0-9]" * 6)) if (root / "scenes").is_dir() else []
+    for folder in folders:
+        problems = check_sample(folder)
+        if problems:
+            bad[folder.name] = problems
+    if manifest is not None:
+        found = {int(f.name) for f in folders}
+        missing = sorted(set(range(int(manifest.get("num_scenes", 0)))) - found)
+        if missing:
+            bad["manifest.json"] = [f"{len(missing)} of {manifest['num_scenes']} samples missing (first: {missing[0]:06d})"]
+    return bad

@@ -1,0 +1,222 @@
+"""Dataset generation: config, manifest, resumable and shardable rendering of many samples.
+
+Layout: <out>/manifest.json and <out>/scenes/<index:06d>/ (see render.sample.SAMPLE_FILES).
+Sample i is a pure function of (config, seed, i), so shards, resumes and single re-renders all agree.
+"""
+from __future__ import annotations
+
+import collections
+import logging
+import os
+import re
+import shutil
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Literal
+
+from render.io import read_json, write_json
+from render.sample import SAMPLE_FILES, render_sample
+from scenes.config import SceneConfig, preset
+from scenes.layouts import sample_seed, scene_rand
+from scenes.schema import SchemaError, apply_overrides, from_dict, read_mapping, to_dict
+
+log = logging.getLogger("clearstereo.render")
+MANIFEST_VERSION = 1
+
+
+class DatasetError(ValueError):
+    """A user error about the output directory, shard spec or an existing dataset."""
+
+
+@dataclass
+class DatasetConfig:
+    preset: str = "tabletop"
+    num_scenes: int = 8
+    seed: int = 0
+    backend: Literal["mitsuba", "blender"] = "mitsuba"
+    spp: int = 64
+    max_depth: int = 32  # light-path bounces; glass needs many
+    variant: str | None = None  # Mitsuba variant; default: best available
+    exr: bool = False  # also write linear left.exr/right.exr
+    scene: SceneConfig = field(default_factory=SceneConfig)
+
+    def __post_init__(self):
+        if self.num_scenes < 0:
+            raise ValueError("num_scenes: expected >= 0")
+        if self.spp < 1 or self.max_depth < 1:
+            raise ValueError("spp/max_depth: expected >= 1")
+
+
+def load_config(preset_name: str | None = None, config_file: str | None = None, sets: list[str] = (), **flags) -> DatasetConfig:
+    """Preset < config file < --set KEY=VALUE < explicit flags (None flags are ignored)."""
+    data: dict = read_mapping(config_file) if config_file else {}
+    name = preset_name or data.get("preset", "tabletop")
+    try:
+        base = preset(name)
+    except KeyError:
+        raise SchemaError(f"--preset: unknown preset {name!r} (available: tabletop, flying, tiny)") from None
+    data = {**data, "preset": name, "scene": _merge(base, data.get("scene", {}))}
+    apply_overrides(data, list(sets))
+    for key, value in flags.items():
+        if value is None:
+            continue
+        if key in ("width", "height"):
+            data["scene"][key] = value
+        else:
+            data[key] = value
+    return from_dict(DatasetConfig, data, config_file or "config")
+
+
+# Weight tables are replaced, not merged: `families: {glassware: 1}` means glassware only.
+_WEIGHT_TABLES = {"families", "glass", "clutter", "mirror", "background"}
+
+
+def _merge(base: dict, over: dict) -> dict:
+    out = dict(base)
+    for k, v in over.items():
+        nested = isinstance(v, dict) and isinstance(out.get(k), dict) and k not in _WEIGHT_TABLES
+        out[k] = _merge(out[k], v) if nested else v
+    return out
+
+
+def parse_shard(spec: str | None, env=os.environ) -> tuple[int, int]:
+    """'I/N' -> (I, N); without a spec, SLURM job arrays give it; else (0, 1)."""
+    if spec is None:
+        if "SLURM_ARRAY_TASK_ID" in env and "SLURM_ARRAY_TASK_COUNT" in env:
+            task, lo = int(env["SLURM_ARRAY_TASK_ID"]), int(env.get("SLURM_ARRAY_TASK_MIN", 0))
+            return task - lo, int(env["SLURM_ARRAY_TASK_COUNT"])
+        return 0, 1
+    m = re.fullmatch(r"\s*(\d+)\s*/\s*(\d+)\s*", spec)
+    if not m or int(m.group(2)) < 1 or int(m.group(1)) >= int(m.group(2)):
+        raise DatasetError(f"--shard {spec!r}: expected I/N with 0 <= I < N (e.g. 0/4)")
+    return int(m.group(1)), int(m.group(2))
+
+
+def sample_dir(out: Path, index: int) -> Path:
+    return Path(out) / "scenes" / f"{index:06d}"
+
+
+def is_complete(folder: Path) -> bool:
+    return all((folder / f).is_file() for f in SAMPLE_FILES)
+
+
+def _manifest_base(cfg: DatasetConfig) -> dict:
+    from render.sample import versions
+
+    return {"manifest_version": MANIFEST_VERSION, "generator": "clearstereo", "generator_version": versions()["clearstereo"],
+            "num_scenes": cfg.num_scenes, "config": to_dict(cfg)}
+
+
+def _prepare_out(out: Path, cfg: DatasetConfig, overwrite: bool) -> None:
+    try:
+        (out / "scenes").mkdir(parents=True, exist_ok=True)
+        probe = out / f".write-test-{os.getpid()}"
+        probe.write_text("")
+        probe.unlink()
+    except OSError as e:
+        raise DatasetError(f"--out {str(out)!r}: cannot write there ({e.strerror})") from None
+    manifest = out / "manifest.json"
+    if manifest.exists() and not overwrite:
+        try:
+            old = read_json(manifest)
+        except ValueError as e:
+            raise DatasetError(str(e)) from None
+        if old.get("config") != to_dict(cfg):
+            raise DatasetError(f"{manifest}: this folder holds a dataset made with another config; "
+                               "use the same options to resume, --overwrite to replace it, or another --out")
+    if not manifest.exists() or overwrite:
+        write_json(manifest, _manifest_base(cfg))
+
+
+def _clean_temp(out: Path, indices: list[int]) -> None:
+    """Leftovers of a killed run, for this shard's indices only (other shards may be writing theirs)."""
+    mine = {f"{i:06d}" for i in indices}
+    for p in (out / "scenes").glob(".tmp-*"):
+        if p.name.split("-")[1] in mine:
+            shutil.rmtree(p, ignore_errors=True)
+
+
+_WORKER: dict = {}
+
+
+def _backend(cfg: DatasetConfig):
+    from render.backend import make_backend
+
+    key = (cfg.backend, cfg.spp, cfg.max_depth, cfg.variant)
+    if _WORKER.get("key") != key:
+        _WORKER["backend"] = make_backend(cfg.backend, spp=cfg.spp, max_depth=cfg.max_depth, variant=cfg.variant)
+        _WORKER["key"] = key
+    return _WORKER["backend"]
+
+
+def render_index(out: Path, cfg: DatasetConfig, index: int, library: dict | None = None) -> dict:
+    seed = sample_seed(cfg.seed, index)
+    scene = scene_rand(seed, cfg.scene, library)
+    render_seed = int(seed.generate_state(1)[0])
+    meta = {"index": index, "dataset_seed": cfg.seed, "seed_entropy": [cfg.seed, index], "preset": cfg.preset, "spp": cfg.spp}
+    return render_sample(sample_dir(out, index), scene, _backend(cfg), render_seed, meta, exr=cfg.exr)
+
+
+def _worker_render(args) -> tuple[int, dict]:
+    out, cfg, index = args
+    return index, render_index(Path(out), cfg, index)
+
+
+def generate(out: str | Path, cfg: DatasetConfig, shard: tuple[int, int] = (0, 1), workers: int = 1,
+             overwrite: bool = False, progress: bool = True) -> dict:
+    """Render this shard's missing samples. Returns a summary with counts and timings."""
+    from tqdm import tqdm
+
+    from materials.library import load_library
+
+    out = Path(out)
+    library = load_library(cfg.scene.materials.library)  # validates user YAML before any work
+    _prepare_out(out, cfg, overwrite)
+    mine = list(range(shard[0], cfg.num_scenes, shard[1]))
+    _clean_temp(out, mine)
+    todo = [i for i in mine if overwrite or not is_complete(sample_dir(out, i))]
+    log.info("%d samples in shard %d/%d, %d already done, %d to render", len(mine), *shard, len(mine) - len(todo), len(todo))
+    timings = []
+    bar = tqdm(total=len(todo), desc=f"render {out.name}", unit="pair", disable=not progress or not todo)
+    if workers <= 1:
+        for i in todo:
+            timings.append(render_index(out, cfg, i, library))
+            bar.update()
+    else:
+        import multiprocessing as mp
+
+        with ProcessPoolExecutor(workers, mp_context=mp.get_context("spawn")) as pool:
+            for _, t in pool.map(_worker_render, [(str(out), cfg, i) for i in todo]):
+                timings.append(t)
+                bar.update()
+    bar.close()
+    summary = update_manifest(out)
+    summary["rendered"] = len(todo)
+    if timings:
+        summary["mean_timings_s"] = {k: sum(t.get(k, 0.0) for t in timings) / len(timings) for k in timings[0]}
+    return summary
+
+
+def update_manifest(out: Path) -> dict:
+    """Recount what is on disk: samples present and the material/object mixes."""
+    out = Path(out)
+    manifest = read_json(out / "manifest.json")
+    families, templates, classes = collections.Counter(), collections.Counter(), collections.Counter()
+    present = []
+    from materials.spec import Material, material_class
+
+    for folder in sorted((out / "scenes").glob("[0-9]" * 6)):
+        if not is_complete(folder):
+            continue
+        present.append(int(folder.name))
+        scene = read_json(folder / "scene.json")
+        for obj in scene["objects"]:
+            families[obj["family"]] += 1
+            templates[obj["material"].split("_", 1)[-1]] += 1
+            m = from_dict(Material, scene["materials"][obj["material"]], "material")
+            classes[str(material_class(m))] += 1
+    manifest.update({"samples_present": len(present), "object_families": dict(sorted(families.items())),
+                     "material_templates": dict(sorted(templates.items())), "material_classes": dict(sorted(classes.items()))})
+    write_json(out / "manifest.json", manifest)
+    return {"present": len(present), "expected": manifest["num_scenes"]}

@@ -1,0 +1,105 @@
+"""Exact stereo ground truth from geometry: pixel-centre rays against the rendered triangles.
+
+Nothing here depends on the image renderer, so every backend writes byte-identical ground truth.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from materials.spec import material_class
+from render.raycast import RayCaster
+from scenes.mesh import TriangleMesh
+from scenes.scene import Scene
+
+MAX_TRANSPARENT_LAYERS = 64  # nested glass: a cup behind a cup is 8 interfaces
+OCCLUSION_MARGIN = 1e-4  # a right-view ray must reach within 0.01% of the point's distance to see it
+
+
+@dataclass
+class GroundTruth:
+    depth_left: np.ndarray  # (H, W) float32 planar Z of the first surface, 0 where nothing is hit
+    depth_right: np.ndarray
+    disp_left: np.ndarray  # fx * baseline / Z, 0 where nothing is hit
+    disp_right: np.ndarray
+    depth_left_behind: np.ndarray  # first non-transparent surface along the same ray
+    disp_left_behind: np.ndarray
+    occ_left: np.ndarray  # uint8: 255 = the left first-surface point is the first surface seen by the right camera
+    class_left: np.ndarray  # uint8 Booster class of the first surface, 255 = nothing
+    instance_left: np.ndarray  # uint16 object index + 1, 0 = nothing
+
+
+def _disparity(z: np.ndarray, fx: float, baseline: float) -> np.ndarray:
+    out = np.zeros_like(z)
+    ok = np.isfinite(z) & (z > 0)
+    out[ok] = fx * baseline / z[ok]
+    return out
+
+
+def compute_ground_truth(scene: Scene, meshes: list[TriangleMesh] | None = None, caster: RayCaster | None = None) -> GroundTruth:
+    rig = scene.rig
+    h, w = rig.height, rig.width
+    meshes = scene.world_meshes() if meshes is None else meshes
+    caster = RayCaster(meshes) if caster is None else caster
+    mats = [scene.materials[o.material] for o in scene.objects]
+    transparent = np.array([m.transparent for m in mats] + [False], dtype=bool)  # index -1 = miss
+    classes = np.array([material_class(m) for m in mats] + [255], dtype=np.uint8)
+
+    depth = {}
+    for view in ("left", "right"):
+        o, d = rig.pixel_rays(view)
+        t, prim = caster.intersect(o, d)
+        z = np.where(prim >= 0, t, 0.0)  # direction has camera-z 1: t is planar depth
+        depth[view] = z
+        if view == "left":
+            origins, dirs, prim_left = o, d, prim
+
+    obj = np.where(prim_left >= 0, caster.owner[np.maximum(prim_left, 0)], -1)
+
+    # Behind: march through transparent surfaces along the same straight ray; distances stay exact because
+    # each new hit is re-measured from the camera origin, not accumulated.
+    behind = depth["left"].copy()
+    idx = np.nonzero(transparent[obj])[0]
+    t_cur = depth["left"][idx]
+    for _ in range(MAX_TRANSPARENT_LAYERS):
+        if len(idx) == 0:
+            break
+        eps = 1e-5 * np.maximum(t_cur, 1.0)
+        start = origins[idx] + (t_cur + eps)[:, None] * dirs[idx]
+        _, p2 = caster.intersect(start, dirs[idx])
+        hit = p2 >= 0
+        t_new = np.zeros(len(idx))
+        t_new[hit] = caster.exact_t(p2[hit], origins[idx][hit], dirs[idx][hit])
+        behind[idx] = np.where(hit, t_new, 0.0)
+        keep = hit & transparent[np.where(hit, caster.owner[np.maximum(p2, 0)], -1)]
+        idx, t_cur = idx[keep], t_new[keep]
+    behind[idx] = 0.0  # more layers than the limit: no valid label
+
+    # Occlusion: is the left first-surface point the first thing the right camera sees in its direction?
+    visible = np.zeros(h * w, dtype=bool)
+    hit_idx = np.nonzero(prim_left >= 0)[0]
+    if len(hit_idx):
+        p = origins[hit_idx] + depth["left"][hit_idx, None] * dirs[hit_idx]
+        right = rig.camera_to_world("right")
+        c = right[:3, 3]
+        cam = (p - c) @ right[:3, :3]  # world -> right camera coordinates
+        with np.errstate(divide="ignore", invalid="ignore"):
+            x = rig.fx * cam[:, 0] / cam[:, 2] + rig.cx
+            y = rig.fy * cam[:, 1] / cam[:, 2] + rig.cy
+        inside = (cam[:, 2] > 0) & (x >= 0) & (x < w) & (y >= 0) & (y < h)
+        blocked = caster.occluded(np.broadcast_to(c, p.shape), p - c, 1.0 - OCCLUSION_MARGIN)
+        visible[hit_idx] = inside & ~blocked
+
+    f32 = lambda a: a.reshape(h, w).astype(np.float32)  # noqa: E731
+    return GroundTruth(
+        depth_left=f32(depth["left"]),
+        depth_right=f32(depth["right"]),
+        disp_left=f32(_disparity(depth["left"], rig.fx, rig.baseline)),
+        disp_right=f32(_disparity(depth["right"], rig.fx, rig.baseline)),
+        depth_left_behind=f32(behind),
+        disp_left_behind=f32(_disparity(behind, rig.fx, rig.baseline)),
+        occ_left=np.where(visible, 255, 0).astype(np.uint8).reshape(h, w),
+        class_left=classes[obj].reshape(h, w),
+        instance_left=(obj + 1).astype(np.uint16).reshape(h, w),
+    )

@@ -1,0 +1,124 @@
+"""Readers and writers for the sample files: PFM, single-channel float EXR, 8/16-bit PNG, JSON.
+
+Writers go through a temporary name and `os.replace`, so a killed process never leaves a half-written file.
+"""
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+
+import numpy as np
+
+
+def _atomic(path: Path, write) -> None:
+    path = Path(path)
+    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
+    try:
+        write(tmp)
+        os.replace(tmp, path)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+
+
+def write_pfm(path, data: np.ndarray) -> None:
+    """Little-endian PFM, rows stored bottom to top as the format requires."""
+    a = np.asarray(data, dtype=np.float32)
+    if a.ndim == 2:
+        header = b"Pf\n"
+    elif a.ndim == 3 and a.shape[2] == 3:
+        header = b"PF\n"
+    else:
+        raise ValueError(f"write_pfm: expected (H, W) or (H, W, 3), got {a.shape}")
+    body = np.ascontiguousarray(np.flipud(a)).astype("<f4").tobytes()
+
+    def write(tmp):
+        with open(tmp, "wb") as f:
+            f.write(header + f"{a.shape[1]} {a.shape[0]}\n".encode() + b"-1.0\n" + body)
+
+    _atomic(path, write)
+
+
+def read_pfm(path) -> np.ndarray:
+    with open(path, "rb") as f:
+        kind = f.readline().strip()
+        if kind not in (b"PF", b"Pf"):
+            raise ValueError(f"{path}: not a PFM file (header {kind[:8]!r})")
+        dims = f.readline().split()
+        while not dims:  # some writers put comments/blank lines
+            dims = f.readline().split()
+        try:
+            w, h = int(dims[0]), int(dims[1])
+            scale = float(f.readline().strip())
+        except (ValueError, IndexError):
+            raise ValueError(f"{path}: malformed PFM header") from None
+        channels = 3 if kind == b"PF" else 1
+        count = w * h * channels
+        data = np.frombuffer(f.read(count * 4), dtype="<f4" if scale < 0 else ">f4")
+    if data.size != count:
+        raise ValueError(f"{path}: truncated PFM (expected {count} values, got {data.size})")
+    data = data.reshape((h, w, 3) if channels == 3 else (h, w))
+    return np.flipud(data).astype(np.float32)
+
+
+def write_exr(path, channels: dict[str, np.ndarray]) -> None:
+    """Float32 scanline EXR, ZIP-compressed, one entry per channel name (e.g. {'Z': depth})."""
+    import OpenEXR
+
+    data = {k: np.ascontiguousarray(v, dtype=np.float32) for k, v in channels.items()}
+
+    def write(tmp):
+        header = {"compression": OpenEXR.ZIP_COMPRESSION, "type": OpenEXR.scanlineimage}
+        with OpenEXR.File(header, data) as f:
+            f.write(str(tmp))
+
+    _atomic(path, write)
+
+
+def read_exr(path) -> dict[str, np.ndarray]:
+    import OpenEXR
+
+    try:
+        with OpenEXR.File(str(path)) as f:
+            return {k: np.array(v.pixels) for k, v in f.channels().items()}
+    except Exception as e:
+        raise ValueError(f"{path}: cannot read EXR: {e}") from None
+
+
+def write_png(path, image: np.ndarray) -> None:
+    """uint8 (H, W) or (H, W, 3), or uint16 (H, W)."""
+    from PIL import Image
+
+    a = np.asarray(image)
+    if a.dtype == np.uint16 and a.ndim == 2:
+        img = Image.fromarray(np.ascontiguousarray(a))  # Pillow picks mode I;16 (16-bit greyscale PNG)
+    elif a.dtype == np.uint8:
+        img = Image.fromarray(np.ascontiguousarray(a))
+    else:
+        raise ValueError(f"write_png: expected uint8 or uint16, got {a.dtype}")
+    _atomic(path, lambda tmp: img.save(tmp, format="PNG"))
+
+
+def read_png(path) -> np.ndarray:
+    from PIL import Image
+
+    try:
+        with Image.open(path) as img:
+            if img.mode in ("I;16", "I;16B", "I"):
+                return np.asarray(img, dtype=np.uint16) if img.mode != "I" else np.asarray(img).astype(np.uint16)
+            return np.asarray(img)
+    except OSError as e:
+        raise ValueError(f"{path}: cannot read PNG: {e}") from None
+
+
+def write_json(path, obj) -> None:
+    text = json.dumps(obj, indent=1) + "\n"
+    _atomic(path, lambda tmp: Path(tmp).write_text(text))
+
+
+def read_json(path):
+    try:
+        return json.loads(Path(path).read_text())
+    except (OSError, json.JSONDecodeError) as e:
+        raise ValueError(f"{path}: cannot read JSON: {e}") from None

@@ -1,0 +1,162 @@
+"""Mitsuba 3 backend: the scene description as a Mitsuba scene dict, both views from one loaded scene."""
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+from materials.spec import Material
+from materials.textures import texture_image
+from render.backend import BackendUnavailable
+from render.environment import environment_image
+from scenes.mesh import TriangleMesh
+from scenes.scene import Scene
+
+# Enough bounces for nested glass seen in a mirror: a glass behind a glass is 8 interfaces, x2 for a mirror.
+DEFAULT_MAX_DEPTH = 32
+# Mitsuba cameras look down +z with +x to the left and +y up; ours use OpenCV axes (x right, y down).
+_CV_TO_MITSUBA = np.diag([-1.0, -1.0, 1.0, 1.0])
+
+
+def choose_variant(preferred: str | None = None) -> str:
+    """cuda when a GPU is there, llvm when a usable LLVM (>= 16) is found, else scalar."""
+    try:
+        import drjit as dr
+        import mitsuba as mi
+    except ImportError as e:
+        raise BackendUnavailable(f"Mitsuba is not installed ({e}); run: pip install mitsuba drjit") from None
+    if preferred:
+        if preferred not in mi.variants():
+            raise BackendUnavailable(f"mitsuba variant {preferred!r} is not available (have: {', '.join(mi.variants())})")
+        return preferred
+    if dr.has_backend(dr.JitBackend.CUDA) and "cuda_ad_rgb" in mi.variants():
+        return "cuda_ad_rgb"
+    if dr.has_backend(dr.JitBackend.LLVM) and tuple(dr.detail.llvm_version()) >= (16,) and "llvm_ad_rgb" in mi.variants():
+        # LLVM 15 is found on Debian 12 but aborts the first render; apt-get install libllvm19 fixes it.
+        return "llvm_ad_rgb"
+    return "scalar_rgb"
+
+
+def _rgb(c) -> dict:
+    return {"type": "rgb", "value": [float(v) for v in c]}
+
+
+class MitsubaBackend:
+    name = "mitsuba"
+
+    def __init__(self, spp: int = 64, max_depth: int = DEFAULT_MAX_DEPTH, variant: str | None = None, **_ignored):
+        import mitsuba as mi
+
+        self.variant = choose_variant(variant)
+        mi.set_variant(self.variant)
+        self.mi = mi
+        self.spp = int(spp)
+        self.max_depth = int(max_depth)
+        self.timings: dict[str, float] = {}
+
+    def info(self) -> dict:
+        import drjit
+
+        return {"backend": self.name, "mitsuba": self.mi.__version__, "drjit": drjit.__version__,
+                "variant": self.variant, "spp": self.spp, "max_depth": self.max_depth}
+
+    # -- scene translation -------------------------------------------------------------------------------------
+    def _texture_or_rgb(self, m: Material):
+        if m.texture is None:
+            return _rgb(m.color)
+        img = texture_image(m.texture)
+        # Our texture images store row 0 at v = 1 (OpenGL/Blender); Mitsuba looks rows up from v = 0 downward,
+        # i.e. it expects row 0 at v = 0, so flip.
+        return {"type": "bitmap", "bitmap": self.mi.Bitmap(np.ascontiguousarray(img[::-1])),
+                "filter_type": "bilinear", "wrap_mode": "repeat", "raw": True}
+
+    def bsdf(self, m: Material) -> dict:
+        r = m.roughness
+        if m.kind in ("diffuse", "emitter"):
+            inner = {"type": "diffuse", "reflectance": _rgb((0, 0, 0)) if m.kind == "emitter" else self._texture_or_rgb(m)}
+        elif m.kind == "plastic":
+            inner = {"type": "plastic" if r == 0 else "roughplastic", "diffuse_reflectance": self._texture_or_rgb(m), "int_ior": 1.49}
+            if r > 0:
+                inner.update(alpha=r, distribution="ggx")
+        elif m.kind == "conductor":
+            inner = {"type": "conductor" if r == 0 else "roughconductor", "material": "none", "specular_reflectance": _rgb(m.color)}
+            if r > 0:
+                inner.update(alpha=r, distribution="ggx")
+        elif m.kind == "dielectric":
+            d = {"type": "dielectric" if r == 0 else "roughdielectric", "int_ior": m.ior, "ext_ior": 1.0,
+                 "specular_transmittance": _rgb(m.tint)}
+            if r > 0:
+                d.update(alpha=r, distribution="ggx")
+            return d  # never two-sided: refraction needs to know inside from outside
+        else:  # pragma: no cover
+            raise ValueError(f"material kind {m.kind!r}")
+        return {"type": "twosided", "bsdf": inner}  # quads and open user meshes are seen from both sides
+
+    def _mesh(self, name: str, mesh: TriangleMesh, m: Material):
+        mi = self.mi
+        props = mi.Properties()
+        props["bsdf"] = mi.load_dict(self.bsdf(m))
+        if m.kind == "emitter":
+            props["emitter"] = mi.load_dict({"type": "area", "radiance": _rgb(m.color)})
+        has_n, has_uv = mesh.normals is not None, mesh.uvs is not None
+        out = mi.Mesh(name, len(mesh.vertices), len(mesh.faces), has_vertex_normals=has_n, has_vertex_texcoords=has_uv, props=props)
+        params = mi.traverse(out)
+        params["vertex_positions"] = mi.Float(mesh.vertices.astype(np.float32).ravel())
+        params["faces"] = mi.UInt32(mesh.faces.astype(np.uint32).ravel())
+        if has_n:
+            params["vertex_normals"] = mi.Float(mesh.normals.astype(np.float32).ravel())
+        if has_uv:
+            params["vertex_texcoords"] = mi.Float(mesh.uvs.astype(np.float32).ravel())
+        params.update()
+        return out
+
+    def _sensor(self, scene: Scene, view: str) -> dict:
+        rig = scene.rig
+        if abs(rig.fx - rig.fy) > 1e-9 * rig.fx:
+            raise ValueError("rig: the Mitsuba backend needs square pixels (fx == fy)")
+        m = rig.camera_to_world(view) @ _CV_TO_MITSUBA
+        return {
+            "type": "perspective",
+            "fov_axis": "x",
+            "fov": math.degrees(2 * math.atan(rig.width / (2 * rig.fx))),
+            # Offsets are fractions of the film size from its centre to the principal point.
+            "principal_point_offset_x": 0.5 - rig.cx / rig.width,
+            "principal_point_offset_y": 0.5 - rig.cy / rig.height,
+            "near_clip": 1e-3,
+            "far_clip": 1e5,
+            "to_world": self.mi.ScalarTransform4f(m.tolist()),
+            "film": {"type": "hdrfilm", "width": rig.width, "height": rig.height, "pixel_format": "rgb",
+                     "rfilter": {"type": "box"}, "sample_border": False},
+        }
+
+    def scene_dict(self, scene: Scene, meshes: list[TriangleMesh]) -> dict:
+        d: dict = {"type": "scene", "integrator": {"type": "path", "max_depth": self.max_depth}}
+        for view in ("left", "right"):
+            d[view] = self._sensor(scene, view)
+        for k, (obj, mesh) in enumerate(zip(scene.objects, meshes)):
+            if len(mesh.faces):
+                d[f"obj{k:05d}"] = self._mesh(obj.name, mesh, scene.materials[obj.material])
+        env = scene.environment
+        if env.kind == "constant":
+            d["environment"] = {"type": "constant", "radiance": _rgb(np.asarray(env.color) * env.intensity)}
+        else:
+            d["environment"] = {"type": "envmap", "bitmap": self.mi.Bitmap(environment_image(env)),
+                                # Mitsuba envmaps are y-up; our world is z-up.
+                                "to_world": self.mi.ScalarTransform4f().rotate([1, 0, 0], 90)}
+        return d
+
+    def load(self, scene: Scene, meshes: list[TriangleMesh]):
+        return self.mi.load_dict(self.scene_dict(scene, meshes))
+
+    def render(self, scene: Scene, meshes: list[TriangleMesh], seed: int = 0) -> dict[str, np.ndarray]:
+        t0 = time.perf_counter()
+        mscene = self.load(scene, meshes)  # loaded once, rendered from both sensors
+        t1 = time.perf_counter()
+        index = {s.id(): i for i, s in enumerate(mscene.sensors())}
+        out = {}
+        for k, view in enumerate(("left", "right")):
+            img = self.mi.render(mscene, sensor=index[view], spp=self.spp, seed=(int(seed) * 2 + k) % 2**32)
+            out[view] = np.array(img, dtype=np.float32)[..., :3]
+        self.timings = {"scene_build_s": t1 - t0, "render_s": time.perf_counter() - t1}
+        return out

@@ -1,0 +1,84 @@
+"""One dataset sample: ground truth + images of a scene, written as a folder that appears only when complete."""
+from __future__ import annotations
+
+import os
+import platform
+import shutil
+import socket
+import time
+from pathlib import Path
+
+import numpy as np
+
+from materials.textures import linear_to_srgb
+from render.groundtruth import GroundTruth, compute_ground_truth
+from render.io import write_exr, write_json, write_pfm, write_png
+from scenes.scene import Scene
+
+GT_FILES = ("disp_left.pfm", "disp_right.pfm", "disp_left_behind.pfm", "depth_left.exr", "occ_left.png", "class_left.png", "instance_left.png")
+SAMPLE_FILES = ("left.png", "right.png", *GT_FILES, "calib.json", "scene.json", "meta.json")
+
+
+def versions() -> dict:
+    from importlib import metadata
+
+    out = {"python": platform.python_version()}
+    for pkg in ("clearstereo", "numpy", "embreex", "mitsuba", "drjit", "openexr", "pillow"):
+        try:
+            out[pkg] = metadata.version(pkg)
+        except metadata.PackageNotFoundError:
+            out[pkg] = None
+    return out
+
+
+def to_srgb8(linear: np.ndarray) -> np.ndarray:
+    return np.floor(linear_to_srgb(linear) * 255.0 + 0.5).astype(np.uint8)
+
+
+def write_ground_truth(folder: Path, gt: GroundTruth) -> None:
+    write_pfm(folder / "disp_left.pfm", gt.disp_left)
+    write_pfm(folder / "disp_right.pfm", gt.disp_right)
+    write_pfm(folder / "disp_left_behind.pfm", gt.disp_left_behind)
+    write_exr(folder / "depth_left.exr", {"Z": gt.depth_left})
+    write_png(folder / "occ_left.png", gt.occ_left)
+    write_png(folder / "class_left.png", gt.class_left)
+    write_png(folder / "instance_left.png", gt.instance_left)
+
+
+def render_sample(final: Path, scene: Scene, backend, render_seed: int, meta: dict, exr: bool = False) -> dict:
+    """Render `scene` into the folder `final` atomically (temp folder, then rename). Returns the timings."""
+    final = Path(final)
+    tmp = final.with_name(f".tmp-{final.name}-{socket.gethostname()}-{os.getpid()}")
+    if tmp.exists():
+        shutil.rmtree(tmp)
+    tmp.mkdir(parents=True)
+    try:
+        t0 = time.perf_counter()
+        meshes = scene.world_meshes()
+        t1 = time.perf_counter()
+        gt = compute_ground_truth(scene, meshes)
+        t2 = time.perf_counter()
+        images = backend.render(scene, meshes, seed=render_seed)
+        t3 = time.perf_counter()
+        write_png(tmp / "left.png", to_srgb8(images["left"]))
+        write_png(tmp / "right.png", to_srgb8(images["right"]))
+        if exr:
+            for view in ("left", "right"):
+                write_exr(tmp / f"{view}.exr", {c: images[view][..., k] for k, c in enumerate("RGB")})
+        write_ground_truth(tmp, gt)
+        write_json(tmp / "calib.json", scene.rig.calib())
+        (tmp / "scene.json").write_text(scene.to_json() + "\n")
+        timings = {"meshes_s": t1 - t0, "ground_truth_s": t2 - t1, "render_s": t3 - t2, **getattr(backend, "timings", {})}
+        timings["write_s"] = time.perf_counter() - t3
+        write_json(tmp / "meta.json", {**meta, "render_seed": int(render_seed), "renderer": backend.info(), "versions": versions(), "timings": timings})
+        if final.exists():  # --overwrite: swap in the new folder, then drop the old one
+            old = final.with_name(f".old-{final.name}-{os.getpid()}")
+            os.rename(final, old)
+            os.rename(tmp, final)
+            shutil.rmtree(old)
+        else:
+            os.rename(tmp, final)
+        return timings
+    finally:
+        if tmp.exists():
+            shutil.rmtree(tmp, ignore_errors=True)

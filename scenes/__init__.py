@@ -1,0 +1,1 @@
+"""Renderer-independent scene description and seeded procedural samplers (no renderer imports here)."""

@@ -1,0 +1,111 @@
+"""Typed configuration of the procedural scene samplers, and the built-in presets."""
+from __future__ import annotations
+
+import copy
+from dataclasses import dataclass, field
+from typing import Literal
+
+Range = tuple[float, float]
+IntRange = tuple[int, int]
+
+
+def _check_range(name: str, r, positive: bool = False) -> None:
+    if r[1] < r[0]:
+        raise ValueError(f"{name}: range [lo, hi] has hi < lo")
+    if positive and r[0] <= 0:
+        raise ValueError(f"{name}: expected positive values")
+
+
+@dataclass
+class CameraConfig:
+    baseline: Range = (0.05, 0.12)  # metres
+    hfov_deg: Range = (50.0, 70.0)  # horizontal field of view; fx = width / (2 tan(hfov / 2))
+    distance: Range = (0.55, 1.0)  # tabletop: eye to look-at point
+    elevation_deg: Range = (15.0, 45.0)  # tabletop: above the table plane
+    azimuth_deg: Range = (-35.0, 35.0)  # tabletop: around the table's vertical axis
+
+    def __post_init__(self):
+        _check_range("camera.baseline", self.baseline, positive=True)
+        _check_range("camera.hfov_deg", self.hfov_deg, positive=True)
+        if self.hfov_deg[1] >= 170:
+            raise ValueError("camera.hfov_deg: expected < 170 degrees")
+        _check_range("camera.distance", self.distance, positive=True)
+
+
+@dataclass
+class ObjectConfig:
+    count: IntRange = (3, 7)
+    # Relative weights of the object families.
+    families: dict[str, float] = field(default_factory=lambda: {"glassware": 3.0, "primitive": 2.0, "pane": 0.6, "mirror": 0.6, "mesh": 0.0})
+    mesh_dir: str | None = None  # OBJ/PLY/GLB/STL files for the "mesh" family
+    scale: Range = (1.0, 1.0)  # extra size factor (flying layouts use metres-sized objects)
+
+    def __post_init__(self):
+        if self.count[0] < 0 or self.count[1] < self.count[0]:
+            raise ValueError("objects.count: expected 0 <= lo <= hi")
+        known = {"glassware", "primitive", "pane", "mirror", "mesh"}
+        for k, w in self.families.items():
+            if k not in known:
+                raise ValueError(f"objects.families.{k}: unknown family (expected one of: {', '.join(sorted(known))})")
+            if w < 0:
+                raise ValueError(f"objects.families.{k}: weight must be >= 0")
+        if not any(w > 0 for w in self.families.values()) and self.count[1] > 0:
+            raise ValueError("objects.families: at least one weight must be > 0")
+        if self.families.get("mesh", 0) > 0 and not self.mesh_dir:
+            raise ValueError("objects.mesh_dir: required when the 'mesh' family has a weight")
+
+
+@dataclass
+class MaterialConfig:
+    """Weights of material templates (by name, see materials/builtin.yaml) for each role."""
+
+    library: list[str] = field(default_factory=list)  # extra YAML template files
+    glass: dict[str, float] = field(default_factory=lambda: {"clear_glass": 3.0, "tinted_glass": 1.0, "crystal": 0.5, "frosted_glass": 0.5, "water": 0.3})
+    clutter: dict[str, float] = field(default_factory=lambda: {"matte_textured": 2.0, "matte": 1.0, "glossy_plastic": 1.0, "glossy_textured": 1.0, "brushed_metal": 1.0, "mirror": 0.3, "clear_glass": 1.0})
+    mirror: dict[str, float] = field(default_factory=lambda: {"mirror": 1.0})
+    background: dict[str, float] = field(default_factory=lambda: {"background": 1.0})
+
+
+@dataclass
+class LightConfig:
+    environment_intensity: Range = (0.5, 1.3)
+    area_lights: IntRange = (1, 2)
+    area_radiance: Range = (3.0, 8.0)
+
+
+@dataclass
+class SceneConfig:
+    layout: Literal["tabletop", "flying", "tiny"] = "tabletop"
+    width: int = 480
+    height: int = 270
+    camera: CameraConfig = field(default_factory=CameraConfig)
+    objects: ObjectConfig = field(default_factory=ObjectConfig)
+    materials: MaterialConfig = field(default_factory=MaterialConfig)
+    lights: LightConfig = field(default_factory=LightConfig)
+
+    def __post_init__(self):
+        if self.width < 8 or self.height < 8:
+            raise ValueError("width/height: expected at least 8 pixels")
+
+
+PRESETS: dict[str, dict] = {
+    "tabletop": {"layout": "tabletop", "width": 480, "height": 270},
+    "flying": {
+        "layout": "flying", "width": 480, "height": 270,
+        "camera": {"baseline": [0.1, 0.35], "hfov_deg": [40.0, 70.0]},
+        "objects": {"count": [6, 14], "scale": [3.0, 9.0],
+                    "families": {"glassware": 2.0, "primitive": 3.0, "pane": 0.8, "mirror": 0.8, "mesh": 0.0}},
+    },
+    "tiny": {
+        "layout": "tiny", "width": 64, "height": 48,
+        "camera": {"baseline": [0.08, 0.12], "hfov_deg": [55.0, 65.0]},
+        "objects": {"count": [1, 3], "scale": [3.0, 5.0]},
+        "lights": {"area_lights": [1, 1]},
+    },
+}
+
+
+def preset(name: str) -> dict:
+    if name not in PRESETS:
+        raise KeyError(name)
+    return copy.deepcopy(PRESETS[name])

@@ -1,0 +1,196 @@
+"""Seeded scene layouts: tabletop (ClearGrasp/TranScene-like), flying (FlyingThings-like) and tiny.
+
+A sample's randomness comes from one SeedSequence of (dataset seed, sample index), split into independent
+streams for camera, objects, materials and lights, so any sample can be regenerated alone and changing,
+say, the object count does not change the lighting.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from materials.library import load_library, material_rand
+from scenes import objects as fam
+from scenes.config import SceneConfig
+from scenes.mesh import build_mesh
+from scenes.scene import Environment, Scene, SceneObject, Shape, StereoRig, look_at, to_matrix, trs
+
+SAMPLER_VERSION = 1
+ROLE = {"glassware": "glass", "pane": "glass", "primitive": "clutter", "mesh": "clutter", "mirror": "mirror", "background": "background"}
+
+
+def sample_seed(dataset_seed: int, index: int) -> np.random.SeedSequence:
+    return np.random.SeedSequence([int(dataset_seed), int(index)])
+
+
+def _pick(rng: np.random.Generator, weights: dict[str, float], where: str) -> str:
+    names = [k for k, w in weights.items() if w > 0]
+    if not names:
+        raise ValueError(f"{where}: no entry with a positive weight")
+    p = np.array([weights[k] for k in names], dtype=np.float64)
+    return names[int(rng.choice(len(names), p=p / p.sum()))]
+
+
+class _Builder:
+    """Accumulates objects and their per-object materials."""
+
+    def __init__(self, cfg: SceneConfig, library: dict[str, dict], rng_materials: np.random.Generator):
+        self.cfg, self.library, self.rng = cfg, library, rng_materials
+        self.objects: list[SceneObject] = []
+        self.materials: dict = {}
+
+    def material(self, role: str) -> str:
+        weights = getattr(self.cfg.materials, role)
+        name = _pick(self.rng, weights, f"materials.{role}")
+        if name not in self.library:
+            raise ValueError(f"materials.{role}.{name}: no such material template (known: {', '.join(sorted(self.library))})")
+        key = f"m{len(self.materials):03d}_{name}"
+        self.materials[key] = material_rand(self.rng, self.library[name], f"material template {name!r}")
+        return key
+
+    def add(self, name: str, family: str, shape: Shape, transform, material: str | None = None) -> None:
+        self.objects.append(SceneObject(name=name, shape=shape, material=material or self.material(ROLE[family]),
+                                        transform=to_matrix(np.asarray(transform)), family=family))
+
+    def emitter(self, name: str, transform, size: float, radiance: float) -> None:
+        key = f"m{len(self.materials):03d}_light"
+        from materials.spec import Material
+
+        self.materials[key] = Material(kind="emitter", color=(radiance, radiance, radiance))
+        self.add(name, "light", Shape("quad", {"size": [size, size]}), transform, material=key)
+
+
+def _family_shape(rng: np.random.Generator, family: str, cfg: SceneConfig) -> tuple[str, Shape]:
+    if family == "glassware":
+        return fam.glassware_rand(rng)
+    if family == "primitive":
+        return fam.primitive_rand(rng)
+    if family == "pane":
+        return fam.pane_rand(rng)
+    if family == "mirror":
+        return fam.mirror_rand(rng)
+    return fam.mesh_rand(rng, cfg.objects.mesh_dir)
+
+
+def _bounds(shape: Shape, rotation: np.ndarray, scale: float) -> tuple[np.ndarray, np.ndarray]:
+    v = build_mesh(shape.kind, shape.params).vertices @ (rotation * scale).T
+    return v.min(0), v.max(0)
+
+
+def _rig(rng: np.random.Generator, cfg: SceneConfig, pose) -> StereoRig:
+    hfov = np.deg2rad(rng.uniform(*cfg.camera.hfov_deg))
+    f = cfg.width / (2 * np.tan(hfov / 2))
+    return StereoRig(width=cfg.width, height=cfg.height, fx=float(f), fy=float(f), cx=cfg.width / 2, cy=cfg.height / 2,
+                     baseline=float(rng.uniform(*cfg.camera.baseline)), pose=pose)
+
+
+def _environment(rng: np.random.Generator, cfg: SceneConfig) -> Environment:
+    warm = rng.uniform(0.85, 1.0, 3)
+    return Environment(kind="gradient", intensity=float(rng.uniform(*cfg.lights.environment_intensity)),
+                       horizon=tuple(float(v) for v in warm), zenith=tuple(float(v) for v in rng.uniform([0.3, 0.4, 0.6], [0.7, 0.8, 1.0])),
+                       ground=tuple(float(v) for v in rng.uniform(0.15, 0.4, 3)))
+
+
+def _area_lights(rng: np.random.Generator, cfg: SceneConfig, b: _Builder, centre: np.ndarray, up_dist: tuple[float, float], spread: float) -> None:
+    for k in range(int(rng.integers(cfg.lights.area_lights[0], cfg.lights.area_lights[1] + 1))):
+        pos = centre + np.array([rng.uniform(-spread, spread), rng.uniform(-spread, spread), rng.uniform(*up_dist)])
+        m = look_at(pos, centre)  # its +z, the quad's emitting side, faces the centre
+        b.emitter(f"light{k}", m, float(rng.uniform(0.3, 0.6) * spread * 2), float(rng.uniform(*cfg.lights.area_radiance)))
+
+
+def _place_objects(rng_obj, cfg: SceneConfig, b: _Builder, propose) -> None:
+    """Rejection-sample non-overlapping bounding spheres; `propose(rng, lo, hi)` -> (centre, transform)."""
+    placed: list[tuple[np.ndarray, float]] = []
+    n = int(rng_obj.integers(cfg.objects.count[0], cfg.objects.count[1] + 1))
+    for k in range(n):
+        family = _pick(rng_obj, cfg.objects.families, "objects.families")
+        kind, shape = _family_shape(rng_obj, family, cfg)
+        for _attempt in range(40):
+            proposal = propose(rng_obj, family, shape)
+            if proposal is None:
+                continue
+            centre, radius, transform = proposal
+            if all(np.linalg.norm(centre - c) > radius + r + 0.005 for c, r in placed):
+                placed.append((centre, radius))
+                b.add(f"{family}{k}_{kind}", family, shape, transform)
+                break
+
+
+def tabletop_rand(rng_cam, rng_obj, rng_light, cfg: SceneConfig, b: _Builder) -> StereoRig:
+    cam = cfg.camera
+    target = np.array([0.0, 0.0, 0.05])
+    d, e, a = rng_cam.uniform(*cam.distance), np.deg2rad(rng_cam.uniform(*cam.elevation_deg)), np.deg2rad(rng_cam.uniform(*cam.azimuth_deg))
+    eye = target + d * np.array([np.sin(a) * np.cos(e), -np.cos(a) * np.cos(e), np.sin(e)])
+    rig = _rig(rng_cam, cfg, look_at(eye, target + rng_cam.uniform(-0.03, 0.03, 3)))
+
+    b.add("table", "background", Shape("quad", {"size": [4.0, 4.0], "uv_scale": 6.0}), trs())
+    wall_y = rng_obj.uniform(0.35, 0.9)
+    rx = np.array([[1.0, 0, 0], [0, 0, -1], [0, 1, 0]])  # quad +z -> -y: the wall faces the camera
+    b.add("wall", "background", Shape("quad", {"size": [4.0, 2.5], "uv_scale": 4.0}), trs((0, wall_y, 1.25), rx))
+    scale_lo, scale_hi = cfg.objects.scale
+
+    def propose(rng, family, shape):
+        s = float(rng.uniform(scale_lo, scale_hi))
+        rot = fam.yaw(rng.uniform(0, 2 * np.pi))
+        if family == "primitive" and shape.kind in ("cylinder",) and rng.random() < 0.3:
+            rot = rot @ fam.lying_flat()
+        lo, hi = _bounds(shape, rot, s)
+        radius = float(np.linalg.norm((hi - lo)[:2]) / 2)
+        xy = np.array([rng.uniform(-0.3, 0.3), rng.uniform(-0.25, wall_y - radius - 0.01)])
+        offset = -(lo + hi) / 2
+        pos = np.array([xy[0] + offset[0], xy[1] + offset[1], -lo[2]])  # resting on the table
+        return np.array([xy[0], xy[1], 0.0]), radius, np.asarray(trs(pos, rot, s))
+
+    _place_objects(rng_obj, cfg, b, propose)
+    _area_lights(rng_light, cfg, b, target, (1.2, 1.8), 0.8)
+    return rig
+
+
+def flying_rand(rng_cam, rng_obj, rng_light, cfg: SceneConfig, b: _Builder, depth=(1.5, 7.0), backdrop=(9.0, 14.0)) -> StereoRig:
+    eye = np.array([0.0, 0.0, 1.5])
+    target = eye + np.array([rng_cam.uniform(-0.15, 0.15), 1.0, rng_cam.uniform(-0.1, 0.1)])
+    rig = _rig(rng_cam, cfg, look_at(eye, target))
+    pose = np.asarray(rig.pose)
+    tan_x = rig.width / (2 * rig.fx)
+    tan_y = rig.height / (2 * rig.fy)
+    zb = rng_obj.uniform(*backdrop)
+    # Backdrop quad facing the camera, covering the view with a margin for the right camera.
+    back = pose.copy()
+    back[:3, 3] = pose[:3, 3] + pose[:3, 2] * zb
+    back[:3, 1] *= -1  # flip y and z: the quad's +z faces the camera, det stays +1
+    back[:3, 2] *= -1
+    size = [2.6 * zb * tan_x + 2 * rig.baseline, 2.6 * zb * tan_y]
+    b.add("backdrop", "background", Shape("quad", {"size": size, "uv_scale": 3.0}), back)
+    scale_lo, scale_hi = cfg.objects.scale
+
+    def propose(rng, family, shape):
+        s = float(rng.uniform(scale_lo, scale_hi))
+        rot = fam.random_rotation(rng)
+        lo, hi = _bounds(shape, rot, s)
+        radius = float(np.linalg.norm(hi - lo) / 2)
+        z = rng.uniform(max(depth[0], radius + 0.3), min(depth[1], zb - radius - 0.2))
+        cam_pt = np.array([rng.uniform(-0.9, 0.9) * z * tan_x, rng.uniform(-0.9, 0.9) * z * tan_y, z])
+        centre = pose[:3, :3] @ cam_pt + pose[:3, 3]
+        return centre, radius, np.asarray(trs(centre - (lo + hi) / 2, rot, s))
+
+    _place_objects(rng_obj, cfg, b, propose)
+    _area_lights(rng_light, cfg, b, eye - pose[:3, 2] * 1.0, (1.0, 2.0), 1.5)
+    return rig
+
+
+def tiny_rand(rng_cam, rng_obj, rng_light, cfg: SceneConfig, b: _Builder) -> StereoRig:
+    return flying_rand(rng_cam, rng_obj, rng_light, cfg, b, depth=(1.0, 2.5), backdrop=(3.0, 4.0))
+
+
+LAYOUTS = {"tabletop": tabletop_rand, "flying": flying_rand, "tiny": tiny_rand}
+
+
+def scene_rand(seed: np.random.SeedSequence, cfg: SceneConfig, library: dict[str, dict] | None = None) -> Scene:
+    """One procedural scene. Deterministic in (seed, cfg, library)."""
+    library = load_library(cfg.materials.library) if library is None else library
+    rng_cam, rng_obj, rng_mat, rng_light = (np.random.default_rng(s) for s in seed.spawn(4))
+    b = _Builder(cfg, library, rng_mat)
+    rig = LAYOUTS[cfg.layout](rng_cam, rng_obj, rng_light, cfg, b)
+    env = _environment(rng_light, cfg)
+    entropy = seed.entropy if isinstance(seed.entropy, int) else [int(v) for v in seed.entropy]
+    info = {"layout": cfg.layout, "sampler_version": SAMPLER_VERSION, "seed_entropy": entropy}
+    return Scene(rig=rig, objects=b.objects, materials=b.materials, environment=env, info=info)

@@ -1,0 +1,214 @@
+"""Triangle meshes: the one geometry every backend and the ground truth consume.
+
+All generators are deterministic functions of their parameters (no randomness here), faces are wound
+counter-clockwise seen from outside (outward normals, which dielectric BSDFs rely on to tell inside from
+outside), and smooth shapes carry analytic vertex normals so both renderers shade them the same.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+
+@dataclass
+class TriangleMesh:
+    vertices: np.ndarray  # (N, 3) float64
+    faces: np.ndarray  # (M, 3) int64, CCW from outside
+    uvs: np.ndarray | None = None  # (N, 2) float64, texture coordinates (v up)
+    normals: np.ndarray | None = None  # (N, 3) float64 shading normals; None = flat shading
+
+    def transformed(self, matrix: np.ndarray) -> "TriangleMesh":
+        m = np.asarray(matrix, dtype=np.float64)
+        v = self.vertices @ m[:3, :3].T + m[:3, 3]
+        n = None
+        if self.normals is not None:
+            n = self.normals @ np.linalg.inv(m[:3, :3])  # inverse-transpose, applied row-wise
+            n /= np.linalg.norm(n, axis=1, keepdims=True)
+        faces = self.faces if np.linalg.det(m[:3, :3]) > 0 else self.faces[:, ::-1]
+        return TriangleMesh(v, faces.copy(), self.uvs, n)
+
+    @property
+    def triangles(self) -> np.ndarray:
+        return self.vertices[self.faces]
+
+    def signed_volume(self) -> float:
+        t = self.triangles
+        return float(np.einsum("ij,ij->i", t[:, 0], np.cross(t[:, 1], t[:, 2])).sum() / 6.0)
+
+
+def _grid_faces(rows: int, cols: int) -> np.ndarray:
+    """Two triangles per cell of a (rows+1) x (cols+1) vertex grid laid out row-major."""
+    r, c = np.meshgrid(np.arange(rows), np.arange(cols), indexing="ij")
+    a = (r * (cols + 1) + c).ravel()
+    b, d = a + 1, a + cols + 1
+    e = d + 1
+    return np.concatenate([np.stack([a, b, e], 1), np.stack([a, e, d], 1)])
+
+
+def _drop_degenerate(mesh: TriangleMesh) -> TriangleMesh:
+    t = mesh.triangles
+    area2 = np.linalg.norm(np.cross(t[:, 1] - t[:, 0], t[:, 2] - t[:, 0]), axis=1)
+    scale = max(float(np.abs(mesh.vertices).max()), 1e-12)
+    mesh.faces = mesh.faces[area2 > 1e-12 * scale * scale]
+    return mesh
+
+
+def _orient_outward(mesh: TriangleMesh) -> TriangleMesh:
+    """Closed meshes: flip the winding if the signed volume is negative."""
+    if mesh.signed_volume() < 0:
+        mesh.faces = mesh.faces[:, ::-1].copy()
+    return mesh
+
+
+def revolve(profile: list[tuple[float, float]], segments: int = 64) -> TriangleMesh:
+    """Surface of revolution about +z of a polyline of (radius, z) points.
+
+    A profile that starts and ends on the axis (r = 0) gives a closed solid. Repeating a point makes a hard
+    edge (a rim, a cap): the two copies get the normals of their own side only.
+    """
+    p = np.asarray(profile, dtype=np.float64)
+    if p.ndim != 2 or p.shape[1] != 2 or len(p) < 2:
+        raise ValueError("profile: expected a list of at least two [radius, z] points")
+    if (p[:, 0] < 0).any():
+        raise ValueError("profile: radii must be >= 0")
+    if segments < 3:
+        raise ValueError("segments: expected >= 3")
+    k = len(p)
+    theta = np.linspace(0.0, 2.0 * np.pi, segments + 1)
+    theta[-1] = 0.0  # the seam column repeats the first one exactly (same floats, watertight)
+    cos, sin = np.cos(theta), np.sin(theta)
+    verts = np.stack([p[:, None, 0] * cos, p[:, None, 0] * sin, np.broadcast_to(p[:, None, 1], (k, segments + 1))], -1)
+    # 2D normals in the (r, z) plane from the adjacent non-degenerate edges; zero-length edges split them.
+    edges = np.diff(p, axis=0)
+    lengths = np.linalg.norm(edges, axis=1)
+    en = np.stack([edges[:, 1], -edges[:, 0]], 1) / np.maximum(lengths, 1e-300)[:, None]
+    n2 = np.zeros((k, 2))
+    for i in range(k):
+        acc = np.zeros(2)
+        if i > 0 and lengths[i - 1] > 0:
+            acc += en[i - 1]
+        if i < k - 1 and lengths[i] > 0:
+            acc += en[i]
+        n2[i] = acc / max(np.linalg.norm(acc), 1e-300)
+    normals = np.stack([n2[:, None, 0] * cos, n2[:, None, 0] * sin, np.broadcast_to(n2[:, None, 1], (k, segments + 1))], -1)
+    arc = np.concatenate([[0.0], np.cumsum(lengths)])
+    u, v = np.meshgrid(np.linspace(0, 1, segments + 1), arc / max(arc[-1], 1e-300), indexing="xy")
+    mesh = TriangleMesh(verts.reshape(-1, 3), _grid_faces(k - 1, segments), np.stack([u, v], -1).reshape(-1, 2), normals.reshape(-1, 3))
+    mesh = _drop_degenerate(mesh)
+    # Orientation: closed profiles are made outward by volume; open ones keep the grid's winding.
+    if mesh.signed_volume() < 0:
+        mesh.faces = mesh.faces[:, ::-1].copy()
+    # The analytic normals must agree with the winding; flip them if they point inside.
+    t = mesh.triangles
+    fn = np.cross(t[:, 1] - t[:, 0], t[:, 2] - t[:, 0])
+    vn = mesh.normals[mesh.faces].mean(axis=1)
+    if np.einsum("ij,ij->i", fn, vn).sum() < 0:
+        mesh.normals = -mesh.normals
+    return mesh
+
+
+def sphere(radius: float = 1.0, rings: int = 32, segments: int = 64) -> TriangleMesh:
+    """UV sphere centred at the origin."""
+    phi = np.linspace(0.0, np.pi, rings + 1)
+    profile = np.stack([np.sin(phi), -np.cos(phi)], 1)
+    profile[0] = (0.0, -1.0)
+    profile[-1] = (0.0, 1.0)
+    mesh = revolve((profile * radius).tolist(), segments)
+    mesh.normals = mesh.vertices / radius
+    return mesh
+
+
+def cylinder(radius: float = 0.5, height: float = 1.0, segments: int = 64) -> TriangleMesh:
+    """Capped cylinder along z, centred at the origin; hard edges at the caps."""
+    h = height / 2
+    return revolve([(0, -h), (radius, -h), (radius, -h), (radius, h), (radius, h), (0, h)], segments)
+
+
+def torus(major: float = 0.5, minor: float = 0.15, rings: int = 32, segments: int = 64) -> TriangleMesh:
+    """Torus in the xy plane, centred at the origin."""
+    a = np.linspace(0.0, 2 * np.pi, rings + 1)
+    a[-1] = 0.0
+    profile = np.stack([major + minor * np.cos(a), minor * np.sin(a)], 1)
+    return revolve(profile.tolist(), segments)
+
+
+def box(size: tuple[float, float, float] = (1.0, 1.0, 1.0)) -> TriangleMesh:
+    """Axis-aligned box centred at the origin, flat shaded, UVs per face."""
+    s = np.asarray(size, dtype=np.float64) / 2
+    verts, uvs, faces = [], [], []
+    for axis in range(3):
+        for sign in (-1.0, 1.0):
+            u_ax, v_ax = (axis + 1) % 3, (axis + 2) % 3  # cross(e_u, e_v) = +e_axis
+            if sign < 0:
+                u_ax, v_ax = v_ax, u_ax  # keeps every face CCW from outside
+            base = len(verts)
+            for du, dv in ((-1, -1), (1, -1), (1, 1), (-1, 1)):
+                p = np.zeros(3)
+                p[axis], p[u_ax], p[v_ax] = sign * s[axis], du * s[u_ax], dv * s[v_ax]
+                verts.append(p)
+                uvs.append(((du + 1) / 2, (dv + 1) / 2))
+            faces += [(base, base + 1, base + 2), (base, base + 2, base + 3)]
+    mesh = TriangleMesh(np.array(verts), np.array(faces, dtype=np.int64), np.array(uvs, dtype=np.float64))
+    return _orient_outward(mesh)
+
+
+def quad(size: tuple[float, float] = (1.0, 1.0), uv_scale: float = 1.0) -> TriangleMesh:
+    """Rectangle in the xy plane centred at the origin, facing +z (single-sided, flat)."""
+    sx, sy = size[0] / 2, size[1] / 2
+    v = np.array([[-sx, -sy, 0], [sx, -sy, 0], [sx, sy, 0], [-sx, sy, 0]], dtype=np.float64)
+    uv = np.array([[0, 0], [1, 0], [1, 1], [0, 1]], dtype=np.float64) * uv_scale
+    return TriangleMesh(v, np.array([[0, 1, 2], [0, 2, 3]], dtype=np.int64), uv)
+
+
+def load_mesh_file(path: str, size: float = 1.0) -> TriangleMesh:
+    """A user mesh (OBJ/PLY/GLB/STL via trimesh), centred and scaled so its bounding-box diagonal is `size`."""
+    import trimesh
+
+    p = Path(path)
+    if not p.is_file():
+        raise ValueError(f"path: mesh file {path!r} does not exist")
+    try:
+        tm = trimesh.load(str(p), force="mesh", process=False)
+    except Exception as e:
+        raise ValueError(f"path: cannot read mesh {path!r}: {e}") from None
+    if not isinstance(tm, trimesh.Trimesh) or len(tm.faces) == 0:
+        raise ValueError(f"path: {path!r} holds no triangles")
+    v = np.asarray(tm.vertices, dtype=np.float64)
+    lo, hi = v.min(0), v.max(0)
+    v = (v - (lo + hi) / 2) * (size / max(np.linalg.norm(hi - lo), 1e-12))
+    uv = getattr(tm.visual, "uv", None)
+    uv = np.asarray(uv, dtype=np.float64) if uv is not None and len(uv) == len(v) else None
+    mesh = TriangleMesh(v, np.asarray(tm.faces, dtype=np.int64), uv)
+    if tm.is_watertight:
+        _orient_outward(mesh)
+    return _drop_degenerate(mesh)
+
+
+BUILDERS = {
+    "revolve": revolve,
+    "sphere": sphere,
+    "cylinder": cylinder,
+    "torus": torus,
+    "box": box,
+    "quad": quad,
+    "file": load_mesh_file,
+}
+
+
+def build_mesh(kind: str, params: dict, where: str = "shape") -> TriangleMesh:
+    """Build a mesh from a shape description; bad parameters raise ValueError naming the field."""
+    import inspect
+
+    if kind not in BUILDERS:
+        raise ValueError(f"{where}.kind: unknown shape {kind!r} (expected one of: {', '.join(BUILDERS)})")
+    fn = BUILDERS[kind]
+    allowed = inspect.signature(fn).parameters
+    for name in params:
+        if name not in allowed:
+            raise ValueError(f"{where}.params.{name}: unknown parameter for {kind!r} (expected: {', '.join(allowed)})")
+    try:
+        return fn(**params)
+    except ValueError as e:
+        raise ValueError(f"{where}.params.{e}") from None

@@ -1,0 +1,190 @@
+"""The renderer-independent scene description and its JSON form (`scene.json`).
+
+Conventions: world z is up; cameras use OpenCV axes (x right, y down, z forward) and `pose` is the left
+camera's camera-to-world matrix. The right camera is the left one moved by +baseline along its own x axis,
+with the same intrinsics (a rectified pair), so disparity = x_left - x_right = fx * baseline / Z.
+Pixel (i, j) (row, column) is sampled by the ray through image point (j + 0.5, i + 0.5).
+"""
+from __future__ import annotations
+
+import json
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+
+from materials.spec import Material
+from scenes.mesh import TriangleMesh, build_mesh
+from scenes.schema import SchemaError, from_dict, to_dict
+
+SCHEMA_VERSION = 1
+RGB = tuple[float, float, float]
+Matrix4 = tuple[tuple[float, float, float, float], ...]
+IDENTITY: Matrix4 = ((1.0, 0.0, 0.0, 0.0), (0.0, 1.0, 0.0, 0.0), (0.0, 0.0, 1.0, 0.0), (0.0, 0.0, 0.0, 1.0))
+
+
+def _check_matrix(m: Matrix4, name: str, rigid: bool) -> None:
+    a = np.asarray(m, dtype=np.float64)
+    if a.shape != (4, 4) or not np.isfinite(a).all():
+        raise ValueError(f"{name}: expected a finite 4x4 matrix")
+    if not np.allclose(a[3], (0, 0, 0, 1)):
+        raise ValueError(f"{name}: last row must be [0, 0, 0, 1]")
+    r = a[:3, :3]
+    if rigid and not (np.allclose(r @ r.T, np.eye(3), atol=1e-9) and np.linalg.det(r) > 0):
+        raise ValueError(f"{name}: rotation part must be orthonormal with det +1")
+    if not rigid and abs(np.linalg.det(r)) < 1e-12:
+        raise ValueError(f"{name}: singular transform")
+
+
+@dataclass
+class StereoRig:
+    width: int
+    height: int
+    fx: float
+    fy: float
+    cx: float
+    cy: float
+    baseline: float
+    pose: Matrix4 = IDENTITY  # left camera-to-world, OpenCV axes
+
+    def __post_init__(self):
+        if self.width < 1 or self.height < 1:
+            raise ValueError("rig.width/height: expected positive integers")
+        if self.fx <= 0 or self.fy <= 0 or self.baseline <= 0:
+            raise ValueError("rig.fx/fy/baseline: expected positive values")
+        _check_matrix(self.pose, "rig.pose", rigid=True)
+
+    def camera_to_world(self, view: str) -> np.ndarray:
+        m = np.asarray(self.pose, dtype=np.float64).copy()
+        if view == "right":
+            m[:3, 3] += m[:3, 0] * self.baseline
+        elif view != "left":
+            raise ValueError(f"view: expected 'left' or 'right', got {view!r}")
+        return m
+
+    def pixel_rays(self, view: str) -> tuple[np.ndarray, np.ndarray]:
+        """Origins and directions (H*W, 3) of pixel-centre rays, row-major. Each direction has camera-z = 1,
+        so the ray parameter t of a hit is its planar depth Z."""
+        m = self.camera_to_world(view)
+        j, i = np.meshgrid(np.arange(self.width, dtype=np.float64), np.arange(self.height, dtype=np.float64))
+        cam = np.stack([(j + 0.5 - self.cx) / self.fx, (i + 0.5 - self.cy) / self.fy, np.ones_like(j)], -1)
+        dirs = cam.reshape(-1, 3) @ m[:3, :3].T
+        return np.broadcast_to(m[:3, 3], dirs.shape).copy(), dirs
+
+    def calib(self) -> dict:
+        return {k: getattr(self, k) for k in ("fx", "fy", "cx", "cy", "baseline", "width", "height")}
+
+
+@dataclass
+class Shape:
+    kind: str  # a builder in scenes.mesh.BUILDERS
+    params: dict[str, Any] = field(default_factory=dict)
+
+
+@dataclass
+class SceneObject:
+    name: str
+    shape: Shape
+    material: str  # key into Scene.materials
+    transform: Matrix4 = IDENTITY  # object-to-world
+    family: str = "custom"  # glassware, primitive, pane, mirror, mesh, background, light, ...
+
+    def __post_init__(self):
+        _check_matrix(self.transform, "transform", rigid=False)
+
+
+@dataclass
+class Environment:
+    """Distant lighting: a constant colour, or a sky gradient over elevation (ground, horizon, zenith)."""
+
+    kind: Literal["constant", "gradient"] = "constant"
+    color: RGB = (1.0, 1.0, 1.0)
+    intensity: float = 1.0
+    ground: RGB = (0.3, 0.28, 0.25)
+    horizon: RGB = (1.0, 1.0, 1.0)
+    zenith: RGB = (0.45, 0.6, 1.0)
+
+
+@dataclass
+class Scene:
+    rig: StereoRig
+    objects: list[SceneObject]
+    materials: dict[str, Material]
+    environment: Environment = field(default_factory=Environment)
+    schema_version: int = SCHEMA_VERSION
+    info: dict[str, Any] = field(default_factory=dict)  # provenance: layout, seed, sampler version
+
+    def __post_init__(self):
+        if self.schema_version != SCHEMA_VERSION:
+            raise ValueError(f"schema_version: expected {SCHEMA_VERSION}, got {self.schema_version}")
+        for k, obj in enumerate(self.objects):
+            if obj.material not in self.materials:
+                raise SchemaError(f"scene.objects[{k}].material: {obj.material!r} is not in scene.materials")
+        if len(self.objects) > 65535:
+            raise ValueError("objects: at most 65535 (instance ids are uint16)")
+
+    def world_meshes(self) -> list[TriangleMesh]:
+        """Every object's mesh in world space with vertices rounded to float32: the exact triangles the
+        renderers receive, so the ground truth is computed on the same geometry that is drawn."""
+        out = []
+        for k, obj in enumerate(self.objects):
+            try:
+                mesh = build_mesh(obj.shape.kind, obj.shape.params, f"objects[{k}].shape")
+            except ValueError as e:
+                raise SchemaError(f"scene.{e}") from None
+            mesh = mesh.transformed(np.asarray(obj.transform))
+            mesh.vertices = mesh.vertices.astype(np.float32).astype(np.float64)
+            if mesh.normals is not None:
+                mesh.normals = mesh.normals.astype(np.float32).astype(np.float64)
+            out.append(mesh)
+        return out
+
+    def to_json(self) -> str:
+        return json.dumps(to_dict(self), indent=1)
+
+
+def scene_from_dict(data: Any, where: str = "scene") -> Scene:
+    if isinstance(data, dict) and data.get("schema_version", SCHEMA_VERSION) != SCHEMA_VERSION:
+        raise SchemaError(f"{where}.schema_version: expected {SCHEMA_VERSION}, got {data.get('schema_version')!r}")
+    return from_dict(Scene, data, where)
+
+
+def load_scene(path: str | os.PathLike) -> Scene:
+    path = Path(path)
+    try:
+        data = json.loads(path.read_text())
+    except OSError as e:
+        raise SchemaError(f"{path}: cannot read ({e.strerror})") from None
+    except json.JSONDecodeError as e:
+        raise SchemaError(f"{path}: not valid JSON: {e}") from None
+    return scene_from_dict(data, str(path))
+
+
+def look_at(eye, target, up=(0.0, 0.0, 1.0)) -> Matrix4:
+    """Camera-to-world matrix (OpenCV axes) of a camera at `eye` looking at `target`."""
+    eye, target, up = (np.asarray(v, dtype=np.float64) for v in (eye, target, up))
+    z = target - eye
+    z /= np.linalg.norm(z)
+    x = np.cross(z, up)
+    if np.linalg.norm(x) < 1e-9:
+        raise ValueError("look_at: view direction parallel to up")
+    x /= np.linalg.norm(x)
+    y = np.cross(z, x)
+    m = np.eye(4)
+    m[:3, 0], m[:3, 1], m[:3, 2], m[:3, 3] = x, y, z, eye
+    return to_matrix(m)
+
+
+def to_matrix(m: np.ndarray) -> Matrix4:
+    return tuple(tuple(float(v) for v in row) for row in np.asarray(m, dtype=np.float64))
+
+
+def trs(translation=(0.0, 0.0, 0.0), rotation: np.ndarray | None = None, scale=1.0) -> Matrix4:
+    """Translation * rotation (3x3) * uniform or per-axis scale."""
+    m = np.eye(4)
+    r = np.eye(3) if rotation is None else np.asarray(rotation, dtype=np.float64)
+    m[:3, :3] = r @ np.diag(np.broadcast_to(np.asarray(scale, dtype=np.float64), (3,)))
+    m[:3, 3] = translation
+    return to_matrix(m)

@@ -1,0 +1,1 @@
+"""Datasets, augmentation, loss, trainer and evaluation (reads datasets from disk)."""
