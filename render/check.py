@@ -10,11 +10,12 @@ from render.sample import SAMPLE_FILES
 
 LR_TOLERANCE_PX = 1.0  # left/right disparity agreement at corresponding points
 LR_MIN_AGREEMENT = 0.97  # share of visible pixels that must agree (interpolation fails only at edges)
-# Photometric check on visible matte pixels: the median |left - warped right| (sRGB in [0, 1]) must be small,
-# or clearly smaller than with the disparity off by 1 px either way (render noise at low spp can exceed the
-# absolute bound while the warp is still right; a wrong warp loses the texture alignment).
-PHOTO_MAX_MEDIAN = 0.03
-PHOTO_MAX_RATIO = 0.8
+# Photometric check on visible matte pixels: the median |left - warped right| (sRGB in [0, 1]) must be no larger
+# than with the disparity shifted by 1 or 2 px: the ground truth must be the best alignment nearby. A relative
+# test, because render noise at low spp sets the error floor; a wrong warp is beaten by a shifted one wherever
+# there is texture.
+PHOTO_SLACK = 0.002
+PHOTO_SHIFTS = (-2.0, -1.0, 1.0, 2.0)
 PHOTO_MIN_PIXELS = 30
 
 
@@ -50,12 +51,12 @@ def sample_right_at(right: np.ndarray, disp: np.ndarray) -> tuple[np.ndarray, np
 
 
 def photometric_error(left: np.ndarray, right: np.ndarray, disp: np.ndarray, mask: np.ndarray) -> tuple[float, float]:
-    """Median |left - right warped by disp| on `mask`, and the smaller of the same with disp +- 1 px."""
+    """Median |left - right warped by disp| on `mask`, and the smallest of the same with disp shifted."""
     def med(d):
         warped, _ = sample_right_at(right, d)
         return float(np.median(np.abs(warped - left.astype(np.float64)).mean(axis=2)[mask]) / 255.0)
 
-    return med(disp), min(med(disp + 1.0), med(disp - 1.0))
+    return med(disp), min(med(disp + o) for o in PHOTO_SHIFTS)
 
 
 def _interior(mask: np.ndarray, disp: np.ndarray, max_step: float = 0.5) -> np.ndarray:
@@ -132,9 +133,9 @@ def check_sample(folder: Path) -> list[str]:
         matte = inner & (s["class_left"] == 0)
         if matte.sum() >= PHOTO_MIN_PIXELS:
             err, off = photometric_error(s["left"], s["right"], dl, matte)
-            if err > PHOTO_MAX_MEDIAN and err > PHOTO_MAX_RATIO * off:
-                problems.append(f"photometric: median |left - warped right| = {err:.3f} on matte pixels, {off:.3f} with the "
-                                f"disparity off by 1 px (need <= {PHOTO_MAX_MEDIAN} or <= {PHOTO_MAX_RATIO} x that)")
+            if err > off + PHOTO_SLACK:
+                problems.append(f"photometric: median |left - warped right| = {err:.3f} on matte pixels, but {off:.3f} with the "
+                                f"disparity shifted by 1-2 px (the ground truth should align best)")
     return problems
 
 

@@ -55,7 +55,8 @@ def read_pfm(path) -> np.ndarray:
             raise ValueError(f"{path}: malformed PFM header") from None
         channels = 3 if kind == b"PF" else 1
         count = w * h * channels
-        data = np.frombuffer(f.read(count * 4), dtype="<f4" if scale < 0 else ">f4")
+        raw = f.read(count * 4)
+        data = np.frombuffer(raw[: len(raw) // 4 * 4], dtype="<f4" if scale < 0 else ">f4")
     if data.size != count:
         raise ValueError(f"{path}: truncated PFM (expected {count} values, got {data.size})")
     data = data.reshape((h, w, 3) if channels == 3 else (h, w))

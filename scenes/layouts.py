@@ -76,6 +76,12 @@ def _bounds(shape: Shape, rotation: np.ndarray, scale: float) -> tuple[np.ndarra
     return v.min(0), v.max(0)
 
 
+def _texture_repeats(cfg: SceneConfig) -> float:
+    """Background texture repeats scale with the image width, so texture cells stay several pixels wide
+    (a checker finer than a pixel aliases to noise that neither a matcher nor the photometric check can use)."""
+    return round(cfg.width / 480.0, 6)
+
+
 def _rig(rng: np.random.Generator, cfg: SceneConfig, pose) -> StereoRig:
     hfov = np.deg2rad(rng.uniform(*cfg.camera.hfov_deg))
     f = cfg.width / (2 * np.tan(hfov / 2))
@@ -122,10 +128,11 @@ def tabletop_rand(rng_cam, rng_obj, rng_light, cfg: SceneConfig, b: _Builder) ->
     eye = target + d * np.array([np.sin(a) * np.cos(e), -np.cos(a) * np.cos(e), np.sin(e)])
     rig = _rig(rng_cam, cfg, look_at(eye, target + rng_cam.uniform(-0.03, 0.03, 3)))
 
-    b.add("table", "background", Shape("quad", {"size": [4.0, 4.0], "uv_scale": 6.0}), trs())
+    tex = _texture_repeats(cfg)
+    b.add("table", "background", Shape("quad", {"size": [4.0, 4.0], "uv_scale": 6.0 * tex}), trs())
     wall_y = rng_obj.uniform(0.35, 0.9)
     rx = np.array([[1.0, 0, 0], [0, 0, -1], [0, 1, 0]])  # quad +z -> -y: the wall faces the camera
-    b.add("wall", "background", Shape("quad", {"size": [4.0, 2.5], "uv_scale": 4.0}), trs((0, wall_y, 1.25), rx))
+    b.add("wall", "background", Shape("quad", {"size": [4.0, 2.5], "uv_scale": 4.0 * tex}), trs((0, wall_y, 1.25), rx))
     scale_lo, scale_hi = cfg.objects.scale
 
     def propose(rng, family, shape):
@@ -159,7 +166,7 @@ def flying_rand(rng_cam, rng_obj, rng_light, cfg: SceneConfig, b: _Builder, dept
     back[:3, 1] *= -1  # flip y and z: the quad's +z faces the camera, det stays +1
     back[:3, 2] *= -1
     size = [2.6 * zb * tan_x + 2 * rig.baseline, 2.6 * zb * tan_y]
-    b.add("backdrop", "background", Shape("quad", {"size": size, "uv_scale": 3.0}), back)
+    b.add("backdrop", "background", Shape("quad", {"size": size, "uv_scale": 3.0 * _texture_repeats(cfg)}), back)
     scale_lo, scale_hi = cfg.objects.scale
 
     def propose(rng, family, shape):

@@ -130,8 +130,10 @@ def read_mapping(path: str | Path) -> dict:
             import yaml
 
             data = yaml.safe_load(text)
-    except Exception as e:  # parser errors carry line numbers; keep them
-        raise SchemaError(f"{path}: not valid {path.suffix.lstrip('.') or 'YAML'}: {e}") from None
+    except Exception as e:  # parser errors carry line numbers; keep them, on one line
+        mark = getattr(e, "problem_mark", None)
+        detail = f"line {mark.line + 1}, column {mark.column + 1}: {e.problem}" if mark is not None else " ".join(str(e).split())
+        raise SchemaError(f"{path}: not valid {path.suffix.lstrip('.') or 'YAML'}: {detail}") from None
     if data is None:
         data = {}
     if not isinstance(data, dict):

@@ -1,0 +1,51 @@
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from materials.spec import Material
+from scenes.scene import Environment, Scene, SceneObject, Shape, StereoRig, trs
+
+ROOT = Path(__file__).resolve().parents[1]
+SHARED = ROOT.parent / "shared"
+
+
+def rig(width=64, height=48, f=50.0, baseline=0.1, cx=None, cy=None, pose=None, fy=None):
+    kw = {} if pose is None else {"pose": pose}
+    return StereoRig(width=width, height=height, fx=f, fy=fy or f, cx=width / 2 if cx is None else cx,
+                     cy=height / 2 if cy is None else cy, baseline=baseline, **kw)
+
+
+def facing_camera(z, x=0.0, y=0.0):
+    """Transform placing a quad (normal +z) at camera-frame depth z, facing the identity-pose camera."""
+    flip = np.diag([1.0, -1.0, -1.0])
+    return trs((x, y, z), flip)
+
+
+MATTE = Material(kind="diffuse", color=(0.7, 0.7, 0.7))
+GLASS = Material(kind="dielectric", ior=1.5)
+
+
+def make_scene(objects, materials=None, r=None, env=None):
+    """objects: list of (shape, material name, transform)."""
+    materials = materials or {"matte": MATTE, "glass": GLASS}
+    objs = [SceneObject(name=f"o{k}", shape=s, material=m, transform=t) for k, (s, m, t) in enumerate(objects)]
+    return Scene(rig=r or rig(), objects=objs, materials=materials, environment=env or Environment())
+
+
+def run_cli(*args, timeout=600, **kw):
+    env = {**os.environ, "PYTHONUNBUFFERED": "1"}
+    return subprocess.run([sys.executable, "-m", "cli.main", *map(str, args)], cwd=ROOT, capture_output=True, text=True,
+                          timeout=timeout, env=env, **kw)
+
+
+@pytest.fixture(scope="session")
+def tiny_dataset(tmp_path_factory):
+    """A real tiny dataset rendered once for the session (Mitsuba, few spp)."""
+    out = tmp_path_factory.mktemp("tiny") / "ds"
+    res = run_cli("render", "--preset", "tiny", "--out", out, "--num-scenes", 4, "--seed", 7, "--spp", 8, "--quiet")
+    assert res.returncode == 0, res.stderr
+    return out

@@ -1,0 +1,169 @@
+"""The dataset command end to end with real renders: check, determinism, resume after a kill, shards, errors."""
+import ast
+import hashlib
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from conftest import ROOT, run_cli
+from render.check import check_sample
+from render.io import read_pfm, write_pfm
+from render.sample import GT_FILES, SAMPLE_FILES
+
+TINY = ["--preset", "tiny", "--spp", "4", "--quiet"]
+
+
+def digest(folder: Path, names) -> dict:
+    return {n: hashlib.sha256((folder / n).read_bytes()).hexdigest() for n in names}
+
+
+def test_tiny_dataset_passes_check_and_has_exact_layout(tiny_dataset):
+    res = run_cli("check", tiny_dataset)
+    assert res.returncode == 0, res.stdout + res.stderr
+    assert "4 of 4 samples good" in res.stdout
+    for folder in sorted((tiny_dataset / "scenes").iterdir()):
+        assert sorted(p.name for p in folder.iterdir()) == sorted(SAMPLE_FILES)
+    import json
+
+    m = json.loads((tiny_dataset / "manifest.json").read_text())
+    assert m["samples_present"] == 4 and m["config"]["seed"] == 7
+    assert sum(m["material_classes"].values()) == sum(m["object_families"].values())
+    meta = json.loads((tiny_dataset / "scenes" / "000000" / "meta.json").read_text())
+    assert meta["seed_entropy"] == [7, 0] and meta["renderer"]["backend"] == "mitsuba" and meta["versions"]["mitsuba"]
+
+
+def test_preview_writes_a_contact_sheet(tiny_dataset, tmp_path):
+    from PIL import Image
+
+    res = run_cli("preview", tiny_dataset, "--out", tmp_path / "p.png")
+    assert res.returncode == 0, res.stderr
+    img = Image.open(tmp_path / "p.png")
+    assert img.width >= 6 * 64 and img.height > 4 * 48
+
+
+def test_check_names_a_corrupted_sample(tiny_dataset, tmp_path):
+    import shutil
+
+    bad = tmp_path / "bad"
+    shutil.copytree(tiny_dataset, bad)
+    folder = bad / "scenes" / "000002"
+    d = read_pfm(folder / "disp_left.pfm")
+    write_pfm(folder / "disp_left.pfm", d * 1.05)  # no longer fx * B / Z
+    (bad / "scenes" / "000003" / "occ_left.png").unlink()
+    res = run_cli("check", bad)
+    assert res.returncode == 1
+    assert "BAD 000002: disp_left != fx * baseline / depth_left" in res.stdout
+    assert "BAD 000003: missing occ_left.png" in res.stdout
+    assert "000001" not in res.stdout
+
+
+def test_check_catches_a_wrong_warp(tiny_dataset, tmp_path):
+    import shutil
+
+    from render.io import read_png, write_png
+
+    bad = tmp_path / "shifted"
+    shutil.copytree(tiny_dataset / "scenes" / "000000", bad)
+    right = read_png(bad / "right.png")
+    write_png(bad / "right.png", np.ascontiguousarray(np.roll(right, 2, axis=1)))
+    assert any("photometric" in p for p in check_sample(bad))
+
+
+def test_same_seed_gives_identical_scene_and_ground_truth(tiny_dataset, tmp_path):
+    out = tmp_path / "again"
+    res = run_cli("render", *TINY, "--out", out, "--num-scenes", 2, "--seed", 7, "--spp", 8)
+    assert res.returncode == 0, res.stderr
+    for name in ("000000", "000001"):
+        assert digest(out / "scenes" / name, ("scene.json", *GT_FILES)) == digest(tiny_dataset / "scenes" / name, ("scene.json", *GT_FILES))
+    other = tmp_path / "other"
+    assert run_cli("render", *TINY, "--out", other, "--num-scenes", 1, "--seed", 8).returncode == 0
+    assert (other / "scenes/000000/scene.json").read_bytes() != (out / "scenes/000000/scene.json").read_bytes()
+
+
+def test_generator_code_has_no_global_rng_or_clock():
+    banned_calls = {"time", "perf_counter", "now", "today", "uuid1", "uuid4", "seed", "rand", "randn", "randint", "random", "choice", "shuffle", "uniform", "normal", "default_rng"}
+    for pkg in ("scenes", "materials"):
+        for path in (ROOT / pkg).glob("*.py"):
+            tree = ast.parse(path.read_text())
+            for node in ast.walk(tree):
+                if isinstance(node, ast.Import) or isinstance(node, ast.ImportFrom):
+                    names = [a.name for a in node.names] + [getattr(node, "module", "") or ""]
+                    assert not {"random", "uuid", "time", "datetime"} & set(names), f"{path.name} imports {names}"
+                if isinstance(node, ast.Call) and isinstance(node.func, ast.Attribute) and isinstance(node.func.value, ast.Attribute):
+                    # np.random.<fn>(...) uses the global RNG, except default_rng(seed) with an explicit seed
+                    if node.func.value.attr == "random" and node.func.attr in banned_calls:
+                        assert node.func.attr == "default_rng" and node.args, f"{path.name}:{node.lineno} global RNG np.random.{node.func.attr}"
+
+
+def test_resume_after_kill_renders_each_sample_once(tmp_path):
+    out = tmp_path / "ds"
+    cmd = [sys.executable, "-m", "cli.main", "render", *TINY, "--out", str(out), "--num-scenes", "8", "--seed", "3"]
+    proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.time() + 120
+    while time.time() < deadline and len(list((out / "scenes").glob("0*"))) < 2:
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    done_before = {p.name: (p / "scene.json").stat().st_mtime_ns for p in (out / "scenes").glob("0*")}
+    assert 2 <= len(done_before) < 8, "the kill should land mid-dataset"
+    res = run_cli("render", *TINY, "--out", out, "--num-scenes", 8, "--seed", 3)
+    assert res.returncode == 0, res.stderr
+    names = sorted(p.name for p in (out / "scenes").iterdir())
+    assert names == [f"{i:06d}" for i in range(8)]  # no temp folder left, none missing, none twice
+    for name, mtime in done_before.items():  # finished samples were skipped, not redone
+        assert (out / "scenes" / name / "scene.json").stat().st_mtime_ns == mtime
+    assert run_cli("check", out).returncode == 0
+
+
+def test_shards_cover_the_dataset_exactly_once(tiny_dataset, tmp_path):
+    out = tmp_path / "sharded"
+    for spec in ("0/2", "1/2"):
+        res = run_cli("render", *TINY, "--out", out, "--num-scenes", 4, "--seed", 7, "--spp", 8, "--shard", spec)
+        assert res.returncode == 0, res.stderr
+    names = sorted(p.name for p in (out / "scenes").iterdir())
+    assert names == [f"{i:06d}" for i in range(4)]
+    for name in names:
+        assert digest(out / "scenes" / name, GT_FILES) == digest(tiny_dataset / "scenes" / name, GT_FILES)
+
+
+def test_slurm_array_variables_pick_the_shard():
+    from render.dataset import parse_shard
+
+    assert parse_shard(None, {"SLURM_ARRAY_TASK_ID": "5", "SLURM_ARRAY_TASK_MIN": "4", "SLURM_ARRAY_TASK_COUNT": "3"}) == (1, 3)
+    assert parse_shard(None, {}) == (0, 1)
+    assert parse_shard("2/5") == (2, 5)
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--preset", "kitchen"], "unknown preset 'kitchen'"),
+    (["--preset", "tiny", "--shard", "3/2"], "--shard '3/2': expected I/N"),
+    (["--preset", "tiny", "--set", "scene.objects.count=[5, 2]"], "objects.count"),
+    (["--preset", "tiny", "--set", "scene.camera.fov=3"], "unknown field 'fov'"),
+    (["--config", "{bad_yaml}"], "not valid"),
+    (["--config", "{missing_field}"], "scene.lights.area_radiance"),
+    (["--preset", "tiny", "--out-is-a-file"], "cannot write there"),
+])
+def test_user_errors_exit_2_with_one_clear_line(tmp_path, args, message):
+    (tmp_path / "bad.yaml").write_text("preset: tiny\nscene: {width: [64\n")
+    (tmp_path / "missing.yaml").write_text("preset: tiny\nscene:\n  lights: {area_radiance: fast}\n")
+    (tmp_path / "file").write_text("")
+    out = tmp_path / "out"
+    args = [a.replace("{bad_yaml}", str(tmp_path / "bad.yaml")).replace("{missing_field}", str(tmp_path / "missing.yaml")) for a in args]
+    if "--out-is-a-file" in args:
+        args.remove("--out-is-a-file")
+        out = tmp_path / "file" / "sub"
+    res = run_cli("render", *args, "--out", out, "--num-scenes", 1, "--quiet")
+    assert res.returncode == 2, res.stdout + res.stderr
+    assert message in res.stderr
+    assert "Traceback" not in res.stderr
+    assert res.stderr.strip().count("\n") == 0
+
+
+def test_resuming_with_another_config_is_refused(tiny_dataset):
+    res = run_cli("render", *TINY, "--out", tiny_dataset, "--num-scenes", 4, "--seed", 99)
+    assert res.returncode == 2 and "another config" in res.stderr

@@ -1,0 +1,106 @@
+"""The Mitsuba backend draws the scene the ground truth describes: camera mapping, depth, closed-form shading."""
+import numpy as np
+import pytest
+
+from conftest import facing_camera, make_scene, rig
+from materials.spec import Material
+from render.check import _interior, photometric_error
+from render.groundtruth import compute_ground_truth
+from render.mitsuba_backend import MitsubaBackend
+from render.sample import to_srgb8
+from scenes.scene import Environment, Shape, trs
+
+
+@pytest.fixture(scope="module")
+def backend():
+    return MitsubaBackend(spp=16)
+
+
+def _mitsuba_depth(be, scene, view):
+    """Mitsuba's own planar depth at pixel centres, through its sensor and ray intersector."""
+    mi = be.mi
+    ms = be.load(scene, scene.world_meshes())
+    sensor = {s.id(): s for s in ms.sensors()}[view]
+    r = scene.rig
+    jj, ii = np.meshgrid(np.arange(r.width), np.arange(r.height))
+    uv = mi.Point2f(((jj.ravel() + 0.5) / r.width).astype(np.float32), ((ii.ravel() + 0.5) / r.height).astype(np.float32))
+    ray, _ = sensor.sample_ray(0.0, 0.0, uv, mi.Point2f(0.5, 0.5))
+    si = ms.ray_intersect(ray)
+    p = np.array(si.p, dtype=np.float64).reshape(3, -1).T if np.array(si.p).shape[0] == 3 else np.array(si.p, dtype=np.float64)
+    d = np.array(ray.d, dtype=np.float64)
+    d = d.reshape(3, -1).T if d.shape[0] == 3 else d
+    valid = np.array(si.is_valid()).ravel()
+    cam = r.camera_to_world(view)
+    z = (p - cam[:3, 3]) @ cam[:3, 2]
+    return np.where(valid, z, 0).reshape(r.height, r.width), d
+
+
+def test_sensor_rays_match_rig(backend):
+    r = rig(width=40, height=30, f=33.0, baseline=0.1, cx=17.2, cy=16.9)
+    scene = make_scene([(Shape("quad", {"size": [50.0, 50.0]}), "matte", facing_camera(3.0))], r=r)
+    _, d = _mitsuba_depth(backend, scene, "left")
+    _, ours = r.pixel_rays("left")
+    ours = ours / np.linalg.norm(ours, axis=1, keepdims=True)
+    assert np.abs(d - ours).max() < 2e-6
+
+
+@pytest.mark.parametrize("view", ["left", "right"])
+def test_mitsuba_depth_equals_ground_truth(backend, view):
+    r = rig(width=64, height=48, f=50.0, baseline=0.2, cx=30.5, cy=25.0)
+    scene = make_scene([(Shape("quad", {"size": [50.0, 50.0]}), "matte", facing_camera(6.0)),
+                        (Shape("sphere", {"radius": 0.7}), "glass", trs((0.2, 0.1, 3.0))),
+                        (Shape("box", {"size": [0.5, 0.8, 0.4]}), "matte", trs((-1.013, -0.291, 4.0), np.array([[0.8, -0.6, 0], [0.6, 0.8, 0], [0, 0, 1]])))], r=r)
+    gt = compute_ground_truth(scene)
+    z_mi, _ = _mitsuba_depth(backend, scene, view)
+    z_gt = gt.depth_left if view == "left" else gt.depth_right
+    # Away from silhouettes the two must agree to float32 precision of Mitsuba's intersection.
+    inner = _interior(z_gt > 0, z_gt, max_step=0.05)
+    rel = np.abs(z_mi - z_gt)[inner] / z_gt[inner]
+    assert inner.sum() > 1500
+    # Mitsuba's float32 intersector is not watertight: a ray through a shared triangle edge can slip through
+    # (seen on 1-2 pixels here). Those are the only disagreements allowed, and they are misses, never offsets.
+    bad = rel >= 1e-4
+    assert bad.sum() <= 3
+    assert (z_mi[inner][bad] > z_gt[inner][bad]).all()
+
+
+def test_diffuse_plane_under_constant_light_closed_form(backend):
+    # A Lambertian plane seeing only a uniform environment of radiance L reflects albedo * L.
+    r = rig(width=32, height=24, f=20.0)
+    mats = {"matte": Material(kind="diffuse", color=(0.2, 0.5, 0.8))}
+    scene = make_scene([(Shape("quad", {"size": [1.5, 1.5]}), "matte", facing_camera(2.0))], materials=mats, r=r,
+                       env=Environment(kind="constant", color=(1.0, 1.0, 1.0), intensity=0.9))
+    img = backend.render(scene, scene.world_meshes(), seed=0)["left"]
+    centre = img[9:15, 13:19].reshape(-1, 3).mean(0)
+    assert np.allclose(centre, np.array([0.2, 0.5, 0.8]) * 0.9, rtol=0.02)
+    assert np.allclose(img[0, 0], 0.9, rtol=1e-3)  # the background is the environment itself
+
+
+def test_glass_pane_fresnel_reflectance_at_normal_incidence():
+    # A slab of IOR n in front of black: it reflects the environment by 2R/(1+R), R = ((n-1)/(n+1))^2.
+    be = MitsubaBackend(spp=256)
+    r = rig(width=24, height=24, f=60.0)
+    mats = {"matte": Material(kind="diffuse", color=(0.0, 0.0, 0.0)), "glass": Material(kind="dielectric", ior=1.5)}
+    scene = make_scene([(Shape("quad", {"size": [50.0, 50.0]}), "matte", facing_camera(5.0)),
+                        (Shape("box", {"size": [3.0, 3.0, 0.02]}), "glass", trs((0, 0, 2.0)))], materials=mats, r=r,
+                       env=Environment(kind="constant", color=(1.0, 1.0, 1.0), intensity=1.0))
+    img = be.render(scene, scene.world_meshes(), seed=1)["left"]
+    big_r = (0.5 / 2.5) ** 2
+    assert abs(img.mean() - 2 * big_r / (1 + big_r)) < 0.01
+
+
+def test_photometric_warp_on_rendered_matte_scene(backend):
+    r = rig(width=64, height=48, f=50.0, baseline=0.15)
+    from materials.spec import Texture
+
+    mats = {"matte": Material(kind="diffuse", texture=Texture(kind="noise", scale=16, seed=3, colors=((0.02, 0.02, 0.05), (0.9, 0.8, 0.6))))}
+    scene = make_scene([(Shape("quad", {"size": [6.0, 6.0]}), "matte", facing_camera(4.0)),
+                        (Shape("sphere", {"radius": 0.5}), "matte", trs((0.2, 0, 2.5)))], materials=mats, r=r)
+    be = MitsubaBackend(spp=64)
+    images = be.render(scene, scene.world_meshes(), seed=0)
+    gt = compute_ground_truth(scene)
+    left, right = to_srgb8(images["left"]), to_srgb8(images["right"])
+    mask = _interior(gt.occ_left == 255, gt.disp_left) & (gt.class_left == 0)
+    err, off = photometric_error(left, right, gt.disp_left, mask)
+    assert err < 0.5 * off  # the true disparity aligns the texture; 1 px off does not
+    assert err < 0.03
