@@ -167,3 +167,36 @@ def test_user_errors_exit_2_with_one_clear_line(tmp_path, args, message):
 def test_resuming_with_another_config_is_refused(tiny_dataset):
     res = run_cli("render", *TINY, "--out", tiny_dataset, "--num-scenes", 4, "--seed", 99)
     assert res.returncode == 2 and "another config" in res.stderr
+
+
+def test_workers_and_overwrite_give_the_same_ground_truth(tiny_dataset, tmp_path):
+    out = tmp_path / "par"
+    res = run_cli("render", *TINY, "--out", out, "--num-scenes", 4, "--seed", 7, "--spp", 8, "--workers", 2)
+    assert res.returncode == 0, res.stderr
+    for name in ("000000", "000003"):
+        assert digest(out / "scenes" / name, GT_FILES) == digest(tiny_dataset / "scenes" / name, GT_FILES)
+    before = (out / "scenes/000001/meta.json").stat().st_mtime_ns
+    res = run_cli("render", *TINY, "--out", out, "--num-scenes", 4, "--seed", 7, "--spp", 8, "--overwrite")
+    assert res.returncode == 0, res.stderr
+    assert (out / "scenes/000001/meta.json").stat().st_mtime_ns != before
+    assert sorted(p.name for p in (out / "scenes").iterdir()) == [f"{i:06d}" for i in range(4)]
+
+
+def test_user_mesh_directory(tmp_path):
+    import trimesh
+
+    meshes = tmp_path / "meshes"
+    meshes.mkdir()
+    trimesh.creation.icosphere(subdivisions=2).export(meshes / "ball.obj")
+    trimesh.creation.box(extents=(1, 2, 3)).export(meshes / "brick.ply")
+    out = tmp_path / "ds"
+    res = run_cli("render", *TINY, "--out", out, "--num-scenes", 2, "--seed", 1,
+                  "--set", "scene.objects.families={mesh: 1}", "--set", f"scene.objects.mesh_dir={meshes}",
+                  "--set", "scene.objects.count=[2,2]")
+    assert res.returncode == 0, res.stderr
+    import json
+
+    scene = json.loads((out / "scenes/000000/scene.json").read_text())
+    files = [o["shape"]["params"]["path"] for o in scene["objects"] if o["shape"]["kind"] == "file"]
+    assert files and all(Path(f).parent == meshes.resolve() for f in files)
+    assert run_cli("check", out).returncode == 0
