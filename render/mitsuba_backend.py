@@ -102,12 +102,14 @@ class MitsubaBackend:
         has_n, has_uv = mesh.normals is not None, mesh.uvs is not None
         out = mi.Mesh(name, len(mesh.vertices), len(mesh.faces), has_vertex_normals=has_n, has_vertex_texcoords=has_uv, props=props)
         params = mi.traverse(out)
-        params["vertex_positions"] = mi.Float(mesh.vertices.astype(np.float32).ravel())
-        params["faces"] = mi.UInt32(mesh.faces.astype(np.uint32).ravel())
+        # Build each buffer with the variant's own array type (dr.llvm.Float, dr.scalar.ArrayXf, ...).
+        buffers = {"vertex_positions": mesh.vertices.astype(np.float32), "faces": mesh.faces.astype(np.uint32)}
         if has_n:
-            params["vertex_normals"] = mi.Float(mesh.normals.astype(np.float32).ravel())
+            buffers["vertex_normals"] = mesh.normals.astype(np.float32)
         if has_uv:
-            params["vertex_texcoords"] = mi.Float(mesh.uvs.astype(np.float32).ravel())
+            buffers["vertex_texcoords"] = mesh.uvs.astype(np.float32)
+        for key, value in buffers.items():
+            params[key] = type(params[key])(np.ascontiguousarray(value).ravel())
         params.update()
         return out
 

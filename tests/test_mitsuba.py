@@ -104,3 +104,15 @@ def test_photometric_warp_on_rendered_matte_scene(backend):
     err, off = photometric_error(left, right, gt.disp_left, mask)
     assert err < 0.5 * off  # the true disparity aligns the texture; 1 px off does not
     assert err < 0.03
+
+
+def test_scalar_variant_renders_the_same_scene():
+    """The fallback used where no LLVM >= 16 exists gives the same image up to Monte Carlo noise."""
+    r = rig(width=24, height=18, f=20.0)
+    mats = {"matte": Material(kind="diffuse", color=(0.3, 0.6, 0.2)), "glass": Material(kind="dielectric", ior=1.5)}
+    scene = make_scene([(Shape("quad", {"size": [3.0, 3.0]}), "matte", facing_camera(3.0)),
+                        (Shape("sphere", {"radius": 0.4, "rings": 12, "segments": 24}), "glass", trs((0, 0, 2.0)))], materials=mats, r=r)
+    scalar = MitsubaBackend(spp=64, variant="scalar_rgb").render(scene, scene.world_meshes(), seed=0)["left"]
+    llvm = MitsubaBackend(spp=64).render(scene, scene.world_meshes(), seed=0)["left"]
+    assert abs(scalar.mean() - llvm.mean()) < 0.02
+    assert np.abs(scalar[:4].mean((0, 1)) - llvm[:4].mean((0, 1))).max() < 0.01  # matte rows above the sphere
