@@ -1,0 +1,134 @@
+"""The stereo network: RAFT-Stereo, optionally with the fused monocular prior (ME + ILF + GF, ICCV 2025).
+
+Sign convention as upstream: predictions are "flow" x_right - x_left = -disparity. Inputs are RGB 0..255,
+(B, 3, H, W) with H, W multiples of 32 (pad outside, see `model.padding`).
+"""
+from __future__ import annotations
+
+from contextlib import nullcontext
+
+import torch
+import torch.nn as nn
+
+from model.config import ModelConfig
+from model.corr import make_corr
+from model.fusion import BetaModulator, GlobalFusion, LBPEncoder
+from model.layers import BasicEncoder, MultiBasicEncoder
+from model.update import MultiUpdateBlock, convex_upsample
+
+
+class StereoModel(nn.Module):
+    def __init__(self, cfg: ModelConfig | None = None):
+        super().__init__()
+        self.cfg = cfg = cfg or ModelConfig()
+        hd = list(cfg.hidden_dims)
+        factor = 2**cfg.n_downsample
+        if cfg.fused:
+            from model.mono import MonoContextEncoder
+
+            self.cnet = MonoContextEncoder(cfg.mono_encoder, hd, cfg.context_norm)
+        else:
+            self.cnet = MultiBasicEncoder([hd, hd], cfg.context_norm, cfg.n_downsample)
+        self.update_block = MultiUpdateBlock(hd, cfg.corr_planes, cfg.n_gru_layers, flow_channels=1 if cfg.fused else 2, factor=factor)
+        if cfg.fused:
+            self.lbp_encoder = LBPEncoder(cfg.lbp_offsets)
+            self.modulater = BetaModulator(len(cfg.lbp_offsets), cfg.context_norm)
+        self.context_zqr_convs = nn.ModuleList(nn.Conv2d(hd[i], hd[i] * 3, 3, padding=1) for i in range(cfg.n_gru_layers))
+        if cfg.fused:
+            self.refinement = GlobalFusion(hd[2], cfg.corr_planes, factor)
+        self.fnet = BasicEncoder(256, "instance", cfg.n_downsample)
+
+    def _autocast(self, device: torch.device):
+        if not self.cfg.mixed_precision:
+            return nullcontext()
+        return torch.autocast(device.type, dtype=getattr(torch, self.cfg.amp_dtype))
+
+    def forward(self, image1: torch.Tensor, image2: torch.Tensor, iters: int | None = None, test_mode: bool = False,
+                flow_init: torch.Tensor | None = None, trace: dict | None = None):
+        """test_mode: (low-res disparity before GF, full-res final prediction), both flow sign.
+        Otherwise: the list of full-res predictions the loss reads (ILF iterations, then the registered mono
+        depth and the fused result, as `cfg.train_outputs` says). `trace`, when given, receives internals."""
+        cfg = self.cfg
+        iters = iters or cfg.iters
+        image1 = (2 * (image1 / 255.0) - 1.0).contiguous()
+        image2 = (2 * (image2 / 255.0) - 1.0).contiguous()
+        with self._autocast(image1.device):
+            if cfg.fused:
+                cnet_list, mono_depth = self.cnet(image1, trace)
+            else:
+                cnet_list = self.cnet(image1)
+            fmap1, fmap2 = self.fnet([image1, image2])
+            net_list = [torch.tanh(x[0]) for x in cnet_list][: cfg.n_gru_layers]
+            inp_list = [torch.relu(x[1]) for x in cnet_list][: cfg.n_gru_layers]
+            # Context contributions to the GRU gates, computed once per pair rather than every iteration.
+            inp_list = [list(conv(i).split(conv.out_channels // 3, dim=1)) for i, conv in zip(inp_list, self.context_zqr_convs)]
+        corr_fn = make_corr(cfg.corr_implementation, fmap1.float(), fmap2.float(), cfg.corr_levels, cfg.corr_radius)
+
+        n, _, h, w = net_list[0].shape
+        xs = torch.arange(w, device=image1.device, dtype=torch.float32).view(1, 1, 1, w).expand(n, 1, h, w)
+        if cfg.fused:
+            coords0 = xs
+        else:
+            ys = torch.arange(h, device=image1.device, dtype=torch.float32).view(1, 1, h, 1).expand(n, 1, h, w)
+            coords0 = torch.cat([xs, ys], dim=1)
+        coords1 = coords0.clone()
+        if flow_init is not None:
+            coords1 = coords1 + flow_init
+        if cfg.fused:
+            lbp_depth = self.lbp_encoder(mono_depth)
+            if trace is not None:
+                trace["lbp_depth"] = lbp_depth
+        factor = 2**cfg.n_downsample
+        predictions, steps = [], []
+        for t in range(iters):
+            coords1 = coords1.detach()
+            corr = corr_fn(coords1)
+            flow = coords1 - coords0
+            if cfg.fused:
+                lbp_disp = self.lbp_encoder(flow)
+                alpha, beta = self.modulater(lbp_disp, lbp_depth)
+                dist = torch.distributions.Beta(alpha, beta)
+                guidance = dist.rsample() if self.training else dist.mean
+            with self._autocast(image1.device):
+                net_list, up_mask, delta = self.update_block(net_list, inp_list, corr, flow.to(net_list[0].dtype))
+            delta = delta.float()
+            if cfg.fused:
+                weight = cfg.modulation_weight(t, iters)
+                if trace is not None:
+                    steps.append({"ilf_disp_lowres_before_iter": flow, "ilf_lbp_disp": lbp_disp, "ilf_beta_alpha": alpha,
+                                  "ilf_beta_beta": beta, "ilf_guidance_G": guidance, "ilf_delta_raw": delta,
+                                  "ilf_modulation_weight": torch.tensor(weight)})
+                delta = delta * (1 + guidance * weight)
+            else:
+                delta = torch.cat([delta[:, :1], torch.zeros_like(delta[:, 1:])], dim=1)  # no vertical motion
+            coords1 = coords1 + delta
+            if test_mode and t < iters - 1:
+                continue
+            predictions.append(convex_upsample(coords1 - coords0, up_mask.float(), factor)[:, :1])
+        if trace is not None and steps:
+            for k in steps[0]:
+                trace[k] = torch.stack([s[k] for s in steps])
+        disp_lowres = coords1 - coords0
+        if not (cfg.fused and cfg.global_fusion):
+            return (disp_lowres, predictions[-1]) if test_mode else predictions
+
+        # Global fusion, at 1/4 resolution in positive-disparity sign.
+        d = -disp_lowres
+        gf = self.refinement
+        reg = gf.register(d, mono_depth)
+        outputs = predictions
+        if self.training and cfg.train_outputs == "ilf":
+            return outputs
+        fus = gf.fuse(d, reg["registered"], corr_fn(coords1), net_list[0].float(), dist.mean, dist.variance)
+        up_registered = convex_upsample(-reg["registered"], fus["mask"], factor)
+        up_fused = convex_upsample(-fus["fused"], fus["mask"], factor)
+        if trace is not None:
+            trace.update(gf_scale_a=reg["scale"], gf_shift_b=reg["shift"], gf_depth_registered_lowres=reg["registered"],
+                         gf_conf_logit=fus["conf_logit"], gf_conf=fus["conf"], gf_disp_fused_lowres=fus["fused"],
+                         gf_up_mask=fus["mask"], depth_registered_up=-up_registered)
+        if test_mode:
+            return disp_lowres, up_fused
+        outputs = predictions + [up_registered]
+        if self.training and cfg.train_outputs == "registration":
+            return outputs
+        return outputs + [up_fused]
