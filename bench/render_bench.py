@@ -17,7 +17,7 @@ import numpy as np  # noqa: E402
 from render.groundtruth import compute_ground_truth  # noqa: E402
 from scenes.config import SceneConfig, preset  # noqa: E402
 from scenes.layouts import sample_seed, scene_rand  # noqa: E402
-from scenes.schema import from_dict  # noqa: E402
+from confschema import from_dict  # noqa: E402
 
 
 def main() -> None:

@@ -7,17 +7,13 @@ import json
 import logging
 import sys
 
-EXIT_USER_ERROR = 2
-
-
-class UserError(Exception):
-    """Bad input from the user: reported in one line, no traceback."""
+from cli.errors import EXIT_USER_ERROR, UserError
 
 
 def _user_errors() -> tuple[type[BaseException], ...]:
     from render.backend import BackendUnavailable
     from render.dataset import DatasetError
-    from scenes.schema import SchemaError
+    from confschema import SchemaError
 
     return (UserError, SchemaError, DatasetError, BackendUnavailable)
 
@@ -103,6 +99,10 @@ def build_parser() -> argparse.ArgumentParser:
     c = sub.add_parser("check", help="validate every sample of a dataset; non-zero exit naming bad samples")
     c.add_argument("dataset")
     c.set_defaults(fn=cmd_check)
+
+    from cli.predict import add_parser as add_predict  # torch is imported only when predict runs
+
+    add_predict(sub)
     return p
 
 

@@ -11,7 +11,7 @@ from typing import Any
 import numpy as np
 
 from materials.spec import Material, Texture
-from scenes.schema import SchemaError, from_dict, read_mapping
+from confschema import SchemaError, from_dict, read_mapping, to_dict
 
 BUILTIN = Path(__file__).with_name("builtin.yaml")
 
@@ -91,18 +91,12 @@ def material_rand(rng: np.random.Generator, template: dict, where: str = "materi
             data[key] = list(_color(rng, t.pop(key), f"{where}.{key}"))
     if "texture" in t:
         tex = _texture(rng, t.pop("texture"), f"{where}.texture")
-        data["texture"] = None if tex is None else _plain(tex)
+        data["texture"] = None if tex is None else to_dict(tex)
     if "booster_class" in t:
         data["booster_class"] = t.pop("booster_class")
     if t:
         raise SchemaError(f"{where}: unknown field {sorted(t)[0]!r}")
     return from_dict(Material, data, where)
-
-
-def _plain(obj):
-    from scenes.schema import to_dict
-
-    return to_dict(obj)
 
 
 def load_library(paths: list[str] = ()) -> dict[str, dict]:

@@ -49,7 +49,8 @@ class MonoContextEncoder(nn.Module):
         size = depth_anything_size(*x.shape[-2:])
         x = F.interpolate(x.float(), size=size, mode="bicubic", align_corners=False)
         x = ((x + 1) / 2 - self.mean) / self.std
-        return self.depth_anything(x)
+        depth, feature = self.depth_anything(x)
+        return depth.float(), feature.float()  # under autocast the prior may run in bf16; the fusion reads fp32
 
     def forward(self, x: torch.Tensor, trace: dict | None = None):
         h, w = x.shape[-2] // 4, x.shape[-1] // 4

@@ -19,7 +19,7 @@ from render.io import read_json, write_json
 from render.sample import SAMPLE_FILES, render_sample
 from scenes.config import SceneConfig, preset
 from scenes.layouts import sample_seed, scene_rand
-from scenes.schema import SchemaError, apply_overrides, from_dict, read_mapping, to_dict
+from confschema import SchemaError, apply_overrides, from_dict, read_mapping, to_dict
 
 log = logging.getLogger("clearstereo.render")
 MANIFEST_VERSION = 1

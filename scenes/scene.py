@@ -17,7 +17,7 @@ import numpy as np
 
 from materials.spec import Material
 from scenes.mesh import TriangleMesh, build_mesh
-from scenes.schema import SchemaError, from_dict, to_dict
+from confschema import SchemaError, from_dict, to_dict
 
 SCHEMA_VERSION = 1
 RGB = tuple[float, float, float]

@@ -11,7 +11,7 @@ from scenes.config import SceneConfig, preset
 from scenes.layouts import sample_seed, scene_rand
 from scenes.objects import glassware_rand
 from scenes.scene import Shape, load_scene, scene_from_dict, trs
-from scenes.schema import SchemaError, from_dict
+from confschema import SchemaError, from_dict
 
 
 def test_json_round_trip_is_exact(tmp_path):

@@ -1,4 +1,4 @@
-"""Typed dataclasses <-> plain dicts (JSON/YAML/TOML), with errors that name the offending field.
+"""Typed dataclasses <-> plain dicts (JSON/YAML/TOML), with errors that name the offending field (shared by all packages).
 
 Every config and the scene description go through `from_dict`, so a wrong or missing field in any file is
 reported the same way: ``scene.json: objects[2].material: expected str, got int``.

@@ -1,0 +1,128 @@
+"""Checkpoints: official `.pth` files (with or without `module.`), DepthAnything V2 weights, and our own.
+
+Loading is strict by default and explains itself: a mismatch raises `CheckpointError` listing missing,
+unexpected and mis-shaped keys (the official evaluation's silent `strict=False` hid such mistakes).
+Files are read with `weights_only=True`, so a checkpoint cannot run code.
+"""
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+
+import torch
+
+from model.config import ModelConfig
+from model.dinov2 import VIT_CONFIGS
+from model.stereo import StereoModel
+
+CONFIG_KEY = "clearstereo.model_config"  # a JSON string beside the weights; ignored by the official loader
+LBP_KEY = "lbp_encoder.lbp_conv.weight"
+
+
+class CheckpointError(ValueError):
+    """A checkpoint that cannot be read or does not fit the model; the message names the file and keys."""
+
+
+def read_state_dict(path: str | os.PathLike) -> tuple[dict[str, torch.Tensor], dict | None]:
+    """(bare state dict without `module.`, our model config or None)."""
+    path = Path(path)
+    if not path.is_file():
+        raise CheckpointError(f"{path}: no such checkpoint file")
+    try:
+        obj = torch.load(path, map_location="cpu", weights_only=True)
+    except Exception as e:  # UnpicklingError for code-carrying pickles, RuntimeError for corrupt zips
+        raise CheckpointError(f"{path}: refused or unreadable as a plain weights file ({type(e).__name__}: {str(e).splitlines()[0][:200]})") from None
+    if isinstance(obj, dict) and "model" in obj and isinstance(obj["model"], dict):
+        obj = obj["model"]  # a trainer checkpoint that embeds the model state
+    elif isinstance(obj, dict) and "state_dict" in obj and isinstance(obj["state_dict"], dict):
+        obj = obj["state_dict"]
+    if not isinstance(obj, dict):
+        raise CheckpointError(f"{path}: expected a state dict, found {type(obj).__name__}")
+    config = None
+    if CONFIG_KEY in obj:
+        config = json.loads(obj[CONFIG_KEY])
+    sd = {}
+    for k, v in obj.items():
+        if k == CONFIG_KEY:
+            continue
+        if not isinstance(v, torch.Tensor):
+            raise CheckpointError(f"{path}: entry {k!r} is not a tensor")
+        sd[k[len("module."):] if k.startswith("module.") else k] = v
+    return sd, config
+
+
+def infer_config(sd: dict[str, torch.Tensor], where: str = "checkpoint") -> ModelConfig:
+    """The architecture an official state dict implies (fused vitl/vitb/vits, or RAFT-Stereo)."""
+    if "update_block.gru08.convz.weight" not in sd or "fnet.conv1.weight" not in sd:
+        raise CheckpointError(f"{where}: not a RAFT-Stereo / fused stereo state dict (no update_block/fnet keys)")
+    key = "cnet.depth_anything.pretrained.cls_token"
+    if key not in sd:
+        return ModelConfig(mono_encoder=None)
+    dim = sd[key].shape[-1]
+    for name, (d, *_rest) in VIT_CONFIGS.items():
+        if d == dim:
+            return ModelConfig(mono_encoder=name, global_fusion="refinement.mask.0.weight" in sd)
+    raise CheckpointError(f"{where}: unknown DepthAnything width {dim}")
+
+
+def _report(model_sd: dict, sd: dict, where: str) -> list[str]:
+    missing = [k for k in model_sd if k not in sd]
+    unexpected = [k for k in sd if k not in model_sd]
+    shapes = [f"{k}: checkpoint {tuple(sd[k].shape)} vs model {tuple(model_sd[k].shape)}" for k in model_sd if k in sd and sd[k].shape != model_sd[k].shape]
+    lines = []
+    for title, items in (("missing", missing), ("unexpected", unexpected), ("mis-shaped", shapes)):
+        if items:
+            shown = ", ".join(items[:8]) + (f", ... ({len(items)} in all)" if len(items) > 8 else "")
+            lines.append(f"{len(items)} {title}: {shown}")
+    return lines
+
+
+def load_weights(model: torch.nn.Module, sd: dict[str, torch.Tensor], where: str, strict: bool = True) -> list[str]:
+    """Load with a readable report. The fixed LBP kernel is rebuilt from the offsets, never read."""
+    sd = {k: v for k, v in sd.items() if k != LBP_KEY}
+    model_sd = {k: v for k, v in model.state_dict().items() if k != LBP_KEY}
+    problems = _report(model_sd, sd, where)
+    if problems and strict:
+        raise CheckpointError(f"{where} does not fit the model: " + "; ".join(problems))
+    usable = {k: v for k, v in sd.items() if k in model_sd and v.shape == model_sd[k].shape}
+    model.load_state_dict(usable, strict=False)
+    if isinstance(model, StereoModel) and model.cfg.fused:
+        model.lbp_encoder.reset_kernel(model.cfg.lbp_offsets)
+    return problems
+
+
+def load_depth_anything(model: StereoModel, path: str | os.PathLike, strict: bool = True) -> list[str]:
+    """A DepthAnything V2 release file (`pretrained.*`, `depth_head.*`) into the mono encoder."""
+    if not model.cfg.fused:
+        raise CheckpointError(f"{path}: the RAFT-Stereo baseline has no monocular encoder")
+    sd, _ = read_state_dict(path)
+    if not any(k.startswith("pretrained.") for k in sd):
+        raise CheckpointError(f"{path}: not a DepthAnything V2 file (no 'pretrained.*' keys)")
+    return load_weights(model.cnet.depth_anything, sd, str(path), strict)
+
+
+def load_model(path: str | os.PathLike, cfg: ModelConfig | None = None, strict: bool = True, **overrides) -> StereoModel:
+    """A model built from the checkpoint's own config (ours), or from its keys (official), then loaded."""
+    from confschema import from_dict, to_dict
+
+    sd, stored = read_state_dict(path)
+    if cfg is None:
+        cfg = from_dict(ModelConfig, stored, f"{path}: model config") if stored else infer_config(sd, str(path))
+    if overrides:
+        cfg = from_dict(ModelConfig, {**to_dict(cfg), **overrides}, "model options")
+    model = StereoModel(cfg)
+    load_weights(model, sd, str(path), strict)
+    return model
+
+
+def save_model(model: StereoModel, path: str | os.PathLike) -> None:
+    """Official layout (`module.` keys, loadable by the official code) plus our config; written atomically."""
+    from confschema import to_dict
+
+    path = Path(path)
+    state = {f"module.{k}": v for k, v in model.state_dict().items()}
+    state[CONFIG_KEY] = json.dumps(to_dict(model.cfg))
+    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
+    torch.save(state, tmp)
+    os.replace(tmp, path)
