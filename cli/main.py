@@ -100,9 +100,12 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("dataset")
     c.set_defaults(fn=cmd_check)
 
-    from cli.predict import add_parser as add_predict  # torch is imported only when predict runs
+    # torch is imported only when these subcommands run
+    from cli.predict import add_parser as add_predict
+    from cli.train import add_parsers as add_train
 
     add_predict(sub)
+    add_train(sub)
     return p
 
 

@@ -32,21 +32,6 @@ def pick_device(name: str):
     return torch.device(name)
 
 
-def predict_pair(model, left: np.ndarray, right: np.ndarray, iters: int, device) -> np.ndarray:
-    """Positive disparity (H, W) float32 for uint8-range RGB arrays; pads to x32 and unpads."""
-    import torch
-
-    from model.padding import InputPadder
-
-    to_t = lambda a: torch.from_numpy(np.ascontiguousarray(a.transpose(2, 0, 1))).float()[None].to(device)  # noqa: E731
-    l, r = to_t(left), to_t(right)
-    padder = InputPadder(l.shape, 32)
-    l, r = padder.pad_images(l, r)
-    with torch.inference_mode():
-        _, flow = model(l, r, iters=iters, test_mode=True)
-    return (-padder.unpad(flow)[0, 0]).float().cpu().numpy()
-
-
 def disparity_png(disp: np.ndarray) -> np.ndarray:
     from render.preview import colourise
 
@@ -60,6 +45,7 @@ def cmd_predict(args) -> int:
 
     from cli.errors import UserError
     from model.checkpoint import CheckpointError, load_depth_anything, load_model
+    from model.inference import predict_disparity
     from render.io import write_pfm, write_png
 
     left, right = read_rgb(args.left, "--left"), read_rgb(args.right, "--right")
@@ -75,7 +61,7 @@ def cmd_predict(args) -> int:
         raise UserError(str(e)) from None
     device = pick_device(args.device)
     model = model.to(device).eval()
-    disp = predict_pair(model, left, right, args.iters, device)
+    disp = predict_disparity(model, left, right, args.iters, device)
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     write_pfm(out, disp)  # never clamped: negative values stay visible as the model's answer

@@ -87,7 +87,7 @@ class StereoModel(nn.Module):
             if cfg.fused:
                 lbp_disp = self.lbp_encoder(flow)
                 alpha, beta = self.modulater(lbp_disp, lbp_depth)
-                dist = torch.distributions.Beta(alpha, beta)
+                dist = torch.distributions.Beta(alpha, beta, validate_args=False)  # NaN must reach the loss check, not raise here
                 guidance = dist.rsample() if self.training else dist.mean
             with self._autocast(image1.device):
                 net_list, up_mask, delta = self.update_block(net_list, inp_list, corr, flow.to(net_list[0].dtype))

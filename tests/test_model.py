@@ -132,9 +132,9 @@ def test_official_checkpoint_round_trips_through_predict(tmp_path):
     assert res.returncode == 0, res.stderr
     disp = read_pfm(tmp_path / "d.pfm")
     assert disp.shape == (120, 150)
-    from cli.predict import predict_pair
+    from model.inference import predict_disparity
 
-    direct = predict_pair(model, left.astype(np.float64), right.astype(np.float64), 4, torch.device("cpu"))
+    direct = predict_disparity(model, left.astype(np.float64), right.astype(np.float64), 4, torch.device("cpu"))
     assert np.allclose(disp, direct, atol=1e-3)
     assert (tmp_path / "d.png").stat().st_size > 0
     # Our own format carries the config and also loads in the official way (module. keys).

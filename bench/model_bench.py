@@ -1,0 +1,105 @@
+"""Stereo model inference speed and peak memory: fused vs RAFT-Stereo baseline, reg vs alt correlation.
+
+Each configuration runs in its own process so its peak RSS is its own. Prints one JSON object.
+Usage: python bench/model_bench.py [--sizes 384x1248 544x960] [--iters 32] [--threads 2] [--device cpu]
+Random weights: speed and memory do not depend on the values.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+
+
+def run_one(args) -> dict:
+    import resource
+    import time
+
+    import torch
+
+    sys.path.insert(0, os.path.join(HERE, ".."))
+    from model.config import ModelConfig
+    from model.stereo import StereoModel
+
+    torch.set_num_threads(args.threads)
+    torch.manual_seed(0)
+    dev = torch.device(args.device)
+    h, w = map(int, args.size.split("x"))
+    cfg = ModelConfig(mono_encoder=None if args.model == "raftstereo" else args.model, corr_implementation=args.corr,
+                      mixed_precision=args.amp != "none", amp_dtype="bfloat16" if args.amp == "none" else args.amp)
+    model = StereoModel(cfg).to(dev).eval()
+    fmt = torch.channels_last if args.channels_last else torch.contiguous_format
+    model = model.to(memory_format=fmt)
+    left = (torch.rand(1, 3, h, w, device=dev) * 255).contiguous(memory_format=fmt)
+    right = torch.roll(left, -8, dims=3)
+    if dev.type == "cuda":
+        torch.cuda.reset_peak_memory_stats()
+    times = []
+    with torch.inference_mode():
+        for k in range(args.repeats + args.warmup):
+            if dev.type == "cuda":
+                torch.cuda.synchronize()
+            t = time.perf_counter()
+            model(left, right, iters=args.iters, test_mode=True)
+            if dev.type == "cuda":
+                torch.cuda.synchronize()
+            if k >= args.warmup:
+                times.append(time.perf_counter() - t)
+    out = {"model": args.model, "corr": args.corr, "size": args.size, "iters": args.iters, "amp": args.amp,
+           "channels_last": args.channels_last, "seconds": min(times), "seconds_all": times,
+           "peak_rss_gb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 2**20}
+    if dev.type == "cuda":
+        out["peak_gpu_gb"] = torch.cuda.max_memory_allocated() / 2**30
+    return out
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--sizes", nargs="+", default=["384x1248", "544x960"])
+    ap.add_argument("--models", nargs="+", default=["vitl", "raftstereo"])
+    ap.add_argument("--corrs", nargs="+", default=["reg", "alt"])
+    ap.add_argument("--amps", nargs="+", default=["none"])
+    ap.add_argument("--channels-last", nargs="+", type=int, default=[0])
+    ap.add_argument("--iters", type=int, default=32)
+    ap.add_argument("--threads", type=int, default=2)
+    ap.add_argument("--device", default="cpu")
+    ap.add_argument("--repeats", type=int, default=1)
+    ap.add_argument("--warmup", type=int, default=1)
+    ap.add_argument("--one", action="store_true", help=argparse.SUPPRESS)
+    ap.add_argument("--model", default="vitl", help=argparse.SUPPRESS)
+    ap.add_argument("--corr", default="reg", help=argparse.SUPPRESS)
+    ap.add_argument("--size", default="384x1248", help=argparse.SUPPRESS)
+    ap.add_argument("--amp", default="none", help=argparse.SUPPRESS)
+    args = ap.parse_args()
+    if args.one:
+        args.channels_last = bool(args.channels_last[0])
+        print(json.dumps(run_one(args)))
+        return
+    rows = []
+    for size in args.sizes:
+        for model in args.models:
+            for corr in args.corrs:
+                for amp in args.amps:
+                    for cl in args.channels_last:
+                        cmd = [sys.executable, __file__, "--one", "--model", model, "--corr", corr, "--size", size, "--amp", amp,
+                               "--channels-last", str(cl), "--iters", str(args.iters), "--threads", str(args.threads),
+                               "--device", args.device, "--repeats", str(args.repeats), "--warmup", str(args.warmup)]
+                        res = subprocess.run(cmd, capture_output=True, text=True)
+                        row = json.loads(res.stdout.strip().splitlines()[-1]) if res.returncode == 0 else {"model": model, "corr": corr, "size": size, "error": res.stderr[-500:]}
+                        rows.append(row)
+                        print(json.dumps(row), file=sys.stderr, flush=True)
+    summary = {}
+    for size in args.sizes:
+        t = {(r["model"], r["corr"]): r["seconds"] for r in rows if r.get("size") == size and "seconds" in r and r["amp"] == "none" and not r["channels_last"]}
+        fused = [m for m in args.models if m != "raftstereo"]
+        if fused and ("raftstereo", "reg") in t and (fused[0], "reg") in t:
+            summary[size] = {"fused_over_baseline_reg": t[(fused[0], "reg")] / t[("raftstereo", "reg")]}
+    print(json.dumps({"device": args.device, "threads": args.threads, "rows": rows, "summary": summary}, indent=1))
+
+
+if __name__ == "__main__":
+    main()

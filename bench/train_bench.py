@@ -1,0 +1,129 @@
+"""Training speed and memory: steps/s and peak RSS at a crop for fused vs RAFT-Stereo, fp32 / AMP /
+channels-last, and data-loader throughput (samples/s with augmentation) against the step rate.
+
+Each configuration runs in its own process. Prints one JSON object.
+Usage: python bench/train_bench.py --data clearstereo=out/big [--crop 320 736] [--iters 22] [--steps 2]
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, os.path.join(HERE, ".."))
+
+
+def run_one(args) -> dict:
+    import resource
+    import time
+
+    import torch
+
+    from model.config import ModelConfig
+    from model.stereo import StereoModel
+    from training.loss import sequence_loss
+    from training.trainer import freeze_bn, trainable_parameters
+
+    torch.set_num_threads(args.threads)
+    torch.manual_seed(0)
+    dev = torch.device(args.device)
+    model = StereoModel(ModelConfig(mono_encoder=None if args.model == "raftstereo" else args.model)).to(dev)
+    names = set(trainable_parameters(model, "end-to-end"))
+    for n, p in model.named_parameters():
+        p.requires_grad_(n in names)
+    fmt = torch.channels_last if args.channels_last else torch.contiguous_format
+    model = model.to(memory_format=fmt).train()
+    freeze_bn(model)
+    params = [p for n, p in model.named_parameters() if n in names]
+    opt = torch.optim.AdamW(params, lr=1e-4)
+    h, w = args.crop
+    left = (torch.rand(args.batch, 3, h, w, device=dev) * 255).contiguous(memory_format=fmt)
+    right = torch.roll(left, -8, dims=3)
+    disp = torch.full((args.batch, 1, h, w), 8.0, device=dev)
+    valid = torch.ones_like(disp, dtype=torch.bool)
+    amp = args.amp != "none"
+    dtype = torch.bfloat16 if args.amp == "bf16" else torch.float16
+    scaler = torch.amp.GradScaler(dev.type, enabled=args.amp == "fp16")
+    times, loss_v = [], None
+    for k in range(args.steps + 1):
+        t = time.perf_counter()
+        with torch.autocast(dev.type, dtype=dtype, enabled=amp):
+            preds = model(left, right, iters=args.iters)
+        loss, _ = sequence_loss(preds, disp, valid)
+        opt.zero_grad(set_to_none=True)
+        scaler.scale(loss).backward()
+        scaler.unscale_(opt)
+        torch.nn.utils.clip_grad_norm_(params, 1.0)
+        scaler.step(opt)
+        scaler.update()
+        if dev.type == "cuda":
+            torch.cuda.synchronize()
+        if k:  # the first step allocates and builds kernels
+            times.append(time.perf_counter() - t)
+        loss_v = float(loss)
+    out = {"model": args.model, "amp": args.amp, "channels_last": args.channels_last, "crop": list(args.crop), "iters": args.iters,
+           "batch": args.batch, "seconds_per_step": sum(times) / len(times), "steps_per_s": len(times) / sum(times),
+           "peak_rss_gb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 2**20, "last_loss": loss_v}
+    if dev.type == "cuda":
+        out["peak_gpu_gb"] = torch.cuda.max_memory_allocated() / 2**30
+    return out
+
+
+def loader_throughput(spec: str, crop, n: int, workers: int) -> dict:
+    import time
+
+    import torch
+
+    from training.augment import AugmentConfig
+    from training.data import MixtureStream, PositionSampler, parse_spec
+
+    stream = MixtureStream([parse_spec(spec)], AugmentConfig(crop=tuple(crop)), seed=0)
+    loader = torch.utils.data.DataLoader(stream, batch_size=1, sampler=PositionSampler(0, 0, 1, 1, n), num_workers=workers,
+                                         multiprocessing_context="spawn" if workers else None)
+    t = time.perf_counter()
+    count = sum(1 for _ in loader)
+    return {"loader_workers": workers, "samples": count, "samples_per_s": count / (time.perf_counter() - t)}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--models", nargs="+", default=["vitl", "raftstereo"])
+    ap.add_argument("--amps", nargs="+", default=["none", "bf16"])
+    ap.add_argument("--channels-last", nargs="+", type=int, default=[0, 1])
+    ap.add_argument("--crop", nargs=2, type=int, default=[320, 736])
+    ap.add_argument("--iters", type=int, default=22)
+    ap.add_argument("--batch", type=int, default=1)
+    ap.add_argument("--steps", type=int, default=2)
+    ap.add_argument("--threads", type=int, default=2)
+    ap.add_argument("--device", default="cpu")
+    ap.add_argument("--data", help="KIND=PATH for the data-loader throughput (images larger than the crop)")
+    ap.add_argument("--loader-samples", type=int, default=20)
+    ap.add_argument("--one", action="store_true", help=argparse.SUPPRESS)
+    ap.add_argument("--model", default="vitl", help=argparse.SUPPRESS)
+    ap.add_argument("--amp", default="none", help=argparse.SUPPRESS)
+    args = ap.parse_args()
+    if args.one:
+        args.channels_last = bool(args.channels_last[0])
+        print(json.dumps(run_one(args)))
+        return
+    rows = []
+    for model in args.models:
+        for amp in args.amps:
+            for cl in args.channels_last:
+                cmd = [sys.executable, __file__, "--one", "--model", model, "--amp", amp, "--channels-last", str(cl), "--crop", *map(str, args.crop),
+                       "--iters", str(args.iters), "--batch", str(args.batch), "--steps", str(args.steps), "--threads", str(args.threads), "--device", args.device]
+                res = subprocess.run(cmd, capture_output=True, text=True)
+                row = json.loads(res.stdout.strip().splitlines()[-1]) if res.returncode == 0 else {"model": model, "amp": amp, "error": res.stderr[-500:]}
+                rows.append(row)
+                print(json.dumps(row), file=sys.stderr, flush=True)
+    report = {"device": args.device, "threads": args.threads, "rows": rows}
+    if args.data:
+        report["loader"] = [loader_throughput(args.data, args.crop, args.loader_samples, w) for w in (0, 2)]
+    print(json.dumps(report, indent=1))
+
+
+if __name__ == "__main__":
+    main()

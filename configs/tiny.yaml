@@ -1,0 +1,24 @@
+# A small fused model that trains on the CPU in seconds: used by the tests and the README.
+model:
+  mono_encoder: vits       # DepthAnything V2 small (random weights unless --mono-weights is given)
+  hidden_dims: [64, 64, 64]
+  iters: 4
+stage: end-to-end
+augment:
+  crop: [32, 64]
+  min_scale: 0.0
+  max_scale: 0.0
+  stretch_prob: 0.0
+  eraser_prob: 0.0
+  asymmetric_prob: 0.0
+  yjitter: false
+batch_size: 2
+train_iters: 3
+steps: 40
+lr: 0.001
+num_workers: 0
+threads: 2
+checkpoint_every: 20
+val_every: 20
+val_samples: 2
+image_every: 20

@@ -1,0 +1,62 @@
+"""Typed training configuration (YAML/TOML file + --set overrides + flags)."""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Literal
+
+from confschema import apply_overrides, from_dict, read_mapping
+from model.config import ModelConfig
+from training.augment import AugmentConfig
+
+# Which predictions each stage trains on (model.train_outputs) and which parameters it updates.
+STAGE_OUTPUTS = {"ilf": "ilf", "registration": "registration", "fusion": "fusion", "end-to-end": "fusion"}
+
+
+@dataclass
+class TrainConfig:
+    model: ModelConfig = field(default_factory=ModelConfig)
+    stage: Literal["ilf", "registration", "fusion", "end-to-end"] = "end-to-end"
+    train_mono: bool = False  # end-to-end only: also update DepthAnything (official recipes never do)
+    init: str | None = None  # official .pth or clearstereo checkpoint to start from
+    mono_weights: str | None = None  # DepthAnything V2 release file for the mono encoder
+    data: list[str] = field(default_factory=list)  # KIND=PATH[:WEIGHT]
+    val: list[str] = field(default_factory=list)
+    augment: AugmentConfig = field(default_factory=AugmentConfig)
+    batch_size: int = 8
+    train_iters: int = 22
+    steps: int = 100_000
+    lr: float = 2e-4
+    weight_decay: float = 1e-5
+    gamma: float = 0.9
+    grad_clip: float = 1.0
+    amp: Literal["none", "bf16", "fp16"] = "none"
+    channels_last: bool = False
+    seed: int = 0
+    num_workers: int = 2
+    skip_bad: bool = False
+    deterministic: bool = False  # torch deterministic algorithms (resume reproduces losses exactly)
+    threads: int | None = None
+    log_every: int = 1
+    image_every: int = 500
+    checkpoint_every: int = 1000
+    val_every: int = 1000
+    val_samples: int = 20
+
+    def __post_init__(self):
+        if self.batch_size < 1 or self.steps < 1 or self.train_iters < 1:
+            raise ValueError("batch_size/steps/train_iters: expected >= 1")
+        if self.stage != "end-to-end" and self.train_mono:
+            raise ValueError("train_mono: only with stage end-to-end")
+        if self.stage != "end-to-end" and not self.model.fused:
+            raise ValueError(f"stage: {self.stage!r} needs the fused model (model.mono_encoder)")
+        if self.checkpoint_every < 1 or self.val_every < 1 or self.log_every < 1:
+            raise ValueError("*_every: expected >= 1")
+
+
+def load_train_config(path: str | None, sets: list[str] = (), **flags) -> TrainConfig:
+    data = read_mapping(path) if path else {}
+    apply_overrides(data, list(sets))
+    for k, v in flags.items():
+        if v is not None:
+            data[k] = v
+    return from_dict(TrainConfig, data, path or "config")

@@ -1,0 +1,97 @@
+"""Weighted dataset mixtures as a deterministic stream of samples.
+
+Sample position p (0, 1, 2, ...) picks its dataset and item from default_rng([seed, p]) and is augmented
+with default_rng([seed, p, 1]); rank r of R takes positions (step * R + r) * batch + k. So the stream depends
+only on (seed, step, rank): a resumed run reads exactly what an uninterrupted one would have.
+"""
+from __future__ import annotations
+
+import logging
+import re
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+
+from training.augment import AugmentConfig, augment
+from training.datasets import LayoutError, SampleError, StereoDataset, open_dataset
+
+log = logging.getLogger("clearstereo.train")
+
+
+@dataclass
+class DataSpec:
+    kind: str
+    root: str
+    weight: float = 1.0
+
+
+def parse_spec(text: str, where: str = "--data") -> DataSpec:
+    """'kind=/path[:weight]' (e.g. sceneflow=/data/sf:1.0, clearstereo-behind=out/glass:0.5)."""
+    kind, sep, rest = text.partition("=")
+    if not sep or not kind or not rest:
+        raise LayoutError(f"{where} {text!r}: expected KIND=PATH[:WEIGHT], e.g. clearstereo=out/demo:0.5")
+    m = re.fullmatch(r"(.*):([0-9]*\.?[0-9]+(?:[eE][-+]?\d+)?)", rest)
+    root, weight = (m.group(1), float(m.group(2))) if m else (rest, 1.0)
+    if weight <= 0:
+        raise LayoutError(f"{where} {text!r}: the weight must be > 0")
+    return DataSpec(kind, root, weight)
+
+
+class MixtureStream(torch.utils.data.Dataset):
+    """Index = stream position. Returns tensors ready for the model."""
+
+    def __init__(self, specs: list[DataSpec], augment_cfg: AugmentConfig | None, seed: int, skip_bad: bool = False):
+        if not specs:
+            raise LayoutError("--data: give at least one dataset, e.g. --data clearstereo=out/demo")
+        self.datasets: list[StereoDataset] = [open_dataset(s.kind, s.root) for s in specs]
+        w = np.array([s.weight for s in specs], dtype=np.float64)
+        self.p = w / w.sum()
+        self.aug, self.seed, self.skip_bad = augment_cfg, int(seed), skip_bad
+        for s, d in zip(specs, self.datasets):
+            log.info("data: %s %s (%d samples, weight %.3g)", s.kind, s.root, len(d), s.weight)
+
+    def __len__(self) -> int:  # a stream: the sampler decides how far it goes
+        return 2**62
+
+    def _pick(self, position: int, attempt: int) -> tuple[StereoDataset, int]:
+        rng = np.random.default_rng([self.seed, position, 0, attempt])
+        d = self.datasets[int(rng.choice(len(self.datasets), p=self.p))]
+        return d, int(rng.integers(len(d)))
+
+    def __getitem__(self, position: int) -> dict:
+        skipped = 0
+        for attempt in range(100):
+            d, i = self._pick(position, attempt)
+            try:
+                sample = d[i]
+                break
+            except SampleError as e:
+                if not self.skip_bad:
+                    raise
+                log.warning("skipping bad sample: %s", e)
+                skipped += 1
+        else:
+            raise SampleError(f"{self.datasets[0].root}: 100 bad samples in a row")
+        if self.aug is not None:
+            sample = augment(sample, np.random.default_rng([self.seed, position, 1]), self.aug)
+        return {"left": torch.from_numpy(sample["left"]).permute(2, 0, 1).float(),
+                "right": torch.from_numpy(sample["right"]).permute(2, 0, 1).float(),
+                "disp": torch.from_numpy(np.ascontiguousarray(sample["disp"], dtype=np.float32))[None],
+                "valid": torch.from_numpy(np.ascontiguousarray(sample["valid"]))[None],
+                "skipped": skipped}
+
+
+class PositionSampler(torch.utils.data.Sampler):
+    """Stream positions of one rank from `start_step` on, `batch` per step."""
+
+    def __init__(self, start_step: int, rank: int, world: int, batch: int, steps: int):
+        self.start, self.rank, self.world, self.batch, self.steps = start_step, rank, world, batch, steps
+
+    def __iter__(self):
+        for step in range(self.start, self.steps):
+            base = (step * self.world + self.rank) * self.batch
+            yield from range(base, base + self.batch)
+
+    def __len__(self) -> int:
+        return max(0, self.steps - self.start) * self.batch

@@ -1,0 +1,279 @@
+"""Stereo dataset readers. Each sample is a dict of numpy arrays:
+left, right (H, W, 3) uint8 RGB; disp (H, W) float32, positive (x_left - x_right); valid (H, W) bool;
+and where the dataset has them: occ (bool, True = visible in the right view), cls (uint8 material class 0-3,
+255 = unknown); plus `name` and `sparse` (True when the ground truth is not dense).
+
+A reader is built on a root folder laid out as published; a missing root names the expected layout, and a
+corrupt or truncated file raises `SampleError` naming the file.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from render.io import read_pfm
+
+
+class SampleError(ValueError):
+    """A file of a sample cannot be read; the message names it."""
+
+
+class LayoutError(ValueError):
+    """A dataset root does not hold the expected layout."""
+
+
+def read_image(path: Path) -> np.ndarray:
+    from PIL import Image
+
+    try:
+        with Image.open(path) as img:
+            img.load()
+            if img.mode in ("I;16", "I;16B", "I"):
+                a = (np.asarray(img, dtype=np.float64) / 257.0).round().astype(np.uint8)
+                return np.repeat(a[..., None], 3, axis=2)
+            return np.asarray(img.convert("RGB"))
+    except (OSError, SyntaxError, ValueError) as e:
+        raise SampleError(f"{path}: cannot read image ({e})") from None
+
+
+def read_disparity_pfm(path: Path) -> np.ndarray:
+    try:
+        d = read_pfm(path)
+    except (OSError, ValueError) as e:
+        raise SampleError(f"{path}: cannot read PFM ({e})") from None
+    return d[..., 0] if d.ndim == 3 else d
+
+
+def read_mask_png(path: Path) -> np.ndarray:
+    img = read_image_raw(path)
+    return img[..., 0] if img.ndim == 3 else img
+
+
+def read_image_raw(path: Path) -> np.ndarray:
+    from PIL import Image
+
+    try:
+        with Image.open(path) as img:
+            img.load()
+            return np.asarray(img)
+    except (OSError, SyntaxError, ValueError) as e:
+        raise SampleError(f"{path}: cannot read image ({e})") from None
+
+
+def _require(root: Path, found: list, layout: str) -> None:
+    if not root.is_dir():
+        raise LayoutError(f"{root}: no such folder (expected {layout})")
+    if not found:
+        raise LayoutError(f"{root}: no samples found (expected {layout})")
+
+
+@dataclass
+class Item:
+    name: str
+    paths: dict
+
+
+class StereoDataset:
+    """Base: a list of items, each read on demand by `load`."""
+
+    sparse = False
+    layout = ""
+
+    def __init__(self, root: str | Path):
+        self.root = Path(root)
+        self.items = self.scan()
+        _require(self.root, self.items, self.layout)
+
+    def scan(self) -> list[Item]:
+        raise NotImplementedError
+
+    def load(self, item: Item) -> dict:
+        raise NotImplementedError
+
+    def __len__(self) -> int:
+        return len(self.items)
+
+    def __getitem__(self, i: int) -> dict:
+        item = self.items[i]
+        s = self.load(item)
+        s.setdefault("name", item.name)
+        s.setdefault("sparse", self.sparse)
+        h, w = s["left"].shape[:2]
+        for k in ("right", "disp", "valid"):
+            if s[k].shape[:2] != (h, w):
+                raise SampleError(f"{self.root}/{item.name}: {k} is {s[k].shape[:2]}, left is {(h, w)}")
+        return s
+
+
+class ClearStereo(StereoDataset):
+    """clearstereo's own `render` output. label: 'first' (surface, glass included) or 'behind' (seen through)."""
+
+    layout = "<root>/scenes/<index>/{left.png, right.png, disp_left.pfm, disp_left_behind.pfm, occ_left.png, class_left.png}"
+
+    def __init__(self, root, label: str = "first"):
+        if label not in ("first", "behind"):
+            raise ValueError(f"label: expected 'first' or 'behind', got {label!r}")
+        self.label = label
+        super().__init__(root)
+
+    def scan(self):
+        folders = sorted((self.root / "scenes").glob("[0-9]" * 6)) if (self.root / "scenes").is_dir() else []
+        return [Item(f.name, {"dir": f}) for f in folders if (f / "meta.json").is_file()]
+
+    def load(self, item):
+        d = item.paths["dir"]
+        first = read_disparity_pfm(d / "disp_left.pfm")
+        behind = read_disparity_pfm(d / "disp_left_behind.pfm")
+        disp = first if self.label == "first" else behind
+        return {"left": read_image(d / "left.png"), "right": read_image(d / "right.png"), "disp": disp, "valid": disp > 0,
+                "occ": read_mask_png(d / "occ_left.png") == 255, "cls": read_mask_png(d / "class_left.png"),
+                "disp_first": first, "disp_behind": behind}
+
+
+class SceneFlow(StereoDataset):
+    """FlyingThings3D / Monkaa / Driving: frames_{cleanpass,finalpass}/.../{left,right}/NNNN.png, disparity/... .pfm.
+    split: 'train' (Things TRAIN + Monkaa + Driving) or 'test' (Things TEST)."""
+
+    layout = "<root>/**/frames_{cleanpass,finalpass}/.../left/NNNN.png with disparity/.../left/NNNN.pfm"
+
+    def __init__(self, root, split: str = "train", passes=("cleanpass", "finalpass")):
+        self.split, self.passes = split, passes
+        super().__init__(root)
+
+    def scan(self):
+        items = []
+        for p in self.passes:
+            for left in sorted(self.root.glob(f"**/frames_{p}/**/left/*.png")):
+                rel = left.as_posix()
+                is_test = "/TEST/" in rel
+                is_things = "/TRAIN/" in rel or is_test
+                if (self.split == "test") != is_test or (self.split == "test" and not is_things):
+                    continue
+                disp = Path(rel.replace(f"frames_{p}", "disparity").replace(".png", ".pfm"))
+                right = Path(rel.replace("/left/", "/right/"))
+                items.append(Item(left.relative_to(self.root).as_posix(), {"left": left, "right": right, "disp": disp}))
+        return items
+
+    def load(self, item):
+        disp = read_disparity_pfm(item.paths["disp"])
+        return {"left": read_image(item.paths["left"]), "right": read_image(item.paths["right"]), "disp": disp,
+                "valid": np.isfinite(disp) & (np.abs(disp) < 512)}
+
+
+class Booster(StereoDataset):
+    """Booster train/balanced: <Scene>/camera_00/im*.png, camera_02/im*.png, disp_00.npy, mask_00.png, mask_cat.png."""
+
+    layout = "<root>/<Scene>/{camera_00/im*.png, camera_02/im*.png, disp_00.npy, mask_00.png, mask_cat.png}"
+    sparse = True
+
+    def scan(self):
+        items = []
+        for scene in sorted(p for p in self.root.iterdir() if p.is_dir()) if self.root.is_dir() else []:
+            for left in sorted((scene / "camera_00").glob("im*.png")):
+                items.append(Item(f"{scene.name}/{left.name}", {"left": left, "right": scene / "camera_02" / left.name, "scene": scene}))
+        return items
+
+    def load(self, item):
+        scene = item.paths["scene"]
+        try:
+            disp = np.load(scene / "disp_00.npy").astype(np.float32)
+        except (OSError, ValueError) as e:
+            raise SampleError(f"{scene / 'disp_00.npy'}: cannot read ({e})") from None
+        out = {"left": read_image(item.paths["left"]), "right": read_image(item.paths["right"]), "disp": disp, "valid": disp > 0}
+        if (scene / "mask_00.png").is_file():
+            out["occ"] = read_mask_png(scene / "mask_00.png") > 127
+        if (scene / "mask_cat.png").is_file():
+            out["cls"] = read_mask_png(scene / "mask_cat.png").astype(np.uint8)
+        return out
+
+
+class Middlebury(StereoDataset):
+    """MiddEval3 training{F,H,Q}/<Scene>/{im0,im1}.png + disp0GT.pfm + mask0nocc.png, or the 2014 layout
+    <Scene>/{im0,im1}.png + disp0.pfm. ETH3D two-view uses the same files."""
+
+    layout = "<root>/<Scene>/{im0.png, im1.png, disp0GT.pfm (or disp0.pfm), mask0nocc.png}"
+    sparse = True
+
+    def scan(self):
+        items = []
+        for scene in sorted(p for p in self.root.iterdir() if p.is_dir()) if self.root.is_dir() else []:
+            gt = scene / "disp0GT.pfm" if (scene / "disp0GT.pfm").is_file() else scene / "disp0.pfm"
+            if (scene / "im0.png").is_file() and gt.is_file():
+                items.append(Item(scene.name, {"dir": scene, "gt": gt}))
+        return items
+
+    def load(self, item):
+        d = item.paths["dir"]
+        disp = read_disparity_pfm(item.paths["gt"])
+        finite = np.isfinite(disp)  # inf marks pixels without ground truth
+        out = {"left": read_image(d / "im0.png"), "right": read_image(d / "im1.png"), "disp": np.where(finite, disp, 0).astype(np.float32), "valid": finite}
+        if (d / "mask0nocc.png").is_file():
+            out["occ"] = read_mask_png(d / "mask0nocc.png") == 255
+        return out
+
+
+class ETH3D(Middlebury):
+    layout = "<root>/<scene>/{im0.png, im1.png, disp0GT.pfm, mask0nocc.png} (two_view_training)"
+
+
+class KITTI(StereoDataset):
+    """KITTI 2015 (image_2, image_3, disp_occ_0) or 2012 (colored_0, colored_1, disp_occ); uint16 PNG / 256."""
+
+    layout = "<root>/{image_2, image_3, disp_occ_0}/NNNNNN_10.png (2015) or {colored_0, colored_1, disp_occ} (2012)"
+    sparse = True
+
+    def scan(self):
+        for left_dir, right_dir, disp_dir in (("image_2", "image_3", "disp_occ_0"), ("colored_0", "colored_1", "disp_occ")):
+            if (self.root / left_dir).is_dir():
+                return [Item(p.name, {"left": p, "right": self.root / right_dir / p.name, "disp": self.root / disp_dir / p.name})
+                        for p in sorted((self.root / left_dir).glob("*_10.png"))]
+        return []
+
+    def load(self, item):
+        raw = read_image_raw(item.paths["disp"])
+        if raw.dtype != np.uint16:
+            raise SampleError(f"{item.paths['disp']}: expected a 16-bit PNG, got {raw.dtype}")
+        disp = raw.astype(np.float32) / 256.0
+        return {"left": read_image(item.paths["left"]), "right": read_image(item.paths["right"]), "disp": disp, "valid": disp > 0}
+
+
+class TranScene(StereoDataset):
+    """TranScene: {TRAIN,TEST}/*/*/left/img/*.jpg; disparity from left/disparity (the paper's mapping) or, with
+    label 'foreground'/'background', from those folders (PFM)."""
+
+    layout = "<root>/{TRAIN,TEST}/<a>/<b>/{left,right}/img/*.jpg with left/disparity/*.pfm"
+
+    def __init__(self, root, split: str = "TRAIN", label: str = "disparity"):
+        self.split, self.label = split, label
+        super().__init__(root)
+
+    def scan(self):
+        return [Item(p.relative_to(self.root).as_posix(), {"left": p}) for p in sorted(self.root.glob(f"{self.split}/*/*/left/img/*.jpg"))]
+
+    def load(self, item):
+        left = item.paths["left"]
+        right = Path(left.as_posix().replace("/left/", "/right/"))
+        disp_path = Path(left.as_posix().replace("/img/", f"/{self.label}/")).with_suffix(".pfm")
+        disp = read_disparity_pfm(disp_path)
+        return {"left": read_image(left), "right": read_image(right), "disp": np.abs(disp), "valid": np.isfinite(disp) & (disp != 0)}
+
+
+READERS = {"clearstereo": ClearStereo, "sceneflow": SceneFlow, "booster": Booster, "middlebury": Middlebury, "eth3d": ETH3D,
+           "kitti": KITTI, "transcene": TranScene}
+
+
+def open_dataset(kind: str, root: str, **options) -> StereoDataset:
+    """`kind` may carry a variant: 'clearstereo-behind', 'sceneflow-test'."""
+    base, _, variant = kind.partition("-")
+    if base not in READERS:
+        raise LayoutError(f"dataset {kind!r}: unknown (available: {', '.join(READERS)}, sceneflow-test, clearstereo-behind)")
+    if variant:
+        if base == "sceneflow" and variant == "test":
+            options["split"] = "test"
+        elif base == "clearstereo" and variant in ("behind", "first"):
+            options["label"] = variant
+        else:
+            raise LayoutError(f"dataset {kind!r}: unknown variant {variant!r}")
+    return READERS[base](root, **options)

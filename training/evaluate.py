@@ -1,0 +1,161 @@
+"""Evaluation with the paper's protocol: all regions, no disparity cap, per-image averages, padding to x32.
+
+Regions and metrics per dataset:
+  booster      quarter resolution, valid = GT > 1 after scaling; All / Trans / NonTrans / class 0-3;
+               EPE, RMSE, bad-2/3/5/6/8
+  middlebury   All (finite GT) / NonOcc (mask0nocc == 255) / Occ; EPE, bad-2
+  eth3d        All (finite GT); EPE, bad-1
+  kitti        All (GT > 0); EPE, bad-3
+  sceneflow    All (finite, |d| < 512); EPE, bad-1, bad-3
+  clearstereo  first-surface and behind labels, each All / Trans / NonTrans / class 0-3; EPE, RMSE, bad-1/2/3
+"""
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from model.inference import predict_disparity
+from training.data import DataSpec
+from training.datasets import open_dataset
+from training.metrics import average, image_metrics
+
+METRICS = {
+    "booster": ("epe", "rmse", "bad2", "bad3", "bad5", "bad6", "bad8"),
+    "middlebury": ("epe", "bad2"),
+    "eth3d": ("epe", "bad1"),
+    "kitti": ("epe", "bad3"),
+    "sceneflow": ("epe", "bad1", "bad3"),
+    "clearstereo": ("epe", "rmse", "bad1", "bad2", "bad3"),
+    "transcene": ("epe", "rmse", "bad1", "bad2", "bad3"),
+}
+DEFAULT_RESOLUTION = {"booster": "quarter"}
+SCALES = {"full": 1.0, "half": 0.5, "quarter": 0.25}
+
+
+def _resize_sample(s: dict, scale: float) -> dict:
+    """Images bilinear (antialiased), GT and masks nearest, disparity values scaled."""
+    if scale == 1.0:
+        return s
+    from PIL import Image
+
+    h, w = s["left"].shape[:2]
+    nw, nh = int(round(w * scale)), int(round(h * scale))
+    out = dict(s)
+    for k in ("left", "right"):
+        out[k] = np.asarray(Image.fromarray(s[k]).resize((nw, nh), Image.BILINEAR))
+
+    def nearest(a):
+        ys = np.minimum(((np.arange(nh) + 0.5) / scale).astype(int), h - 1)
+        xs = np.minimum(((np.arange(nw) + 0.5) / scale).astype(int), w - 1)
+        return a[ys][:, xs]
+
+    for k in ("disp", "disp_first", "disp_behind"):
+        if k in s:
+            out[k] = nearest(s[k]) * scale
+    for k in ("valid", "occ", "cls"):
+        if k in s:
+            out[k] = nearest(s[k])
+    return out
+
+
+def regions(kind: str, s: dict) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """{region name: (ground truth, mask)} for one (resized) sample."""
+    base = kind.split("-")[0]
+    gt, valid = s["disp"], s["valid"]
+    if base == "booster":
+        valid = valid & (gt > 1.0)
+        out = {"All": (gt, valid)}
+        if "cls" in s:
+            out["Trans"] = (gt, valid & (s["cls"] == 3))
+            out["NonTrans"] = (gt, valid & (s["cls"] != 3))
+            for c in range(4):
+                out[f"class{c}"] = (gt, valid & (s["cls"] == c))
+        return out
+    if base == "middlebury":
+        out = {"All": (gt, valid)}
+        if "occ" in s:
+            out["NonOcc"] = (gt, valid & s["occ"])
+            out["Occ"] = (gt, valid & ~s["occ"])
+        return out
+    if base in ("eth3d", "kitti", "sceneflow", "transcene"):
+        return {"All": (gt, valid & (gt > 0) if base == "kitti" else valid)}
+    # clearstereo: both labels, split by the material class of the first surface
+    out = {}
+    for label, key in (("first", "disp_first"), ("behind", "disp_behind")):
+        g = s[key]
+        v = g > 0
+        out[f"{label}/All"] = (g, v)
+        out[f"{label}/Trans"] = (g, v & (s["cls"] == 3))
+        out[f"{label}/NonTrans"] = (g, v & (s["cls"] != 3))
+        for c in range(4):
+            out[f"{label}/class{c}"] = (g, v & (s["cls"] == c))
+    return out
+
+
+@dataclass
+class EvalSet:
+    spec: DataSpec
+    iters: int = 32
+    resolution: str | None = None
+    limit: int | None = None
+    save_dir: str | None = None
+
+    def run(self, model, device, progress: bool = False) -> dict:
+        from tqdm import tqdm
+
+        from render.io import write_pfm
+
+        base = self.spec.kind.split("-")[0]
+        ds = open_dataset(self.spec.kind, self.spec.root)
+        res = self.resolution or DEFAULT_RESOLUTION.get(base, "full")
+        if res not in SCALES:
+            raise ValueError(f"--resolution: expected one of {', '.join(SCALES)}, got {res!r}")
+        n = len(ds) if self.limit is None else min(self.limit, len(ds))
+        per_region: dict[str, list] = {}
+        per_image = []
+        for i in tqdm(range(n), desc=f"eval {self.spec.kind}", disable=not progress):
+            s = _resize_sample(ds[i], SCALES[res])
+            pred = predict_disparity(model, s["left"], s["right"], self.iters, device)
+            if self.save_dir:
+                d = Path(self.save_dir) / self.spec.kind
+                d.mkdir(parents=True, exist_ok=True)
+                write_pfm(d / (s["name"].replace("/", "_").rsplit(".", 1)[0] + ".pfm"), pred)
+            row = {"name": s["name"]}
+            for region, (gt, mask) in regions(self.spec.kind, s).items():
+                m = image_metrics(pred, gt, mask)
+                per_region.setdefault(region, []).append(m)
+                row[region] = m
+            per_image.append(row)
+        keep = METRICS[base]
+        summary = {r: {k: v for k, v in average(ms).items() if k in keep or k == "images"} for r, ms in per_region.items()}
+        return {"dataset": self.spec.kind, "root": str(self.spec.root), "resolution": res, "iters": self.iters,
+                "summary": summary, "per_image": per_image}
+
+
+def markdown_table(results: list[dict]) -> str:
+    """One table per dataset, regions as rows and metrics as columns (the paper's layout)."""
+    lines = []
+    for r in results:
+        base = r["dataset"].split("-")[0]
+        cols = METRICS[base]
+        lines.append(f"### {r['dataset']} ({r['resolution']} resolution, {r['iters']} iterations)\n")
+        lines.append("| region | images | " + " | ".join(c.upper() if c in ("epe", "rmse") else c for c in cols) + " |")
+        lines.append("|---|---|" + "---|" * len(cols))
+        for region, m in r["summary"].items():
+            vals = " | ".join(f"{m[c]:.2f}" if c in m else "-" for c in cols)
+            lines.append(f"| {region} | {m.get('images', 0)} | {vals} |")
+        lines.append("")
+    return "\n".join(lines)
+
+
+def write_results(results: list[dict], path: str | Path) -> None:
+    from render.io import write_json
+
+    write_json(path, {"results": results})
+
+
+def load_results(path: str | Path) -> list[dict]:
+    return json.loads(Path(path).read_text())["results"]
