@@ -9,10 +9,11 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import subprocess
 import sys
 
 HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, HERE)
+from isolated import run_isolated  # noqa: E402
 
 
 def run_one(args) -> dict:
@@ -88,10 +89,7 @@ def main() -> None:
                         cmd = [sys.executable, __file__, "--one", "--model", model, "--corr", corr, "--size", size, "--amp", amp,
                                "--channels-last", str(cl), "--iters", str(args.iters), "--threads", str(args.threads),
                                "--device", args.device, "--repeats", str(args.repeats), "--warmup", str(args.warmup)]
-                        res = subprocess.run(cmd, capture_output=True, text=True)
-                        row = json.loads(res.stdout.strip().splitlines()[-1]) if res.returncode == 0 else {"model": model, "corr": corr, "size": size, "error": res.stderr[-500:]}
-                        rows.append(row)
-                        print(json.dumps(row), file=sys.stderr, flush=True)
+                        rows.append(run_isolated(cmd, {"model": model, "corr": corr, "size": size}))
     summary = {}
     for size in args.sizes:
         t = {(r["model"], r["corr"]): r["seconds"] for r in rows if r.get("size") == size and "seconds" in r and r["amp"] == "none" and not r["channels_last"]}

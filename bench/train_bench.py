@@ -9,10 +9,11 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import subprocess
 import sys
 
 HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, HERE)
+from isolated import run_isolated  # noqa: E402
 sys.path.insert(0, os.path.join(HERE, ".."))
 
 
@@ -115,10 +116,7 @@ def main() -> None:
             for cl in args.channels_last:
                 cmd = [sys.executable, __file__, "--one", "--model", model, "--amp", amp, "--channels-last", str(cl), "--crop", *map(str, args.crop),
                        "--iters", str(args.iters), "--batch", str(args.batch), "--steps", str(args.steps), "--threads", str(args.threads), "--device", args.device]
-                res = subprocess.run(cmd, capture_output=True, text=True)
-                row = json.loads(res.stdout.strip().splitlines()[-1]) if res.returncode == 0 else {"model": model, "amp": amp, "error": res.stderr[-500:]}
-                rows.append(row)
-                print(json.dumps(row), file=sys.stderr, flush=True)
+                rows.append(run_isolated(cmd, {"model": model, "amp": amp}))
     report = {"device": args.device, "threads": args.threads, "rows": rows}
     if args.data:
         report["loader"] = [loader_throughput(args.data, args.crop, args.loader_samples, w) for w in (0, 2)]
