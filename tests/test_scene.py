@@ -125,3 +125,21 @@ def test_material_yaml_adds_a_class(tmp_path):
     f.write_text("broken:\n  kind: dielectric\n  ior: 7\n")
     with pytest.raises(SchemaError, match="mine.yaml: broken"):
         load_library([str(f)])
+
+
+def test_textures_are_deterministic_and_image_textures_are_linearised(tmp_path):
+    from PIL import Image
+
+    from materials.spec import Texture
+    from materials.textures import texture_image
+
+    for kind in ("checker", "stripes", "noise"):
+        a = texture_image(Texture(kind=kind, scale=8, seed=3, resolution=64))
+        assert a.shape == (64, 64, 3) and a.dtype == np.float32
+        assert np.array_equal(a, texture_image(Texture(kind=kind, scale=8, seed=3, resolution=64)))
+        assert a.std() > 0.05  # has contrast to match on
+    c = texture_image(Texture(kind="checker", scale=4, resolution=64, colors=((0, 0, 0), (1, 1, 1))))
+    assert c[0, 0, 0] != c[0, 16, 0] and c[0, 0, 0] == c[0, 32, 0]  # 4 cells across, alternating
+    Image.fromarray(np.full((8, 8, 3), 128, np.uint8)).save(tmp_path / "grey.png")
+    img = texture_image(Texture(kind="image", path=str(tmp_path / "grey.png"), resolution=16))
+    assert np.allclose(img, ((128 / 255 + 0.055) / 1.055) ** 2.4, atol=1e-4)  # sRGB 128 -> linear 0.216
