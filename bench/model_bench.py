@@ -31,7 +31,7 @@ def run_one(args) -> dict:
     dev = torch.device(args.device)
     h, w = map(int, args.size.split("x"))
     cfg = ModelConfig(mono_encoder=None if args.model == "raftstereo" else args.model, corr_implementation=args.corr,
-                      mixed_precision=args.amp != "none", amp_dtype="bfloat16" if args.amp == "none" else args.amp)
+                      mixed_precision=args.amp != "none", amp_dtype={"fp16": "float16"}.get(args.amp, "bfloat16"))
     model = StereoModel(cfg).to(dev).eval()
     fmt = torch.channels_last if args.channels_last else torch.contiguous_format
     model = model.to(memory_format=fmt)

@@ -31,7 +31,8 @@ def run_one(args) -> dict:
     torch.set_num_threads(args.threads)
     torch.manual_seed(0)
     dev = torch.device(args.device)
-    model = StereoModel(ModelConfig(mono_encoder=None if args.model == "raftstereo" else args.model)).to(dev)
+    model = StereoModel(ModelConfig(mono_encoder=None if args.model == "raftstereo" else args.model, checkpoint_updates=bool(args.checkpoint_updates),
+                                    mixed_precision=args.amp != "none", amp_dtype={"fp16": "float16"}.get(args.amp, "bfloat16"))).to(dev)
     names = set(trainable_parameters(model, "end-to-end"))
     for n, p in model.named_parameters():
         p.requires_grad_(n in names)
@@ -45,14 +46,11 @@ def run_one(args) -> dict:
     right = torch.roll(left, -8, dims=3)
     disp = torch.full((args.batch, 1, h, w), 8.0, device=dev)
     valid = torch.ones_like(disp, dtype=torch.bool)
-    amp = args.amp != "none"
-    dtype = torch.bfloat16 if args.amp == "bf16" else torch.float16
     scaler = torch.amp.GradScaler(dev.type, enabled=args.amp == "fp16")
     times, loss_v = [], None
     for k in range(args.steps + 1):
         t = time.perf_counter()
-        with torch.autocast(dev.type, dtype=dtype, enabled=amp):
-            preds = model(left, right, iters=args.iters)
+        preds = model(left, right, iters=args.iters)
         loss, _ = sequence_loss(preds, disp, valid)
         opt.zero_grad(set_to_none=True)
         scaler.scale(loss).backward()
@@ -65,7 +63,7 @@ def run_one(args) -> dict:
         if k:  # the first step allocates and builds kernels
             times.append(time.perf_counter() - t)
         loss_v = float(loss)
-    out = {"model": args.model, "amp": args.amp, "channels_last": args.channels_last, "crop": list(args.crop), "iters": args.iters,
+    out = {"model": args.model, "amp": args.amp, "checkpoint_updates": bool(args.checkpoint_updates), "channels_last": args.channels_last, "crop": list(args.crop), "iters": args.iters,
            "batch": args.batch, "seconds_per_step": sum(times) / len(times), "steps_per_s": len(times) / sum(times),
            "peak_rss_gb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 2**20, "last_loss": loss_v}
     if dev.type == "cuda":
@@ -102,6 +100,7 @@ def main() -> None:
     ap.add_argument("--device", default="cpu")
     ap.add_argument("--data", help="KIND=PATH for the data-loader throughput (images larger than the crop)")
     ap.add_argument("--loader-samples", type=int, default=20)
+    ap.add_argument("--checkpoint-updates", type=int, default=0, help="recompute GRU updates in backward (memory)")
     ap.add_argument("--one", action="store_true", help=argparse.SUPPRESS)
     ap.add_argument("--model", default="vitl", help=argparse.SUPPRESS)
     ap.add_argument("--amp", default="none", help=argparse.SUPPRESS)
@@ -115,7 +114,7 @@ def main() -> None:
         for amp in args.amps:
             for cl in args.channels_last:
                 cmd = [sys.executable, __file__, "--one", "--model", model, "--amp", amp, "--channels-last", str(cl), "--crop", *map(str, args.crop),
-                       "--iters", str(args.iters), "--batch", str(args.batch), "--steps", str(args.steps), "--threads", str(args.threads), "--device", args.device]
+                       "--iters", str(args.iters), "--batch", str(args.batch), "--checkpoint-updates", str(args.checkpoint_updates), "--steps", str(args.steps), "--threads", str(args.threads), "--device", args.device]
                 rows.append(run_isolated(cmd, {"model": model, "amp": amp}))
     report = {"device": args.device, "threads": args.threads, "rows": rows}
     if args.data:

@@ -27,6 +27,9 @@ class ModelConfig:
     modulation_alg: Literal["linear", "sigmoid"] = "linear"
     mixed_precision: bool = False  # autocast for the networks; correlation and fusion stay float32
     amp_dtype: Literal["bfloat16", "float16"] = "bfloat16"
+    # Training only: recompute each GRU update in the backward pass instead of storing its activations
+    # (memory of the iterations drops from O(iters) to O(1) at the cost of one more update per iteration).
+    checkpoint_updates: bool = False
 
     def __post_init__(self):
         if self.n_gru_layers not in (1, 2, 3):
@@ -35,6 +38,8 @@ class ModelConfig:
             raise ValueError("n_downsample: the fused model works at 1/4 resolution (2)")
         if self.mono_encoder is None and self.global_fusion and self.train_outputs != "fusion":
             raise ValueError("train_outputs: only the fused model has registration/fusion stages")
+        if self.amp_dtype not in ("bfloat16", "float16"):
+            raise ValueError(f"amp_dtype: expected 'bfloat16' or 'float16', got {self.amp_dtype!r}")
         if not self.lbp_offsets:
             raise ValueError("lbp_offsets: expected at least one (dy, dx) offset")
 

@@ -9,6 +9,7 @@ from contextlib import nullcontext
 
 import torch
 import torch.nn as nn
+from torch.utils.checkpoint import checkpoint
 
 from model.config import ModelConfig
 from model.corr import make_corr
@@ -43,6 +44,10 @@ class StereoModel(nn.Module):
             return nullcontext()
         return torch.autocast(device.type, dtype=getattr(torch, self.cfg.amp_dtype))
 
+    @staticmethod
+    def _fp32(device: torch.device):
+        return torch.autocast(device.type, enabled=False)
+
     def forward(self, image1: torch.Tensor, image2: torch.Tensor, iters: int | None = None, test_mode: bool = False,
                 flow_init: torch.Tensor | None = None, trace: dict | None = None):
         """test_mode: (low-res disparity before GF, full-res final prediction), both flow sign.
@@ -75,7 +80,8 @@ class StereoModel(nn.Module):
         if flow_init is not None:
             coords1 = coords1 + flow_init
         if cfg.fused:
-            lbp_depth = self.lbp_encoder(mono_depth)
+            with self._fp32(image1.device):
+                lbp_depth = self.lbp_encoder(mono_depth)
             if trace is not None:
                 trace["lbp_depth"] = lbp_depth
         factor = 2**cfg.n_downsample
@@ -85,12 +91,16 @@ class StereoModel(nn.Module):
             corr = corr_fn(coords1)
             flow = coords1 - coords0
             if cfg.fused:
-                lbp_disp = self.lbp_encoder(flow)
-                alpha, beta = self.modulater(lbp_disp, lbp_depth)
-                dist = torch.distributions.Beta(alpha, beta, validate_args=False)  # NaN must reach the loss check, not raise here
-                guidance = dist.rsample() if self.training else dist.mean
+                with self._fp32(image1.device):  # the guidance stays float32 even under an outer autocast
+                    lbp_disp = self.lbp_encoder(flow)
+                    alpha, beta = self.modulater(lbp_disp, lbp_depth)
+                    dist = torch.distributions.Beta(alpha, beta, validate_args=False)  # NaN must reach the loss check
+                    guidance = dist.rsample() if self.training else dist.mean
             with self._autocast(image1.device):
-                net_list, up_mask, delta = self.update_block(net_list, inp_list, corr, flow.to(net_list[0].dtype))
+                if cfg.checkpoint_updates and self.training and torch.is_grad_enabled():
+                    net_list, up_mask, delta = checkpoint(self.update_block, net_list, inp_list, corr, flow.to(net_list[0].dtype), use_reentrant=False)
+                else:
+                    net_list, up_mask, delta = self.update_block(net_list, inp_list, corr, flow.to(net_list[0].dtype))
             delta = delta.float()
             if cfg.fused:
                 weight = cfg.modulation_weight(t, iters)
@@ -113,15 +123,14 @@ class StereoModel(nn.Module):
             return (disp_lowres, predictions[-1]) if test_mode else predictions
 
         # Global fusion, at 1/4 resolution in positive-disparity sign.
-        d = -disp_lowres
-        gf = self.refinement
-        reg = gf.register(d, mono_depth)
-        outputs = predictions
         if self.training and cfg.train_outputs == "ilf":
-            return outputs
-        fus = gf.fuse(d, reg["registered"], corr_fn(coords1), net_list[0].float(), dist.mean, dist.variance)
-        up_registered = convex_upsample(-reg["registered"], fus["mask"], factor)
-        up_fused = convex_upsample(-fus["fused"], fus["mask"], factor)
+            return predictions
+        with self._fp32(image1.device):
+            d = -disp_lowres
+            reg = self.refinement.register(d, mono_depth)
+            fus = self.refinement.fuse(d, reg["registered"], corr_fn(coords1), net_list[0].float(), dist.mean, dist.variance)
+            up_registered = convex_upsample(-reg["registered"], fus["mask"], factor)
+            up_fused = convex_upsample(-fus["fused"], fus["mask"], factor)
         if trace is not None:
             trace.update(gf_scale_a=reg["scale"], gf_shift_b=reg["shift"], gf_depth_registered_lowres=reg["registered"],
                          gf_conf_logit=fus["conf_logit"], gf_conf=fus["conf"], gf_disp_fused_lowres=fus["fused"],

@@ -273,3 +273,31 @@ def test_bf16_autocast_stays_close_to_fp32():
     assert bf.dtype == torch.float32
     rel = (bf - ref).abs().mean() / ref.abs().mean()
     assert rel < 0.05
+
+
+def test_checkpointed_updates_give_the_same_gradients():
+    left, right = (x[..., :64, :96] for x in inputs_a())
+    grads = []
+    for ckpt in (False, True):
+        torch.manual_seed(0)
+        model = reference_model("vits", checkpoint_updates=ckpt).train()
+        for m in model.modules():
+            if isinstance(m, torch.nn.BatchNorm2d):
+                m.eval()
+        torch.manual_seed(3)
+        sum(p.abs().mean() for p in model(left, right, iters=3)).backward()
+        grads.append({n: p.grad.clone() for n, p in model.named_parameters() if p.grad is not None})
+    assert grads[0].keys() == grads[1].keys()
+    for n in grads[0]:
+        assert torch.allclose(grads[0][n], grads[1][n], rtol=1e-4, atol=1e-6), n
+
+
+def test_bf16_training_step_keeps_the_guidance_in_float32():
+    model = reference_model("vits", mixed_precision=True, amp_dtype="bfloat16").train()
+    left, right = (x[..., :64, :96] for x in inputs_a())
+    tr = {}
+    preds = model(left, right, iters=2, trace=tr)
+    assert tr["ilf_guidance_G"].dtype == torch.float32 and tr["gf_conf"].dtype == torch.float32
+    loss = sum(p.float().abs().mean() for p in preds)
+    loss.backward()
+    assert torch.isfinite(loss) and model.refinement.conf_estimate[0].weight.grad is not None

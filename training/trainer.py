@@ -88,7 +88,9 @@ def build_model(cfg: TrainConfig) -> StereoModel:
     from confschema import from_dict
     from model.config import ModelConfig
 
-    mcfg = from_dict(ModelConfig, {**to_dict(cfg.model), "train_outputs": STAGE_OUTPUTS[cfg.stage]}, "model")
+    # AMP is the model's own autocast (networks in bf16/fp16; correlation, guidance and fusion in float32).
+    amp = {"mixed_precision": cfg.amp != "none", "amp_dtype": "float16" if cfg.amp == "fp16" else "bfloat16"}
+    mcfg = from_dict(ModelConfig, {**to_dict(cfg.model), "train_outputs": STAGE_OUTPUTS[cfg.stage], **amp}, "model")
     if cfg.init:
         model = load_model(cfg.init, cfg=mcfg)
     else:
@@ -140,8 +142,6 @@ def train(cfg: TrainConfig, out: str | Path, resume: bool = False, progress: boo
     optimizer = torch.optim.AdamW(params, lr=cfg.lr, weight_decay=cfg.weight_decay, eps=1e-8)
     scheduler = torch.optim.lr_scheduler.OneCycleLR(optimizer, cfg.lr, total_steps=cfg.steps + 100, pct_start=0.01,
                                                     cycle_momentum=False, anneal_strategy="linear")
-    use_amp = cfg.amp != "none"
-    amp_dtype = torch.bfloat16 if cfg.amp == "bf16" else torch.float16
     scaler = torch.amp.GradScaler(env.device.type, enabled=cfg.amp == "fp16")
 
     start = 0
@@ -204,8 +204,7 @@ def train(cfg: TrainConfig, out: str | Path, resume: bool = False, progress: boo
         skipped += int(batch["skipped"].sum())
         if cfg.channels_last:
             left, right = left.contiguous(memory_format=torch.channels_last), right.contiguous(memory_format=torch.channels_last)
-        with torch.autocast(env.device.type, dtype=amp_dtype, enabled=use_amp):
-            preds = wrapped(left, right, iters=cfg.train_iters)
+        preds = wrapped(left, right, iters=cfg.train_iters)
         loss, stats = sequence_loss(preds, disp, valid, cfg.gamma)
         bad = torch.tensor(0.0 if torch.isfinite(loss) else 1.0, device=env.device)
         if env.world > 1:
