@@ -15,6 +15,7 @@ from scenes.mesh import build_mesh
 from scenes.scene import Environment, Scene, SceneObject, Shape, StereoRig, look_at, to_matrix, trs
 
 SAMPLER_VERSION = 1
+TABLE_GAP = 5e-4  # metres
 ROLE = {"glassware": "glass", "pane": "glass", "primitive": "clutter", "mesh": "clutter", "mirror": "mirror", "background": "background"}
 
 
@@ -144,7 +145,9 @@ def tabletop_rand(rng_cam, rng_obj, rng_light, cfg: SceneConfig, b: _Builder) ->
         radius = float(np.linalg.norm((hi - lo)[:2]) / 2)
         xy = np.array([rng.uniform(-0.3, 0.3), rng.uniform(-0.25, wall_y - radius - 0.01)])
         offset = -(lo + hi) / 2
-        pos = np.array([xy[0] + offset[0], xy[1] + offset[1], -lo[2]])  # resting on the table
+        # Resting 0.5 mm above the table: a glass bottom coplanar with the table would make both the renderer
+        # and the behind-the-glass ground truth pick either surface at random (z-fighting).
+        pos = np.array([xy[0] + offset[0], xy[1] + offset[1], -lo[2] + TABLE_GAP])
         return np.array([xy[0], xy[1], 0.0]), radius, np.asarray(trs(pos, rot, s))
 
     _place_objects(rng_obj, cfg, b, propose)

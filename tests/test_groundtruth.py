@@ -139,3 +139,20 @@ def test_left_right_consistency_on_visible_pixels():
     flat = vis & ok & (gt.instance_left == 1)  # on the plane the disparity is constant: exact agreement
     assert np.abs(at - gt.disp_left)[flat].max() < 1e-4
     assert (np.abs(at - gt.disp_left)[vis & ok] < 1.0).mean() > 0.97
+
+
+def test_tabletop_glass_always_has_a_behind_label():
+    """Glass stands just above the table: no coplanar faces, so every ray through glass finds what is behind."""
+    from confschema import from_dict
+    from scenes.config import SceneConfig, preset
+    from scenes.layouts import sample_seed, scene_rand
+
+    cfg = from_dict(SceneConfig, {**preset("tabletop"), "width": 160, "height": 90, "objects": {"count": [6, 6], "families": {"glassware": 1.0, "pane": 0.3}}})
+    holes, glass = 0, 0
+    for i in range(4):
+        gt = compute_ground_truth(scene_rand(sample_seed(0, i), cfg))
+        g = gt.class_left == 3
+        glass += g.sum()
+        holes += (g & (gt.disp_left_behind == 0)).sum()
+    assert glass > 500
+    assert holes / glass < 1e-3, (holes, glass)

@@ -8,7 +8,7 @@ from conftest import make_scene
 from render.raycast import RayCaster
 from scenes import mesh as M
 from scenes.config import SceneConfig, preset
-from scenes.layouts import sample_seed, scene_rand
+from scenes.layouts import TABLE_GAP, sample_seed, scene_rand
 from scenes.objects import glassware_rand
 from scenes.scene import Shape, load_scene, scene_from_dict, trs
 from confschema import SchemaError, from_dict
@@ -103,7 +103,7 @@ def test_objects_do_not_interpenetrate():
             boxes.append((mesh.vertices[:, :2].min(0), mesh.vertices[:, :2].max(0), mesh.vertices[:, 2].min()))
     assert len(boxes) >= 4
     for lo, hi, zmin in boxes:
-        assert zmin == pytest.approx(0.0, abs=1e-6)  # resting on the table
+        assert zmin == pytest.approx(TABLE_GAP, abs=1e-6)  # resting just above the table, never coplanar with it
     centres = [((lo + hi) / 2, np.linalg.norm(hi - lo) / 2) for lo, hi, _ in boxes]
     for i in range(len(centres)):
         for j in range(i):
