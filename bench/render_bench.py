@@ -1,6 +1,9 @@
-"""Data-engine speed: ground truth for both views, and Mitsuba render time per pair, per resolution.
+"""Data-engine speed, Mitsuba and Blender side by side on the same tabletop scenes.
 
-Prints one JSON object. Usage: python bench/render_bench.py [--scenes 3] [--variants scalar_rgb llvm_ad_rgb]
+Per resolution: ground-truth time for both views (first hit + behind + masks); per backend configuration the
+time per pair (pairs per minute), the share of a sample's time spent outside the renderer (scene build, GT,
+file writing) and, for Blender, the gain from building the scene once for both views.
+Prints one JSON object. Usage: python bench/render_bench.py [--scenes 2] [--sizes 480x270 960x540]
 """
 from __future__ import annotations
 
@@ -8,27 +11,40 @@ import argparse
 import json
 import os
 import sys
+import tempfile
 import time
+from pathlib import Path
 
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
 
 import numpy as np  # noqa: E402
 
+from confschema import from_dict  # noqa: E402
 from render.groundtruth import compute_ground_truth  # noqa: E402
+from render.sample import render_sample  # noqa: E402
 from scenes.config import SceneConfig, preset  # noqa: E402
 from scenes.layouts import sample_seed, scene_rand  # noqa: E402
-from confschema import from_dict  # noqa: E402
+
+
+def configs(args):
+    for variant in args.variants:
+        for spp in args.spp:
+            yield f"mitsuba-{variant}@{spp}spp", "mitsuba", {"spp": spp, "variant": variant}, (1 if variant.startswith("scalar") else None)
+    if "blender" in args.backends:
+        for spp in args.spp:
+            for denoise in (False, True):
+                yield f"blender@{spp}spp{'+denoise' if denoise else ''}", "blender", {"spp": spp, "denoise": denoise}, None
 
 
 def main() -> None:
     ap = argparse.ArgumentParser()
-    ap.add_argument("--scenes", type=int, default=3)
-    ap.add_argument("--variants", nargs="+", default=["llvm_ad_rgb", "scalar_rgb"])
-    ap.add_argument("--spp", nargs="+", type=int, default=[16, 64])
+    ap.add_argument("--scenes", type=int, default=2)
     ap.add_argument("--sizes", nargs="+", default=["480x270", "960x540"])
-    ap.add_argument("--scalar-scenes", type=int, default=1, help="scalar is slow: fewer scenes")
+    ap.add_argument("--spp", nargs="+", type=int, default=[16, 64])
+    ap.add_argument("--variants", nargs="+", default=["llvm_ad_rgb", "scalar_rgb"])
+    ap.add_argument("--backends", nargs="+", default=["mitsuba", "blender"])
     args = ap.parse_args()
-    from render.mitsuba_backend import MitsubaBackend
+    from render.backend import make_backend
 
     report = {"cpu_count": os.cpu_count(), "results": []}
     for size in args.sizes:
@@ -36,29 +52,43 @@ def main() -> None:
         cfg = from_dict(SceneConfig, {**preset("tabletop"), "width": w, "height": h})
         scenes = [scene_rand(sample_seed(0, i), cfg) for i in range(args.scenes)]
         meshes = [s.world_meshes() for s in scenes]
-        compute_ground_truth(scenes[0], meshes[0])  # warm-up (imports, first allocations)
-        gt_times = []
+        compute_ground_truth(scenes[0], meshes[0])  # warm-up
+        gt = []
         for s, m in zip(scenes, meshes):
             t = time.perf_counter()
             compute_ground_truth(s, m)
-            gt_times.append(time.perf_counter() - t)
-        gt = float(np.mean(gt_times))
+            gt.append(time.perf_counter() - t)
         row = {"size": size, "triangles_mean": float(np.mean([sum(len(x.faces) for x in m) for m in meshes])),
-               "gt_both_views_s": gt, "render": {}}
-        for variant in args.variants:
-            for spp in args.spp:
-                be = MitsubaBackend(spp=spp, variant=variant)
-                n = args.scalar_scenes if variant.startswith("scalar") else args.scenes
-                be.render(scenes[0], meshes[0], seed=0)  # first render compiles kernels (llvm)
-                times = []
-                for s, m in list(zip(scenes, meshes))[:n]:
-                    t = time.perf_counter()
-                    be.render(s, m, seed=1)
-                    times.append(time.perf_counter() - t)
-                pair = float(np.mean(times))
-                row["render"][f"{variant}@{spp}spp"] = {"pair_s": pair, "gt_share_of_total": gt / (gt + pair)}
+               "gt_both_views_s": float(np.mean(gt)), "render": {}}
+        for name, backend, options, limit in configs(args):
+            if backend not in args.backends:
+                continue
+            be = make_backend(backend, **options)
+            make_backend(backend, **{**options, "spp": 1}).render(scenes[0], meshes[0], seed=0)  # compiles kernels / loads Cycles
+            totals, outside = [], []
+            with tempfile.TemporaryDirectory() as tmp:
+                for k, s in enumerate(scenes[:limit]):
+                    t0 = time.perf_counter()
+                    tm = render_sample(Path(tmp) / f"{k:06d}", s, be, k, {"bench": True})
+                    total = time.perf_counter() - t0
+                    totals.append(total)
+                    outside.append(total - tm["render_views_s"])  # scene build, GT and writing
+            entry = {"pair_s": float(np.mean(totals)), "pairs_per_min": 60.0 / float(np.mean(totals)),
+                     "outside_render_share": float(np.sum(outside) / np.sum(totals)), "gt_share_of_total": float(np.mean(gt)) / float(np.mean(totals))}
+            if backend == "blender" and options["spp"] == min(args.spp) and not options["denoise"]:
+                s, m = scenes[0], meshes[0]
+                t = time.perf_counter()
+                be.render(s, m, seed=1)  # one build, two views
+                once = time.perf_counter() - t
+                t = time.perf_counter()
+                for view in ("left", "right"):  # rebuilding for each view
+                    cams = be.build(s, m)
+                    with tempfile.TemporaryDirectory() as tmp:
+                        be._render_view(cams[view], Path(tmp) / "v.exr")
+                entry["build_once_gain"] = (time.perf_counter() - t) / once
+            row["render"][name] = entry
+            print(json.dumps({size: {name: entry}}), file=sys.stderr, flush=True)
         report["results"].append(row)
-        print(json.dumps(row), file=sys.stderr)
     print(json.dumps(report, indent=1))
 
 

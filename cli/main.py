@@ -24,7 +24,8 @@ def cmd_render(args) -> int:
     if args.preset and args.config:
         raise UserError("give either --preset or --config (a config file may name its preset)")
     cfg = load_config(args.preset, args.config, args.set, num_scenes=args.num_scenes, seed=args.seed, backend=args.backend,
-                      spp=args.spp, width=args.width, height=args.height, variant=args.variant, exr=args.exr or None)
+                      spp=args.spp, width=args.width, height=args.height, variant=args.variant, exr=args.exr or None,
+                      device=args.device, denoise=args.denoise or None, adaptive=args.adaptive or None, threads=args.threads)
     shard = parse_shard(args.shard)
     if args.workers < 1:
         raise UserError("--workers: expected >= 1")
@@ -66,6 +67,25 @@ def cmd_check(args) -> int:
     return 1 if bad else 0
 
 
+def cmd_export_blend(args) -> int:
+    from pathlib import Path
+
+    from render.blender_backend import BlenderBackend
+    from scenes.scene import load_scene
+
+    scene_file = Path(args.sample) / "scene.json"
+    if not scene_file.is_file():
+        raise UserError(f"{args.sample}: not a sample folder (no scene.json)")
+    scene = load_scene(scene_file)
+    out = Path(args.out)
+    if out.suffix != ".blend":
+        raise UserError(f"{out}: expected a .blend file name")
+    out.parent.mkdir(parents=True, exist_ok=True)
+    BlenderBackend().export_blend(scene, scene.world_meshes(), out)
+    print(out)
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="clearstereo", description="Transparent/specular stereo datasets, training and evaluation.")
     p.add_argument("-v", "--verbose", action="store_true", help="debug logging")
@@ -83,6 +103,10 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--height", type=int)
     r.add_argument("--variant", help="Mitsuba variant (default: cuda, else llvm, else scalar)")
     r.add_argument("--exr", action="store_true", help="also write linear left.exr / right.exr")
+    r.add_argument("--device", choices=["cpu", "cuda", "optix"], help="Blender: Cycles device (default cpu)")
+    r.add_argument("--denoise", action="store_true", help="Blender: OIDN denoising")
+    r.add_argument("--adaptive", action="store_true", help="Blender: adaptive sampling")
+    r.add_argument("--threads", type=int, help="Blender: fixed CPU thread count")
     r.add_argument("--shard", help="I/N: render every N-th sample starting at I (default: SLURM array, else all)")
     r.add_argument("--workers", type=int, default=1, help="parallel render processes")
     r.add_argument("--overwrite", action="store_true", help="re-render samples that exist")
@@ -99,6 +123,11 @@ def build_parser() -> argparse.ArgumentParser:
     c = sub.add_parser("check", help="validate every sample of a dataset; non-zero exit naming bad samples")
     c.add_argument("dataset")
     c.set_defaults(fn=cmd_check)
+
+    b = sub.add_parser("export-blend", help="write a sample's scene as a .blend (both cameras, materials, lights)")
+    b.add_argument("sample", help="a sample folder (holding scene.json)")
+    b.add_argument("out", help="OUT.blend")
+    b.set_defaults(fn=cmd_export_blend)
 
     # torch is imported only when these subcommands run
     from cli.predict import add_parser as add_predict

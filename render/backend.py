@@ -28,4 +28,8 @@ def make_backend(name: str, **options) -> Backend:
         from render.mitsuba_backend import MitsubaBackend
 
         return MitsubaBackend(**options)
-    raise ValueError(f"backend: unknown {name!r} (available: mitsuba)")
+    if name == "blender":
+        from render.blender_backend import BlenderBackend
+
+        return BlenderBackend(**options)
+    raise ValueError(f"backend: unknown {name!r} (available: mitsuba, blender)")

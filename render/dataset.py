@@ -39,6 +39,10 @@ class DatasetConfig:
     max_depth: int = 32  # light-path bounces; glass needs many
     variant: str | None = None  # Mitsuba variant; default: best available
     exr: bool = False  # also write linear left.exr/right.exr
+    device: Literal["cpu", "cuda", "optix"] = "cpu"  # Blender: Cycles device (Mitsuba picks cuda by variant)
+    denoise: bool = False  # Blender: OIDN denoising
+    adaptive: bool = False  # Blender: adaptive sampling
+    threads: int | None = None  # Blender: fixed CPU thread count
     scene: SceneConfig = field(default_factory=SceneConfig)
 
     def __post_init__(self):
@@ -143,9 +147,11 @@ _WORKER: dict = {}
 def _backend(cfg: DatasetConfig):
     from render.backend import make_backend
 
-    key = (cfg.backend, cfg.spp, cfg.max_depth, cfg.variant)
+    options = {"spp": cfg.spp, "max_depth": cfg.max_depth, "variant": cfg.variant, "device": cfg.device, "denoise": cfg.denoise,
+               "adaptive": cfg.adaptive, "threads": cfg.threads}
+    key = (cfg.backend, tuple(options.items()))
     if _WORKER.get("key") != key:
-        _WORKER["backend"] = make_backend(cfg.backend, spp=cfg.spp, max_depth=cfg.max_depth, variant=cfg.variant)
+        _WORKER["backend"] = make_backend(cfg.backend, **options)
         _WORKER["key"] = key
     return _WORKER["backend"]
 

@@ -160,5 +160,5 @@ class MitsubaBackend:
         for k, view in enumerate(("left", "right")):
             img = self.mi.render(mscene, sensor=index[view], spp=self.spp, seed=(int(seed) * 2 + k) % 2**32)
             out[view] = np.array(img, dtype=np.float32)[..., :3]
-        self.timings = {"scene_build_s": t1 - t0, "render_s": time.perf_counter() - t1}
+        self.timings = {"scene_build_s": t1 - t0, "render_views_s": time.perf_counter() - t1}
         return out

@@ -68,7 +68,7 @@ def render_sample(final: Path, scene: Scene, backend, render_seed: int, meta: di
         write_ground_truth(tmp, gt)
         write_json(tmp / "calib.json", scene.rig.calib())
         (tmp / "scene.json").write_text(scene.to_json() + "\n")
-        timings = {"meshes_s": t1 - t0, "ground_truth_s": t2 - t1, "render_s": t3 - t2, **getattr(backend, "timings", {})}
+        timings = {"meshes_s": t1 - t0, "ground_truth_s": t2 - t1, "backend_s": t3 - t2, **getattr(backend, "timings", {})}
         timings["write_s"] = time.perf_counter() - t3
         write_json(tmp / "meta.json", {**meta, "render_seed": int(render_seed), "renderer": backend.info(), "versions": versions(), "timings": timings})
         if final.exists():  # --overwrite: swap in the new folder, then drop the old one

@@ -1,0 +1,300 @@
+"""Blender Cycles backend: the same scene description built with the Python API (factory-empty start), both
+views rendered from one build. Only this module imports bpy."""
+from __future__ import annotations
+
+import contextlib
+import math
+import os
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from materials.spec import Material
+from materials.textures import texture_image
+from render.backend import BackendUnavailable
+from render.environment import environment_image
+from render.io import read_exr
+from scenes.mesh import TriangleMesh
+from scenes.scene import Scene
+
+SENSOR_WIDTH_MM = 36.0
+# Blender cameras look down -z with +y up; ours use OpenCV axes (x right, y down, z forward).
+_CV_TO_BLENDER = np.diag([1.0, -1.0, -1.0, 1.0])
+
+
+def import_bpy():
+    try:
+        import bpy
+    except ImportError as e:
+        raise BackendUnavailable(f"Blender's Python module is not installed ({e}); run: pip install 'bpy==5.0.1' "
+                                 "(Python 3.11; it needs numpy<2)") from None
+    return bpy
+
+
+@contextlib.contextmanager
+def quiet_stdout():
+    """Cycles and write_still print to the C-level stdout ("Saved: ..."): keep progress bars and logs clean."""
+    import sys
+
+    sys.stdout.flush()
+    saved = os.dup(1)
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    try:
+        os.dup2(devnull, 1)
+        yield
+    finally:
+        os.dup2(saved, 1)
+        os.close(saved)
+        os.close(devnull)
+
+
+def camera_intrinsics(rig) -> dict:
+    """Lens, sensor and shift reproducing fx, cx, cy exactly (shifts are in units of the sensor width)."""
+    if abs(rig.fx - rig.fy) > 1e-9 * rig.fx:
+        raise ValueError("rig: the Blender backend needs square pixels (fx == fy)")
+    return {"sensor_fit": "HORIZONTAL", "sensor_width": SENSOR_WIDTH_MM, "lens": rig.fx * SENSOR_WIDTH_MM / rig.width,
+            "shift_x": (rig.width / 2 - rig.cx) / rig.width, "shift_y": (rig.cy - rig.height / 2) / rig.width}
+
+
+class BlenderBackend:
+    name = "blender"
+
+    def __init__(self, spp: int = 64, max_depth: int = 32, device: str = "cpu", denoise: bool = False, adaptive: bool = False,
+                 threads: int | None = None, **_ignored):
+        self.bpy = import_bpy()
+        self.spp, self.max_depth, self.device = int(spp), int(max_depth), device
+        self.denoise, self.adaptive, self.threads = denoise, adaptive, threads
+        self.timings: dict[str, float] = {}
+
+    def info(self) -> dict:
+        return {"backend": self.name, "blender": self.bpy.app.version_string, "spp": self.spp, "max_depth": self.max_depth,
+                "device": self.device, "denoise": self.denoise, "adaptive": self.adaptive}
+
+    # -- scene build -------------------------------------------------------------------------------------------
+    def _image(self, name: str, rgb: np.ndarray):
+        bpy = self.bpy
+        h, w = rgb.shape[:2]
+        img = bpy.data.images.new(name, w, h, alpha=True, float_buffer=True)
+        img.colorspace_settings.name = "Linear Rec.709"  # before the pixels: changing it clears the buffer
+        rgba = np.concatenate([rgb, np.ones((h, w, 1), np.float32)], axis=2)
+        img.pixels.foreach_set(np.ascontiguousarray(rgba[::-1]).ravel())  # Blender stores rows bottom to top
+        img.update()
+        img.pack()  # float EXR inside the .blend, so export-blend files are self-contained
+        return img
+
+    def _material(self, key: str, m: Material):
+        bpy = self.bpy
+        mat = bpy.data.materials.new(key)
+        nodes, links = mat.node_tree.nodes, mat.node_tree.links
+        nodes.clear()
+        out = nodes.new("ShaderNodeOutputMaterial")
+        rough = math.sqrt(m.roughness)  # our roughness is the GGX alpha; Blender's slider is sqrt(alpha)
+
+        def colour_socket(socket):
+            if m.texture is None:
+                socket.default_value = (*m.color, 1.0)
+                return
+            tex = nodes.new("ShaderNodeTexImage")
+            tex.image = self._image(f"{key}_texture", texture_image(m.texture))
+            tex.interpolation, tex.extension = "Linear", "REPEAT"
+            uv = nodes.new("ShaderNodeTexCoord")
+            links.new(uv.outputs["UV"], tex.inputs["Vector"])
+            links.new(tex.outputs["Color"], socket)
+
+        if m.kind == "diffuse":
+            bsdf = nodes.new("ShaderNodeBsdfDiffuse")
+            colour_socket(bsdf.inputs["Color"])
+        elif m.kind == "plastic":
+            bsdf = nodes.new("ShaderNodeBsdfPrincipled")
+            colour_socket(bsdf.inputs["Base Color"])
+            bsdf.inputs["Roughness"].default_value = rough
+            bsdf.inputs["IOR"].default_value = 1.49
+            bsdf.inputs["Metallic"].default_value = 0.0
+        elif m.kind == "conductor":
+            bsdf = nodes.new("ShaderNodeBsdfGlossy")  # a tinted perfect reflector, as Mitsuba's conductor 'none'
+            bsdf.distribution = "GGX"
+            bsdf.inputs["Color"].default_value = (*m.color, 1.0)
+            bsdf.inputs["Roughness"].default_value = rough
+        elif m.kind == "dielectric":
+            bsdf = nodes.new("ShaderNodeBsdfGlass")
+            bsdf.distribution = "GGX"
+            bsdf.inputs["Color"].default_value = (*m.tint, 1.0)
+            bsdf.inputs["Roughness"].default_value = rough
+            bsdf.inputs["IOR"].default_value = m.ior
+        else:  # emitter: radiance from its front face only, as Mitsuba's area emitter (strength 1 = radiance)
+            bsdf = nodes.new("ShaderNodeEmission")
+            bsdf.inputs["Color"].default_value = (*m.color, 1.0)
+            front = nodes.new("ShaderNodeMath")
+            front.operation = "SUBTRACT"
+            front.inputs[0].default_value = 1.0
+            links.new(nodes.new("ShaderNodeNewGeometry").outputs["Backfacing"], front.inputs[1])
+            links.new(front.outputs[0], bsdf.inputs["Strength"])
+        links.new(bsdf.outputs[0], out.inputs["Surface"])
+        return mat
+
+    def _mesh_object(self, name: str, mesh: TriangleMesh, mat):
+        bpy = self.bpy
+        me = bpy.data.meshes.new(name)
+        me.from_pydata(mesh.vertices.astype(np.float32).tolist(), [], mesh.faces.tolist())
+        if mesh.uvs is not None:
+            uv = me.uv_layers.new(name="UVMap")
+            uv.data.foreach_set("uv", mesh.uvs[mesh.faces].astype(np.float32).ravel())
+        if mesh.normals is not None:
+            me.polygons.foreach_set("use_smooth", np.ones(len(mesh.faces), dtype=bool))
+            me.normals_split_custom_set_from_vertices(mesh.normals.astype(np.float32).tolist())
+        me.materials.append(mat)
+        me.update()
+        obj = bpy.data.objects.new(name, me)  # identity transform: vertices are already in world space
+        bpy.context.scene.collection.objects.link(obj)
+        return obj
+
+    def _camera(self, scene: Scene, view: str):
+        bpy = self.bpy
+        cam = bpy.data.cameras.new(f"camera_{view}")
+        for k, v in camera_intrinsics(scene.rig).items():
+            setattr(cam, k, v)
+        cam.clip_start, cam.clip_end = 1e-3, 1e5
+        obj = bpy.data.objects.new(f"camera_{view}", cam)
+        from mathutils import Matrix
+
+        obj.matrix_world = Matrix((scene.rig.camera_to_world(view) @ _CV_TO_BLENDER).tolist())
+        bpy.context.scene.collection.objects.link(obj)
+        return obj
+
+    def _world(self, scene: Scene):
+        bpy = self.bpy
+        world = bpy.data.worlds.new("environment")
+        nodes, links = world.node_tree.nodes, world.node_tree.links
+        nodes.clear()
+        out = nodes.new("ShaderNodeOutputWorld")
+        bg = nodes.new("ShaderNodeBackground")
+        env = scene.environment
+        if env.kind == "constant":
+            bg.inputs["Color"].default_value = (*(np.asarray(env.color) * env.intensity), 1.0)
+        else:
+            tex = nodes.new("ShaderNodeTexEnvironment")
+            tex.image = self._image("environment", environment_image(env))  # row 0 = up, as Blender's equirect
+            links.new(tex.outputs["Color"], bg.inputs["Color"])
+        bg.inputs["Strength"].default_value = 1.0
+        links.new(bg.outputs["Background"], out.inputs["Surface"])
+        return world
+
+    def build(self, scene: Scene, meshes: list[TriangleMesh]) -> dict:
+        """A fresh Blender scene for `scene`; returns the camera objects."""
+        bpy = self.bpy
+        with quiet_stdout():
+            bpy.ops.wm.read_factory_settings(use_empty=True)
+        bs = bpy.context.scene
+        for k, (obj, mesh) in enumerate(zip(scene.objects, meshes)):
+            if len(mesh.faces):
+                key = obj.material
+                mat = bpy.data.materials.get(key) or self._material(key, scene.materials[key])
+                o = self._mesh_object(f"{k:05d}_{obj.name}", mesh, mat)
+                o["clearstereo_family"] = obj.family
+                o["clearstereo_transparent"] = scene.materials[key].transparent
+        bs.world = self._world(scene)
+        cams = {v: self._camera(scene, v) for v in ("left", "right")}
+        r = bs.render
+        r.engine = "CYCLES"
+        r.resolution_x, r.resolution_y, r.resolution_percentage = scene.rig.width, scene.rig.height, 100
+        r.film_transparent = False
+        if self.threads:
+            r.threads_mode, r.threads = "FIXED", int(self.threads)
+        c = bs.cycles
+        c.samples = self.spp
+        c.use_adaptive_sampling = self.adaptive
+        c.use_denoising = self.denoise
+        # Blender's defaults (and many pipelines) cut transmission paths too short for nested glass.
+        c.max_bounces = c.diffuse_bounces = c.glossy_bounces = c.transmission_bounces = self.max_depth
+        c.transparent_max_bounces = self.max_depth
+        c.volume_bounces = 0
+        c.blur_glossy = 0.0  # no blurring of sharp reflections/refractions ("Filter Glossy" in the UI)
+        c.caustics_reflective = c.caustics_refractive = True
+        c.pixel_filter_type, c.filter_width = "BOX", 1.0  # as Mitsuba's box filter: the pixel's own area
+        c.sample_clamp_direct = c.sample_clamp_indirect = 0.0
+        self._set_device(c)
+        bs.view_settings.view_transform = "Standard"
+        bs.view_settings.look = "None"
+        im = r.image_settings
+        im.file_format, im.color_depth, im.exr_codec = "OPEN_EXR", "32", "ZIP"
+        return cams
+
+    def _set_device(self, c) -> None:
+        if self.device == "cpu":
+            c.device = "CPU"
+            return
+        prefs = self.bpy.context.preferences.addons["cycles"].preferences
+        prefs.compute_device_type = self.device.upper()  # CUDA | OPTIX
+        prefs.get_devices()
+        for d in prefs.devices:
+            d.use = d.type == self.device.upper()
+        c.device = "GPU"
+
+    def _render_view(self, cam, path: Path) -> np.ndarray:
+        bs = self.bpy.context.scene
+        bs.camera = cam
+        bs.render.filepath = str(path)
+        with quiet_stdout():
+            self.bpy.ops.render.render(write_still=True)
+        ch = read_exr(path)
+        for key in ("RGBA", "RGB"):  # OpenEXR's Python API groups R, G, B(, A) into one array
+            if key in ch:
+                return np.ascontiguousarray(ch[key][..., :3], dtype=np.float32)
+        return np.stack([ch["R"], ch["G"], ch["B"]], axis=-1).astype(np.float32)
+
+    def render(self, scene: Scene, meshes: list[TriangleMesh], seed: int = 0) -> dict[str, np.ndarray]:
+        t0 = time.perf_counter()
+        cams = self.build(scene, meshes)  # built once, rendered from both cameras
+        t1 = time.perf_counter()
+        out = {}
+        with tempfile.TemporaryDirectory(prefix="clearstereo-blender-") as tmp:
+            for k, view in enumerate(("left", "right")):
+                self.bpy.context.scene.cycles.seed = (int(seed) * 2 + k) % 2**31
+                out[view] = self._render_view(cams[view], Path(tmp) / f"{view}.exr")
+        self.timings = {"scene_build_s": t1 - t0, "render_views_s": time.perf_counter() - t1}
+        return out
+
+    def depth_pass(self, scene: Scene, meshes: list[TriangleMesh], view: str, hide_transparent: bool = False) -> np.ndarray:
+        """Cycles' own planar depth at pixel centres: one sample, a tiny filter, no bounces, diffuse override
+        (glass then reports its surface). Missed pixels are 0."""
+        bpy = self.bpy
+        cams = self.build(scene, meshes)
+        bs = bpy.context.scene
+        c = bs.cycles
+        c.samples, c.use_adaptive_sampling, c.use_denoising = 1, False, False
+        c.pixel_filter_type, c.filter_width = "BOX", 0.01
+        c.max_bounces = 0
+        layer = bs.view_layers[0]
+        layer.use_pass_z = True
+        override = bpy.data.materials.new("depth_override")
+        layer.material_override = override
+        for o in bs.objects:
+            if hide_transparent and o.get("clearstereo_transparent"):
+                o.hide_render = True
+        im = bs.render.image_settings
+        im.media_type = "MULTI_LAYER_IMAGE"  # Blender 5: before the file format
+        im.file_format, im.color_depth = "OPEN_EXR_MULTILAYER", "32"
+        with tempfile.TemporaryDirectory(prefix="clearstereo-depth-") as tmp:
+            path = Path(tmp) / "depth.exr"
+            bs.camera = cams[view]
+            bs.render.filepath = str(path)
+            with quiet_stdout():
+                bpy.ops.render.render(write_still=True)
+            import OpenEXR
+
+            with OpenEXR.File(str(path)) as f:
+                for part in f.parts:
+                    for name, ch in part.channels.items():
+                        if name.endswith("Depth.Z") or name.endswith(".Z") or name == "Z":
+                            z = np.array(ch.pixels, dtype=np.float64)
+                            return np.where(z > 1e9, 0.0, z)
+        raise RuntimeError("Cycles wrote no depth channel")
+
+    def export_blend(self, scene: Scene, meshes: list[TriangleMesh], path: str | os.PathLike) -> None:
+        """Save the built scene (both cameras, materials with packed textures, lights) as a .blend file."""
+        cams = self.build(scene, meshes)
+        self.bpy.context.scene.camera = cams["left"]
+        with quiet_stdout():
+            self.bpy.ops.wm.save_as_mainfile(filepath=str(Path(path).resolve()), compress=True)
