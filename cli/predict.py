@@ -7,21 +7,15 @@ import numpy as np
 
 
 def read_rgb(path: str, what: str) -> np.ndarray:
-    from PIL import Image
-
     from cli.errors import UserError
+    from training.datasets import SampleError, read_image
 
-    p = Path(path)
-    if not p.is_file():
+    if not Path(path).is_file():
         raise UserError(f"{what} {path!r}: no such file")
     try:
-        with Image.open(p) as img:
-            if img.mode in ("I;16", "I;16B", "I"):
-                a = np.asarray(img, dtype=np.float64) / 257.0  # 16-bit greyscale -> 0..255
-                return np.repeat(a[..., None], 3, axis=2)
-            return np.asarray(img.convert("RGB"), dtype=np.float64)
-    except OSError as e:
-        raise UserError(f"{what} {path!r}: not a readable image ({e})") from None
+        return read_image(Path(path)).astype(np.float64)
+    except SampleError as e:
+        raise UserError(f"{what}: {e}") from None
 
 
 def pick_device(name: str):

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from render.io import read_pfm
+from render.io import read_pfm, read_png
 
 
 class SampleError(ValueError):
@@ -52,14 +52,11 @@ def read_mask_png(path: Path) -> np.ndarray:
 
 
 def read_image_raw(path: Path) -> np.ndarray:
-    from PIL import Image
-
+    """The stored values (uint8, or uint16 for 16-bit PNGs), no conversion."""
     try:
-        with Image.open(path) as img:
-            img.load()
-            return np.asarray(img)
-    except (OSError, SyntaxError, ValueError) as e:
-        raise SampleError(f"{path}: cannot read image ({e})") from None
+        return read_png(path)
+    except ValueError as e:
+        raise SampleError(str(e)) from None
 
 
 def _require(root: Path, found: list, layout: str) -> None:
