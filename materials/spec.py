@@ -1,7 +1,7 @@
 """Material specs: what a surface is, not how a renderer draws it. Each backend maps these to its own BSDFs."""
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Literal
 
 # Booster's material classes (mask_cat.png): opaque matte -> transparent.

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from materials.spec import Material
-from scenes.scene import Environment, Scene, SceneObject, Shape, StereoRig, trs
+from scenes.scene import Environment, Scene, SceneObject, StereoRig, trs
 
 ROOT = Path(__file__).resolve().parents[1]
 SHARED = ROOT.parent / "shared"

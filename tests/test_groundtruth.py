@@ -3,7 +3,6 @@ import numpy as np
 
 from conftest import facing_camera, make_scene, rig
 from render.groundtruth import compute_ground_truth
-from scenes.mesh import sphere
 from scenes.scene import Shape, trs
 
 TOL_PX = 1e-4

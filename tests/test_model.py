@@ -11,7 +11,7 @@ from conftest import SHARED, run_cli
 REF = SHARED / "reference" / "fused-model"
 pytestmark = pytest.mark.skipif(not REF.is_dir(), reason="../shared/reference/fused-model is absent (a user's clone)")
 
-from model.checkpoint import CheckpointError, infer_config, load_depth_anything, load_model, load_weights, read_state_dict, save_model  # noqa: E402
+from model.checkpoint import CheckpointError, infer_config, load_depth_anything, load_weights, read_state_dict, save_model  # noqa: E402
 from model.config import ModelConfig  # noqa: E402
 from model.stereo import StereoModel  # noqa: E402
 
