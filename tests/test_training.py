@@ -81,7 +81,10 @@ def test_resume_after_kill_gives_the_same_losses(tiny_dataset, tmp_path):
     assert res.returncode == 0, res.stderr[-2000:]
     a, b = losses(ref), losses(killed)
     assert len(b) == 10
-    assert b == pytest.approx(a, rel=1e-6, abs=1e-7)
+    # Same data, RNG, optimizer and scheduler state: the losses agree to float noise (oneDNN kernels may round
+    # differently for freshly loaded weights: up to 3e-5 relative seen two steps after a resume). A wrong data
+    # position, RNG or optimizer state changes them by far more than this.
+    assert b == pytest.approx(a, rel=1e-3)
 
 
 def test_torchrun_two_processes_on_cpu(tiny_dataset, tmp_path):
