@@ -165,8 +165,13 @@ def render_index(out: Path, cfg: DatasetConfig, index: int, library: dict | None
 
 
 def _worker_render(args) -> tuple[int, dict]:
+    from materials.library import load_library
+
     out, cfg, index = args
-    return index, render_index(Path(out), cfg, index)
+    key = ("library", tuple(cfg.scene.materials.library))
+    if key not in _WORKER:  # read the YAML templates once per worker process, not once per sample
+        _WORKER[key] = load_library(cfg.scene.materials.library)
+    return index, render_index(Path(out), cfg, index, _WORKER[key])
 
 
 def generate(out: str | Path, cfg: DatasetConfig, shard: tuple[int, int] = (0, 1), workers: int = 1,

@@ -72,8 +72,8 @@ def _family_shape(rng: np.random.Generator, family: str, cfg: SceneConfig) -> tu
     return fam.mesh_rand(rng, cfg.objects.mesh_dir)
 
 
-def _bounds(shape: Shape, rotation: np.ndarray, scale: float) -> tuple[np.ndarray, np.ndarray]:
-    v = build_mesh(shape.kind, shape.params).vertices @ (rotation * scale).T
+def _bounds(vertices: np.ndarray, rotation: np.ndarray, scale: float) -> tuple[np.ndarray, np.ndarray]:
+    v = vertices @ (rotation * scale).T
     return v.min(0), v.max(0)
 
 
@@ -105,14 +105,16 @@ def _area_lights(rng: np.random.Generator, cfg: SceneConfig, b: _Builder, centre
 
 
 def _place_objects(rng_obj, cfg: SceneConfig, b: _Builder, propose) -> None:
-    """Rejection-sample non-overlapping bounding spheres; `propose(rng, lo, hi)` -> (centre, transform)."""
+    """Rejection-sample non-overlapping bounding spheres; `propose(rng, family, shape, vertices)` ->
+    (centre, radius, transform) or None."""
     placed: list[tuple[np.ndarray, float]] = []
     n = int(rng_obj.integers(cfg.objects.count[0], cfg.objects.count[1] + 1))
     for k in range(n):
         family = _pick(rng_obj, cfg.objects.families, "objects.families")
         kind, shape = _family_shape(rng_obj, family, cfg)
+        vertices = build_mesh(shape.kind, shape.params).vertices  # once per object, not per placement attempt
         for _attempt in range(40):
-            proposal = propose(rng_obj, family, shape)
+            proposal = propose(rng_obj, family, shape, vertices)
             if proposal is None:
                 continue
             centre, radius, transform = proposal
@@ -136,12 +138,12 @@ def tabletop_rand(rng_cam, rng_obj, rng_light, cfg: SceneConfig, b: _Builder) ->
     b.add("wall", "background", Shape("quad", {"size": [4.0, 2.5], "uv_scale": 4.0 * tex}), trs((0, wall_y, 1.25), rx))
     scale_lo, scale_hi = cfg.objects.scale
 
-    def propose(rng, family, shape):
+    def propose(rng, family, shape, vertices):
         s = float(rng.uniform(scale_lo, scale_hi))
         rot = fam.yaw(rng.uniform(0, 2 * np.pi))
         if family == "primitive" and shape.kind in ("cylinder",) and rng.random() < 0.3:
             rot = rot @ fam.lying_flat()
-        lo, hi = _bounds(shape, rot, s)
+        lo, hi = _bounds(vertices, rot, s)
         radius = float(np.linalg.norm((hi - lo)[:2]) / 2)
         xy = np.array([rng.uniform(-0.3, 0.3), rng.uniform(-0.25, wall_y - radius - 0.01)])
         offset = -(lo + hi) / 2
@@ -172,10 +174,10 @@ def flying_rand(rng_cam, rng_obj, rng_light, cfg: SceneConfig, b: _Builder, dept
     b.add("backdrop", "background", Shape("quad", {"size": size, "uv_scale": 3.0 * _texture_repeats(cfg)}), back)
     scale_lo, scale_hi = cfg.objects.scale
 
-    def propose(rng, family, shape):
+    def propose(rng, family, shape, vertices):
         s = float(rng.uniform(scale_lo, scale_hi))
         rot = fam.random_rotation(rng)
-        lo, hi = _bounds(shape, rot, s)
+        lo, hi = _bounds(vertices, rot, s)
         radius = float(np.linalg.norm(hi - lo) / 2)
         z = rng.uniform(max(depth[0], radius + 0.3), min(depth[1], zb - radius - 0.2))
         cam_pt = np.array([rng.uniform(-0.9, 0.9) * z * tan_x, rng.uniform(-0.9, 0.9) * z * tan_y, z])
