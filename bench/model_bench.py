@@ -33,6 +33,10 @@ def run_one(args) -> dict:
     cfg = ModelConfig(mono_encoder=None if args.model == "raftstereo" else args.model, corr_implementation=args.corr,
                       mixed_precision=args.amp != "none", amp_dtype={"fp16": "float16"}.get(args.amp, "bfloat16"))
     model = StereoModel(cfg).to(dev).eval()
+    if args.fold_bn:
+        from model.inference import fold_batchnorm
+
+        fold_batchnorm(model)
     fmt = torch.channels_last if args.channels_last else torch.contiguous_format
     model = model.to(memory_format=fmt)
     left = (torch.rand(1, 3, h, w, device=dev) * 255).contiguous(memory_format=fmt)
@@ -50,7 +54,7 @@ def run_one(args) -> dict:
                 torch.cuda.synchronize()
             if k >= args.warmup:
                 times.append(time.perf_counter() - t)
-    out = {"model": args.model, "corr": args.corr, "size": args.size, "iters": args.iters, "amp": args.amp,
+    out = {"model": args.model, "corr": args.corr, "fold_bn": bool(args.fold_bn), "size": args.size, "iters": args.iters, "amp": args.amp,
            "channels_last": args.channels_last, "seconds": min(times), "seconds_all": times,
            "peak_rss_gb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 2**20}
     if dev.type == "cuda":
@@ -70,6 +74,7 @@ def main() -> None:
     ap.add_argument("--device", default="cpu")
     ap.add_argument("--repeats", type=int, default=1)
     ap.add_argument("--warmup", type=int, default=1)
+    ap.add_argument("--fold-bn", type=int, default=1, help="fold batch norms into convolutions (what predict/evaluate do)")
     ap.add_argument("--one", action="store_true", help=argparse.SUPPRESS)
     ap.add_argument("--model", default="vitl", help=argparse.SUPPRESS)
     ap.add_argument("--corr", default="reg", help=argparse.SUPPRESS)
@@ -88,7 +93,7 @@ def main() -> None:
                     for cl in args.channels_last:
                         cmd = [sys.executable, __file__, "--one", "--model", model, "--corr", corr, "--size", size, "--amp", amp,
                                "--channels-last", str(cl), "--iters", str(args.iters), "--threads", str(args.threads),
-                               "--device", args.device, "--repeats", str(args.repeats), "--warmup", str(args.warmup)]
+                               "--device", args.device, "--repeats", str(args.repeats), "--warmup", str(args.warmup), "--fold-bn", str(args.fold_bn)]
                         rows.append(run_isolated(cmd, {"model": model, "corr": corr, "size": size}))
     summary = {}
     for size in args.sizes:

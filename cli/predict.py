@@ -39,7 +39,7 @@ def cmd_predict(args) -> int:
 
     from cli.errors import UserError
     from model.checkpoint import CheckpointError, load_depth_anything, load_model
-    from model.inference import predict_disparity
+    from model.inference import fold_batchnorm, predict_disparity
     from render.io import write_pfm, write_png
 
     left, right = read_rgb(args.left, "--left"), read_rgb(args.right, "--right")
@@ -54,7 +54,7 @@ def cmd_predict(args) -> int:
     except CheckpointError as e:
         raise UserError(str(e)) from None
     device = pick_device(args.device)
-    model = model.to(device).eval()
+    model = fold_batchnorm(model.to(device).eval())
     disp = predict_disparity(model, left, right, args.iters, device)
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)

@@ -41,6 +41,7 @@ def cmd_evaluate(args) -> int:
     import torch
 
     from model.checkpoint import CheckpointError, load_model
+    from model.inference import fold_batchnorm
     from training.data import parse_spec
     from training.datasets import LayoutError, SampleError
     from training.evaluate import EvalSet, markdown_table, write_results
@@ -52,7 +53,7 @@ def cmd_evaluate(args) -> int:
     except CheckpointError as e:
         raise UserError(str(e)) from None
     device = torch.device("cuda" if args.device == "auto" and torch.cuda.is_available() else ("cpu" if args.device == "auto" else args.device))
-    model = model.to(device).eval()
+    model = fold_batchnorm(model.to(device).eval())
     results = []
     try:
         for spec_text in args.dataset:

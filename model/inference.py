@@ -16,3 +16,35 @@ def predict_disparity(model, left: np.ndarray, right: np.ndarray, iters: int, de
     with torch.inference_mode():
         _, flow = model(l, r, iters=iters, test_mode=True)
     return (-padder.unpad(flow)[0, 0]).float().cpu().numpy()
+
+
+def _fold(conv: torch.nn.Conv2d, bn: torch.nn.BatchNorm2d) -> None:
+    """conv <- bn(conv(.)) with bn's running statistics (eval mode)."""
+    scale = bn.weight / torch.sqrt(bn.running_var + bn.eps)
+    bias = conv.bias if conv.bias is not None else torch.zeros_like(bn.running_mean)
+    conv.weight.data = conv.weight.data * scale.view(-1, 1, 1, 1)
+    conv.bias = torch.nn.Parameter((bias - bn.running_mean) * scale + bn.bias)
+
+
+@torch.no_grad()
+def fold_batchnorm(model: torch.nn.Module) -> torch.nn.Module:
+    """Fold every eval-mode batch norm that follows a convolution into it, in place: the same outputs without a
+    normalisation pass per layer (batch norm is slow on CPU). The model is then for inference only: its state
+    dict no longer has the norm keys, so do this after loading and never before saving."""
+    from model.layers import ResidualBlock, _Stem
+
+    for m in model.modules():
+        if isinstance(m, ResidualBlock):
+            for conv, name in ((m.conv1, "norm1"), (m.conv2, "norm2")):
+                bn = getattr(m, name)
+                if isinstance(bn, torch.nn.BatchNorm2d):
+                    _fold(conv, bn)
+                    setattr(m, name, torch.nn.Identity())
+            if m.downsample is not None and isinstance(m.downsample[1], torch.nn.BatchNorm2d):
+                _fold(m.downsample[0], m.downsample[1])
+                m.downsample[1] = torch.nn.Identity()
+                m.norm3 = m.downsample[1]
+        elif isinstance(m, _Stem) and isinstance(m.norm1, torch.nn.BatchNorm2d):
+            _fold(m.conv1, m.norm1)
+            m.norm1 = torch.nn.Identity()
+    return model

@@ -301,3 +301,17 @@ def test_bf16_training_step_keeps_the_guidance_in_float32():
     loss = sum(p.float().abs().mean() for p in preds)
     loss.backward()
     assert torch.isfinite(loss) and model.refinement.conf_estimate[0].weight.grad is not None
+
+
+def test_folding_batch_norm_keeps_the_outputs():
+    from model.inference import fold_batchnorm
+
+    left, right = inputs_a()
+    for name in ("vits", "raftstereo"):
+        model = reference_model(name)
+        with torch.no_grad():
+            before = model(left, right, iters=3, test_mode=True)[1]
+            fold_batchnorm(model)
+            after = model(left, right, iters=3, test_mode=True)[1]
+        assert not any(isinstance(m, torch.nn.BatchNorm2d) for m in model.modules())
+        assert torch.allclose(before, after, atol=1e-4 * max(1.0, float(before.abs().max())), rtol=1e-4)
