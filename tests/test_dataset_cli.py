@@ -200,3 +200,12 @@ def test_user_mesh_directory(tmp_path):
     files = [o["shape"]["params"]["path"] for o in scene["objects"] if o["shape"]["kind"] == "file"]
     assert files and all(Path(f).parent == meshes.resolve() for f in files)
     assert run_cli("check", out).returncode == 0
+
+
+def test_missing_bpy_gives_the_install_command(tmp_path):
+    """Simulate a machine without Blender's module: one line naming the pip command, exit 2."""
+    code = ("import sys; sys.modules['bpy'] = None; from cli.main import main;"
+            f"sys.exit(main(['render', '--preset', 'tiny', '--backend', 'blender', '--num-scenes', '1', '--out', r'{tmp_path / 'o'}', '--quiet']))")
+    res = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True)
+    assert res.returncode == 2, res.stderr
+    assert "pip install 'bpy==5.0.1'" in res.stderr and "Traceback" not in res.stderr
