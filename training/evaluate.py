@@ -11,7 +11,6 @@ Regions and metrics per dataset:
 """
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -155,7 +154,3 @@ def write_results(results: list[dict], path: str | Path) -> None:
     from render.io import write_json
 
     write_json(path, {"results": results})
-
-
-def load_results(path: str | Path) -> list[dict]:
-    return json.loads(Path(path).read_text())["results"]
