@@ -5,6 +5,9 @@ import json
 import subprocess
 import sys
 
+# Memory layouts the benches compare: NCHW throughout, channels-last encoders (the model default), all.
+LAYOUTS = ("nchw", "encoders", "all")
+
 
 def run_isolated(cmd: list[str], ident: dict) -> dict:
     res = subprocess.run(cmd, capture_output=True, text=True)

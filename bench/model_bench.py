@@ -13,7 +13,7 @@ import sys
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, HERE)
-from isolated import run_isolated  # noqa: E402
+from isolated import LAYOUTS, run_isolated  # noqa: E402
 
 
 def run_one(args) -> dict:
@@ -30,14 +30,14 @@ def run_one(args) -> dict:
     torch.manual_seed(0)
     dev = torch.device(args.device)
     h, w = map(int, args.size.split("x"))
-    cfg = ModelConfig(mono_encoder=None if args.model == "raftstereo" else args.model, corr_implementation=args.corr,
+    cfg = ModelConfig(mono_encoder=None if args.model == "raftstereo" else args.model, corr_implementation=args.corr, channels_last_encoders=args.layout != "nchw",
                       mixed_precision=args.amp != "none", amp_dtype={"fp16": "float16"}.get(args.amp, "bfloat16"))
     model = StereoModel(cfg).to(dev).eval()
     if args.fold_bn:
         from model.inference import fold_batchnorm
 
         fold_batchnorm(model)
-    fmt = torch.channels_last if args.channels_last else torch.contiguous_format
+    fmt = torch.channels_last if args.layout == "all" else torch.contiguous_format
     model = model.to(memory_format=fmt)
     left = (torch.rand(1, 3, h, w, device=dev) * 255).contiguous(memory_format=fmt)
     right = torch.roll(left, -8, dims=3)
@@ -55,7 +55,7 @@ def run_one(args) -> dict:
             if k >= args.warmup:
                 times.append(time.perf_counter() - t)
     out = {"model": args.model, "corr": args.corr, "fold_bn": bool(args.fold_bn), "size": args.size, "iters": args.iters, "amp": args.amp,
-           "channels_last": args.channels_last, "seconds": min(times), "seconds_all": times,
+           "layout": args.layout, "seconds": min(times), "seconds_all": times,
            "peak_rss_gb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 2**20}
     if dev.type == "cuda":
         out["peak_gpu_gb"] = torch.cuda.max_memory_allocated() / 2**30
@@ -68,7 +68,9 @@ def main() -> None:
     ap.add_argument("--models", nargs="+", default=["vitl", "raftstereo"])
     ap.add_argument("--corrs", nargs="+", default=["reg", "alt"])
     ap.add_argument("--amps", nargs="+", default=["none"])
-    ap.add_argument("--channels-last", nargs="+", type=int, default=[0])
+    ap.add_argument("--layouts", nargs="+", choices=LAYOUTS, default=["encoders"],
+                    help="memory layout: nchw everywhere, channels-last encoders (the model default), or the whole model channels-last")
+    ap.add_argument("--layout", default="encoders", help=argparse.SUPPRESS)
     ap.add_argument("--iters", type=int, default=32)
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--device", default="cpu")
@@ -82,7 +84,6 @@ def main() -> None:
     ap.add_argument("--amp", default="none", help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.one:
-        args.channels_last = bool(args.channels_last[0])
         print(json.dumps(run_one(args)))
         return
     rows = []
@@ -90,14 +91,14 @@ def main() -> None:
         for model in args.models:
             for corr in args.corrs:
                 for amp in args.amps:
-                    for cl in args.channels_last:
+                    for layout in args.layouts:
                         cmd = [sys.executable, __file__, "--one", "--model", model, "--corr", corr, "--size", size, "--amp", amp,
-                               "--channels-last", str(cl), "--iters", str(args.iters), "--threads", str(args.threads),
+                               "--layout", layout, "--iters", str(args.iters), "--threads", str(args.threads),
                                "--device", args.device, "--repeats", str(args.repeats), "--warmup", str(args.warmup), "--fold-bn", str(args.fold_bn)]
                         rows.append(run_isolated(cmd, {"model": model, "corr": corr, "size": size}))
     summary = {}
     for size in args.sizes:
-        t = {(r["model"], r["corr"]): r["seconds"] for r in rows if r.get("size") == size and "seconds" in r and r["amp"] == "none" and not r["channels_last"]}
+        t = {(r["model"], r["corr"]): r["seconds"] for r in rows if r.get("size") == size and "seconds" in r and r["amp"] == "none" and r["layout"] == "encoders"}
         fused = [m for m in args.models if m != "raftstereo"]
         if fused and ("raftstereo", "reg") in t and (fused[0], "reg") in t:
             summary[size] = {"fused_over_baseline_reg": t[(fused[0], "reg")] / t[("raftstereo", "reg")]}

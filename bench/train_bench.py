@@ -1,5 +1,5 @@
 """Training speed and memory: steps/s and peak RSS at a crop for fused vs RAFT-Stereo, fp32 / AMP /
-channels-last, and data-loader throughput (samples/s with augmentation) against the step rate.
+memory layouts, and data-loader throughput (samples/s with augmentation) against the step rate.
 
 Each configuration runs in its own process. Prints one JSON object.
 Usage: python bench/train_bench.py --data clearstereo=out/big [--crop 320 736] [--iters 22] [--steps 2]
@@ -13,7 +13,7 @@ import sys
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, HERE)
-from isolated import run_isolated  # noqa: E402
+from isolated import LAYOUTS, run_isolated  # noqa: E402
 sys.path.insert(0, os.path.join(HERE, ".."))
 
 
@@ -31,12 +31,12 @@ def run_one(args) -> dict:
     torch.set_num_threads(args.threads)
     torch.manual_seed(0)
     dev = torch.device(args.device)
-    model = StereoModel(ModelConfig(mono_encoder=None if args.model == "raftstereo" else args.model, checkpoint_updates=bool(args.checkpoint_updates),
+    model = StereoModel(ModelConfig(mono_encoder=None if args.model == "raftstereo" else args.model, checkpoint_updates=bool(args.checkpoint_updates), channels_last_encoders=args.layout != "nchw",
                                     mixed_precision=args.amp != "none", amp_dtype={"fp16": "float16"}.get(args.amp, "bfloat16"))).to(dev)
     names = set(trainable_parameters(model, "end-to-end"))
     for n, p in model.named_parameters():
         p.requires_grad_(n in names)
-    fmt = torch.channels_last if args.channels_last else torch.contiguous_format
+    fmt = torch.channels_last if args.layout == "all" else torch.contiguous_format
     model = model.to(memory_format=fmt).train()
     freeze_bn(model)
     params = [p for n, p in model.named_parameters() if n in names]
@@ -63,7 +63,7 @@ def run_one(args) -> dict:
         if k:  # the first step allocates and builds kernels
             times.append(time.perf_counter() - t)
         loss_v = float(loss)
-    out = {"model": args.model, "amp": args.amp, "checkpoint_updates": bool(args.checkpoint_updates), "channels_last": args.channels_last, "crop": list(args.crop), "iters": args.iters,
+    out = {"model": args.model, "amp": args.amp, "checkpoint_updates": bool(args.checkpoint_updates), "layout": args.layout, "crop": list(args.crop), "iters": args.iters,
            "batch": args.batch, "seconds_per_step": sum(times) / len(times), "steps_per_s": len(times) / sum(times),
            "peak_rss_gb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 2**20, "last_loss": loss_v}
     if dev.type == "cuda":
@@ -91,7 +91,9 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--models", nargs="+", default=["vitl", "raftstereo"])
     ap.add_argument("--amps", nargs="+", default=["none", "bf16"])
-    ap.add_argument("--channels-last", nargs="+", type=int, default=[0, 1])
+    ap.add_argument("--layouts", nargs="+", choices=LAYOUTS, default=["encoders"],
+                    help="memory layout: nchw everywhere, channels-last encoders (the model default), or the whole model channels-last")
+    ap.add_argument("--layout", default="encoders", help=argparse.SUPPRESS)
     ap.add_argument("--crop", nargs=2, type=int, default=[320, 736])
     ap.add_argument("--iters", type=int, default=22)
     ap.add_argument("--batch", type=int, default=1)
@@ -106,14 +108,13 @@ def main() -> None:
     ap.add_argument("--amp", default="none", help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.one:
-        args.channels_last = bool(args.channels_last[0])
         print(json.dumps(run_one(args)))
         return
     rows = []
     for model in args.models:
         for amp in args.amps:
-            for cl in args.channels_last:
-                cmd = [sys.executable, __file__, "--one", "--model", model, "--amp", amp, "--channels-last", str(cl), "--crop", *map(str, args.crop),
+            for layout in args.layouts:
+                cmd = [sys.executable, __file__, "--one", "--model", model, "--amp", amp, "--layout", layout, "--crop", *map(str, args.crop),
                        "--iters", str(args.iters), "--batch", str(args.batch), "--checkpoint-updates", str(args.checkpoint_updates), "--steps", str(args.steps), "--threads", str(args.threads), "--device", args.device]
                 rows.append(run_isolated(cmd, {"model": model, "amp": amp}))
     report = {"device": args.device, "threads": args.threads, "rows": rows}

@@ -27,6 +27,10 @@ class ModelConfig:
     modulation_alg: Literal["linear", "sigmoid"] = "linear"
     mixed_precision: bool = False  # autocast for the networks; correlation and fusion stay float32
     amp_dtype: Literal["bfloat16", "float16"] = "bfloat16"
+    # Run the feature and context encoders in channels-last memory: oneDNN's convolutions are up to 1.5x faster
+    # in NHWC on CPU (and tensor cores want it under autocast). The GRU loop stays NCHW, where the channel
+    # concatenations would cost more than the convolutions gain. Same values either way (float rounding).
+    channels_last_encoders: bool = True
     # Training only: recompute each GRU update in the backward pass instead of storing its activations
     # (memory of the iterations drops from O(iters) to O(1) at the cost of one more update per iteration).
     checkpoint_updates: bool = False

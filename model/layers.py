@@ -3,13 +3,22 @@ from __future__ import annotations
 
 import torch
 import torch.nn as nn
+import torch.nn.functional as F
+
+
+class InstanceNorm(nn.Module):
+    """nn.InstanceNorm2d's default (no affine, no running stats, eps 1e-5), computed as a group norm with one
+    channel per group: the same statistics, 2x faster on CPU and fast in channels-last too."""
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return F.group_norm(x, x.shape[1])
 
 
 def _norm(kind: str, channels: int) -> nn.Module:
     if kind == "batch":
         return nn.BatchNorm2d(channels)
     if kind == "instance":
-        return nn.InstanceNorm2d(channels)
+        return InstanceNorm()
     if kind == "group":
         return nn.GroupNorm(num_groups=channels // 8, num_channels=channels)
     return nn.Identity()

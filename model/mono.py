@@ -59,7 +59,8 @@ class MonoContextEncoder(nn.Module):
         feature = F.interpolate(feature, (h, w), mode="bilinear", align_corners=False)
         if trace is not None:
             trace.update(mono_depth_raw=depth_raw, depthany_feature_quarter=feature, mono_depth_quarter=depth)
-        x4 = self.layer1(feature.to(x.dtype))
+        layout = torch.channels_last if x.is_contiguous(memory_format=torch.channels_last) else torch.contiguous_format
+        x4 = self.layer1(feature.to(x.dtype).contiguous(memory_format=layout))  # the heads run in the input's layout
         x8 = self.layer2(x4)
         x16 = self.layer3(x8)
         return [[f(x4) for f in self.outputs08], [f(x8) for f in self.outputs16], [f(x16) for f in self.outputs32]], depth

@@ -57,14 +57,17 @@ class StereoModel(nn.Module):
         iters = iters or cfg.iters
         image1 = (2 * (image1 / 255.0) - 1.0).contiguous()
         image2 = (2 * (image2 / 255.0) - 1.0).contiguous()
+        if cfg.channels_last_encoders:
+            image1, image2 = (x.contiguous(memory_format=torch.channels_last) for x in (image1, image2))
         with self._autocast(image1.device):
             if cfg.fused:
                 cnet_list, mono_depth = self.cnet(image1, trace)
+                mono_depth = mono_depth.contiguous()
             else:
                 cnet_list = self.cnet(image1)
-            fmap1, fmap2 = self.fnet([image1, image2])
-            net_list = [torch.tanh(x[0]) for x in cnet_list][: cfg.n_gru_layers]
-            inp_list = [torch.relu(x[1]) for x in cnet_list][: cfg.n_gru_layers]
+            fmap1, fmap2 = (f.contiguous() for f in self.fnet([image1, image2]))
+            net_list = [torch.tanh(x[0]).contiguous() for x in cnet_list][: cfg.n_gru_layers]
+            inp_list = [torch.relu(x[1]).contiguous() for x in cnet_list][: cfg.n_gru_layers]
             # Context contributions to the GRU gates, computed once per pair rather than every iteration.
             inp_list = [list(conv(i).split(conv.out_channels // 3, dim=1)) for i, conv in zip(inp_list, self.context_zqr_convs)]
         corr_fn = make_corr(cfg.corr_implementation, fmap1.float(), fmap2.float(), cfg.corr_levels, cfg.corr_radius)
@@ -85,6 +88,7 @@ class StereoModel(nn.Module):
             if trace is not None:
                 trace["lbp_depth"] = lbp_depth
         factor = 2**cfg.n_downsample
+        gf = cfg.fused and cfg.global_fusion
         predictions, steps = [], []
         for t in range(iters):
             coords1 = coords1.detach()
@@ -100,7 +104,10 @@ class StereoModel(nn.Module):
                 if cfg.checkpoint_updates and self.training and torch.is_grad_enabled():
                     net_list, up_mask, delta = checkpoint(self.update_block, net_list, inp_list, corr, flow.to(net_list[0].dtype), use_reentrant=False)
                 else:
-                    net_list, up_mask, delta = self.update_block(net_list, inp_list, corr, flow.to(net_list[0].dtype))
+                    # Test mode reads only the last iteration's up-sampling, and with GF not even that (GF has its
+                    # own mask): skipping the mask head where unused saves ~10% of the time at equal outputs.
+                    with_mask = not test_mode or (t == iters - 1 and not gf)
+                    net_list, up_mask, delta = self.update_block(net_list, inp_list, corr, flow.to(net_list[0].dtype), with_mask)
             delta = delta.float()
             if cfg.fused:
                 weight = cfg.modulation_weight(t, iters)
@@ -112,14 +119,14 @@ class StereoModel(nn.Module):
             else:
                 delta = torch.cat([delta[:, :1], torch.zeros_like(delta[:, 1:])], dim=1)  # no vertical motion
             coords1 = coords1 + delta
-            if test_mode and t < iters - 1:
+            if test_mode and (t < iters - 1 or gf):
                 continue
             predictions.append(convex_upsample(coords1 - coords0, up_mask.float(), factor)[:, :1])
         if trace is not None and steps:
             for k in steps[0]:
                 trace[k] = torch.stack([s[k] for s in steps])
         disp_lowres = coords1 - coords0
-        if not (cfg.fused and cfg.global_fusion):
+        if not gf:
             return (disp_lowres, predictions[-1]) if test_mode else predictions
 
         # Global fusion, at 1/4 resolution in positive-disparity sign.

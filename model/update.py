@@ -74,7 +74,9 @@ class MultiUpdateBlock(nn.Module):
         setattr(self, self.head_name, FlowHead(hidden_dims[2], 256, flow_channels))
         self.mask = nn.Sequential(nn.Conv2d(hidden_dims[2], 256, 3, padding=1), nn.ReLU(inplace=True), nn.Conv2d(256, factor * factor * 9, 1))
 
-    def forward(self, net, inp, corr, flow):
+    def forward(self, net, inp, corr, flow, with_mask: bool = True):
+        """with_mask=False skips the up-sampling mask head (None instead) for iterations whose
+        prediction nobody reads, e.g. all but the last in test mode."""
         net = list(net)
         if self.n_gru_layers == 3:
             net[2] = self.gru32(net[2], *inp[2], pool2x(net[1]))
@@ -89,7 +91,7 @@ class MultiUpdateBlock(nn.Module):
         else:
             net[0] = self.gru08(net[0], *inp[0], motion)
         delta = getattr(self, self.head_name)(net[0])
-        mask = 0.25 * self.mask(net[0])  # scaled to balance gradients, as upstream
+        mask = 0.25 * self.mask(net[0]) if with_mask else None  # scaled to balance gradients, as upstream
         return net, mask, delta
 
 

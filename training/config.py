@@ -30,7 +30,6 @@ class TrainConfig:
     gamma: float = 0.9
     grad_clip: float = 1.0
     amp: Literal["none", "bf16", "fp16"] = "none"
-    channels_last: bool = False
     seed: int = 0
     num_workers: int = 2
     skip_bad: bool = False

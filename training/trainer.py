@@ -136,8 +136,6 @@ def train(cfg: TrainConfig, out: str | Path, resume: bool = False, progress: boo
     names = set(trainable_parameters(model, cfg.stage, cfg.train_mono))
     for name, p in model.named_parameters():
         p.requires_grad_(name in names)
-    if cfg.channels_last:
-        model = model.to(memory_format=torch.channels_last)
     params = [p for n, p in model.named_parameters() if n in names]
     optimizer = torch.optim.AdamW(params, lr=cfg.lr, weight_decay=cfg.weight_decay, eps=1e-8)
     scheduler = torch.optim.lr_scheduler.OneCycleLR(optimizer, cfg.lr, total_steps=cfg.steps + 100, pct_start=0.01,
@@ -202,8 +200,6 @@ def train(cfg: TrainConfig, out: str | Path, resume: bool = False, progress: boo
         left, right = batch["left"].to(env.device), batch["right"].to(env.device)
         disp, valid = batch["disp"].to(env.device), batch["valid"].to(env.device)
         skipped += int(batch["skipped"].sum())
-        if cfg.channels_last:
-            left, right = left.contiguous(memory_format=torch.channels_last), right.contiguous(memory_format=torch.channels_last)
         preds = wrapped(left, right, iters=cfg.train_iters)
         loss, stats = sequence_loss(preds, disp, valid, cfg.gamma)
         bad = torch.tensor(0.0 if torch.isfinite(loss) else 1.0, device=env.device)
