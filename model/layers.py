@@ -79,6 +79,10 @@ class BasicEncoder(_Stem):
         self.conv2 = nn.Conv2d(128, output_dim, 1)
 
     def forward(self, images: list[torch.Tensor]) -> list[torch.Tensor]:
+        if not torch.is_grad_enabled():
+            # Inference: one image at a time halves the peak of the full-resolution activations, at no cost
+            # (instance norm is per image). Training keeps them all for the backward pass anyway.
+            return [self.conv2(self.stem(x)) for x in images]
         x = self.conv2(self.stem(torch.cat(images, dim=0)))
         return list(x.split(images[0].shape[0], dim=0))
 
