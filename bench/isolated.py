@@ -1,12 +1,38 @@
-"""Run one benchmark configuration in a fresh process (so its peak RSS is its own) and parse its JSON line."""
+"""Run benchmark configurations each in a fresh process (so its peak RSS is its own) and parse their JSON lines."""
 from __future__ import annotations
 
+import argparse
+import itertools
 import json
 import subprocess
 import sys
 
 # Memory layouts the benches compare: NCHW throughout, channels-last encoders (the model default), all.
 LAYOUTS = ("nchw", "encoders", "all")
+
+
+def add_model_args(ap: argparse.ArgumentParser, amps: list[str]) -> None:
+    """The sweep options both model benches share, and the hidden single-run options a child process gets."""
+    ap.add_argument("--models", nargs="+", default=["vitl", "raftstereo"])
+    ap.add_argument("--amps", nargs="+", default=amps)
+    ap.add_argument("--layouts", nargs="+", choices=LAYOUTS, default=["encoders"],
+                    help="memory layout: nchw everywhere, channels-last encoders (the model default), or the whole model channels-last")
+    ap.add_argument("--threads", type=int, default=2)
+    ap.add_argument("--device", default="cpu")
+    ap.add_argument("--one", action="store_true", help=argparse.SUPPRESS)
+    ap.add_argument("--model", default="vitl", help=argparse.SUPPRESS)
+    ap.add_argument("--amp", default="none", help=argparse.SUPPRESS)
+    ap.add_argument("--layout", default="encoders", help=argparse.SUPPRESS)
+
+
+def sweep(script: str, axes: dict[str, list[str]], fixed: list[str]) -> list[dict]:
+    """One child `script --one --KEY VALUE ... FIXED` per point of the product of `axes`; its rows."""
+    rows = []
+    for values in itertools.product(*axes.values()):
+        point = dict(zip(axes, values))
+        cmd = [sys.executable, script, "--one", *(a for k, v in point.items() for a in (f"--{k}", str(v))), *fixed]
+        rows.append(run_isolated(cmd, point))
+    return rows
 
 
 def run_isolated(cmd: list[str], ident: dict) -> dict:

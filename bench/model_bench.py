@@ -13,7 +13,7 @@ import sys
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, HERE)
-from isolated import LAYOUTS, run_isolated  # noqa: E402
+from isolated import add_model_args, sweep  # noqa: E402
 
 
 def run_one(args) -> dict:
@@ -65,37 +65,21 @@ def run_one(args) -> dict:
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--sizes", nargs="+", default=["384x1248", "544x960"])
-    ap.add_argument("--models", nargs="+", default=["vitl", "raftstereo"])
     ap.add_argument("--corrs", nargs="+", default=["reg", "alt"])
-    ap.add_argument("--amps", nargs="+", default=["none"])
-    ap.add_argument("--layouts", nargs="+", choices=LAYOUTS, default=["encoders"],
-                    help="memory layout: nchw everywhere, channels-last encoders (the model default), or the whole model channels-last")
-    ap.add_argument("--layout", default="encoders", help=argparse.SUPPRESS)
+    add_model_args(ap, amps=["none"])
     ap.add_argument("--iters", type=int, default=32)
-    ap.add_argument("--threads", type=int, default=2)
-    ap.add_argument("--device", default="cpu")
     ap.add_argument("--repeats", type=int, default=1)
     ap.add_argument("--warmup", type=int, default=1)
     ap.add_argument("--fold-bn", type=int, default=1, help="fold batch norms into convolutions (what predict/evaluate do)")
-    ap.add_argument("--one", action="store_true", help=argparse.SUPPRESS)
-    ap.add_argument("--model", default="vitl", help=argparse.SUPPRESS)
     ap.add_argument("--corr", default="reg", help=argparse.SUPPRESS)
     ap.add_argument("--size", default="384x1248", help=argparse.SUPPRESS)
-    ap.add_argument("--amp", default="none", help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.one:
         print(json.dumps(run_one(args)))
         return
-    rows = []
-    for size in args.sizes:
-        for model in args.models:
-            for corr in args.corrs:
-                for amp in args.amps:
-                    for layout in args.layouts:
-                        cmd = [sys.executable, __file__, "--one", "--model", model, "--corr", corr, "--size", size, "--amp", amp,
-                               "--layout", layout, "--iters", str(args.iters), "--threads", str(args.threads),
-                               "--device", args.device, "--repeats", str(args.repeats), "--warmup", str(args.warmup), "--fold-bn", str(args.fold_bn)]
-                        rows.append(run_isolated(cmd, {"model": model, "corr": corr, "size": size}))
+    axes = {"size": args.sizes, "model": args.models, "corr": args.corrs, "amp": args.amps, "layout": args.layouts}
+    rows = sweep(__file__, axes, ["--iters", str(args.iters), "--threads", str(args.threads), "--device", args.device,
+                                  "--repeats", str(args.repeats), "--warmup", str(args.warmup), "--fold-bn", str(args.fold_bn)])
     summary = {}
     for size in args.sizes:
         t = {(r["model"], r["corr"]): r["seconds"] for r in rows if r.get("size") == size and "seconds" in r and r["amp"] == "none" and r["layout"] == "encoders"}

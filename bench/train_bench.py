@@ -13,7 +13,7 @@ import sys
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, HERE)
-from isolated import LAYOUTS, run_isolated  # noqa: E402
+from isolated import add_model_args, sweep  # noqa: E402
 sys.path.insert(0, os.path.join(HERE, ".."))
 
 
@@ -89,34 +89,21 @@ def loader_throughput(spec: str, crop, n: int, workers: int) -> dict:
 
 def main() -> None:
     ap = argparse.ArgumentParser()
-    ap.add_argument("--models", nargs="+", default=["vitl", "raftstereo"])
-    ap.add_argument("--amps", nargs="+", default=["none", "bf16"])
-    ap.add_argument("--layouts", nargs="+", choices=LAYOUTS, default=["encoders"],
-                    help="memory layout: nchw everywhere, channels-last encoders (the model default), or the whole model channels-last")
-    ap.add_argument("--layout", default="encoders", help=argparse.SUPPRESS)
+    add_model_args(ap, amps=["none", "bf16"])
     ap.add_argument("--crop", nargs=2, type=int, default=[320, 736])
     ap.add_argument("--iters", type=int, default=22)
     ap.add_argument("--batch", type=int, default=1)
     ap.add_argument("--steps", type=int, default=2)
-    ap.add_argument("--threads", type=int, default=2)
-    ap.add_argument("--device", default="cpu")
     ap.add_argument("--data", help="KIND=PATH for the data-loader throughput (images larger than the crop)")
     ap.add_argument("--loader-samples", type=int, default=20)
     ap.add_argument("--checkpoint-updates", type=int, default=0, help="recompute GRU updates in backward (memory)")
-    ap.add_argument("--one", action="store_true", help=argparse.SUPPRESS)
-    ap.add_argument("--model", default="vitl", help=argparse.SUPPRESS)
-    ap.add_argument("--amp", default="none", help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.one:
         print(json.dumps(run_one(args)))
         return
-    rows = []
-    for model in args.models:
-        for amp in args.amps:
-            for layout in args.layouts:
-                cmd = [sys.executable, __file__, "--one", "--model", model, "--amp", amp, "--layout", layout, "--crop", *map(str, args.crop),
-                       "--iters", str(args.iters), "--batch", str(args.batch), "--checkpoint-updates", str(args.checkpoint_updates), "--steps", str(args.steps), "--threads", str(args.threads), "--device", args.device]
-                rows.append(run_isolated(cmd, {"model": model, "amp": amp}))
+    axes = {"model": args.models, "amp": args.amps, "layout": args.layouts}
+    rows = sweep(__file__, axes, ["--crop", *map(str, args.crop), "--iters", str(args.iters), "--batch", str(args.batch), "--checkpoint-updates",
+                                  str(args.checkpoint_updates), "--steps", str(args.steps), "--threads", str(args.threads), "--device", args.device])
     report = {"device": args.device, "threads": args.threads, "rows": rows}
     if args.data:
         report["loader"] = [loader_throughput(args.data, args.crop, args.loader_samples, w) for w in (0, 2)]
