@@ -1,4 +1,4 @@
-"""Stereo model inference speed and peak memory: fused vs RAFT-Stereo baseline, reg vs alt correlation.
+"""Stereo model inference speed, peak memory and GFLOP: fused vs RAFT-Stereo baseline, reg vs alt correlation.
 
 Each configuration runs in its own process so its peak RSS is its own. Prints one JSON object.
 Usage: python bench/model_bench.py [--sizes 384x1248 544x960] [--iters 32] [--threads 2] [--device cpu]
@@ -59,7 +59,27 @@ def run_one(args) -> dict:
            "peak_rss_gb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 2**20}
     if dev.type == "cuda":
         out["peak_gpu_gb"] = torch.cuda.max_memory_allocated() / 2**30
+    if args.flops:
+        out["gflops"] = _gflops(model, left, right, args.iters)
+        out["gflops_per_s"] = out["gflops"] / out["seconds"]
     return out
+
+
+def _gflops(model, left, right, iters: int) -> float:
+    """Convolution/matmul GFLOP of one pair at `iters` iterations: counted at 1 and 2 iterations, extrapolated
+    (the iterations are identical). Two models' ratio of these is the least time ratio a compute-bound device
+    can show at equal outputs."""
+    import torch
+    from torch.utils.flop_counter import FlopCounterMode
+
+    counts = []
+    for n in (1, 2):
+        counter = FlopCounterMode(display=False)
+        with torch.inference_mode(), counter:
+            model(left, right, iters=n, test_mode=True)
+        counts.append(counter.get_total_flops())
+    per_iter = counts[1] - counts[0]
+    return (counts[0] + (iters - 1) * per_iter) / 1e9
 
 
 def main() -> None:
@@ -71,6 +91,7 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=1)
     ap.add_argument("--warmup", type=int, default=1)
     ap.add_argument("--fold-bn", type=int, default=1, help="fold batch norms into convolutions (what predict/evaluate do)")
+    ap.add_argument("--flops", type=int, default=1, help="also count GFLOP per pair (two short extra runs)")
     ap.add_argument("--corr", default="reg", help=argparse.SUPPRESS)
     ap.add_argument("--size", default="384x1248", help=argparse.SUPPRESS)
     args = ap.parse_args()
@@ -79,13 +100,16 @@ def main() -> None:
         return
     axes = {"size": args.sizes, "model": args.models, "corr": args.corrs, "amp": args.amps, "layout": args.layouts}
     rows = sweep(__file__, axes, ["--iters", str(args.iters), "--threads", str(args.threads), "--device", args.device,
-                                  "--repeats", str(args.repeats), "--warmup", str(args.warmup), "--fold-bn", str(args.fold_bn)])
+                                  "--repeats", str(args.repeats), "--warmup", str(args.warmup), "--fold-bn", str(args.fold_bn), "--flops", str(args.flops)])
     summary = {}
     for size in args.sizes:
-        t = {(r["model"], r["corr"]): r["seconds"] for r in rows if r.get("size") == size and "seconds" in r and r["amp"] == "none" and r["layout"] == "encoders"}
+        base = {(r["model"], r["corr"]): r for r in rows if r.get("size") == size and "seconds" in r and r["amp"] == "none" and r["layout"] == "encoders"}
         fused = [m for m in args.models if m != "raftstereo"]
-        if fused and ("raftstereo", "reg") in t and (fused[0], "reg") in t:
-            summary[size] = {"fused_over_baseline_reg": t[(fused[0], "reg")] / t[("raftstereo", "reg")]}
+        if fused and ("raftstereo", "reg") in base and (fused[0], "reg") in base:
+            a, b = base[(fused[0], "reg")], base[("raftstereo", "reg")]
+            summary[size] = {"fused_over_baseline_reg": a["seconds"] / b["seconds"]}
+            if "gflops" in a:
+                summary[size]["fused_over_baseline_gflops"] = a["gflops"] / b["gflops"]
     print(json.dumps({"device": args.device, "threads": args.threads, "rows": rows, "summary": summary}, indent=1))
 
 
