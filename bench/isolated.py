@@ -25,6 +25,18 @@ def add_model_args(ap: argparse.ArgumentParser, amps: list[str]) -> None:
     ap.add_argument("--layout", default="encoders", help=argparse.SUPPRESS)
 
 
+def model_config(args, **extra):
+    """The ModelConfig a child's --model/--amp/--layout name, and the memory format of the whole model and
+    its inputs ("all" converts everything; otherwise only the model's own encoder option applies)."""
+    import torch
+
+    from model.config import ModelConfig
+
+    cfg = ModelConfig(mono_encoder=None if args.model == "raftstereo" else args.model, channels_last_encoders=args.layout != "nchw",
+                      mixed_precision=args.amp != "none", amp_dtype={"fp16": "float16"}.get(args.amp, "bfloat16"), **extra)
+    return cfg, torch.channels_last if args.layout == "all" else torch.contiguous_format
+
+
 def sweep(script: str, axes: dict[str, list[str]], fixed: list[str]) -> list[dict]:
     """One child `script --one --KEY VALUE ... FIXED` per point of the product of `axes`; its rows."""
     rows = []

@@ -13,7 +13,7 @@ import sys
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, HERE)
-from isolated import add_model_args, sweep  # noqa: E402
+from isolated import add_model_args, model_config, sweep  # noqa: E402
 
 
 def run_one(args) -> dict:
@@ -23,21 +23,18 @@ def run_one(args) -> dict:
     import torch
 
     sys.path.insert(0, os.path.join(HERE, ".."))
-    from model.config import ModelConfig
     from model.stereo import StereoModel
 
     torch.set_num_threads(args.threads)
     torch.manual_seed(0)
     dev = torch.device(args.device)
     h, w = map(int, args.size.split("x"))
-    cfg = ModelConfig(mono_encoder=None if args.model == "raftstereo" else args.model, corr_implementation=args.corr, channels_last_encoders=args.layout != "nchw",
-                      mixed_precision=args.amp != "none", amp_dtype={"fp16": "float16"}.get(args.amp, "bfloat16"))
+    cfg, fmt = model_config(args, corr_implementation=args.corr)
     model = StereoModel(cfg).to(dev).eval()
     if args.fold_bn:
         from model.inference import fold_batchnorm
 
         fold_batchnorm(model)
-    fmt = torch.channels_last if args.layout == "all" else torch.contiguous_format
     model = model.to(memory_format=fmt)
     left = (torch.rand(1, 3, h, w, device=dev) * 255).contiguous(memory_format=fmt)
     right = torch.roll(left, -8, dims=3)

@@ -13,7 +13,7 @@ import sys
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, HERE)
-from isolated import add_model_args, sweep  # noqa: E402
+from isolated import add_model_args, model_config, sweep  # noqa: E402
 sys.path.insert(0, os.path.join(HERE, ".."))
 
 
@@ -23,7 +23,6 @@ def run_one(args) -> dict:
 
     import torch
 
-    from model.config import ModelConfig
     from model.stereo import StereoModel
     from training.loss import sequence_loss
     from training.trainer import freeze_bn, trainable_parameters
@@ -31,12 +30,11 @@ def run_one(args) -> dict:
     torch.set_num_threads(args.threads)
     torch.manual_seed(0)
     dev = torch.device(args.device)
-    model = StereoModel(ModelConfig(mono_encoder=None if args.model == "raftstereo" else args.model, checkpoint_updates=bool(args.checkpoint_updates), channels_last_encoders=args.layout != "nchw",
-                                    mixed_precision=args.amp != "none", amp_dtype={"fp16": "float16"}.get(args.amp, "bfloat16"))).to(dev)
+    cfg, fmt = model_config(args, checkpoint_updates=bool(args.checkpoint_updates))
+    model = StereoModel(cfg).to(dev)
     names = set(trainable_parameters(model, "end-to-end"))
     for n, p in model.named_parameters():
         p.requires_grad_(n in names)
-    fmt = torch.channels_last if args.layout == "all" else torch.contiguous_format
     model = model.to(memory_format=fmt).train()
     freeze_bn(model)
     params = [p for n, p in model.named_parameters() if n in names]

@@ -55,10 +55,9 @@ class StereoModel(nn.Module):
         depth and the fused result, as `cfg.train_outputs` says). `trace`, when given, receives internals."""
         cfg = self.cfg
         iters = iters or cfg.iters
-        image1 = (2 * (image1 / 255.0) - 1.0).contiguous()
-        image2 = (2 * (image2 / 255.0) - 1.0).contiguous()
-        if cfg.channels_last_encoders:
-            image1, image2 = (x.contiguous(memory_format=torch.channels_last) for x in (image1, image2))
+        fmt = torch.channels_last if cfg.channels_last_encoders else torch.contiguous_format
+        image1 = (2 * (image1 / 255.0) - 1.0).contiguous(memory_format=fmt)
+        image2 = (2 * (image2 / 255.0) - 1.0).contiguous(memory_format=fmt)
         with self._autocast(image1.device):
             if cfg.fused:
                 cnet_list, mono_depth = self.cnet(image1, trace)
