@@ -1,4 +1,5 @@
 """Run benchmark configurations each in a fresh process (so its peak RSS is its own) and parse their JSON lines."""
+
 from __future__ import annotations
 
 import argparse
@@ -7,7 +8,7 @@ import json
 import subprocess
 import sys
 
-# Memory layouts the benches compare: NCHW throughout, channels-last encoders (the model default), all.
+# Memory layouts the benches compare: NCHW throughout (the default), channels-last encoders, all.
 LAYOUTS = ("nchw", "encoders", "all")
 
 
@@ -15,26 +16,36 @@ def add_model_args(ap: argparse.ArgumentParser, amps: list[str]) -> None:
     """The sweep options both model benches share, and the hidden single-run options a child process gets."""
     ap.add_argument("--models", nargs="+", default=["vitl", "raftstereo"])
     ap.add_argument("--amps", nargs="+", default=amps)
-    ap.add_argument("--layouts", nargs="+", choices=LAYOUTS, default=["encoders"],
-                    help="memory layout: nchw everywhere, channels-last encoders (the model default), or the whole model channels-last")
+    ap.add_argument(
+        "--layouts",
+        nargs="+",
+        choices=LAYOUTS,
+        default=["nchw"],
+        help="memory layout: nchw everywhere (the model default), channels-last encoders, or the whole model channels-last",
+    )
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--device", default="cpu")
     ap.add_argument("--one", action="store_true", help=argparse.SUPPRESS)
     ap.add_argument("--model", default="vitl", help=argparse.SUPPRESS)
     ap.add_argument("--amp", default="none", help=argparse.SUPPRESS)
-    ap.add_argument("--layout", default="encoders", help=argparse.SUPPRESS)
+    ap.add_argument("--layout", default="nchw", help=argparse.SUPPRESS)
 
 
 def model_config(args, **extra):
-    """The ModelConfig a child's --model/--amp/--layout name, and the memory format of the whole model and
-    its inputs ("all" converts everything; otherwise only the model's own encoder option applies)."""
+    """The architecture and run options a child's --model/--amp/--layout name, and the memory format of the
+    whole model and its inputs ("all" converts everything; otherwise only the encoder option applies)."""
     import torch
 
-    from model.config import ModelConfig
+    from clearstereo.model.config import ModelConfig, RunOptions
 
-    cfg = ModelConfig(mono_encoder=None if args.model == "raftstereo" else args.model, channels_last_encoders=args.layout != "nchw",
-                      mixed_precision=args.amp != "none", amp_dtype={"fp16": "float16"}.get(args.amp, "bfloat16"), **extra)
-    return cfg, torch.channels_last if args.layout == "all" else torch.contiguous_format
+    cfg = ModelConfig(mono_encoder=None if args.model == "raftstereo" else args.model)
+    run = RunOptions(
+        channels_last_encoders=args.layout != "nchw",
+        mixed_precision=args.amp != "none",
+        amp_dtype={"fp16": "float16"}.get(args.amp, "bfloat16"),
+        **extra,
+    )
+    return cfg, run, torch.channels_last if args.layout == "all" else torch.contiguous_format
 
 
 def sweep(script: str, axes: dict[str, list[str]], fixed: list[str]) -> list[dict]:

@@ -4,16 +4,13 @@ Each configuration runs in its own process so its peak RSS is its own. Prints on
 Usage: python bench/model_bench.py [--sizes 384x1248 544x960] [--iters 32] [--threads 2] [--device cpu]
 Random weights: speed and memory do not depend on the values.
 """
+
 from __future__ import annotations
 
 import argparse
 import json
-import os
-import sys
 
-HERE = os.path.dirname(os.path.abspath(__file__))
-sys.path.insert(0, HERE)
-from isolated import add_model_args, model_config, sweep  # noqa: E402
+from isolated import add_model_args, model_config, sweep
 
 
 def run_one(args) -> dict:
@@ -22,17 +19,16 @@ def run_one(args) -> dict:
 
     import torch
 
-    sys.path.insert(0, os.path.join(HERE, ".."))
-    from model.stereo import StereoModel
+    from clearstereo.model.stereo import StereoModel
 
     torch.set_num_threads(args.threads)
     torch.manual_seed(0)
     dev = torch.device(args.device)
     h, w = map(int, args.size.split("x"))
-    cfg, fmt = model_config(args, corr_implementation=args.corr)
-    model = StereoModel(cfg).to(dev).eval()
+    cfg, run, fmt = model_config(args, corr_implementation=args.corr)
+    model = StereoModel(cfg, run).to(dev).eval()
     if args.fold_bn:
-        from model.inference import fold_batchnorm
+        from clearstereo.model.inference import fold_batchnorm
 
         fold_batchnorm(model)
     model = model.to(memory_format=fmt)
@@ -51,9 +47,18 @@ def run_one(args) -> dict:
                 torch.cuda.synchronize()
             if k >= args.warmup:
                 times.append(time.perf_counter() - t)
-    out = {"model": args.model, "corr": args.corr, "fold_bn": bool(args.fold_bn), "size": args.size, "iters": args.iters, "amp": args.amp,
-           "layout": args.layout, "seconds": min(times), "seconds_all": times,
-           "peak_rss_gb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 2**20}
+    out = {
+        "model": args.model,
+        "corr": args.corr,
+        "fold_bn": bool(args.fold_bn),
+        "size": args.size,
+        "iters": args.iters,
+        "amp": args.amp,
+        "layout": args.layout,
+        "seconds": min(times),
+        "seconds_all": times,
+        "peak_rss_gb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 2**20,
+    }
     if dev.type == "cuda":
         out["peak_gpu_gb"] = torch.cuda.max_memory_allocated() / 2**30
     if args.flops:
@@ -96,11 +101,33 @@ def main() -> None:
         print(json.dumps(run_one(args)))
         return
     axes = {"size": args.sizes, "model": args.models, "corr": args.corrs, "amp": args.amps, "layout": args.layouts}
-    rows = sweep(__file__, axes, ["--iters", str(args.iters), "--threads", str(args.threads), "--device", args.device,
-                                  "--repeats", str(args.repeats), "--warmup", str(args.warmup), "--fold-bn", str(args.fold_bn), "--flops", str(args.flops)])
+    rows = sweep(
+        __file__,
+        axes,
+        [
+            "--iters",
+            str(args.iters),
+            "--threads",
+            str(args.threads),
+            "--device",
+            args.device,
+            "--repeats",
+            str(args.repeats),
+            "--warmup",
+            str(args.warmup),
+            "--fold-bn",
+            str(args.fold_bn),
+            "--flops",
+            str(args.flops),
+        ],
+    )
     summary = {}
     for size in args.sizes:
-        base = {(r["model"], r["corr"]): r for r in rows if r.get("size") == size and "seconds" in r and r["amp"] == "none" and r["layout"] == "encoders"}
+        base = {
+            (r["model"], r["corr"]): r
+            for r in rows
+            if r.get("size") == size and "seconds" in r and r["amp"] == "none" and r["layout"] == "encoders"
+        }
         fused = [m for m in args.models if m != "raftstereo"]
         if fused and ("raftstereo", "reg") in base and (fused[0], "reg") in base:
             a, b = base[(fused[0], "reg")], base[("raftstereo", "reg")]

@@ -5,6 +5,7 @@ time per pair (pairs per minute), the share of a sample's time spent outside the
 file writing) and, for Blender, the gain from building the scene once for both views.
 Prints one JSON object. Usage: python bench/render_bench.py [--scenes 2] [--sizes 480x270 960x540]
 """
+
 from __future__ import annotations
 
 import argparse
@@ -15,15 +16,13 @@ import tempfile
 import time
 from pathlib import Path
 
-sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
+import numpy as np
 
-import numpy as np  # noqa: E402
-
-from confschema import from_dict  # noqa: E402
-from render.groundtruth import compute_ground_truth  # noqa: E402
-from render.sample import render_sample  # noqa: E402
-from scenes.config import SceneConfig, preset  # noqa: E402
-from scenes.layouts import sample_seed, scene_rand  # noqa: E402
+from clearstereo.groundtruth.compute import compute_ground_truth
+from clearstereo.render.sample import render_sample
+from clearstereo.scenes.config import SceneConfig, preset
+from clearstereo.scenes.layouts import sample_seed, scene_rand
+from clearstereo.schema import from_dict
 
 
 def configs(args):
@@ -44,7 +43,7 @@ def main() -> None:
     ap.add_argument("--variants", nargs="+", default=["llvm_ad_rgb", "scalar_rgb"])
     ap.add_argument("--backends", nargs="+", default=["mitsuba", "blender"])
     args = ap.parse_args()
-    from render.backend import make_backend
+    from clearstereo.render.backends import make_backend
 
     report = {"cpu_count": os.cpu_count(), "results": []}
     for size in args.sizes:
@@ -58,8 +57,12 @@ def main() -> None:
             t = time.perf_counter()
             compute_ground_truth(s, m)
             gt.append(time.perf_counter() - t)
-        row = {"size": size, "triangles_mean": float(np.mean([sum(len(x.faces) for x in m) for m in meshes])),
-               "gt_both_views_s": float(np.mean(gt)), "render": {}}
+        row = {
+            "size": size,
+            "triangles_mean": float(np.mean([sum(len(x.faces) for x in m) for m in meshes])),
+            "gt_both_views_s": float(np.mean(gt)),
+            "render": {},
+        }
         for name, backend, options, limit in configs(args):
             if backend not in args.backends:
                 continue
@@ -73,8 +76,12 @@ def main() -> None:
                     total = time.perf_counter() - t0
                     totals.append(total)
                     outside.append(total - tm["render_views_s"])  # scene build, GT and writing
-            entry = {"pair_s": float(np.mean(totals)), "pairs_per_min": 60.0 / float(np.mean(totals)),
-                     "outside_render_share": float(np.sum(outside) / np.sum(totals)), "gt_share_of_total": float(np.mean(gt)) / float(np.mean(totals))}
+            entry = {
+                "pair_s": float(np.mean(totals)),
+                "pairs_per_min": 60.0 / float(np.mean(totals)),
+                "outside_render_share": float(np.sum(outside) / np.sum(totals)),
+                "gt_share_of_total": float(np.mean(gt)) / float(np.mean(totals)),
+            }
             if backend == "blender" and options["spp"] == min(args.spp) and not options["denoise"]:
                 s, m = scenes[0], meshes[0]
                 t = time.perf_counter()

@@ -4,17 +4,13 @@ memory layouts, and data-loader throughput (samples/s with augmentation) against
 Each configuration runs in its own process. Prints one JSON object.
 Usage: python bench/train_bench.py --data clearstereo=out/big [--crop 320 736] [--iters 22] [--steps 2]
 """
+
 from __future__ import annotations
 
 import argparse
 import json
-import os
-import sys
 
-HERE = os.path.dirname(os.path.abspath(__file__))
-sys.path.insert(0, HERE)
-from isolated import add_model_args, model_config, sweep  # noqa: E402
-sys.path.insert(0, os.path.join(HERE, ".."))
+from isolated import add_model_args, model_config, sweep
 
 
 def run_one(args) -> dict:
@@ -23,15 +19,15 @@ def run_one(args) -> dict:
 
     import torch
 
-    from model.stereo import StereoModel
-    from training.loss import sequence_loss
-    from training.trainer import freeze_bn, trainable_parameters
+    from clearstereo.model.stereo import StereoModel
+    from clearstereo.training.loss import sequence_loss
+    from clearstereo.training.trainer import freeze_bn, trainable_parameters
 
     torch.set_num_threads(args.threads)
     torch.manual_seed(0)
     dev = torch.device(args.device)
-    cfg, fmt = model_config(args, checkpoint_updates=bool(args.checkpoint_updates))
-    model = StereoModel(cfg).to(dev)
+    cfg, run, fmt = model_config(args, checkpoint_updates=bool(args.checkpoint_updates))
+    model = StereoModel(cfg, run).to(dev)
     names = set(trainable_parameters(model, "end-to-end"))
     for n, p in model.named_parameters():
         p.requires_grad_(n in names)
@@ -61,9 +57,19 @@ def run_one(args) -> dict:
         if k:  # the first step allocates and builds kernels
             times.append(time.perf_counter() - t)
         loss_v = float(loss)
-    out = {"model": args.model, "amp": args.amp, "checkpoint_updates": bool(args.checkpoint_updates), "layout": args.layout, "crop": list(args.crop), "iters": args.iters,
-           "batch": args.batch, "seconds_per_step": sum(times) / len(times), "steps_per_s": len(times) / sum(times),
-           "peak_rss_gb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 2**20, "last_loss": loss_v}
+    out = {
+        "model": args.model,
+        "amp": args.amp,
+        "checkpoint_updates": bool(args.checkpoint_updates),
+        "layout": args.layout,
+        "crop": list(args.crop),
+        "iters": args.iters,
+        "batch": args.batch,
+        "seconds_per_step": sum(times) / len(times),
+        "steps_per_s": len(times) / sum(times),
+        "peak_rss_gb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 2**20,
+        "last_loss": loss_v,
+    }
     if dev.type == "cuda":
         out["peak_gpu_gb"] = torch.cuda.max_memory_allocated() / 2**30
     return out
@@ -74,12 +80,17 @@ def loader_throughput(spec: str, crop, n: int, workers: int) -> dict:
 
     import torch
 
-    from training.augment import AugmentConfig
-    from training.data import MixtureStream, PositionSampler, parse_spec
+    from clearstereo.training.augment import AugmentConfig
+    from clearstereo.training.data import MixtureStream, PositionSampler, parse_spec
 
     stream = MixtureStream([parse_spec(spec)], AugmentConfig(crop=tuple(crop)), seed=0)
-    loader = torch.utils.data.DataLoader(stream, batch_size=1, sampler=PositionSampler(0, 0, 1, 1, n), num_workers=workers,
-                                         multiprocessing_context="spawn" if workers else None)
+    loader = torch.utils.data.DataLoader(
+        stream,
+        batch_size=1,
+        sampler=PositionSampler(0, 0, 1, 1, n),
+        num_workers=workers,
+        multiprocessing_context="spawn" if workers else None,
+    )
     t = time.perf_counter()
     count = sum(1 for _ in loader)
     return {"loader_workers": workers, "samples": count, "samples_per_s": count / (time.perf_counter() - t)}
@@ -100,8 +111,26 @@ def main() -> None:
         print(json.dumps(run_one(args)))
         return
     axes = {"model": args.models, "amp": args.amps, "layout": args.layouts}
-    rows = sweep(__file__, axes, ["--crop", *map(str, args.crop), "--iters", str(args.iters), "--batch", str(args.batch), "--checkpoint-updates",
-                                  str(args.checkpoint_updates), "--steps", str(args.steps), "--threads", str(args.threads), "--device", args.device])
+    rows = sweep(
+        __file__,
+        axes,
+        [
+            "--crop",
+            *map(str, args.crop),
+            "--iters",
+            str(args.iters),
+            "--batch",
+            str(args.batch),
+            "--checkpoint-updates",
+            str(args.checkpoint_updates),
+            "--steps",
+            str(args.steps),
+            "--threads",
+            str(args.threads),
+            "--device",
+            args.device,
+        ],
+    )
     report = {"device": args.device, "threads": args.threads, "rows": rows}
     if args.data:
         report["loader"] = [loader_throughput(args.data, args.crop, args.loader_samples, w) for w in (0, 2)]

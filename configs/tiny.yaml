@@ -2,7 +2,6 @@
 model:
   mono_encoder: vits       # DepthAnything V2 small (random weights unless --mono-weights is given)
   hidden_dims: [64, 64, 64]
-  iters: 4
 stage: end-to-end
 augment:
   crop: [32, 64]
@@ -14,6 +13,7 @@ augment:
   yjitter: false
 batch_size: 2
 train_iters: 3
+valid_iters: 4
 steps: 40
 lr: 0.001
 num_workers: 0

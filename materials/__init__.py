@@ -1,4 +1,5 @@
 """Renderer-independent material specs, the Booster class mapping and procedural textures."""
-from materials.spec import BOOSTER_CLASSES, Material, Texture, material_class
+
+from clearstereo.materials.spec import BOOSTER_CLASSES, Material, Texture, material_class
 
 __all__ = ["BOOSTER_CLASSES", "Material", "Texture", "material_class"]

@@ -3,6 +3,7 @@
 A template is a Material whose numbers may be ranges and whose colours may be random, so a new material
 class (frosted glass, coloured liquid, brushed metal) is a YAML entry plus a weight in a preset.
 """
+
 from __future__ import annotations
 
 from pathlib import Path
@@ -10,8 +11,8 @@ from typing import Any
 
 import numpy as np
 
-from materials.spec import Material, Texture
-from confschema import SchemaError, from_dict, read_mapping, to_dict
+from clearstereo.materials.spec import Material, Texture
+from clearstereo.schema import SchemaError, from_dict, read_mapping, to_dict
 
 BUILTIN = Path(__file__).with_name("builtin.yaml")
 
@@ -71,9 +72,15 @@ def _texture(rng: np.random.Generator, spec: Any, where: str) -> Texture | None:
         if not isinstance(paths, list) or not paths:
             raise SchemaError(f"{where}.paths: an image texture needs a list of image files")
         path = str(paths[int(rng.integers(len(paths)))])
-    data = {"kind": kind, "colors": [list(c0), list(c1)], "scale": _number(rng, spec.get("scale", 8.0), f"{where}.scale"),
-            "seed": int(rng.integers(2**31)), "angle": float(rng.choice([0.0, 90.0])), "path": path,
-            "resolution": int(spec.get("resolution", 256))}
+    data = {
+        "kind": kind,
+        "colors": [list(c0), list(c1)],
+        "scale": _number(rng, spec.get("scale", 8.0), f"{where}.scale"),
+        "seed": int(rng.integers(2**31)),
+        "angle": float(rng.choice([0.0, 90.0])),
+        "path": path,
+        "resolution": int(spec.get("resolution", 256)),
+    }
     return from_dict(Texture, data, where)
 
 

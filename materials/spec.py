@@ -1,4 +1,5 @@
 """Material specs: what a surface is, not how a renderer draws it. Each backend maps these to its own BSDFs."""
+
 from __future__ import annotations
 
 from dataclasses import dataclass

@@ -1,13 +1,14 @@
 """Procedural textures as linear-RGB float32 arrays; both backends receive the same pixels."""
+
 from __future__ import annotations
 
 import numpy as np
 
-from materials.spec import Texture
+from clearstereo.materials.spec import Texture
 
 
 def _periodic_value_noise(rng: np.random.Generator, res: int, cells: int) -> np.ndarray:
-    """Smooth periodic noise: a random `cells` x `cells` grid, bicubic-ish (smoothstep) interpolated."""
+    """Smooth periodic noise: a random `cells` x `cells` grid, bilinearly interpolated with smoothstep weights."""
     grid = rng.random((cells, cells))
     x = np.arange(res) * cells / res
     i0 = np.floor(x).astype(int)

@@ -4,6 +4,7 @@ Loading is strict by default and explains itself: a mismatch raises `CheckpointE
 unexpected and mis-shaped keys (the official evaluation's silent `strict=False` hid such mistakes).
 Files are read with `weights_only=True`, so a checkpoint cannot run code.
 """
+
 from __future__ import annotations
 
 import json
@@ -12,15 +13,28 @@ from pathlib import Path
 
 import torch
 
-from model.config import ModelConfig
-from model.dinov2 import VIT_CONFIGS
-from model.stereo import StereoModel
+from clearstereo.errors import UserError
+from clearstereo.model.config import Iterations, ModelConfig, RunOptions
+from clearstereo.model.dinov2 import VIT_CONFIGS
+from clearstereo.model.stereo import StereoModel
 
-CONFIG_KEY = "clearstereo.model_config"  # a JSON string beside the weights; ignored by the official loader
+# A JSON string beside the weights, ignored by the official loader: {"architecture": ModelConfig,
+# "iterations": {"train": N, "valid": M}}. Run options (autocast, layout, correlation) are never stored.
+CONFIG_KEY = "clearstereo.model_config"
+# Run-time fields that checkpoints of clearstereo 0.1 stored inside the architecture; dropped on reading.
+_LEGACY_RUN_FIELDS = (
+    "iters",
+    "corr_implementation",
+    "mixed_precision",
+    "amp_dtype",
+    "channels_last_encoders",
+    "checkpoint_updates",
+    "train_outputs",
+)
 LBP_KEY = "lbp_encoder.lbp_conv.weight"
 
 
-class CheckpointError(ValueError):
+class CheckpointError(UserError, ValueError):
     """A checkpoint that cannot be read or does not fit the model; the message names the file and keys."""
 
 
@@ -32,7 +46,9 @@ def read_state_dict(path: str | os.PathLike) -> tuple[dict[str, torch.Tensor], d
     try:
         obj = torch.load(path, map_location="cpu", weights_only=True)
     except Exception as e:  # UnpicklingError for code-carrying pickles, RuntimeError for corrupt zips
-        raise CheckpointError(f"{path}: refused or unreadable as a plain weights file ({type(e).__name__}: {str(e).splitlines()[0][:200]})") from None
+        raise CheckpointError(
+            f"{path}: refused or unreadable as a plain weights file ({type(e).__name__}: {str(e).splitlines()[0][:200]})"
+        ) from None
     if isinstance(obj, dict) and "model" in obj and isinstance(obj["model"], dict):
         obj = obj["model"]  # a trainer checkpoint that embeds the model state
     elif isinstance(obj, dict) and "state_dict" in obj and isinstance(obj["state_dict"], dict):
@@ -48,7 +64,7 @@ def read_state_dict(path: str | os.PathLike) -> tuple[dict[str, torch.Tensor], d
             continue
         if not isinstance(v, torch.Tensor):
             raise CheckpointError(f"{path}: entry {k!r} is not a tensor")
-        sd[k[len("module."):] if k.startswith("module.") else k] = v
+        sd[k[len("module.") :] if k.startswith("module.") else k] = v
     return sd, config
 
 
@@ -69,7 +85,11 @@ def infer_config(sd: dict[str, torch.Tensor], where: str = "checkpoint") -> Mode
 def _report(model_sd: dict, sd: dict, where: str) -> list[str]:
     missing = [k for k in model_sd if k not in sd]
     unexpected = [k for k in sd if k not in model_sd]
-    shapes = [f"{k}: checkpoint {tuple(sd[k].shape)} vs model {tuple(model_sd[k].shape)}" for k in model_sd if k in sd and sd[k].shape != model_sd[k].shape]
+    shapes = [
+        f"{k}: checkpoint {tuple(sd[k].shape)} vs model {tuple(model_sd[k].shape)}"
+        for k in model_sd
+        if k in sd and sd[k].shape != model_sd[k].shape
+    ]
     lines = []
     for title, items in (("missing", missing), ("unexpected", unexpected), ("mis-shaped", shapes)):
         if items:
@@ -102,27 +122,41 @@ def load_depth_anything(model: StereoModel, path: str | os.PathLike, strict: boo
     return load_weights(model.cnet.depth_anything, sd, str(path), strict)
 
 
-def load_model(path: str | os.PathLike, cfg: ModelConfig | None = None, strict: bool = True, **overrides) -> StereoModel:
-    """A model built from the checkpoint's own config (ours), or from its keys (official), then loaded."""
-    from confschema import from_dict, to_dict
+def _stored_config(stored: dict, where: str) -> tuple[ModelConfig, Iterations]:
+    from clearstereo.schema import from_dict
 
+    if "architecture" not in stored:  # clearstereo 0.1: a flat ModelConfig with run options mixed in
+        arch = {k: v for k, v in stored.items() if k not in _LEGACY_RUN_FIELDS}
+        return from_dict(ModelConfig, arch, f"{where}: model config"), Iterations(valid=int(stored.get("iters", Iterations.valid)))
+    return (
+        from_dict(ModelConfig, stored["architecture"], f"{where}: model config"),
+        from_dict(Iterations, stored.get("iterations", {}), f"{where}: iterations"),
+    )
+
+
+def load_model(path: str | os.PathLike, cfg: ModelConfig | None = None, strict: bool = True, run: RunOptions | None = None) -> StereoModel:
+    """A model built from the checkpoint's own architecture (ours), or from its keys (official: trained with
+    22 and validated with 32 iterations), then loaded. `run` sets how it runs; nothing of it is read from the file."""
     sd, stored = read_state_dict(path)
-    if cfg is None:
-        cfg = from_dict(ModelConfig, stored, f"{path}: model config") if stored else infer_config(sd, str(path))
-    if overrides:
-        cfg = from_dict(ModelConfig, {**to_dict(cfg), **overrides}, "model options")
-    model = StereoModel(cfg)
+    iterations = Iterations()
+    if stored:
+        stored_cfg, iterations = _stored_config(stored, str(path))
+        cfg = cfg or stored_cfg
+    elif cfg is None:
+        cfg = infer_config(sd, str(path))
+    model = StereoModel(cfg, run, iterations)
     load_weights(model, sd, str(path), strict)
     return model
 
 
 def save_model(model: StereoModel, path: str | os.PathLike) -> None:
-    """Official layout (`module.` keys, loadable by the official code) plus our config; written atomically."""
-    from confschema import to_dict
+    """Official layout (`module.` keys, loadable by the official code) plus our architecture and iteration
+    counts; written atomically."""
+    from clearstereo.schema import to_dict
 
     path = Path(path)
     state = {f"module.{k}": v for k, v in model.state_dict().items()}
-    state[CONFIG_KEY] = json.dumps(to_dict(model.cfg))
+    state[CONFIG_KEY] = json.dumps({"architecture": to_dict(model.cfg), "iterations": to_dict(model.iterations)})
     tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
     torch.save(state, tmp)
     os.replace(tmp, path)

@@ -1,49 +1,42 @@
-"""Typed options of the stereo model (one class; RAFT-Stereo is `mono_encoder: null`)."""
+"""Typed options of the stereo model, in two parts:
+
+- `ModelConfig`, the architecture (one class; RAFT-Stereo is `mono_encoder: null`): what the state dict and the
+  arithmetic depend on. Checkpoints store it, with the iteration counts the model was trained and validated with.
+- `RunOptions`, how this process runs the network (iterations, correlation implementation, autocast, memory
+  layout, checkpointed updates, which outputs training reads). Never stored: they come from the command.
+"""
+
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
 from typing import Literal
 
-from model.fusion import DEFAULT_LBP_OFFSETS
+from clearstereo.model.fusion import DEFAULT_LBP_OFFSETS
+
+OFFICIAL_TRAIN_ITERS = 22  # the official recipe's train_iters
+OFFICIAL_VALID_ITERS = 32  # and valid_iters (the evaluation protocol)
 
 
 @dataclass
 class ModelConfig:
     mono_encoder: Literal["vitl", "vitb", "vits"] | None = "vitl"  # DepthAnything V2 size; None = RAFT-Stereo
     global_fusion: bool = True  # GF after the last iteration (fused model only)
-    # Which predictions training returns: ILF only, ILF + registered mono depth, or everything (the default).
-    train_outputs: Literal["ilf", "registration", "fusion"] = "fusion"
-    iters: int = 32  # evaluation iterations (training uses its own count)
     hidden_dims: tuple[int, int, int] = (128, 128, 128)
     n_gru_layers: int = 3
     n_downsample: int = 2
-    corr_implementation: Literal["reg", "alt"] = "reg"
     corr_levels: int = 4
     corr_radius: int = 4
     context_norm: Literal["batch", "group", "instance", "none"] = "batch"
     lbp_offsets: list[tuple[int, int]] = field(default_factory=lambda: [tuple(o) for o in DEFAULT_LBP_OFFSETS])
     modulation_ratio: float = 1.0  # r in delta * (1 + G * r * s(t))
     modulation_alg: Literal["linear", "sigmoid"] = "linear"
-    mixed_precision: bool = False  # autocast for the networks; correlation and fusion stay float32
-    amp_dtype: Literal["bfloat16", "float16"] = "bfloat16"
-    # Run the feature and context encoders in channels-last memory: oneDNN's convolutions are up to 1.5x faster
-    # in NHWC on CPU (and tensor cores want it under autocast). The GRU loop stays NCHW, where the channel
-    # concatenations would cost more than the convolutions gain. Same values either way (float rounding).
-    channels_last_encoders: bool = True
-    # Training only: recompute each GRU update in the backward pass instead of storing its activations
-    # (memory of the iterations drops from O(iters) to O(1) at the cost of one more update per iteration).
-    checkpoint_updates: bool = False
 
     def __post_init__(self):
         if self.n_gru_layers not in (1, 2, 3):
             raise ValueError("n_gru_layers: expected 1, 2 or 3")
         if self.n_downsample != 2 and self.mono_encoder is not None:
             raise ValueError("n_downsample: the fused model works at 1/4 resolution (2)")
-        if self.mono_encoder is None and self.global_fusion and self.train_outputs != "fusion":
-            raise ValueError("train_outputs: only the fused model has registration/fusion stages")
-        if self.amp_dtype not in ("bfloat16", "float16"):
-            raise ValueError(f"amp_dtype: expected 'bfloat16' or 'float16', got {self.amp_dtype!r}")
         if not self.lbp_offsets:
             raise ValueError("lbp_offsets: expected at least one (dy, dx) offset")
 
@@ -60,3 +53,32 @@ class ModelConfig:
         if self.modulation_alg == "linear":
             return self.modulation_ratio * t / iters
         return self.modulation_ratio / (1 + math.exp(-2 * (t - 5)))
+
+
+@dataclass
+class RunOptions:
+    iters: int = OFFICIAL_VALID_ITERS  # GRU iterations when forward() is not given a count
+    corr_implementation: Literal["reg", "alt"] = "reg"  # alt: the volume in row blocks, same values, O(1) memory
+    mixed_precision: bool = False  # autocast for the networks; correlation, guidance and fusion stay float32
+    amp_dtype: Literal["bfloat16", "float16"] = "bfloat16"
+    # Run the feature and context encoders in channels-last memory (oneDNN's NHWC convolutions are faster on
+    # CPU). Opt-in: at 384x1248 x 32 iterations it moved the disparity up to 0.015 px from the official output,
+    # ten times the official code's own 1- vs 2-thread noise (the GRU amplifies the rounding differences).
+    channels_last_encoders: bool = False
+    # Training only: recompute each GRU update in the backward pass instead of storing its activations
+    # (memory of the iterations drops from O(iters) to O(1) at the cost of one more update per iteration).
+    checkpoint_updates: bool = False
+    # Which predictions training returns: ILF only, ILF + registered mono depth, or everything (the default).
+    train_outputs: Literal["ilf", "registration", "fusion"] = "fusion"
+
+    def __post_init__(self):
+        if self.iters < 1:
+            raise ValueError(f"iters: expected >= 1, got {self.iters}")
+
+
+@dataclass
+class Iterations:
+    """The iteration counts a checkpoint was trained and validated with (stored beside the architecture)."""
+
+    train: int = OFFICIAL_TRAIN_ITERS
+    valid: int = OFFICIAL_VALID_ITERS

@@ -5,6 +5,7 @@ volume for a block of rows from the (pooled) right features, looks up, and drops
 bounded by `block_bytes` instead of growing as H * W^2. Pooling the volume along W2 equals correlating
 with right features pooled along W (the volume is linear in them), so both agree up to float rounding.
 """
+
 from __future__ import annotations
 
 import math
@@ -51,8 +52,7 @@ class CorrBlock1D:
 class AltCorrBlock1D:
     """Memory-saving lookup: O(block_bytes) of volume at a time instead of O(H * W^2)."""
 
-    def __init__(self, fmap1: torch.Tensor, fmap2: torch.Tensor, num_levels: int = 4, radius: int = 4,
-                 block_bytes: int = 64 * 2**20):
+    def __init__(self, fmap1: torch.Tensor, fmap2: torch.Tensor, num_levels: int = 4, radius: int = 4, block_bytes: int = 64 * 2**20):
         self.num_levels, self.radius = num_levels, radius
         self.fmap1 = fmap1
         self.pyramid = [fmap2]
@@ -69,8 +69,9 @@ class AltCorrBlock1D:
             rows = slice(r0, r0 + self.block_rows)
             x = coords_x[:, 0, rows].reshape(-1)
             f1 = self.fmap1[:, :, rows]
-            levels = [_lookup(_volume(f1, f2[:, :, rows]).reshape(x.numel(), -1), x / 2**i, self.radius)
-                      for i, f2 in enumerate(self.pyramid)]
+            levels = [
+                _lookup(_volume(f1, f2[:, :, rows]).reshape(x.numel(), -1), x / 2**i, self.radius) for i, f2 in enumerate(self.pyramid)
+            ]
             out.append(torch.cat(levels, dim=-1).view(b, -1, w1, len(levels) * (2 * self.radius + 1)))
         return torch.cat(out, dim=1).permute(0, 3, 1, 2).contiguous().float()
 

@@ -1,4 +1,5 @@
 """DINOv2 vision transformer (the DepthAnything V2 backbone), with the state-dict names of the released weights."""
+
 from __future__ import annotations
 
 import math

@@ -1,12 +1,13 @@
 """DepthAnything V2: DINOv2 + DPT head. Returns the relative inverse depth and the 1/2-width DPT feature that
 the fused stereo model's context heads read (the authors' modified head)."""
+
 from __future__ import annotations
 
 import torch
 import torch.nn as nn
 import torch.nn.functional as F
 
-from model.dinov2 import DinoVisionTransformer
+from clearstereo.model.dinov2 import DinoVisionTransformer
 
 # encoder: (DPT features, out_channels)
 DPT_CONFIGS = {
@@ -52,19 +53,23 @@ class Scratch(nn.Module):
         for i in range(1, 5):
             setattr(self, f"refinenet{i}", FeatureFusionBlock(features))
         self.output_conv1 = nn.Conv2d(features, features // 2, 3, padding=1)
-        self.output_conv2 = nn.Sequential(nn.Conv2d(features // 2, 32, 3, padding=1), nn.ReLU(True), nn.Conv2d(32, 1, 1), nn.ReLU(True), nn.Identity())
+        self.output_conv2 = nn.Sequential(
+            nn.Conv2d(features // 2, 32, 3, padding=1), nn.ReLU(True), nn.Conv2d(32, 1, 1), nn.ReLU(True), nn.Identity()
+        )
 
 
 class DPTHead(nn.Module):
     def __init__(self, in_channels: int, features: int, out_channels):
         super().__init__()
         self.projects = nn.ModuleList(nn.Conv2d(in_channels, c, 1) for c in out_channels)
-        self.resize_layers = nn.ModuleList([
-            nn.ConvTranspose2d(out_channels[0], out_channels[0], 4, stride=4),
-            nn.ConvTranspose2d(out_channels[1], out_channels[1], 2, stride=2),
-            nn.Identity(),
-            nn.Conv2d(out_channels[3], out_channels[3], 3, stride=2, padding=1),
-        ])
+        self.resize_layers = nn.ModuleList(
+            [
+                nn.ConvTranspose2d(out_channels[0], out_channels[0], 4, stride=4),
+                nn.ConvTranspose2d(out_channels[1], out_channels[1], 2, stride=2),
+                nn.Identity(),
+                nn.Conv2d(out_channels[3], out_channels[3], 3, stride=2, padding=1),
+            ]
+        )
         self.scratch = Scratch(features, out_channels)
 
     def forward(self, tokens: list[torch.Tensor], ph: int, pw: int, patch_size: int = 14):

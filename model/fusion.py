@@ -1,10 +1,11 @@
 """Fusion of the monocular prior: binary local-ordering (LBP) maps, Beta guidance (ILF) and global fusion (GF)."""
+
 from __future__ import annotations
 
 import torch
 import torch.nn as nn
 
-from model.layers import ResidualBlock
+from clearstereo.model.layers import ResidualBlock
 
 DEFAULT_LBP_OFFSETS = ((-5, -5), (5, 5), (5, -5), (-5, 5), (-3, 0), (3, 0), (0, -3), (0, 3))  # (dy, dx)
 
@@ -47,7 +48,9 @@ class BetaModulator(nn.Module):
         self.conv1 = nn.Sequential(nn.Conv2d(c, c, 3, padding=1), nn.ReLU(inplace=True), nn.Conv2d(c, c, 3, padding=1))
         self.down = nn.Sequential(ResidualBlock(c, 64, norm_fn, stride=2), ResidualBlock(64, 128, norm_fn, stride=1))
         self.up = nn.ConvTranspose2d(128, c, 2, stride=2)
-        self.conv2 = nn.Sequential(nn.Conv2d(2 * c, 8, 3, padding=1, bias=False), nn.Softplus(), nn.Conv2d(8, 2, 1, bias=False), nn.Softplus())
+        self.conv2 = nn.Sequential(
+            nn.Conv2d(2 * c, 8, 3, padding=1, bias=False), nn.Softplus(), nn.Conv2d(8, 2, 1, bias=False), nn.Softplus()
+        )
 
     def forward(self, lbp_disp: torch.Tensor, lbp_depth: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         x = self.conv1(torch.cat([lbp_disp, lbp_depth], dim=1))
@@ -62,11 +65,23 @@ class GlobalFusion(nn.Module):
 
     def __init__(self, hidden_dim: int = 128, corr_planes: int = 36, factor: int = 4):
         super().__init__()
-        self.conf_estimate = nn.Sequential(nn.Conv2d(corr_planes + hidden_dim + 2, 128, 3, padding=1), nn.ReLU(inplace=True),
-                                           nn.Conv2d(128, 128, 3, padding=1), nn.ReLU(inplace=True), nn.Conv2d(128, 1, 1))
-        self.mono_params_estimate = nn.Sequential(nn.Conv2d(2, 32, 3, padding=1), nn.ReLU(inplace=True),
-                                                  nn.Conv2d(32, 32, 3, padding=1), nn.ReLU(inplace=True), nn.Conv2d(32, 2, 1))
-        self.mask = nn.Sequential(nn.Conv2d(hidden_dim + 1, 256, 3, padding=1), nn.ReLU(inplace=True), nn.Conv2d(256, factor * factor * 9, 1))
+        self.conf_estimate = nn.Sequential(
+            nn.Conv2d(corr_planes + hidden_dim + 2, 128, 3, padding=1),
+            nn.ReLU(inplace=True),
+            nn.Conv2d(128, 128, 3, padding=1),
+            nn.ReLU(inplace=True),
+            nn.Conv2d(128, 1, 1),
+        )
+        self.mono_params_estimate = nn.Sequential(
+            nn.Conv2d(2, 32, 3, padding=1),
+            nn.ReLU(inplace=True),
+            nn.Conv2d(32, 32, 3, padding=1),
+            nn.ReLU(inplace=True),
+            nn.Conv2d(32, 2, 1),
+        )
+        self.mask = nn.Sequential(
+            nn.Conv2d(hidden_dim + 1, 256, 3, padding=1), nn.ReLU(inplace=True), nn.Conv2d(256, factor * factor * 9, 1)
+        )
 
     def register(self, disp: torch.Tensor, mono: torch.Tensor) -> dict:
         ab = self.mono_params_estimate(torch.cat([disp, mono], dim=1))

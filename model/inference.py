@@ -1,20 +1,21 @@
 """Disparity of one stereo pair as the official evaluation computes it: pad to x32, test mode, unpad."""
+
 from __future__ import annotations
 
 import numpy as np
 import torch
 
-from model.padding import InputPadder
+from clearstereo.model.padding import InputPadder
 
 
 def predict_disparity(model, left: np.ndarray, right: np.ndarray, iters: int, device) -> np.ndarray:
     """left/right (H, W, 3) RGB in 0..255 -> positive disparity (H, W) float32 (x_left - x_right)."""
     to_t = lambda a: torch.from_numpy(np.ascontiguousarray(a.transpose(2, 0, 1))).float()[None].to(device)  # noqa: E731
-    l, r = to_t(left), to_t(right)
-    padder = InputPadder(l.shape, 32)
-    l, r = padder.pad_images(l, r)
+    image1, image2 = to_t(left), to_t(right)
+    padder = InputPadder(image1.shape, 32)
+    image1, image2 = padder.pad_images(image1, image2)
     with torch.inference_mode():
-        _, flow = model(l, r, iters=iters, test_mode=True)
+        _, flow = model(image1, image2, iters=iters, test_mode=True)
     return (-padder.unpad(flow)[0, 0]).float().cpu().numpy()
 
 
@@ -31,7 +32,7 @@ def fold_batchnorm(model: torch.nn.Module) -> torch.nn.Module:
     """Fold every eval-mode batch norm that follows a convolution into it, in place: the same outputs without a
     normalisation pass per layer (batch norm is slow on CPU). The model is then for inference only: its state
     dict no longer has the norm keys, so do this after loading and never before saving."""
-    from model.layers import ResidualBlock, _Stem
+    from clearstereo.model.layers import ResidualBlock, _Stem
 
     for m in model.modules():
         if isinstance(m, ResidualBlock):

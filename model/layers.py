@@ -1,4 +1,5 @@
 """RAFT-Stereo building blocks: residual blocks and the convolutional encoders (state-dict names as upstream)."""
+
 from __future__ import annotations
 
 import torch

@@ -1,5 +1,6 @@
 """The monocular context encoder: frozen DepthAnything V2 on the left image, and the heads that turn its DPT
 feature into the GRU's hidden/context features at 1/4, 1/8, 1/16 (state-dict prefix `cnet.`)."""
+
 from __future__ import annotations
 
 import math
@@ -8,8 +9,8 @@ import torch
 import torch.nn as nn
 import torch.nn.functional as F
 
-from model.dpt import DepthAnythingV2
-from model.layers import _context_heads, _layer
+from clearstereo.model.dpt import DepthAnythingV2
+from clearstereo.model.layers import _context_heads, _layer
 
 IMAGENET_MEAN = (0.485, 0.456, 0.406)
 IMAGENET_STD = (0.229, 0.224, 0.225)
@@ -33,7 +34,12 @@ class MonoContextEncoder(nn.Module):
         self.outputs16 = _context_heads([d[1] for d in dims], norm_fn)
         self.outputs32 = nn.ModuleList(nn.Conv2d(128, d[0], 3, padding=1) for d in dims)
         depth_anything = DepthAnythingV2(encoder)
-        self.layer1 = nn.Sequential(nn.Conv2d(depth_anything.feature_channels, 256, 3, padding=1), nn.ReLU(inplace=True), nn.Conv2d(256, 128, 3, padding=1), nn.ReLU(inplace=True))
+        self.layer1 = nn.Sequential(
+            nn.Conv2d(depth_anything.feature_channels, 256, 3, padding=1),
+            nn.ReLU(inplace=True),
+            nn.Conv2d(256, 128, 3, padding=1),
+            nn.ReLU(inplace=True),
+        )
         self.layer2 = _layer(128, 128, norm_fn, 2)
         self.layer3 = _layer(128, 128, norm_fn, 2)
         self.depth_anything = depth_anything

@@ -1,4 +1,5 @@
 """Replicate padding to a multiple of 32 (split floor/ceil), and unpadding, as the official evaluation does."""
+
 from __future__ import annotations
 
 import torch
@@ -18,4 +19,4 @@ class InputPadder:
     def unpad(self, x: torch.Tensor) -> torch.Tensor:
         h, w = x.shape[-2:]
         left, right, top, bottom = self.pad
-        return x[..., top:h - bottom, left:w - right]
+        return x[..., top : h - bottom, left : w - right]

@@ -3,6 +3,7 @@
 Sign convention as upstream: predictions are "flow" x_right - x_left = -disparity. Inputs are RGB 0..255,
 (B, 3, H, W) with H, W multiples of 32 (pad outside, see `model.padding`).
 """
+
 from __future__ import annotations
 
 from contextlib import nullcontext
@@ -11,21 +12,25 @@ import torch
 import torch.nn as nn
 from torch.utils.checkpoint import checkpoint
 
-from model.config import ModelConfig
-from model.corr import make_corr
-from model.fusion import BetaModulator, GlobalFusion, LBPEncoder
-from model.layers import BasicEncoder, MultiBasicEncoder
-from model.update import MultiUpdateBlock, convex_upsample
+from clearstereo.model.config import Iterations, ModelConfig, RunOptions
+from clearstereo.model.corr import make_corr
+from clearstereo.model.fusion import BetaModulator, GlobalFusion, LBPEncoder
+from clearstereo.model.layers import BasicEncoder, MultiBasicEncoder
+from clearstereo.model.update import MultiUpdateBlock, convex_upsample
 
 
 class StereoModel(nn.Module):
-    def __init__(self, cfg: ModelConfig | None = None):
+    def __init__(self, cfg: ModelConfig | None = None, run: RunOptions | None = None, iterations: Iterations | None = None):
         super().__init__()
         self.cfg = cfg = cfg or ModelConfig()
+        self.run = run or RunOptions()
+        self.iterations = iterations or Iterations()  # saved with checkpoints; predict/evaluate default to .valid
+        if self.run.train_outputs != "fusion" and not (cfg.fused and cfg.global_fusion):
+            raise ValueError("train_outputs: only the fused model with global fusion has registration/fusion stages")
         hd = list(cfg.hidden_dims)
         factor = 2**cfg.n_downsample
         if cfg.fused:
-            from model.mono import MonoContextEncoder
+            from clearstereo.model.mono import MonoContextEncoder
 
             self.cnet = MonoContextEncoder(cfg.mono_encoder, hd, cfg.context_norm)
         else:
@@ -39,23 +44,37 @@ class StereoModel(nn.Module):
             self.refinement = GlobalFusion(hd[2], cfg.corr_planes, factor)
         self.fnet = BasicEncoder(256, "instance", cfg.n_downsample)
 
+    def configure(self, **options) -> StereoModel:
+        """Replace run options (iters, corr_implementation, mixed_precision, ...); the weights are untouched."""
+        from clearstereo.schema import from_dict, to_dict
+
+        self.run = from_dict(RunOptions, {**to_dict(self.run), **options}, "run options")
+        return self
+
     def _autocast(self, device: torch.device):
-        if not self.cfg.mixed_precision:
+        if not self.run.mixed_precision:
             return nullcontext()
-        return torch.autocast(device.type, dtype=getattr(torch, self.cfg.amp_dtype))
+        return torch.autocast(device.type, dtype=getattr(torch, self.run.amp_dtype))
 
     @staticmethod
     def _fp32(device: torch.device):
         return torch.autocast(device.type, enabled=False)
 
-    def forward(self, image1: torch.Tensor, image2: torch.Tensor, iters: int | None = None, test_mode: bool = False,
-                flow_init: torch.Tensor | None = None, trace: dict | None = None):
+    def forward(
+        self,
+        image1: torch.Tensor,
+        image2: torch.Tensor,
+        iters: int | None = None,
+        test_mode: bool = False,
+        flow_init: torch.Tensor | None = None,
+        trace: dict | None = None,
+    ):
         """test_mode: (low-res disparity before GF, full-res final prediction), both flow sign.
         Otherwise: the list of full-res predictions the loss reads (ILF iterations, then the registered mono
-        depth and the fused result, as `cfg.train_outputs` says). `trace`, when given, receives internals."""
-        cfg = self.cfg
-        iters = iters or cfg.iters
-        fmt = torch.channels_last if cfg.channels_last_encoders else torch.contiguous_format
+        depth and the fused result, as `run.train_outputs` says). `trace`, when given, receives internals."""
+        cfg, run = self.cfg, self.run
+        iters = iters or run.iters
+        fmt = torch.channels_last if run.channels_last_encoders else torch.contiguous_format
         image1 = (2 * (image1 / 255.0) - 1.0).contiguous(memory_format=fmt)
         image2 = (2 * (image2 / 255.0) - 1.0).contiguous(memory_format=fmt)
         with self._autocast(image1.device):
@@ -69,7 +88,7 @@ class StereoModel(nn.Module):
             inp_list = [torch.relu(x[1]).contiguous() for x in cnet_list][: cfg.n_gru_layers]
             # Context contributions to the GRU gates, computed once per pair rather than every iteration.
             inp_list = [list(conv(i).split(conv.out_channels // 3, dim=1)) for i, conv in zip(inp_list, self.context_zqr_convs)]
-        corr_fn = make_corr(cfg.corr_implementation, fmap1.float(), fmap2.float(), cfg.corr_levels, cfg.corr_radius)
+        corr_fn = make_corr(run.corr_implementation, fmap1.float(), fmap2.float(), cfg.corr_levels, cfg.corr_radius)
 
         n, _, h, w = net_list[0].shape
         xs = torch.arange(w, device=image1.device, dtype=torch.float32).view(1, 1, 1, w).expand(n, 1, h, w)
@@ -100,8 +119,10 @@ class StereoModel(nn.Module):
                     dist = torch.distributions.Beta(alpha, beta, validate_args=False)  # NaN must reach the loss check
                     guidance = dist.rsample() if self.training else dist.mean
             with self._autocast(image1.device):
-                if cfg.checkpoint_updates and self.training and torch.is_grad_enabled():
-                    net_list, up_mask, delta = checkpoint(self.update_block, net_list, inp_list, corr, flow.to(net_list[0].dtype), use_reentrant=False)
+                if run.checkpoint_updates and self.training and torch.is_grad_enabled():
+                    net_list, up_mask, delta = checkpoint(
+                        self.update_block, net_list, inp_list, corr, flow.to(net_list[0].dtype), use_reentrant=False
+                    )
                 else:
                     # Test mode reads only the last iteration's up-sampling, and with GF not even that (GF has its
                     # own mask): skipping the mask head where unused saves ~10% of the time at equal outputs.
@@ -111,9 +132,17 @@ class StereoModel(nn.Module):
             if cfg.fused:
                 weight = cfg.modulation_weight(t, iters)
                 if trace is not None:
-                    steps.append({"ilf_disp_lowres_before_iter": flow, "ilf_lbp_disp": lbp_disp, "ilf_beta_alpha": alpha,
-                                  "ilf_beta_beta": beta, "ilf_guidance_G": guidance, "ilf_delta_raw": delta,
-                                  "ilf_modulation_weight": torch.tensor(weight)})
+                    steps.append(
+                        {
+                            "ilf_disp_lowres_before_iter": flow,
+                            "ilf_lbp_disp": lbp_disp,
+                            "ilf_beta_alpha": alpha,
+                            "ilf_beta_beta": beta,
+                            "ilf_guidance_G": guidance,
+                            "ilf_delta_raw": delta,
+                            "ilf_modulation_weight": torch.tensor(weight),
+                        }
+                    )
                 delta = delta * (1 + guidance * weight)
             else:
                 delta = torch.cat([delta[:, :1], torch.zeros_like(delta[:, 1:])], dim=1)  # no vertical motion
@@ -129,7 +158,7 @@ class StereoModel(nn.Module):
             return (disp_lowres, predictions[-1]) if test_mode else predictions
 
         # Global fusion, at 1/4 resolution in positive-disparity sign.
-        if self.training and cfg.train_outputs == "ilf":
+        if self.training and run.train_outputs == "ilf":
             return predictions
         with self._fp32(image1.device):
             d = -disp_lowres
@@ -138,12 +167,19 @@ class StereoModel(nn.Module):
             up_registered = convex_upsample(-reg["registered"], fus["mask"], factor)
             up_fused = convex_upsample(-fus["fused"], fus["mask"], factor)
         if trace is not None:
-            trace.update(gf_scale_a=reg["scale"], gf_shift_b=reg["shift"], gf_depth_registered_lowres=reg["registered"],
-                         gf_conf_logit=fus["conf_logit"], gf_conf=fus["conf"], gf_disp_fused_lowres=fus["fused"],
-                         gf_up_mask=fus["mask"], depth_registered_up=-up_registered)
+            trace.update(
+                gf_scale_a=reg["scale"],
+                gf_shift_b=reg["shift"],
+                gf_depth_registered_lowres=reg["registered"],
+                gf_conf_logit=fus["conf_logit"],
+                gf_conf=fus["conf"],
+                gf_disp_fused_lowres=fus["fused"],
+                gf_up_mask=fus["mask"],
+                depth_registered_up=-up_registered,
+            )
         if test_mode:
             return disp_lowres, up_fused
         outputs = predictions + [up_registered]
-        if self.training and cfg.train_outputs == "registration":
+        if self.training and run.train_outputs == "registration":
             return outputs
         return outputs + [up_fused]

@@ -1,4 +1,5 @@
 """RAFT-Stereo's multi-level ConvGRU update operator."""
+
 from __future__ import annotations
 
 import torch
@@ -36,10 +37,11 @@ class ConvGRU(nn.Module):
         x = torch.cat(x_list, dim=1)
         hx = torch.cat([h, x], dim=1)
         # z and r read the same input: one convolution with both weight sets (same values, ~12% faster on CPU).
-        zr = F.conv2d(hx, torch.cat([self.convz.weight, self.convr.weight]), torch.cat([self.convz.bias, self.convr.bias]),
-                      padding=self.convz.padding)
+        zr = F.conv2d(
+            hx, torch.cat([self.convz.weight, self.convr.weight]), torch.cat([self.convz.bias, self.convr.bias]), padding=self.convz.padding
+        )
         z = torch.sigmoid(zr[:, : h.shape[1]] + cz)
-        r = torch.sigmoid(zr[:, h.shape[1]:] + cr)
+        r = torch.sigmoid(zr[:, h.shape[1] :] + cr)
         q = torch.tanh(self.convq(torch.cat([r * h, x], dim=1)) + cq)
         return (1 - z) * h + z * q
 
@@ -72,7 +74,9 @@ class MultiUpdateBlock(nn.Module):
         self.gru32 = ConvGRU(hidden_dims[0], hidden_dims[1])
         self.head_name = "flow_head" if flow_channels == 2 else "disp_head"
         setattr(self, self.head_name, FlowHead(hidden_dims[2], 256, flow_channels))
-        self.mask = nn.Sequential(nn.Conv2d(hidden_dims[2], 256, 3, padding=1), nn.ReLU(inplace=True), nn.Conv2d(256, factor * factor * 9, 1))
+        self.mask = nn.Sequential(
+            nn.Conv2d(hidden_dims[2], 256, 3, padding=1), nn.ReLU(inplace=True), nn.Conv2d(256, factor * factor * 9, 1)
+        )
 
     def forward(self, net, inp, corr, flow, with_mask: bool = True):
         """with_mask=False skips the up-sampling mask head (None instead) for iterations whose

@@ -1,12 +1,14 @@
 """Validation of dataset samples: files, shapes, dtypes, and the geometric/photometric consistency of the GT."""
+
 from __future__ import annotations
 
 from pathlib import Path
 
 import numpy as np
 
-from render.io import read_exr, read_json, read_pfm, read_png
-from render.sample import SAMPLE_FILES
+from clearstereo import sample_format
+from clearstereo.fileio import read_json
+from clearstereo.sample_format import NO_CLASS, SAMPLE_FILES, VISIBLE
 
 LR_TOLERANCE_PX = 1.0  # left/right disparity agreement at corresponding points
 LR_MIN_AGREEMENT = 0.97  # share of visible pixels that must agree (interpolation fails only at edges)
@@ -20,19 +22,7 @@ PHOTO_MIN_PIXELS = 30
 
 
 def load_sample(folder: Path) -> dict:
-    folder = Path(folder)
-    s = {"calib": read_json(folder / "calib.json")}
-    for name in ("left", "right"):
-        s[name] = read_png(folder / f"{name}.png")
-    for name in ("disp_left", "disp_right", "disp_left_behind"):
-        s[name] = read_pfm(folder / f"{name}.pfm")
-    exr = read_exr(folder / "depth_left.exr")
-    if "Z" not in exr:
-        raise ValueError(f"{folder / 'depth_left.exr'}: no channel 'Z' (has {', '.join(exr)})")
-    s["depth_left"] = exr["Z"]
-    for name in ("occ_left", "class_left", "instance_left"):
-        s[name] = read_png(folder / f"{name}.png")
-    return s
+    return sample_format.load(folder, [f.key for f in sample_format.FILES if f.key not in ("scene", "meta")])
 
 
 def sample_right_at(right: np.ndarray, disp: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -52,6 +42,7 @@ def sample_right_at(right: np.ndarray, disp: np.ndarray) -> tuple[np.ndarray, np
 
 def photometric_error(left: np.ndarray, right: np.ndarray, disp: np.ndarray, mask: np.ndarray) -> tuple[float, float]:
     """Median |left - right warped by disp| on `mask`, and the smallest of the same with disp shifted."""
+
     def med(d):
         warped, _ = sample_right_at(right, d)
         return float(np.median(np.abs(warped - left.astype(np.float64)).mean(axis=2)[mask]) / 255.0)
@@ -80,37 +71,23 @@ def check_sample(folder: Path) -> list[str]:
         s = load_sample(folder)
     except ValueError as e:
         return [str(e)]
-    problems = []
-    c = s["calib"]
-    try:
-        h, w, fx, baseline = int(c["height"]), int(c["width"]), float(c["fx"]), float(c["baseline"])
-    except (KeyError, TypeError, ValueError):
-        return ["calib.json: expected width, height, fx, fy, cx, cy, baseline"]
-    expect = {"left": (h, w, 3), "right": (h, w, 3), "disp_left": (h, w), "disp_right": (h, w), "disp_left_behind": (h, w),
-              "depth_left": (h, w), "occ_left": (h, w), "class_left": (h, w), "instance_left": (h, w)}
-    dtypes = {"left": np.uint8, "right": np.uint8, "occ_left": np.uint8, "class_left": np.uint8, "instance_left": np.uint16}
-    for k, shape in expect.items():
-        if s[k].shape != shape:
-            problems.append(f"{k}: shape {s[k].shape}, expected {shape}")
-        elif k in dtypes and s[k].dtype != dtypes[k]:
-            problems.append(f"{k}: dtype {s[k].dtype}, expected {np.dtype(dtypes[k])}")
-        elif k not in dtypes and s[k].dtype != np.float32:
-            problems.append(f"{k}: dtype {s[k].dtype}, expected float32")
+    problems = sample_format.problems_of_arrays(s)
     if problems:
         return problems
+    fx, baseline = float(s["calib"]["fx"]), float(s["calib"]["baseline"])
     for k in ("disp_left", "disp_right", "disp_left_behind", "depth_left"):
         if not np.isfinite(s[k]).all() or (s[k] < 0).any():
             problems.append(f"{k}: values must be finite and >= 0")
-    if not np.isin(s["occ_left"], (0, 255)).all():
+    if not np.isin(s["occ_left"], (0, VISIBLE)).all():
         problems.append("occ_left: values must be 0 or 255")
-    if not np.isin(s["class_left"], (0, 1, 2, 3, 255)).all():
+    if not np.isin(s["class_left"], (0, 1, 2, 3, NO_CLASS)).all():
         problems.append("class_left: values must be 0-3 or 255")
     if problems:
         return problems
 
     dl, dr, db, z = s["disp_left"], s["disp_right"], s["disp_left_behind"], s["depth_left"]
     hit = z > 0
-    if (hit != (dl > 0)).any() or (hit != (s["class_left"] != 255)).any() or (hit != (s["instance_left"] > 0)).any():
+    if (hit != (dl > 0)).any() or (hit != (s["class_left"] != NO_CLASS)).any() or (hit != (s["instance_left"] > 0)).any():
         problems.append("depth, disparity, class and instance maps disagree on which pixels hit a surface")
     expected = np.where(hit, fx * baseline / np.where(hit, z, 1), 0)
     if np.abs(dl - expected).max(initial=0) > 1e-4 * max(1.0, float(dl.max(initial=0))):
@@ -122,7 +99,7 @@ def check_sample(folder: Path) -> list[str]:
     if (db[both] > dl[both] * (1 + 1e-6) + 1e-6).any():
         problems.append("disp_left_behind is nearer than the first surface")
 
-    vis = s["occ_left"] == 255
+    vis = s["occ_left"] == VISIBLE
     if vis.any():
         dr_at, ok = sample_right_at(dr, dl)
         inner = _interior(vis, dl) & ok
@@ -134,8 +111,10 @@ def check_sample(folder: Path) -> list[str]:
         if matte.sum() >= PHOTO_MIN_PIXELS:
             err, off = photometric_error(s["left"], s["right"], dl, matte)
             if err > off + PHOTO_SLACK:
-                problems.append(f"photometric: median |left - warped right| = {err:.3f} on matte pixels, but {off:.3f} with the "
-                                f"disparity shifted by 1-2 px (the ground truth should align best)")
+                problems.append(
+                    f"photometric: median |left - warped right| = {err:.3f} on matte pixels, but {off:.3f} with the "
+                    f"disparity shifted by 1-2 px (the ground truth should align best)"
+                )
     return problems
 
 
@@ -152,7 +131,7 @@ def check_dataset(root: Path) -> dict[str, list[str]]:
         except ValueError as e:
             bad["manifest.json"] = [str(e)]
             manifest = None
-    folders = sorted((root / "scenes").glob("[0-9]" * 6)) if (root / "scenes").is_dir() else []
+    folders = sample_format.sample_folders(root)
     for folder in folders:
         problems = check_sample(folder)
         if problems:

@@ -1,8 +1,9 @@
 """Dataset generation: config, manifest, resumable and shardable rendering of many samples.
 
-Layout: <out>/manifest.json and <out>/scenes/<index:06d>/ (see render.sample.SAMPLE_FILES).
+Layout: <out>/manifest.json and <out>/scenes/<index:06d>/ (see clearstereo.sample_format).
 Sample i is a pure function of (config, seed, i), so shards, resumes and single re-renders all agree.
 """
+
 from __future__ import annotations
 
 import collections
@@ -15,17 +16,19 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Literal
 
-from render.io import read_json, write_json
-from render.sample import SAMPLE_FILES, render_sample
-from scenes.config import SceneConfig, preset
-from scenes.layouts import sample_seed, scene_rand
-from confschema import SchemaError, apply_overrides, from_dict, read_mapping, to_dict
+from clearstereo.errors import UserError
+from clearstereo.fileio import read_json, write_json
+from clearstereo.render.sample import render_sample
+from clearstereo.sample_format import SAMPLE_FILES, sample_dir, sample_folders
+from clearstereo.scenes.config import SceneConfig, preset
+from clearstereo.scenes.layouts import sample_seed, scene_rand
+from clearstereo.schema import SchemaError, apply_overrides, from_dict, read_mapping, to_dict
 
 log = logging.getLogger("clearstereo.render")
 MANIFEST_VERSION = 1
 
 
-class DatasetError(ValueError):
+class DatasetError(UserError, ValueError):
     """A user error about the output directory, shard spec or an existing dataset."""
 
 
@@ -37,11 +40,13 @@ class DatasetConfig:
     backend: Literal["mitsuba", "blender"] = "mitsuba"
     spp: int = 64
     max_depth: int = 32  # light-path bounces; glass needs many
-    variant: str | None = None  # Mitsuba variant; default: best available
     exr: bool = False  # also write linear left.exr/right.exr
-    device: Literal["cpu", "cuda", "optix"] = "cpu"  # Blender: Cycles device (Mitsuba picks cuda by variant)
-    denoise: bool = False  # Blender: OIDN denoising
-    adaptive: bool = False  # Blender: adaptive sampling
+    # Backend-specific options; None = not given (the backend's default). Giving one the backend does not take
+    # is an error (see render.backends), so what the manifest records is what was applied.
+    variant: str | None = None  # Mitsuba variant; default: best available
+    device: Literal["cpu", "cuda", "optix"] | None = None  # Blender: Cycles device (Mitsuba picks cuda by variant)
+    denoise: bool | None = None  # Blender: OIDN denoising
+    adaptive: bool | None = None  # Blender: adaptive sampling
     threads: int | None = None  # Blender: fixed CPU thread count
     scene: SceneConfig = field(default_factory=SceneConfig)
 
@@ -97,19 +102,20 @@ def parse_shard(spec: str | None, env=os.environ) -> tuple[int, int]:
     return int(m.group(1)), int(m.group(2))
 
 
-def sample_dir(out: Path, index: int) -> Path:
-    return Path(out) / "scenes" / f"{index:06d}"
-
-
 def is_complete(folder: Path) -> bool:
     return all((folder / f).is_file() for f in SAMPLE_FILES)
 
 
 def _manifest_base(cfg: DatasetConfig) -> dict:
-    from render.sample import versions
+    from clearstereo.render.sample import versions
 
-    return {"manifest_version": MANIFEST_VERSION, "generator": "clearstereo", "generator_version": versions()["clearstereo"],
-            "num_scenes": cfg.num_scenes, "config": to_dict(cfg)}
+    return {
+        "manifest_version": MANIFEST_VERSION,
+        "generator": "clearstereo",
+        "generator_version": versions()["clearstereo"],
+        "num_scenes": cfg.num_scenes,
+        "config": to_dict(cfg),
+    }
 
 
 def _prepare_out(out: Path, cfg: DatasetConfig, overwrite: bool) -> None:
@@ -127,8 +133,10 @@ def _prepare_out(out: Path, cfg: DatasetConfig, overwrite: bool) -> None:
         except ValueError as e:
             raise DatasetError(str(e)) from None
         if old.get("config") != to_dict(cfg):
-            raise DatasetError(f"{manifest}: this folder holds a dataset made with another config; "
-                               "use the same options to resume, --overwrite to replace it, or another --out")
+            raise DatasetError(
+                f"{manifest}: this folder holds a dataset made with another config; "
+                "use the same options to resume, --overwrite to replace it, or another --out"
+            )
     if not manifest.exists() or overwrite:
         write_json(manifest, _manifest_base(cfg))
 
@@ -144,11 +152,18 @@ def _clean_temp(out: Path, indices: list[int]) -> None:
 _WORKER: dict = {}
 
 
-def _backend(cfg: DatasetConfig):
-    from render.backend import make_backend
+_BACKEND_FIELDS = ("spp", "max_depth", "variant", "device", "denoise", "adaptive", "threads")
 
-    options = {"spp": cfg.spp, "max_depth": cfg.max_depth, "variant": cfg.variant, "device": cfg.device, "denoise": cfg.denoise,
-               "adaptive": cfg.adaptive, "threads": cfg.threads}
+
+def backend_settings(cfg: DatasetConfig) -> dict:
+    """The backend options this config gives (the unset ones are left to the backend's defaults)."""
+    return {k: getattr(cfg, k) for k in _BACKEND_FIELDS if getattr(cfg, k) is not None}
+
+
+def _backend(cfg: DatasetConfig):
+    from clearstereo.render.backends import make_backend
+
+    options = backend_settings(cfg)
     key = (cfg.backend, tuple(options.items()))
     if _WORKER.get("key") != key:
         _WORKER["backend"] = make_backend(cfg.backend, **options)
@@ -165,7 +180,7 @@ def render_index(out: Path, cfg: DatasetConfig, index: int, library: dict | None
 
 
 def _worker_render(args) -> tuple[int, dict]:
-    from materials.library import load_library
+    from clearstereo.materials.library import load_library
 
     out, cfg, index = args
     key = ("library", tuple(cfg.scene.materials.library))
@@ -174,14 +189,17 @@ def _worker_render(args) -> tuple[int, dict]:
     return index, render_index(Path(out), cfg, index, _WORKER[key])
 
 
-def generate(out: str | Path, cfg: DatasetConfig, shard: tuple[int, int] = (0, 1), workers: int = 1,
-             overwrite: bool = False, progress: bool = True) -> dict:
+def generate(
+    out: str | Path, cfg: DatasetConfig, shard: tuple[int, int] = (0, 1), workers: int = 1, overwrite: bool = False, progress: bool = True
+) -> dict:
     """Render this shard's missing samples. Returns a summary with counts and timings."""
     from tqdm import tqdm
 
-    from materials.library import load_library
+    from clearstereo.materials.library import load_library
+    from clearstereo.render.backends import backend_options
 
     out = Path(out)
+    backend_options(cfg.backend, **backend_settings(cfg))  # an option the backend does not take fails here, before any write
     library = load_library(cfg.scene.materials.library)  # validates user YAML before any work
     _prepare_out(out, cfg, overwrite)
     mine = list(range(shard[0], cfg.num_scenes, shard[1]))
@@ -215,9 +233,9 @@ def update_manifest(out: Path) -> dict:
     manifest = read_json(out / "manifest.json")
     families, templates, classes = collections.Counter(), collections.Counter(), collections.Counter()
     present = []
-    from materials.spec import Material, material_class
+    from clearstereo.materials.spec import Material, material_class
 
-    for folder in sorted((out / "scenes").glob("[0-9]" * 6)):
+    for folder in sample_folders(out):
         if not is_complete(folder):
             continue
         present.append(int(folder.name))
@@ -227,7 +245,13 @@ def update_manifest(out: Path) -> dict:
             templates[obj["material"].split("_", 1)[-1]] += 1
             m = from_dict(Material, scene["materials"][obj["material"]], "material")
             classes[str(material_class(m))] += 1
-    manifest.update({"samples_present": len(present), "object_families": dict(sorted(families.items())),
-                     "material_templates": dict(sorted(templates.items())), "material_classes": dict(sorted(classes.items()))})
+    manifest.update(
+        {
+            "samples_present": len(present),
+            "object_families": dict(sorted(families.items())),
+            "material_templates": dict(sorted(templates.items())),
+            "material_classes": dict(sorted(classes.items())),
+        }
+    )
     write_json(out / "manifest.json", manifest)
     return {"present": len(present), "expected": manifest["num_scenes"]}

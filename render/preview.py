@@ -1,25 +1,16 @@
 """Contact sheets: one row per sample (left, right, disparity, behind disparity, class mask, occlusion)."""
+
 from __future__ import annotations
 
 from pathlib import Path
 
 import numpy as np
 
-from render.check import load_sample
+from clearstereo import sample_format
+from clearstereo.colour import CLASS_COLOURS, colourise
+from clearstereo.render.check import load_sample
 
-# Anchor colours of a perceptually ordered map (dark blue -> cyan -> yellow -> red); invalid pixels black.
-_ANCHORS = np.array([[48, 18, 59], [70, 107, 227], [40, 188, 235], [50, 241, 152], [164, 252, 60], [238, 207, 58], [251, 128, 34], [208, 47, 5], [122, 4, 3]], float)
-CLASS_COLOURS = np.array([[140, 140, 140], [70, 130, 230], [240, 200, 40], [40, 220, 220]], np.uint8)  # 0..3
 TILES = ("left", "right", "disparity", "behind", "class", "occlusion")
-
-
-def colourise(disp: np.ndarray, lo: float, hi: float) -> np.ndarray:
-    t = np.clip((disp - lo) / max(hi - lo, 1e-6), 0, 1) * (len(_ANCHORS) - 1)
-    i = np.minimum(t.astype(int), len(_ANCHORS) - 2)
-    f = (t - i)[..., None]
-    rgb = _ANCHORS[i] * (1 - f) + _ANCHORS[i + 1] * f
-    rgb[disp <= 0] = 0
-    return rgb.astype(np.uint8)
 
 
 def sample_row(folder: Path) -> np.ndarray:
@@ -30,13 +21,15 @@ def sample_row(folder: Path) -> np.ndarray:
     known = s["class_left"] < 4
     cls[known] = CLASS_COLOURS[s["class_left"][known]]
     occ = np.repeat(s["occ_left"][..., None], 3, axis=2)
-    return np.concatenate([s["left"], s["right"], colourise(s["disp_left"], lo, hi), colourise(s["disp_left_behind"], lo, hi), cls, occ], axis=1)
+    return np.concatenate(
+        [s["left"], s["right"], colourise(s["disp_left"], lo, hi), colourise(s["disp_left_behind"], lo, hi), cls, occ], axis=1
+    )
 
 
 def contact_sheet(root: Path, out: Path, max_samples: int = 16) -> Path:
     from PIL import Image, ImageDraw
 
-    folders = sorted((Path(root) / "scenes").glob("[0-9]" * 6))[:max_samples]
+    folders = sample_format.sample_folders(root)[:max_samples]
     if not folders:
         raise ValueError(f"{root}: no samples under scenes/")
     rows = [sample_row(f) for f in folders]

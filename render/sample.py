@@ -1,4 +1,5 @@
 """One dataset sample: ground truth + images of a scene, written as a folder that appears only when complete."""
+
 from __future__ import annotations
 
 import os
@@ -10,13 +11,11 @@ from pathlib import Path
 
 import numpy as np
 
-from materials.textures import linear_to_srgb
-from render.groundtruth import GroundTruth, compute_ground_truth
-from render.io import write_exr, write_json, write_pfm, write_png
-from scenes.scene import Scene
-
-GT_FILES = ("disp_left.pfm", "disp_right.pfm", "disp_left_behind.pfm", "depth_left.exr", "occ_left.png", "class_left.png", "instance_left.png")
-SAMPLE_FILES = ("left.png", "right.png", *GT_FILES, "calib.json", "scene.json", "meta.json")
+from clearstereo import sample_format
+from clearstereo.fileio import atomic_write_text, write_exr
+from clearstereo.groundtruth import GroundTruth, compute_ground_truth
+from clearstereo.materials.textures import linear_to_srgb
+from clearstereo.scenes.scene import Scene
 
 
 def versions() -> dict:
@@ -36,13 +35,9 @@ def to_srgb8(linear: np.ndarray) -> np.ndarray:
 
 
 def write_ground_truth(folder: Path, gt: GroundTruth) -> None:
-    write_pfm(folder / "disp_left.pfm", gt.disp_left)
-    write_pfm(folder / "disp_right.pfm", gt.disp_right)
-    write_pfm(folder / "disp_left_behind.pfm", gt.disp_left_behind)
-    write_exr(folder / "depth_left.exr", {"Z": gt.depth_left})
-    write_png(folder / "occ_left.png", gt.occ_left)
-    write_png(folder / "class_left.png", gt.class_left)
-    write_png(folder / "instance_left.png", gt.instance_left)
+    for f in sample_format.FILES:
+        if f.ground_truth:
+            sample_format.write(folder, f.key, getattr(gt, f.key))
 
 
 def render_sample(final: Path, scene: Scene, backend, render_seed: int, meta: dict, exr: bool = False) -> dict:
@@ -60,17 +55,19 @@ def render_sample(final: Path, scene: Scene, backend, render_seed: int, meta: di
         t2 = time.perf_counter()
         images = backend.render(scene, meshes, seed=render_seed)
         t3 = time.perf_counter()
-        write_png(tmp / "left.png", to_srgb8(images["left"]))
-        write_png(tmp / "right.png", to_srgb8(images["right"]))
+        for view in ("left", "right"):
+            sample_format.write(tmp, view, to_srgb8(images[view]))
         if exr:
             for view in ("left", "right"):
                 write_exr(tmp / f"{view}.exr", {c: images[view][..., k] for k, c in enumerate("RGB")})
         write_ground_truth(tmp, gt)
-        write_json(tmp / "calib.json", scene.rig.calib())
-        (tmp / "scene.json").write_text(scene.to_json() + "\n")
-        timings = {"meshes_s": t1 - t0, "ground_truth_s": t2 - t1, "backend_s": t3 - t2, **getattr(backend, "timings", {})}
+        sample_format.write(tmp, "calib", scene.rig.calib())
+        atomic_write_text(tmp / sample_format.BY_KEY["scene"].name, scene.to_json() + "\n")
+        timings = {"meshes_s": t1 - t0, "ground_truth_s": t2 - t1, "backend_s": t3 - t2, **backend.timings}
         timings["write_s"] = time.perf_counter() - t3
-        write_json(tmp / "meta.json", {**meta, "render_seed": int(render_seed), "renderer": backend.info(), "versions": versions(), "timings": timings})
+        sample_format.write(
+            tmp, "meta", {**meta, "render_seed": int(render_seed), "renderer": backend.info(), "versions": versions(), "timings": timings}
+        )
         if final.exists():  # --overwrite: swap in the new folder, then drop the old one
             old = final.with_name(f".old-{final.name}-{os.getpid()}")
             os.rename(final, old)

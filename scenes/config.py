@@ -1,9 +1,12 @@
 """Typed configuration of the procedural scene samplers, and the built-in presets."""
+
 from __future__ import annotations
 
 import copy
 from dataclasses import dataclass, field
 from typing import Literal
+
+from clearstereo.scenes.objects import SAMPLED_FAMILIES
 
 Range = tuple[float, float]
 IntRange = tuple[int, int]
@@ -36,14 +39,16 @@ class CameraConfig:
 class ObjectConfig:
     count: IntRange = (3, 7)
     # Relative weights of the object families.
-    families: dict[str, float] = field(default_factory=lambda: {"glassware": 3.0, "primitive": 2.0, "pane": 0.6, "mirror": 0.6, "mesh": 0.0})
+    families: dict[str, float] = field(
+        default_factory=lambda: {"glassware": 3.0, "primitive": 2.0, "pane": 0.6, "mirror": 0.6, "mesh": 0.0}
+    )
     mesh_dir: str | None = None  # OBJ/PLY/GLB/STL files for the "mesh" family
     scale: Range = (1.0, 1.0)  # extra size factor (flying layouts use metres-sized objects)
 
     def __post_init__(self):
         if self.count[0] < 0 or self.count[1] < self.count[0]:
             raise ValueError("objects.count: expected 0 <= lo <= hi")
-        known = {"glassware", "primitive", "pane", "mirror", "mesh"}
+        known = SAMPLED_FAMILIES
         for k, w in self.families.items():
             if k not in known:
                 raise ValueError(f"objects.families.{k}: unknown family (expected one of: {', '.join(sorted(known))})")
@@ -60,8 +65,20 @@ class MaterialConfig:
     """Weights of material templates (by name, see materials/builtin.yaml) for each role."""
 
     library: list[str] = field(default_factory=list)  # extra YAML template files
-    glass: dict[str, float] = field(default_factory=lambda: {"clear_glass": 3.0, "tinted_glass": 1.0, "crystal": 0.5, "frosted_glass": 0.5, "water": 0.3})
-    clutter: dict[str, float] = field(default_factory=lambda: {"matte_textured": 2.0, "matte": 1.0, "glossy_plastic": 1.0, "glossy_textured": 1.0, "brushed_metal": 1.0, "mirror": 0.3, "clear_glass": 1.0})
+    glass: dict[str, float] = field(
+        default_factory=lambda: {"clear_glass": 3.0, "tinted_glass": 1.0, "crystal": 0.5, "frosted_glass": 0.5, "water": 0.3}
+    )
+    clutter: dict[str, float] = field(
+        default_factory=lambda: {
+            "matte_textured": 2.0,
+            "matte": 1.0,
+            "glossy_plastic": 1.0,
+            "glossy_textured": 1.0,
+            "brushed_metal": 1.0,
+            "mirror": 0.3,
+            "clear_glass": 1.0,
+        }
+    )
     mirror: dict[str, float] = field(default_factory=lambda: {"mirror": 1.0})
     background: dict[str, float] = field(default_factory=lambda: {"background": 1.0})
 
@@ -91,13 +108,20 @@ class SceneConfig:
 PRESETS: dict[str, dict] = {
     "tabletop": {"layout": "tabletop", "width": 480, "height": 270},
     "flying": {
-        "layout": "flying", "width": 480, "height": 270,
+        "layout": "flying",
+        "width": 480,
+        "height": 270,
         "camera": {"baseline": [0.1, 0.35], "hfov_deg": [40.0, 70.0]},
-        "objects": {"count": [6, 14], "scale": [3.0, 9.0],
-                    "families": {"glassware": 2.0, "primitive": 3.0, "pane": 0.8, "mirror": 0.8, "mesh": 0.0}},
+        "objects": {
+            "count": [6, 14],
+            "scale": [3.0, 9.0],
+            "families": {"glassware": 2.0, "primitive": 3.0, "pane": 0.8, "mirror": 0.8, "mesh": 0.0},
+        },
     },
     "tiny": {
-        "layout": "tiny", "width": 64, "height": 48,
+        "layout": "tiny",
+        "width": 64,
+        "height": 48,
         "camera": {"baseline": [0.08, 0.12], "hfov_deg": [55.0, 65.0]},
         "objects": {"count": [1, 3], "scale": [3.0, 5.0]},
         "lights": {"area_lights": [1, 1]},

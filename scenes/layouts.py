@@ -4,19 +4,20 @@ A sample's randomness comes from one SeedSequence of (dataset seed, sample index
 streams for camera, objects, materials and lights, so any sample can be regenerated alone and changing,
 say, the object count does not change the lighting.
 """
+
 from __future__ import annotations
 
 import numpy as np
 
-from materials.library import load_library, material_rand
-from scenes import objects as fam
-from scenes.config import SceneConfig
-from scenes.mesh import build_mesh
-from scenes.scene import Environment, Scene, SceneObject, Shape, StereoRig, look_at, to_matrix, trs
+from clearstereo.materials.library import load_library, material_rand
+from clearstereo.scenes import objects as fam
+from clearstereo.scenes.config import SceneConfig
+from clearstereo.scenes.mesh import build_mesh
+from clearstereo.scenes.scene import Environment, Scene, SceneObject, Shape, StereoRig, look_at, to_matrix, trs
 
 SAMPLER_VERSION = 1
 TABLE_GAP = 5e-4  # metres
-ROLE = {"glassware": "glass", "pane": "glass", "primitive": "clutter", "mesh": "clutter", "mirror": "mirror", "background": "background"}
+ROLE = fam.FAMILY_ROLES
 
 
 def sample_seed(dataset_seed: int, index: int) -> np.random.SeedSequence:
@@ -49,27 +50,22 @@ class _Builder:
         return key
 
     def add(self, name: str, family: str, shape: Shape, transform, material: str | None = None) -> None:
-        self.objects.append(SceneObject(name=name, shape=shape, material=material or self.material(ROLE[family]),
-                                        transform=to_matrix(np.asarray(transform)), family=family))
+        self.objects.append(
+            SceneObject(
+                name=name,
+                shape=shape,
+                material=material or self.material(ROLE[family]),
+                transform=to_matrix(np.asarray(transform)),
+                family=family,
+            )
+        )
 
     def emitter(self, name: str, transform, size: float, radiance: float) -> None:
         key = f"m{len(self.materials):03d}_light"
-        from materials.spec import Material
+        from clearstereo.materials.spec import Material
 
         self.materials[key] = Material(kind="emitter", color=(radiance, radiance, radiance))
         self.add(name, "light", Shape("quad", {"size": [size, size]}), transform, material=key)
-
-
-def _family_shape(rng: np.random.Generator, family: str, cfg: SceneConfig) -> tuple[str, Shape]:
-    if family == "glassware":
-        return fam.glassware_rand(rng)
-    if family == "primitive":
-        return fam.primitive_rand(rng)
-    if family == "pane":
-        return fam.pane_rand(rng)
-    if family == "mirror":
-        return fam.mirror_rand(rng)
-    return fam.mesh_rand(rng, cfg.objects.mesh_dir)
 
 
 def _bounds(vertices: np.ndarray, rotation: np.ndarray, scale: float) -> tuple[np.ndarray, np.ndarray]:
@@ -86,18 +82,32 @@ def _texture_repeats(cfg: SceneConfig) -> float:
 def _rig(rng: np.random.Generator, cfg: SceneConfig, pose) -> StereoRig:
     hfov = np.deg2rad(rng.uniform(*cfg.camera.hfov_deg))
     f = cfg.width / (2 * np.tan(hfov / 2))
-    return StereoRig(width=cfg.width, height=cfg.height, fx=float(f), fy=float(f), cx=cfg.width / 2, cy=cfg.height / 2,
-                     baseline=float(rng.uniform(*cfg.camera.baseline)), pose=pose)
+    return StereoRig(
+        width=cfg.width,
+        height=cfg.height,
+        fx=float(f),
+        fy=float(f),
+        cx=cfg.width / 2,
+        cy=cfg.height / 2,
+        baseline=float(rng.uniform(*cfg.camera.baseline)),
+        pose=pose,
+    )
 
 
 def _environment(rng: np.random.Generator, cfg: SceneConfig) -> Environment:
     warm = rng.uniform(0.85, 1.0, 3)
-    return Environment(kind="gradient", intensity=float(rng.uniform(*cfg.lights.environment_intensity)),
-                       horizon=tuple(float(v) for v in warm), zenith=tuple(float(v) for v in rng.uniform([0.3, 0.4, 0.6], [0.7, 0.8, 1.0])),
-                       ground=tuple(float(v) for v in rng.uniform(0.15, 0.4, 3)))
+    return Environment(
+        kind="gradient",
+        intensity=float(rng.uniform(*cfg.lights.environment_intensity)),
+        horizon=tuple(float(v) for v in warm),
+        zenith=tuple(float(v) for v in rng.uniform([0.3, 0.4, 0.6], [0.7, 0.8, 1.0])),
+        ground=tuple(float(v) for v in rng.uniform(0.15, 0.4, 3)),
+    )
 
 
-def _area_lights(rng: np.random.Generator, cfg: SceneConfig, b: _Builder, centre: np.ndarray, up_dist: tuple[float, float], spread: float) -> None:
+def _area_lights(
+    rng: np.random.Generator, cfg: SceneConfig, b: _Builder, centre: np.ndarray, up_dist: tuple[float, float], spread: float
+) -> None:
     for k in range(int(rng.integers(cfg.lights.area_lights[0], cfg.lights.area_lights[1] + 1))):
         pos = centre + np.array([rng.uniform(-spread, spread), rng.uniform(-spread, spread), rng.uniform(*up_dist)])
         m = look_at(pos, centre)  # its +z, the quad's emitting side, faces the centre
@@ -111,7 +121,7 @@ def _place_objects(rng_obj, cfg: SceneConfig, b: _Builder, propose) -> None:
     n = int(rng_obj.integers(cfg.objects.count[0], cfg.objects.count[1] + 1))
     for k in range(n):
         family = _pick(rng_obj, cfg.objects.families, "objects.families")
-        kind, shape = _family_shape(rng_obj, family, cfg)
+        kind, shape = fam.family_rand(rng_obj, family, cfg.objects.mesh_dir)
         vertices = build_mesh(shape.kind, shape.params).vertices  # once per object, not per placement attempt
         for _attempt in range(40):
             proposal = propose(rng_obj, family, shape, vertices)

@@ -4,6 +4,7 @@ All generators are deterministic functions of their parameters (no randomness he
 counter-clockwise seen from outside (outward normals, which dielectric BSDFs rely on to tell inside from
 outside), and smooth shapes carry analytic vertex normals so both renderers shade them the same.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -19,7 +20,7 @@ class TriangleMesh:
     uvs: np.ndarray | None = None  # (N, 2) float64, texture coordinates (v up)
     normals: np.ndarray | None = None  # (N, 3) float64 shading normals; None = flat shading
 
-    def transformed(self, matrix: np.ndarray) -> "TriangleMesh":
+    def transformed(self, matrix: np.ndarray) -> TriangleMesh:
         m = np.asarray(matrix, dtype=np.float64)
         v = self.vertices @ m[:3, :3].T + m[:3, 3]
         n = None
@@ -97,7 +98,8 @@ def revolve(profile: list[tuple[float, float]], segments: int = 64) -> TriangleM
     u, v = np.meshgrid(np.linspace(0, 1, segments + 1), arc / max(arc[-1], 1e-300), indexing="xy")
     mesh = TriangleMesh(verts.reshape(-1, 3), _grid_faces(k - 1, segments), np.stack([u, v], -1).reshape(-1, 2), normals.reshape(-1, 3))
     mesh = _drop_degenerate(mesh)
-    # Orientation: closed profiles are made outward by volume; open ones keep the grid's winding.
+    # Orientation by signed volume, for open profiles too (their volume is taken as if capped): the winding is
+    # flipped where it is negative, so a tube profiled top to bottom is flipped like a closed profile would be.
     if mesh.signed_volume() < 0:
         mesh.faces = mesh.faces[:, ::-1].copy()
     # The analytic normals must agree with the winding; flip them if they point inside.

@@ -3,15 +3,28 @@
 Each `*_rand(rng, ...)` returns a `Shape` whose parameters fully describe the mesh (profiles are stored as
 points), so `scene.json` alone rebuilds the exact triangles.
 """
+
 from __future__ import annotations
 
 from pathlib import Path
 
 import numpy as np
 
-from scenes.scene import Shape
+from clearstereo.scenes.scene import Shape
 
 MESH_SUFFIXES = (".obj", ".ply", ".glb", ".gltf", ".stl", ".off")
+
+
+# Every object family and the material role it draws from (scenes.config weights, layouts, manifests).
+FAMILY_ROLES = {
+    "glassware": "glass",
+    "pane": "glass",
+    "primitive": "clutter",
+    "mesh": "clutter",
+    "mirror": "mirror",
+    "background": "background",
+}
+SAMPLED_FAMILIES = ("glassware", "primitive", "pane", "mirror", "mesh")  # what objects.families may weight
 
 
 def _catmull_rom(z_ctrl, r_ctrl, n: int) -> tuple[np.ndarray, np.ndarray]:
@@ -65,11 +78,15 @@ def glassware_rand(rng: np.random.Generator, kind: str | None = None) -> tuple[s
     elif kind == "vase":
         h, rb = rng.uniform(0.15, 0.28), rng.uniform(0.03, 0.05)
         rmax, rneck = rb * rng.uniform(1.2, 1.7), rb * rng.uniform(0.45, 0.7)
-        prof = vessel_profile([0, h * 0.35, h * 0.8, h], [rb, rmax, rneck, rneck * rng.uniform(1.1, 1.5)], th, rng.uniform(0.006, 0.012), n=32)
+        prof = vessel_profile(
+            [0, h * 0.35, h * 0.8, h], [rb, rmax, rneck, rneck * rng.uniform(1.1, 1.5)], th, rng.uniform(0.006, 0.012), n=32
+        )
     elif kind == "bottle":
         rb, hb = rng.uniform(0.03, 0.045), rng.uniform(0.12, 0.2)
         hs, rn, hn = rng.uniform(0.03, 0.06), rng.uniform(0.011, 0.016), rng.uniform(0.03, 0.07)
-        prof = vessel_profile([0, hb * 0.5, hb, hb + hs, hb + hs + hn], [rb, rb, rb * 0.97, rn, rn], min(th, rn / 4), rng.uniform(0.004, 0.01), n=32)
+        prof = vessel_profile(
+            [0, hb * 0.5, hb, hb + hs, hb + hs + hn], [rb, rb, rb * 0.97, rn, rn], min(th, rn / 4), rng.uniform(0.004, 0.01), n=32
+        )
     elif kind == "wine_glass":
         rf, tf = rng.uniform(0.03, 0.045), rng.uniform(0.003, 0.005)
         rs, hs = rng.uniform(0.003, 0.006), rng.uniform(0.05, 0.09)
@@ -92,9 +109,14 @@ def primitive_rand(rng: np.random.Generator) -> tuple[str, Shape]:
     if kind == "box":
         return kind, Shape("box", {"size": [round(float(v), 6) for v in rng.uniform(0.03, 0.12, 3)]})
     if kind == "cylinder":
-        return kind, Shape("cylinder", {"radius": round(float(rng.uniform(0.015, 0.05)), 6), "height": round(float(rng.uniform(0.04, 0.15)), 6), "segments": 64})
+        return kind, Shape(
+            "cylinder",
+            {"radius": round(float(rng.uniform(0.015, 0.05)), 6), "height": round(float(rng.uniform(0.04, 0.15)), 6), "segments": 64},
+        )
     major = float(rng.uniform(0.03, 0.06))
-    return kind, Shape("torus", {"major": round(major, 6), "minor": round(float(rng.uniform(0.2, 0.35) * major), 6), "rings": 24, "segments": 48})
+    return kind, Shape(
+        "torus", {"major": round(major, 6), "minor": round(float(rng.uniform(0.2, 0.35) * major), 6), "rings": 24, "segments": 48}
+    )
 
 
 def pane_rand(rng: np.random.Generator) -> tuple[str, Shape]:
@@ -125,14 +147,30 @@ def mesh_rand(rng: np.random.Generator, mesh_dir: str) -> tuple[str, Shape]:
     return path.stem, Shape("file", {"path": str(path.resolve()), "size": round(float(rng.uniform(0.06, 0.2)), 6)})
 
 
+def family_rand(rng: np.random.Generator, family: str, mesh_dir: str | None = None) -> tuple[str, Shape]:
+    """(object name, shape) of one object of a sampled family (the names of FAMILY_ROLES but 'background')."""
+    samplers = {
+        "glassware": glassware_rand,
+        "primitive": primitive_rand,
+        "pane": pane_rand,
+        "mirror": mirror_rand,
+        "mesh": lambda r: mesh_rand(r, mesh_dir),
+    }
+    if family not in samplers:
+        raise ValueError(f"objects.families: unknown family {family!r} (known: {', '.join(samplers)})")
+    return samplers[family](rng)
+
+
 def random_rotation(rng: np.random.Generator) -> np.ndarray:
     q = rng.normal(size=4)
     w, x, y, z = q / np.linalg.norm(q)
-    return np.array([
-        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
-    ])
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+        ]
+    )
 
 
 def yaw(angle: float) -> np.ndarray:

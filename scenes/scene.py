@@ -5,6 +5,7 @@ camera's camera-to-world matrix. The right camera is the left one moved by +base
 with the same intrinsics (a rectified pair), so disparity = x_left - x_right = fx * baseline / Z.
 Pixel (i, j) (row, column) is sampled by the ray through image point (j + 0.5, i + 0.5).
 """
+
 from __future__ import annotations
 
 import json
@@ -15,9 +16,9 @@ from typing import Any, Literal
 
 import numpy as np
 
-from materials.spec import Material
-from scenes.mesh import TriangleMesh, build_mesh
-from confschema import SchemaError, from_dict, to_dict
+from clearstereo.materials.spec import Material
+from clearstereo.scenes.mesh import TriangleMesh, build_mesh
+from clearstereo.schema import SchemaError, from_dict, to_dict
 
 SCHEMA_VERSION = 1
 RGB = tuple[float, float, float]

@@ -6,17 +6,35 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from materials.spec import Material
-from scenes.scene import Environment, Scene, SceneObject, StereoRig, trs
+from clearstereo.materials.spec import Material
+from clearstereo.scenes.scene import Environment, Scene, SceneObject, StereoRig, trs
 
 ROOT = Path(__file__).resolve().parents[1]
-SHARED = ROOT.parent / "shared"
+REF = ROOT / "tests" / "reference" / "fused-model"  # official outputs, copied from shared/ (see its README)
+
+
+def load_reference_module(name: str):
+    """A helper script of the reference data (init_rule, make_inputs), imported by path."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location(f"reference_{name}", REF / f"{name}.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
 
 
 def rig(width=64, height=48, f=50.0, baseline=0.1, cx=None, cy=None, pose=None, fy=None):
     kw = {} if pose is None else {"pose": pose}
-    return StereoRig(width=width, height=height, fx=f, fy=fy or f, cx=width / 2 if cx is None else cx,
-                     cy=height / 2 if cy is None else cy, baseline=baseline, **kw)
+    return StereoRig(
+        width=width,
+        height=height,
+        fx=f,
+        fy=fy or f,
+        cx=width / 2 if cx is None else cx,
+        cy=height / 2 if cy is None else cy,
+        baseline=baseline,
+        **kw,
+    )
 
 
 def facing_camera(z, x=0.0, y=0.0):
@@ -38,8 +56,9 @@ def make_scene(objects, materials=None, r=None, env=None):
 
 def run_cli(*args, timeout=600, **kw):
     env = {**os.environ, "PYTHONUNBUFFERED": "1"}
-    return subprocess.run([sys.executable, "-m", "cli.main", *map(str, args)], cwd=ROOT, capture_output=True, text=True,
-                          timeout=timeout, env=env, **kw)
+    return subprocess.run(
+        [sys.executable, "-m", "clearstereo", *map(str, args)], cwd=ROOT, capture_output=True, text=True, timeout=timeout, env=env, **kw
+    )
 
 
 @pytest.fixture(scope="session")

@@ -1,43 +1,119 @@
-"""Imports follow the data flow, and heavy libraries load only in the subcommand that needs them."""
+"""Layout and packaging: one installed namespace, imports that follow the data flow, heavy libraries loaded
+only by the subcommand that needs them."""
+
 import ast
 import subprocess
 import sys
+import zipfile
 
 import pytest
-
 from conftest import ROOT
 
+SUBPACKAGES = ("scenes", "materials", "groundtruth", "render", "training", "model")
+# clearstereo.<key> must not import clearstereo.<value>: data flows scenes -> materials -> groundtruth/render
+# -> files -> training <-> model.
 FORBIDDEN = {
-    "scenes": {"render", "model", "training", "cli"},
-    "materials": {"render", "model", "training", "cli"},
-    "model": {"training", "render", "scenes", "materials", "cli"},
-    "render": {"training", "model", "cli"},
-    "confschema": {"scenes", "materials", "render", "model", "training", "cli"},
+    "scenes": {"groundtruth", "render", "model", "training"},
+    "materials": {"groundtruth", "render", "model", "training"},
+    "groundtruth": {"render", "model", "training"},
+    "render": {"training", "model"},
+    "model": {"training", "render", "scenes", "materials", "groundtruth"},
+    "training": {"render", "groundtruth"},
 }
+SOURCE_DIRS = ("clearstereo", *SUBPACKAGES)
+OWN_TOP_LEVEL = {*SUBPACKAGES, "cli", "confschema"}  # the names of 0.1's top-level packages
 
 
-def imported_packages(path):
-    tree = ast.parse(path.read_text())
-    for node in ast.walk(tree):
+def imports(path):
+    """(module, is_relative) of every import in a file."""
+    for node in ast.walk(ast.parse(path.read_text())):
         if isinstance(node, ast.Import):
             for a in node.names:
-                yield a.name.split(".")[0]
-        elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
-            yield node.module.split(".")[0]
+                yield a.name, False
+        elif isinstance(node, ast.ImportFrom):
+            yield node.module or "", node.level > 0
+
+
+def python_files(*dirs):
+    for d in dirs:
+        yield from (p for p in (ROOT / d).rglob("*.py") if "reference" not in p.parts)
 
 
 @pytest.mark.parametrize("package", sorted(FORBIDDEN))
 def test_import_directions(package):
-    for path in (ROOT / package).rglob("*.py"):
-        bad = set(imported_packages(path)) & FORBIDDEN[package]
-        assert not bad, f"{path.relative_to(ROOT)} imports {sorted(bad)}"
+    for path in python_files(package):
+        used = {m.split(".")[1] for m, _ in imports(path) if m.startswith("clearstereo.") and m.count(".") >= 1}
+        bad = used & FORBIDDEN[package]
+        assert not bad, f"{path.relative_to(ROOT)} imports clearstereo.{sorted(bad)}"
+
+
+def test_shared_core_imports_no_subpackage():
+    """clearstereo/*.py (schema, fileio, sample_format, colour, errors) serve everyone; only the dispatcher
+    reaches into the subpackages (lazily)."""
+    for path in (ROOT / "clearstereo").glob("*.py"):
+        if path.name in ("cli.py", "__main__.py"):
+            continue
+        used = {m.split(".")[1] for m, _ in imports(path) if m.startswith("clearstereo.")}
+        assert not used & set(SUBPACKAGES), f"{path.name} imports {sorted(used & set(SUBPACKAGES))}"
+
+
+def test_everything_imports_through_the_namespace():
+    """No bare `import render` or relative imports anywhere (source, tests, benches), and no sys.path patches."""
+    for path in python_files(*SOURCE_DIRS, "tests", "bench"):
+        for module, relative in imports(path):
+            assert not relative, f"{path.relative_to(ROOT)}: relative import of {module!r}"
+            assert module.split(".")[0] not in OWN_TOP_LEVEL, f"{path.relative_to(ROOT)}: imports {module!r}, not clearstereo.{module}"
+        if path.parent.name != "tests":
+            assert "sys.path" not in path.read_text(), f"{path.relative_to(ROOT)} patches sys.path"
+
+
+def test_installed_names_and_entry_points_work_beside_a_users_own_packages(tmp_path):
+    """From a folder holding a user's model.py, training/ and render/, the CLI still finds its own modules."""
+    (tmp_path / "model.py").write_text("raise SystemExit('the user model.py was imported')\n")
+    for name in ("training", "render"):
+        (tmp_path / name).mkdir()
+        (tmp_path / name / "__init__.py").write_text(f"raise SystemExit('the user {name}/ was imported')\n")
+    code = (
+        "import importlib.util, sys; import clearstereo, clearstereo.cli, clearstereo.model.checkpoint, "
+        "clearstereo.training.trainer, clearstereo.render.dataset; "
+        "print([n for n in ('scenes', 'materials', 'groundtruth', 'cli', 'confschema') if importlib.util.find_spec(n)])"
+    )
+    res = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True)
+    assert res.returncode == 0 and res.stdout.strip() == "[]", res.stdout + res.stderr
+    for cmd in (["-m", "clearstereo", "--version"], ["-m", "clearstereo", "train", "--help"], ["-m", "clearstereo", "predict", "--help"]):
+        res = subprocess.run([sys.executable, *cmd], cwd=tmp_path, capture_output=True, text=True)
+        assert res.returncode == 0, res.stdout + res.stderr
+    assert res.stdout.count("(default:") >= 3  # --help shows defaults
+    script = ROOT / ".venv" / "bin" / "clearstereo"
+    exe = script if script.exists() else "clearstereo"
+    res = subprocess.run([str(exe), "--version"], cwd=tmp_path, capture_output=True, text=True)
+    assert res.returncode == 0 and res.stdout.startswith("clearstereo "), res.stdout + res.stderr
+
+
+def test_the_wheel_installs_only_the_clearstereo_namespace(tmp_path):
+    res = subprocess.run(
+        [sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation", "-q", "-w", str(tmp_path), str(ROOT)],
+        capture_output=True,
+        text=True,
+    )
+    assert res.returncode == 0, res.stdout[-2000:] + res.stderr[-2000:]
+    (wheel,) = tmp_path.glob("clearstereo-*.whl")
+    names = zipfile.ZipFile(wheel).namelist()
+    top = {n.split("/")[0] for n in names if not n.split("/")[0].endswith((".dist-info", ".data"))}
+    assert top == {"clearstereo"}, top
+    for sub in SUBPACKAGES:
+        assert f"clearstereo/{sub}/__init__.py" in names
+    assert "clearstereo/materials/builtin.yaml" in names and "clearstereo/render/backends/mitsuba.py" in names
+    assert not any(n.startswith("clearstereo/tests") or "/reference/" in n for n in names)
 
 
 def test_no_heavy_imports_at_cli_start(tiny_dataset, tmp_path):
-    code = ("import sys; from cli.main import main; rc = main(['preview', sys.argv[1], '--out', sys.argv[2]]);"
-            "heavy = [m for m in ('torch', 'mitsuba', 'bpy') if m in sys.modules]; print(heavy); sys.exit(rc or bool(heavy))")
+    code = (
+        "import sys; from clearstereo.cli import main; rc = main(['preview', sys.argv[1], '--out', sys.argv[2]]);"
+        "heavy = [m for m in ('torch', 'mitsuba', 'bpy') if m in sys.modules]; print(heavy); sys.exit(rc or bool(heavy))"
+    )
     res = subprocess.run([sys.executable, "-c", code, str(tiny_dataset), str(tmp_path / "p.png")], cwd=ROOT, capture_output=True, text=True)
     assert res.returncode == 0, res.stdout + res.stderr
-    code = "import sys; from cli.main import build_parser; build_parser(); print([m for m in ('torch', 'mitsuba', 'bpy') if m in sys.modules])"
+    code = "import sys; from clearstereo.cli import build_parser; build_parser(); print([m for m in ('torch', 'mitsuba', 'bpy') if m in sys.modules])"
     res = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True)
     assert res.stdout.strip() == "[]", res.stdout + res.stderr

@@ -1,33 +1,38 @@
 """Blender Cycles backend: its depth equals the ray-cast ground truth, its images agree with Mitsuba's."""
+
 import hashlib
 
 import numpy as np
 import pytest
-
 from conftest import facing_camera, make_scene, rig, run_cli
-from materials.spec import Material, Texture
-from render.check import _interior
-from render.groundtruth import compute_ground_truth
-from render.sample import GT_FILES
-from scenes.scene import Environment, Shape, look_at, trs
+
+from clearstereo.groundtruth.compute import compute_ground_truth
+from clearstereo.materials.spec import Material, Texture
+from clearstereo.render.check import _interior
+from clearstereo.sample_format import GT_FILES
+from clearstereo.scenes.scene import Environment, Shape, look_at, trs
 
 bpy = pytest.importorskip("bpy", reason="Blender's Python module (pip install bpy==5.0.1) is not installed")
 
-from render.blender_backend import BlenderBackend  # noqa: E402
-from render.mitsuba_backend import MitsubaBackend  # noqa: E402
+from clearstereo.render.backends import make_backend  # noqa: E402
 
 
 @pytest.fixture(scope="module")
 def backend():
-    return BlenderBackend(spp=16)
+    return make_backend("blender", spp=16)
 
 
 def cross_check_scene():
     r = rig(width=64, height=48, f=50.0, baseline=0.2, cx=30.5, cy=25.0)
     rot = np.array([[0.8, -0.6, 0], [0.6, 0.8, 0], [0, 0, 1]])
-    return make_scene([(Shape("quad", {"size": [50.0, 50.0]}), "matte", facing_camera(6.0)),
-                       (Shape("sphere", {"radius": 0.7}), "glass", trs((0.2, 0.1, 3.0))),
-                       (Shape("box", {"size": [0.5, 0.8, 0.4]}), "matte", trs((-1.013, -0.291, 4.0), rot))], r=r)
+    return make_scene(
+        [
+            (Shape("quad", {"size": [50.0, 50.0]}), "matte", facing_camera(6.0)),
+            (Shape("sphere", {"radius": 0.7}), "glass", trs((0.2, 0.1, 3.0))),
+            (Shape("box", {"size": [0.5, 0.8, 0.4]}), "matte", trs((-1.013, -0.291, 4.0), rot)),
+        ],
+        r=r,
+    )
 
 
 @pytest.mark.parametrize("view, hide_glass", [("left", False), ("right", False), ("left", True)])
@@ -45,7 +50,7 @@ def test_cycles_depth_equals_ground_truth(backend, view, hide_glass):
 
 
 def test_camera_intrinsics_mapping():
-    from render.blender_backend import camera_intrinsics
+    from clearstereo.render.backends.blender import camera_intrinsics
 
     r = rig(width=200, height=100, f=150.0, cx=90.0, cy=60.0)
     k = camera_intrinsics(r)
@@ -55,22 +60,31 @@ def test_camera_intrinsics_mapping():
 
 def matte_scene():
     r = rig(width=64, height=48, f=50.0, baseline=0.2)
-    mats = {"tex": Material(kind="diffuse", texture=Texture(kind="checker", scale=4, colors=((0.1, 0.1, 0.1), (0.8, 0.7, 0.5)))),
-            "red": Material(kind="diffuse", color=(0.7, 0.2, 0.1)), "light": Material(kind="emitter", color=(6.0, 6.0, 6.0))}
+    mats = {
+        "tex": Material(kind="diffuse", texture=Texture(kind="checker", scale=4, colors=((0.1, 0.1, 0.1), (0.8, 0.7, 0.5)))),
+        "red": Material(kind="diffuse", color=(0.7, 0.2, 0.1)),
+        "light": Material(kind="emitter", color=(6.0, 6.0, 6.0)),
+    }
     light = np.asarray(look_at((0, -2.0, 0.5), (0, 0, 3.0)))
-    return make_scene([(Shape("quad", {"size": [6.0, 4.5]}), "tex", facing_camera(4.0)),
-                       (Shape("sphere", {"radius": 0.5}), "red", trs((0.3, 0.1, 2.5))),
-                       (Shape("quad", {"size": [1.0, 1.0]}), "light", light)], materials=mats, r=r,
-                      env=Environment(kind="gradient", intensity=0.8))
+    return make_scene(
+        [
+            (Shape("quad", {"size": [6.0, 4.5]}), "tex", facing_camera(4.0)),
+            (Shape("sphere", {"radius": 0.5}), "red", trs((0.3, 0.1, 2.5))),
+            (Shape("quad", {"size": [1.0, 1.0]}), "light", light),
+        ],
+        materials=mats,
+        r=r,
+        env=Environment(kind="gradient", intensity=0.8),
+    )
 
 
 def test_blender_and_mitsuba_images_of_a_matte_scene_agree():
     """Same textures (orientation), lights (one-sided), environment: the difference is under the noise."""
     scene = matte_scene()
     meshes = scene.world_meshes()
-    mi_a = MitsubaBackend(spp=128).render(scene, meshes, seed=0)
-    mi_b = MitsubaBackend(spp=128).render(scene, meshes, seed=7)
-    bl = BlenderBackend(spp=128).render(scene, meshes, seed=0)
+    mi_a = make_backend("mitsuba", spp=128).render(scene, meshes, seed=0)
+    mi_b = make_backend("mitsuba", spp=128).render(scene, meshes, seed=7)
+    bl = make_backend("blender", spp=128).render(scene, meshes, seed=0)
     for view in ("left", "right"):
         noise = np.abs(mi_a[view] - mi_b[view]).mean()  # Mitsuba against itself: the noise level at 128 spp
         diff = np.abs(mi_a[view] - bl[view]).mean()
@@ -99,9 +113,11 @@ def test_export_blend_opens_with_both_cameras(tiny_dataset, tmp_path):
     out = tmp_path / "scene.blend"
     res = run_cli("export-blend", tiny_dataset / "scenes" / "000001", out)
     assert res.returncode == 0, res.stderr[-2000:]
-    code = ("import bpy, sys; bpy.ops.wm.open_mainfile(filepath=sys.argv[1]);"
-            "print(sorted(o.name for o in bpy.data.objects if o.type == 'CAMERA'), len(bpy.data.materials) > 0,"
-            " all(i.packed_file is not None for i in bpy.data.images))")
+    code = (
+        "import bpy, sys; bpy.ops.wm.open_mainfile(filepath=sys.argv[1]);"
+        "print(sorted(o.name for o in bpy.data.objects if o.type == 'CAMERA'), len(bpy.data.materials) > 0,"
+        " all(i.packed_file is not None for i in bpy.data.images))"
+    )
     import subprocess
     import sys
 

@@ -1,9 +1,10 @@
 """The 1-D correlation pyramid: closed-form values, and `alt` (row blocks, never the whole volume) == `reg`."""
+
 import math
 
 import torch
 
-from model.corr import AltCorrBlock1D, CorrBlock1D
+from clearstereo.model.corr import AltCorrBlock1D, CorrBlock1D
 
 
 def _features(b=2, d=16, h=7, w=40, seed=0):

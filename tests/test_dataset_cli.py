@@ -1,4 +1,5 @@
 """The dataset command end to end with real renders: check, determinism, resume after a kill, shards, errors."""
+
 import ast
 import hashlib
 import signal
@@ -9,11 +10,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
 from conftest import ROOT, run_cli
-from render.check import check_sample
-from render.io import read_pfm, write_pfm
-from render.sample import GT_FILES, SAMPLE_FILES
+
+from clearstereo.fileio import read_pfm, write_pfm
+from clearstereo.render.check import check_sample
+from clearstereo.sample_format import GT_FILES, SAMPLE_FILES
 
 TINY = ["--preset", "tiny", "--spp", "4", "--quiet"]
 
@@ -65,7 +66,7 @@ def test_check_names_a_corrupted_sample(tiny_dataset, tmp_path):
 def test_check_catches_a_wrong_warp(tiny_dataset, tmp_path):
     import shutil
 
-    from render.io import read_png, write_png
+    from clearstereo.fileio import read_png, write_png
 
     bad = tmp_path / "shifted"
     shutil.copytree(tiny_dataset / "scenes" / "000000", bad)
@@ -86,7 +87,24 @@ def test_same_seed_gives_identical_scene_and_ground_truth(tiny_dataset, tmp_path
 
 
 def test_generator_code_has_no_global_rng_or_clock():
-    banned_calls = {"time", "perf_counter", "now", "today", "uuid1", "uuid4", "seed", "rand", "randn", "randint", "random", "choice", "shuffle", "uniform", "normal", "default_rng"}
+    banned_calls = {
+        "time",
+        "perf_counter",
+        "now",
+        "today",
+        "uuid1",
+        "uuid4",
+        "seed",
+        "rand",
+        "randn",
+        "randint",
+        "random",
+        "choice",
+        "shuffle",
+        "uniform",
+        "normal",
+        "default_rng",
+    }
     for pkg in ("scenes", "materials"):
         for path in (ROOT / pkg).glob("*.py"):
             tree = ast.parse(path.read_text())
@@ -97,12 +115,14 @@ def test_generator_code_has_no_global_rng_or_clock():
                 if isinstance(node, ast.Call) and isinstance(node.func, ast.Attribute) and isinstance(node.func.value, ast.Attribute):
                     # np.random.<fn>(...) uses the global RNG, except default_rng(seed) with an explicit seed
                     if node.func.value.attr == "random" and node.func.attr in banned_calls:
-                        assert node.func.attr == "default_rng" and node.args, f"{path.name}:{node.lineno} global RNG np.random.{node.func.attr}"
+                        assert node.func.attr == "default_rng" and node.args, (
+                            f"{path.name}:{node.lineno} global RNG np.random.{node.func.attr}"
+                        )
 
 
 def test_resume_after_kill_renders_each_sample_once(tmp_path):
     out = tmp_path / "ds"
-    cmd = [sys.executable, "-m", "cli.main", "render", *TINY, "--out", str(out), "--num-scenes", "8", "--seed", "3"]
+    cmd = [sys.executable, "-m", "clearstereo.cli", "render", *TINY, "--out", str(out), "--num-scenes", "8", "--seed", "3"]
     proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     deadline = time.time() + 120
     while time.time() < deadline and len(list((out / "scenes").glob("0*"))) < 2:
@@ -132,22 +152,25 @@ def test_shards_cover_the_dataset_exactly_once(tiny_dataset, tmp_path):
 
 
 def test_slurm_array_variables_pick_the_shard():
-    from render.dataset import parse_shard
+    from clearstereo.render.dataset import parse_shard
 
     assert parse_shard(None, {"SLURM_ARRAY_TASK_ID": "5", "SLURM_ARRAY_TASK_MIN": "4", "SLURM_ARRAY_TASK_COUNT": "3"}) == (1, 3)
     assert parse_shard(None, {}) == (0, 1)
     assert parse_shard("2/5") == (2, 5)
 
 
-@pytest.mark.parametrize("args, message", [
-    (["--preset", "kitchen"], "unknown preset 'kitchen'"),
-    (["--preset", "tiny", "--shard", "3/2"], "--shard '3/2': expected I/N"),
-    (["--preset", "tiny", "--set", "scene.objects.count=[5, 2]"], "objects.count"),
-    (["--preset", "tiny", "--set", "scene.camera.fov=3"], "unknown field 'fov'"),
-    (["--config", "{bad_yaml}"], "not valid"),
-    (["--config", "{missing_field}"], "scene.lights.area_radiance"),
-    (["--preset", "tiny", "--out-is-a-file"], "cannot write there"),
-])
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["--preset", "kitchen"], "unknown preset 'kitchen'"),
+        (["--preset", "tiny", "--shard", "3/2"], "--shard '3/2': expected I/N"),
+        (["--preset", "tiny", "--set", "scene.objects.count=[5, 2]"], "objects.count"),
+        (["--preset", "tiny", "--set", "scene.camera.fov=3"], "unknown field 'fov'"),
+        (["--config", "{bad_yaml}"], "not valid"),
+        (["--config", "{missing_field}"], "scene.lights.area_radiance"),
+        (["--preset", "tiny", "--out-is-a-file"], "cannot write there"),
+    ],
+)
 def test_user_errors_exit_2_with_one_clear_line(tmp_path, args, message):
     (tmp_path / "bad.yaml").write_text("preset: tiny\nscene: {width: [64\n")
     (tmp_path / "missing.yaml").write_text("preset: tiny\nscene:\n  lights: {area_radiance: fast}\n")
@@ -190,9 +213,22 @@ def test_user_mesh_directory(tmp_path):
     trimesh.creation.icosphere(subdivisions=2).export(meshes / "ball.obj")
     trimesh.creation.box(extents=(1, 2, 3)).export(meshes / "brick.ply")
     out = tmp_path / "ds"
-    res = run_cli("render", *TINY, "--out", out, "--num-scenes", 2, "--seed", 1,
-                  "--set", "scene.objects.families={mesh: 1}", "--set", f"scene.objects.mesh_dir={meshes}",
-                  "--set", "scene.objects.count=[2,2]")
+    res = run_cli(
+        "render",
+        *TINY,
+        "--out",
+        out,
+        "--num-scenes",
+        2,
+        "--seed",
+        1,
+        "--set",
+        "scene.objects.families={mesh: 1}",
+        "--set",
+        f"scene.objects.mesh_dir={meshes}",
+        "--set",
+        "scene.objects.count=[2,2]",
+    )
     assert res.returncode == 0, res.stderr
     import json
 
@@ -204,8 +240,10 @@ def test_user_mesh_directory(tmp_path):
 
 def test_missing_bpy_gives_the_install_command(tmp_path):
     """Simulate a machine without Blender's module: one line naming the pip command, exit 2."""
-    code = ("import sys; sys.modules['bpy'] = None; from cli.main import main;"
-            f"sys.exit(main(['render', '--preset', 'tiny', '--backend', 'blender', '--num-scenes', '1', '--out', r'{tmp_path / 'o'}', '--quiet']))")
+    code = (
+        "import sys; sys.modules['bpy'] = None; from clearstereo.cli import main;"
+        f"sys.exit(main(['render', '--preset', 'tiny', '--backend', 'blender', '--num-scenes', '1', '--out', r'{tmp_path / 'o'}', '--quiet']))"
+    )
     res = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True)
     assert res.returncode == 2, res.stderr
     assert "pip install 'bpy==5.0.1'" in res.stderr and "Traceback" not in res.stderr

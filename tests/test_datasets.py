@@ -1,14 +1,15 @@
 """Dataset readers on fixture trees written in each dataset's published layout, metrics, augmentation."""
+
 import numpy as np
 import pytest
 from PIL import Image
 
-from render.io import write_pfm
-from training.augment import AugmentConfig, augment
-from training.data import MixtureStream, PositionSampler, parse_spec
-from training.datasets import LayoutError, SampleError, open_dataset
-from training.evaluate import _resize_sample, regions
-from training.metrics import average, image_metrics
+from clearstereo.fileio import write_pfm
+from clearstereo.training.augment import AugmentConfig, augment
+from clearstereo.training.data import MixtureStream, PositionSampler, parse_spec
+from clearstereo.training.datasets import LayoutError, SampleError, open_dataset
+from clearstereo.training.evaluate import _resize_sample, regions
+from clearstereo.training.metrics import average, image_metrics
 
 RNG = np.random.default_rng(0)
 H, W = 24, 40
@@ -175,7 +176,7 @@ def test_augmentation_crops_scales_disparity_and_splats_sparse_gt():
 def test_sequence_loss_weights_and_non_finite_handling():
     import torch
 
-    from training.loss import sequence_loss
+    from clearstereo.training.loss import sequence_loss
 
     disp = torch.full((1, 1, 4, 4), 2.0)
     valid = torch.ones_like(disp, dtype=torch.bool)

@@ -1,9 +1,10 @@
 """Ground truth against closed-form answers: planes, a triangulated sphere, glass layers, occlusion."""
-import numpy as np
 
+import numpy as np
 from conftest import facing_camera, make_scene, rig
-from render.groundtruth import compute_ground_truth
-from scenes.scene import Shape, trs
+
+from clearstereo.groundtruth.compute import compute_ground_truth
+from clearstereo.scenes.scene import Shape, trs
 
 TOL_PX = 1e-4
 
@@ -49,8 +50,8 @@ def _brute_force_depth(tris, origins, dirs):
     v0, e1, e2 = tris[:, 0], tris[:, 1] - tris[:, 0], tris[:, 2] - tris[:, 0]
     best = np.full(len(dirs), np.inf)
     for k in range(0, len(dirs), 256):
-        d = dirs[k:k + 256, None, :]
-        o = origins[k:k + 256, None, :]
+        d = dirs[k : k + 256, None, :]
+        o = origins[k : k + 256, None, :]
         p = np.cross(d, e2[None])
         det = np.einsum("rtk,tk->rt", p, e1)
         with np.errstate(divide="ignore", invalid="ignore"):
@@ -61,7 +62,7 @@ def _brute_force_depth(tris, origins, dirs):
             v = np.einsum("rtk,rtk->rt", d, q) * inv
             t = np.einsum("tk,rtk->rt", e2, q) * inv
         ok = (np.abs(det) > 1e-15) & (u >= 0) & (v >= 0) & (u + v <= 1) & (t > 0)
-        best[k:k + 256] = np.where(ok, t, np.inf).min(axis=1)
+        best[k : k + 256] = np.where(ok, t, np.inf).min(axis=1)
     return best
 
 
@@ -91,7 +92,24 @@ def test_triangulated_sphere_matches_ray_triangle_reference():
 
 def test_glass_first_surface_vs_behind():
     r = rig(width=64, height=48, f=50.0, baseline=0.1)
-    cup = Shape("revolve", {"profile": [[0, 0], [0.3, 0], [0.3, 0], [0.3, 0.6], [0.3, 0.6], [0.27, 0.6], [0.27, 0.6], [0.27, 0.05], [0.27, 0.05], [0, 0.05]], "segments": 48})
+    cup = Shape(
+        "revolve",
+        {
+            "profile": [
+                [0, 0],
+                [0.3, 0],
+                [0.3, 0],
+                [0.3, 0.6],
+                [0.3, 0.6],
+                [0.27, 0.6],
+                [0.27, 0.6],
+                [0.27, 0.05],
+                [0.27, 0.05],
+                [0, 0.05],
+            ],
+            "segments": 48,
+        },
+    )
     rot = np.array([[1.0, 0, 0], [0, 0, -1], [0, 1, 0]])  # cup axis along -y (camera up)
     scene = make_scene([big_quad(5.0), (cup, "glass", trs((0, 0.3, 2.5), rot))], r=r)
     gt = compute_ground_truth(scene)
@@ -131,7 +149,7 @@ def test_left_right_consistency_on_visible_pixels():
     r = rig(width=64, height=48, f=50.0, baseline=0.15)
     scene = make_scene([big_quad(4.0), (Shape("sphere", {"radius": 0.5}), "matte", trs((0, 0, 2.5)))], r=r)
     gt = compute_ground_truth(scene)
-    from render.check import _interior, sample_right_at
+    from clearstereo.render.check import _interior, sample_right_at
 
     vis = _interior(gt.occ_left == 255, gt.disp_left)
     at, ok = sample_right_at(gt.disp_right, gt.disp_left)
@@ -142,11 +160,14 @@ def test_left_right_consistency_on_visible_pixels():
 
 def test_tabletop_glass_always_has_a_behind_label():
     """Glass stands just above the table: no coplanar faces, so every ray through glass finds what is behind."""
-    from confschema import from_dict
-    from scenes.config import SceneConfig, preset
-    from scenes.layouts import sample_seed, scene_rand
+    from clearstereo.scenes.config import SceneConfig, preset
+    from clearstereo.scenes.layouts import sample_seed, scene_rand
+    from clearstereo.schema import from_dict
 
-    cfg = from_dict(SceneConfig, {**preset("tabletop"), "width": 160, "height": 90, "objects": {"count": [6, 6], "families": {"glassware": 1.0, "pane": 0.3}}})
+    cfg = from_dict(
+        SceneConfig,
+        {**preset("tabletop"), "width": 160, "height": 90, "objects": {"count": [6, 6], "families": {"glassware": 1.0, "pane": 0.3}}},
+    )
     holes, glass = 0, 0
     for i in range(4):
         gt = compute_ground_truth(scene_rand(sample_seed(0, i), cfg))

@@ -1,7 +1,8 @@
 """File formats: PFM row order and scale sign, EXR channel Z, 16-bit PNG, atomic writes."""
+
 import numpy as np
 
-from render.io import read_exr, read_pfm, read_png, write_exr, write_pfm, write_png
+from clearstereo.fileio import read_exr, read_pfm, read_png, write_exr, write_pfm, write_png
 
 
 def test_pfm_is_little_endian_bottom_to_top(tmp_path):
@@ -9,7 +10,7 @@ def test_pfm_is_little_endian_bottom_to_top(tmp_path):
     write_pfm(tmp_path / "a.pfm", a)
     raw = (tmp_path / "a.pfm").read_bytes()
     assert raw.startswith(b"Pf\n4 3\n-1.0\n")
-    body = np.frombuffer(raw[len(b"Pf\n4 3\n-1.0\n"):], "<f4")
+    body = np.frombuffer(raw[len(b"Pf\n4 3\n-1.0\n") :], "<f4")
     assert np.array_equal(body[:4], a[-1])  # the first stored row is the bottom row
     assert np.array_equal(read_pfm(tmp_path / "a.pfm"), a)
     rgb = np.random.default_rng(0).random((5, 6, 3), dtype=np.float32)

@@ -1,19 +1,20 @@
 """The Mitsuba backend draws the scene the ground truth describes: camera mapping, depth, closed-form shading."""
+
 import numpy as np
 import pytest
-
 from conftest import facing_camera, make_scene, rig
-from materials.spec import Material
-from render.check import _interior, photometric_error
-from render.groundtruth import compute_ground_truth
-from render.mitsuba_backend import MitsubaBackend
-from render.sample import to_srgb8
-from scenes.scene import Environment, Shape, trs
+
+from clearstereo.groundtruth.compute import compute_ground_truth
+from clearstereo.materials.spec import Material
+from clearstereo.render.backends import make_backend
+from clearstereo.render.check import _interior, photometric_error
+from clearstereo.render.sample import to_srgb8
+from clearstereo.scenes.scene import Environment, Shape, trs
 
 
 @pytest.fixture(scope="module")
 def backend():
-    return MitsubaBackend(spp=16)
+    return make_backend("mitsuba", spp=16)
 
 
 def _mitsuba_depth(be, scene, view):
@@ -47,9 +48,18 @@ def test_sensor_rays_match_rig(backend):
 @pytest.mark.parametrize("view", ["left", "right"])
 def test_mitsuba_depth_equals_ground_truth(backend, view):
     r = rig(width=64, height=48, f=50.0, baseline=0.2, cx=30.5, cy=25.0)
-    scene = make_scene([(Shape("quad", {"size": [50.0, 50.0]}), "matte", facing_camera(6.0)),
-                        (Shape("sphere", {"radius": 0.7}), "glass", trs((0.2, 0.1, 3.0))),
-                        (Shape("box", {"size": [0.5, 0.8, 0.4]}), "matte", trs((-1.013, -0.291, 4.0), np.array([[0.8, -0.6, 0], [0.6, 0.8, 0], [0, 0, 1]])))], r=r)
+    scene = make_scene(
+        [
+            (Shape("quad", {"size": [50.0, 50.0]}), "matte", facing_camera(6.0)),
+            (Shape("sphere", {"radius": 0.7}), "glass", trs((0.2, 0.1, 3.0))),
+            (
+                Shape("box", {"size": [0.5, 0.8, 0.4]}),
+                "matte",
+                trs((-1.013, -0.291, 4.0), np.array([[0.8, -0.6, 0], [0.6, 0.8, 0], [0, 0, 1]])),
+            ),
+        ],
+        r=r,
+    )
     gt = compute_ground_truth(scene)
     z_mi, _ = _mitsuba_depth(backend, scene, view)
     z_gt = gt.depth_left if view == "left" else gt.depth_right
@@ -68,8 +78,12 @@ def test_diffuse_plane_under_constant_light_closed_form(backend):
     # A Lambertian plane seeing only a uniform environment of radiance L reflects albedo * L.
     r = rig(width=32, height=24, f=20.0)
     mats = {"matte": Material(kind="diffuse", color=(0.2, 0.5, 0.8))}
-    scene = make_scene([(Shape("quad", {"size": [1.5, 1.5]}), "matte", facing_camera(2.0))], materials=mats, r=r,
-                       env=Environment(kind="constant", color=(1.0, 1.0, 1.0), intensity=0.9))
+    scene = make_scene(
+        [(Shape("quad", {"size": [1.5, 1.5]}), "matte", facing_camera(2.0))],
+        materials=mats,
+        r=r,
+        env=Environment(kind="constant", color=(1.0, 1.0, 1.0), intensity=0.9),
+    )
     img = backend.render(scene, scene.world_meshes(), seed=0)["left"]
     centre = img[9:15, 13:19].reshape(-1, 3).mean(0)
     assert np.allclose(centre, np.array([0.2, 0.5, 0.8]) * 0.9, rtol=0.02)
@@ -78,12 +92,18 @@ def test_diffuse_plane_under_constant_light_closed_form(backend):
 
 def test_glass_pane_fresnel_reflectance_at_normal_incidence():
     # A slab of IOR n in front of black: it reflects the environment by 2R/(1+R), R = ((n-1)/(n+1))^2.
-    be = MitsubaBackend(spp=256)
+    be = make_backend("mitsuba", spp=256)
     r = rig(width=24, height=24, f=60.0)
     mats = {"matte": Material(kind="diffuse", color=(0.0, 0.0, 0.0)), "glass": Material(kind="dielectric", ior=1.5)}
-    scene = make_scene([(Shape("quad", {"size": [50.0, 50.0]}), "matte", facing_camera(5.0)),
-                        (Shape("box", {"size": [3.0, 3.0, 0.02]}), "glass", trs((0, 0, 2.0)))], materials=mats, r=r,
-                       env=Environment(kind="constant", color=(1.0, 1.0, 1.0), intensity=1.0))
+    scene = make_scene(
+        [
+            (Shape("quad", {"size": [50.0, 50.0]}), "matte", facing_camera(5.0)),
+            (Shape("box", {"size": [3.0, 3.0, 0.02]}), "glass", trs((0, 0, 2.0))),
+        ],
+        materials=mats,
+        r=r,
+        env=Environment(kind="constant", color=(1.0, 1.0, 1.0), intensity=1.0),
+    )
     img = be.render(scene, scene.world_meshes(), seed=1)["left"]
     big_r = (0.5 / 2.5) ** 2
     assert abs(img.mean() - 2 * big_r / (1 + big_r)) < 0.01
@@ -91,12 +111,20 @@ def test_glass_pane_fresnel_reflectance_at_normal_incidence():
 
 def test_photometric_warp_on_rendered_matte_scene(backend):
     r = rig(width=64, height=48, f=50.0, baseline=0.15)
-    from materials.spec import Texture
+    from clearstereo.materials.spec import Texture
 
-    mats = {"matte": Material(kind="diffuse", texture=Texture(kind="noise", scale=16, seed=3, colors=((0.02, 0.02, 0.05), (0.9, 0.8, 0.6))))}
-    scene = make_scene([(Shape("quad", {"size": [6.0, 6.0]}), "matte", facing_camera(4.0)),
-                        (Shape("sphere", {"radius": 0.5}), "matte", trs((0.2, 0, 2.5)))], materials=mats, r=r)
-    be = MitsubaBackend(spp=64)
+    mats = {
+        "matte": Material(kind="diffuse", texture=Texture(kind="noise", scale=16, seed=3, colors=((0.02, 0.02, 0.05), (0.9, 0.8, 0.6))))
+    }
+    scene = make_scene(
+        [
+            (Shape("quad", {"size": [6.0, 6.0]}), "matte", facing_camera(4.0)),
+            (Shape("sphere", {"radius": 0.5}), "matte", trs((0.2, 0, 2.5))),
+        ],
+        materials=mats,
+        r=r,
+    )
+    be = make_backend("mitsuba", spp=64)
     images = be.render(scene, scene.world_meshes(), seed=0)
     gt = compute_ground_truth(scene)
     left, right = to_srgb8(images["left"]), to_srgb8(images["right"])
@@ -110,9 +138,15 @@ def test_scalar_variant_renders_the_same_scene():
     """The fallback used where no LLVM >= 16 exists gives the same image up to Monte Carlo noise."""
     r = rig(width=24, height=18, f=20.0)
     mats = {"matte": Material(kind="diffuse", color=(0.3, 0.6, 0.2)), "glass": Material(kind="dielectric", ior=1.5)}
-    scene = make_scene([(Shape("quad", {"size": [3.0, 3.0]}), "matte", facing_camera(3.0)),
-                        (Shape("sphere", {"radius": 0.4, "rings": 12, "segments": 24}), "glass", trs((0, 0, 2.0)))], materials=mats, r=r)
-    scalar = MitsubaBackend(spp=64, variant="scalar_rgb").render(scene, scene.world_meshes(), seed=0)["left"]
-    llvm = MitsubaBackend(spp=64).render(scene, scene.world_meshes(), seed=0)["left"]
+    scene = make_scene(
+        [
+            (Shape("quad", {"size": [3.0, 3.0]}), "matte", facing_camera(3.0)),
+            (Shape("sphere", {"radius": 0.4, "rings": 12, "segments": 24}), "glass", trs((0, 0, 2.0))),
+        ],
+        materials=mats,
+        r=r,
+    )
+    scalar = make_backend("mitsuba", spp=64, variant="scalar_rgb").render(scene, scene.world_meshes(), seed=0)["left"]
+    llvm = make_backend("mitsuba", spp=64).render(scene, scene.world_meshes(), seed=0)["left"]
     assert abs(scalar.mean() - llvm.mean()) < 0.02
     assert np.abs(scalar[:4].mean((0, 1)) - llvm[:4].mean((0, 1))).max() < 0.01  # matte rows above the sphere

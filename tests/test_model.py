@@ -1,29 +1,24 @@
 """The stereo model against the official implementation's reference data, checkpoints and the predict command."""
+
 import json
 import pickle
 
 import numpy as np
 import pytest
 import torch
+from conftest import REF, load_reference_module, run_cli
 
-from conftest import SHARED, run_cli
-
-REF = SHARED / "reference" / "fused-model"
-pytestmark = pytest.mark.skipif(not REF.is_dir(), reason="../shared/reference/fused-model is absent (a user's clone)")
-
-from model.checkpoint import CheckpointError, infer_config, load_depth_anything, load_weights, read_state_dict, save_model  # noqa: E402
-from model.config import ModelConfig  # noqa: E402
-from model.stereo import StereoModel  # noqa: E402
+from clearstereo.model.checkpoint import CheckpointError, infer_config, load_depth_anything, load_weights, read_state_dict, save_model  # noqa: E402
+from clearstereo.model.config import ModelConfig, RunOptions  # noqa: E402
+from clearstereo.model.stereo import StereoModel  # noqa: E402
 
 CONFIGS = {"vitl": "vitl", "vits": "vits", "raftstereo": None}
 OUTPUTS = {"vitl": "outputs_A_vitl.npz", "vits": "outputs_A.npz", "raftstereo": "outputs_raftstereo_A.npz"}
 
 
 def reference_state_dict(name: str) -> dict:
-    import sys
-
-    sys.path.insert(0, str(REF))
-    from init_rule import deterministic_state_dict, load_spec
+    rule = load_reference_module("init_rule")
+    deterministic_state_dict, load_spec = rule.deterministic_state_dict, rule.load_spec
 
     keys = json.loads((REF / f"keys_{name}.json").read_text())
     spec = load_spec(REF / f"init_spec_{name}.json")
@@ -32,7 +27,8 @@ def reference_state_dict(name: str) -> dict:
 
 
 def reference_model(name: str, **options) -> StereoModel:
-    model = StereoModel(ModelConfig(mono_encoder=CONFIGS[name], **options))
+    """The official architecture with the reference weights; `options` are run options (RunOptions)."""
+    model = StereoModel(ModelConfig(mono_encoder=CONFIGS[name]), RunOptions(**options))
     model.load_state_dict(reference_state_dict(name), strict=True)
     return model.eval()
 
@@ -118,7 +114,7 @@ def test_alt_correlation_gives_the_same_result():
 def test_official_checkpoint_round_trips_through_predict(tmp_path):
     from PIL import Image
 
-    from render.io import read_pfm
+    from clearstereo.fileio import read_pfm
 
     model = reference_model("vits")
     ckpt = tmp_path / "official.pth"
@@ -127,12 +123,27 @@ def test_official_checkpoint_round_trips_through_predict(tmp_path):
     left, right = d["left"][:120, :150], d["right"][:120, :150]  # not a multiple of 32: pads and unpads
     Image.fromarray(left).save(tmp_path / "l.png")
     Image.fromarray(right).save(tmp_path / "r.png")
-    res = run_cli("predict", "--checkpoint", ckpt, "--left", tmp_path / "l.png", "--right", tmp_path / "r.png",
-                  "--iters", 4, "--out", tmp_path / "d.pfm", "--png", tmp_path / "d.png", "--device", "cpu")
+    res = run_cli(
+        "predict",
+        "--checkpoint",
+        ckpt,
+        "--left",
+        tmp_path / "l.png",
+        "--right",
+        tmp_path / "r.png",
+        "--iters",
+        4,
+        "--out",
+        tmp_path / "d.pfm",
+        "--png",
+        tmp_path / "d.png",
+        "--device",
+        "cpu",
+    )
     assert res.returncode == 0, res.stderr
     disp = read_pfm(tmp_path / "d.pfm")
     assert disp.shape == (120, 150)
-    from model.inference import predict_disparity
+    from clearstereo.model.inference import predict_disparity
 
     direct = predict_disparity(model, left.astype(np.float64), right.astype(np.float64), 4, torch.device("cpu"))
     assert np.allclose(disp, direct, atol=1e-3)
@@ -141,7 +152,8 @@ def test_official_checkpoint_round_trips_through_predict(tmp_path):
     ours = tmp_path / "ours.pth"
     save_model(model, ours)
     sd, cfg = read_state_dict(ours)
-    assert cfg["mono_encoder"] == "vits" and set(sd) == set(model.state_dict())
+    assert cfg["architecture"]["mono_encoder"] == "vits" and set(sd) == set(model.state_dict())
+    assert cfg["iterations"] == {"train": 22, "valid": 32} and "iters" not in cfg["architecture"]
     raw = torch.load(ours, weights_only=True)
     assert all(k.startswith("module.") for k in raw if k != "clearstereo.model_config")
 
@@ -179,9 +191,21 @@ def test_predict_user_errors(tmp_path):
     torch.save({"pretrained.cls_token": torch.zeros(1, 1, 384)}, tmp_path / "da.pth")
     cases = [
         (["--left", tmp_path / "missing.png", "--right", tmp_path / "a.png", "--checkpoint", tmp_path / "raft.pth"], "no such file"),
-        (["--left", tmp_path / "a.png", "--right", tmp_path / "b.png", "--checkpoint", tmp_path / "raft.pth"], "same size"),
+        (["--left", tmp_path / "a.png", "--right", tmp_path / "b.png", "--checkpoint", tmp_path / "raft.pth"], "a pair must have one size"),
         (["--left", tmp_path / "a.png", "--right", tmp_path / "a.png", "--checkpoint", tmp_path / "da.pth"], "not a RAFT-Stereo"),
-        (["--left", tmp_path / "a.png", "--right", tmp_path / "a.png", "--checkpoint", tmp_path / "raft.pth", "--mono-weights", tmp_path / "da.pth"], "no monocular encoder"),
+        (
+            [
+                "--left",
+                tmp_path / "a.png",
+                "--right",
+                tmp_path / "a.png",
+                "--checkpoint",
+                tmp_path / "raft.pth",
+                "--mono-weights",
+                tmp_path / "da.pth",
+            ],
+            "no monocular encoder",
+        ),
     ]
     for args, message in cases:
         res = run_cli("predict", *args, "--out", tmp_path / "o.pfm")
@@ -198,7 +222,11 @@ def test_strict_loading_reports_missing_unexpected_and_misshaped_keys():
     with pytest.raises(CheckpointError) as e:
         load_weights(StereoModel(ModelConfig(mono_encoder=None)), sd, "ckpt.pth")
     msg = str(e.value)
-    assert "1 missing: fnet.conv2.bias" in msg and "1 unexpected: fnet.extra.weight" in msg and "update_block.mask.2.bias: checkpoint (3,)" in msg
+    assert (
+        "1 missing: fnet.conv2.bias" in msg
+        and "1 unexpected: fnet.extra.weight" in msg
+        and "update_block.mask.2.bias: checkpoint (3,)" in msg
+    )
     problems = load_weights(StereoModel(ModelConfig(mono_encoder=None)), sd, "ckpt.pth", strict=False)
     assert len(problems) == 3
 
@@ -206,7 +234,7 @@ def test_strict_loading_reports_missing_unexpected_and_misshaped_keys():
 def test_depth_anything_file_and_lbp_kernel(tmp_path):
     model = StereoModel(ModelConfig(mono_encoder="vits"))
     src = reference_model("vits")
-    da = {k[len("cnet.depth_anything."):]: v for k, v in src.state_dict().items() if k.startswith("cnet.depth_anything.")}
+    da = {k[len("cnet.depth_anything.") :]: v for k, v in src.state_dict().items() if k.startswith("cnet.depth_anything.")}
     torch.save(da, tmp_path / "depth_anything_v2_vits.pth")
     load_depth_anything(model, tmp_path / "depth_anything_v2_vits.pth")
     for k, v in model.cnet.depth_anything.state_dict().items():
@@ -261,7 +289,7 @@ def test_training_stages_return_their_predictions():
     model = reference_model("vits", train_outputs="registration").train()
     left, right = (x[..., :64, :96] for x in inputs_a())
     assert len(model(left, right, iters=2)) == 3
-    model.cfg.train_outputs = "ilf"
+    model.configure(train_outputs="ilf")
     assert len(model(left, right, iters=2)) == 2
 
 
@@ -304,7 +332,7 @@ def test_bf16_training_step_keeps_the_guidance_in_float32():
 
 
 def test_folding_batch_norm_keeps_the_outputs():
-    from model.inference import fold_batchnorm
+    from clearstereo.model.inference import fold_batchnorm
 
     left, right = inputs_a()
     for name in ("vits", "raftstereo"):
@@ -315,3 +343,83 @@ def test_folding_batch_norm_keeps_the_outputs():
             after = model(left, right, iters=3, test_mode=True)[1]
         assert not any(isinstance(m, torch.nn.BatchNorm2d) for m in model.modules())
         assert torch.allclose(before, after, atol=1e-4 * max(1.0, float(before.abs().max())), rtol=1e-4)
+
+
+def test_full_size_default_path_stays_within_the_official_noise():
+    """384x1248, 32 iterations, the default run options: within a few times the official code's own 1- vs
+    2-thread difference (random weights amplify rounding over 32 iterations)."""
+    ref = np.load(REF / "outputs_full_vitl_iters32.npz")
+    pair = load_reference_module("make_inputs").make_pair(384, 1248, seed=0)
+    left, right = (torch.from_numpy(pair[k]).permute(2, 0, 1)[None].float() for k in ("left", "right"))
+    model = reference_model("vitl")
+    assert model.run == RunOptions()  # what predict/evaluate run by default
+    with torch.no_grad():
+        disp = -model(left, right, iters=32, test_mode=True)[1][0, 0].numpy()
+    official, noise = ref["disp_official_2threads"], np.abs(ref["disp_official_1thread"] - ref["disp_official_2threads"]).max()
+    err = np.abs(disp - official)
+    assert err.max() <= 3 * noise, f"max {err.max():.2e} px vs official noise floor {noise:.2e} px"
+    raft = reference_model("raftstereo")
+    with torch.no_grad():
+        disp_raft = -raft(left, right, iters=32, test_mode=True)[1][0, 0].numpy()
+    assert np.abs(disp_raft - ref["disp_raftstereo_official_2threads"]).max() <= max(3 * noise, 1e-3)
+
+
+def test_checkpoints_store_architecture_and_iterations_not_run_options(tmp_path):
+    from clearstereo.model.checkpoint import load_model
+    from clearstereo.model.config import Iterations
+
+    model = StereoModel(
+        ModelConfig(mono_encoder=None, hidden_dims=(32, 32, 32)), RunOptions(mixed_precision=True, iters=4), Iterations(train=3, valid=5)
+    )
+    save_model(model, tmp_path / "m.pth")
+    loaded = load_model(tmp_path / "m.pth")
+    assert loaded.cfg == model.cfg and loaded.iterations == Iterations(train=3, valid=5)
+    assert loaded.run == RunOptions()  # autocast and iterations are not inherited from the file
+    # an official file (no config) gets the official recipe's counts
+    torch.save({f"module.{k}": v for k, v in model.state_dict().items()}, tmp_path / "official.pth")
+    assert load_model(tmp_path / "official.pth", cfg=model.cfg).iterations == Iterations(train=22, valid=32)
+    # clearstereo 0.1 checkpoints (a flat config with run options mixed in) still load
+    state = torch.load(tmp_path / "m.pth", weights_only=True)
+    state["clearstereo.model_config"] = json.dumps(
+        {"mono_encoder": None, "hidden_dims": [32, 32, 32], "iters": 7, "mixed_precision": True, "channels_last_encoders": True}
+    )
+    torch.save(state, tmp_path / "old.pth")
+    old = load_model(tmp_path / "old.pth")
+    assert old.iterations.valid == 7 and old.run == RunOptions()
+
+
+def test_predict_uses_the_stored_validation_iterations_and_says_so(tmp_path):
+    from PIL import Image
+
+    from clearstereo.fileio import read_pfm
+    from clearstereo.model.config import Iterations
+    from clearstereo.model.inference import predict_disparity
+
+    model = reference_model("raftstereo")
+    model.iterations = Iterations(train=2, valid=3)
+    save_model(model, tmp_path / "m.pth")
+    d = np.load(REF / "inputs_A.npz")
+    for view in ("left", "right"):
+        for k in range(2):  # two pairs in folders: one PFM + PNG per left image
+            (tmp_path / view).mkdir(exist_ok=True)
+            Image.fromarray(d[view][:, 16 * k :]).save(tmp_path / view / f"p{k}.png")
+    res = run_cli(
+        "predict",
+        "--checkpoint",
+        tmp_path / "m.pth",
+        "--left",
+        tmp_path / "left",
+        "--right",
+        tmp_path / "right",
+        "--out",
+        tmp_path / "out",
+        "--device",
+        "cpu",
+    )
+    assert res.returncode == 0, res.stderr
+    assert "3 iterations (the checkpoint's validation iterations)" in res.stderr
+    got = read_pfm(tmp_path / "out" / "p1.pfm")
+    want = predict_disparity(
+        model.eval(), d["left"][:, 16:].astype(np.float64), d["right"][:, 16:].astype(np.float64), 3, torch.device("cpu")
+    )
+    assert np.allclose(got, want, atol=1e-4) and (tmp_path / "out" / "p0.png").is_file()

@@ -1,17 +1,18 @@
 """Scene description: JSON round trip, field-naming errors, meshes and samplers."""
+
 import json
 
 import numpy as np
 import pytest
-
 from conftest import make_scene
-from render.raycast import RayCaster
-from scenes import mesh as M
-from scenes.config import SceneConfig, preset
-from scenes.layouts import TABLE_GAP, sample_seed, scene_rand
-from scenes.objects import glassware_rand
-from scenes.scene import Shape, load_scene, scene_from_dict, trs
-from confschema import SchemaError, from_dict
+
+from clearstereo.groundtruth.raycast import RayCaster
+from clearstereo.scenes import mesh as M
+from clearstereo.scenes.config import SceneConfig, preset
+from clearstereo.scenes.layouts import TABLE_GAP, sample_seed, scene_rand
+from clearstereo.scenes.objects import glassware_rand
+from clearstereo.scenes.scene import Shape, load_scene, scene_from_dict, trs
+from clearstereo.schema import SchemaError, from_dict
 
 
 def test_json_round_trip_is_exact(tmp_path):
@@ -24,14 +25,17 @@ def test_json_round_trip_is_exact(tmp_path):
         assert np.array_equal(a.vertices, b.vertices) and np.array_equal(a.faces, b.faces)
 
 
-@pytest.mark.parametrize("edit, message", [
-    (lambda d: d["rig"].pop("fx"), "scene.rig.fx: missing required field"),
-    (lambda d: d["rig"].__setitem__("width", "wide"), "scene.rig.width: expected an integer"),
-    (lambda d: d["objects"][1].__setitem__("material", "nope"), "scene.objects[1].material: 'nope' is not in scene.materials"),
-    (lambda d: d["objects"][0].__setitem__("colour", 1), "scene.objects[0]: unknown field 'colour'"),
-    (lambda d: d.__setitem__("schema_version", 99), "scene.schema_version: expected 1"),
-    (lambda d: next(iter(d["materials"].values())).__setitem__("kind", "velvet"), "expected one of"),
-])
+@pytest.mark.parametrize(
+    "edit, message",
+    [
+        (lambda d: d["rig"].pop("fx"), "scene.rig.fx: missing required field"),
+        (lambda d: d["rig"].__setitem__("width", "wide"), "scene.rig.width: expected an integer"),
+        (lambda d: d["objects"][1].__setitem__("material", "nope"), "scene.objects[1].material: 'nope' is not in scene.materials"),
+        (lambda d: d["objects"][0].__setitem__("colour", 1), "scene.objects[0]: unknown field 'colour'"),
+        (lambda d: d.__setitem__("schema_version", 99), "scene.schema_version: expected 1"),
+        (lambda d: next(iter(d["materials"].values())).__setitem__("kind", "velvet"), "expected one of"),
+    ],
+)
 def test_bad_fields_are_named(edit, message):
     scene = scene_rand(sample_seed(0, 0), from_dict(SceneConfig, preset("tiny")))
     data = json.loads(scene.to_json())
@@ -46,12 +50,15 @@ def test_bad_shape_parameter_is_named():
         scene.world_meshes()
 
 
-@pytest.mark.parametrize("mesh, volume", [
-    (M.sphere(1.0, 64, 128), 4 / 3 * np.pi),
-    (M.box((1.0, 2.0, 3.0)), 6.0),
-    (M.cylinder(0.5, 1.0, 128), np.pi * 0.25),
-    (M.torus(0.5, 0.15, 64, 128), 2 * np.pi**2 * 0.5 * 0.15**2),
-])
+@pytest.mark.parametrize(
+    "mesh, volume",
+    [
+        (M.sphere(1.0, 64, 128), 4 / 3 * np.pi),
+        (M.box((1.0, 2.0, 3.0)), 6.0),
+        (M.cylinder(0.5, 1.0, 128), np.pi * 0.25),
+        (M.torus(0.5, 0.15, 64, 128), 2 * np.pi**2 * 0.5 * 0.15**2),
+    ],
+)
 def test_closed_meshes_are_outward_and_near_analytic_volume(mesh, volume):
     assert mesh.signed_volume() == pytest.approx(volume, rel=5e-3)
     t = mesh.triangles
@@ -102,7 +109,7 @@ def test_objects_do_not_interpenetrate():
         if obj.family in ("glassware", "primitive", "pane", "mirror"):
             boxes.append((mesh.vertices[:, :2].min(0), mesh.vertices[:, :2].max(0), mesh.vertices[:, 2].min()))
     assert len(boxes) >= 4
-    for lo, hi, zmin in boxes:
+    for _, _, zmin in boxes:
         assert zmin == pytest.approx(TABLE_GAP, abs=1e-6)  # resting just above the table, never coplanar with it
     centres = [((lo + hi) / 2, np.linalg.norm(hi - lo) / 2) for lo, hi, _ in boxes]
     for i in range(len(centres)):
@@ -112,12 +119,14 @@ def test_objects_do_not_interpenetrate():
 
 
 def test_material_yaml_adds_a_class(tmp_path):
-    from materials.library import load_library, material_rand
-    from materials.spec import material_class
+    from clearstereo.materials.library import load_library, material_rand
+    from clearstereo.materials.spec import material_class
 
     f = tmp_path / "mine.yaml"
-    f.write_text("milky_liquid:\n  kind: dielectric\n  ior: [1.33, 1.36]\n  roughness: [0.2, 0.4]\n  tint: [0.9, 0.85, 0.8]\n"
-                 "painted_mirror:\n  kind: conductor\n  color: [0.9, 0.9, 0.9]\n  booster_class: 1\n")
+    f.write_text(
+        "milky_liquid:\n  kind: dielectric\n  ior: [1.33, 1.36]\n  roughness: [0.2, 0.4]\n  tint: [0.9, 0.85, 0.8]\n"
+        "painted_mirror:\n  kind: conductor\n  color: [0.9, 0.9, 0.9]\n  booster_class: 1\n"
+    )
     lib = load_library([str(f)])
     m = material_rand(np.random.default_rng(0), lib["milky_liquid"])
     assert m.kind == "dielectric" and 1.33 <= m.ior <= 1.36 and material_class(m) == 3
@@ -130,8 +139,8 @@ def test_material_yaml_adds_a_class(tmp_path):
 def test_textures_are_deterministic_and_image_textures_are_linearised(tmp_path):
     from PIL import Image
 
-    from materials.spec import Texture
-    from materials.textures import texture_image
+    from clearstereo.materials.spec import Texture
+    from clearstereo.materials.textures import texture_image
 
     for kind in ("checker", "stripes", "noise"):
         a = texture_image(Texture(kind=kind, scale=8, seed=3, resolution=64))
@@ -143,3 +152,67 @@ def test_textures_are_deterministic_and_image_textures_are_linearised(tmp_path):
     Image.fromarray(np.full((8, 8, 3), 128, np.uint8)).save(tmp_path / "grey.png")
     img = texture_image(Texture(kind="image", path=str(tmp_path / "grey.png"), resolution=16))
     assert np.allclose(img, ((128 / 255 + 0.055) / 1.055) ** 2.4, atol=1e-4)  # sRGB 128 -> linear 0.216
+
+
+def _scene_bytes(preset_name: str, families: dict | None, index: int) -> str:
+    from clearstereo.scenes.config import SceneConfig, preset
+    from clearstereo.scenes.layouts import sample_seed, scene_rand
+    from clearstereo.schema import from_dict
+
+    data = preset(preset_name)
+    if families is not None:
+        data.setdefault("objects", {}).update(families=families, count=[2, 3])
+    return scene_rand(sample_seed(11, index), from_dict(SceneConfig, data, "scene")).to_json()
+
+
+@pytest.mark.parametrize("preset_name", ["tiny", "tabletop", "flying"])
+def test_each_preset_is_built_twice_to_the_same_bytes(preset_name):
+    """Built twice in one process (shared caches, module state) the scene files are identical, and each index differs."""
+    first = [_scene_bytes(preset_name, None, i) for i in range(3)]
+    assert first == [_scene_bytes(preset_name, None, i) for i in range(3)]
+    assert len(set(first)) == 3
+
+
+@pytest.mark.parametrize("family", ["glassware", "primitive", "pane", "mirror", "mesh"])
+def test_each_object_family_is_built_twice_to_the_same_bytes(family, tmp_path):
+    import trimesh
+
+    from clearstereo.scenes.scene import scene_from_dict
+
+    families = {family: 1.0}
+    if family == "mesh":
+        trimesh.creation.icosphere(subdivisions=1).export(tmp_path / "ball.obj")
+        trimesh.creation.box().export(tmp_path / "box.ply")
+        import clearstereo.scenes.config as config
+
+        data = config.preset("tabletop")
+        data.setdefault("objects", {}).update(families=families, count=[2, 3], mesh_dir=str(tmp_path))
+        from clearstereo.scenes.layouts import sample_seed, scene_rand
+        from clearstereo.schema import from_dict
+
+        build = lambda: scene_rand(sample_seed(3, 0), from_dict(config.SceneConfig, data, "scene")).to_json()  # noqa: E731
+        a, b = build(), build()
+    else:
+        a, b = _scene_bytes("tabletop", families, 0), _scene_bytes("tabletop", families, 0)
+    assert a == b
+    scene = scene_from_dict(json.loads(a))
+    assert any(o.family == family for o in scene.objects), [o.family for o in scene.objects]
+    meshes_a, meshes_b = scene.world_meshes(), scene_from_dict(json.loads(b)).world_meshes()
+    assert all(np.array_equal(x.vertices, y.vertices) and np.array_equal(x.faces, y.faces) for x, y in zip(meshes_a, meshes_b))
+
+
+def test_generator_code_uses_no_global_rng_or_clock():
+    """Every random choice takes an explicit Generator: no np.random.<draw>, random, time or uuid in generator code."""
+    import re
+
+    from conftest import ROOT
+
+    banned = re.compile(
+        r"np\.random\.(rand|randn|randint|random|choice|uniform|normal|shuffle|seed)\(|^import random|^from random|"
+        r"time\.time\(|uuid|datetime\.now",
+        re.M,
+    )
+    for folder in ("scenes", "materials", "groundtruth"):
+        for path in (ROOT / folder).rglob("*.py"):
+            hits = banned.findall(path.read_text())
+            assert not hits, f"{path.relative_to(ROOT)}: {hits}"

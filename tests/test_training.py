@@ -1,4 +1,5 @@
 """Real (tiny) training on a rendered clearstereo dataset: loss goes down, checkpoints, resume, DDP, stages."""
+
 import json
 import os
 import signal
@@ -8,7 +9,6 @@ import time
 
 import pytest
 import torch
-
 from conftest import ROOT, run_cli
 
 TINY = ROOT / "configs" / "tiny.yaml"
@@ -21,7 +21,9 @@ def losses(run):
 @pytest.fixture(scope="module")
 def tiny_run(tiny_dataset, tmp_path_factory):
     out = tmp_path_factory.mktemp("train") / "run"
-    res = run_cli("train", "--config", TINY, "--data", f"clearstereo={tiny_dataset}", "--val", f"clearstereo={tiny_dataset}", "--out", out, "--quiet")
+    res = run_cli(
+        "train", "--config", TINY, "--data", f"clearstereo={tiny_dataset}", "--val", f"clearstereo={tiny_dataset}", "--out", out, "--quiet"
+    )
     assert res.returncode == 0, res.stderr[-3000:]
     return out
 
@@ -39,7 +41,7 @@ def test_forty_steps_reduce_the_loss(tiny_run):
 
 
 def test_checkpoint_loads_and_is_official_layout(tiny_run, tiny_dataset, tmp_path):
-    from model.checkpoint import load_model
+    from clearstereo.model.checkpoint import load_model
 
     ckpt = tiny_run / "checkpoints" / "model_0000040.pth"
     model = load_model(ckpt)
@@ -48,8 +50,20 @@ def test_checkpoint_loads_and_is_official_layout(tiny_run, tiny_dataset, tmp_pat
     assert all(k.startswith("module.") for k in raw if not k.startswith("clearstereo."))
     state = torch.load(tiny_run / "checkpoints" / "trainer_state.pt", weights_only=True)
     assert state["step"] == 40 and state["model_file"] == "model_0000040.pth"
-    res = run_cli("evaluate", "--checkpoint", ckpt, "--dataset", f"clearstereo={tiny_dataset}", "--iters", 2,
-                  "--out", tmp_path / "r.json", "--save-predictions", tmp_path / "pred", "--quiet")
+    res = run_cli(
+        "evaluate",
+        "--checkpoint",
+        ckpt,
+        "--dataset",
+        f"clearstereo={tiny_dataset}",
+        "--iters",
+        2,
+        "--out",
+        tmp_path / "r.json",
+        "--save-predictions",
+        tmp_path / "pred",
+        "--quiet",
+    )
     assert res.returncode == 0, res.stderr[-2000:]
     results = json.loads((tmp_path / "r.json").read_text())["results"][0]
     assert "| first/All |" in res.stdout and "| behind/Trans |" in res.stdout
@@ -61,8 +75,28 @@ def test_checkpoint_loads_and_is_official_layout(tiny_run, tiny_dataset, tmp_pat
 
 
 def _train_cmd(data, out, *extra):
-    return [sys.executable, "-m", "cli.main", "train", "--config", str(TINY), "--data", f"clearstereo={data}", "--out", str(out),
-            "--quiet", "--steps", "10", "--set", "checkpoint_every=4", "--set", "deterministic=true", "--set", "val_every=1000", *extra]
+    return [
+        sys.executable,
+        "-m",
+        "clearstereo.cli",
+        "train",
+        "--config",
+        str(TINY),
+        "--data",
+        f"clearstereo={data}",
+        "--out",
+        str(out),
+        "--quiet",
+        "--steps",
+        "10",
+        "--set",
+        "checkpoint_every=4",
+        "--set",
+        "deterministic=true",
+        "--set",
+        "val_every=1000",
+        *extra,
+    ]
 
 
 def test_resume_after_kill_gives_the_same_losses(tiny_dataset, tmp_path):
@@ -89,9 +123,31 @@ def test_resume_after_kill_gives_the_same_losses(tiny_dataset, tmp_path):
 
 def test_torchrun_two_processes_on_cpu(tiny_dataset, tmp_path):
     out = tmp_path / "ddp"
-    cmd = [sys.executable, "-m", "torch.distributed.run", "--nproc_per_node", "2", "--master_port", "29517", "-m", "cli.main",
-           "train", "--config", str(TINY), "--data", f"clearstereo={tiny_dataset}", "--out", str(out), "--quiet",
-           "--steps", "3", "--set", "threads=1", "--set", "val_every=1000"]
+    cmd = [
+        sys.executable,
+        "-m",
+        "torch.distributed.run",
+        "--nproc_per_node",
+        "2",
+        "--master_port",
+        "29517",
+        "-m",
+        "clearstereo.cli",
+        "train",
+        "--config",
+        str(TINY),
+        "--data",
+        f"clearstereo={tiny_dataset}",
+        "--out",
+        str(out),
+        "--quiet",
+        "--steps",
+        "3",
+        "--set",
+        "threads=1",
+        "--set",
+        "val_every=1000",
+    ]
     res = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=600, env={**os.environ, "OMP_NUM_THREADS": "1"})
     assert res.returncode == 0, res.stderr[-3000:]
     assert len(losses(out)) == 3
@@ -100,16 +156,32 @@ def test_torchrun_two_processes_on_cpu(tiny_dataset, tmp_path):
 
 def _one_step(tiny_dataset, tmp_path, stage, init):
     out = tmp_path / stage
-    res = run_cli("train", "--config", TINY, "--data", f"clearstereo={tiny_dataset}", "--out", out, "--quiet", "--steps", 1,
-                  "--stage", stage, "--init", init, "--set", "val_every=1000")
+    res = run_cli(
+        "train",
+        "--config",
+        TINY,
+        "--data",
+        f"clearstereo={tiny_dataset}",
+        "--out",
+        out,
+        "--quiet",
+        "--steps",
+        1,
+        "--stage",
+        stage,
+        "--init",
+        init,
+        "--set",
+        "val_every=1000",
+    )
     assert res.returncode == 0, res.stderr[-2000:]
-    from model.checkpoint import read_state_dict
+    from clearstereo.model.checkpoint import read_state_dict
 
     return read_state_dict(out / "checkpoints" / "model_0000001.pth")[0]
 
 
 def test_stage_freezing(tiny_run, tiny_dataset, tmp_path):
-    from model.checkpoint import read_state_dict
+    from clearstereo.model.checkpoint import read_state_dict
 
     init = tiny_run / "checkpoints" / "model_0000040.pth"
     before = read_state_dict(init)[0]
@@ -125,8 +197,22 @@ def test_stage_freezing(tiny_run, tiny_dataset, tmp_path):
 
 def test_non_finite_loss_stops_with_a_saved_state(tiny_dataset, tmp_path):
     out = tmp_path / "nan"
-    res = run_cli("train", "--config", TINY, "--data", f"clearstereo={tiny_dataset}", "--out", out, "--quiet", "--steps", 6,
-                  "--set", "lr=1e30", "--set", "val_every=1000")
+    res = run_cli(
+        "train",
+        "--config",
+        TINY,
+        "--data",
+        f"clearstereo={tiny_dataset}",
+        "--out",
+        out,
+        "--quiet",
+        "--steps",
+        6,
+        "--set",
+        "lr=1e30",
+        "--set",
+        "val_every=1000",
+    )
     assert res.returncode == 1
     assert "non-finite loss" in res.stderr and "Traceback" not in res.stderr
     assert (out / "checkpoints" / "trainer_state.pt").is_file()

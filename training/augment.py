@@ -4,6 +4,7 @@ Dense ground truth (SceneFlow, clearstereo) gets asymmetric colour, stretch and 
 ground truth (KITTI, Middlebury, ETH3D, Booster) gets milder symmetric colour, no stretch, and GT re-splatted
 to the nearest pixels. Every random choice comes from the `rng` passed in.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -52,7 +53,7 @@ def color_transform(left: np.ndarray, right: np.ndarray, rng: np.random.Generato
     if asymmetric:
         return (np.asarray(_jitter(Image.fromarray(left), rng, **params)), np.asarray(_jitter(Image.fromarray(right), rng, **params)))
     both = np.asarray(_jitter(Image.fromarray(np.concatenate([left, right], axis=0)), rng, **params))
-    return both[: left.shape[0]], both[left.shape[0]:]
+    return both[: left.shape[0]], both[left.shape[0] :]
 
 
 def eraser(right: np.ndarray, rng: np.random.Generator, prob: float) -> np.ndarray:
@@ -65,7 +66,7 @@ def eraser(right: np.ndarray, rng: np.random.Generator, prob: float) -> np.ndarr
     for _ in range(int(rng.integers(1, 3))):
         x0, y0 = int(rng.integers(0, w)), int(rng.integers(0, h))
         dx, dy = int(rng.integers(50, 100)), int(rng.integers(50, 100))
-        right[y0:y0 + dy, x0:x0 + dx] = mean
+        right[y0 : y0 + dy, x0 : x0 + dx] = mean
     return right
 
 
@@ -117,5 +118,9 @@ def augment(sample: dict, rng: np.random.Generator, cfg: AugmentConfig) -> dict:
     y0 = int(rng.integers(margin, h - ch - margin + 1))
     x0 = int(rng.integers(0, w - cw + 1))
     y1 = y0 + (int(rng.integers(-2, 3)) if cfg.yjitter else 0)  # imperfect rectification on the right image
-    return {"left": np.ascontiguousarray(left[y0:y0 + ch, x0:x0 + cw]), "right": np.ascontiguousarray(right[y1:y1 + ch, x0:x0 + cw]),
-            "disp": np.ascontiguousarray(disp[y0:y0 + ch, x0:x0 + cw]), "valid": np.ascontiguousarray(valid[y0:y0 + ch, x0:x0 + cw])}
+    return {
+        "left": np.ascontiguousarray(left[y0 : y0 + ch, x0 : x0 + cw]),
+        "right": np.ascontiguousarray(right[y1 : y1 + ch, x0 : x0 + cw]),
+        "disp": np.ascontiguousarray(disp[y0 : y0 + ch, x0 : x0 + cw]),
+        "valid": np.ascontiguousarray(valid[y0 : y0 + ch, x0 : x0 + cw]),
+    }

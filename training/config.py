@@ -1,12 +1,13 @@
 """Typed training configuration (YAML/TOML file + --set overrides + flags)."""
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field
 from typing import Literal
 
-from confschema import apply_overrides, from_dict, read_mapping
-from model.config import ModelConfig
-from training.augment import AugmentConfig
+from clearstereo.model.config import ModelConfig
+from clearstereo.schema import apply_overrides, from_dict, read_mapping
+from clearstereo.training.augment import AugmentConfig
 
 # Which predictions each stage trains on (model.train_outputs) and which parameters it updates.
 STAGE_OUTPUTS = {"ilf": "ilf", "registration": "registration", "fusion": "fusion", "end-to-end": "fusion"}
@@ -23,7 +24,12 @@ class TrainConfig:
     val: list[str] = field(default_factory=list)
     augment: AugmentConfig = field(default_factory=AugmentConfig)
     batch_size: int = 8
-    train_iters: int = 22
+    train_iters: int = 22  # GRU iterations per training step (the official recipe's)
+    valid_iters: int = 32  # iterations for validation; stored in checkpoints as what predict/evaluate default to
+    # How the network runs (never stored in checkpoints; see model.config.RunOptions).
+    corr_implementation: Literal["reg", "alt"] = "reg"
+    channels_last_encoders: bool = False
+    checkpoint_updates: bool = False
     steps: int = 100_000
     lr: float = 2e-4
     weight_decay: float = 1e-5
@@ -42,8 +48,8 @@ class TrainConfig:
     val_samples: int = 20
 
     def __post_init__(self):
-        if self.batch_size < 1 or self.steps < 1 or self.train_iters < 1:
-            raise ValueError("batch_size/steps/train_iters: expected >= 1")
+        if self.batch_size < 1 or self.steps < 1 or self.train_iters < 1 or self.valid_iters < 1:
+            raise ValueError("batch_size/steps/train_iters/valid_iters: expected >= 1")
         if self.stage != "end-to-end" and self.train_mono:
             raise ValueError("train_mono: only with stage end-to-end")
         if self.stage != "end-to-end" and not self.model.fused:

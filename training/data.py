@@ -1,9 +1,10 @@
 """Weighted dataset mixtures as a deterministic stream of samples.
 
-Sample position p (0, 1, 2, ...) picks its dataset and item from default_rng([seed, p]) and is augmented
-with default_rng([seed, p, 1]); rank r of R takes positions (step * R + r) * batch + k. So the stream depends
+Sample position p (0, 1, 2, ...) picks its dataset and item from default_rng([seed, p, 0, attempt]) (attempt
+counts re-draws after an unreadable sample with skip_bad) and is augmented with default_rng([seed, p, 1]); rank r of R takes positions (step * R + r) * batch + k. So the stream depends
 only on (seed, step, rank): a resumed run reads exactly what an uninterrupted one would have.
 """
+
 from __future__ import annotations
 
 import logging
@@ -13,8 +14,8 @@ from dataclasses import dataclass
 import numpy as np
 import torch
 
-from training.augment import AugmentConfig, augment
-from training.datasets import LayoutError, SampleError, StereoDataset, open_dataset
+from clearstereo.training.augment import AugmentConfig, augment
+from clearstereo.training.datasets import LayoutError, SampleError, StereoDataset, open_dataset
 
 log = logging.getLogger("clearstereo.train")
 
@@ -75,11 +76,13 @@ class MixtureStream(torch.utils.data.Dataset):
             raise SampleError(f"{self.datasets[0].root}: 100 bad samples in a row")
         if self.aug is not None:
             sample = augment(sample, np.random.default_rng([self.seed, position, 1]), self.aug)
-        return {"left": torch.from_numpy(sample["left"]).permute(2, 0, 1).float(),
-                "right": torch.from_numpy(sample["right"]).permute(2, 0, 1).float(),
-                "disp": torch.from_numpy(np.ascontiguousarray(sample["disp"], dtype=np.float32))[None],
-                "valid": torch.from_numpy(np.ascontiguousarray(sample["valid"]))[None],
-                "skipped": skipped}
+        return {
+            "left": torch.from_numpy(sample["left"]).permute(2, 0, 1).float(),
+            "right": torch.from_numpy(sample["right"]).permute(2, 0, 1).float(),
+            "disp": torch.from_numpy(np.ascontiguousarray(sample["disp"], dtype=np.float32))[None],
+            "valid": torch.from_numpy(np.ascontiguousarray(sample["valid"]))[None],
+            "skipped": skipped,
+        }
 
 
 class PositionSampler(torch.utils.data.Sampler):

@@ -6,6 +6,7 @@ and where the dataset has them: occ (bool, True = visible in the right view), cl
 A reader is built on a root folder laid out as published; a missing root names the expected layout, and a
 corrupt or truncated file raises `SampleError` naming the file.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -13,29 +14,24 @@ from pathlib import Path
 
 import numpy as np
 
-from render.io import read_pfm, read_png
+from clearstereo import sample_format
+from clearstereo.errors import UserError
+from clearstereo.fileio import read_pfm, read_png, read_rgb
 
 
-class SampleError(ValueError):
+class SampleError(UserError, ValueError):
     """A file of a sample cannot be read; the message names it."""
 
 
-class LayoutError(ValueError):
+class LayoutError(UserError, ValueError):
     """A dataset root does not hold the expected layout."""
 
 
 def read_image(path: Path) -> np.ndarray:
-    from PIL import Image
-
     try:
-        with Image.open(path) as img:
-            img.load()
-            if img.mode in ("I;16", "I;16B", "I"):
-                a = (np.asarray(img, dtype=np.float64) / 257.0).round().astype(np.uint8)
-                return np.repeat(a[..., None], 3, axis=2)
-            return np.asarray(img.convert("RGB"))
-    except (OSError, SyntaxError, ValueError) as e:
-        raise SampleError(f"{path}: cannot read image ({e})") from None
+        return read_rgb(path)
+    except ValueError as e:
+        raise SampleError(str(e)) from None
 
 
 def read_disparity_pfm(path: Path) -> np.ndarray:
@@ -108,25 +104,34 @@ class ClearStereo(StereoDataset):
     """clearstereo's own `render` output. label: 'first' (surface, glass included) or 'behind' (seen through)."""
 
     layout = "<root>/scenes/<index>/{left.png, right.png, disp_left.pfm, disp_left_behind.pfm, occ_left.png, class_left.png}"
+    LABELS = {"first": "disp_left", "behind": "disp_left_behind"}
 
     def __init__(self, root, label: str = "first"):
-        if label not in ("first", "behind"):
-            raise ValueError(f"label: expected 'first' or 'behind', got {label!r}")
+        if label not in self.LABELS:
+            raise ValueError(f"label: expected one of {', '.join(self.LABELS)}, got {label!r}")
         self.label = label
         super().__init__(root)
 
     def scan(self):
-        folders = sorted((self.root / "scenes").glob("[0-9]" * 6)) if (self.root / "scenes").is_dir() else []
-        return [Item(f.name, {"dir": f}) for f in folders if (f / "meta.json").is_file()]
+        return [Item(f.name, {"dir": f}) for f in sample_format.sample_folders(self.root) if (f / "meta.json").is_file()]
 
     def load(self, item):
         d = item.paths["dir"]
-        first = read_disparity_pfm(d / "disp_left.pfm")
-        behind = read_disparity_pfm(d / "disp_left_behind.pfm")
-        disp = first if self.label == "first" else behind
-        return {"left": read_image(d / "left.png"), "right": read_image(d / "right.png"), "disp": disp, "valid": disp > 0,
-                "occ": read_mask_png(d / "occ_left.png") == 255, "cls": read_mask_png(d / "class_left.png"),
-                "disp_first": first, "disp_behind": behind}
+        try:
+            s = sample_format.load(d, ("left", "right", "disp_left", "disp_left_behind", "occ_left", "class_left"))
+        except (OSError, ValueError) as e:
+            raise SampleError(str(e)) from None
+        disp = s[self.LABELS[self.label]]
+        return {
+            "left": s["left"],
+            "right": s["right"],
+            "disp": disp,
+            "valid": disp > 0,
+            "occ": s["occ_left"] == sample_format.VISIBLE,
+            "cls": s["class_left"],
+            "disp_first": s["disp_left"],
+            "disp_behind": s["disp_left_behind"],
+        }
 
 
 class SceneFlow(StereoDataset):
@@ -155,8 +160,12 @@ class SceneFlow(StereoDataset):
 
     def load(self, item):
         disp = read_disparity_pfm(item.paths["disp"])
-        return {"left": read_image(item.paths["left"]), "right": read_image(item.paths["right"]), "disp": disp,
-                "valid": np.isfinite(disp) & (np.abs(disp) < 512)}
+        return {
+            "left": read_image(item.paths["left"]),
+            "right": read_image(item.paths["right"]),
+            "disp": disp,
+            "valid": np.isfinite(disp) & (np.abs(disp) < 512),
+        }
 
 
 class Booster(StereoDataset):
@@ -205,7 +214,12 @@ class Middlebury(StereoDataset):
         d = item.paths["dir"]
         disp = read_disparity_pfm(item.paths["gt"])
         finite = np.isfinite(disp)  # inf marks pixels without ground truth
-        out = {"left": read_image(d / "im0.png"), "right": read_image(d / "im1.png"), "disp": np.where(finite, disp, 0).astype(np.float32), "valid": finite}
+        out = {
+            "left": read_image(d / "im0.png"),
+            "right": read_image(d / "im1.png"),
+            "disp": np.where(finite, disp, 0).astype(np.float32),
+            "valid": finite,
+        }
         if (d / "mask0nocc.png").is_file():
             out["occ"] = read_mask_png(d / "mask0nocc.png") == 255
         return out
@@ -224,8 +238,10 @@ class KITTI(StereoDataset):
     def scan(self):
         for left_dir, right_dir, disp_dir in (("image_2", "image_3", "disp_occ_0"), ("colored_0", "colored_1", "disp_occ")):
             if (self.root / left_dir).is_dir():
-                return [Item(p.name, {"left": p, "right": self.root / right_dir / p.name, "disp": self.root / disp_dir / p.name})
-                        for p in sorted((self.root / left_dir).glob("*_10.png"))]
+                return [
+                    Item(p.name, {"left": p, "right": self.root / right_dir / p.name, "disp": self.root / disp_dir / p.name})
+                    for p in sorted((self.root / left_dir).glob("*_10.png"))
+                ]
         return []
 
     def load(self, item):
@@ -257,8 +273,15 @@ class TranScene(StereoDataset):
         return {"left": read_image(left), "right": read_image(right), "disp": np.abs(disp), "valid": np.isfinite(disp) & (disp != 0)}
 
 
-READERS = {"clearstereo": ClearStereo, "sceneflow": SceneFlow, "booster": Booster, "middlebury": Middlebury, "eth3d": ETH3D,
-           "kitti": KITTI, "transcene": TranScene}
+READERS = {
+    "clearstereo": ClearStereo,
+    "sceneflow": SceneFlow,
+    "booster": Booster,
+    "middlebury": Middlebury,
+    "eth3d": ETH3D,
+    "kitti": KITTI,
+    "transcene": TranScene,
+}
 
 
 def open_dataset(kind: str, root: str, **options) -> StereoDataset:

@@ -9,6 +9,7 @@ Regions and metrics per dataset:
   sceneflow    All (finite, |d| < 512); EPE, bad-1, bad-3
   clearstereo  first-surface and behind labels, each All / Trans / NonTrans / class 0-3; EPE, RMSE, bad-1/2/3
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -16,10 +17,10 @@ from pathlib import Path
 
 import numpy as np
 
-from model.inference import predict_disparity
-from training.data import DataSpec
-from training.datasets import open_dataset
-from training.metrics import average, image_metrics
+from clearstereo.model.inference import predict_disparity
+from clearstereo.training.data import DataSpec
+from clearstereo.training.datasets import LayoutError, open_dataset
+from clearstereo.training.metrics import average, image_metrics
 
 METRICS = {
     "booster": ("epe", "rmse", "bad2", "bad3", "bad5", "bad6", "bad8"),
@@ -81,6 +82,11 @@ def regions(kind: str, s: dict) -> dict[str, tuple[np.ndarray, np.ndarray]]:
         return out
     if base in ("eth3d", "kitti", "sceneflow", "transcene"):
         return {"All": (gt, valid & (gt > 0) if base == "kitti" else valid)}
+    if base != "clearstereo":
+        raise ValueError(
+            f"regions: no evaluation protocol for dataset kind {kind!r} (known: booster, middlebury, eth3d, kitti, "
+            "sceneflow, transcene, clearstereo)"
+        )
     # clearstereo: both labels, split by the material class of the first surface
     out = {}
     for label, key in (("first", "disp_first"), ("behind", "disp_behind")):
@@ -105,13 +111,13 @@ class EvalSet:
     def run(self, model, device, progress: bool = False) -> dict:
         from tqdm import tqdm
 
-        from render.io import write_pfm
+        from clearstereo.fileio import write_pfm
 
         base = self.spec.kind.split("-")[0]
         ds = open_dataset(self.spec.kind, self.spec.root)
         res = self.resolution or DEFAULT_RESOLUTION.get(base, "full")
         if res not in SCALES:
-            raise ValueError(f"--resolution: expected one of {', '.join(SCALES)}, got {res!r}")
+            raise LayoutError(f"--resolution: expected one of {', '.join(SCALES)}, got {res!r}")
         n = len(ds) if self.limit is None else min(self.limit, len(ds))
         per_region: dict[str, list] = {}
         per_image = []
@@ -130,8 +136,14 @@ class EvalSet:
             per_image.append(row)
         keep = METRICS[base]
         summary = {r: {k: v for k, v in average(ms).items() if k in keep or k == "images"} for r, ms in per_region.items()}
-        return {"dataset": self.spec.kind, "root": str(self.spec.root), "resolution": res, "iters": self.iters,
-                "summary": summary, "per_image": per_image}
+        return {
+            "dataset": self.spec.kind,
+            "root": str(self.spec.root),
+            "resolution": res,
+            "iters": self.iters,
+            "summary": summary,
+            "per_image": per_image,
+        }
 
 
 def markdown_table(results: list[dict]) -> str:
@@ -151,6 +163,6 @@ def markdown_table(results: list[dict]) -> str:
 
 
 def write_results(results: list[dict], path: str | Path) -> None:
-    from render.io import write_json
+    from clearstereo.fileio import write_json
 
     write_json(path, {"results": results})

@@ -1,4 +1,5 @@
 """The official sequence loss: gamma-weighted L1 over every prediction, in flow sign (= -disparity)."""
+
 from __future__ import annotations
 
 import torch
@@ -6,7 +7,9 @@ import torch
 MAX_FLOW = 700.0
 
 
-def sequence_loss(predictions: list[torch.Tensor], disp: torch.Tensor, valid: torch.Tensor, gamma: float = 0.9) -> tuple[torch.Tensor, dict]:
+def sequence_loss(
+    predictions: list[torch.Tensor], disp: torch.Tensor, valid: torch.Tensor, gamma: float = 0.9
+) -> tuple[torch.Tensor, dict]:
     """predictions: flow-sign (B, 1, H, W) tensors, last = final; disp positive (B, 1, H, W); valid bool.
     Prediction i of N weighs gamma'^(N-1-i), gamma' = gamma^(15/(N-1)), so the weighting does not depend on N.
     Pixels with |gt| >= 700 are left out, and so are predictions with non-finite values; when every

@@ -1,4 +1,5 @@
 """Stereo metrics as the paper reports them: per-image EPE, RMSE and bad-x (percent), averaged over images."""
+
 from __future__ import annotations
 
 import numpy as np

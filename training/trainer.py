@@ -1,13 +1,16 @@
 """The training loop: short, with checkpointing, logging and validation beside it.
 
 RUN_DIR/
-  train.jsonl                 one JSON object per step (step, loss, epe, bad1/3/5, lr, step_time, data_time)
+  config.json                 the full TrainConfig of the run
+  train.jsonl                 one JSON object per logged step (step, loss, epe, bad1/3/5, lr, step_time, data_time)
+  val.jsonl                   one JSON object per validation (step and each set's metrics)
   checkpoints/model_XXXXXXX.pth   model weights in the official layout (module. keys) + our config
   checkpoints/trainer_state.pt    optimizer, scheduler, scaler, step, RNG states, data position
   tb/                         TensorBoard scalars and images
 Checkpoint files are written to a temporary name and renamed, the model before the state that points to it,
 so a kill at any moment leaves a consistent pair and `--resume` continues from it.
 """
+
 from __future__ import annotations
 
 import json
@@ -20,14 +23,21 @@ from pathlib import Path
 import torch
 import torch.distributed as dist
 
-from confschema import to_dict
-from model.checkpoint import load_depth_anything, load_model, load_weights, read_state_dict, save_model
-from model.stereo import StereoModel
-from training.config import STAGE_OUTPUTS, TrainConfig
-from training.data import MixtureStream, PositionSampler, parse_spec
-from training.loss import sequence_loss
+from clearstereo.errors import UserError
+from clearstereo.fileio import write_json
+from clearstereo.model.checkpoint import load_depth_anything, load_model, load_weights, read_state_dict, save_model
+from clearstereo.model.config import Iterations, RunOptions
+from clearstereo.model.stereo import StereoModel
+from clearstereo.schema import to_dict
+from clearstereo.training.config import STAGE_OUTPUTS, TrainConfig
+from clearstereo.training.data import MixtureStream, PositionSampler, parse_spec
+from clearstereo.training.loss import sequence_loss
 
 log = logging.getLogger("clearstereo.train")
+
+
+class RunFolderError(UserError):
+    """--out cannot take this run (holds another, is a file, is not writable)."""
 
 
 class TrainingError(RuntimeError):
@@ -37,7 +47,7 @@ class TrainingError(RuntimeError):
 def trainable_parameters(model: StereoModel, stage: str, train_mono: bool = False) -> list[str]:
     """Names of the parameters a stage updates; everything else gets requires_grad=False."""
     names = []
-    for name, p in model.named_parameters():
+    for name, _ in model.named_parameters():
         if name == "lbp_encoder.lbp_conv.weight":
             continue  # a constant
         is_mono = name.startswith("cnet.depth_anything.")
@@ -85,16 +95,18 @@ def _atomic_torch_save(obj, path: Path) -> None:
 
 
 def build_model(cfg: TrainConfig) -> StereoModel:
-    from confschema import from_dict
-    from model.config import ModelConfig
-
     # AMP is the model's own autocast (networks in bf16/fp16; correlation, guidance and fusion in float32).
-    amp = {"mixed_precision": cfg.amp != "none", "amp_dtype": "float16" if cfg.amp == "fp16" else "bfloat16"}
-    mcfg = from_dict(ModelConfig, {**to_dict(cfg.model), "train_outputs": STAGE_OUTPUTS[cfg.stage], **amp}, "model")
-    if cfg.init:
-        model = load_model(cfg.init, cfg=mcfg)
-    else:
-        model = StereoModel(mcfg)
+    run = RunOptions(
+        iters=cfg.valid_iters,
+        corr_implementation=cfg.corr_implementation,
+        mixed_precision=cfg.amp != "none",
+        amp_dtype="float16" if cfg.amp == "fp16" else "bfloat16",
+        channels_last_encoders=cfg.channels_last_encoders,
+        checkpoint_updates=cfg.checkpoint_updates,
+        train_outputs=STAGE_OUTPUTS[cfg.stage],
+    )
+    model = load_model(cfg.init, cfg=cfg.model, run=run) if cfg.init else StereoModel(cfg.model, run)
+    model.iterations = Iterations(train=cfg.train_iters, valid=cfg.valid_iters)
     if cfg.mono_weights:
         load_depth_anything(model, cfg.mono_weights)
     return model
@@ -118,14 +130,53 @@ def _disp_image(d: torch.Tensor, hi: float) -> torch.Tensor:
     return (d / max(hi, 1e-3)).clamp(0, 1).expand(3, -1, -1)
 
 
-def train(cfg: TrainConfig, out: str | Path, resume: bool = False, progress: bool = True) -> dict:
+RUN_FILES = ("checkpoints", "train.jsonl", "val.jsonl", "config.json", "tb")
+
+
+def check_run_folder(out: Path, resume: bool, overwrite: bool) -> list[str]:
+    """Never replace a run silently: a folder holding one is continued (--resume) or replaced (--overwrite).
+    Reads only; returns the run files found."""
+    if out.exists() and not out.is_dir():
+        raise RunFolderError(f"--out {out}: exists and is not a folder")
+    if resume and overwrite:
+        raise RunFolderError("give either --resume or --overwrite, not both")
+    held = [name for name in RUN_FILES if (out / name).exists()]
+    if resume and not (out / "checkpoints" / "trainer_state.pt").is_file():
+        raise RunFolderError(
+            f"--resume: {out / 'checkpoints' / 'trainer_state.pt'} does not exist (nothing to resume; drop --resume to start)"
+        )
+    if held and not resume and not overwrite:
+        raise RunFolderError(
+            f"--out {out}: holds a run ({', '.join(held)}); add --resume to continue it, --overwrite to replace it, or choose another --out"
+        )
+    parent = next((q for q in [out, *out.parents] if q.exists()), None)
+    if parent is None or not os.access(parent, os.W_OK):
+        raise RunFolderError(f"--out {out}: cannot write there ({parent} is not writable)")
+    return held
+
+
+def prepare_run_folder(out: Path, held: list[str], overwrite: bool) -> None:
+    if overwrite:
+        import shutil
+
+        for name in held:
+            (shutil.rmtree if (out / name).is_dir() else os.remove)(out / name)
+    try:
+        (out / "checkpoints").mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise RunFolderError(f"--out {out}: cannot create the run folder ({e.strerror})") from None
+
+
+def train(cfg: TrainConfig, out: str | Path, resume: bool = False, progress: bool = True, overwrite: bool = False) -> dict:
     from tqdm import tqdm
 
     env = _Dist()
     out = Path(out)
     ckpt_dir = out / "checkpoints"
-    if env.main:
-        ckpt_dir.mkdir(parents=True, exist_ok=True)
+    # Everything is checked before anything is written: run folder, data, validation sets, weights.
+    held = check_run_folder(out, resume, overwrite) if env.main else []
+    stream = MixtureStream([parse_spec(s) for s in cfg.data], cfg.augment, cfg.seed, cfg.skip_bad)
+    val = _Validator(cfg, env.device) if cfg.val and env.main else None
     if cfg.threads:
         torch.set_num_threads(cfg.threads)
     if cfg.deterministic:
@@ -133,20 +184,27 @@ def train(cfg: TrainConfig, out: str | Path, resume: bool = False, progress: boo
     torch.manual_seed(cfg.seed + env.rank)
 
     model = build_model(cfg).to(env.device)
+    if cfg.model.fused and not cfg.init and not cfg.mono_weights and not resume:
+        log.warning(
+            "the DepthAnything V2 encoder starts from random weights: give --init (an official checkpoint) or "
+            "--mono-weights depth_anything_v2_%s.pth (see README) to start from the released ones",
+            cfg.model.mono_encoder,
+        )
+    if env.main:
+        prepare_run_folder(out, held, overwrite)
     names = set(trainable_parameters(model, cfg.stage, cfg.train_mono))
     for name, p in model.named_parameters():
         p.requires_grad_(name in names)
     params = [p for n, p in model.named_parameters() if n in names]
     optimizer = torch.optim.AdamW(params, lr=cfg.lr, weight_decay=cfg.weight_decay, eps=1e-8)
-    scheduler = torch.optim.lr_scheduler.OneCycleLR(optimizer, cfg.lr, total_steps=cfg.steps + 100, pct_start=0.01,
-                                                    cycle_momentum=False, anneal_strategy="linear")
+    scheduler = torch.optim.lr_scheduler.OneCycleLR(
+        optimizer, cfg.lr, total_steps=cfg.steps + 100, pct_start=0.01, cycle_momentum=False, anneal_strategy="linear"
+    )
     scaler = torch.amp.GradScaler(env.device.type, enabled=cfg.amp == "fp16")
 
     start = 0
     state_path = ckpt_dir / "trainer_state.pt"
     if resume:
-        if not state_path.is_file():
-            raise TrainingError(f"--resume: {state_path} does not exist (nothing to resume)")
         state = torch.load(state_path, map_location="cpu", weights_only=True)
         sd, _ = read_state_dict(ckpt_dir / state["model_file"])
         load_weights(model, sd, state["model_file"])
@@ -159,19 +217,23 @@ def train(cfg: TrainConfig, out: str | Path, resume: bool = False, progress: boo
         start = int(state["step"])
         log.info("resumed from %s at step %d", state["model_file"], start)
     if env.main:
-        (out / "config.json").write_text(json.dumps(to_dict(cfg), indent=1) + "\n")
+        write_json(out / "config.json", to_dict(cfg))
         _truncate_log(out / "train.jsonl", start)
 
     wrapped = model
     if env.world > 1:
         wrapped = torch.nn.parallel.DistributedDataParallel(model, device_ids=[env.device.index] if env.device.type == "cuda" else None)
-    stream = MixtureStream([parse_spec(s) for s in cfg.data], cfg.augment, cfg.seed, cfg.skip_bad)
-    loader = torch.utils.data.DataLoader(stream, batch_size=cfg.batch_size, sampler=PositionSampler(start, env.rank, env.world, cfg.batch_size, cfg.steps),
-                                         num_workers=cfg.num_workers, pin_memory=env.device.type == "cuda",
-                                         persistent_workers=False, multiprocessing_context="spawn" if cfg.num_workers else None,
-                                         generator=torch.Generator().manual_seed(cfg.seed))  # leaves the global RNG (Beta sampling) alone
+    loader = torch.utils.data.DataLoader(
+        stream,
+        batch_size=cfg.batch_size,
+        sampler=PositionSampler(start, env.rank, env.world, cfg.batch_size, cfg.steps),
+        num_workers=cfg.num_workers,
+        pin_memory=env.device.type == "cuda",
+        persistent_workers=False,
+        multiprocessing_context="spawn" if cfg.num_workers else None,
+        generator=torch.Generator().manual_seed(cfg.seed),
+    )  # leaves the global RNG (Beta sampling) alone
     writer = _tb_writer(out) if env.main else None
-    val = _Validator(cfg, env.device) if cfg.val and env.main else None
 
     def save(step: int) -> None:
         """Called by every rank at the same steps (it gathers the ranks' RNG states); rank 0 writes."""
@@ -183,10 +245,19 @@ def train(cfg: TrainConfig, out: str | Path, resume: bool = False, progress: boo
             return
         name = f"model_{step:07d}.pth"
         save_model(model, ckpt_dir / name)  # the model first: the state below refers to it
-        _atomic_torch_save({"step": step, "model_file": name, "optimizer": optimizer.state_dict(), "scheduler": scheduler.state_dict(),
-                            "scaler": scaler.state_dict(), "rng_cpu": rng_cpu,
-                            "rng_cuda": [torch.cuda.get_rng_state()] if torch.cuda.is_available() else [],
-                            "config": json.dumps(to_dict(cfg))}, state_path)
+        _atomic_torch_save(
+            {
+                "step": step,
+                "model_file": name,
+                "optimizer": optimizer.state_dict(),
+                "scheduler": scheduler.state_dict(),
+                "scaler": scaler.state_dict(),
+                "rng_cpu": rng_cpu,
+                "rng_cuda": [torch.cuda.get_rng_state()] if torch.cuda.is_available() else [],
+                "config": json.dumps(to_dict(cfg)),
+            },
+            state_path,
+        )
 
     wrapped.train()
     freeze_bn(model)
@@ -218,7 +289,14 @@ def train(cfg: TrainConfig, out: str | Path, resume: bool = False, progress: boo
         step += 1
         step_time = time.perf_counter() - t0
         if env.main:
-            record = {"step": step, "loss": loss.item(), **stats, "lr": scheduler.get_last_lr()[0], "step_time": step_time, "data_time": data_time}
+            record = {
+                "step": step,
+                "loss": loss.item(),
+                **stats,
+                "lr": scheduler.get_last_lr()[0],
+                "step_time": step_time,
+                "data_time": data_time,
+            }
             if step % cfg.log_every == 0:
                 with open(out / "train.jsonl", "a") as f:
                     f.write(json.dumps(record) + "\n")
@@ -271,9 +349,9 @@ class _Validator:
     """EPE and bad-x on the first `val_samples` of each held-out dataset, at full resolution."""
 
     def __init__(self, cfg: TrainConfig, device: torch.device):
-        from training.evaluate import EvalSet
+        from clearstereo.training.evaluate import EvalSet
 
-        self.sets = [EvalSet(parse_spec(s, "--val"), iters=cfg.model.iters, limit=cfg.val_samples) for s in cfg.val]
+        self.sets = [EvalSet(parse_spec(s, "--val"), iters=cfg.valid_iters, limit=cfg.val_samples) for s in cfg.val]
         self.device = device
 
     @torch.no_grad()

@@ -4,11 +4,12 @@ Embree (float32) finds which triangle a ray hits first; the hit distance is then
 that triangle's plane. The triangles are the float32 vertices every renderer receives, so the answer is the
 exact first hit of the rendered geometry up to float64 rounding, and does not depend on Embree's float32 error.
 """
+
 from __future__ import annotations
 
 import numpy as np
 
-from scenes.mesh import TriangleMesh
+from clearstereo.scenes.mesh import TriangleMesh
 
 
 class RayCaster:

@@ -1,9 +1,10 @@
 """Distant lighting shared by the backends: the sky gradient as a latitude-longitude image."""
+
 from __future__ import annotations
 
 import numpy as np
 
-from scenes.scene import Environment
+from clearstereo.scenes.scene import Environment
 
 
 def environment_image(env: Environment, width: int = 128, height: int = 64) -> np.ndarray:

@@ -2,16 +2,17 @@
 
 Nothing here depends on the image renderer, so every backend writes byte-identical ground truth.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
 
 import numpy as np
 
-from materials.spec import material_class
-from render.raycast import RayCaster
-from scenes.mesh import TriangleMesh
-from scenes.scene import Scene
+from clearstereo.groundtruth.raycast import RayCaster
+from clearstereo.materials.spec import material_class
+from clearstereo.scenes.mesh import TriangleMesh
+from clearstereo.scenes.scene import Scene
 
 MAX_TRANSPARENT_LAYERS = 64  # nested glass: a cup behind a cup is 8 interfaces
 OCCLUSION_MARGIN = 1e-4  # a right-view ray must reach within 0.01% of the point's distance to see it

@@ -3,6 +3,7 @@
 Every config and the scene description go through `from_dict`, so a wrong or missing field in any file is
 reported the same way: ``scene.json: objects[2].material: expected str, got int``.
 """
+
 from __future__ import annotations
 
 import dataclasses
@@ -12,8 +13,10 @@ import typing
 from pathlib import Path
 from typing import Any, Literal, Union
 
+from clearstereo.errors import UserError
 
-class SchemaError(ValueError):
+
+class SchemaError(UserError, ValueError):
     """A description or config file does not match the expected fields/types."""
 
 

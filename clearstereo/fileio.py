@@ -1,7 +1,10 @@
-"""Readers and writers for the sample files: PFM, single-channel float EXR, 8/16-bit PNG, JSON.
+"""File formats, shared by the renderer side and training: PFM, float32 multichannel EXR (one or more named
+channels: depth 'Z', linear 'R', 'G', 'B'), 8/16-bit PNG, JSON.
 
 Writers go through a temporary name and `os.replace`, so a killed process never leaves a half-written file.
+Readers raise ValueError naming the file.
 """
+
 from __future__ import annotations
 
 import json
@@ -113,9 +116,27 @@ def read_png(path) -> np.ndarray:
         raise ValueError(f"{path}: cannot read PNG: {e}") from None
 
 
-def write_json(path, obj) -> None:
-    text = json.dumps(obj, indent=1) + "\n"
+def read_rgb(path) -> np.ndarray:
+    """Any image Pillow reads, as (H, W, 3) uint8 RGB; 16-bit greyscale is scaled to 8 bits."""
+    from PIL import Image
+
+    try:
+        with Image.open(path) as img:
+            img.load()
+            if img.mode in ("I;16", "I;16B", "I"):
+                a = (np.asarray(img, dtype=np.float64) / 257.0).round().astype(np.uint8)
+                return np.repeat(a[..., None], 3, axis=2)
+            return np.asarray(img.convert("RGB"))
+    except (OSError, SyntaxError, ValueError) as e:
+        raise ValueError(f"{path}: cannot read image ({e})") from None
+
+
+def atomic_write_text(path, text: str) -> None:
     _atomic(path, lambda tmp: Path(tmp).write_text(text))
+
+
+def write_json(path, obj) -> None:
+    atomic_write_text(path, json.dumps(obj, indent=1) + "\n")
 
 
 def read_json(path):

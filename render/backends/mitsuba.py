@@ -1,4 +1,5 @@
 """Mitsuba 3 backend: the scene description as a Mitsuba scene dict, both views from one loaded scene."""
+
 from __future__ import annotations
 
 import math
@@ -6,15 +7,13 @@ import time
 
 import numpy as np
 
-from materials.spec import Material
-from materials.textures import texture_image
-from render.backend import BackendUnavailable
-from render.environment import environment_image
-from scenes.mesh import TriangleMesh
-from scenes.scene import Scene
+from clearstereo.materials.spec import Material
+from clearstereo.materials.textures import texture_image
+from clearstereo.render.backends import BackendUnavailable, MitsubaOptions
+from clearstereo.render.backends.environment import environment_image
+from clearstereo.scenes.mesh import TriangleMesh
+from clearstereo.scenes.scene import Scene
 
-# Enough bounces for nested glass seen in a mirror: a glass behind a glass is 8 interfaces, x2 for a mirror.
-DEFAULT_MAX_DEPTH = 32
 # Mitsuba cameras look down +z with +x to the left and +y up; ours use OpenCV axes (x right, y down).
 _CV_TO_MITSUBA = np.diag([-1.0, -1.0, 1.0, 1.0])
 
@@ -45,21 +44,33 @@ def _rgb(c) -> dict:
 class MitsubaBackend:
     name = "mitsuba"
 
-    def __init__(self, spp: int = 64, max_depth: int = DEFAULT_MAX_DEPTH, variant: str | None = None, **_ignored):
+    def __init__(self, options: MitsubaOptions | None = None):
         import mitsuba as mi
 
-        self.variant = choose_variant(variant)
-        mi.set_variant(self.variant)
+        options = options or MitsubaOptions()
+        self.variant = choose_variant(options.variant)
         self.mi = mi
-        self.spp = int(spp)
-        self.max_depth = int(max_depth)
+        self.spp = int(options.spp)
+        self.max_depth = int(options.max_depth)
         self.timings: dict[str, float] = {}
+
+    def _activate(self) -> None:
+        """Mitsuba's variant is process-global: every entry point sets this instance's own before use, so two
+        backends with different variants in one process do not change each other."""
+        if self.mi.variant() != self.variant:
+            self.mi.set_variant(self.variant)
 
     def info(self) -> dict:
         import drjit
 
-        return {"backend": self.name, "mitsuba": self.mi.__version__, "drjit": drjit.__version__,
-                "variant": self.variant, "spp": self.spp, "max_depth": self.max_depth}
+        return {
+            "backend": self.name,
+            "mitsuba": self.mi.__version__,
+            "drjit": drjit.__version__,
+            "variant": self.variant,
+            "spp": self.spp,
+            "max_depth": self.max_depth,
+        }
 
     # -- scene translation -------------------------------------------------------------------------------------
     def _texture_or_rgb(self, m: Material):
@@ -68,8 +79,13 @@ class MitsubaBackend:
         img = texture_image(m.texture)
         # Our texture images store row 0 at v = 1 (OpenGL/Blender); Mitsuba looks rows up from v = 0 downward,
         # i.e. it expects row 0 at v = 0, so flip.
-        return {"type": "bitmap", "bitmap": self.mi.Bitmap(np.ascontiguousarray(img[::-1])),
-                "filter_type": "bilinear", "wrap_mode": "repeat", "raw": True}
+        return {
+            "type": "bitmap",
+            "bitmap": self.mi.Bitmap(np.ascontiguousarray(img[::-1])),
+            "filter_type": "bilinear",
+            "wrap_mode": "repeat",
+            "raw": True,
+        }
 
     def bsdf(self, m: Material) -> dict:
         r = m.roughness
@@ -84,13 +100,17 @@ class MitsubaBackend:
             if r > 0:
                 inner.update(alpha=r, distribution="ggx")
         elif m.kind == "dielectric":
-            d = {"type": "dielectric" if r == 0 else "roughdielectric", "int_ior": m.ior, "ext_ior": 1.0,
-                 "specular_transmittance": _rgb(m.tint)}
+            d = {
+                "type": "dielectric" if r == 0 else "roughdielectric",
+                "int_ior": m.ior,
+                "ext_ior": 1.0,
+                "specular_transmittance": _rgb(m.tint),
+            }
             if r > 0:
                 d.update(alpha=r, distribution="ggx")
             return d  # never two-sided: refraction needs to know inside from outside
-        else:  # pragma: no cover
-            raise ValueError(f"material kind {m.kind!r}")
+        else:
+            raise ValueError(f"material kind: unknown {m.kind!r} (known: diffuse, plastic, conductor, dielectric, emitter)")
         return {"type": "twosided", "bsdf": inner}  # quads and open user meshes are seen from both sides
 
     def _mesh(self, name: str, mesh: TriangleMesh, m: Material):
@@ -128,11 +148,18 @@ class MitsubaBackend:
             "near_clip": 1e-3,
             "far_clip": 1e5,
             "to_world": self.mi.ScalarTransform4f(m.tolist()),
-            "film": {"type": "hdrfilm", "width": rig.width, "height": rig.height, "pixel_format": "rgb",
-                     "rfilter": {"type": "box"}, "sample_border": False},
+            "film": {
+                "type": "hdrfilm",
+                "width": rig.width,
+                "height": rig.height,
+                "pixel_format": "rgb",
+                "rfilter": {"type": "box"},
+                "sample_border": False,
+            },
         }
 
     def scene_dict(self, scene: Scene, meshes: list[TriangleMesh]) -> dict:
+        self._activate()
         d: dict = {"type": "scene", "integrator": {"type": "path", "max_depth": self.max_depth}}
         for view in ("left", "right"):
             d[view] = self._sensor(scene, view)
@@ -143,9 +170,12 @@ class MitsubaBackend:
         if env.kind == "constant":
             d["environment"] = {"type": "constant", "radiance": _rgb(np.asarray(env.color) * env.intensity)}
         else:
-            d["environment"] = {"type": "envmap", "bitmap": self.mi.Bitmap(environment_image(env)),
-                                # Mitsuba envmaps are y-up; our world is z-up.
-                                "to_world": self.mi.ScalarTransform4f().rotate([1, 0, 0], 90)}
+            d["environment"] = {
+                "type": "envmap",
+                "bitmap": self.mi.Bitmap(environment_image(env)),
+                # Mitsuba envmaps are y-up; our world is z-up.
+                "to_world": self.mi.ScalarTransform4f().rotate([1, 0, 0], 90),
+            }
         return d
 
     def load(self, scene: Scene, meshes: list[TriangleMesh]):
@@ -155,6 +185,7 @@ class MitsubaBackend:
         t0 = time.perf_counter()
         mscene = self.load(scene, meshes)  # loaded once, rendered from both sensors
         t1 = time.perf_counter()
+        self._activate()
         index = {s.id(): i for i, s in enumerate(mscene.sensors())}
         out = {}
         for k, view in enumerate(("left", "right")):

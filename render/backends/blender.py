@@ -1,5 +1,6 @@
 """Blender Cycles backend: the same scene description built with the Python API (factory-empty start), both
 views rendered from one build. Only this module imports bpy."""
+
 from __future__ import annotations
 
 import contextlib
@@ -11,13 +12,13 @@ from pathlib import Path
 
 import numpy as np
 
-from materials.spec import Material
-from materials.textures import texture_image
-from render.backend import BackendUnavailable
-from render.environment import environment_image
-from render.io import read_exr
-from scenes.mesh import TriangleMesh
-from scenes.scene import Scene
+from clearstereo.fileio import read_exr
+from clearstereo.materials.spec import Material
+from clearstereo.materials.textures import texture_image
+from clearstereo.render.backends import BackendUnavailable, BlenderOptions
+from clearstereo.render.backends.environment import environment_image
+from clearstereo.scenes.mesh import TriangleMesh
+from clearstereo.scenes.scene import Scene
 
 SENSOR_WIDTH_MM = 36.0
 # Blender cameras look down -z with +y up; ours use OpenCV axes (x right, y down, z forward).
@@ -28,8 +29,9 @@ def import_bpy():
     try:
         import bpy
     except ImportError as e:
-        raise BackendUnavailable(f"Blender's Python module is not installed ({e}); run: pip install 'bpy==5.0.1' "
-                                 "(Python 3.11; it needs numpy<2)") from None
+        raise BackendUnavailable(
+            f"Blender's Python module is not installed ({e}); run: pip install 'bpy==5.0.1' (Python 3.11; it needs numpy<2)"
+        ) from None
     return bpy
 
 
@@ -54,23 +56,35 @@ def camera_intrinsics(rig) -> dict:
     """Lens, sensor and shift reproducing fx, cx, cy exactly (shifts are in units of the sensor width)."""
     if abs(rig.fx - rig.fy) > 1e-9 * rig.fx:
         raise ValueError("rig: the Blender backend needs square pixels (fx == fy)")
-    return {"sensor_fit": "HORIZONTAL", "sensor_width": SENSOR_WIDTH_MM, "lens": rig.fx * SENSOR_WIDTH_MM / rig.width,
-            "shift_x": (rig.width / 2 - rig.cx) / rig.width, "shift_y": (rig.cy - rig.height / 2) / rig.width}
+    return {
+        "sensor_fit": "HORIZONTAL",
+        "sensor_width": SENSOR_WIDTH_MM,
+        "lens": rig.fx * SENSOR_WIDTH_MM / rig.width,
+        "shift_x": (rig.width / 2 - rig.cx) / rig.width,
+        "shift_y": (rig.cy - rig.height / 2) / rig.width,
+    }
 
 
 class BlenderBackend:
     name = "blender"
 
-    def __init__(self, spp: int = 64, max_depth: int = 32, device: str = "cpu", denoise: bool = False, adaptive: bool = False,
-                 threads: int | None = None, **_ignored):
+    def __init__(self, options: BlenderOptions | None = None):
+        o = options or BlenderOptions()
         self.bpy = import_bpy()
-        self.spp, self.max_depth, self.device = int(spp), int(max_depth), device
-        self.denoise, self.adaptive, self.threads = denoise, adaptive, threads
+        self.spp, self.max_depth, self.device = int(o.spp), int(o.max_depth), o.device
+        self.denoise, self.adaptive, self.threads = o.denoise, o.adaptive, o.threads
         self.timings: dict[str, float] = {}
 
     def info(self) -> dict:
-        return {"backend": self.name, "blender": self.bpy.app.version_string, "spp": self.spp, "max_depth": self.max_depth,
-                "device": self.device, "denoise": self.denoise, "adaptive": self.adaptive}
+        return {
+            "backend": self.name,
+            "blender": self.bpy.app.version_string,
+            "spp": self.spp,
+            "max_depth": self.max_depth,
+            "device": self.device,
+            "denoise": self.denoise,
+            "adaptive": self.adaptive,
+        }
 
     # -- scene build -------------------------------------------------------------------------------------------
     def _image(self, name: str, rgb: np.ndarray):
@@ -123,7 +137,7 @@ class BlenderBackend:
             bsdf.inputs["Color"].default_value = (*m.tint, 1.0)
             bsdf.inputs["Roughness"].default_value = rough
             bsdf.inputs["IOR"].default_value = m.ior
-        else:  # emitter: radiance from its front face only, as Mitsuba's area emitter (strength 1 = radiance)
+        elif m.kind == "emitter":  # radiance from its front face only, as Mitsuba's area emitter (strength 1 = radiance)
             bsdf = nodes.new("ShaderNodeEmission")
             bsdf.inputs["Color"].default_value = (*m.color, 1.0)
             front = nodes.new("ShaderNodeMath")
@@ -131,6 +145,8 @@ class BlenderBackend:
             front.inputs[0].default_value = 1.0
             links.new(nodes.new("ShaderNodeNewGeometry").outputs["Backfacing"], front.inputs[1])
             links.new(front.outputs[0], bsdf.inputs["Strength"])
+        else:
+            raise ValueError(f"material kind: unknown {m.kind!r} (known: diffuse, plastic, conductor, dielectric, emitter)")
         links.new(bsdf.outputs[0], out.inputs["Surface"])
         return mat
 

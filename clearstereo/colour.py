@@ -1,0 +1,38 @@
+"""Colour maps shared by preview sheets, `predict --png` and evaluation maps."""
+
+from __future__ import annotations
+
+import numpy as np
+
+# Anchor colours of a perceptually ordered map (dark blue -> cyan -> yellow -> red); invalid pixels black.
+_ANCHORS = np.array(
+    [
+        [48, 18, 59],
+        [70, 107, 227],
+        [40, 188, 235],
+        [50, 241, 152],
+        [164, 252, 60],
+        [238, 207, 58],
+        [251, 128, 34],
+        [208, 47, 5],
+        [122, 4, 3],
+    ],
+    float,
+)
+CLASS_COLOURS = np.array([[140, 140, 140], [70, 130, 230], [240, 200, 40], [40, 220, 220]], np.uint8)  # 0..3
+
+
+def colourise(disp: np.ndarray, lo: float, hi: float) -> np.ndarray:
+    t = np.clip((disp - lo) / max(hi - lo, 1e-6), 0, 1) * (len(_ANCHORS) - 1)
+    i = np.minimum(t.astype(int), len(_ANCHORS) - 2)
+    f = (t - i)[..., None]
+    rgb = _ANCHORS[i] * (1 - f) + _ANCHORS[i + 1] * f
+    rgb[disp <= 0] = 0
+    return rgb.astype(np.uint8)
+
+
+def disparity_png(disp: np.ndarray) -> np.ndarray:
+    """A colour image of a predicted disparity, spread over its 1st to 99th percentile."""
+    valid = disp[np.isfinite(disp)]
+    lo, hi = (float(np.percentile(valid, 1)), float(np.percentile(valid, 99))) if valid.size else (0.0, 1.0)
+    return colourise(np.where(np.isfinite(disp), disp, 0), lo, max(hi, lo + 1e-3))

@@ -1,0 +1,119 @@
+"""The files of one dataset sample, defined once: the writer, `check`, `preview` and the training reader all
+read this table (names, formats, dtypes, what "nothing" is), so the format cannot drift between them.
+
+<dataset>/manifest.json and <dataset>/scenes/<index:06d>/ holding FILES (plus left.exr/right.exr with --exr).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from clearstereo import fileio
+
+NO_CLASS = 255  # class_left where no surface is hit
+VISIBLE = 255  # occ_left where the point is seen by the right camera (0 = occluded)
+
+
+@dataclass(frozen=True)
+class SampleFile:
+    key: str  # the array's name in a loaded sample
+    name: str  # file name in the sample folder
+    format: str  # png | pfm | exr | json
+    dtype: str | None  # numpy dtype of the array (None for JSON)
+    channels: int  # 3 = (H, W, 3), 1 = (H, W)
+    meaning: str
+    ground_truth: bool = False
+
+
+FILES: tuple[SampleFile, ...] = (
+    SampleFile("left", "left.png", "png", "uint8", 3, "sRGB 8-bit left image"),
+    SampleFile("right", "right.png", "png", "uint8", 3, "sRGB 8-bit right image"),
+    SampleFile(
+        "disp_left", "disp_left.pfm", "pfm", "float32", 1, "first-surface disparity (glass included), fx*B/Z, 0 = nothing hit", True
+    ),
+    SampleFile("disp_right", "disp_right.pfm", "pfm", "float32", 1, "first-surface disparity of the right view", True),
+    SampleFile("disp_left_behind", "disp_left_behind.pfm", "pfm", "float32", 1, "first non-transparent surface along the same ray", True),
+    SampleFile("depth_left", "depth_left.exr", "exr", "float32", 1, "planar Z of the first surface (channel 'Z'), 0 = nothing hit", True),
+    SampleFile("occ_left", "occ_left.png", "png", "uint8", 1, "255 = seen by the right camera, 0 = occluded", True),
+    SampleFile("class_left", "class_left.png", "png", "uint8", 1, "Booster class 0-3 of the first surface, 255 = nothing", True),
+    SampleFile("instance_left", "instance_left.png", "png", "uint16", 1, "object index + 1, 0 = nothing", True),
+    SampleFile("calib", "calib.json", "json", None, 0, "fx, fy, cx, cy, baseline, width, height"),
+    SampleFile("scene", "scene.json", "json", None, 0, "the full scene description: re-rendering it reproduces the sample"),
+    SampleFile("meta", "meta.json", "json", None, 0, "seeds, versions, backend settings, timings"),
+)
+BY_KEY = {f.key: f for f in FILES}
+GT_FILES = tuple(f.name for f in FILES if f.ground_truth)
+SAMPLE_FILES = tuple(f.name for f in FILES)
+EXR_CHANNEL = "Z"
+
+
+def sample_dir(root: Path, index: int) -> Path:
+    return Path(root) / "scenes" / f"{index:06d}"
+
+
+def sample_folders(root: Path) -> list[Path]:
+    scenes = Path(root) / "scenes"
+    return sorted(scenes.glob("[0-9]" * 6)) if scenes.is_dir() else []
+
+
+def read(folder: Path, key: str):
+    """One array (or JSON object) of a sample, as the table says; ValueError naming the file if unreadable."""
+    f = BY_KEY[key]
+    path = Path(folder) / f.name
+    if f.format == "json":
+        return fileio.read_json(path)
+    if f.format == "pfm":
+        return fileio.read_pfm(path)
+    if f.format == "exr":
+        channels = fileio.read_exr(path)
+        if EXR_CHANNEL not in channels:
+            raise ValueError(f"{path}: no channel {EXR_CHANNEL!r} (has {', '.join(channels)})")
+        return channels[EXR_CHANNEL]
+    return fileio.read_png(path)
+
+
+def load(folder: Path, keys=None) -> dict:
+    """The sample's arrays by key (all of FILES by default)."""
+    return {k: read(folder, k) for k in (keys or BY_KEY)}
+
+
+def write(folder: Path, key: str, value) -> None:
+    """Write one entry atomically in its format, checking its dtype and shape against the table."""
+    f = BY_KEY[key]
+    path = Path(folder) / f.name
+    if f.format == "json":
+        fileio.write_json(path, value)
+        return
+    a = np.asarray(value)
+    if a.dtype != np.dtype(f.dtype) or a.ndim != (3 if f.channels == 3 else 2):
+        raise ValueError(f"{f.name}: expected {f.dtype} with {f.channels} channel(s), got {a.dtype} {a.shape}")
+    if f.format == "pfm":
+        fileio.write_pfm(path, a)
+    elif f.format == "exr":
+        fileio.write_exr(path, {EXR_CHANNEL: a})
+    else:
+        fileio.write_png(path, a)
+
+
+def problems_of_arrays(s: dict) -> list[str]:
+    """Shapes and dtypes of loaded arrays against calib.json and the table (empty = good)."""
+    c = s["calib"]
+    try:
+        h, w = int(c["height"]), int(c["width"])
+        [float(c[k]) for k in ("fx", "fy", "cx", "cy", "baseline")]
+    except (KeyError, TypeError, ValueError):
+        return ["calib.json: expected width, height, fx, fy, cx, cy, baseline"]
+    problems = []
+    for k, a in s.items():
+        f = BY_KEY.get(k)
+        if f is None or f.format == "json":
+            continue
+        shape = (h, w, 3) if f.channels == 3 else (h, w)
+        if a.shape != shape:
+            problems.append(f"{k}: shape {a.shape}, expected {shape}")
+        elif a.dtype != np.dtype(f.dtype):
+            problems.append(f"{k}: dtype {a.dtype}, expected {f.dtype}")
+    return problems

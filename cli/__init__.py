@@ -1,1 +1,0 @@
-"""The `clearstereo` console script."""

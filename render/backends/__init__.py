@@ -1,0 +1,78 @@
+"""The image renderers behind one interface, and the registry that builds them by name.
+
+Each backend has a typed options class: an option it does not take is an error that names the backend and
+the options it does take, never silently dropped (a recorded option must be an applied one).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import importlib
+from dataclasses import dataclass
+from typing import Literal, Protocol
+
+import numpy as np
+
+from clearstereo.errors import UserError
+from clearstereo.scenes.mesh import TriangleMesh
+from clearstereo.scenes.scene import Scene
+
+# Enough bounces for nested glass seen in a mirror: a glass behind a glass is 8 interfaces, x2 for a mirror.
+DEFAULT_MAX_DEPTH = 32
+
+
+class Backend(Protocol):
+    name: str
+    timings: dict[str, float]  # of the last render(): at least scene_build_s and render_views_s
+
+    def render(self, scene: Scene, meshes: list[TriangleMesh], seed: int) -> dict[str, np.ndarray]:
+        """Linear RGB float32 (H, W, 3) images for 'left' and 'right', from one scene build."""
+
+    def info(self) -> dict:
+        """Versions and the settings actually used, recorded in each sample's meta.json."""
+
+
+class BackendUnavailable(UserError, RuntimeError):
+    """A renderer is not installed or cannot run here; the message says how to get it."""
+
+
+@dataclass(frozen=True)
+class MitsubaOptions:
+    spp: int = 64
+    max_depth: int = DEFAULT_MAX_DEPTH
+    variant: str | None = None  # default: cuda, else llvm, else scalar
+
+
+@dataclass(frozen=True)
+class BlenderOptions:
+    spp: int = 64
+    max_depth: int = DEFAULT_MAX_DEPTH
+    device: Literal["cpu", "cuda", "optix"] = "cpu"
+    denoise: bool = False  # OIDN
+    adaptive: bool = False
+    threads: int | None = None  # None: Cycles picks
+
+
+# name -> (options class, "module:class"); the module is imported only when the backend is built.
+BACKENDS: dict[str, tuple[type, str]] = {
+    "mitsuba": (MitsubaOptions, "clearstereo.render.backends.mitsuba:MitsubaBackend"),
+    "blender": (BlenderOptions, "clearstereo.render.backends.blender:BlenderBackend"),
+}
+
+
+def backend_options(name: str, **options):
+    """The typed options of backend `name`; raises on an unknown backend or an option it does not take."""
+    if name not in BACKENDS:
+        raise UserError(f"backend: unknown {name!r} (known: {', '.join(BACKENDS)})")
+    cls = BACKENDS[name][0]
+    known = [f.name for f in dataclasses.fields(cls)]
+    extra = sorted(set(options) - set(known))
+    if extra:
+        raise UserError(f"backend {name!r} does not take option {extra[0]!r} (it takes: {', '.join(known)})")
+    return cls(**options)
+
+
+def make_backend(name: str, **options) -> Backend:
+    opts = backend_options(name, **options)
+    module, cls = BACKENDS[name][1].split(":")
+    return getattr(importlib.import_module(module), cls)(opts)

@@ -1,0 +1,137 @@
+"""Subcommands that make and inspect datasets: `render`, `preview`, `check`, `export-blend`."""
+
+from __future__ import annotations
+
+import json
+import logging
+from pathlib import Path
+
+from clearstereo.errors import UserError
+
+log = logging.getLogger("clearstereo")
+
+
+def cmd_render(args) -> int:
+    from clearstereo.render.dataset import generate, load_config, parse_shard
+
+    if args.preset and args.config:
+        raise UserError("give either --preset or --config (a config file may name its preset)")
+    cfg = load_config(
+        args.preset,
+        args.config,
+        args.set,
+        num_scenes=args.num_scenes,
+        seed=args.seed,
+        backend=args.backend,
+        spp=args.spp,
+        width=args.width,
+        height=args.height,
+        variant=args.variant,
+        exr=args.exr or None,
+        device=args.device,
+        denoise=args.denoise or None,
+        adaptive=args.adaptive or None,
+        threads=args.threads,
+    )
+    shard = parse_shard(args.shard)
+    if args.workers < 1:
+        raise UserError("--workers: expected >= 1")
+    summary = generate(args.out, cfg, shard=shard, workers=args.workers, overwrite=args.overwrite, progress=not args.quiet)
+    log.info("done: %s", json.dumps(summary))
+    return 0
+
+
+def cmd_preview(args) -> int:
+    from clearstereo.render.preview import contact_sheet
+
+    root = Path(args.dataset)
+    if not (root / "scenes").is_dir():
+        raise UserError(f"{root}: not a clearstereo dataset (no scenes/ folder)")
+    try:
+        out = contact_sheet(root, Path(args.out) if args.out else root / "preview.png", args.max_samples)
+    except ValueError as e:
+        raise UserError(str(e)) from None
+    print(out)
+    return 0
+
+
+def cmd_check(args) -> int:
+    from clearstereo.render.check import check_dataset
+    from clearstereo.sample_format import sample_folders
+
+    root = Path(args.dataset)
+    if not root.is_dir():
+        raise UserError(f"{root}: no such directory")
+    bad = check_dataset(root)
+    n = len(sample_folders(root))
+    for name, problems in bad.items():
+        for p in problems:
+            print(f"BAD {name}: {p}")
+    good = n - len([k for k in bad if k != "manifest.json"])
+    print(f"{good} of {n} samples good" + ("" if not bad else f", {len(bad)} problem entries"))
+    return 1 if bad else 0
+
+
+def cmd_export_blend(args) -> int:
+    from clearstereo.render.backends import make_backend
+    from clearstereo.scenes.scene import load_scene
+
+    scene_file = Path(args.sample) / "scene.json"
+    if not scene_file.is_file():
+        raise UserError(f"{args.sample}: not a sample folder (no scene.json)")
+    out = Path(args.out)
+    if out.suffix != ".blend":
+        raise UserError(f"{out}: expected a .blend file name")
+    scene = load_scene(scene_file)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    make_backend("blender").export_blend(scene, scene.world_meshes(), out)
+    print(out)
+    return 0
+
+
+def add_parsers(sub, formatter) -> None:
+    r = sub.add_parser("render", formatter_class=formatter, help="generate a dataset of rendered stereo pairs with exact ground truth")
+    r.add_argument("--preset", help="tiny | tabletop | flying (default: the config's, else tabletop)")
+    r.add_argument("--config", help="YAML/TOML/JSON dataset config (see README)")
+    r.add_argument("--out", required=True, help="output dataset folder")
+    r.add_argument("--num-scenes", type=int, help="number of samples (default: the config's)")
+    r.add_argument("--seed", type=int, help="dataset seed (default: the config's)")
+    r.add_argument("--backend", help="mitsuba | blender (default: the config's, else mitsuba)")
+    r.add_argument("--spp", type=int, help="samples per pixel")
+    r.add_argument("--width", type=int, help="image width in pixels")
+    r.add_argument("--height", type=int, help="image height in pixels")
+    r.add_argument("--variant", help="Mitsuba variant (default: cuda, else llvm, else scalar)")
+    r.add_argument("--exr", action="store_true", help="also write linear left.exr / right.exr")
+    r.add_argument("--device", choices=["cpu", "cuda", "optix"], help="Blender: Cycles device (default cpu)")
+    r.add_argument("--denoise", action="store_true", help="Blender: OIDN denoising")
+    r.add_argument("--adaptive", action="store_true", help="Blender: adaptive sampling")
+    r.add_argument("--threads", type=int, help="Blender: fixed CPU thread count")
+    r.add_argument("--shard", help="I/N: render every N-th sample starting at I (default: SLURM array, else all)")
+    r.add_argument("--workers", type=int, default=1, help="parallel render processes")
+    r.add_argument("--overwrite", action="store_true", help="re-render samples that exist")
+    r.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override any config field, e.g. scene.objects.count=[2,4] (repeat the flag for more)",
+    )
+    r.add_argument("--quiet", action="store_true", help="no progress bar")
+    r.set_defaults(fn=cmd_render)
+
+    v = sub.add_parser("preview", formatter_class=formatter, help="write a contact sheet PNG of a dataset")
+    v.add_argument("dataset", help="dataset folder (holding scenes/)")
+    v.add_argument("--out", help="PNG path (default DATASET/preview.png)")
+    v.add_argument("--max-samples", type=int, default=16, help="rows of the sheet")
+    v.set_defaults(fn=cmd_preview)
+
+    c = sub.add_parser("check", formatter_class=formatter, help="validate every sample of a dataset; non-zero exit naming bad samples")
+    c.add_argument("dataset", help="dataset folder")
+    c.set_defaults(fn=cmd_check)
+
+    b = sub.add_parser(
+        "export-blend", formatter_class=formatter, help="write a sample's scene as a .blend (both cameras, materials, lights)"
+    )
+    b.add_argument("sample", help="a sample folder (holding scene.json)")
+    b.add_argument("out", help="OUT.blend")
+    b.set_defaults(fn=cmd_export_blend)

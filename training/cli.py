@@ -1,0 +1,92 @@
+"""`clearstereo train` and `clearstereo evaluate`."""
+
+from __future__ import annotations
+
+import json
+import logging
+import sys
+
+from clearstereo.errors import UserError
+
+log = logging.getLogger("clearstereo")
+
+
+def cmd_train(args) -> int:
+    from clearstereo.training.config import load_train_config
+    from clearstereo.training.trainer import TrainingError, train
+
+    if not args.config and not args.data:
+        raise UserError("give --config FILE.yaml (see configs/) and/or --data KIND=PATH")
+    flags = {"steps": args.steps, "init": args.init, "mono_weights": args.mono_weights, "stage": args.stage, "seed": args.seed}
+    if args.data:
+        flags["data"] = args.data
+    if args.val:
+        flags["val"] = args.val
+    cfg = load_train_config(args.config, args.set, **flags)
+    try:
+        summary = train(cfg, args.out, resume=args.resume, progress=not args.quiet, overwrite=args.overwrite)
+    except TrainingError as e:
+        print(f"clearstereo: training stopped: {e}", file=sys.stderr)
+        return 1
+    log.info("done: %s", json.dumps(summary))
+    return 0
+
+
+def cmd_evaluate(args) -> int:
+    from clearstereo.model.cli import load_for_inference
+    from clearstereo.training.data import parse_spec
+    from clearstereo.training.evaluate import EvalSet, markdown_table, write_results
+
+    if args.limit is not None and args.limit < 1:
+        raise UserError(f"--limit: expected >= 1, got {args.limit}")
+    specs = [parse_spec(text, "--dataset") for text in args.dataset]
+    model, iters, device = load_for_inference(args)
+    results = []
+    for spec in specs:
+        es = EvalSet(spec, iters=iters, resolution=args.resolution, limit=args.limit, save_dir=args.save_predictions)
+        results.append(es.run(model, device, progress=not args.quiet))
+    print(markdown_table(results))
+    if args.out:
+        write_results(results, args.out)
+    return 0
+
+
+def add_parsers(sub, formatter) -> None:
+    from clearstereo.model.cli import add_run_options
+
+    t = sub.add_parser("train", formatter_class=formatter, help="fine-tune a stereo model on a mixture of datasets")
+    t.add_argument("--config", help="training YAML (configs/*.yaml)")
+    t.add_argument("--data", nargs="+", metavar="KIND=PATH[:WEIGHT]", help="e.g. sceneflow=/data/sf:1.0 clearstereo=out/glass:0.5")
+    t.add_argument("--val", nargs="+", metavar="KIND=PATH", help="held-out datasets for validation")
+    t.add_argument("--out", required=True, help="run folder (checkpoints, train.jsonl, tb/)")
+    t.add_argument("--steps", type=int, help="optimizer steps (default: the config's)")
+    t.add_argument("--stage", choices=["ilf", "registration", "fusion", "end-to-end"], help="what to train (default: the config's)")
+    t.add_argument("--init", help="official .pth or clearstereo checkpoint to start from")
+    t.add_argument("--mono-weights", help="DepthAnything V2 weights file")
+    t.add_argument("--seed", type=int, help="run seed (default: the config's)")
+    t.add_argument("--resume", action="store_true", help="continue the run in --out where it stopped")
+    t.add_argument("--overwrite", action="store_true", help="replace the run that --out holds (its checkpoints and logs are deleted)")
+    t.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override any config field, e.g. --set lr=1e-4 --set valid_iters=16 (repeat the flag)",
+    )
+    t.add_argument("--quiet", action="store_true", help="no progress bar")
+    t.set_defaults(fn=cmd_train)
+
+    e = sub.add_parser(
+        "evaluate", formatter_class=formatter, help="paper-protocol metrics on Booster, Middlebury, ETH3D, KITTI, SceneFlow, clearstereo"
+    )
+    e.add_argument("--checkpoint", required=True, help="official .pth or clearstereo checkpoint")
+    e.add_argument(
+        "--dataset", nargs="+", required=True, metavar="KIND=PATH", help="booster=Booster/train/balanced middlebury=MiddEval3/trainingH ..."
+    )
+    e.add_argument("--resolution", choices=["full", "half", "quarter"], help="default: quarter for booster, else full")
+    e.add_argument("--limit", type=int, help="only the first N images of each dataset")
+    e.add_argument("--save-predictions", help="folder for positive-disparity PFM files named after each image")
+    e.add_argument("--out", help="results JSON (every number and the per-image values)")
+    e.add_argument("--quiet", action="store_true", help="no progress bar")
+    add_run_options(e)
+    e.set_defaults(fn=cmd_evaluate)
