@@ -10,6 +10,8 @@ BOOSTER_CLASSES = {0: "matte/textured opaque", 1: "glossy opaque", 2: "metal/mir
 _DEFAULT_CLASS = {"diffuse": 0, "emitter": 0, "plastic": 1, "conductor": 2, "dielectric": 3}
 
 RGB = tuple[float, float, float]
+MATERIAL_KINDS = tuple(_DEFAULT_CLASS)
+TEXTURE_KINDS = ("checker", "stripes", "noise", "image")
 
 
 @dataclass
@@ -25,6 +27,8 @@ class Texture:
     resolution: int = 256
 
     def __post_init__(self):
+        if self.kind not in TEXTURE_KINDS:
+            raise ValueError(f"kind: unknown texture kind {self.kind!r} (known: {', '.join(TEXTURE_KINDS)})")
         if self.kind == "image" and not self.path:
             raise ValueError("texture.path: required for an image texture")
         if self.resolution < 2 or self.scale <= 0:
@@ -49,6 +53,8 @@ class Material:
     booster_class: int | None = None
 
     def __post_init__(self):
+        if self.kind not in MATERIAL_KINDS:
+            raise ValueError(f"kind: unknown material kind {self.kind!r} (known: {', '.join(MATERIAL_KINDS)})")
         if not 0.0 <= self.roughness <= 1.0:
             raise ValueError(f"roughness: expected 0..1, got {self.roughness}")
         if not 1.0 < self.ior < 4.0:

@@ -117,3 +117,66 @@ def test_no_heavy_imports_at_cli_start(tiny_dataset, tmp_path):
     code = "import sys; from clearstereo.cli import build_parser; build_parser(); print([m for m in ('torch', 'mitsuba', 'bpy') if m in sys.modules])"
     res = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True)
     assert res.stdout.strip() == "[]", res.stdout + res.stderr
+
+
+def test_predict_and_train_run_from_a_folder_with_the_users_own_packages(tmp_path, tiny_dataset):
+    import numpy as np
+    import torch
+    from PIL import Image
+
+    from clearstereo.model.checkpoint import save_model
+    from clearstereo.model.config import ModelConfig
+    from clearstereo.model.stereo import StereoModel
+
+    (tmp_path / "model.py").write_text("raise SystemExit('the user model.py was imported')\n")
+    for name in ("training", "render"):
+        (tmp_path / name).mkdir()
+        (tmp_path / name / "__init__.py").write_text(f"raise SystemExit('the user {name}/ was imported')\n")
+    torch.manual_seed(0)
+    save_model(StereoModel(ModelConfig(mono_encoder=None, hidden_dims=(32, 32, 32))), tmp_path / "m.pth")
+    rng = np.random.default_rng(0)
+    for name in ("l.png", "r.png"):
+        Image.fromarray(rng.integers(0, 255, (32, 64, 3), dtype=np.uint8)).save(tmp_path / name)
+    res = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "clearstereo",
+            "predict",
+            "--checkpoint",
+            "m.pth",
+            "--left",
+            "l.png",
+            "--right",
+            "r.png",
+            "--out",
+            "d.pfm",
+            "--iters",
+            "2",
+        ],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+    )
+    assert res.returncode == 0 and (tmp_path / "d.pfm").is_file(), res.stderr[-2000:]
+    res = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "clearstereo",
+            "train",
+            "--config",
+            str(ROOT / "configs" / "tiny.yaml"),
+            "--data",
+            f"clearstereo={tiny_dataset}",
+            "--steps",
+            "1",
+            "--out",
+            "run",
+            "--quiet",
+        ],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+    )
+    assert res.returncode == 0 and (tmp_path / "run" / "checkpoints" / "model_0000001.pth").is_file(), res.stderr[-2000:]
