@@ -13,6 +13,30 @@ from pathlib import Path
 
 import numpy as np
 
+from clearstereo.errors import UserError
+
+
+def _writable_parent(path: Path, what: str) -> None:
+    parent = next((q for q in path.parents if q.exists()), None)
+    if parent is None or not parent.is_dir() or not os.access(parent, os.W_OK | os.X_OK):
+        raise UserError(f"{what} {str(path)!r}: cannot write there ({parent} is not a writable folder)")
+
+
+def check_writable_file(path, what: str) -> None:
+    """`path` can be written as a file (not a folder, its nearest existing parent a writable folder); creates nothing."""
+    path = Path(path)
+    if path.is_dir():
+        raise UserError(f"{what} {str(path)!r}: is a folder; expected a file name")
+    _writable_parent(path, what)
+
+
+def check_writable_dir(path, what: str) -> None:
+    """`path` is, or can be made, a writable folder; creates nothing."""
+    path = Path(path)
+    if path.exists() and not path.is_dir():
+        raise UserError(f"{what} {str(path)!r}: exists and is not a folder")
+    _writable_parent(path / "x", what)
+
 
 def _atomic(path: Path, write) -> None:
     path = Path(path)

@@ -149,19 +149,46 @@ def read_mapping(path: str | Path) -> dict:
     return data
 
 
-def apply_overrides(data: dict, overrides: list[str], where: str = "--set") -> dict:
+def apply_overrides(data: dict, overrides: list[str], where: str = "--set", example: str = "scene.camera.baseline=[0.05,0.1]") -> dict:
     """Apply ``a.b=value`` overrides (value parsed as YAML) to a nested dict, in place."""
     import yaml
 
     for item in overrides:
         key, sep, raw = item.partition("=")
         if not sep or not key:
-            raise SchemaError(f"{where} {item!r}: expected KEY=VALUE (e.g. camera.baseline=[0.05,0.1])")
+            raise SchemaError(f"{where} {item!r}: expected KEY=VALUE (e.g. {where} {example}; repeat {where} for more)")
         node = data
         parts = key.split(".")
         for p in parts[:-1]:
             node = node.setdefault(p, {})
             if not isinstance(node, dict):
                 raise SchemaError(f"{where} {item!r}: {p!r} is not a section")
-        node[parts[-1]] = yaml.safe_load(raw)
+        try:
+            node[parts[-1]] = yaml.safe_load(raw)
+        except yaml.YAMLError as e:
+            raise SchemaError(f"{where} {item!r}: the value is not valid YAML ({' '.join(str(e).split())})") from None
     return data
+
+
+def override_keys(overrides: list[str]) -> dict[str, Any]:
+    """{dotted key: parsed value} of ``a.b=value`` overrides (for precedence checks)."""
+    import yaml
+
+    out = {}
+    for item in overrides:
+        key, _, raw = item.partition("=")
+        try:
+            out[key] = yaml.safe_load(raw)
+        except yaml.YAMLError:
+            out[key] = raw
+    return out
+
+
+def resolve_path(value: str | None, base: Path | None) -> str | None:
+    """A path from a config file, made absolute against that file's folder (`base`); ~ is expanded."""
+    if value is None:
+        return None
+    p = Path(value).expanduser()
+    if base is not None and not p.is_absolute():
+        p = base / p
+    return str(p)

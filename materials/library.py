@@ -107,13 +107,31 @@ def material_rand(rng: np.random.Generator, template: dict, where: str = "materi
 
 
 def load_library(paths: list[str] = ()) -> dict[str, dict]:
-    """Built-in templates plus user YAML files (later files override earlier names). Each is test-sampled."""
+    """Built-in templates plus user YAML files (later files override earlier names). Each is test-sampled, and
+    image texture paths are made absolute against the folder of the file that names them (and checked)."""
     library: dict[str, dict] = {}
     for path in [BUILTIN, *map(Path, paths)]:
+        if not path.is_file():
+            raise SchemaError(f"scene.materials.library: {str(path)!r} is not a file")
         data = read_mapping(path)
         for name, template in data.items():
             if not isinstance(template, dict):
                 raise SchemaError(f"{path}: {name}: expected a mapping of material fields")
+            template = _resolve_texture_paths(template, path.parent, f"{path}: {name}")
             material_rand(np.random.default_rng(0), template, f"{path}: {name}")  # fail early, name the file
             library[name] = template
     return library
+
+
+def _resolve_texture_paths(template: dict, folder: Path, where: str) -> dict:
+    tex = template.get("texture")
+    if not isinstance(tex, dict) or not isinstance(tex.get("paths"), list):
+        return template
+    resolved = []
+    for k, p in enumerate(tex["paths"]):
+        q = Path(str(p)).expanduser()
+        q = q if q.is_absolute() else folder / q
+        if not q.is_file():
+            raise SchemaError(f"{where}.texture.paths[{k}]: image file {str(q)!r} does not exist")
+        resolved.append(str(q.resolve()))
+    return {**template, "texture": {**tex, "paths": resolved}}

@@ -14,6 +14,15 @@ log = logging.getLogger("clearstereo")
 IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".ppm", ".bmp", ".tif", ".tiff")
 
 
+def require_torch() -> None:
+    """The commands that run a network say how to get PyTorch instead of failing on the import."""
+    try:
+        import torch  # noqa: F401
+    except ImportError as e:
+        raise UserError(f"PyTorch is not installed ({e}): pip install torch (the CPU build or a CUDA build, see the README), "
+                        "then pip install -e '.[train]'") from None
+
+
 def expand_images(spec: str, what: str) -> list[Path]:
     """A file, a folder of images or a glob pattern -> sorted image paths."""
     p = Path(spec)
@@ -35,6 +44,16 @@ def read_pair_image(path: Path, what: str) -> np.ndarray:
         return read_rgb(path).astype(np.float64)
     except ValueError as e:
         raise UserError(f"{what}: {e}") from None
+
+
+def _image_size(path: Path, what: str) -> tuple[int, int]:
+    from PIL import Image
+
+    try:
+        with Image.open(path) as img:
+            return img.size
+    except (OSError, SyntaxError) as e:
+        raise UserError(f"{what}: {path}: cannot read image ({e})") from None
 
 
 def pick_device(name: str):
@@ -89,10 +108,11 @@ def load_for_inference(args):
 
 
 def cmd_predict(args) -> int:
+    require_torch()
     from tqdm import tqdm
 
     from clearstereo.colour import disparity_png
-    from clearstereo.fileio import write_pfm, write_png
+    from clearstereo.fileio import check_writable_dir, check_writable_file, write_pfm, write_png
     from clearstereo.model.inference import predict_disparity
 
     lefts, rights = expand_images(args.left, "--left"), expand_images(args.right, "--right")
@@ -102,10 +122,18 @@ def cmd_predict(args) -> int:
     many = len(lefts) > 1
     if many and out.suffix.lower() == ".pfm":
         raise UserError(f"--out {out}: {len(lefts)} pairs need an output folder, not a .pfm file")
-    if not many and out.suffix.lower() != ".pfm" and out.exists() and not out.is_dir():
-        raise UserError(f"--out {out}: expected a .pfm file name or a folder")
-    if many and out.exists() and not out.is_dir():
-        raise UserError(f"--out {out}: exists and is not a folder")
+    if not many and out.suffix.lower() == ".pfm":
+        check_writable_file(out, "--out")
+    else:
+        check_writable_dir(out, "--out")
+    if args.png and not many:
+        check_writable_file(args.png, "--png")
+    for left_path, right_path in zip(lefts, rights):  # headers only: every pair is checked before the model loads
+        sizes = [_image_size(q, flag) for q, flag in ((left_path, "--left"), (right_path, "--right"))]
+        if sizes[0] != sizes[1]:
+            raise UserError(
+                f"{left_path} is {sizes[0][0]}x{sizes[0][1]} but {right_path} is {sizes[1][0]}x{sizes[1][1]}: a pair must have one size"
+            )
     model, iters, device = load_for_inference(args)
     targets = [out] if not many and out.suffix.lower() == ".pfm" else [out / f"{p.stem}.pfm" for p in lefts]
     for t in {t.parent for t in targets}:
@@ -117,11 +145,6 @@ def cmd_predict(args) -> int:
         list(zip(lefts, rights, targets)), desc="predict", unit="pair", disable=not many or args.quiet
     ):
         left, right = read_pair_image(left_path, "--left"), read_pair_image(right_path, "--right")
-        if left.shape != right.shape:
-            raise UserError(
-                f"{left_path} is {left.shape[1]}x{left.shape[0]} but {right_path} is {right.shape[1]}x{right.shape[0]}: "
-                "a pair must have one size"
-            )
         disp = predict_disparity(model, left, right, iters, device)
         write_pfm(target, disp)  # never clamped: negative values stay visible as the model's answer
         if args.png or many:

@@ -61,19 +61,34 @@ def _interior(mask: np.ndarray, disp: np.ndarray, max_step: float = 0.5) -> np.n
     return m
 
 
-def check_sample(folder: Path) -> list[str]:
-    """Problems found in one sample folder (empty = good)."""
+def quick_problems(folder: Path) -> list[str]:
+    """What makes a sample incomplete or unreadable (empty = it counts as done): every file present and
+    readable, JSON files holding objects, scene.json a valid scene, arrays of the sizes calib.json gives."""
+    from clearstereo.scenes.scene import scene_from_dict
+
     folder = Path(folder)
     missing = [f for f in SAMPLE_FILES if not (folder / f).is_file()]
     if missing:
         return [f"missing {', '.join(missing)}"]
     try:
         s = load_sample(folder)
+        for key in ("scene", "meta"):
+            obj = sample_format.read(folder, key)
+            if not isinstance(obj, dict) or not obj:
+                return [f"{sample_format.BY_KEY[key].name}: expected a non-empty JSON object"]
+        scene_from_dict(sample_format.read(folder, "scene"), str(folder / "scene.json"))
     except ValueError as e:
-        return [str(e)]
-    problems = sample_format.problems_of_arrays(s)
+        return [" ".join(str(e).split())]
+    return sample_format.problems_of_arrays(s)
+
+
+def check_sample(folder: Path) -> list[str]:
+    """Problems found in one sample folder (empty = good)."""
+    folder = Path(folder)
+    problems = quick_problems(folder)
     if problems:
         return problems
+    s = load_sample(folder)
     fx, baseline = float(s["calib"]["fx"]), float(s["calib"]["baseline"])
     for k in ("disp_left", "disp_right", "disp_left_behind", "depth_left"):
         if not np.isfinite(s[k]).all() or (s[k] < 0).any():
@@ -139,6 +154,25 @@ def check_dataset(root: Path) -> dict[str, list[str]]:
     if manifest is not None:
         found = {int(f.name) for f in folders}
         missing = sorted(set(range(int(manifest.get("num_scenes", 0)))) - found)
+        problems = []
         if missing:
-            bad["manifest.json"] = [f"{len(missing)} of {manifest['num_scenes']} samples missing (first: {missing[0]:06d})"]
+            problems.append(f"{len(missing)} of {manifest['num_scenes']} samples missing (first: {missing[0]:06d})")
+        good = len(folders) - len([k for k in bad if k != "manifest.json"])
+        if "samples_present" in manifest and manifest["samples_present"] != good:
+            problems.append(f"records {manifest['samples_present']} samples present, {good} good ones are on disk (--repair recounts)")
+        if problems:
+            bad["manifest.json"] = problems
     return bad
+
+
+def renderer_mix(root: Path) -> dict[str, int]:
+    """{backend and variant/device: sample count}: more than one entry means the images were made differently."""
+    counts: dict[str, int] = {}
+    for folder in sample_format.sample_folders(root):
+        try:
+            r = read_json(folder / "meta.json").get("renderer", {})
+        except (ValueError, AttributeError):
+            continue
+        key = " ".join(str(r.get(k)) for k in ("backend", "variant", "device") if r.get(k) is not None)
+        counts[key] = counts.get(key, 0) + 1
+    return counts

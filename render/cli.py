@@ -7,8 +7,14 @@ import logging
 from pathlib import Path
 
 from clearstereo.errors import UserError
+from clearstereo.fileio import check_writable_file
 
 log = logging.getLogger("clearstereo")
+
+
+def _duration(seconds: float) -> str:
+    m, s = divmod(seconds, 60)
+    return f"{int(m)} min {s:.0f} s" if m else f"{s:.1f} s"
 
 
 def cmd_render(args) -> int:
@@ -16,28 +22,17 @@ def cmd_render(args) -> int:
 
     if args.preset and args.config:
         raise UserError("give either --preset or --config (a config file may name its preset)")
-    cfg = load_config(
-        args.preset,
-        args.config,
-        args.set,
-        num_scenes=args.num_scenes,
-        seed=args.seed,
-        backend=args.backend,
-        spp=args.spp,
-        width=args.width,
-        height=args.height,
-        variant=args.variant,
-        exr=args.exr or None,
-        device=args.device,
-        denoise=args.denoise or None,
-        adaptive=args.adaptive or None,
-        threads=args.threads,
-    )
-    shard = parse_shard(args.shard)
     if args.workers < 1:
-        raise UserError("--workers: expected >= 1")
-    summary = generate(args.out, cfg, shard=shard, workers=args.workers, overwrite=args.overwrite, progress=not args.quiet)
-    log.info("done: %s", json.dumps(summary))
+        raise UserError(f"--workers: expected >= 1, got {args.workers}")
+    cfg = load_config(args.preset, args.config, args.set, num_scenes=args.num_scenes, seed=args.seed, backend=args.backend,
+                      spp=args.spp, width=args.width, height=args.height, variant=args.variant, exr=args.exr or None,
+                      device=args.device, denoise=args.denoise or None, adaptive=args.adaptive or None, threads=args.threads)
+    shard = parse_shard(args.shard)
+    s = generate(args.out, cfg, shard=shard, workers=args.workers, overwrite=args.overwrite, progress=not args.quiet)
+    log.debug("summary: %s", json.dumps(s))
+    rate = f", {s['pairs_per_min']:.1f} pairs/min" if s["rendered"] else ""
+    log.info("done: rendered %d samples in %s%s; %s of %d present in %s", s["rendered"], _duration(s["seconds"]), rate,
+             s["present"], s["expected"], s["out"])
     return 0
 
 
@@ -45,28 +40,41 @@ def cmd_preview(args) -> int:
     from clearstereo.render.preview import contact_sheet
 
     root = Path(args.dataset)
+    if args.max_samples < 1:
+        raise UserError(f"--max-samples: expected >= 1, got {args.max_samples}")
     if not (root / "scenes").is_dir():
         raise UserError(f"{root}: not a clearstereo dataset (no scenes/ folder)")
+    out = Path(args.out) if args.out else root / "preview.png"
+    check_writable_file(out, "--out")
     try:
-        out = contact_sheet(root, Path(args.out) if args.out else root / "preview.png", args.max_samples)
+        written = contact_sheet(root, out, args.max_samples)
     except ValueError as e:
         raise UserError(str(e)) from None
-    print(out)
+    print(written)
     return 0
 
 
 def cmd_check(args) -> int:
-    from clearstereo.render.check import check_dataset
+    from clearstereo.render.check import check_dataset, renderer_mix
     from clearstereo.sample_format import sample_folders
 
     root = Path(args.dataset)
     if not root.is_dir():
         raise UserError(f"{root}: no such directory")
+    if args.repair:
+        from clearstereo.render.dataset import repair
+
+        fixed = repair(root, progress=not args.quiet)
+        print(f"repaired {len(fixed['repaired'])} samples" + (f": {', '.join(f'{i:06d}' for i in fixed['repaired'])}" if fixed["repaired"] else ""))
     bad = check_dataset(root)
     n = len(sample_folders(root))
     for name, problems in bad.items():
         for p in problems:
             print(f"BAD {name}: {p}")
+    mix = renderer_mix(root)
+    if len(mix) > 1:
+        print("NOTE: the samples were rendered differently, so their images differ in noise and shading: "
+              + ", ".join(f"{k} ({v})" for k, v in sorted(mix.items())))
     good = n - len([k for k in bad if k != "manifest.json"])
     print(f"{good} of {n} samples good" + ("" if not bad else f", {len(bad)} problem entries"))
     return 1 if bad else 0
@@ -127,6 +135,8 @@ def add_parsers(sub, formatter) -> None:
 
     c = sub.add_parser("check", formatter_class=formatter, help="validate every sample of a dataset; non-zero exit naming bad samples")
     c.add_argument("dataset", help="dataset folder")
+    c.add_argument("--repair", action="store_true", help="first re-render every sample that fails the check (and the missing ones)")
+    c.add_argument("--quiet", action="store_true", help="no progress bar")
     c.set_defaults(fn=cmd_check)
 
     b = sub.add_parser(

@@ -7,22 +7,25 @@ Sample i is a pure function of (config, seed, i), so shards, resumes and single 
 from __future__ import annotations
 
 import collections
+import contextlib
+import errno
 import logging
 import os
 import re
 import shutil
+import time
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Literal
 
 from clearstereo.errors import UserError
-from clearstereo.fileio import read_json, write_json
+from clearstereo.fileio import check_writable_dir, read_json, write_json
 from clearstereo.render.sample import render_sample
-from clearstereo.sample_format import SAMPLE_FILES, sample_dir, sample_folders
-from clearstereo.scenes.config import SceneConfig, preset
+from clearstereo.sample_format import sample_dir, sample_folders
+from clearstereo.scenes.config import PRESETS, SceneConfig, preset
 from clearstereo.scenes.layouts import sample_seed, scene_rand
-from clearstereo.schema import SchemaError, apply_overrides, from_dict, read_mapping, to_dict
+from clearstereo.schema import SchemaError, apply_overrides, from_dict, override_keys, read_mapping, resolve_path, to_dict
 
 log = logging.getLogger("clearstereo.render")
 MANIFEST_VERSION = 1
@@ -57,24 +60,52 @@ class DatasetConfig:
             raise ValueError("spp/max_depth: expected >= 1")
 
 
+# Flags of `clearstereo render` and the config field each one sets.
+FLAG_FIELDS = {"num_scenes": "num_scenes", "seed": "seed", "backend": "backend", "spp": "spp", "width": "scene.width",
+               "height": "scene.height", "variant": "variant", "exr": "exr", "device": "device", "denoise": "denoise",
+               "adaptive": "adaptive", "threads": "threads"}
+
+
 def load_config(preset_name: str | None = None, config_file: str | None = None, sets: list[str] = (), **flags) -> DatasetConfig:
-    """Preset < config file < --set KEY=VALUE < explicit flags (None flags are ignored)."""
+    """Preset < config file < --set KEY=VALUE < explicit flags (None flags are ignored). A flag and a --set that
+    give one field different values are refused. Paths in the file resolve against the file's folder.
+    Each layer is checked on its own, so an error names where the bad value came from."""
     data: dict = read_mapping(config_file) if config_file else {}
+    if config_file:
+        _resolve_file_paths(data, Path(config_file).resolve().parent)
     name = preset_name or data.get("preset", "tabletop")
     try:
         base = preset(name)
     except KeyError:
-        raise SchemaError(f"--preset: unknown preset {name!r} (available: tabletop, flying, tiny)") from None
+        raise SchemaError(f"--preset: unknown preset {name!r} (available: {', '.join(PRESETS)})") from None
+    if not isinstance(data.get("scene", {}), dict):
+        raise SchemaError(f"{config_file}: scene: expected a mapping")
     data = {**data, "preset": name, "scene": _merge(base, data.get("scene", {}))}
-    apply_overrides(data, list(sets))
+    from_dict(DatasetConfig, data, config_file or "preset")
+    if sets:
+        apply_overrides(data, list(sets))
+        from_dict(DatasetConfig, data, "--set")
+    given = override_keys(list(sets))
     for key, value in flags.items():
         if value is None:
             continue
-        if key in ("width", "height"):
-            data["scene"][key] = value
-        else:
-            data[key] = value
-    return from_dict(DatasetConfig, data, config_file or "config")
+        field_name = FLAG_FIELDS[key]
+        if field_name in given and given[field_name] != value:
+            raise SchemaError(f"--{key.replace('_', '-')} {value} and --set {field_name}={given[field_name]} disagree: give one of them")
+        node = data["scene"] if field_name.startswith("scene.") else data
+        node[field_name.removeprefix("scene.")] = value
+    return from_dict(DatasetConfig, data, "command line")
+
+
+def _resolve_file_paths(data: dict, base: Path) -> None:
+    scene = data.get("scene")
+    if not isinstance(scene, dict):
+        return
+    objects, materials = scene.get("objects"), scene.get("materials")
+    if isinstance(objects, dict) and isinstance(objects.get("mesh_dir"), str):
+        objects["mesh_dir"] = resolve_path(objects["mesh_dir"], base)
+    if isinstance(materials, dict) and isinstance(materials.get("library"), list):
+        materials["library"] = [resolve_path(p, base) if isinstance(p, str) else p for p in materials["library"]]
 
 
 # Weight tables are replaced, not merged: `families: {glassware: 1}` means glassware only.
@@ -90,11 +121,10 @@ def _merge(base: dict, over: dict) -> dict:
 
 
 def parse_shard(spec: str | None, env=os.environ) -> tuple[int, int]:
-    """'I/N' -> (I, N); without a spec, SLURM job arrays give it; else (0, 1)."""
+    """'I/N' -> (I, N); without a spec, a SLURM job array gives it (any step and offset); else (0, 1)."""
     if spec is None:
-        if "SLURM_ARRAY_TASK_ID" in env and "SLURM_ARRAY_TASK_COUNT" in env:
-            task, lo = int(env["SLURM_ARRAY_TASK_ID"]), int(env.get("SLURM_ARRAY_TASK_MIN", 0))
-            return task - lo, int(env["SLURM_ARRAY_TASK_COUNT"])
+        if "SLURM_ARRAY_TASK_ID" in env:
+            return _slurm_shard(env)
         return 0, 1
     m = re.fullmatch(r"\s*(\d+)\s*/\s*(\d+)\s*", spec)
     if not m or int(m.group(2)) < 1 or int(m.group(1)) >= int(m.group(2)):
@@ -102,43 +132,91 @@ def parse_shard(spec: str | None, env=os.environ) -> tuple[int, int]:
     return int(m.group(1)), int(m.group(2))
 
 
+def _slurm_shard(env) -> tuple[int, int]:
+    """Task ids lo, lo+step, ..., hi map to shards 0..count-1; anything else is refused rather than guessed."""
+    try:
+        task = int(env["SLURM_ARRAY_TASK_ID"])
+        lo, step = int(env.get("SLURM_ARRAY_TASK_MIN", 0)), int(env.get("SLURM_ARRAY_TASK_STEP", 1))
+        if "SLURM_ARRAY_TASK_COUNT" not in env and "SLURM_ARRAY_TASK_MAX" not in env:
+            raise DatasetError("SLURM_ARRAY_TASK_ID is set without SLURM_ARRAY_TASK_COUNT or _MAX: pass --shard I/N")
+        count = int(env.get("SLURM_ARRAY_TASK_COUNT", 0)) or (int(env["SLURM_ARRAY_TASK_MAX"]) - lo) // max(step, 1) + 1
+        hi = int(env.get("SLURM_ARRAY_TASK_MAX", lo + (count - 1) * step))
+    except ValueError:
+        raise DatasetError("SLURM_ARRAY_TASK_*: expected integers; pass --shard I/N instead") from None
+    if step < 1 or (hi - lo) % step or count != (hi - lo) // step + 1:
+        raise DatasetError(f"SLURM array {lo}-{hi}:{step} with {count} tasks is not an even range (a list of ids?): pass --shard I/N "
+                           "explicitly for each task")
+    if task < lo or task > hi or (task - lo) % step:
+        raise DatasetError(f"SLURM_ARRAY_TASK_ID {task}: not a task of the array {lo}-{hi}:{step}")
+    return (task - lo) // step, count
+
+
 def is_complete(folder: Path) -> bool:
-    return all((folder / f).is_file() for f in SAMPLE_FILES)
+    """Done means readable and whole, not merely present: a corrupt sample is rendered again."""
+    from clearstereo.render.check import quick_problems
+
+    return not quick_problems(folder)
 
 
-def _manifest_base(cfg: DatasetConfig) -> dict:
+def _comparable(config: dict) -> dict:
+    """A dataset may grow: sample i depends only on (config, seed, i), so the count is not part of its identity."""
+    return {k: v for k, v in config.items() if k != "num_scenes"}
+
+
+@contextlib.contextmanager
+def manifest_lock(out: Path):
+    """Serialises read-modify-write of manifest.json between shards that finish together."""
+    import fcntl
+
+    with open(out / ".manifest.lock", "a") as f:
+        fcntl.flock(f, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(f, fcntl.LOCK_UN)
+
+
+def read_manifest(out: Path) -> dict | None:
+    path = out / "manifest.json"
+    if not path.exists():
+        return None
+    try:
+        manifest = read_json(path)
+    except ValueError as e:
+        raise DatasetError(f"{e}; repair or remove it, or use --overwrite") from None
+    if not isinstance(manifest, dict) or not isinstance(manifest.get("config"), dict):
+        raise DatasetError(f"{path}: not a clearstereo manifest (no config); use --overwrite or another --out")
+    return manifest
+
+
+def _check_compatible(manifest: dict, cfg: DatasetConfig, renderer: dict, out: Path) -> None:
+    if _comparable(manifest["config"]) != _comparable(to_dict(cfg)):
+        old, new = _comparable(manifest["config"]), _comparable(to_dict(cfg))
+        diff = sorted(k for k in set(old) | set(new) if old.get(k) != new.get(k))
+        raise DatasetError(f"{out / 'manifest.json'}: this folder holds a dataset made with another config (differs in: "
+                           f"{', '.join(diff)}); use the same options to resume or grow it, --overwrite to replace it, or another --out")
+    old = manifest.get("renderer")
+    keys = ("backend", "variant", "device")
+    if old and any(old.get(k) != renderer.get(k) for k in keys):
+        fmt = lambda r: " ".join(str(r.get(k)) for k in keys if r.get(k) is not None)  # noqa: E731
+        raise DatasetError(f"{out}: its samples were rendered with {fmt(old)}, this run would use {fmt(renderer)}: images would "
+                           "mix; make the same renderer available (e.g. apt-get install libllvm19 for llvm_ad_rgb) or use another --out")
+
+
+def _new_manifest(cfg: DatasetConfig, renderer: dict, old: dict | None) -> dict:
     from clearstereo.render.sample import versions
 
-    return {
+    num = max(cfg.num_scenes, int(old.get("num_scenes", 0)) if old else 0)
+    manifest = dict(old or {})
+    manifest.update({
         "manifest_version": MANIFEST_VERSION,
         "generator": "clearstereo",
         "generator_version": versions()["clearstereo"],
-        "num_scenes": cfg.num_scenes,
-        "config": to_dict(cfg),
-    }
-
-
-def _prepare_out(out: Path, cfg: DatasetConfig, overwrite: bool) -> None:
-    try:
-        (out / "scenes").mkdir(parents=True, exist_ok=True)
-        probe = out / f".write-test-{os.getpid()}"
-        probe.write_text("")
-        probe.unlink()
-    except OSError as e:
-        raise DatasetError(f"--out {str(out)!r}: cannot write there ({e.strerror})") from None
-    manifest = out / "manifest.json"
-    if manifest.exists() and not overwrite:
-        try:
-            old = read_json(manifest)
-        except ValueError as e:
-            raise DatasetError(str(e)) from None
-        if old.get("config") != to_dict(cfg):
-            raise DatasetError(
-                f"{manifest}: this folder holds a dataset made with another config; "
-                "use the same options to resume, --overwrite to replace it, or another --out"
-            )
-    if not manifest.exists() or overwrite:
-        write_json(manifest, _manifest_base(cfg))
+        "num_scenes": num,
+        "config": {**to_dict(cfg), "num_scenes": num},
+        "renderer": (old or {}).get("renderer") or renderer,
+    })
+    return manifest
 
 
 def _clean_temp(out: Path, indices: list[int]) -> None:
@@ -189,47 +267,134 @@ def _worker_render(args) -> tuple[int, dict]:
     return index, render_index(Path(out), cfg, index, _WORKER[key])
 
 
+def _die_with_parent(parent: int) -> None:
+    """Worker initializer: a worker must not outlive `render` (killed with -9, its queue would go on)."""
+    import ctypes
+    import signal
+    import threading
+    import time
+
+    logging.getLogger("clearstereo").setLevel(logging.ERROR)  # the parent already said what the workers would repeat
+    try:
+        ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
+    except (OSError, AttributeError):  # not Linux: the watchdog below still ends it
+        pass
+
+    def watch():
+        while os.getppid() == parent:
+            time.sleep(0.5)
+        os._exit(1)
+
+    threading.Thread(target=watch, daemon=True).start()
+
+
+def _disk_full(e: OSError) -> bool:
+    return e.errno in (errno.ENOSPC, getattr(errno, "EDQUOT", errno.ENOSPC))
+
+
+def prepare(out: Path, cfg: DatasetConfig, overwrite: bool = False):
+    """Validate everything before anything is written: the output folder, the templates and the files the
+    config refers to, the backend with its variant and device; then an existing dataset's compatibility.
+    Returns (material library, backend)."""
+    from clearstereo.materials.library import load_library
+    from clearstereo.scenes.layouts import validate
+
+    out = Path(out)
+    check_writable_dir(out, "--out")
+    library = load_library(cfg.scene.materials.library)
+    validate(cfg.scene, library)
+    backend = _backend(cfg)  # builds it: a missing renderer, variant or GPU fails here
+    manifest = None if overwrite else read_manifest(out)
+    if manifest is not None:
+        _check_compatible(manifest, cfg, backend.info(), out)
+    return library, backend, manifest
+
+
 def generate(
     out: str | Path, cfg: DatasetConfig, shard: tuple[int, int] = (0, 1), workers: int = 1, overwrite: bool = False, progress: bool = True
 ) -> dict:
-    """Render this shard's missing samples. Returns a summary with counts and timings."""
+    """Render this shard's missing or broken samples. Returns a summary with counts and timings."""
     from tqdm import tqdm
 
-    from clearstereo.materials.library import load_library
-    from clearstereo.render.backends import backend_options
-
     out = Path(out)
-    backend_options(cfg.backend, **backend_settings(cfg))  # an option the backend does not take fails here, before any write
-    library = load_library(cfg.scene.materials.library)  # validates user YAML before any work
-    _prepare_out(out, cfg, overwrite)
+    t_start = time.perf_counter()
+    library, backend, manifest = prepare(out, cfg, overwrite)
+    try:
+        (out / "scenes").mkdir(parents=True, exist_ok=True)
+        with manifest_lock(out):
+            current = None if overwrite else read_manifest(out)
+            write_json(out / "manifest.json", _new_manifest(cfg, backend.info(), current))
+    except OSError as e:
+        raise DatasetError(f"--out {str(out)!r}: cannot write there ({e.strerror})") from None
     mine = list(range(shard[0], cfg.num_scenes, shard[1]))
     _clean_temp(out, mine)
     todo = [i for i in mine if overwrite or not is_complete(sample_dir(out, i))]
     log.info("%d samples in shard %d/%d, %d already done, %d to render", len(mine), *shard, len(mine) - len(todo), len(todo))
     timings = []
     bar = tqdm(total=len(todo), desc=f"render {out.name}", unit="pair", disable=not progress or not todo)
-    if workers <= 1:
-        for i in todo:
-            timings.append(render_index(out, cfg, i, library))
-            bar.update()
-    else:
-        import multiprocessing as mp
-
-        with ProcessPoolExecutor(workers, mp_context=mp.get_context("spawn")) as pool:
-            for _, t in pool.map(_worker_render, [(str(out), cfg, i) for i in todo]):
-                timings.append(t)
+    try:
+        if workers <= 1:
+            for i in todo:
+                timings.append(render_index(out, cfg, i, library))
                 bar.update()
-    bar.close()
-    summary = update_manifest(out)
-    summary["rendered"] = len(todo)
+        else:
+            import multiprocessing as mp
+
+            ctx = mp.get_context("spawn")
+            with ProcessPoolExecutor(workers, mp_context=ctx, initializer=_die_with_parent, initargs=(os.getpid(),)) as pool:
+                for _, t in pool.map(_worker_render, [(str(out), cfg, i) for i in todo]):
+                    timings.append(t)
+                    bar.update()
+    except OSError as e:
+        if not _disk_full(e):
+            raise
+        raise DatasetError(f"{out}: no space left on the device ({len(timings)} new samples finished; every complete sample is kept "
+                           "and counted): free space and run the same command to resume") from None
+    finally:
+        bar.close()
+        try:
+            counts = update_manifest(out)
+        except OSError as e:
+            log.warning("manifest.json not updated (%s); `clearstereo check` recounts the samples", e.strerror)
+            counts = {"present": None, "expected": cfg.num_scenes}
+    seconds = time.perf_counter() - t_start
+    summary = {"rendered": len(todo), **counts, "seconds": round(seconds, 2),
+               "pairs_per_min": round(60 * len(todo) / seconds, 2) if todo else 0.0, "out": str(out)}
     if timings:
-        summary["mean_timings_s"] = {k: sum(t.get(k, 0.0) for t in timings) / len(timings) for k in timings[0]}
+        summary["mean_timings_s"] = {k: round(sum(t.get(k, 0.0) for t in timings) / len(timings), 4) for k in timings[0]}
     return summary
 
 
-def update_manifest(out: Path) -> dict:
-    """Recount what is on disk: samples present and the material/object mixes."""
+def repair(out: str | Path, progress: bool = True) -> dict:
+    """Re-render exactly the samples that fail `check` (and the missing ones), from the manifest's config."""
+    from tqdm import tqdm
+
+    from clearstereo.render.check import check_dataset
+
     out = Path(out)
+    manifest = read_manifest(out)
+    if manifest is None:
+        raise DatasetError(f"{out}: no manifest.json (not a clearstereo dataset, or made before it was written)")
+    cfg = from_dict(DatasetConfig, manifest["config"], f"{out / 'manifest.json'}: config")
+    library, backend, _ = prepare(out, cfg)
+    bad = check_dataset(out)
+    indices = sorted(int(k) for k in bad if k.isdigit())
+    present = {int(f.name) for f in sample_folders(out)}
+    indices = sorted(set(indices) | (set(range(cfg.num_scenes)) - present))
+    for i in tqdm(indices, desc=f"repair {out.name}", unit="pair", disable=not progress or not indices):
+        render_index(out, cfg, i, library)
+    counts = update_manifest(out)
+    return {"repaired": indices, **counts}
+
+
+def update_manifest(out: Path) -> dict:
+    """Recount what is on disk (under the lock): good samples present and the material/object mixes."""
+    out = Path(out)
+    with manifest_lock(out):
+        return _recount(out)
+
+
+def _recount(out: Path) -> dict:
     manifest = read_json(out / "manifest.json")
     families, templates, classes = collections.Counter(), collections.Counter(), collections.Counter()
     present = []

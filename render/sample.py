@@ -34,6 +34,38 @@ def to_srgb8(linear: np.ndarray) -> np.ndarray:
     return np.floor(linear_to_srgb(linear) * 255.0 + 0.5).astype(np.uint8)
 
 
+ASSETS = "assets"  # <dataset>/assets/: copies of the user files the scenes read
+
+
+def portable_scene_json(scene: Scene, folder: Path) -> str:
+    """scene.json text in which every user file (mesh, image texture) is a copy under <dataset>/assets/, named
+    by its content, and referred to relative to the sample folder: a moved or copied dataset still re-renders.
+    Scenes without user files are written exactly as `scene.to_json()`."""
+    import copy
+
+    files = scene.user_files()
+    if not files:
+        return scene.to_json()
+    portable = copy.deepcopy(scene)
+    root = folder.parent.parent
+    for path, set_path in portable.user_files():
+        set_path(os.path.relpath(_asset(Path(path), root), folder))
+    return portable.to_json()
+
+
+def _asset(src: Path, root: Path) -> Path:
+    import hashlib
+
+    data = src.read_bytes()
+    dst = root / ASSETS / f"{hashlib.sha256(data).hexdigest()[:16]}-{src.name}"
+    if not dst.exists():  # content-addressed: shards writing the same file at once write the same bytes
+        dst.parent.mkdir(parents=True, exist_ok=True)
+        tmp = dst.with_name(f".{dst.name}.tmp{os.getpid()}")
+        tmp.write_bytes(data)
+        os.replace(tmp, dst)
+    return dst
+
+
 def write_ground_truth(folder: Path, gt: GroundTruth) -> None:
     for f in sample_format.FILES:
         if f.ground_truth:
@@ -62,7 +94,7 @@ def render_sample(final: Path, scene: Scene, backend, render_seed: int, meta: di
                 write_exr(tmp / f"{view}.exr", {c: images[view][..., k] for k, c in enumerate("RGB")})
         write_ground_truth(tmp, gt)
         sample_format.write(tmp, "calib", scene.rig.calib())
-        atomic_write_text(tmp / sample_format.BY_KEY["scene"].name, scene.to_json() + "\n")
+        atomic_write_text(tmp / sample_format.BY_KEY["scene"].name, portable_scene_json(scene, final) + "\n")
         timings = {"meshes_s": t1 - t0, "ground_truth_s": t2 - t1, "backend_s": t3 - t2, **backend.timings}
         timings["write_s"] = time.perf_counter() - t3
         sample_format.write(

@@ -20,6 +20,31 @@ TABLE_GAP = 5e-4  # metres
 ROLE = fam.FAMILY_ROLES
 
 
+def validate(cfg: SceneConfig, library: dict[str, dict]) -> None:
+    """Everything a config refers to, checked before any sample is drawn: each weight table names known
+    templates with non-negative weights (one positive), and every user mesh loads."""
+    from clearstereo.schema import SchemaError
+
+    for role in ("glass", "clutter", "mirror", "background"):
+        weights = getattr(cfg.materials, role)
+        for name, w in weights.items():
+            if name not in library:
+                raise SchemaError(f"scene.materials.{role}.{name}: no such material template (known: {', '.join(sorted(library))})")
+            if w < 0:
+                raise SchemaError(f"scene.materials.{role}.{name}: weight must be >= 0, got {w}")
+        if not any(w > 0 for w in weights.values()):
+            raise SchemaError(f"scene.materials.{role}: at least one weight must be > 0 (got {weights})")
+    if cfg.objects.families.get("mesh", 0) > 0:
+        try:
+            files = fam.mesh_files(cfg.objects.mesh_dir)
+            for f in files:
+                from clearstereo.scenes.mesh import load_mesh_file
+
+                load_mesh_file(str(f))
+        except ValueError as e:
+            raise SchemaError(f"scene.objects.mesh_dir: {e}".replace("objects.mesh_dir: ", "")) from None
+
+
 def sample_seed(dataset_seed: int, index: int) -> np.random.SeedSequence:
     return np.random.SeedSequence([int(dataset_seed), int(index)])
 

@@ -142,6 +142,17 @@ class Scene:
             out.append(mesh)
         return out
 
+    def user_files(self) -> list[tuple[str, Any]]:
+        """(path, setter) of every file the scene reads: user meshes and image textures."""
+        out = []
+        for obj in self.objects:
+            if obj.shape.kind == "file":
+                out.append((obj.shape.params["path"], lambda v, p=obj.shape.params: p.__setitem__("path", v)))
+        for m in self.materials.values():
+            if m.texture is not None and m.texture.kind == "image":
+                out.append((m.texture.path, lambda v, t=m.texture: setattr(t, "path", v)))
+        return out
+
     def to_json(self) -> str:
         return json.dumps(to_dict(self), indent=1)
 
@@ -160,7 +171,11 @@ def load_scene(path: str | os.PathLike) -> Scene:
         raise SchemaError(f"{path}: cannot read ({e.strerror})") from None
     except json.JSONDecodeError as e:
         raise SchemaError(f"{path}: not valid JSON: {e}") from None
-    return scene_from_dict(data, str(path))
+    scene = scene_from_dict(data, str(path))
+    for file_path, set_path in scene.user_files():
+        if not Path(file_path).is_absolute():  # relative paths are relative to the scene file
+            set_path(str((path.parent / file_path).resolve()))
+    return scene
 
 
 def look_at(eye, target, up=(0.0, 0.0, 1.0)) -> Matrix4:

@@ -234,8 +234,23 @@ def test_user_mesh_directory(tmp_path):
 
     scene = json.loads((out / "scenes/000000/scene.json").read_text())
     files = [o["shape"]["params"]["path"] for o in scene["objects"] if o["shape"]["kind"] == "file"]
-    assert files and all(Path(f).parent == meshes.resolve() for f in files)
+    # The meshes travel with the dataset: content-named copies under assets/, referred to relatively.
+    assert files and all(f.startswith("../../assets/") and f.endswith(("-ball.obj", "-brick.ply")) for f in files)
     assert run_cli("check", out).returncode == 0
+    # Move the dataset and delete the user's folder: the scenes still rebuild the same ground truth.
+    import shutil
+
+    from clearstereo import sample_format
+    from clearstereo.groundtruth import compute_ground_truth
+    from clearstereo.scenes.scene import load_scene
+
+    moved = tmp_path / "elsewhere" / "ds"
+    shutil.move(out, moved)
+    shutil.rmtree(meshes)
+    for folder in sample_format.sample_folders(moved):
+        gt = compute_ground_truth(load_scene(folder / "scene.json"))
+        assert np.array_equal(gt.disp_left, sample_format.read(folder, "disp_left"))
+    assert run_cli("check", moved).returncode == 0
 
 
 def test_missing_bpy_gives_the_install_command(tmp_path):

@@ -28,7 +28,7 @@ def tiny_run(tiny_dataset, tmp_path_factory):
     return out
 
 
-def test_forty_steps_reduce_the_loss(tiny_run):
+def test_forty_steps_reduce_the_loss(tiny_run, tiny_dataset):
     values = losses(tiny_run)
     assert len(values) == 40
     first, last = sum(values[:5]) / 5, sum(values[-5:]) / 5
@@ -37,7 +37,7 @@ def test_forty_steps_reduce_the_loss(tiny_run):
     assert [r["step"] for r in rows] == list(range(1, 41)) and all("data_time" in r and "epe" in r for r in rows)
     assert list((tiny_run / "tb").iterdir()), "no TensorBoard files"
     val = [json.loads(line) for line in (tiny_run / "val.jsonl").read_text().splitlines()]
-    assert [v["step"] for v in val] == [20, 40] and "clearstereo/epe" in val[0]
+    assert [v["step"] for v in val] == [20, 40] and f"clearstereo={tiny_dataset}/epe" in val[0]
 
 
 def test_checkpoint_loads_and_is_official_layout(tiny_run, tiny_dataset, tmp_path):

@@ -12,6 +12,11 @@ log = logging.getLogger("clearstereo")
 
 
 def cmd_train(args) -> int:
+    import time
+
+    from clearstereo.model.cli import require_torch
+
+    require_torch()
     from clearstereo.training.config import load_train_config
     from clearstereo.training.trainer import TrainingError, train
 
@@ -23,16 +28,24 @@ def cmd_train(args) -> int:
     if args.val:
         flags["val"] = args.val
     cfg = load_train_config(args.config, args.set, **flags)
+    t0 = time.perf_counter()
     try:
         summary = train(cfg, args.out, resume=args.resume, progress=not args.quiet, overwrite=args.overwrite)
     except TrainingError as e:
         print(f"clearstereo: training stopped: {e}", file=sys.stderr)
         return 1
-    log.info("done: %s", json.dumps(summary))
+    seconds = time.perf_counter() - t0
+    log.debug("summary: %s", json.dumps(summary))
+    log.info("done: step %d of %d in %.1f s%s; last checkpoint %s", summary["steps"], cfg.steps, seconds,
+             f", {summary['skipped']} unreadable samples skipped" if summary["skipped"] else "", summary["checkpoint"])
     return 0
 
 
 def cmd_evaluate(args) -> int:
+    from clearstereo.model.cli import require_torch
+
+    require_torch()
+    from clearstereo.fileio import check_writable_dir, check_writable_file
     from clearstereo.model.cli import load_for_inference
     from clearstereo.training.data import parse_spec
     from clearstereo.training.evaluate import EvalSet, markdown_table, write_results
@@ -40,10 +53,18 @@ def cmd_evaluate(args) -> int:
     if args.limit is not None and args.limit < 1:
         raise UserError(f"--limit: expected >= 1, got {args.limit}")
     specs = [parse_spec(text, "--dataset") for text in args.dataset]
+    # Outputs are checked before the (long) evaluation, so its results cannot be lost at the end.
+    if args.out:
+        check_writable_file(args.out, "--out")
+    if args.save_predictions:
+        check_writable_dir(args.save_predictions, "--save-predictions")
+    sets = [EvalSet(spec, resolution=args.resolution, limit=args.limit, save_dir=args.save_predictions) for spec in specs]
+    for es in sets:
+        es.open()  # every dataset is checked before the model is loaded
     model, iters, device = load_for_inference(args)
     results = []
-    for spec in specs:
-        es = EvalSet(spec, iters=iters, resolution=args.resolution, limit=args.limit, save_dir=args.save_predictions)
+    for es in sets:
+        es.iters = iters
         results.append(es.run(model, device, progress=not args.quiet))
     print(markdown_table(results))
     if args.out:

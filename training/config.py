@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Literal
 
 from clearstereo.model.config import ModelConfig
-from clearstereo.schema import apply_overrides, from_dict, read_mapping
+from clearstereo.schema import SchemaError, apply_overrides, from_dict, override_keys, read_mapping, resolve_path
 from clearstereo.training.augment import AugmentConfig
 
 # Which predictions each stage trains on (model.train_outputs) and which parameters it updates.
@@ -59,9 +61,36 @@ class TrainConfig:
 
 
 def load_train_config(path: str | None, sets: list[str] = (), **flags) -> TrainConfig:
+    """Config file < --set KEY=VALUE < explicit flags; a flag and a --set that disagree are refused. Paths in
+    the file (init, mono_weights, data and val roots) resolve against the file's folder. Each layer is checked
+    on its own, so an error names where the bad value came from."""
     data = read_mapping(path) if path else {}
-    apply_overrides(data, list(sets))
+    if path:
+        base = Path(path).resolve().parent
+        for key in ("init", "mono_weights"):
+            if isinstance(data.get(key), str):
+                data[key] = resolve_path(data[key], base)
+        for key in ("data", "val"):
+            if isinstance(data.get(key), list):
+                data[key] = [_resolve_spec(v, base) if isinstance(v, str) else v for v in data[key]]
+        from_dict(TrainConfig, data, path)
+    if sets:
+        apply_overrides(data, list(sets), example="lr=1e-4")
+        from_dict(TrainConfig, data, "--set")
+    given = override_keys(list(sets))
     for k, v in flags.items():
-        if v is not None:
-            data[k] = v
-    return from_dict(TrainConfig, data, path or "config")
+        if v is None:
+            continue
+        if k in given and given[k] != v:
+            raise SchemaError(f"--{k.replace('_', '-')} {v} and --set {k}={given[k]} disagree: give one of them")
+        data[k] = v
+    return from_dict(TrainConfig, data, "command line")
+
+
+def _resolve_spec(text: str, base: Path) -> str:
+    """KIND=PATH[:WEIGHT] with a relative PATH made absolute against `base`."""
+    kind, sep, rest = text.partition("=")
+    if not sep:
+        return text
+    m = re.fullmatch(r"(.*?)(:[0-9]*\.?[0-9]+(?:[eE][-+]?\d+)?)?", rest)
+    return f"{kind}={resolve_path(m.group(1), base)}{m.group(2) or ''}"

@@ -49,8 +49,7 @@ class MixtureStream(torch.utils.data.Dataset):
         w = np.array([s.weight for s in specs], dtype=np.float64)
         self.p = w / w.sum()
         self.aug, self.seed, self.skip_bad = augment_cfg, int(seed), skip_bad
-        for s, d in zip(specs, self.datasets):
-            log.info("data: %s %s (%d samples, weight %.3g)", s.kind, s.root, len(d), s.weight)
+        self.summary = [f"data: {s.kind} {s.root} ({len(d)} samples, weight {s.weight:.3g})" for s, d in zip(specs, self.datasets)]
 
     def __len__(self) -> int:  # a stream: the sampler decides how far it goes
         return 2**62

@@ -108,16 +108,21 @@ class EvalSet:
     limit: int | None = None
     save_dir: str | None = None
 
+    def open(self):
+        """The dataset, checked (kind, layout, resolution): called before any model is loaded."""
+        res = self.resolution or DEFAULT_RESOLUTION.get(self.spec.kind.split("-")[0], "full")
+        if res not in SCALES:
+            raise LayoutError(f"--resolution: expected one of {', '.join(SCALES)}, got {res!r}")
+        return open_dataset(self.spec.kind, self.spec.root)
+
     def run(self, model, device, progress: bool = False) -> dict:
         from tqdm import tqdm
 
         from clearstereo.fileio import write_pfm
 
         base = self.spec.kind.split("-")[0]
-        ds = open_dataset(self.spec.kind, self.spec.root)
+        ds = self.open()
         res = self.resolution or DEFAULT_RESOLUTION.get(base, "full")
-        if res not in SCALES:
-            raise LayoutError(f"--resolution: expected one of {', '.join(SCALES)}, got {res!r}")
         n = len(ds) if self.limit is None else min(self.limit, len(ds))
         per_region: dict[str, list] = {}
         per_image = []

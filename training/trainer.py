@@ -24,7 +24,7 @@ import torch
 import torch.distributed as dist
 
 from clearstereo.errors import UserError
-from clearstereo.fileio import write_json
+from clearstereo.fileio import check_writable_dir, write_json
 from clearstereo.model.checkpoint import load_depth_anything, load_model, load_weights, read_state_dict, save_model
 from clearstereo.model.config import Iterations, RunOptions
 from clearstereo.model.stereo import StereoModel
@@ -136,8 +136,6 @@ RUN_FILES = ("checkpoints", "train.jsonl", "val.jsonl", "config.json", "tb")
 def check_run_folder(out: Path, resume: bool, overwrite: bool) -> list[str]:
     """Never replace a run silently: a folder holding one is continued (--resume) or replaced (--overwrite).
     Reads only; returns the run files found."""
-    if out.exists() and not out.is_dir():
-        raise RunFolderError(f"--out {out}: exists and is not a folder")
     if resume and overwrite:
         raise RunFolderError("give either --resume or --overwrite, not both")
     held = [name for name in RUN_FILES if (out / name).exists()]
@@ -149,9 +147,7 @@ def check_run_folder(out: Path, resume: bool, overwrite: bool) -> list[str]:
         raise RunFolderError(
             f"--out {out}: holds a run ({', '.join(held)}); add --resume to continue it, --overwrite to replace it, or choose another --out"
         )
-    parent = next((q for q in [out, *out.parents] if q.exists()), None)
-    if parent is None or not os.access(parent, os.W_OK):
-        raise RunFolderError(f"--out {out}: cannot write there ({parent} is not writable)")
+    check_writable_dir(out, "--out")
     return held
 
 
@@ -192,6 +188,8 @@ def train(cfg: TrainConfig, out: str | Path, resume: bool = False, progress: boo
         )
     if env.main:
         prepare_run_folder(out, held, overwrite)
+        for line in stream.summary:
+            log.info("%s", line)
     names = set(trainable_parameters(model, cfg.stage, cfg.train_mono))
     for name, p in model.named_parameters():
         p.requires_grad_(name in names)
@@ -363,5 +361,5 @@ class _Validator:
             all_key = next(iter(summary))
             for k, v in summary[all_key].items():
                 if k != "images" and not math.isnan(v):
-                    out[f"{s.spec.kind}/{k}"] = v
+                    out[f"{s.spec.kind}={s.spec.root}/{k}"] = v  # by path: two sets of one kind stay apart
         return out

@@ -73,6 +73,8 @@ class BlenderBackend:
         self.bpy = import_bpy()
         self.spp, self.max_depth, self.device = int(o.spp), int(o.max_depth), o.device
         self.denoise, self.adaptive, self.threads = o.denoise, o.adaptive, o.threads
+        if self.device != "cpu":
+            self._check_device()
         self.timings: dict[str, float] = {}
 
     def info(self) -> dict:
@@ -236,6 +238,17 @@ class BlenderBackend:
         im = r.image_settings
         im.file_format, im.color_depth, im.exr_codec = "OPEN_EXR", "32", "ZIP"
         return cams
+
+    def _check_device(self) -> None:
+        """A GPU device that is not there is an error, never a silent CPU render recorded as GPU."""
+        prefs = self.bpy.context.preferences.addons["cycles"].preferences
+        try:
+            prefs.compute_device_type = self.device.upper()
+        except TypeError:
+            raise BackendUnavailable(f"--device {self.device}: this Blender build has no {self.device.upper()} support") from None
+        prefs.get_devices()
+        if not any(d.type == self.device.upper() for d in prefs.devices):
+            raise BackendUnavailable(f"--device {self.device}: Cycles finds no {self.device.upper()} device here (use --device cpu)")
 
     def _set_device(self, c) -> None:
         if self.device == "cpu":

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import logging
 import math
 import time
 
@@ -14,26 +15,48 @@ from clearstereo.render.backends.environment import environment_image
 from clearstereo.scenes.mesh import TriangleMesh
 from clearstereo.scenes.scene import Scene
 
+log = logging.getLogger("clearstereo.render")
 # Mitsuba cameras look down +z with +x to the left and +y up; ours use OpenCV axes (x right, y down).
 _CV_TO_MITSUBA = np.diag([-1.0, -1.0, 1.0, 1.0])
 
 
+# RGB variants only: the scene translation writes RGB reflectances and reads 3-channel images.
+SUPPORTED_VARIANTS = ("cuda_ad_rgb", "llvm_ad_rgb", "scalar_rgb")
+LLVM_MIN = (16,)  # LLVM 15 is found on Debian 12 but aborts the first render
+
+
+def _llvm_usable(dr) -> tuple[bool, str]:
+    if not dr.has_backend(dr.JitBackend.LLVM):
+        return False, "no LLVM library was found"
+    version = tuple(dr.detail.llvm_version())
+    if version < LLVM_MIN:
+        return False, f"LLVM {'.'.join(map(str, version))} was found, Mitsuba needs >= 16"
+    return True, ""
+
+
 def choose_variant(preferred: str | None = None) -> str:
-    """cuda when a GPU is there, llvm when a usable LLVM (>= 16) is found, else scalar."""
+    """The variant asked for, checked against what this machine runs; else cuda when a GPU is there, llvm when
+    a usable LLVM (>= 16) is found, else scalar, with one warning line saying why and how to get llvm."""
     try:
         import drjit as dr
         import mitsuba as mi
     except ImportError as e:
         raise BackendUnavailable(f"Mitsuba is not installed ({e}); run: pip install mitsuba drjit") from None
+    llvm_ok, why = _llvm_usable(dr)
     if preferred:
-        if preferred not in mi.variants():
-            raise BackendUnavailable(f"mitsuba variant {preferred!r} is not available (have: {', '.join(mi.variants())})")
+        if preferred not in SUPPORTED_VARIANTS or preferred not in mi.variants():
+            raise BackendUnavailable(f"--variant {preferred!r}: not supported (clearstereo renders RGB: {', '.join(SUPPORTED_VARIANTS)})")
+        if preferred.startswith("cuda") and not dr.has_backend(dr.JitBackend.CUDA):
+            raise BackendUnavailable(f"--variant {preferred}: no CUDA device is available here (use llvm_ad_rgb or scalar_rgb)")
+        if preferred.startswith("llvm") and not llvm_ok:
+            raise BackendUnavailable(f"--variant {preferred}: {why} (apt-get install libllvm19, or use scalar_rgb)")
         return preferred
     if dr.has_backend(dr.JitBackend.CUDA) and "cuda_ad_rgb" in mi.variants():
         return "cuda_ad_rgb"
-    if dr.has_backend(dr.JitBackend.LLVM) and tuple(dr.detail.llvm_version()) >= (16,) and "llvm_ad_rgb" in mi.variants():
-        # LLVM 15 is found on Debian 12 but aborts the first render; apt-get install libllvm19 fixes it.
+    if llvm_ok and "llvm_ad_rgb" in mi.variants():
         return "llvm_ad_rgb"
+    log.warning("Mitsuba falls back to scalar_rgb because %s: about 3x slower than llvm_ad_rgb, and its images differ "
+                "(not its ground truth); install LLVM >= 16 (apt-get install libllvm19) for llvm_ad_rgb", why)
     return "scalar_rgb"
 
 

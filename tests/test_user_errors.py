@@ -1,0 +1,187 @@
+"""A corpus of bad inputs across every subcommand: each gives exit 2, one line naming the culprit, no traceback,
+and leaves everything written before exactly as it was."""
+
+import hashlib
+import os
+import shlex
+import shutil
+import subprocess
+import sys
+from concurrent.futures import ThreadPoolExecutor
+
+import numpy as np
+import pytest
+from conftest import ROOT
+from PIL import Image
+
+TINY_TRAIN = ROOT / "configs" / "tiny.yaml"
+
+
+def snapshot(*roots):
+    """Every file under `roots` with its bytes' digest and mtime."""
+    out = {}
+    for root in roots:
+        for p in sorted(root.rglob("*")) if root.exists() else []:
+            if p.is_file():
+                out[str(p)] = (hashlib.sha256(p.read_bytes()).hexdigest(), p.stat().st_mtime_ns)
+            else:
+                out[str(p)] = "dir"
+    return out
+
+
+@pytest.fixture(scope="module")
+def world(tiny_dataset, tmp_path_factory):
+    """Files the bad commands point at: a dataset, a finished run, a checkpoint, images, junk."""
+    import torch
+
+    from clearstereo.model.checkpoint import save_model
+    from clearstereo.model.config import ModelConfig
+    from clearstereo.model.stereo import StereoModel
+
+    w = tmp_path_factory.mktemp("world")
+    ds = w / "ds"
+    shutil.copytree(tiny_dataset, ds)
+    (w / "file.txt").write_text("not a folder\n")
+    (w / "junk.yaml").write_text("scene: [unclosed\n")
+    (w / "unknown.yaml").write_text("preset: tiny\nscenes: 3\n")
+    (w / "empty_meshes").mkdir()
+    (w / "junk_meshes").mkdir()
+    (w / "junk_meshes" / "broken.obj").write_text("this is not a mesh\n")
+    (w / "badlib.yaml").write_text("shiny: {kind: unobtainium}\n")
+    (w / "notasample").mkdir()
+    (w / "badscene").mkdir()
+    (w / "badscene" / "scene.json").write_text("{ not json")
+    torch.manual_seed(0)
+    save_model(StereoModel(ModelConfig(mono_encoder=None, hidden_dims=(32, 32, 32))), w / "m.pth")
+    rng = np.random.default_rng(0)
+    for name, size in (("a.png", (32, 64)), ("b.png", (32, 60))):
+        Image.fromarray(rng.integers(0, 255, (*size, 3), dtype=np.uint8)).save(w / name)
+    (w / "lefts").mkdir()
+    (w / "rights").mkdir()
+    for k in range(2):
+        shutil.copy(w / "a.png", w / "lefts" / f"{k}.png")
+    shutil.copy(w / "a.png", w / "rights" / "0.png")
+    run = w / "run"
+    res = subprocess.run([sys.executable, "-m", "clearstereo", "train", "--config", str(TINY_TRAIN), "--data", f"clearstereo={ds}",
+                          "--steps", "1", "--out", str(run), "--quiet"], cwd=w, capture_output=True, text=True)
+    assert res.returncode == 0, res.stderr[-2000:]
+    (w / "emptyrun").mkdir()
+    return w
+
+
+# (subcommand and arguments with {w} for the world folder, text the one line must contain)
+CASES = [
+    # render
+    ("render --preset bogus --out {w}/o", "unknown preset 'bogus'"),
+    ("render --config {w}/missing.yaml --out {w}/o", "missing.yaml: cannot read"),
+    ("render --config {w}/junk.yaml --out {w}/o", "junk.yaml: not valid"),
+    ("render --config {w}/unknown.yaml --out {w}/o", "unknown field 'scenes'"),
+    ("render --preset tiny --out {w}/o --set scene.width=wide", "--set.scene.width: expected an integer"),
+    ("render --preset tiny --out {w}/o --set scene.width", "expected KEY=VALUE (e.g. --set scene.camera.baseline"),
+    ("render --preset tiny --out {w}/o --set scene.materials.glass='{milky: 1}'", "scene.materials.glass.milky: no such material template"),
+    ("render --preset tiny --out {w}/o --set scene.materials.glass='{clear_glass: 0}'", "scene.materials.glass: at least one weight must be > 0"),
+    ("render --preset tiny --out {w}/o --set scene.materials.clutter='{matte: -1}'", "scene.materials.clutter.matte: weight must be >= 0"),
+    ("render --preset tiny --out {w}/o --set scene.objects.families='{mesh: 1}'", "mesh_dir: required"),
+    ("render --preset tiny --out {w}/o --set scene.objects.families='{mesh: 1}' --set scene.objects.mesh_dir={w}/nothing", "is not a directory"),
+    ("render --preset tiny --out {w}/o --set scene.objects.families='{mesh: 1}' --set scene.objects.mesh_dir={w}/empty_meshes", "no mesh files"),
+    ("render --preset tiny --out {w}/o --set scene.objects.families='{mesh: 1}' --set scene.objects.mesh_dir={w}/junk_meshes", "broken.obj"),
+    ("render --preset tiny --out {w}/o --set scene.materials.library=[{w}/badlib.yaml]", "badlib.yaml: shiny"),
+    ("render --preset tiny --out {w}/o --variant bogus", "--variant 'bogus': not supported"),
+    ("render --preset tiny --out {w}/o --variant scalar_spectral", "--variant 'scalar_spectral': not supported"),
+    ("render --preset tiny --out {w}/o --variant cuda_ad_rgb", "no CUDA device"),
+    ("render --preset tiny --out {w}/o --denoise", "'mitsuba' does not take option 'denoise'"),
+    ("render --preset tiny --out {w}/o --adaptive", "'mitsuba' does not take option 'adaptive'"),
+    ("render --preset tiny --out {w}/o --threads 1", "'mitsuba' does not take option 'threads'"),
+    ("render --preset tiny --out {w}/o --device optix", "'mitsuba' does not take option 'device'"),
+    ("render --preset tiny --out {w}/o --backend povray", "backend: expected one of 'mitsuba', 'blender'"),
+    ("render --preset tiny --out {w}/o --shard 4/4", "--shard '4/4'"),
+    ("render --preset tiny --out {w}/o --shard half", "--shard 'half'"),
+    ("render --preset tiny --out {w}/o --workers 0", "--workers: expected >= 1"),
+    ("render --preset tiny --out {w}/o --spp 0", "command line: spp/max_depth: expected >= 1"),
+    ("render --preset tiny --out {w}/o --num-scenes -1", "num_scenes: expected >= 0"),
+    ("render --preset tiny --out {w}/o --set spp=4 --spp 8", "--spp 8 and --set spp=4 disagree"),
+    ("render --preset tiny --out {w}/file.txt", "exists and is not a folder"),
+    ("render --preset tiny --out {w}/file.txt/sub", "cannot write there"),
+    ("render --preset tiny --out {w}/ds --num-scenes 4 --seed 8 --spp 8", "another config (differs in: seed)"),
+    ("render --preset tiny --config {w}/unknown.yaml --out {w}/o", "either --preset or --config"),
+    # preview, check, export-blend
+    ("preview {w}/notasample", "not a clearstereo dataset"),
+    ("preview {w}/ds --max-samples -1", "--max-samples: expected >= 1"),
+    ("preview {w}/ds --out {w}/notasample", "is a folder"),
+    ("preview {w}/ds --out {w}/file.txt/p.png", "cannot write there"),
+    ("check {w}/nothing", "no such directory"),
+    ("check {w}/notasample --repair", "no manifest.json"),
+    ("export-blend {w}/notasample {w}/x.blend", "not a sample folder"),
+    ("export-blend {w}/ds/scenes/000000 {w}/x.obj", "expected a .blend"),
+    ("export-blend {w}/badscene {w}/x.blend", "scene.json: not valid JSON"),
+    # train
+    ("train --config TINY --data clearstereo={w}/ds --out {w}/file.txt", "exists and is not a folder"),
+    ("train --config TINY --data clearstereo={w}/ds --out {w}/run", "holds a run"),
+    ("train --config TINY --data clearstereo={w}/ds --out {w}/emptyrun --resume", "nothing to resume"),
+    ("train --config TINY --data clearstereo={w}/ds --out {w}/run --resume --overwrite", "either --resume or --overwrite"),
+    ("train --config TINY --data clearstereo --out {w}/o", "expected KIND=PATH"),
+    ("train --config TINY --data booster={w}/nothing --out {w}/o", "no such folder"),
+    ("train --config TINY --data clearstereo={w}/ds --set stage=warp --out {w}/o", "stage: expected one of"),
+    ("train --config TINY --data clearstereo={w}/ds --set lr=fast --out {w}/o", "--set.lr: expected a number"),
+    ("train --config TINY --data clearstereo={w}/ds --set lr --out {w}/o", "e.g. --set lr=1e-4"),
+    ("train --config TINY --data clearstereo={w}/ds --set steps=3 --steps 5 --out {w}/o", "--steps 5 and --set steps=3 disagree"),
+    ("train --config {w}/missing.yaml --out {w}/o", "missing.yaml: cannot read"),
+    ("train --config TINY --data clearstereo={w}/ds --init {w}/missing.pth --out {w}/o", "no such checkpoint file"),
+    ("train --out {w}/o", "give --config"),
+    # evaluate
+    ("evaluate --checkpoint {w}/m.pth --dataset clearstereo={w}/ds --out {w}/notasample", "is a folder"),
+    ("evaluate --checkpoint {w}/m.pth --dataset clearstereo={w}/ds --out {w}/file.txt/r.json", "cannot write there"),
+    ("evaluate --checkpoint {w}/m.pth --dataset clearstereo={w}/ds --save-predictions {w}/file.txt", "exists and is not a folder"),
+    ("evaluate --checkpoint {w}/m.pth --dataset clearstereo={w}/ds --limit 0", "--limit: expected >= 1"),
+    ("evaluate --checkpoint {w}/m.pth --dataset clearstereo={w}/ds --iters 0", "--iters: expected >= 1"),
+    ("evaluate --checkpoint {w}/m.pth --dataset flickr={w}/ds", "dataset 'flickr': unknown"),
+    ("evaluate --checkpoint {w}/missing.pth --dataset clearstereo={w}/ds", "no such checkpoint file"),
+    ("evaluate --checkpoint {w}/file.txt --dataset clearstereo={w}/ds", "refused or unreadable"),
+    # predict
+    ("predict --checkpoint {w}/m.pth --left {w}/nothing.png --right {w}/a.png --out {w}/d.pfm", "--left"),
+    ("predict --checkpoint {w}/m.pth --left {w}/a.png --right {w}/b.png --out {w}/d.pfm", "a pair must have one size"),
+    ("predict --checkpoint {w}/m.pth --left {w}/a.png --right {w}/a.png --out {w}/d.pfm --iters 0", "--iters: expected >= 1"),
+    ("predict --checkpoint {w}/m.pth --left {w}/a.png --right {w}/a.png --out {w}/d.pfm --device cuda", "no CUDA device"),
+    ("predict --checkpoint {w}/m.pth --left {w}/lefts --right {w}/rights --out {w}/preds", "--left gives 2 images and --right 1"),
+    ("predict --checkpoint {w}/m.pth --left {w}/lefts --right {w}/lefts --out {w}/d.pfm", "need an output folder"),
+    ("predict --checkpoint {w}/m.pth --left {w}/a.png --right {w}/a.png --out {w}/file.txt/d.pfm", "cannot write there"),
+    ("predict --checkpoint {w}/file.txt --left {w}/a.png --right {w}/a.png --out {w}/d.pfm", "refused or unreadable"),
+]
+
+
+def run(command: str, w):
+    args = [a.replace("{w}", str(w)) for a in shlex.split(command)]
+    args = [str(TINY_TRAIN) if a == "TINY" else a for a in args]
+    env = {**os.environ, "PYTHONUNBUFFERED": "1"}
+    return subprocess.run([sys.executable, "-m", "clearstereo", *args], cwd=w, capture_output=True, text=True, env=env, timeout=300)
+
+
+def test_every_bad_input_is_one_line_exit_2_and_changes_nothing(world):
+    assert len(CASES) >= 40
+    before = snapshot(world)
+    with ThreadPoolExecutor(2) as pool:
+        results = list(pool.map(lambda c: run(c[0], world), CASES))
+    failures = []
+    for (command, expected), res in zip(CASES, results):
+        lines = res.stderr.strip().splitlines()
+        ok = res.returncode == 2 and len(lines) == 1 and lines[0].startswith("clearstereo: error: ") and expected in lines[0]
+        if not ok or "Traceback" in res.stderr:
+            failures.append(f"{command}\n  rc={res.returncode} stderr={res.stderr.strip()[-600:]!r}")
+    assert not failures, "\n".join(failures)
+    assert snapshot(world) == before, "a failed command changed files"
+
+
+@pytest.mark.parametrize("command", ["train --config TINY --out {w}/o", "predict --checkpoint x --left x --right x --out x"])
+def test_commands_that_need_torch_say_how_to_get_it(command, world):
+    argv = [str(TINY_TRAIN) if a == "TINY" else a.replace("{w}", str(world)) for a in command.split()]
+    code = f"import sys; sys.modules['torch'] = None; from clearstereo.cli import main; sys.exit(main({argv!r}))"
+    res = subprocess.run([sys.executable, "-c", code], cwd=world, capture_output=True, text=True)
+    assert res.returncode == 2 and "PyTorch is not installed" in res.stderr and "Traceback" not in res.stderr, res.stderr
+
+
+def test_blender_gpu_device_that_is_not_there(world):
+    pytest.importorskip("bpy", reason="Blender's Python module is not installed")
+    before = snapshot(world)
+    res = run("render --preset tiny --backend blender --device cuda --out {w}/o", world)
+    assert res.returncode == 2 and "--device cuda: Cycles finds no CUDA device" in res.stderr and "Traceback" not in res.stderr, res.stderr
+    assert snapshot(world) == before
