@@ -19,8 +19,10 @@ def require_torch() -> None:
     try:
         import torch  # noqa: F401
     except ImportError as e:
-        raise UserError(f"PyTorch is not installed ({e}): pip install torch (the CPU build or a CUDA build, see the README), "
-                        "then pip install -e '.[train]'") from None
+        raise UserError(
+            f"PyTorch is not installed ({e}): pip install torch (the CPU build or a CUDA build, see the README), "
+            "then pip install -e '.[train]'"
+        ) from None
 
 
 def expand_images(spec: str, what: str) -> list[Path]:

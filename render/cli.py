@@ -24,15 +24,36 @@ def cmd_render(args) -> int:
         raise UserError("give either --preset or --config (a config file may name its preset)")
     if args.workers < 1:
         raise UserError(f"--workers: expected >= 1, got {args.workers}")
-    cfg = load_config(args.preset, args.config, args.set, num_scenes=args.num_scenes, seed=args.seed, backend=args.backend,
-                      spp=args.spp, width=args.width, height=args.height, variant=args.variant, exr=args.exr or None,
-                      device=args.device, denoise=args.denoise or None, adaptive=args.adaptive or None, threads=args.threads)
+    cfg = load_config(
+        args.preset,
+        args.config,
+        args.set,
+        num_scenes=args.num_scenes,
+        seed=args.seed,
+        backend=args.backend,
+        spp=args.spp,
+        width=args.width,
+        height=args.height,
+        variant=args.variant,
+        exr=args.exr or None,
+        device=args.device,
+        denoise=args.denoise or None,
+        adaptive=args.adaptive or None,
+        threads=args.threads,
+    )
     shard = parse_shard(args.shard)
     s = generate(args.out, cfg, shard=shard, workers=args.workers, overwrite=args.overwrite, progress=not args.quiet)
     log.debug("summary: %s", json.dumps(s))
     rate = f", {s['pairs_per_min']:.1f} pairs/min" if s["rendered"] else ""
-    log.info("done: rendered %d samples in %s%s; %s of %d present in %s", s["rendered"], _duration(s["seconds"]), rate,
-             s["present"], s["expected"], s["out"])
+    log.info(
+        "done: rendered %d samples in %s%s; %s of %d present in %s",
+        s["rendered"],
+        _duration(s["seconds"]),
+        rate,
+        s["present"],
+        s["expected"],
+        s["out"],
+    )
     return 0
 
 
@@ -65,7 +86,10 @@ def cmd_check(args) -> int:
         from clearstereo.render.dataset import repair
 
         fixed = repair(root, progress=not args.quiet)
-        print(f"repaired {len(fixed['repaired'])} samples" + (f": {', '.join(f'{i:06d}' for i in fixed['repaired'])}" if fixed["repaired"] else ""))
+        print(
+            f"repaired {len(fixed['repaired'])} samples"
+            + (f": {', '.join(f'{i:06d}' for i in fixed['repaired'])}" if fixed["repaired"] else "")
+        )
     bad = check_dataset(root)
     n = len(sample_folders(root))
     for name, problems in bad.items():
@@ -73,8 +97,10 @@ def cmd_check(args) -> int:
             print(f"BAD {name}: {p}")
     mix = renderer_mix(root)
     if len(mix) > 1:
-        print("NOTE: the samples were rendered differently, so their images differ in noise and shading: "
-              + ", ".join(f"{k} ({v})" for k, v in sorted(mix.items())))
+        print(
+            "NOTE: the samples were rendered differently, so their images differ in noise and shading: "
+            + ", ".join(f"{k} ({v})" for k, v in sorted(mix.items()))
+        )
     good = n - len([k for k in bad if k != "manifest.json"])
     print(f"{good} of {n} samples good" + ("" if not bad else f", {len(bad)} problem entries"))
     return 1 if bad else 0

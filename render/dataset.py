@@ -61,9 +61,20 @@ class DatasetConfig:
 
 
 # Flags of `clearstereo render` and the config field each one sets.
-FLAG_FIELDS = {"num_scenes": "num_scenes", "seed": "seed", "backend": "backend", "spp": "spp", "width": "scene.width",
-               "height": "scene.height", "variant": "variant", "exr": "exr", "device": "device", "denoise": "denoise",
-               "adaptive": "adaptive", "threads": "threads"}
+FLAG_FIELDS = {
+    "num_scenes": "num_scenes",
+    "seed": "seed",
+    "backend": "backend",
+    "spp": "spp",
+    "width": "scene.width",
+    "height": "scene.height",
+    "variant": "variant",
+    "exr": "exr",
+    "device": "device",
+    "denoise": "denoise",
+    "adaptive": "adaptive",
+    "threads": "threads",
+}
 
 
 def load_config(preset_name: str | None = None, config_file: str | None = None, sets: list[str] = (), **flags) -> DatasetConfig:
@@ -144,8 +155,10 @@ def _slurm_shard(env) -> tuple[int, int]:
     except ValueError:
         raise DatasetError("SLURM_ARRAY_TASK_*: expected integers; pass --shard I/N instead") from None
     if step < 1 or (hi - lo) % step or count != (hi - lo) // step + 1:
-        raise DatasetError(f"SLURM array {lo}-{hi}:{step} with {count} tasks is not an even range (a list of ids?): pass --shard I/N "
-                           "explicitly for each task")
+        raise DatasetError(
+            f"SLURM array {lo}-{hi}:{step} with {count} tasks is not an even range (a list of ids?): pass --shard I/N "
+            "explicitly for each task"
+        )
     if task < lo or task > hi or (task - lo) % step:
         raise DatasetError(f"SLURM_ARRAY_TASK_ID {task}: not a task of the array {lo}-{hi}:{step}")
     return (task - lo) // step, count
@@ -193,14 +206,18 @@ def _check_compatible(manifest: dict, cfg: DatasetConfig, renderer: dict, out: P
     if _comparable(manifest["config"]) != _comparable(to_dict(cfg)):
         old, new = _comparable(manifest["config"]), _comparable(to_dict(cfg))
         diff = sorted(k for k in set(old) | set(new) if old.get(k) != new.get(k))
-        raise DatasetError(f"{out / 'manifest.json'}: this folder holds a dataset made with another config (differs in: "
-                           f"{', '.join(diff)}); use the same options to resume or grow it, --overwrite to replace it, or another --out")
+        raise DatasetError(
+            f"{out / 'manifest.json'}: this folder holds a dataset made with another config (differs in: "
+            f"{', '.join(diff)}); use the same options to resume or grow it, --overwrite to replace it, or another --out"
+        )
     old = manifest.get("renderer")
     keys = ("backend", "variant", "device")
     if old and any(old.get(k) != renderer.get(k) for k in keys):
         fmt = lambda r: " ".join(str(r.get(k)) for k in keys if r.get(k) is not None)  # noqa: E731
-        raise DatasetError(f"{out}: its samples were rendered with {fmt(old)}, this run would use {fmt(renderer)}: images would "
-                           "mix; make the same renderer available (e.g. apt-get install libllvm19 for llvm_ad_rgb) or use another --out")
+        raise DatasetError(
+            f"{out}: its samples were rendered with {fmt(old)}, this run would use {fmt(renderer)}: images would "
+            "mix; make the same renderer available (e.g. apt-get install libllvm19 for llvm_ad_rgb) or use another --out"
+        )
 
 
 def _new_manifest(cfg: DatasetConfig, renderer: dict, old: dict | None) -> dict:
@@ -208,14 +225,16 @@ def _new_manifest(cfg: DatasetConfig, renderer: dict, old: dict | None) -> dict:
 
     num = max(cfg.num_scenes, int(old.get("num_scenes", 0)) if old else 0)
     manifest = dict(old or {})
-    manifest.update({
-        "manifest_version": MANIFEST_VERSION,
-        "generator": "clearstereo",
-        "generator_version": versions()["clearstereo"],
-        "num_scenes": num,
-        "config": {**to_dict(cfg), "num_scenes": num},
-        "renderer": (old or {}).get("renderer") or renderer,
-    })
+    manifest.update(
+        {
+            "manifest_version": MANIFEST_VERSION,
+            "generator": "clearstereo",
+            "generator_version": versions()["clearstereo"],
+            "num_scenes": num,
+            "config": {**to_dict(cfg), "num_scenes": num},
+            "renderer": (old or {}).get("renderer") or renderer,
+        }
+    )
     return manifest
 
 
@@ -348,8 +367,10 @@ def generate(
     except OSError as e:
         if not _disk_full(e):
             raise
-        raise DatasetError(f"{out}: no space left on the device ({len(timings)} new samples finished; every complete sample is kept "
-                           "and counted): free space and run the same command to resume") from None
+        raise DatasetError(
+            f"{out}: no space left on the device ({len(timings)} new samples finished; every complete sample is kept "
+            "and counted): free space and run the same command to resume"
+        ) from None
     finally:
         bar.close()
         try:
@@ -358,8 +379,13 @@ def generate(
             log.warning("manifest.json not updated (%s); `clearstereo check` recounts the samples", e.strerror)
             counts = {"present": None, "expected": cfg.num_scenes}
     seconds = time.perf_counter() - t_start
-    summary = {"rendered": len(todo), **counts, "seconds": round(seconds, 2),
-               "pairs_per_min": round(60 * len(todo) / seconds, 2) if todo else 0.0, "out": str(out)}
+    summary = {
+        "rendered": len(todo),
+        **counts,
+        "seconds": round(seconds, 2),
+        "pairs_per_min": round(60 * len(todo) / seconds, 2) if todo else 0.0,
+        "out": str(out),
+    }
     if timings:
         summary["mean_timings_s"] = {k: round(sum(t.get(k, 0.0) for t in timings) / len(timings), 4) for k in timings[0]}
     return summary

@@ -105,7 +105,7 @@ def test_generator_code_has_no_global_rng_or_clock():
         "normal",
         "default_rng",
     }
-    for pkg in ("scenes", "materials"):
+    for pkg in ("scenes", "materials", "groundtruth"):
         for path in (ROOT / pkg).glob("*.py"):
             tree = ast.parse(path.read_text())
             for node in ast.walk(tree):
@@ -151,10 +151,28 @@ def test_shards_cover_the_dataset_exactly_once(tiny_dataset, tmp_path):
         assert digest(out / "scenes" / name, GT_FILES) == digest(tiny_dataset / "scenes" / name, GT_FILES)
 
 
-def test_slurm_array_variables_pick_the_shard():
-    from clearstereo.render.dataset import parse_shard
+def test_slurm_arrays_with_any_step_and_offset_map_to_distinct_shards():
+    from clearstereo.render.dataset import DatasetError, parse_shard
 
+    def env(task, lo, hi, step, count):
+        return {
+            "SLURM_ARRAY_TASK_ID": str(task),
+            "SLURM_ARRAY_TASK_MIN": str(lo),
+            "SLURM_ARRAY_TASK_MAX": str(hi),
+            "SLURM_ARRAY_TASK_STEP": str(step),
+            "SLURM_ARRAY_TASK_COUNT": str(count),
+        }
+
+    for lo, hi, step in ((0, 6, 2), (4, 6, 1), (3, 15, 4), (0, 31, 1)):
+        tasks = range(lo, hi + 1, step)
+        shards = [parse_shard(None, env(t, lo, hi, step, len(tasks))) for t in tasks]
+        assert sorted(i for i, _ in shards) == list(range(len(tasks))) and {n for _, n in shards} == {len(tasks)}
+        covered = sorted(k for i, n in shards for k in range(i, 20, n))  # the samples the tasks render
+        assert covered == list(range(20)), (lo, hi, step)
     assert parse_shard(None, {"SLURM_ARRAY_TASK_ID": "5", "SLURM_ARRAY_TASK_MIN": "4", "SLURM_ARRAY_TASK_COUNT": "3"}) == (1, 3)
+    for bad in (env(5, 0, 6, 2, 4), env(8, 0, 6, 2, 4), env(1, 0, 7, 1, 3), {"SLURM_ARRAY_TASK_ID": "2"}):
+        with pytest.raises(DatasetError):
+            parse_shard(None, bad)
     assert parse_shard(None, {}) == (0, 1)
     assert parse_shard("2/5") == (2, 5)
 

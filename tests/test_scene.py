@@ -199,20 +199,3 @@ def test_each_object_family_is_built_twice_to_the_same_bytes(family, tmp_path):
     assert any(o.family == family for o in scene.objects), [o.family for o in scene.objects]
     meshes_a, meshes_b = scene.world_meshes(), scene_from_dict(json.loads(b)).world_meshes()
     assert all(np.array_equal(x.vertices, y.vertices) and np.array_equal(x.faces, y.faces) for x, y in zip(meshes_a, meshes_b))
-
-
-def test_generator_code_uses_no_global_rng_or_clock():
-    """Every random choice takes an explicit Generator: no np.random.<draw>, random, time or uuid in generator code."""
-    import re
-
-    from conftest import ROOT
-
-    banned = re.compile(
-        r"np\.random\.(rand|randn|randint|random|choice|uniform|normal|shuffle|seed)\(|^import random|^from random|"
-        r"time\.time\(|uuid|datetime\.now",
-        re.M,
-    )
-    for folder in ("scenes", "materials", "groundtruth"):
-        for path in (ROOT / folder).rglob("*.py"):
-            hits = banned.findall(path.read_text())
-            assert not hits, f"{path.relative_to(ROOT)}: {hits}"

@@ -62,8 +62,26 @@ def world(tiny_dataset, tmp_path_factory):
         shutil.copy(w / "a.png", w / "lefts" / f"{k}.png")
     shutil.copy(w / "a.png", w / "rights" / "0.png")
     run = w / "run"
-    res = subprocess.run([sys.executable, "-m", "clearstereo", "train", "--config", str(TINY_TRAIN), "--data", f"clearstereo={ds}",
-                          "--steps", "1", "--out", str(run), "--quiet"], cwd=w, capture_output=True, text=True)
+    res = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "clearstereo",
+            "train",
+            "--config",
+            str(TINY_TRAIN),
+            "--data",
+            f"clearstereo={ds}",
+            "--steps",
+            "1",
+            "--out",
+            str(run),
+            "--quiet",
+        ],
+        cwd=w,
+        capture_output=True,
+        text=True,
+    )
     assert res.returncode == 0, res.stderr[-2000:]
     (w / "emptyrun").mkdir()
     return w
@@ -79,12 +97,24 @@ CASES = [
     ("render --preset tiny --out {w}/o --set scene.width=wide", "--set.scene.width: expected an integer"),
     ("render --preset tiny --out {w}/o --set scene.width", "expected KEY=VALUE (e.g. --set scene.camera.baseline"),
     ("render --preset tiny --out {w}/o --set scene.materials.glass='{milky: 1}'", "scene.materials.glass.milky: no such material template"),
-    ("render --preset tiny --out {w}/o --set scene.materials.glass='{clear_glass: 0}'", "scene.materials.glass: at least one weight must be > 0"),
+    (
+        "render --preset tiny --out {w}/o --set scene.materials.glass='{clear_glass: 0}'",
+        "scene.materials.glass: at least one weight must be > 0",
+    ),
     ("render --preset tiny --out {w}/o --set scene.materials.clutter='{matte: -1}'", "scene.materials.clutter.matte: weight must be >= 0"),
     ("render --preset tiny --out {w}/o --set scene.objects.families='{mesh: 1}'", "mesh_dir: required"),
-    ("render --preset tiny --out {w}/o --set scene.objects.families='{mesh: 1}' --set scene.objects.mesh_dir={w}/nothing", "is not a directory"),
-    ("render --preset tiny --out {w}/o --set scene.objects.families='{mesh: 1}' --set scene.objects.mesh_dir={w}/empty_meshes", "no mesh files"),
-    ("render --preset tiny --out {w}/o --set scene.objects.families='{mesh: 1}' --set scene.objects.mesh_dir={w}/junk_meshes", "broken.obj"),
+    (
+        "render --preset tiny --out {w}/o --set scene.objects.families='{mesh: 1}' --set scene.objects.mesh_dir={w}/nothing",
+        "is not a directory",
+    ),
+    (
+        "render --preset tiny --out {w}/o --set scene.objects.families='{mesh: 1}' --set scene.objects.mesh_dir={w}/empty_meshes",
+        "no mesh files",
+    ),
+    (
+        "render --preset tiny --out {w}/o --set scene.objects.families='{mesh: 1}' --set scene.objects.mesh_dir={w}/junk_meshes",
+        "broken.obj",
+    ),
     ("render --preset tiny --out {w}/o --set scene.materials.library=[{w}/badlib.yaml]", "badlib.yaml: shiny"),
     ("render --preset tiny --out {w}/o --variant bogus", "--variant 'bogus': not supported"),
     ("render --preset tiny --out {w}/o --variant scalar_spectral", "--variant 'scalar_spectral': not supported"),

@@ -36,8 +36,14 @@ def cmd_train(args) -> int:
         return 1
     seconds = time.perf_counter() - t0
     log.debug("summary: %s", json.dumps(summary))
-    log.info("done: step %d of %d in %.1f s%s; last checkpoint %s", summary["steps"], cfg.steps, seconds,
-             f", {summary['skipped']} unreadable samples skipped" if summary["skipped"] else "", summary["checkpoint"])
+    log.info(
+        "done: step %d of %d in %.1f s%s; last checkpoint %s",
+        summary["steps"],
+        cfg.steps,
+        seconds,
+        f", {summary['skipped']} unreadable samples skipped" if summary["skipped"] else "",
+        summary["checkpoint"],
+    )
     return 0
 
 

@@ -55,8 +55,11 @@ def choose_variant(preferred: str | None = None) -> str:
         return "cuda_ad_rgb"
     if llvm_ok and "llvm_ad_rgb" in mi.variants():
         return "llvm_ad_rgb"
-    log.warning("Mitsuba falls back to scalar_rgb because %s: about 3x slower than llvm_ad_rgb, and its images differ "
-                "(not its ground truth); install LLVM >= 16 (apt-get install libllvm19) for llvm_ad_rgb", why)
+    log.warning(
+        "Mitsuba falls back to scalar_rgb because %s: about 3x slower than llvm_ad_rgb, and its images differ "
+        "(not its ground truth); install LLVM >= 16 (apt-get install libllvm19) for llvm_ad_rgb",
+        why,
+    )
     return "scalar_rgb"
 
 
