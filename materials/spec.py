@@ -11,17 +11,17 @@ _DEFAULT_CLASS = {"diffuse": 0, "emitter": 0, "plastic": 1, "conductor": 2, "die
 
 RGB = tuple[float, float, float]
 MATERIAL_KINDS = tuple(_DEFAULT_CLASS)
-TEXTURE_KINDS = ("checker", "stripes", "noise", "image")
+TEXTURE_KINDS = ("checker", "stripes", "noise", "image", "wood", "marble", "tiles", "brick", "fabric", "plaster", "paper")
 
 
 @dataclass
 class Texture:
     """A procedural or image texture, regenerated bit-identically from these fields by `texture_image`."""
 
-    kind: Literal["checker", "stripes", "noise", "image"]
+    kind: Literal["checker", "stripes", "noise", "image", "wood", "marble", "tiles", "brick", "fabric", "plaster", "paper"]
     colors: tuple[RGB, RGB] = ((0.05, 0.05, 0.05), (0.8, 0.8, 0.8))  # linear RGB; the pattern blends the two
     scale: float = 8.0  # pattern periods across the texture image
-    seed: int = 0  # noise only
+    seed: int = 0  # noise and the procedural families (wood, marble, tiles, ...)
     angle: float = 0.0  # stripes only, degrees
     path: str | None = None  # image only
     resolution: int = 256
@@ -49,6 +49,9 @@ class Material:
     texture: Texture | None = None  # replaces `color` for diffuse and plastic
     roughness: float = 0.0
     ior: float = 1.5
+    # Dielectric only: the index on the side the normals point to. 1.0 is air; the glass side of a liquid's
+    # glass-liquid interface takes the glass's index, so that surface refracts with the relative index.
+    ext_ior: float = 1.0
     tint: RGB = (1.0, 1.0, 1.0)  # dielectric transmittance per interface
     booster_class: int | None = None
 
@@ -59,6 +62,8 @@ class Material:
             raise ValueError(f"roughness: expected 0..1, got {self.roughness}")
         if not 1.0 < self.ior < 4.0:
             raise ValueError(f"ior: expected 1 < ior < 4, got {self.ior}")
+        if not 1.0 <= self.ext_ior < 4.0 or self.ext_ior == self.ior:
+            raise ValueError(f"ext_ior: expected 1 <= ext_ior < 4 and != ior, got {self.ext_ior}")
         if self.booster_class is not None and self.booster_class not in BOOSTER_CLASSES:
             raise ValueError(f"booster_class: expected 0..3, got {self.booster_class}")
 

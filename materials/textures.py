@@ -20,6 +20,93 @@ def _periodic_value_noise(rng: np.random.Generator, res: int, cells: int) -> np.
     return rows[:, i0] * (1 - f)[None, :] + rows[:, i1] * f[None, :]
 
 
+def _fbm(rng: np.random.Generator, res: int, cells: int, octaves: int = 5, gain: float = 0.55) -> np.ndarray:
+    """Periodic fractal value noise in [0, 1]."""
+    w, amp, total = np.zeros((res, res)), 1.0, 0.0
+    for _ in range(octaves):
+        if cells > res:
+            break
+        w += amp * _periodic_value_noise(rng, res, cells)
+        total += amp
+        amp *= gain
+        cells *= 2
+    return w / total
+
+
+def _wood(rng, u, v, res, n):
+    """Planks along u (n per tile), each with its own growth rings bent by noise, and dark plank joints."""
+    warp = _fbm(rng, res, 4)
+    plank = np.floor(v * n)
+    phase = rng.uniform(0, 1, n)[plank.astype(int) % n]
+    rings = 0.5 + 0.5 * np.sin(2 * np.pi * (6 * (v * n - plank) + 3 * warp + phase * 5 + 0.5 * np.sin(2 * np.pi * u)))
+    grain = _fbm(rng, res, 64, octaves=2)
+    w = 0.35 + 0.45 * rings**3 + 0.2 * grain
+    joint = np.abs(v * n - np.round(v * n)) < 0.02
+    return np.where(joint, 0.05, np.clip(w * rng.uniform(0.8, 1.0, n)[plank.astype(int) % n], 0, 1))
+
+
+def _marble(rng, u, v, res, n):
+    """Veins: a sine of a turbulent phase, sharpened."""
+    turb = _fbm(rng, res, 4, octaves=6)
+    veins = np.abs(np.sin(np.pi * (n * (u + v) + 6 * turb)))  # 0 on a vein
+    return np.clip(veins**0.35 * 0.85 + 0.15 * _fbm(rng, res, 32), 0, 1)
+
+
+def _masonry(rng, u, v, n: int, brick: bool, grout: float):
+    """Tiles (n x n) or bricks (n x 2n, odd rows shifted by half): 0 in the grout, a per-unit shade elsewhere."""
+    nx, ny = n, (2 * n if brick else n)
+    y = v * ny
+    row = np.floor(y)
+    x = u * nx + (0.5 * (row % 2) if brick else 0.0)
+    col = np.floor(x) % nx
+    shade = rng.uniform(0.6, 1.0, (ny, nx))[row.astype(int) % ny, col.astype(int)]
+    fx, fy = x - np.floor(x), y - row
+    gx, gy = grout, grout * ny / nx
+    return np.where((fx < gx) | (fx > 1 - gx) | (fy < gy) | (fy > 1 - gy), 0.0, shade)
+
+
+def _tiles(rng, u, v, res, n):
+    return np.clip(_masonry(rng, u, v, n, False, 0.03) + 0.08 * (_fbm(rng, res, 32) - 0.5), 0, 1)
+
+
+def _brick(rng, u, v, res, n):
+    return np.clip(_masonry(rng, u, v, n, True, 0.04) * (0.8 + 0.2 * _fbm(rng, res, 64)), 0, 1)
+
+
+def _fabric(rng, u, v, res, n):
+    """Plain weave: warp and weft threads alternating over and under."""
+    k = 4 * n
+    over = ((np.floor(u * k) + np.floor(v * k)) % 2).astype(bool)
+    across = np.sin(np.pi * (v * k % 1.0)) ** 0.5  # a thread's round profile
+    along = np.sin(np.pi * (u * k % 1.0)) ** 0.5
+    return np.clip(np.where(over, across, along) * (0.75 + 0.25 * _fbm(rng, res, 16)), 0, 1)
+
+
+def _plaster(rng, u, v, res, n):
+    """Painted plaster: low-contrast blotches and fine grit (enough texture for a matcher, still a wall)."""
+    return np.clip(0.55 + 0.5 * (_fbm(rng, res, max(2, n)) - 0.5) + 0.35 * (_fbm(rng, res, 128, octaves=2) - 0.5), 0, 1)
+
+
+def _paper(rng, u, v, res, n):
+    """Paper or cardboard with printed lines of text (Pillow's own font), as on labels and boxes."""
+    from PIL import Image, ImageDraw, ImageFont
+
+    img = Image.new("L", (res, res), 255)
+    draw = ImageDraw.Draw(img)
+    font = ImageFont.load_default()
+    letters = np.array(list("ABCDEFGHIJKLMNOPQRSTUVWXYZ abcdefghijklmnopqrstuvwxyz 0123456789"))
+    line_h = max(8, res // (4 * n))
+    for y in range(2, res - line_h, line_h + 2):
+        text = "".join(rng.choice(letters, int(rng.integers(8, 40))))
+        draw.text((int(rng.integers(2, 12)), y), text, fill=int(rng.integers(0, 90)), font=font)
+    ink = np.asarray(img, dtype=np.float64) / 255.0
+    return np.clip(ink * (0.85 + 0.15 * _fbm(rng, res, 32)), 0, 1)
+
+
+# Procedural families beyond two-colour patterns: w in [0, 1] blends colors[0] (w = 0) into colors[1].
+_PATTERNS = {"wood": _wood, "marble": _marble, "tiles": _tiles, "brick": _brick, "fabric": _fabric, "plaster": _plaster, "paper": _paper}
+
+
 def texture_image(tex: Texture, base_dir: str | None = None) -> np.ndarray:
     """(res, res, 3) float32 linear RGB. Row 0 is the top of the image (v = 1)."""
     res = tex.resolution
@@ -48,6 +135,8 @@ def texture_image(tex: Texture, base_dir: str | None = None) -> np.ndarray:
             cells *= 2
         w /= total
         w = np.clip((w - w.mean()) * 2.5 + 0.5, 0, 1)
+    elif tex.kind in _PATTERNS:
+        w = _PATTERNS[tex.kind](np.random.default_rng(tex.seed), u, v, res, max(1, int(round(tex.scale))))
     elif tex.kind == "image":
         from pathlib import Path
 

@@ -17,6 +17,7 @@ LR_MIN_AGREEMENT = 0.97  # share of visible pixels that must agree (interpolatio
 # test, because render noise at low spp sets the error floor; a wrong warp is beaten by a shifted one wherever
 # there is texture.
 PHOTO_SLACK = 0.002
+PHOTO_REL_SLACK = 0.05  # at low spp, auto exposure and dim rooms, noise sets a floor that shifts move at random
 PHOTO_SHIFTS = (-2.0, -1.0, 1.0, 2.0)
 PHOTO_MIN_PIXELS = 30
 
@@ -84,10 +85,13 @@ def quick_problems(folder: Path) -> list[str]:
 
 def check_sample(folder: Path) -> list[str]:
     """Problems found in one sample folder (empty = good)."""
+    return quick_problems(folder) or consistency_problems(folder)
+
+
+def consistency_problems(folder: Path) -> list[str]:
+    """Geometric and photometric consistency of a complete sample's ground truth."""
     folder = Path(folder)
-    problems = quick_problems(folder)
-    if problems:
-        return problems
+    problems: list[str] = []
     s = load_sample(folder)
     fx, baseline = float(s["calib"]["fx"]), float(s["calib"]["baseline"])
     for k in ("disp_left", "disp_right", "disp_left_behind", "depth_left"):
@@ -125,7 +129,7 @@ def check_sample(folder: Path) -> list[str]:
         matte = inner & (s["class_left"] == 0)
         if matte.sum() >= PHOTO_MIN_PIXELS:
             err, off = photometric_error(s["left"], s["right"], dl, matte)
-            if err > off + PHOTO_SLACK:
+            if err > off + max(PHOTO_SLACK, PHOTO_REL_SLACK * err):
                 problems.append(
                     f"photometric: median |left - warped right| = {err:.3f} on matte pixels, but {off:.3f} with the "
                     f"disparity shifted by 1-2 px (the ground truth should align best)"
@@ -147,8 +151,11 @@ def check_dataset(root: Path) -> dict[str, list[str]]:
             bad["manifest.json"] = [str(e)]
             manifest = None
     folders = sample_format.sample_folders(root)
+    complete = 0
     for folder in folders:
-        problems = check_sample(folder)
+        problems = quick_problems(folder)
+        complete += not problems
+        problems = problems or consistency_problems(folder)
         if problems:
             bad[folder.name] = problems
     if manifest is not None:
@@ -157,9 +164,10 @@ def check_dataset(root: Path) -> dict[str, list[str]]:
         problems = []
         if missing:
             problems.append(f"{len(missing)} of {manifest['num_scenes']} samples missing (first: {missing[0]:06d})")
-        good = len(folders) - len([k for k in bad if k != "manifest.json"])
-        if "samples_present" in manifest and manifest["samples_present"] != good:
-            problems.append(f"records {manifest['samples_present']} samples present, {good} good ones are on disk (--repair recounts)")
+        if "samples_present" in manifest and manifest["samples_present"] != complete:
+            problems.append(
+                f"records {manifest['samples_present']} samples present, {complete} complete ones are on disk (--repair recounts)"
+            )
         if problems:
             bad["manifest.json"] = problems
     return bad

@@ -23,7 +23,7 @@ from clearstereo.errors import UserError
 from clearstereo.fileio import check_writable_dir, read_json, write_json
 from clearstereo.render.sample import render_sample
 from clearstereo.sample_format import sample_dir, sample_folders
-from clearstereo.scenes.config import PRESETS, SceneConfig, preset
+from clearstereo.scenes.config import PRESETS, MaterialConfig, SceneConfig, preset
 from clearstereo.scenes.layouts import sample_seed, scene_rand
 from clearstereo.schema import SchemaError, apply_overrides, from_dict, override_keys, read_mapping, resolve_path, to_dict
 
@@ -120,7 +120,7 @@ def _resolve_file_paths(data: dict, base: Path) -> None:
 
 
 # Weight tables are replaced, not merged: `families: {glassware: 1}` means glassware only.
-_WEIGHT_TABLES = {"families", "glass", "clutter", "mirror", "background"}
+_WEIGHT_TABLES = {"families", *MaterialConfig.ROLES}
 
 
 def _merge(base: dict, over: dict) -> dict:

@@ -30,6 +30,19 @@ def versions() -> dict:
     return out
 
 
+AUTO_EXPOSURE_PERCENTILE, AUTO_EXPOSURE_TARGET, AUTO_EXPOSURE_RANGE = 99.0, 0.9, (0.25, 16.0)
+
+
+def exposure_of(scene: Scene, left: np.ndarray) -> float:
+    """The scale applied to both linear views before the sRGB encoding (scene.info['exposure'], default 1)."""
+    setting = scene.info.get("exposure", 1.0)
+    if setting != "auto":
+        return float(setting)
+    lum = left[..., :3] @ np.array([0.2126, 0.7152, 0.0722])
+    p = float(np.percentile(lum, AUTO_EXPOSURE_PERCENTILE))
+    return float(np.clip(AUTO_EXPOSURE_TARGET / max(p, 1e-6), *AUTO_EXPOSURE_RANGE))
+
+
 def to_srgb8(linear: np.ndarray) -> np.ndarray:
     return np.floor(linear_to_srgb(linear) * 255.0 + 0.5).astype(np.uint8)
 
@@ -87,8 +100,9 @@ def render_sample(final: Path, scene: Scene, backend, render_seed: int, meta: di
         t2 = time.perf_counter()
         images = backend.render(scene, meshes, seed=render_seed)
         t3 = time.perf_counter()
+        exposure = exposure_of(scene, images["left"])
         for view in ("left", "right"):
-            sample_format.write(tmp, view, to_srgb8(images[view]))
+            sample_format.write(tmp, view, to_srgb8(images[view] * exposure))
         if exr:
             for view in ("left", "right"):
                 write_exr(tmp / f"{view}.exr", {c: images[view][..., k] for k, c in enumerate("RGB")})
@@ -98,7 +112,16 @@ def render_sample(final: Path, scene: Scene, backend, render_seed: int, meta: di
         timings = {"meshes_s": t1 - t0, "ground_truth_s": t2 - t1, "backend_s": t3 - t2, **backend.timings}
         timings["write_s"] = time.perf_counter() - t3
         sample_format.write(
-            tmp, "meta", {**meta, "render_seed": int(render_seed), "renderer": backend.info(), "versions": versions(), "timings": timings}
+            tmp,
+            "meta",
+            {
+                **meta,
+                "exposure": exposure,
+                "render_seed": int(render_seed),
+                "renderer": backend.info(),
+                "versions": versions(),
+                "timings": timings,
+            },
         )
         if final.exists():  # --overwrite: swap in the new folder, then drop the old one
             old = final.with_name(f".old-{final.name}-{os.getpid()}")

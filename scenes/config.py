@@ -26,6 +26,10 @@ class CameraConfig:
     distance: Range = (0.55, 1.0)  # tabletop: eye to look-at point
     elevation_deg: Range = (15.0, 45.0)  # tabletop: above the table plane
     azimuth_deg: Range = (-35.0, 35.0)  # tabletop: around the table's vertical axis
+    roll_deg: Range = (-5.0, 5.0)  # room: a hand-held rig's roll about its viewing axis
+    # Image scale before the sRGB encoding: a number, or "auto" (per scene, from the left view: its 99th
+    # luminance percentile maps to 0.9, so images are neither dark nor clipped; both views get the same factor).
+    exposure: float | Literal["auto"] = 1.0
 
     def __post_init__(self):
         _check_range("camera.baseline", self.baseline, positive=True)
@@ -44,6 +48,7 @@ class ObjectConfig:
     )
     mesh_dir: str | None = None  # OBJ/PLY/GLB/STL files for the "mesh" family
     scale: Range = (1.0, 1.0)  # extra size factor (flying layouts use metres-sized objects)
+    occluder_prob: float = 0.0  # room: chance of an object between the camera and the scene
 
     def __post_init__(self):
         if self.count[0] < 0 or self.count[1] < self.count[0]:
@@ -81,6 +86,32 @@ class MaterialConfig:
     )
     mirror: dict[str, float] = field(default_factory=lambda: {"mirror": 1.0})
     background: dict[str, float] = field(default_factory=lambda: {"background": 1.0})
+    # Parts of compound objects (scenes.vessels) and the room's structure.
+    liquid: dict[str, float] = field(default_factory=lambda: {"water": 3.0, "juice": 1.0, "oil": 0.5, "wine": 1.0})
+    cap: dict[str, float] = field(default_factory=lambda: {"cap_plastic": 2.0, "brushed_metal": 1.0})
+    label: dict[str, float] = field(default_factory=lambda: {"label": 1.0})
+    ceramic: dict[str, float] = field(default_factory=lambda: {"ceramic": 1.0})
+    kitchenware: dict[str, float] = field(default_factory=lambda: {"stainless": 2.0, "brushed_metal": 1.0})
+    floor: dict[str, float] = field(default_factory=lambda: {"wood_floor": 2.0, "tiles": 1.0, "stone": 1.0})
+    wall: dict[str, float] = field(default_factory=lambda: {"plaster": 3.0, "painted": 1.0, "brick": 0.5, "tiles": 0.5})
+    furniture: dict[str, float] = field(default_factory=lambda: {"wood": 2.0, "marble": 1.0, "painted": 1.0, "stone": 0.5})
+    window: dict[str, float] = field(default_factory=lambda: {"window_glass": 1.0})
+
+    ROLES = (
+        "glass",
+        "clutter",
+        "mirror",
+        "background",
+        "liquid",
+        "cap",
+        "label",
+        "ceramic",
+        "kitchenware",
+        "floor",
+        "wall",
+        "furniture",
+        "window",
+    )
 
 
 @dataclass
@@ -92,7 +123,7 @@ class LightConfig:
 
 @dataclass
 class SceneConfig:
-    layout: Literal["tabletop", "flying", "tiny"] = "tabletop"
+    layout: Literal["tabletop", "flying", "tiny", "room"] = "tabletop"
     width: int = 480
     height: int = 270
     camera: CameraConfig = field(default_factory=CameraConfig)
@@ -117,6 +148,27 @@ PRESETS: dict[str, dict] = {
             "scale": [3.0, 9.0],
             "families": {"glassware": 2.0, "primitive": 3.0, "pane": 0.8, "mirror": 0.8, "mesh": 0.0},
         },
+    },
+    "room": {
+        "layout": "room",
+        "width": 480,
+        "height": 270,
+        "camera": {
+            "distance": [0.35, 2.0],
+            "elevation_deg": [8.0, 50.0],
+            "azimuth_deg": [-50.0, 50.0],
+            "hfov_deg": [55.0, 75.0],
+            "exposure": "auto",
+        },
+        "objects": {
+            "count": [3, 7],
+            "families": {"container": 3.0, "glassware": 1.0, "mug": 1.0, "kitchenware": 1.0, "primitive": 1.0, "pane": 0.3},
+            "occluder_prob": 0.35,
+        },
+        "materials": {
+            "clutter": {"matte_textured": 1.0, "glossy_plastic": 1.0, "cardboard": 1.0, "fabric": 0.5, "ceramic": 1.0, "brushed_metal": 0.5}
+        },
+        "lights": {"area_lights": [1, 2], "area_radiance": [4.0, 10.0], "environment_intensity": [0.6, 1.5]},
     },
     "tiny": {
         "layout": "tiny",

@@ -13,6 +13,7 @@ from clearstereo.materials.library import load_library, material_rand
 from clearstereo.scenes import objects as fam
 from clearstereo.scenes.config import SceneConfig
 from clearstereo.scenes.mesh import build_mesh
+from clearstereo.scenes.room import room_rand
 from clearstereo.scenes.scene import Environment, Scene, SceneObject, Shape, StereoRig, look_at, to_matrix, trs
 
 SAMPLER_VERSION = 1
@@ -25,7 +26,7 @@ def validate(cfg: SceneConfig, library: dict[str, dict]) -> None:
     templates with non-negative weights (one positive), and every user mesh loads."""
     from clearstereo.schema import SchemaError
 
-    for role in ("glass", "clutter", "mirror", "background"):
+    for role in cfg.materials.ROLES:
         weights = getattr(cfg.materials, role)
         for name, w in weights.items():
             if name not in library:
@@ -64,6 +65,7 @@ class _Builder:
         self.cfg, self.library, self.rng = cfg, library, rng_materials
         self.objects: list[SceneObject] = []
         self.materials: dict = {}
+        self.info: dict = {}  # layout facts recorded in scene.info
 
     def material(self, role: str) -> str:
         weights = getattr(self.cfg.materials, role)
@@ -74,16 +76,36 @@ class _Builder:
         self.materials[key] = material_rand(self.rng, self.library[name], f"material template {name!r}")
         return key
 
-    def add(self, name: str, family: str, shape: Shape, transform, material: str | None = None) -> None:
+    def add(self, name: str, family: str, shape: Shape, transform, material: str | None = None, role: str | None = None) -> None:
         self.objects.append(
             SceneObject(
                 name=name,
                 shape=shape,
-                material=material or self.material(ROLE[family]),
+                material=material or self.material(role or ROLE[family]),
                 transform=to_matrix(np.asarray(transform)),
                 family=family,
             )
         )
+
+    def add_parts(self, name: str, parts: list, transform) -> None:
+        """A compound object: every part in the object's frame. A liquid's two faces share one sampled liquid;
+        its glass-side face sees the glass's index outside (`outside_of`)."""
+        import dataclasses
+
+        keys: list[str] = []
+        for part in parts:
+            if part.role == "liquid" and any(p.role == "liquid" for p in parts[: len(keys)]):
+                key = keys[next(i for i, p in enumerate(parts) if p.role == "liquid")]
+            else:
+                key = self.material(part.role)
+            outside = parts[part.outside_of].role if part.outside_of is not None else None
+            if outside is not None and self.materials[keys[part.outside_of]].kind == "dielectric":
+                derived = dataclasses.replace(self.materials[key], ext_ior=self.materials[keys[part.outside_of]].ior)
+                key = f"m{len(self.materials):03d}_{key.split('_', 1)[1]}_in_{outside}"
+                self.materials[key] = derived
+            keys.append(key)
+            m = np.asarray(transform, dtype=np.float64) @ np.asarray(trs(part.offset))
+            self.add(name + part.suffix, part.family, part.shape, m, material=key)
 
     def emitter(self, name: str, transform, size: float, radiance: float) -> None:
         key = f"m{len(self.materials):03d}_light"
@@ -139,23 +161,42 @@ def _area_lights(
         b.emitter(f"light{k}", m, float(rng.uniform(0.3, 0.6) * spread * 2), float(rng.uniform(*cfg.lights.area_radiance)))
 
 
-def _place_objects(rng_obj, cfg: SceneConfig, b: _Builder, propose) -> None:
+def object_rand(rng: np.random.Generator, family: str, cfg: SceneConfig) -> tuple[str, list]:
+    """(kind, parts) of one object of a sampled family: compound families give several parts."""
+    from clearstereo.scenes import vessels
+
+    compound = {"container": vessels.container_rand, "mug": vessels.mug_rand, "kitchenware": vessels.kitchenware_rand}
+    if family in compound:
+        return compound[family](rng)
+    kind, shape = fam.family_rand(rng, family, cfg.objects.mesh_dir)
+    return kind, [vessels.Part("", family, shape, ROLE[family])]
+
+
+def _parts_vertices(parts) -> np.ndarray:
+    return np.concatenate([build_mesh(p.shape.kind, p.shape.params).vertices + np.asarray(p.offset) for p in parts])
+
+
+def _place_objects(rng_obj, cfg: SceneConfig, b: _Builder, propose, count: tuple[int, int] | None = None, prefix: str = "") -> None:
     """Rejection-sample non-overlapping bounding spheres; `propose(rng, family, shape, vertices)` ->
     (centre, radius, transform) or None."""
     placed: list[tuple[np.ndarray, float]] = []
-    n = int(rng_obj.integers(cfg.objects.count[0], cfg.objects.count[1] + 1))
+    lo, hi = count or cfg.objects.count
+    n = int(rng_obj.integers(lo, hi + 1))
     for k in range(n):
         family = _pick(rng_obj, cfg.objects.families, "objects.families")
-        kind, shape = fam.family_rand(rng_obj, family, cfg.objects.mesh_dir)
-        vertices = build_mesh(shape.kind, shape.params).vertices  # once per object, not per placement attempt
+        kind, parts = object_rand(rng_obj, family, cfg)
+        vertices = _parts_vertices(parts)  # once per object, not per placement attempt
         for _attempt in range(40):
-            proposal = propose(rng_obj, family, shape, vertices)
+            proposal = propose(rng_obj, family, parts[0].shape, vertices)
             if proposal is None:
                 continue
             centre, radius, transform = proposal
             if all(np.linalg.norm(centre - c) > radius + r + 0.005 for c, r in placed):
                 placed.append((centre, radius))
-                b.add(f"{family}{k}_{kind}", family, shape, transform)
+                if len(parts) == 1 and parts[0].offset == (0.0, 0.0, 0.0):
+                    b.add(f"{prefix}{family}{k}_{kind}", family, parts[0].shape, transform, role=parts[0].role)
+                else:
+                    b.add_parts(f"{prefix}{family}{k}_{kind}", parts, transform)
                 break
 
 
@@ -228,7 +269,7 @@ def tiny_rand(rng_cam, rng_obj, rng_light, cfg: SceneConfig, b: _Builder) -> Ste
     return flying_rand(rng_cam, rng_obj, rng_light, cfg, b, depth=(1.0, 2.5), backdrop=(3.0, 4.0))
 
 
-LAYOUTS = {"tabletop": tabletop_rand, "flying": flying_rand, "tiny": tiny_rand}
+LAYOUTS = {"tabletop": tabletop_rand, "flying": flying_rand, "tiny": tiny_rand, "room": room_rand}
 
 
 def scene_rand(seed: np.random.SeedSequence, cfg: SceneConfig, library: dict[str, dict] | None = None) -> Scene:
@@ -239,5 +280,5 @@ def scene_rand(seed: np.random.SeedSequence, cfg: SceneConfig, library: dict[str
     rig = LAYOUTS[cfg.layout](rng_cam, rng_obj, rng_light, cfg, b)
     env = _environment(rng_light, cfg)
     entropy = seed.entropy if isinstance(seed.entropy, int) else [int(v) for v in seed.entropy]
-    info = {"layout": cfg.layout, "sampler_version": SAMPLER_VERSION, "seed_entropy": entropy}
+    info = {"layout": cfg.layout, "sampler_version": SAMPLER_VERSION, "seed_entropy": entropy, **b.info}
     return Scene(rig=rig, objects=b.objects, materials=b.materials, environment=env, info=info)

@@ -63,12 +63,16 @@ def _orient_outward(mesh: TriangleMesh) -> TriangleMesh:
     return mesh
 
 
-def revolve(profile: list[tuple[float, float]], segments: int = 64) -> TriangleMesh:
+def revolve(profile: list[tuple[float, float]], segments: int = 64, outward: str = "volume") -> TriangleMesh:
     """Surface of revolution about +z of a polyline of (radius, z) points.
 
     A profile that starts and ends on the axis (r = 0) gives a closed solid. Repeating a point makes a hard
-    edge (a rim, a cap): the two copies get the normals of their own side only.
+    edge (a rim, a cap): the two copies get the normals of their own side only. `outward` says which side the
+    normals face: "volume" makes the signed volume positive (closed solids), "right" puts them on the right of
+    the profile's direction in the (r, z) plane (open surfaces whose outside is known, e.g. a liquid's faces).
     """
+    if outward not in ("volume", "right"):
+        raise ValueError(f"outward: expected 'volume' or 'right', got {outward!r}")
     p = np.asarray(profile, dtype=np.float64)
     if p.ndim != 2 or p.shape[1] != 2 or len(p) < 2:
         raise ValueError("profile: expected a list of at least two [radius, z] points")
@@ -100,12 +104,17 @@ def revolve(profile: list[tuple[float, float]], segments: int = 64) -> TriangleM
     mesh = _drop_degenerate(mesh)
     # Orientation by signed volume, for open profiles too (their volume is taken as if capped): the winding is
     # flipped where it is negative, so a tube profiled top to bottom is flipped like a closed profile would be.
-    if mesh.signed_volume() < 0:
-        mesh.faces = mesh.faces[:, ::-1].copy()
-    # The analytic normals must agree with the winding; flip them if they point inside.
     t = mesh.triangles
     fn = np.cross(t[:, 1] - t[:, 0], t[:, 2] - t[:, 0])
-    vn = mesh.normals[mesh.faces].mean(axis=1)
+    vn = mesh.normals[mesh.faces].mean(axis=1)  # the analytic normals lie on the right of the profile
+    if outward == "right":  # the winding follows the analytic normals
+        if np.einsum("ij,ij->i", fn, vn).sum() < 0:
+            mesh.faces = mesh.faces[:, ::-1].copy()
+        return mesh
+    if mesh.signed_volume() < 0:
+        mesh.faces = mesh.faces[:, ::-1].copy()
+        fn = -fn
+    # The analytic normals must agree with the winding; flip them if they point inside.
     if np.einsum("ij,ij->i", fn, vn).sum() < 0:
         mesh.normals = -mesh.normals
     return mesh

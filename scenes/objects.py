@@ -23,8 +23,15 @@ FAMILY_ROLES = {
     "mesh": "clutter",
     "mirror": "mirror",
     "background": "background",
+    # the room layout's structure
+    "floor": "floor",
+    "wall": "wall",
+    "furniture": "furniture",
+    "window": "window",
+    "glass_door": "window",
 }
-SAMPLED_FAMILIES = ("glassware", "primitive", "pane", "mirror", "mesh")  # what objects.families may weight
+# What objects.families may weight; container, mug and kitchenware are compound objects (scenes.vessels).
+SAMPLED_FAMILIES = ("glassware", "primitive", "pane", "mirror", "mesh", "container", "mug", "kitchenware")
 
 
 def _catmull_rom(z_ctrl, r_ctrl, n: int) -> tuple[np.ndarray, np.ndarray]:

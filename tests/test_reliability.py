@@ -134,7 +134,7 @@ def test_check_compares_the_manifest_with_the_disk(tiny_dataset, tmp_path):
     manifest["samples_present"] = 3
     (out / "manifest.json").write_text(json.dumps(manifest))
     res = run_cli("check", out)
-    assert res.returncode == 1 and "records 3 samples present, 4 good ones are on disk" in res.stdout
+    assert res.returncode == 1 and "records 3 samples present, 4 complete ones are on disk" in res.stdout
     assert run_cli("check", out, "--repair", "--quiet").returncode == 0  # the repair recounts
 
 

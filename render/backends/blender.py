@@ -138,7 +138,7 @@ class BlenderBackend:
             bsdf.distribution = "GGX"
             bsdf.inputs["Color"].default_value = (*m.tint, 1.0)
             bsdf.inputs["Roughness"].default_value = rough
-            bsdf.inputs["IOR"].default_value = m.ior
+            bsdf.inputs["IOR"].default_value = m.ior / m.ext_ior  # Cycles takes the relative index (normal side = outside)
         elif m.kind == "emitter":  # radiance from its front face only, as Mitsuba's area emitter (strength 1 = radiance)
             bsdf = nodes.new("ShaderNodeEmission")
             bsdf.inputs["Color"].default_value = (*m.color, 1.0)

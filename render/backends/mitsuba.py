@@ -129,7 +129,7 @@ class MitsubaBackend:
             d = {
                 "type": "dielectric" if r == 0 else "roughdielectric",
                 "int_ior": m.ior,
-                "ext_ior": 1.0,
+                "ext_ior": m.ext_ior,
                 "specular_transmittance": _rgb(m.tint),
             }
             if r > 0:

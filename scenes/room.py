@@ -1,0 +1,179 @@
+"""The `room` layout: an indoor scene as Booster records them. Floor, walls, an optional ceiling and window
+(a glass pane with the environment behind it), furniture whose tops are the support surfaces (a table, a
+counter against a wall, a wall shelf), objects resting on them, clutter, an occluder near the camera, and a
+hand-held stereo rig 0.3-2.5 m from the objects with a small roll. World: z up, the floor at z = 0."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from clearstereo.scenes import objects as fam
+from clearstereo.scenes.scene import Shape, look_at, to_matrix, trs
+
+GAP = 5e-4  # objects rest this far above their support (coplanar faces would z-fight in renderer and labels)
+WALL_T = 0.01  # a window's wall pieces and pane thickness scale
+FACING = {  # rotation taking a quad's +z to face into the room from each wall
+    "back": np.array([[1.0, 0, 0], [0, 0, -1], [0, 1, 0]]),  # at +y, faces -y
+    "front": np.array([[-1.0, 0, 0], [0, 0, 1], [0, 1, 0]]),  # at -y, faces +y
+    "left": np.array([[0, 0, 1.0], [-1, 0, 0], [0, 1, 0]]),  # at -x, faces +x
+    "right": np.array([[0, 0, -1.0], [1, 0, 0], [0, 1, 0]]),  # at +x, faces -x
+}
+
+
+@dataclass
+class Support:
+    """A horizontal surface objects rest on: its top height and its rectangle (centre, half sizes, yaw)."""
+
+    top: float
+    centre: np.ndarray  # (x, y)
+    half: np.ndarray  # half extents along its own x and y
+    yaw: float
+    front: np.ndarray  # unit (x, y) direction from which it is approached (the camera side)
+
+    def to_world(self, local_xy: np.ndarray) -> np.ndarray:
+        c, s = np.cos(self.yaw), np.sin(self.yaw)
+        return self.centre + np.array([[c, -s], [s, c]]) @ local_xy
+
+
+def _uv(size: float, tile: float) -> float:
+    return round(size / tile, 6)
+
+
+def _walls(rng, b, w: float, d: float, h: float, window: bool) -> dict | None:
+    """Four walls facing in; the back one with a window opening and its pane when `window`."""
+    info = None
+    for side, (cx, cy, length) in {"back": (0, d / 2, w), "front": (0, -d / 2, w), "left": (-w / 2, 0, d), "right": (w / 2, 0, d)}.items():
+        rot = FACING[side]
+        if side != "back" or not window:
+            b.add(f"wall_{side}", "wall", Shape("quad", {"size": [length, h], "uv_scale": _uv(length, 1.0)}), trs((cx, cy, h / 2), rot))
+            continue
+        ww, wh = rng.uniform(0.8, 1.6), rng.uniform(0.8, 1.3)
+        wx, wz = rng.uniform(-w / 2 + ww / 2 + 0.3, w / 2 - ww / 2 - 0.3), rng.uniform(0.9 + wh / 2, min(h - 0.2 - wh / 2, 2.2))
+        x0, x1, z0, z1 = wx - ww / 2, wx + ww / 2, wz - wh / 2, wz + wh / 2
+        pieces = {  # the wall around the opening: left, right, below, above (x centre, z centre, width, height)
+            "l": ((x0 - w / 2) / 2, h / 2, x0 + w / 2, h),
+            "r": ((x1 + w / 2) / 2, h / 2, w / 2 - x1, h),
+            "b": (wx, z0 / 2, ww, z0),
+            "t": (wx, (z1 + h) / 2, ww, h - z1),
+        }
+        for k, (px, pz, sw, sh) in pieces.items():
+            b.add(f"wall_back_{k}", "wall", Shape("quad", {"size": [sw, sh], "uv_scale": _uv(sw, 1.0)}), trs((px, cy, pz), rot))
+        b.add("window", "window", Shape("box", {"size": [round(ww, 6), 0.006, round(wh, 6)]}), trs((wx, cy + 0.02, wz)))
+        info = {k: round(float(v), 6) for k, v in {"x": wx, "z": wz, "width": ww, "height": wh}.items()}
+    return info
+
+
+def _table(rng, b, name: str, centre, half, top: float, yaw: float) -> None:
+    thick = rng.uniform(0.025, 0.05)
+    rot = fam.yaw(yaw)
+    b.add(f"{name}_top", "furniture", Shape("box", {"size": [2 * half[0], 2 * half[1], thick]}), trs((*centre, top - thick / 2), rot))
+    material = b.objects[-1].material  # legs of the same wood/stone as the top
+    leg = rng.uniform(0.03, 0.06)
+    for k, (sx, sy) in enumerate(((1, 1), (1, -1), (-1, 1), (-1, -1))):
+        local = np.array([sx * (half[0] - leg), sy * (half[1] - leg)])
+        c, s = np.cos(yaw), np.sin(yaw)
+        xy = np.asarray(centre) + np.array([[c, -s], [s, c]]) @ local
+        b.add(
+            f"{name}_leg{k}",
+            "furniture",
+            Shape("box", {"size": [leg, leg, top - thick]}),
+            trs((*xy, (top - thick) / 2), rot),
+            material=material,
+        )
+
+
+def _supports(rng, b, w: float, d: float, h: float) -> list[Support]:
+    """A table in the room, often a counter along a side wall, sometimes a shelf on the back wall."""
+    out = []
+    half = np.array([rng.uniform(0.4, 0.8), rng.uniform(0.3, 0.45)])
+    centre = np.array([rng.uniform(-w / 2 + 1.0, w / 2 - 1.0), rng.uniform(-0.2, d / 2 - 1.0)])
+    top = rng.uniform(0.72, 0.78)
+    yaw = rng.uniform(-0.3, 0.3)
+    _table(rng, b, "table", centre, half, top, yaw)
+    out.append(Support(top, centre, half, yaw, np.array([np.sin(yaw), -np.cos(yaw)])))
+    if rng.random() < 0.6:  # a counter along the left or right wall: a cabinet with a slab on top
+        side = -1 if rng.random() < 0.5 else 1
+        depth, length, ctop = rng.uniform(0.55, 0.65), rng.uniform(1.2, min(2.4, d - 0.4)), rng.uniform(0.88, 0.92)
+        cx, cy = side * (w / 2 - depth / 2), rng.uniform(-d / 2 + length / 2 + 0.1, d / 2 - length / 2 - 0.1)
+        b.add("counter_body", "furniture", Shape("box", {"size": [depth, length, ctop - 0.03]}), trs((cx, cy, (ctop - 0.03) / 2)))
+        b.add("counter_top", "furniture", Shape("box", {"size": [depth + 0.02, length, 0.03]}), trs((cx - side * 0.01, cy, ctop - 0.015)))
+        out.append(Support(ctop, np.array([cx - side * 0.01, cy]), np.array([(depth + 0.02) / 2, length / 2]), 0.0, np.array([-side, 0.0])))
+    if rng.random() < 0.5:  # a shelf board on the back wall
+        length, depth, stop = rng.uniform(0.7, 1.2), rng.uniform(0.22, 0.3), rng.uniform(1.1, 1.6)
+        sx = rng.uniform(-w / 2 + length / 2 + 0.2, w / 2 - length / 2 - 0.2)
+        b.add("shelf", "furniture", Shape("box", {"size": [length, depth, 0.025]}), trs((sx, d / 2 - depth / 2, stop - 0.0125)))
+        out.append(Support(stop, np.array([sx, d / 2 - depth / 2]), np.array([length / 2, depth / 2]), 0.0, np.array([0.0, -1.0])))
+    return out
+
+
+def room_rand(rng_cam, rng_obj, rng_light, cfg, b) -> object:
+    from clearstereo.scenes.layouts import _area_lights, _bounds, _place_objects, _rig
+
+    w, d, h = rng_obj.uniform(3.0, 5.0), rng_obj.uniform(3.0, 4.5), rng_obj.uniform(2.4, 2.9)
+    b.add("floor", "floor", Shape("quad", {"size": [w, d], "uv_scale": _uv(max(w, d), 1.5)}), trs((0, 0, 0)))
+    if rng_obj.random() < 0.75:
+        b.add(
+            "ceiling", "wall", Shape("quad", {"size": [w, d], "uv_scale": _uv(max(w, d), 1.5)}), trs((0, 0, h), np.diag([1.0, -1.0, -1.0]))
+        )
+    window = _walls(rng_obj, b, w, d, h, rng_obj.random() < 0.7)
+    supports = _supports(rng_obj, b, w, d, h)
+    if rng_obj.random() < 0.3:  # a wall mirror on the right wall
+        mw, mh = rng_obj.uniform(0.4, 0.9), rng_obj.uniform(0.5, 1.0)
+        b.add(
+            "wall_mirror",
+            "mirror",
+            Shape("box", {"size": [mw, 0.006, mh]}),
+            trs((w / 2 - 0.004, rng_obj.uniform(-d / 4, d / 4), rng_obj.uniform(1.0, 1.6)), fam.yaw(np.pi / 2)),
+        )
+    scale_lo, scale_hi = cfg.objects.scale
+
+    def on(support: Support, margin_front: float = 0.0):
+        def propose(rng, family, shape, vertices):
+            s = float(rng.uniform(scale_lo, scale_hi))
+            rot = fam.yaw(rng.uniform(0, 2 * np.pi))
+            if family == "kitchenware" and shape.kind == "box":
+                rot = fam.yaw(rng.uniform(0, 2 * np.pi))  # cutlery lies flat already
+            lo, hi = _bounds(vertices, rot, s)
+            radius = float(np.linalg.norm((hi - lo)[:2]) / 2)
+            room = support.half - radius - 0.01
+            if (room <= 0).any():
+                return None
+            local = np.array([rng.uniform(-room[0], room[0]), rng.uniform(-room[1], room[1] - margin_front)])
+            xy = support.to_world(local)
+            offset = -(lo + hi) / 2
+            pos = np.array([xy[0] + offset[0], xy[1] + offset[1], support.top - lo[2] + GAP])
+            return np.array([xy[0], xy[1], support.top]), radius, np.asarray(trs(pos, rot, s))
+
+        return propose
+
+    main = supports[int(rng_obj.integers(len(supports)))] if len(supports) > 1 and rng_obj.random() < 0.3 else supports[0]
+    _place_objects(rng_obj, cfg, b, on(main))
+    for k, sup in enumerate(s for s in supports if s is not main):
+        _place_objects(rng_obj, cfg, b, on(sup), count=(0, 3), prefix=f"s{k}_")
+
+    # A hand-held rig: a point above the main support seen from its front, 0.3-2.5 m away, small roll.
+    cam = cfg.camera
+    target = np.array([*main.to_world(np.array([rng_cam.uniform(-0.5, 0.5) * main.half[0], 0.0])), main.top + rng_cam.uniform(0.03, 0.15)])
+    dist = rng_cam.uniform(*cam.distance)
+    elev = np.deg2rad(rng_cam.uniform(*cam.elevation_deg))
+    az = np.arctan2(main.front[1], main.front[0]) + np.deg2rad(rng_cam.uniform(*cam.azimuth_deg))
+    eye = target + dist * np.array([np.cos(az) * np.cos(elev), np.sin(az) * np.cos(elev), np.sin(elev)])
+    eye = np.clip(eye, [-w / 2 + 0.1, -d / 2 + 0.1, 0.3], [w / 2 - 0.1, d / 2 - 0.1, h - 0.15])
+    pose = np.asarray(look_at(eye, target))
+    roll = np.deg2rad(rng_cam.uniform(*cam.roll_deg))
+    c, s = np.cos(roll), np.sin(roll)
+    pose[:3, :3] = pose[:3, :3] @ np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])
+    rig = _rig(rng_cam, cfg, to_matrix(pose))
+
+    if rng_obj.random() < cfg.objects.occluder_prob:  # something between the camera and the objects, near the camera
+        t = rng_obj.uniform(0.3, 0.5)
+        side = pose[:3, 0] * rng_obj.choice([-1.0, 1.0]) * rng_obj.uniform(0.15, 0.3)  # towards an image edge
+        p = eye + t * (target - eye) + t * np.linalg.norm(target - eye) * side
+        kind, shape = fam.primitive_rand(rng_obj)
+        b.add(f"occluder_{kind}", "primitive", shape, trs(p, fam.random_rotation(rng_obj), float(rng_obj.uniform(0.6, 1.0))))
+    _area_lights(rng_light, cfg, b, np.array([*main.centre, main.top]), (h - main.top - 0.02, h - main.top - 0.01), min(w, d) / 3)
+    b.info["exposure"] = cfg.camera.exposure
+    b.info["room"] = {"size": [round(float(v), 6) for v in (w, d, h)], "window": window, "supports": len(supports)}
+    return rig

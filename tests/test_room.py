@@ -1,0 +1,178 @@
+"""The room preset and what it puts in a room: liquids inside glass, compound objects, indoor materials."""
+
+import json
+
+import numpy as np
+import pytest
+from conftest import MATTE, make_scene, rig, run_cli
+from test_groundtruth import TOL_PX, _brute_force_depth
+
+from clearstereo.groundtruth import compute_ground_truth
+from clearstereo.materials.spec import Material, Texture
+from clearstereo.scenes.mesh import build_mesh
+from clearstereo.scenes.scene import Shape, look_at, trs
+from clearstereo.scenes.vessels import container_rand, kitchenware_rand, mug_rand, vessel_parts
+
+WATER = Material(kind="dielectric", ior=1.33)
+GLASS = Material(kind="dielectric", ior=1.5)
+
+
+def _tumbler(fill):
+    return vessel_parts([0.0, 0.05, 0.1], [0.03, 0.03, 0.03], 0.003, 0.01, fill)
+
+
+def test_liquid_profiles_share_the_glass_wall_and_close_the_liquid():
+    empty = _tumbler(None)[0]
+    vessel, wetted, surface = _tumbler(0.06)
+    # The glass above the fill line plus the liquid's glass-side face are exactly the empty glass's boundary.
+    assert vessel[-1] == wetted[-1] == surface[0]  # one ring joins all three: no gap, nothing doubled
+    ring = tuple(vessel[-1])
+    rebuilt = [tuple(p) for p in vessel + wetted[::-1][1:]]  # the wetted face, walked back, continues the glass
+    assert rebuilt.count(ring) == 1 and [p for p in rebuilt if p != ring] == [tuple(p) for p in empty]
+    # The liquid (wetted face + free surface) is a closed solid with outward normals: positive volume, and the
+    # expected amount of water (a cylinder of inner radius 27 mm from the inner bottom to the fill line).
+    liquid = [build_mesh("revolve", {"profile": p, "segments": 96, "outward": "right"}) for p in (wetted, surface)]
+    volume = sum(m.signed_volume() for m in liquid)
+    assert volume == pytest.approx(np.pi * 0.027**2 * (0.06 - 0.01), rel=2e-3)
+    glass = build_mesh("revolve", {"profile": vessel, "segments": 96, "outward": "right"})
+    # seen from the glass, the wetted face points into it: glass = its open part minus the liquid's face
+    assert (glass.signed_volume() - liquid[0].signed_volume()) == pytest.approx(
+        build_mesh("revolve", {"profile": empty, "segments": 96}).signed_volume(), rel=1e-9
+    )
+
+
+def _filled_scene():
+    """A tumbler filled to 6 cm on a table, seen from straight above its axis."""
+    r = rig(width=48, height=48, f=60.0, baseline=0.05, pose=look_at((0.0, 0.0, 0.6), (0.0, 0.0, 0.0), up=(0.0, 1.0, 0.0)))
+    vessel, wetted, surface = _tumbler(0.06)
+    mats = {"matte": MATTE, "glass": GLASS, "water": WATER, "water_in_glass": Material(kind="dielectric", ior=1.33, ext_ior=1.5)}
+    scene = make_scene(
+        [
+            (Shape("quad", {"size": [2.0, 2.0]}), "matte", trs((0, 0, 0))),
+            (Shape("revolve", {"profile": vessel, "segments": 64, "outward": "right"}), "glass", trs((0, 0, 5e-4))),
+            (Shape("revolve", {"profile": wetted, "segments": 64, "outward": "right"}), "water_in_glass", trs((0, 0, 5e-4))),
+            (Shape("revolve", {"profile": surface, "segments": 64, "outward": "right"}), "water", trs((0, 0, 5e-4))),
+        ],
+        materials=mats,
+        r=r,
+    )
+    return scene, r
+
+
+def test_liquid_ground_truth_first_surface_and_behind_closed_form():
+    scene, r = _filled_scene()
+    gt = compute_ground_truth(scene)
+    c = r.height // 2
+    centre = np.zeros((r.height, r.width), bool)
+    centre[c - 2 : c + 2, c - 2 : c + 2] = True  # pixels whose rays meet the free surface inside the glass
+    # first surface: the water's free surface, z = 0.06 (+ the table gap) under a camera at 0.6 looking down
+    assert np.abs(gt.depth_left[centre] - (0.6 - 0.06 - 5e-4)).max() < 1e-6
+    # behind: through the water, its glass-side face, the glass bottom, to the table at z = 0
+    assert np.abs(gt.disp_left_behind[centre] - r.fx * r.baseline / 0.6).max() <= TOL_PX
+    assert (gt.class_left[centre] == 3).all()
+    # every first-surface depth equals a brute-force ray-triangle reference on the same triangles
+    o, d = r.pixel_rays("left")
+    tris = np.concatenate([m.triangles for m in scene.world_meshes()])
+    ref = _brute_force_depth(tris, o, d).reshape(r.height, r.width)
+    hit = np.isfinite(ref)
+    assert np.abs(gt.disp_left[hit] - r.fx * r.baseline / ref[hit]).max() <= TOL_PX
+
+
+def test_liquid_interface_uses_the_relative_index_in_both_backends():
+    from clearstereo.render.backends import make_backend
+
+    inner = Material(kind="dielectric", ior=1.33, ext_ior=1.5)
+    d = make_backend("mitsuba", spp=1).bsdf(inner)
+    assert d["int_ior"] == 1.33 and d["ext_ior"] == 1.5
+    bpy = pytest.importorskip("bpy", reason="Blender's Python module is not installed")
+    be = make_backend("blender", spp=1)
+    mat = be._material("m_inner", inner)
+    glass = next(n for n in mat.node_tree.nodes if n.bl_idname == "ShaderNodeBsdfGlass")
+    assert glass.inputs["IOR"].default_value == pytest.approx(1.33 / 1.5, rel=1e-6)
+    bpy.data.materials.remove(mat)
+
+
+@pytest.mark.parametrize("sampler", [container_rand, mug_rand, kitchenware_rand])
+def test_compound_objects_are_exact_against_brute_force(sampler):
+    """Every part of a sampled container/mug/kitchenware item: ray-cast depth equals brute force."""
+    rng = np.random.default_rng(4)
+    r = rig(width=40, height=40, f=45.0, baseline=0.05, pose=look_at((0.0, -0.35, 0.25), (0.0, 0.0, 0.06)))
+    objects, mats = [], {"matte": MATTE}
+    for _ in range(3):
+        kind, parts = sampler(rng)
+        for k, part in enumerate(parts):
+            mats[f"m{len(objects)}"] = MATTE
+            objects.append((part.shape, f"m{len(objects)}", trs(part.offset)))
+        assert parts[0].family in ("glassware", "mug", "kitchenware")
+        o, dirs = r.pixel_rays("left")
+        scene = make_scene(objects, materials=mats, r=r)
+        gt = compute_ground_truth(scene)
+        tris = np.concatenate([m.triangles for m in scene.world_meshes()])
+        ref = _brute_force_depth(tris, o, dirs).reshape(r.height, r.width)
+        hit = np.isfinite(ref)
+        assert hit.sum() > 20 and np.array_equal(hit, gt.depth_left > 0)
+        assert np.abs(gt.disp_left[hit] - r.fx * r.baseline / ref[hit]).max() <= TOL_PX
+        objects, mats = [], {"matte": MATTE}
+
+
+def test_containers_hold_liquid_caps_and_labels_with_their_families():
+    rng = np.random.default_rng(0)
+    families, relative = set(), 0
+    for _ in range(60):
+        _, parts = container_rand(rng)
+        families |= {p.family for p in parts}
+        relative += sum(p.outside_of is not None for p in parts)
+    assert {"glassware", "liquid", "cap", "label"} <= families and relative > 10
+
+
+@pytest.mark.parametrize("kind", ["wood", "marble", "tiles", "brick", "fabric", "plaster", "paper"])
+def test_indoor_textures_are_deterministic_varied_and_tileable(kind):
+    from clearstereo.materials.textures import texture_image
+
+    tex = Texture(kind=kind, scale=4, seed=9, colors=((0.05, 0.05, 0.05), (0.8, 0.7, 0.6)))
+    a, b = texture_image(tex), texture_image(tex)
+    assert np.array_equal(a, b) and a.shape == (256, 256, 3) and a.dtype == np.float32
+    assert a.std() > 0.03 and a.min() >= 0.0 and a.max() <= 0.81
+    assert not np.array_equal(a, texture_image(Texture(kind=kind, scale=4, seed=10, colors=tex.colors)))
+
+
+def test_room_preset_renders_rooms_that_pass_check(tmp_path):
+    out = tmp_path / "room"
+    res = run_cli(
+        "render", "--preset", "room", "--num-scenes", 3, "--width", 96, "--height", 64, "--spp", 4, "--seed", 1, "--out", out, "--quiet"
+    )
+    assert res.returncode == 0, res.stderr
+    assert run_cli("check", out).returncode == 0
+    families = set()
+    for folder in sorted((out / "scenes").iterdir()):
+        scene = json.loads((folder / "scene.json").read_text())
+        families |= {o["family"] for o in scene["objects"]}
+        assert scene["info"]["layout"] == "room" and scene["info"]["exposure"] == "auto"
+        meta = json.loads((folder / "meta.json").read_text())
+        assert 0.25 <= meta["exposure"] <= 16
+    assert {"floor", "wall", "furniture"} <= families
+
+
+def test_room_scenes_rest_objects_on_their_supports():
+    from clearstereo.scenes.config import SceneConfig, preset
+    from clearstereo.scenes.layouts import sample_seed, scene_rand
+    from clearstereo.schema import from_dict
+
+    cfg = from_dict(SceneConfig, preset("room"))
+    resting = 0
+    for i in range(6):
+        scene = scene_rand(sample_seed(0, i), cfg)
+        meshes = dict(zip([o.name for o in scene.objects], scene.world_meshes()))
+        tops = sorted(
+            {round(float(m.vertices[:, 2].max()), 6) for n, m in meshes.items() if n.endswith("_top") or n in ("shelf", "counter_top")}
+        )
+        for o in scene.objects:
+            if o.family in ("glassware", "mug", "kitchenware", "container") and not o.name.endswith(("_cap", "_label", "_handle")):
+                zmin = float(meshes[o.name].vertices[:, 2].min())
+                assert any(abs(zmin - (t + 5e-4)) < 1e-6 for t in tops), (o.name, zmin, tops)
+                resting += 1
+        # the rig stays inside the room
+        w, d, h = scene.info["room"]["size"]
+        eye = np.asarray(scene.rig.pose)[:3, 3]
+        assert abs(eye[0]) < w / 2 and abs(eye[1]) < d / 2 and 0 < eye[2] < h
+    assert resting >= 6
