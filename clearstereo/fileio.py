@@ -1,5 +1,5 @@
 """File formats, shared by the renderer side and training: PFM, float32 multichannel EXR (one or more named
-channels: depth 'Z', linear 'R', 'G', 'B'), 8/16-bit PNG, JSON.
+channels: depth 'Z', linear 'R', 'G', 'B'), 8/16-bit PNG, JSON, Radiance RGBE (.hdr) environment maps.
 
 Writers go through a temporary name and `os.replace`, so a killed process never leaves a half-written file.
 Readers raise ValueError naming the file.
@@ -168,3 +168,74 @@ def read_json(path):
         return json.loads(Path(path).read_text())
     except (OSError, json.JSONDecodeError) as e:
         raise ValueError(f"{path}: cannot read JSON: {e}") from None
+
+
+def read_hdr(path) -> np.ndarray:
+    """(H, W, 3) float32 linear RGB of an OpenEXR or Radiance RGBE file; ValueError naming the file."""
+    p = Path(path)
+    if p.suffix.lower() == ".exr":
+        ch = read_exr(p)
+        if "RGB" in ch and ch["RGB"].ndim == 3:
+            return ch["RGB"][..., :3].astype(np.float32)
+        if not all(c in ch for c in "RGB"):
+            raise ValueError(f"{p}: an environment map needs R, G, B channels (has {', '.join(ch)})")
+        return np.stack([ch[c] for c in "RGB"], -1).astype(np.float32)
+    if p.suffix.lower() == ".hdr":
+        return _read_rgbe(p)
+    raise ValueError(f"{p}: expected an .exr or .hdr environment map")
+
+
+def hdr_header_ok(path) -> bool:
+    """A cheap check that `path` starts like an OpenEXR or Radiance file."""
+    with open(path, "rb") as f:
+        head = f.read(10)
+    return head[:4] == b"\x76\x2f\x31\x01" or head.startswith((b"#?RADIANCE", b"#?RGBE"))
+
+
+def _read_rgbe(p: Path) -> np.ndarray:
+    data = p.read_bytes()
+    if not data.startswith((b"#?RADIANCE", b"#?RGBE")):
+        raise ValueError(f"{p}: not a Radiance .hdr file")
+    end = data.find(b"\n\n")
+    if end < 0 or b"FORMAT=32-bit_rle_rgbe" not in data[:end]:
+        raise ValueError(f"{p}: unsupported .hdr header (expected FORMAT=32-bit_rle_rgbe)")
+    line_end = data.find(b"\n", end + 2)
+    size = data[end + 2 : line_end].split()
+    if len(size) != 4 or size[0] != b"-Y" or size[2] != b"+X":
+        raise ValueError(f"{p}: unsupported .hdr orientation {b' '.join(size)!r} (expected -Y H +X W)")
+    h, w = int(size[1]), int(size[3])
+    buf, pos = np.frombuffer(data, np.uint8), line_end + 1
+    rgbe = np.empty((h, w, 4), np.uint8)
+    try:
+        for y in range(h):
+            if 8 <= w < 32768 and buf[pos] == 2 and buf[pos + 1] == 2 and (int(buf[pos + 2]) << 8 | buf[pos + 3]) == w:
+                pos += 4
+                for c in range(4):  # run-length encoded, one channel after the other
+                    x = 0
+                    while x < w:
+                        n = int(buf[pos])
+                        if n > 128:
+                            rgbe[y, x : x + n - 128, c] = buf[pos + 1]
+                            x, pos = x + n - 128, pos + 2
+                        else:
+                            rgbe[y, x : x + n, c] = buf[pos + 1 : pos + 1 + n]
+                            x, pos = x + n, pos + 1 + n
+            else:  # flat scanline
+                rgbe[y] = buf[pos : pos + 4 * w].reshape(w, 4)
+                pos += 4 * w
+    except (IndexError, ValueError):
+        raise ValueError(f"{p}: truncated .hdr data") from None
+    e = rgbe[..., 3].astype(np.int32)
+    scale = np.where(e > 0, np.ldexp(1.0, e - 136), 0.0)
+    return ((rgbe[..., :3].astype(np.float64) + 0.5) * scale[..., None] * (e[..., None] > 0)).astype(np.float32)
+
+
+def write_rgbe(path, rgb: np.ndarray) -> None:
+    """A flat (uncompressed) Radiance file: for tests and for users converting maps."""
+    rgb = np.asarray(rgb, np.float64)
+    m = rgb.max(axis=2)
+    e = np.where(m > 1e-32, np.floor(np.log2(np.maximum(m, 1e-32))) + 1, 0)
+    mant = np.where(m[..., None] > 1e-32, rgb / np.ldexp(1.0, e.astype(int))[..., None] * 256.0, 0)
+    out = np.concatenate([np.clip(mant, 0, 255), np.where(m > 1e-32, e + 128, 0)[..., None]], 2).astype(np.uint8)
+    header = f"#?RADIANCE\nFORMAT=32-bit_rle_rgbe\n\n-Y {rgb.shape[0]} +X {rgb.shape[1]}\n".encode()
+    Path(path).write_bytes(header + out.tobytes())

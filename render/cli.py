@@ -68,7 +68,7 @@ def cmd_preview(args) -> int:
     out = Path(args.out) if args.out else root / "preview.png"
     check_writable_file(out, "--out")
     try:
-        written = contact_sheet(root, out, args.max_samples)
+        written = contact_sheet(root, out, args.max_samples, tuple(args.tiles))
     except ValueError as e:
         raise UserError(str(e)) from None
     print(written)
@@ -157,6 +157,12 @@ def add_parsers(sub, formatter) -> None:
     v.add_argument("dataset", help="dataset folder (holding scenes/)")
     v.add_argument("--out", help="PNG path (default DATASET/preview.png)")
     v.add_argument("--max-samples", type=int, default=16, help="rows of the sheet")
+    v.add_argument(
+        "--tiles",
+        nargs="+",
+        default=["left", "right", "disparity", "behind", "class", "occlusion"],
+        help="columns, from: left right disparity behind class occlusion",
+    )
     v.set_defaults(fn=cmd_preview)
 
     c = sub.add_parser("check", formatter_class=formatter, help="validate every sample of a dataset; non-zero exit naming bad samples")

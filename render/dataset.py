@@ -112,9 +112,10 @@ def _resolve_file_paths(data: dict, base: Path) -> None:
     scene = data.get("scene")
     if not isinstance(scene, dict):
         return
-    objects, materials = scene.get("objects"), scene.get("materials")
-    if isinstance(objects, dict) and isinstance(objects.get("mesh_dir"), str):
-        objects["mesh_dir"] = resolve_path(objects["mesh_dir"], base)
+    objects, materials, lights = scene.get("objects"), scene.get("materials"), scene.get("lights")
+    for section, key in ((objects, "mesh_dir"), (materials, "texture_dir"), (lights, "environment_dir")):
+        if isinstance(section, dict) and isinstance(section.get(key), str):
+            section[key] = resolve_path(section[key], base)
     if isinstance(materials, dict) and isinstance(materials.get("library"), list):
         materials["library"] = [resolve_path(p, base) if isinstance(p, str) else p for p in materials["library"]]
 

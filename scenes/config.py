@@ -96,6 +96,14 @@ class MaterialConfig:
     wall: dict[str, float] = field(default_factory=lambda: {"plaster": 3.0, "painted": 1.0, "brick": 0.5, "tiles": 0.5})
     furniture: dict[str, float] = field(default_factory=lambda: {"wood": 2.0, "marble": 1.0, "painted": 1.0, "stone": 0.5})
     window: dict[str, float] = field(default_factory=lambda: {"window_glass": 1.0})
+    # A folder of the user's photo textures (PNG/JPEG): with probability photo_share a floor, wall, furniture,
+    # background or clutter material is a diffuse surface with one of them (picked at random, in scene.json).
+    texture_dir: str | None = None
+    photo_share: float = 0.5
+
+    def __post_init__(self):
+        if not 0.0 <= self.photo_share <= 1.0:
+            raise ValueError(f"materials.photo_share: expected 0..1, got {self.photo_share}")
 
     ROLES = (
         "glass",
@@ -116,9 +124,12 @@ class MaterialConfig:
 
 @dataclass
 class LightConfig:
-    environment_intensity: Range = (0.5, 1.3)
+    environment_intensity: Range = (0.5, 1.3)  # the sky's, or an environment map's strength
     area_lights: IntRange = (1, 2)
     area_radiance: Range = (3.0, 8.0)
+    # A folder of equirectangular HDR maps (.exr/.hdr, Blender's convention): each scene picks one, turned by
+    # a random angle about z, instead of the procedural sky. The file used is recorded in scene.json.
+    environment_dir: str | None = None
 
 
 @dataclass

@@ -10,6 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from clearstereo.materials.library import load_library, material_rand
+from clearstereo.materials.spec import Material, Texture
 from clearstereo.scenes import objects as fam
 from clearstereo.scenes.config import SceneConfig
 from clearstereo.scenes.mesh import build_mesh
@@ -19,6 +20,26 @@ from clearstereo.scenes.scene import Environment, Scene, SceneObject, Shape, Ste
 SAMPLER_VERSION = 1
 TABLE_GAP = 5e-4  # metres
 ROLE = fam.FAMILY_ROLES
+
+
+IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg")
+ENV_SUFFIXES = (".exr", ".hdr")
+PHOTO_ROLES = ("floor", "wall", "furniture", "background", "clutter")
+
+
+def user_files(folder: str, suffixes: tuple[str, ...], where: str) -> list:
+    """The files of a user folder with these suffixes, sorted (the pick is seeded, so the order must be fixed)."""
+    from pathlib import Path
+
+    from clearstereo.schema import SchemaError
+
+    d = Path(folder)
+    if not d.is_dir():
+        raise SchemaError(f"{where}: {folder!r} is not a folder")
+    files = sorted(p for p in d.rglob("*") if p.suffix.lower() in suffixes and p.is_file())
+    if not files:
+        raise SchemaError(f"{where}: no {'/'.join(suffixes)} files in {folder!r}")
+    return files
 
 
 def validate(cfg: SceneConfig, library: dict[str, dict]) -> None:
@@ -35,6 +56,21 @@ def validate(cfg: SceneConfig, library: dict[str, dict]) -> None:
                 raise SchemaError(f"scene.materials.{role}.{name}: weight must be >= 0, got {w}")
         if not any(w > 0 for w in weights.values()):
             raise SchemaError(f"scene.materials.{role}: at least one weight must be > 0 (got {weights})")
+    if cfg.materials.texture_dir:
+        from PIL import Image
+
+        for f in user_files(cfg.materials.texture_dir, IMAGE_SUFFIXES, "scene.materials.texture_dir"):
+            try:
+                with Image.open(f) as img:
+                    img.verify()
+            except Exception as e:  # Pillow raises many kinds for junk files
+                raise SchemaError(f"scene.materials.texture_dir: {f}: not a readable image ({e})") from None
+    if cfg.lights.environment_dir:
+        from clearstereo.fileio import hdr_header_ok
+
+        for f in user_files(cfg.lights.environment_dir, ENV_SUFFIXES, "scene.lights.environment_dir"):
+            if not hdr_header_ok(f):
+                raise SchemaError(f"scene.lights.environment_dir: {f}: not an OpenEXR or Radiance .hdr file")
     if cfg.objects.families.get("mesh", 0) > 0:
         try:
             files = fam.mesh_files(cfg.objects.mesh_dir)
@@ -68,6 +104,13 @@ class _Builder:
         self.info: dict = {}  # layout facts recorded in scene.info
 
     def material(self, role: str) -> str:
+        m = self.cfg.materials
+        if m.texture_dir and role in PHOTO_ROLES and self.rng.random() < m.photo_share:
+            files = user_files(m.texture_dir, IMAGE_SUFFIXES, "scene.materials.texture_dir")
+            path = files[int(self.rng.integers(len(files)))]
+            key = f"m{len(self.materials):03d}_photo"
+            self.materials[key] = Material(kind="diffuse", texture=Texture(kind="image", path=str(path.resolve())))
+            return key
         weights = getattr(self.cfg.materials, role)
         name = _pick(self.rng, weights, f"materials.{role}")
         if name not in self.library:
@@ -109,8 +152,6 @@ class _Builder:
 
     def emitter(self, name: str, transform, size: float, radiance: float) -> None:
         key = f"m{len(self.materials):03d}_light"
-        from clearstereo.materials.spec import Material
-
         self.materials[key] = Material(kind="emitter", color=(radiance, radiance, radiance))
         self.add(name, "light", Shape("quad", {"size": [size, size]}), transform, material=key)
 
@@ -142,6 +183,15 @@ def _rig(rng: np.random.Generator, cfg: SceneConfig, pose) -> StereoRig:
 
 
 def _environment(rng: np.random.Generator, cfg: SceneConfig) -> Environment:
+    if cfg.lights.environment_dir:
+        files = user_files(cfg.lights.environment_dir, ENV_SUFFIXES, "scene.lights.environment_dir")
+        path = files[int(rng.integers(len(files)))]
+        return Environment(
+            kind="envmap",
+            path=str(path.resolve()),
+            rotation_deg=round(float(rng.uniform(0, 360)), 4),
+            intensity=float(rng.uniform(*cfg.lights.environment_intensity)),
+        )
     warm = rng.uniform(0.85, 1.0, 3)
     return Environment(
         kind="gradient",

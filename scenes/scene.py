@@ -100,12 +100,20 @@ class SceneObject:
 class Environment:
     """Distant lighting: a constant colour, or a sky gradient over elevation (ground, horizon, zenith)."""
 
-    kind: Literal["constant", "gradient"] = "constant"
+    kind: Literal["constant", "gradient", "envmap"] = "constant"
     color: RGB = (1.0, 1.0, 1.0)
     intensity: float = 1.0
     ground: RGB = (0.3, 0.28, 0.25)
     horizon: RGB = (1.0, 1.0, 1.0)
     zenith: RGB = (0.45, 0.6, 1.0)
+    # envmap: an equirectangular HDR file (.exr/.hdr) in Blender's convention (the image centre looks along
+    # world +x, z up), turned about z by rotation_deg and scaled by intensity.
+    path: str | None = None
+    rotation_deg: float = 0.0
+
+    def __post_init__(self):
+        if self.kind == "envmap" and not self.path:
+            raise ValueError("environment.path: required for an envmap")
 
 
 @dataclass
@@ -151,6 +159,8 @@ class Scene:
         for m in self.materials.values():
             if m.texture is not None and m.texture.kind == "image":
                 out.append((m.texture.path, lambda v, t=m.texture: setattr(t, "path", v)))
+        if self.environment.kind == "envmap":
+            out.append((self.environment.path, lambda v, e=self.environment: setattr(e, "path", v)))
         return out
 
     def to_json(self) -> str:

@@ -100,7 +100,7 @@ def test_compound_objects_are_exact_against_brute_force(sampler):
     objects, mats = [], {"matte": MATTE}
     for _ in range(3):
         kind, parts = sampler(rng)
-        for k, part in enumerate(parts):
+        for part in parts:
             mats[f"m{len(objects)}"] = MATTE
             objects.append((part.shape, f"m{len(objects)}", trs(part.offset)))
         assert parts[0].family in ("glassware", "mug", "kitchenware")

@@ -1,15 +1,25 @@
-"""Distant lighting shared by the backends: the sky gradient as a latitude-longitude image."""
+"""Distant lighting shared by the backends, as one latitude-longitude image: the sky gradient, or a user's HDR
+environment map (OpenEXR or Radiance .hdr), in Blender's equirectangular convention. Backends whose own
+convention differs shift it (see MITSUBA_COLUMN_SHIFT)."""
 
 from __future__ import annotations
 
 import numpy as np
 
+from clearstereo.fileio import read_hdr
 from clearstereo.scenes.scene import Environment
+
+ENVMAP_SIZE = (512, 1024)  # canonical (height, width) the maps are resampled to
+ENVMAP_SUFFIXES = (".exr", ".hdr")
+# Mitsuba's envmap (y up, turned to our z up) shows column u where Blender shows u + 1/4: measured by looking
+# along +x, +y, -x, -y in both (tests/test_environment.py).
+MITSUBA_COLUMN_SHIFT = 0.25
 
 
 def environment_image(env: Environment, width: int = 128, height: int = 64) -> np.ndarray:
-    """(height, width, 3) float32 linear radiance; row 0 looks straight up (world +z), the last row down.
-    The gradient depends on elevation only, so the azimuth convention of a backend does not matter."""
+    """(height, width, 3) float32 linear radiance; row 0 looks straight up (world +z), the last row down."""
+    if env.kind == "envmap":
+        return envmap_image(env)
     elev = np.pi / 2 - (np.arange(height) + 0.5) / height * np.pi
     s = np.sin(elev)[:, None]
     up = np.clip(s, 0, 1) ** 0.5
@@ -17,3 +27,23 @@ def environment_image(env: Environment, width: int = 128, height: int = 64) -> n
     zen, hor, gnd = (np.asarray(c, np.float64) for c in (env.zenith, env.horizon, env.ground))
     rgb = np.where(s >= 0, hor * (1 - up) + zen * up, hor * (1 - down) + gnd * down) * env.intensity
     return np.ascontiguousarray(np.broadcast_to(rgb[:, None, :], (height, width, 3)), dtype=np.float32)
+
+
+def envmap_image(env: Environment) -> np.ndarray:
+    """The map resampled to ENVMAP_SIZE (bilinear, wrapping in azimuth), turned about z, times intensity."""
+    img = read_hdr(env.path)
+    h, w = ENVMAP_SIZE
+    ys = np.clip((np.arange(h) + 0.5) * img.shape[0] / h - 0.5, 0, img.shape[0] - 1)
+    xs = (np.arange(w) + 0.5) * img.shape[1] / w - 0.5
+    y0 = np.floor(ys).astype(int)
+    y1, fy = np.minimum(y0 + 1, img.shape[0] - 1), (ys - y0)[:, None, None]
+    x0 = np.floor(xs).astype(int)
+    fx = (xs - x0)[None, :, None]
+    x0, x1 = x0 % img.shape[1], (x0 + 1) % img.shape[1]
+    rows = img[y0] * (1 - fy) + img[y1] * fy
+    out = rows[:, x0] * (1 - fx) + rows[:, x1] * fx
+    # Turning the world by +rotation about z moves what was seen at azimuth a to a + rotation: in Blender's
+    # convention (u = 0.5 - azimuth / 360) that is a shift of the columns towards smaller u.
+    shift = int(round(env.rotation_deg / 360.0 * w))
+    out = np.roll(out, -shift, axis=1)
+    return np.ascontiguousarray(out * env.intensity, dtype=np.float32)

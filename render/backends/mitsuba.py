@@ -11,7 +11,7 @@ import numpy as np
 from clearstereo.materials.spec import Material
 from clearstereo.materials.textures import texture_image
 from clearstereo.render.backends import BackendUnavailable, MitsubaOptions
-from clearstereo.render.backends.environment import environment_image
+from clearstereo.render.backends.environment import MITSUBA_COLUMN_SHIFT, environment_image
 from clearstereo.scenes.mesh import TriangleMesh
 from clearstereo.scenes.scene import Scene
 
@@ -61,6 +61,11 @@ def choose_variant(preferred: str | None = None) -> str:
         why,
     )
     return "scalar_rgb"
+
+
+def _mitsuba_columns(img: np.ndarray) -> np.ndarray:
+    """Our (Blender-convention) lat-long image in Mitsuba's column convention."""
+    return np.ascontiguousarray(np.roll(img, -int(round(MITSUBA_COLUMN_SHIFT * img.shape[1])), axis=1))
 
 
 def _rgb(c) -> dict:
@@ -198,7 +203,7 @@ class MitsubaBackend:
         else:
             d["environment"] = {
                 "type": "envmap",
-                "bitmap": self.mi.Bitmap(environment_image(env)),
+                "bitmap": self.mi.Bitmap(_mitsuba_columns(environment_image(env))),
                 # Mitsuba envmaps are y-up; our world is z-up.
                 "to_world": self.mi.ScalarTransform4f().rotate([1, 0, 0], 90),
             }
