@@ -1,9 +1,9 @@
-"""Data-engine speed, Mitsuba and Blender side by side on the same tabletop scenes.
+"""Data-engine speed, Mitsuba and Blender side by side on the same scenes of a preset (tabletop, room, ...).
 
 Per resolution: ground-truth time for both views (first hit + behind + masks); per backend configuration the
 time per pair (pairs per minute), the share of a sample's time spent outside the renderer (scene build, GT,
 file writing) and, for Blender, the gain from building the scene once for both views.
-Prints one JSON object. Usage: python bench/render_bench.py [--scenes 2] [--sizes 480x270 960x540]
+Prints one JSON object. Usage: python bench/render_bench.py [--preset room] [--scenes 2] [--sizes 480x270 960x540]
 """
 
 from __future__ import annotations
@@ -37,6 +37,7 @@ def configs(args):
 
 def main() -> None:
     ap = argparse.ArgumentParser()
+    ap.add_argument("--preset", default="tabletop", help="scene preset (tabletop, room, flying, tiny)")
     ap.add_argument("--scenes", type=int, default=2)
     ap.add_argument("--sizes", nargs="+", default=["480x270", "960x540"])
     ap.add_argument("--spp", nargs="+", type=int, default=[16, 64])
@@ -45,10 +46,10 @@ def main() -> None:
     args = ap.parse_args()
     from clearstereo.render.backends import make_backend
 
-    report = {"cpu_count": os.cpu_count(), "results": []}
+    report = {"preset": args.preset, "cpu_count": os.cpu_count(), "results": []}
     for size in args.sizes:
         w, h = map(int, size.split("x"))
-        cfg = from_dict(SceneConfig, {**preset("tabletop"), "width": w, "height": h})
+        cfg = from_dict(SceneConfig, {**preset(args.preset), "width": w, "height": h})
         scenes = [scene_rand(sample_seed(0, i), cfg) for i in range(args.scenes)]
         meshes = [s.world_meshes() for s in scenes]
         compute_ground_truth(scenes[0], meshes[0])  # warm-up
@@ -79,6 +80,7 @@ def main() -> None:
             entry = {
                 "pair_s": float(np.mean(totals)),
                 "pairs_per_min": 60.0 / float(np.mean(totals)),
+                "pairs_per_hour": 3600.0 / float(np.mean(totals)),
                 "outside_render_share": float(np.sum(outside) / np.sum(totals)),
                 "gt_share_of_total": float(np.mean(gt)) / float(np.mean(totals)),
             }

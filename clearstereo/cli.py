@@ -15,6 +15,17 @@ class _HelpFormatter(argparse.ArgumentDefaultsHelpFormatter):
     """Shows each flag's default in --help (when it has one)."""
 
 
+def add_set_option(parser: argparse.ArgumentParser, example: str) -> None:
+    """The `--set KEY=VALUE` override every config-driven subcommand takes (repeatable)."""
+    parser.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help=f"override any config field, e.g. --set {example} (repeat the flag for more)",
+    )
+
+
 def build_parser() -> argparse.ArgumentParser:
     from clearstereo import __version__
     from clearstereo.model import cli as model_cli

@@ -40,6 +40,16 @@ FILES: tuple[SampleFile, ...] = (
     SampleFile("occ_left", "occ_left.png", "png", "uint8", 1, "255 = seen by the right camera, 0 = occluded", True),
     SampleFile("class_left", "class_left.png", "png", "uint8", 1, "Booster class 0-3 of the first surface, 255 = nothing", True),
     SampleFile("instance_left", "instance_left.png", "png", "uint16", 1, "object index + 1, 0 = nothing", True),
+    SampleFile("material_left", "material_left.png", "png", "uint16", 1, "material id + 1 (meta.json 'materials'), 0 = nothing", True),
+    SampleFile(
+        "disp_left_layers",
+        "disp_left_layers.exr",
+        "layers",
+        "float32",
+        1,
+        "every surface along the left ray up to the first opaque one: channels layerNN.disp/.class/.instance",
+        True,
+    ),
     SampleFile("calib", "calib.json", "json", None, 0, "fx, fy, cx, cy, baseline, width, height"),
     SampleFile("scene", "scene.json", "json", None, 0, "the full scene description: re-rendering it reproduces the sample"),
     SampleFile("meta", "meta.json", "json", None, 0, "seeds, versions, backend settings, timings"),
@@ -67,6 +77,8 @@ def read(folder: Path, key: str):
         return fileio.read_json(path)
     if f.format == "pfm":
         return fileio.read_pfm(path)
+    if f.format == "layers":
+        return read_layers(path)
     if f.format == "exr":
         channels = fileio.read_exr(path)
         if EXR_CHANNEL not in channels:
@@ -87,6 +99,9 @@ def write(folder: Path, key: str, value) -> None:
     if f.format == "json":
         fileio.write_json(path, value)
         return
+    if f.format == "layers":
+        write_layers(path, *value)
+        return
     a = np.asarray(value)
     if a.dtype != np.dtype(f.dtype) or a.ndim != (3 if f.channels == 3 else 2):
         raise ValueError(f"{f.name}: expected {f.dtype} with {f.channels} channel(s), got {a.dtype} {a.shape}")
@@ -96,6 +111,31 @@ def write(folder: Path, key: str, value) -> None:
         fileio.write_exr(path, {EXR_CHANNEL: a})
     else:
         fileio.write_png(path, a)
+
+
+LAYER_FIELDS = ("disp", "class", "instance")
+
+
+def write_layers(path: Path, disp: np.ndarray, cls: np.ndarray, instance: np.ndarray) -> None:
+    """One float32 EXR: for each layer k, channels layerKK.disp, layerKK.class, layerKK.instance (small integers
+    are exact in float32)."""
+    channels = {}
+    for k in range(len(disp)):
+        for name, a in zip(LAYER_FIELDS, (disp[k], cls[k], instance[k])):
+            channels[f"layer{k:02d}.{name}"] = a.astype(np.float32)
+    fileio.write_exr(path, channels)
+
+
+def read_layers(path: Path) -> dict:
+    """{'disp': (L, H, W) float32, 'class': uint8, 'instance': uint16} from a layers EXR."""
+    ch = fileio.read_exr(path)
+    n = len({c.split(".")[0] for c in ch if c.startswith("layer")})
+    names = [f"layer{k:02d}.{f}" for k in range(n) for f in LAYER_FIELDS]
+    missing = [c for c in names if c not in ch]
+    if missing or n == 0:
+        raise ValueError(f"{path}: not a layers file (missing channel {missing[0] if missing else 'layer00.disp'})")
+    stack = lambda f, dt: np.stack([ch[f"layer{k:02d}.{f}"] for k in range(n)]).astype(dt)  # noqa: E731
+    return {"disp": stack("disp", np.float32), "class": stack("class", np.uint8), "instance": stack("instance", np.uint16)}
 
 
 def problems_of_arrays(s: dict) -> list[str]:
@@ -110,6 +150,10 @@ def problems_of_arrays(s: dict) -> list[str]:
     for k, a in s.items():
         f = BY_KEY.get(k)
         if f is None or f.format == "json":
+            continue
+        if f.format == "layers":
+            if a["disp"].shape[1:] != (h, w):
+                problems.append(f"{k}: layers of {a['disp'].shape[1:]}, expected {(h, w)}")
             continue
         shape = (h, w, 3) if f.channels == 3 else (h, w)
         if a.shape != shape:

@@ -29,6 +29,13 @@ class GroundTruth:
     occ_left: np.ndarray  # uint8: 255 = the left first-surface point is the first surface seen by the right camera
     class_left: np.ndarray  # uint8 Booster class of the first surface, 255 = nothing
     instance_left: np.ndarray  # uint16 object index + 1, 0 = nothing
+    material_left: np.ndarray  # uint16 index into material_table(scene) + 1, 0 = nothing
+    # Every surface the left pixel ray crosses, nearest first, up to and including the first opaque one:
+    # (L, H, W) disparity (0 = no such layer), Booster class (255) and object index + 1 (0). Layer 0 is the
+    # first surface; the last valid layer is the behind-the-glass surface wherever that exists.
+    layers_disp: np.ndarray
+    layers_class: np.ndarray
+    layers_instance: np.ndarray
 
 
 def _disparity(z: np.ndarray, fx: float, baseline: float) -> np.ndarray:
@@ -38,12 +45,25 @@ def _disparity(z: np.ndarray, fx: float, baseline: float) -> np.ndarray:
     return out
 
 
+def material_table(scene: Scene) -> list[str]:
+    """The material keys in id order (material_left holds id + 1)."""
+    return list(scene.materials)
+
+
+def material_template(key: str) -> str:
+    """The template a sampled material came from: samplers name them m<NNN>_<template>."""
+    head, sep, rest = key.partition("_")
+    return rest if sep and len(head) == 4 and head[0] == "m" and head[1:].isdigit() else key
+
+
 def compute_ground_truth(scene: Scene, meshes: list[TriangleMesh] | None = None, caster: RayCaster | None = None) -> GroundTruth:
     rig = scene.rig
     h, w = rig.height, rig.width
     meshes = scene.world_meshes() if meshes is None else meshes
     caster = RayCaster(meshes) if caster is None else caster
     mats = [scene.materials[o.material] for o in scene.objects]
+    ids = {k: i for i, k in enumerate(material_table(scene))}
+    material_ids = np.array([ids[o.material] + 1 for o in scene.objects] + [0], dtype=np.uint16)  # index -1 = miss
     transparent = np.array([m.transparent for m in mats] + [False], dtype=bool)  # index -1 = miss
     classes = np.array([material_class(m) for m in mats] + [255], dtype=np.uint8)
 
@@ -60,7 +80,9 @@ def compute_ground_truth(scene: Scene, meshes: list[TriangleMesh] | None = None,
 
     # Behind: march through transparent surfaces along the same straight ray; distances stay exact because
     # each new hit is re-measured from the camera origin, not accumulated.
+    # Every surface crossed is a layer (0 = the first surface), up to and including the first opaque one.
     behind = depth["left"].copy()
+    layer_depth, layer_obj = [depth["left"].copy()], [obj.copy()]
     idx = np.nonzero(transparent[obj])[0]
     t_cur = depth["left"][idx]
     for _ in range(MAX_TRANSPARENT_LAYERS):
@@ -73,7 +95,12 @@ def compute_ground_truth(scene: Scene, meshes: list[TriangleMesh] | None = None,
         t_new = np.zeros(len(idx))
         t_new[hit] = caster.exact_t(p2[hit], origins[idx][hit], dirs[idx][hit])
         behind[idx] = np.where(hit, t_new, 0.0)
-        keep = hit & transparent[np.where(hit, caster.owner[np.maximum(p2, 0)], -1)]
+        owner = np.where(hit, caster.owner[np.maximum(p2, 0)], -1)
+        ld, lo = np.zeros(h * w), np.full(h * w, -1, dtype=np.int64)
+        ld[idx], lo[idx] = t_new, owner
+        layer_depth.append(ld)
+        layer_obj.append(lo)
+        keep = hit & transparent[owner]
         idx, t_cur = idx[keep], t_new[keep]
     behind[idx] = 0.0  # more layers than the limit: no valid label
 
@@ -103,4 +130,8 @@ def compute_ground_truth(scene: Scene, meshes: list[TriangleMesh] | None = None,
         occ_left=np.where(visible, 255, 0).astype(np.uint8).reshape(h, w),
         class_left=classes[obj].reshape(h, w),
         instance_left=(obj + 1).astype(np.uint16).reshape(h, w),
+        material_left=material_ids[obj].reshape(h, w),
+        layers_disp=np.stack([f32(_disparity(d, rig.fx, rig.baseline)) for d in layer_depth]),
+        layers_class=np.stack([classes[o].reshape(h, w) for o in layer_obj]),
+        layers_instance=np.stack([(o + 1).astype(np.uint16).reshape(h, w) for o in layer_obj]),
     )

@@ -108,6 +108,26 @@ def consistency_problems(folder: Path) -> list[str]:
     hit = z > 0
     if (hit != (dl > 0)).any() or (hit != (s["class_left"] != NO_CLASS)).any() or (hit != (s["instance_left"] > 0)).any():
         problems.append("depth, disparity, class and instance maps disagree on which pixels hit a surface")
+    lay = s["disp_left_layers"]
+    ld = lay["disp"]
+    valid = ld > 0
+    last = np.where(valid.any(0), ld[np.maximum(valid.sum(0) - 1, 0), np.arange(ld.shape[1])[:, None], np.arange(ld.shape[2])], 0)
+    if not np.array_equal(ld[0], dl):
+        problems.append("disp_left_layers: layer 0 differs from disp_left")
+    elif (db > 0).any() and not np.array_equal(last[db > 0], db[db > 0]):
+        problems.append("disp_left_layers: the last layer differs from disp_left_behind")
+    elif (valid[1:] & ~valid[:-1]).any() or (np.diff(np.where(valid, ld, 0), axis=0)[valid[1:]] > 0).any():
+        problems.append("disp_left_layers: layers must be contiguous and ordered near to far")
+    table = sample_format.read(folder, "meta").get("materials", {})
+    mat = s["material_left"]
+    if (hit != (mat > 0)).any():
+        problems.append("material_left disagrees with the depth on which pixels hit a surface")
+    elif mat.max(initial=0) > len(table):
+        problems.append(f"material_left: id {int(mat.max())} is not in meta.json materials ({len(table)} entries)")
+    else:
+        cls = np.array([NO_CLASS] + [table[str(i)]["class"] for i in range(1, len(table) + 1)], np.uint8)
+        if (cls[mat] != s["class_left"]).any():
+            problems.append("material_left: the classes of its materials (meta.json) disagree with class_left")
     expected = np.where(hit, fx * baseline / np.where(hit, z, 1), 0)
     if np.abs(dl - expected).max(initial=0) > 1e-4 * max(1.0, float(dl.max(initial=0))):
         problems.append("disp_left != fx * baseline / depth_left")

@@ -124,6 +124,8 @@ def cmd_export_blend(args) -> int:
 
 
 def add_parsers(sub, formatter) -> None:
+    from clearstereo.cli import add_set_option
+
     r = sub.add_parser("render", formatter_class=formatter, help="generate a dataset of rendered stereo pairs with exact ground truth")
     r.add_argument("--preset", help="tiny | tabletop | flying (default: the config's, else tabletop)")
     r.add_argument("--config", help="YAML/TOML/JSON dataset config (see README)")
@@ -143,13 +145,7 @@ def add_parsers(sub, formatter) -> None:
     r.add_argument("--shard", help="I/N: render every N-th sample starting at I (default: SLURM array, else all)")
     r.add_argument("--workers", type=int, default=1, help="parallel render processes")
     r.add_argument("--overwrite", action="store_true", help="re-render samples that exist")
-    r.add_argument(
-        "--set",
-        action="append",
-        default=[],
-        metavar="KEY=VALUE",
-        help="override any config field, e.g. scene.objects.count=[2,4] (repeat the flag for more)",
-    )
+    add_set_option(r, "scene.objects.count=[2,4]")
     r.add_argument("--quiet", action="store_true", help="no progress bar")
     r.set_defaults(fn=cmd_render)
 

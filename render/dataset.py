@@ -47,6 +47,7 @@ class DatasetConfig:
     # Backend-specific options; None = not given (the backend's default). Giving one the backend does not take
     # is an error (see render.backends), so what the manifest records is what was applied.
     variant: str | None = None  # Mitsuba variant; default: best available
+    rr_depth: int | None = None  # Mitsuba: Russian roulette from this path depth (default 5)
     device: Literal["cpu", "cuda", "optix"] | None = None  # Blender: Cycles device (Mitsuba picks cuda by variant)
     denoise: bool | None = None  # Blender: OIDN denoising
     adaptive: bool | None = None  # Blender: adaptive sampling
@@ -250,7 +251,7 @@ def _clean_temp(out: Path, indices: list[int]) -> None:
 _WORKER: dict = {}
 
 
-_BACKEND_FIELDS = ("spp", "max_depth", "variant", "device", "denoise", "adaptive", "threads")
+_BACKEND_FIELDS = ("spp", "max_depth", "variant", "rr_depth", "device", "denoise", "adaptive", "threads")
 
 
 def backend_settings(cfg: DatasetConfig) -> dict:

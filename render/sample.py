@@ -14,6 +14,7 @@ import numpy as np
 from clearstereo import sample_format
 from clearstereo.fileio import atomic_write_text, write_exr
 from clearstereo.groundtruth import GroundTruth, compute_ground_truth
+from clearstereo.groundtruth.compute import material_table, material_template
 from clearstereo.materials.textures import linear_to_srgb
 from clearstereo.scenes.scene import Scene
 
@@ -79,9 +80,21 @@ def _asset(src: Path, root: Path) -> Path:
     return dst
 
 
+def materials_meta(scene: Scene) -> dict:
+    """{id: {key, template, class}} for the ids of material_left.png."""
+    from clearstereo.materials.spec import material_class
+
+    return {
+        str(i + 1): {"key": k, "template": material_template(k), "class": material_class(scene.materials[k])}
+        for i, k in enumerate(material_table(scene))
+    }
+
+
 def write_ground_truth(folder: Path, gt: GroundTruth) -> None:
     for f in sample_format.FILES:
-        if f.ground_truth:
+        if f.key == "disp_left_layers":
+            sample_format.write(folder, f.key, (gt.layers_disp, gt.layers_class, gt.layers_instance))
+        elif f.ground_truth:
             sample_format.write(folder, f.key, getattr(gt, f.key))
 
 
@@ -116,6 +129,7 @@ def render_sample(final: Path, scene: Scene, backend, render_seed: int, meta: di
             "meta",
             {
                 **meta,
+                "materials": materials_meta(scene),
                 "exposure": exposure,
                 "render_seed": int(render_seed),
                 "renderer": backend.info(),

@@ -87,6 +87,9 @@ class MaterialConfig:
     mirror: dict[str, float] = field(default_factory=lambda: {"mirror": 1.0})
     background: dict[str, float] = field(default_factory=lambda: {"background": 1.0})
     # Parts of compound objects (scenes.vessels) and the room's structure.
+    vessel: dict[str, float] = field(
+        default_factory=lambda: {"clear_glass": 3.0, "tinted_glass": 1.0, "crystal": 0.5, "frosted_glass": 0.5, "pet_plastic": 0.5}
+    )
     liquid: dict[str, float] = field(default_factory=lambda: {"water": 3.0, "juice": 1.0, "oil": 0.5, "wine": 1.0})
     cap: dict[str, float] = field(default_factory=lambda: {"cap_plastic": 2.0, "brushed_metal": 1.0})
     label: dict[str, float] = field(default_factory=lambda: {"label": 1.0})
@@ -107,6 +110,7 @@ class MaterialConfig:
 
     ROLES = (
         "glass",
+        "vessel",
         "clutter",
         "mirror",
         "background",

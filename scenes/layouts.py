@@ -143,7 +143,15 @@ class _Builder:
                 key = self.material(part.role)
             outside = parts[part.outside_of].role if part.outside_of is not None else None
             if outside is not None and self.materials[keys[part.outside_of]].kind == "dielectric":
-                derived = dataclasses.replace(self.materials[key], ext_ior=self.materials[keys[part.outside_of]].ior)
+                glass_ior = self.materials[keys[part.outside_of]].ior
+                if glass_ior == self.materials[key].ior:
+                    from clearstereo.schema import SchemaError
+
+                    raise SchemaError(
+                        f"scene.materials.{outside} and .{part.role}: a {part.role} with its container's index "
+                        f"({glass_ior}) has no visible interface; give the templates different indices"
+                    )
+                derived = dataclasses.replace(self.materials[key], ext_ior=glass_ior)
                 key = f"m{len(self.materials):03d}_{key.split('_', 1)[1]}_in_{outside}"
                 self.materials[key] = derived
             keys.append(key)

@@ -111,7 +111,7 @@ def container_rand(rng: np.random.Generator, filled: float = 0.6, capped: float 
         rf, tf, rs = rng.uniform(0.03, 0.045), rng.uniform(0.003, 0.005), 0.005
         foot = _round([(0.0, 0.0), (rf, 0.0), (rf, 0.0), (rf, tf), (rf, tf), (rs * 1.8, tf + 0.004), (rs, tf + 0.012), (rs, z[0])])
         profiles[0] = foot + profiles[0][2:]
-    parts = [Part("", "glassware", _revolve(profiles[0]), "glass")]
+    parts = [Part("", "glassware", _revolve(profiles[0]), "vessel")]
     if fill is not None:
         parts.append(Part("_liquid", "liquid", _revolve(profiles[1]), "liquid", outside_of=0))
         parts.append(Part("_liquid_surface", "liquid", _revolve(profiles[2]), "liquid"))

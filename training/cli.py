@@ -79,6 +79,7 @@ def cmd_evaluate(args) -> int:
 
 
 def add_parsers(sub, formatter) -> None:
+    from clearstereo.cli import add_set_option
     from clearstereo.model.cli import add_run_options
 
     t = sub.add_parser("train", formatter_class=formatter, help="fine-tune a stereo model on a mixture of datasets")
@@ -93,13 +94,7 @@ def add_parsers(sub, formatter) -> None:
     t.add_argument("--seed", type=int, help="run seed (default: the config's)")
     t.add_argument("--resume", action="store_true", help="continue the run in --out where it stopped")
     t.add_argument("--overwrite", action="store_true", help="replace the run that --out holds (its checkpoints and logs are deleted)")
-    t.add_argument(
-        "--set",
-        action="append",
-        default=[],
-        metavar="KEY=VALUE",
-        help="override any config field, e.g. --set lr=1e-4 --set valid_iters=16 (repeat the flag)",
-    )
+    add_set_option(t, "lr=1e-4")
     t.add_argument("--quiet", action="store_true", help="no progress bar")
     t.set_defaults(fn=cmd_train)
 

@@ -104,7 +104,9 @@ class ClearStereo(StereoDataset):
     """clearstereo's own `render` output. label: 'first' (surface, glass included) or 'behind' (seen through)."""
 
     layout = "<root>/scenes/<index>/{left.png, right.png, disp_left.pfm, disp_left_behind.pfm, occ_left.png, class_left.png}"
-    LABELS = {"first": "disp_left", "behind": "disp_left_behind"}
+    # first: the first surface (glass included); behind: what glass hides; layers: the first surface as `disp`
+    # plus every layer up to the first opaque surface as `layers` (L, H, W).
+    LABELS = {"first": "disp_left", "behind": "disp_left_behind", "layers": "disp_left"}
 
     def __init__(self, root, label: str = "first"):
         if label not in self.LABELS:
@@ -118,7 +120,8 @@ class ClearStereo(StereoDataset):
     def load(self, item):
         d = item.paths["dir"]
         try:
-            s = sample_format.load(d, ("left", "right", "disp_left", "disp_left_behind", "occ_left", "class_left"))
+            keys = ["left", "right", "disp_left", "disp_left_behind", "occ_left", "class_left", "material_left", "meta"]
+            s = sample_format.load(d, keys + (["disp_left_layers"] if self.label == "layers" else []))
         except (OSError, ValueError) as e:
             raise SampleError(str(e)) from None
         disp = s[self.LABELS[self.label]]
@@ -131,6 +134,9 @@ class ClearStereo(StereoDataset):
             "cls": s["class_left"],
             "disp_first": s["disp_left"],
             "disp_behind": s["disp_left_behind"],
+            "material": s["material_left"],  # id + 1 of the first surface's material; names below
+            "material_names": {int(k): v["template"] for k, v in s["meta"].get("materials", {}).items()},
+            **({"layers": s["disp_left_layers"]["disp"]} if self.label == "layers" else {}),
         }
 
 
@@ -288,11 +294,13 @@ def open_dataset(kind: str, root: str, **options) -> StereoDataset:
     """`kind` may carry a variant: 'clearstereo-behind', 'sceneflow-test'."""
     base, _, variant = kind.partition("-")
     if base not in READERS:
-        raise LayoutError(f"dataset {kind!r}: unknown (available: {', '.join(READERS)}, sceneflow-test, clearstereo-behind)")
+        raise LayoutError(
+            f"dataset {kind!r}: unknown (available: {', '.join(READERS)}, sceneflow-test, clearstereo-behind, clearstereo-layers)"
+        )
     if variant:
         if base == "sceneflow" and variant == "test":
             options["split"] = "test"
-        elif base == "clearstereo" and variant in ("behind", "first"):
+        elif base == "clearstereo" and variant in ("behind", "first", "layers"):
             options["label"] = variant
         else:
             raise LayoutError(f"dataset {kind!r}: unknown variant {variant!r}")

@@ -55,7 +55,7 @@ def _resize_sample(s: dict, scale: float) -> dict:
     for k in ("disp", "disp_first", "disp_behind"):
         if k in s:
             out[k] = nearest(s[k]) * scale
-    for k in ("valid", "occ", "cls"):
+    for k in ("valid", "occ", "cls", "material"):
         if k in s:
             out[k] = nearest(s[k])
     return out
@@ -97,6 +97,10 @@ def regions(kind: str, s: dict) -> dict[str, tuple[np.ndarray, np.ndarray]]:
         out[f"{label}/NonTrans"] = (g, v & (s["cls"] != 3))
         for c in range(4):
             out[f"{label}/class{c}"] = (g, v & (s["cls"] == c))
+        # and by material template of the first surface (new material classes are told apart by name)
+        for name in sorted(set(s.get("material_names", {}).values())):
+            ids = [i for i, n in s["material_names"].items() if n == name]
+            out[f"{label}/material:{name}"] = (g, v & np.isin(s["material"], ids))
     return out
 
 

@@ -83,6 +83,7 @@ class MitsubaBackend:
         self.mi = mi
         self.spp = int(options.spp)
         self.max_depth = int(options.max_depth)
+        self.rr_depth = int(options.rr_depth)
         self.timings: dict[str, float] = {}
 
     def _activate(self) -> None:
@@ -101,6 +102,7 @@ class MitsubaBackend:
             "variant": self.variant,
             "spp": self.spp,
             "max_depth": self.max_depth,
+            "rr_depth": self.rr_depth,
         }
 
     # -- scene translation -------------------------------------------------------------------------------------
@@ -191,7 +193,7 @@ class MitsubaBackend:
 
     def scene_dict(self, scene: Scene, meshes: list[TriangleMesh]) -> dict:
         self._activate()
-        d: dict = {"type": "scene", "integrator": {"type": "path", "max_depth": self.max_depth}}
+        d: dict = {"type": "scene", "integrator": {"type": "path", "max_depth": self.max_depth, "rr_depth": self.rr_depth}}
         for view in ("left", "right"):
             d[view] = self._sensor(scene, view)
         for k, (obj, mesh) in enumerate(zip(scene.objects, meshes)):
