@@ -28,7 +28,9 @@ from clearstereo.schema import from_dict
 def configs(args):
     for variant in args.variants:
         for spp in args.spp:
-            yield f"mitsuba-{variant}@{spp}spp", "mitsuba", {"spp": spp, "variant": variant}, (1 if variant.startswith("scalar") else None)
+            for rr in args.rr_depth:
+                name = f"mitsuba-{variant}@{spp}spp" + ("" if rr == 5 else f"-rr{rr}")
+                yield name, "mitsuba", {"spp": spp, "variant": variant, "rr_depth": rr}, (1 if variant.startswith("scalar") else None)
     if "blender" in args.backends:
         for spp in args.spp:
             for denoise in (False, True):
@@ -43,6 +45,7 @@ def main() -> None:
     ap.add_argument("--spp", nargs="+", type=int, default=[16, 64])
     ap.add_argument("--variants", nargs="+", default=["llvm_ad_rgb", "scalar_rgb"])
     ap.add_argument("--backends", nargs="+", default=["mitsuba", "blender"])
+    ap.add_argument("--rr-depth", nargs="+", type=int, default=[5], help="Mitsuba Russian-roulette depths to compare")
     args = ap.parse_args()
     from clearstereo.render.backends import make_backend
 

@@ -7,7 +7,7 @@ import logging
 from pathlib import Path
 
 from clearstereo.errors import UserError
-from clearstereo.fileio import check_writable_file
+from clearstereo.fileio import check_writable_dir, check_writable_file
 
 log = logging.getLogger("clearstereo")
 
@@ -106,6 +106,27 @@ def cmd_check(args) -> int:
     return 1 if bad else 0
 
 
+def cmd_stats(args) -> int:
+    from clearstereo.fileio import write_json
+    from clearstereo.render.stats import dataset_stats, stats_figure
+
+    root = Path(args.dataset)
+    if not (root / "scenes").is_dir():
+        raise UserError(f"{root}: not a clearstereo dataset (no scenes/ folder)")
+    out = Path(args.out) if args.out else root
+    check_writable_dir(out, "--out")
+    try:
+        stats = dataset_stats(root)
+    except ValueError as e:
+        raise UserError(str(e)) from None
+    out.mkdir(parents=True, exist_ok=True)
+    write_json(out / "stats.json", stats)
+    stats_figure(stats, out / "stats.png")
+    top = ", ".join(f"{k} {100 * v:.1f} %" for k, v in stats["class_pixel_share"].items())
+    print(f"{stats['samples']} samples; pixels per class: {top}; written {out / 'stats.json'} and {out / 'stats.png'}")
+    return 0
+
+
 def cmd_export_blend(args) -> int:
     from clearstereo.render.backends import make_backend
     from clearstereo.scenes.scene import load_scene
@@ -139,7 +160,9 @@ def add_parsers(sub, formatter) -> None:
     r.add_argument("--variant", help="Mitsuba variant (default: cuda, else llvm, else scalar)")
     r.add_argument("--exr", action="store_true", help="also write linear left.exr / right.exr")
     r.add_argument("--device", choices=["cpu", "cuda", "optix"], help="Blender: Cycles device (default cpu)")
-    r.add_argument("--denoise", action="store_true", help="Blender: OIDN denoising")
+    r.add_argument(
+        "--denoise", action="store_true", help="Intel Open Image Denoise on both views, guided by albedo and normals (both backends)"
+    )
     r.add_argument("--adaptive", action="store_true", help="Blender: adaptive sampling")
     r.add_argument("--threads", type=int, help="Blender: fixed CPU thread count")
     r.add_argument("--shard", help="I/N: render every N-th sample starting at I (default: SLURM array, else all)")
@@ -166,6 +189,11 @@ def add_parsers(sub, formatter) -> None:
     c.add_argument("--repair", action="store_true", help="first re-render every sample that fails the check (and the missing ones)")
     c.add_argument("--quiet", action="store_true", help="no progress bar")
     c.set_defaults(fn=cmd_check)
+
+    st = sub.add_parser("stats", formatter_class=formatter, help="dataset statistics: JSON and a PNG figure")
+    st.add_argument("dataset", help="dataset folder")
+    st.add_argument("--out", help="folder for stats.json and stats.png (default: the dataset folder)")
+    st.set_defaults(fn=cmd_stats)
 
     b = sub.add_parser(
         "export-blend", formatter_class=formatter, help="write a sample's scene as a .blend (both cameras, materials, lights)"

@@ -28,7 +28,6 @@ FAMILY_ROLES = {
     "wall": "wall",
     "furniture": "furniture",
     "window": "window",
-    "glass_door": "window",
 }
 # What objects.families may weight; container, mug and kitchenware are compound objects (scenes.vessels).
 SAMPLED_FAMILIES = ("glassware", "primitive", "pane", "mirror", "mesh", "container", "mug", "kitchenware")

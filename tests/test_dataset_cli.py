@@ -122,7 +122,7 @@ def test_generator_code_has_no_global_rng_or_clock():
 
 def test_resume_after_kill_renders_each_sample_once(tmp_path):
     out = tmp_path / "ds"
-    cmd = [sys.executable, "-m", "clearstereo.cli", "render", *TINY, "--out", str(out), "--num-scenes", "8", "--seed", "3"]
+    cmd = [sys.executable, "-m", "clearstereo", "render", *TINY, "--out", str(out), "--num-scenes", "8", "--seed", "3"]
     proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     deadline = time.time() + 120
     while time.time() < deadline and len(list((out / "scenes").glob("0*"))) < 2:

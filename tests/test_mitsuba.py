@@ -150,3 +150,31 @@ def test_scalar_variant_renders_the_same_scene():
     llvm = make_backend("mitsuba", spp=64).render(scene, scene.world_meshes(), seed=0)["left"]
     assert abs(scalar.mean() - llvm.mean()) < 0.02
     assert np.abs(scalar[:4].mean((0, 1)) - llvm[:4].mean((0, 1))).max() < 0.01  # matte rows above the sphere
+
+
+def test_denoised_views_are_closer_to_the_reference_and_stay_consistent():
+    """OIDN with albedo and normal guides: at 16 spp the denoised left view is nearer a 512-spp reference than
+    the raw one, and both views are denoised alike (the left-right warp error does not grow)."""
+    pytest.importorskip("pyoidn", reason="pip install pyoidn")
+    from clearstereo.render.check import _interior, sample_right_at
+    from clearstereo.scenes.config import SceneConfig, preset
+    from clearstereo.scenes.layouts import sample_seed, scene_rand
+    from clearstereo.schema import from_dict
+
+    scene = scene_rand(sample_seed(0, 1), from_dict(SceneConfig, {**preset("tabletop"), "width": 120, "height": 68}))
+    meshes = scene.world_meshes()
+    ref = make_backend("mitsuba", spp=512).render(scene, meshes, seed=9)
+    raw = make_backend("mitsuba", spp=16).render(scene, meshes, seed=1)
+    den_backend = make_backend("mitsuba", spp=16, denoise=True)
+    den = den_backend.render(scene, meshes, seed=1)
+    assert den_backend.info()["denoise"] == "oidn"
+    err = lambda img: float(np.abs(np.clip(img, 0, 1) - np.clip(ref["left"], 0, 1)).mean())  # noqa: E731
+    assert err(den["left"]) < 0.6 * err(raw["left"])
+    gt = compute_ground_truth(scene, meshes)
+    vis = _interior((gt.occ_left == 255) & (gt.class_left == 0), gt.disp_left)
+
+    def warp(views):
+        w, ok = sample_right_at(np.clip(views["right"], 0, 1), gt.disp_left)
+        return float(np.median(np.abs(w - np.clip(views["left"], 0, 1)).mean(axis=2)[vis & ok]))
+
+    assert warp(den) <= warp(raw)

@@ -13,8 +13,8 @@ from clearstereo.scenes.objects import family_rand
 def test_unknown_backend_and_unknown_option_are_errors():
     with pytest.raises(UserError, match="unknown 'povray' .*known: mitsuba, blender"):
         make_backend("povray")
-    with pytest.raises(UserError, match="'mitsuba' does not take option 'denoise'"):
-        backend_options("mitsuba", spp=4, denoise=True)
+    with pytest.raises(UserError, match="'mitsuba' does not take option 'threads'"):
+        backend_options("mitsuba", spp=4, threads=2)
     with pytest.raises(UserError, match="'blender' does not take option 'variant'"):
         backend_options("blender", variant="llvm_ad_rgb")
     assert backend_options("mitsuba", spp=4) == MitsubaOptions(spp=4)

@@ -207,8 +207,9 @@ def test_records_say_what_was_used(tiny_dataset):
     meta = json.loads((tiny_dataset / "scenes/000000/meta.json").read_text())
     assert meta["renderer"]["variant"] == manifest["renderer"]["variant"] in ("llvm_ad_rgb", "scalar_rgb", "cuda_ad_rgb")
     assert meta["renderer"]["spp"] == 8
-    for key in ("denoise", "adaptive", "device", "threads"):  # Blender-only options are neither taken nor recorded
+    for key in ("adaptive", "device", "threads"):  # Blender-only options are neither taken nor recorded
         assert manifest["config"][key] is None and key not in meta["renderer"]
+    assert manifest["config"]["denoise"] is None and meta["renderer"]["denoise"] is False
 
 
 def test_config_paths_resolve_against_the_config_file(tmp_path):

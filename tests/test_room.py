@@ -151,6 +151,17 @@ def test_room_preset_renders_rooms_that_pass_check(tmp_path):
         meta = json.loads((folder / "meta.json").read_text())
         assert 0.25 <= meta["exposure"] <= 16
     assert {"floor", "wall", "furniture"} <= families
+    # the same seed again: the same scene files and byte-identical ground truth
+    again = tmp_path / "again"
+    res = run_cli(
+        "render", "--preset", "room", "--num-scenes", 3, "--width", 96, "--height", 64, "--spp", 4, "--seed", 1, "--out", again, "--quiet"
+    )
+    assert res.returncode == 0, res.stderr
+    from clearstereo.sample_format import GT_FILES
+
+    for folder in sorted((out / "scenes").iterdir()):
+        for name in ("scene.json", *GT_FILES):
+            assert (folder / name).read_bytes() == (again / "scenes" / folder.name / name).read_bytes(), name
 
 
 def test_room_scenes_rest_objects_on_their_supports():

@@ -165,7 +165,7 @@ def _scene_bytes(preset_name: str, families: dict | None, index: int) -> str:
     return scene_rand(sample_seed(11, index), from_dict(SceneConfig, data, "scene")).to_json()
 
 
-@pytest.mark.parametrize("preset_name", ["tiny", "tabletop", "flying"])
+@pytest.mark.parametrize("preset_name", ["tiny", "tabletop", "flying", "room"])
 def test_each_preset_is_built_twice_to_the_same_bytes(preset_name):
     """Built twice in one process (shared caches, module state) the scene files are identical, and each index differs."""
     first = [_scene_bytes(preset_name, None, i) for i in range(3)]

@@ -78,7 +78,7 @@ def _train_cmd(data, out, *extra):
     return [
         sys.executable,
         "-m",
-        "clearstereo.cli",
+        "clearstereo",
         "train",
         "--config",
         str(TINY),
@@ -132,7 +132,7 @@ def test_torchrun_two_processes_on_cpu(tiny_dataset, tmp_path):
         "--master_port",
         "29517",
         "-m",
-        "clearstereo.cli",
+        "clearstereo",
         "train",
         "--config",
         str(TINY),

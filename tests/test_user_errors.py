@@ -119,7 +119,7 @@ CASES = [
     ("render --preset tiny --out {w}/o --variant bogus", "--variant 'bogus': not supported"),
     ("render --preset tiny --out {w}/o --variant scalar_spectral", "--variant 'scalar_spectral': not supported"),
     ("render --preset tiny --out {w}/o --variant cuda_ad_rgb", "no CUDA device"),
-    ("render --preset tiny --out {w}/o --denoise", "'mitsuba' does not take option 'denoise'"),
+    ("render --preset tiny --out {w}/o --set denoise=true --backend blender --set variant=x", "'blender' does not take option 'variant'"),
     ("render --preset tiny --out {w}/o --adaptive", "'mitsuba' does not take option 'adaptive'"),
     ("render --preset tiny --out {w}/o --threads 1", "'mitsuba' does not take option 'threads'"),
     ("render --preset tiny --out {w}/o --device optix", "'mitsuba' does not take option 'device'"),
@@ -193,6 +193,7 @@ def test_every_bad_input_is_one_line_exit_2_and_changes_nothing(world):
         results = list(pool.map(lambda c: run(c[0], world), CASES))
     failures = []
     for (command, expected), res in zip(CASES, results):
+        print(f"{command}\n    -> {res.stderr.strip()}")  # the corpus with its messages, shown with pytest -s
         lines = res.stderr.strip().splitlines()
         ok = res.returncode == 2 and len(lines) == 1 and lines[0].startswith("clearstereo: error: ") and expected in lines[0]
         if not ok or "Traceback" in res.stderr:

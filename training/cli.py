@@ -78,6 +78,36 @@ def cmd_evaluate(args) -> int:
     return 0
 
 
+def cmd_compare(args) -> int:
+    from pathlib import Path
+
+    from clearstereo.fileio import check_writable_dir, read_json
+    from clearstereo.training.evaluate import compare_charts, compare_table
+
+    names = args.names or [Path(f).stem for f in args.results]
+    if len(names) != len(args.results) or len(set(names)) != len(names):
+        raise UserError(f"--names: expected {len(args.results)} distinct names, one per results file (got {names})")
+    runs = {}
+    for name, f in zip(names, args.results):
+        try:
+            data = read_json(f)
+        except ValueError as e:
+            raise UserError(str(e)) from None
+        if not isinstance(data, dict) or not isinstance(data.get("results"), list):
+            raise UserError(f"{f}: not a results file of clearstereo evaluate (no 'results' list)")
+        runs[name] = data["results"]
+    if args.out:
+        check_writable_dir(args.out, "--out")
+    for metric in args.metric:
+        table, data = compare_table(runs, metric)
+        print(table)
+        if args.out:
+            Path(args.out).mkdir(parents=True, exist_ok=True)
+            for chart in compare_charts(data, metric, Path(args.out)):
+                log.info("wrote %s", chart)
+    return 0
+
+
 def add_parsers(sub, formatter) -> None:
     from clearstereo.cli import add_set_option
     from clearstereo.model.cli import add_run_options
@@ -112,3 +142,10 @@ def add_parsers(sub, formatter) -> None:
     e.add_argument("--quiet", action="store_true", help="no progress bar")
     add_run_options(e)
     e.set_defaults(fn=cmd_evaluate)
+
+    c = sub.add_parser("compare", formatter_class=formatter, help="several evaluation results side by side, with bar charts")
+    c.add_argument("results", nargs="+", help="results JSON files written by evaluate --out")
+    c.add_argument("--names", nargs="+", help="a name per run (default: the file names)")
+    c.add_argument("--metric", nargs="+", default=["epe", "bad2"], help="metrics to compare (epe, rmse, bad1, bad2, bad3, ...)")
+    c.add_argument("--out", help="folder for one bar chart per dataset and metric (compare_DATASET_METRIC.png)")
+    c.set_defaults(fn=cmd_compare)

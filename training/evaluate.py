@@ -136,7 +136,9 @@ class EvalSet:
             if self.save_dir:
                 d = Path(self.save_dir) / self.spec.kind
                 d.mkdir(parents=True, exist_ok=True)
-                write_pfm(d / (s["name"].replace("/", "_").rsplit(".", 1)[0] + ".pfm"), pred)
+                stem = s["name"].replace("/", "_").rsplit(".", 1)[0]
+                write_pfm(d / f"{stem}.pfm", pred)
+                save_maps(d / stem, pred, s["disp"], s["valid"])
             row = {"name": s["name"]}
             for region, (gt, mask) in regions(self.spec.kind, s).items():
                 m = image_metrics(pred, gt, mask)
@@ -153,6 +155,66 @@ class EvalSet:
             "summary": summary,
             "per_image": per_image,
         }
+
+
+ERROR_MAP_MAX_PX = 8.0  # error maps saturate here (bad-x thresholds are 1-8 px)
+
+
+def save_maps(stem: Path, pred: np.ndarray, gt: np.ndarray, valid: np.ndarray) -> None:
+    """STEM_disp.png (the prediction, coloured over the ground truth's range) and STEM_error.png (|error|,
+    0 to 8 px, black where there is no ground truth)."""
+    from clearstereo.colour import colourise
+    from clearstereo.fileio import write_png
+
+    v = valid & np.isfinite(gt)
+    lo, hi = (float(np.percentile(gt[v], 1)), float(np.percentile(gt[v], 99))) if v.any() else (0.0, max(float(np.nanmax(pred)), 1.0))
+    write_png(
+        stem.with_name(stem.name + "_disp.png"), colourise(np.where(np.isfinite(pred), np.maximum(pred, 1e-3), 0), lo, max(hi, lo + 1e-3))
+    )
+    err = np.where(v, np.abs(pred - np.where(v, gt, 0)), 0.0)
+    img = colourise(np.minimum(err, ERROR_MAP_MAX_PX) + 1e-3, 0.0, ERROR_MAP_MAX_PX)
+    img[~v] = 0
+    write_png(stem.with_name(stem.name + "_error.png"), img)
+
+
+def compare_table(runs: dict[str, list[dict]], metric: str) -> tuple[str, dict]:
+    """Markdown tables of several evaluation runs side by side ({run name: results}), one per dataset, and the
+    numbers as {dataset: {region: {run: value or None}}} (None: the region had no pixels in that run)."""
+    data: dict[str, dict[str, dict[str, float | None]]] = {}
+    for run, results in runs.items():
+        for r in results:
+            for region, m in r["summary"].items():
+                data.setdefault(r["dataset"], {}).setdefault(region, {})[run] = m.get(metric) if m.get("images") else None
+    lines = []
+    for dataset, rows in data.items():
+        lines += [f"### {dataset}: {metric}\n", "| region | " + " | ".join(runs) + " |", "|---|" + "---|" * len(runs)]
+        for region, vals in rows.items():
+            cells = [("-" if vals.get(run) is None else f"{vals[run]:.3f}") for run in runs]
+            lines.append(f"| {region} | " + " | ".join(cells) + " |")
+        lines.append("")
+    return "\n".join(lines), data
+
+
+def compare_charts(data: dict, metric: str, out: Path) -> list[Path]:
+    """One grouped bar chart per dataset: regions along x, one bar per run (a gap where a run has no pixels)."""
+    from clearstereo import figures
+
+    written = []
+    for dataset, rows in data.items():
+        runs = sorted({run for vals in rows.values() for run in vals}, key=list(next(iter(rows.values()))).index)
+        regions = list(rows)
+        fig, ax = figures.pyplot().subplots(figsize=(max(6.0, 0.6 * len(regions) * max(1, len(runs)) / 2 + 2), 4.5))
+        width = 0.8 / max(1, len(runs))
+        for k, run in enumerate(runs):
+            vals = [rows[r].get(run) for r in regions]
+            xs = [i + k * width for i, v in enumerate(vals) if v is not None]
+            ax.bar(xs, [v for v in vals if v is not None], width, label=run)
+        ax.set_xticks([i + 0.4 - width / 2 for i in range(len(regions))], regions, rotation=40, ha="right", fontsize=8)
+        ax.set(title=f"{dataset}: {metric}", ylabel=metric)
+        ax.legend(fontsize=8)
+        fig.tight_layout()
+        written.append(figures.save(fig, Path(out) / f"compare_{dataset}_{metric}.png"))
+    return written
 
 
 def markdown_table(results: list[dict]) -> str:

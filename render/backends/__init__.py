@@ -44,6 +44,9 @@ class MitsubaOptions:
     # Path depth from which Russian roulette may end a path (Mitsuba's default 5). Unbiased either way; lower
     # is faster where light bounces long (a closed room: 2 renders it 1.9x faster) at a little more noise.
     rr_depth: int = 5
+    # Intel Open Image Denoise (pyoidn) on each view, fed with the albedo and shading-normal AOVs, the same
+    # settings for both views (as Cycles' --denoise).
+    denoise: bool = False
 
 
 @dataclass(frozen=True)

@@ -224,6 +224,8 @@ class BlenderBackend:
         c.samples = self.spp
         c.use_adaptive_sampling = self.adaptive
         c.use_denoising = self.denoise
+        if self.denoise:  # the same filter and guides as the Mitsuba backend's --denoise
+            c.denoiser, c.denoising_input_passes = "OPENIMAGEDENOISE", "RGB_ALBEDO_NORMAL"
         # Blender's defaults (and many pipelines) cut transmission paths too short for nested glass.
         c.max_bounces = c.diffuse_bounces = c.glossy_bounces = c.transmission_bounces = self.max_depth
         c.transparent_max_bounces = self.max_depth

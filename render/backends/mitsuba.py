@@ -63,6 +63,25 @@ def choose_variant(preferred: str | None = None) -> str:
     return "scalar_rgb"
 
 
+def _oidn_version() -> str:
+    from importlib import metadata
+
+    return metadata.version("pyoidn")
+
+
+AUX_SPP = 16  # samples per pixel of the albedo/normal guide pass
+
+
+def _denoise(img: np.ndarray, aux: np.ndarray) -> np.ndarray:
+    """OIDN's RT filter: HDR colour (H, W, 3), guided by albedo in [0, 1] and normals in [-1, 1] (H, W, 6)."""
+    import pyoidn
+
+    color = np.ascontiguousarray(np.maximum(img, 0.0))
+    albedo = np.ascontiguousarray(np.clip(aux[..., 0:3], 0.0, 1.0))
+    normal = np.ascontiguousarray(np.clip(np.nan_to_num(aux[..., 3:6]), -1.0, 1.0))
+    return np.asarray(pyoidn.denoise(color, albedo, normal, hdr=True, quality="high"), dtype=np.float32)
+
+
 def _mitsuba_columns(img: np.ndarray) -> np.ndarray:
     """Our (Blender-convention) lat-long image in Mitsuba's column convention."""
     return np.ascontiguousarray(np.roll(img, -int(round(MITSUBA_COLUMN_SHIFT * img.shape[1])), axis=1))
@@ -81,10 +100,24 @@ class MitsubaBackend:
         options = options or MitsubaOptions()
         self.variant = choose_variant(options.variant)
         self.mi = mi
+        self._aux_integrator = None  # the guide pass of --denoise, made on first use
         self.spp = int(options.spp)
         self.max_depth = int(options.max_depth)
         self.rr_depth = int(options.rr_depth)
+        self.denoise = bool(options.denoise)
+        if self.denoise:
+            try:
+                import pyoidn  # noqa: F401
+            except ImportError as e:
+                raise BackendUnavailable(
+                    f"--denoise needs Intel Open Image Denoise ({e}): pip install pyoidn (or pip install -e '.[denoise]')"
+                ) from None
         self.timings: dict[str, float] = {}
+
+    def _aux(self):
+        if self._aux_integrator is None:
+            self._aux_integrator = self.mi.load_dict({"type": "aov", "aovs": "albedo:albedo,nn:sh_normal"})
+        return self._aux_integrator
 
     def _activate(self) -> None:
         """Mitsuba's variant is process-global: every entry point sets this instance's own before use, so two
@@ -103,6 +136,7 @@ class MitsubaBackend:
             "spp": self.spp,
             "max_depth": self.max_depth,
             "rr_depth": self.rr_depth,
+            **({"denoise": "oidn", "oidn": _oidn_version()} if self.denoise else {"denoise": False}),
         }
 
     # -- scene translation -------------------------------------------------------------------------------------
@@ -223,6 +257,12 @@ class MitsubaBackend:
         out = {}
         for k, view in enumerate(("left", "right")):
             img = self.mi.render(mscene, sensor=index[view], spp=self.spp, seed=(int(seed) * 2 + k) % 2**32)
-            out[view] = np.array(img, dtype=np.float32)[..., :3]
+            img = np.array(img, dtype=np.float32)[..., :3]
+            if self.denoise:
+                # The guides (first-hit albedo and shading normal, what OIDN is trained with) in their own cheap
+                # pass at a fixed spp, so denoising costs the same at any spp.
+                aux = self.mi.render(mscene, sensor=index[view], spp=AUX_SPP, seed=(int(seed) * 2 + k + 1) % 2**32, integrator=self._aux())
+                img = _denoise(img, np.array(aux, dtype=np.float32))
+            out[view] = img
         self.timings = {"scene_build_s": t1 - t0, "render_views_s": time.perf_counter() - t1}
         return out

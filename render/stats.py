@@ -1,0 +1,112 @@
+"""`clearstereo stats`: what a dataset holds, as numbers (JSON) and one figure (PNG): class and material pixel
+shares, disparity histograms per class and label, layers per pixel, object and material counts, image
+brightness and clipping."""
+
+from __future__ import annotations
+
+import collections
+from pathlib import Path
+
+import numpy as np
+
+from clearstereo import figures, sample_format
+from clearstereo.groundtruth.compute import material_template
+from clearstereo.materials.spec import BOOSTER_CLASSES
+
+CLIPPED, BLACK = 254, 10  # 8-bit sRGB: a channel at or above CLIPPED is saturated; luminance below BLACK is black
+DISP_BINS = 32
+
+
+def dataset_stats(root: Path) -> dict:
+    folders = sample_format.sample_folders(root)
+    if not folders:
+        raise ValueError(f"{root}: no samples under scenes/")
+    class_px, material_px = collections.Counter(), collections.Counter()
+    families, templates = collections.Counter(), collections.Counter()
+    disps = {(label, c): [] for label in ("first", "behind") for c in BOOSTER_CLASSES}
+    layers_hist, brightness, clipped, black, total = collections.Counter(), [], 0, 0, 0
+    for folder in folders:
+        s = sample_format.load(
+            folder, ("left", "disp_left", "disp_left_behind", "class_left", "material_left", "disp_left_layers", "meta", "scene")
+        )
+        cls, mat = s["class_left"], s["material_left"]
+        for c, n in zip(*np.unique(cls, return_counts=True)):
+            class_px[int(c)] += int(n)
+        names = {int(k): v["template"] for k, v in s["meta"].get("materials", {}).items()}
+        for m, n in zip(*np.unique(mat, return_counts=True)):
+            if m:
+                material_px[names.get(int(m), f"id{int(m)}")] += int(n)
+        for c in BOOSTER_CLASSES:
+            disps[("first", c)].append(s["disp_left"][(cls == c) & (s["disp_left"] > 0)])
+            disps[("behind", c)].append(s["disp_left_behind"][(cls == c) & (s["disp_left_behind"] > 0)])
+        n_layers = (s["disp_left_layers"]["disp"] > 0).sum(0)
+        for k, n in zip(*np.unique(n_layers, return_counts=True)):
+            layers_hist[int(k)] += int(n)
+        for obj in s["scene"]["objects"]:
+            families[obj["family"]] += 1
+            templates[material_template(obj["material"])] += 1
+        img = s["left"].astype(np.float64)
+        lum = img @ np.array([0.2126, 0.7152, 0.0722])
+        brightness.append(float(lum.mean() / 255.0))
+        clipped += int((img >= CLIPPED).any(axis=2).sum())
+        black += int((lum < BLACK).sum())
+        total += lum.size
+    hit = sum(n for c, n in class_px.items() if c != sample_format.NO_CLASS)
+    all_disp = np.concatenate([np.concatenate(v) for v in disps.values() if v] + [np.zeros(1)])
+    edges = np.linspace(0.0, float(np.percentile(all_disp, 99.5)) if all_disp.size > 1 else 1.0, DISP_BINS + 1)
+    hist = {}
+    for (label, c), parts in disps.items():
+        values = np.concatenate(parts) if parts else np.zeros(0)
+        hist[f"{label}/class{c}"] = np.histogram(np.clip(values, edges[0], edges[-1]), edges)[0].tolist()
+    return {
+        "samples": len(folders),
+        "pixels": total,
+        "class_pixel_share": {f"{c} {BOOSTER_CLASSES.get(c, 'nothing')}": n / total for c, n in sorted(class_px.items())},
+        "class_pixel_share_of_hits": {str(c): n / hit for c, n in sorted(class_px.items()) if c != sample_format.NO_CLASS} if hit else {},
+        "material_pixel_share": {k: n / total for k, n in sorted(material_px.items(), key=lambda kv: -kv[1])},
+        "disparity_bin_edges": edges.tolist(),
+        "disparity_histograms": hist,
+        "layers_per_pixel": {str(k): n for k, n in sorted(layers_hist.items())},
+        "object_families": dict(sorted(families.items())),
+        "objects_per_sample": sum(families.values()) / len(folders),
+        "material_templates": dict(sorted(templates.items())),
+        "brightness_mean": float(np.mean(brightness)),
+        "brightness_per_image": brightness,
+        "clipped_share": clipped / total,
+        "near_black_share": black / total,
+    }
+
+
+def stats_figure(stats: dict, out: Path) -> Path:
+
+    fig, ax = figures.pyplot().subplots(2, 3, figsize=(15, 8.5))
+    shares = stats["class_pixel_share"]
+    ax[0, 0].bar(list(shares), [100 * v for v in shares.values()], color="#4c72b0")
+    ax[0, 0].set(title="pixels per Booster class (first surface)", ylabel="% of pixels")
+    ax[0, 0].tick_params(axis="x", rotation=25)
+    mats = dict(list(stats["material_pixel_share"].items())[:12])
+    ax[0, 1].barh(list(mats)[::-1], [100 * v for v in mats.values()][::-1], color="#55a868")
+    ax[0, 1].set(title="pixels per material template (top 12)", xlabel="% of pixels")
+    edges = np.asarray(stats["disparity_bin_edges"])
+    centres = (edges[:-1] + edges[1:]) / 2
+    for key, counts in stats["disparity_histograms"].items():
+        if sum(counts):
+            ax[0, 2].plot(centres, counts, label=key, linestyle="-" if key.startswith("first") else "--")
+    ax[0, 2].set(title="disparity per class and label", xlabel="disparity (px)", ylabel="pixels", yscale="log")
+    ax[0, 2].legend(fontsize=7)
+    layers = stats["layers_per_pixel"]
+    ax[1, 0].bar([int(k) for k in layers], list(layers.values()), color="#8172b2")
+    ax[1, 0].set(title="surfaces crossed per pixel (layers)", xlabel="layers", ylabel="pixels", yscale="log")
+    fams = stats["object_families"]
+    ax[1, 1].bar(list(fams), list(fams.values()), color="#c44e52")
+    ax[1, 1].set(title=f"objects per family ({stats['objects_per_sample']:.1f} per sample)", ylabel="objects")
+    ax[1, 1].tick_params(axis="x", rotation=35)
+    ax[1, 2].hist(stats["brightness_per_image"], bins=20, color="#dd8452")
+    ax[1, 2].set(
+        title=f"image brightness (clipped {100 * stats['clipped_share']:.1f} %, near black {100 * stats['near_black_share']:.1f} %)",
+        xlabel="mean sRGB luminance",
+        ylabel="images",
+    )
+    fig.suptitle(f"{stats['samples']} samples")
+    fig.tight_layout()
+    return figures.save(fig, out)
