@@ -16,8 +16,8 @@ import numpy as np
 from clearstereo.errors import UserError
 
 
-def _writable_parent(path: Path, what: str) -> None:
-    parent = next((q for q in path.parents if q.exists()), None)
+def _writable_parent(path: Path, what: str, itself: bool = False) -> None:
+    parent = next((q for q in ([path] if itself else []) + list(path.parents) if q.exists()), None)
     if parent is None or not parent.is_dir() or not os.access(parent, os.W_OK | os.X_OK):
         raise UserError(f"{what} {str(path)!r}: cannot write there ({parent} is not a writable folder)")
 
@@ -35,7 +35,7 @@ def check_writable_dir(path, what: str) -> None:
     path = Path(path)
     if path.exists() and not path.is_dir():
         raise UserError(f"{what} {str(path)!r}: exists and is not a folder")
-    _writable_parent(path / "x", what)
+    _writable_parent(path, what, itself=True)
 
 
 def _atomic(path: Path, write) -> None:

@@ -79,7 +79,8 @@ def validate(cfg: SceneConfig, library: dict[str, dict]) -> None:
 
                 load_mesh_file(str(f))
         except ValueError as e:
-            raise SchemaError(f"scene.objects.mesh_dir: {e}".replace("objects.mesh_dir: ", "")) from None
+            detail = str(e).removeprefix("objects.mesh_dir: ").removeprefix("path: ")
+            raise SchemaError(f"scene.objects.mesh_dir: {detail}") from None
 
 
 def sample_seed(dataset_seed: int, index: int) -> np.random.SeedSequence:
