@@ -54,10 +54,47 @@ def make_scene(objects, materials=None, r=None, env=None):
     return Scene(rig=r or rig(), objects=objs, materials=materials, environment=env or Environment())
 
 
-def run_cli(*args, timeout=600, **kw):
+def run_cli(*args, timeout=600, cwd=ROOT, **kw):
     env = {**os.environ, "PYTHONUNBUFFERED": "1"}
     return subprocess.run(
-        [sys.executable, "-m", "clearstereo", *map(str, args)], cwd=ROOT, capture_output=True, text=True, timeout=timeout, env=env, **kw
+        [sys.executable, "-m", "clearstereo", *map(str, args)], cwd=cwd, capture_output=True, text=True, timeout=timeout, env=env, **kw
+    )
+
+
+def train_cli(dataset, out, *extra, steps=1, cwd=ROOT):
+    """`clearstereo train` with the tiny recipe on a clearstereo dataset."""
+    return run_cli(
+        "train",
+        "--config",
+        ROOT / "configs" / "tiny.yaml",
+        "--data",
+        f"clearstereo={dataset}",
+        "--steps",
+        steps,
+        "--out",
+        out,
+        "--quiet",
+        *extra,
+        cwd=cwd,
+    )
+
+
+def evaluate_cli(checkpoint, dataset, results, predictions, *extra):
+    """`clearstereo evaluate` of a checkpoint on a clearstereo dataset, 2 iterations, results and maps saved."""
+    return run_cli(
+        "evaluate",
+        "--checkpoint",
+        checkpoint,
+        "--dataset",
+        f"clearstereo={dataset}",
+        "--iters",
+        2,
+        "--out",
+        results,
+        "--save-predictions",
+        predictions,
+        "--quiet",
+        *extra,
     )
 
 

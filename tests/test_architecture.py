@@ -7,7 +7,7 @@ import sys
 import zipfile
 
 import pytest
-from conftest import ROOT
+from conftest import ROOT, train_cli
 
 SUBPACKAGES = ("scenes", "materials", "groundtruth", "render", "training", "model")
 # clearstereo.<key> must not import clearstereo.<value>: data flows scenes -> materials -> groundtruth/render
@@ -159,24 +159,5 @@ def test_predict_and_train_run_from_a_folder_with_the_users_own_packages(tmp_pat
         text=True,
     )
     assert res.returncode == 0 and (tmp_path / "d.pfm").is_file(), res.stderr[-2000:]
-    res = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "clearstereo",
-            "train",
-            "--config",
-            str(ROOT / "configs" / "tiny.yaml"),
-            "--data",
-            f"clearstereo={tiny_dataset}",
-            "--steps",
-            "1",
-            "--out",
-            "run",
-            "--quiet",
-        ],
-        cwd=tmp_path,
-        capture_output=True,
-        text=True,
-    )
+    res = train_cli(tiny_dataset, "run", cwd=tmp_path)
     assert res.returncode == 0 and (tmp_path / "run" / "checkpoints" / "model_0000001.pth").is_file(), res.stderr[-2000:]

@@ -5,7 +5,7 @@ import json
 
 import numpy as np
 import pytest
-from conftest import MATTE, make_scene, rig, run_cli
+from conftest import MATTE, evaluate_cli, make_scene, rig, run_cli
 from test_groundtruth import TOL_PX
 
 from clearstereo import sample_format
@@ -118,20 +118,7 @@ def test_evaluation_splits_by_material_template(tmp_path):
     assert res.returncode == 0, res.stderr
     torch.manual_seed(0)
     save_model(StereoModel(ModelConfig(mono_encoder=None, hidden_dims=(32, 32, 32))), tmp_path / "m.pth")
-    res = run_cli(
-        "evaluate",
-        "--checkpoint",
-        tmp_path / "m.pth",
-        "--dataset",
-        f"clearstereo={out}",
-        "--iters",
-        2,
-        "--out",
-        tmp_path / "r.json",
-        "--save-predictions",
-        tmp_path / "pred",
-        "--quiet",
-    )
+    res = evaluate_cli(tmp_path / "m.pth", out, tmp_path / "r.json", tmp_path / "pred")
     assert res.returncode == 0, res.stderr
     result = json.loads((tmp_path / "r.json").read_text())["results"][0]
     summary = result["summary"]

@@ -9,7 +9,7 @@ import time
 
 import pytest
 import torch
-from conftest import ROOT, run_cli
+from conftest import ROOT, evaluate_cli, run_cli, train_cli
 
 TINY = ROOT / "configs" / "tiny.yaml"
 
@@ -50,20 +50,7 @@ def test_checkpoint_loads_and_is_official_layout(tiny_run, tiny_dataset, tmp_pat
     assert all(k.startswith("module.") for k in raw if not k.startswith("clearstereo."))
     state = torch.load(tiny_run / "checkpoints" / "trainer_state.pt", weights_only=True)
     assert state["step"] == 40 and state["model_file"] == "model_0000040.pth"
-    res = run_cli(
-        "evaluate",
-        "--checkpoint",
-        ckpt,
-        "--dataset",
-        f"clearstereo={tiny_dataset}",
-        "--iters",
-        2,
-        "--out",
-        tmp_path / "r.json",
-        "--save-predictions",
-        tmp_path / "pred",
-        "--quiet",
-    )
+    res = evaluate_cli(ckpt, tiny_dataset, tmp_path / "r.json", tmp_path / "pred")
     assert res.returncode == 0, res.stderr[-2000:]
     results = json.loads((tmp_path / "r.json").read_text())["results"][0]
     assert "| first/All |" in res.stdout and "| behind/Trans |" in res.stdout
@@ -156,24 +143,7 @@ def test_torchrun_two_processes_on_cpu(tiny_dataset, tmp_path):
 
 def _one_step(tiny_dataset, tmp_path, stage, init):
     out = tmp_path / stage
-    res = run_cli(
-        "train",
-        "--config",
-        TINY,
-        "--data",
-        f"clearstereo={tiny_dataset}",
-        "--out",
-        out,
-        "--quiet",
-        "--steps",
-        1,
-        "--stage",
-        stage,
-        "--init",
-        init,
-        "--set",
-        "val_every=1000",
-    )
+    res = train_cli(tiny_dataset, out, "--stage", stage, "--init", init, "--set", "val_every=1000")
     assert res.returncode == 0, res.stderr[-2000:]
     from clearstereo.model.checkpoint import read_state_dict
 
@@ -197,22 +167,7 @@ def test_stage_freezing(tiny_run, tiny_dataset, tmp_path):
 
 def test_non_finite_loss_stops_with_a_saved_state(tiny_dataset, tmp_path):
     out = tmp_path / "nan"
-    res = run_cli(
-        "train",
-        "--config",
-        TINY,
-        "--data",
-        f"clearstereo={tiny_dataset}",
-        "--out",
-        out,
-        "--quiet",
-        "--steps",
-        6,
-        "--set",
-        "lr=1e30",
-        "--set",
-        "val_every=1000",
-    )
+    res = train_cli(tiny_dataset, out, "--set", "lr=1e30", "--set", "val_every=1000", steps=6)
     assert res.returncode == 1
     assert "non-finite loss" in res.stderr and "Traceback" not in res.stderr
     assert (out / "checkpoints" / "trainer_state.pt").is_file()

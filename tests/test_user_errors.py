@@ -11,7 +11,7 @@ from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 import pytest
-from conftest import ROOT
+from conftest import ROOT, train_cli
 from PIL import Image
 
 TINY_TRAIN = ROOT / "configs" / "tiny.yaml"
@@ -62,26 +62,7 @@ def world(tiny_dataset, tmp_path_factory):
         shutil.copy(w / "a.png", w / "lefts" / f"{k}.png")
     shutil.copy(w / "a.png", w / "rights" / "0.png")
     run = w / "run"
-    res = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "clearstereo",
-            "train",
-            "--config",
-            str(TINY_TRAIN),
-            "--data",
-            f"clearstereo={ds}",
-            "--steps",
-            "1",
-            "--out",
-            str(run),
-            "--quiet",
-        ],
-        cwd=w,
-        capture_output=True,
-        text=True,
-    )
+    res = train_cli(ds, run, cwd=w)
     assert res.returncode == 0, res.stderr[-2000:]
     (w / "emptyrun").mkdir()
     return w
