@@ -62,37 +62,41 @@ def _interior(mask: np.ndarray, disp: np.ndarray, max_step: float = 0.5) -> np.n
     return m
 
 
-def quick_problems(folder: Path) -> list[str]:
-    """What makes a sample incomplete or unreadable (empty = it counts as done): every file present and
-    readable, JSON files holding objects, scene.json a valid scene, arrays of the sizes calib.json gives."""
+def _read_checked(folder: Path) -> tuple[list[str], dict | None]:
+    """(problems that make the sample incomplete or unreadable, its loaded files when there are none)."""
     from clearstereo.scenes.scene import scene_from_dict
 
     folder = Path(folder)
     missing = [f for f in SAMPLE_FILES if not (folder / f).is_file()]
     if missing:
-        return [f"missing {', '.join(missing)}"]
+        return [f"missing {', '.join(missing)}"], None
     try:
-        s = load_sample(folder)
+        s = sample_format.load(folder)
         for key in ("scene", "meta"):
-            obj = sample_format.read(folder, key)
-            if not isinstance(obj, dict) or not obj:
-                return [f"{sample_format.BY_KEY[key].name}: expected a non-empty JSON object"]
-        scene_from_dict(sample_format.read(folder, "scene"), str(folder / "scene.json"))
+            if not isinstance(s[key], dict) or not s[key]:
+                return [f"{sample_format.BY_KEY[key].name}: expected a non-empty JSON object"], None
+        scene_from_dict(s["scene"], str(folder / "scene.json"))
     except ValueError as e:
-        return [" ".join(str(e).split())]
-    return sample_format.problems_of_arrays(s)
+        return [" ".join(str(e).split())], None
+    problems = sample_format.problems_of_arrays(s)
+    return problems, (None if problems else s)
+
+
+def quick_problems(folder: Path) -> list[str]:
+    """What makes a sample incomplete or unreadable (empty = it counts as done): every file present and
+    readable, JSON files holding objects, scene.json a valid scene, arrays of the sizes calib.json gives."""
+    return _read_checked(folder)[0]
 
 
 def check_sample(folder: Path) -> list[str]:
     """Problems found in one sample folder (empty = good)."""
-    return quick_problems(folder) or consistency_problems(folder)
+    problems, s = _read_checked(folder)
+    return problems or consistency_problems(s)
 
 
-def consistency_problems(folder: Path) -> list[str]:
-    """Geometric and photometric consistency of a complete sample's ground truth."""
-    folder = Path(folder)
+def consistency_problems(s: dict) -> list[str]:
+    """Geometric and photometric consistency of a complete sample's ground truth (its loaded files)."""
     problems: list[str] = []
-    s = load_sample(folder)
     fx, baseline = float(s["calib"]["fx"]), float(s["calib"]["baseline"])
     for k in ("disp_left", "disp_right", "disp_left_behind", "depth_left"):
         if not np.isfinite(s[k]).all() or (s[k] < 0).any():
@@ -118,7 +122,7 @@ def consistency_problems(folder: Path) -> list[str]:
         problems.append("disp_left_layers: the last layer differs from disp_left_behind")
     elif (valid[1:] & ~valid[:-1]).any() or (np.diff(np.where(valid, ld, 0), axis=0)[valid[1:]] > 0).any():
         problems.append("disp_left_layers: layers must be contiguous and ordered near to far")
-    table = sample_format.read(folder, "meta").get("materials", {})
+    table = s["meta"].get("materials", {})
     mat = s["material_left"]
     if (hit != (mat > 0)).any():
         problems.append("material_left disagrees with the depth on which pixels hit a surface")
@@ -173,9 +177,9 @@ def check_dataset(root: Path) -> dict[str, list[str]]:
     folders = sample_format.sample_folders(root)
     complete = 0
     for folder in folders:
-        problems = quick_problems(folder)
+        problems, s = _read_checked(folder)
         complete += not problems
-        problems = problems or consistency_problems(folder)
+        problems = problems or consistency_problems(s)
         if problems:
             bad[folder.name] = problems
     if manifest is not None:

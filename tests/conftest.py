@@ -61,22 +61,25 @@ def run_cli(*args, timeout=600, cwd=ROOT, **kw):
     )
 
 
-def train_cli(dataset, out, *extra, steps=1, cwd=ROOT):
-    """`clearstereo train` with the tiny recipe on a clearstereo dataset."""
-    return run_cli(
+def train_args(dataset, out, *extra, steps=1) -> list[str]:
+    """The arguments of `clearstereo train` with the tiny recipe on a clearstereo dataset."""
+    return [
         "train",
         "--config",
-        ROOT / "configs" / "tiny.yaml",
+        str(ROOT / "configs" / "tiny.yaml"),
         "--data",
         f"clearstereo={dataset}",
         "--steps",
-        steps,
+        str(steps),
         "--out",
-        out,
+        str(out),
         "--quiet",
-        *extra,
-        cwd=cwd,
-    )
+        *map(str, extra),
+    ]
+
+
+def train_cli(dataset, out, *extra, steps=1, cwd=ROOT):
+    return run_cli(*train_args(dataset, out, *extra, steps=steps), cwd=cwd)
 
 
 def evaluate_cli(checkpoint, dataset, results, predictions, *extra):

@@ -9,7 +9,7 @@ import time
 
 import pytest
 import torch
-from conftest import ROOT, evaluate_cli, run_cli, train_cli
+from conftest import ROOT, evaluate_cli, run_cli, train_args, train_cli
 
 TINY = ROOT / "configs" / "tiny.yaml"
 
@@ -62,28 +62,8 @@ def test_checkpoint_loads_and_is_official_layout(tiny_run, tiny_dataset, tmp_pat
 
 
 def _train_cmd(data, out, *extra):
-    return [
-        sys.executable,
-        "-m",
-        "clearstereo",
-        "train",
-        "--config",
-        str(TINY),
-        "--data",
-        f"clearstereo={data}",
-        "--out",
-        str(out),
-        "--quiet",
-        "--steps",
-        "10",
-        "--set",
-        "checkpoint_every=4",
-        "--set",
-        "deterministic=true",
-        "--set",
-        "val_every=1000",
-        *extra,
-    ]
+    sets = ("checkpoint_every=4", "deterministic=true", "val_every=1000")
+    return [sys.executable, "-m", "clearstereo", *train_args(data, out, *(a for v in sets for a in ("--set", v)), *extra, steps=10)]
 
 
 def test_resume_after_kill_gives_the_same_losses(tiny_dataset, tmp_path):
@@ -110,31 +90,8 @@ def test_resume_after_kill_gives_the_same_losses(tiny_dataset, tmp_path):
 
 def test_torchrun_two_processes_on_cpu(tiny_dataset, tmp_path):
     out = tmp_path / "ddp"
-    cmd = [
-        sys.executable,
-        "-m",
-        "torch.distributed.run",
-        "--nproc_per_node",
-        "2",
-        "--master_port",
-        "29517",
-        "-m",
-        "clearstereo",
-        "train",
-        "--config",
-        str(TINY),
-        "--data",
-        f"clearstereo={tiny_dataset}",
-        "--out",
-        str(out),
-        "--quiet",
-        "--steps",
-        "3",
-        "--set",
-        "threads=1",
-        "--set",
-        "val_every=1000",
-    ]
+    torchrun = [sys.executable, "-m", "torch.distributed.run", "--nproc_per_node", "2", "--master_port", "29517", "-m", "clearstereo"]
+    cmd = [*torchrun, *train_args(tiny_dataset, out, "--set", "threads=1", "--set", "val_every=1000", steps=3)]
     res = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=600, env={**os.environ, "OMP_NUM_THREADS": "1"})
     assert res.returncode == 0, res.stderr[-3000:]
     assert len(losses(out)) == 3
