@@ -114,3 +114,22 @@ wine:
   kind: dielectric
   ior: [1.34, 1.35]
   tint: {min: [0.35, 0.02, 0.05], max: [0.6, 0.08, 0.12]}
+# Scattering media (Medium): a dielectric interface over a homogeneous body. Class by the rule in
+# materials.spec.Medium.opaque (README, "Booster classes"): milk is glossy opaque (1), cloudy water transparent (3).
+milk:
+  kind: dielectric
+  ior: 1.35
+  medium: {albedo: {min: [0.995, 0.993, 0.985], max: [0.999, 0.998, 0.995]}, density: [1500, 4000], anisotropy: [0.0, 0.3]}
+cloudy_water:
+  kind: dielectric
+  ior: 1.33
+  medium: {albedo: {min: [0.85, 0.88, 0.9], max: [0.97, 0.98, 0.99]}, density: [10, 60], anisotropy: [0.3, 0.7]}
+milky_liquid:  # juice-like turbid drinks
+  kind: dielectric
+  ior: [1.34, 1.36]
+  medium: {albedo: {min: [0.8, 0.5, 0.1], max: [0.99, 0.85, 0.4]}, density: [400, 1500], anisotropy: [0.0, 0.4]}
+frosted_plastic:  # translucent polypropylene: a rough interface over a light, forward-scattering body
+  kind: dielectric
+  ior: 1.49
+  roughness: [0.15, 0.4]
+  medium: {albedo: {min: [0.9, 0.9, 0.9], max: [0.99, 0.99, 0.99]}, density: [60, 250], anisotropy: [0.5, 0.8]}

@@ -84,6 +84,23 @@ def _texture(rng: np.random.Generator, spec: Any, where: str) -> Texture | None:
     return from_dict(Texture, data, where)
 
 
+def _medium(rng: np.random.Generator, spec: Any, where: str) -> dict | None:
+    if spec is None:
+        return None
+    if not isinstance(spec, dict):
+        raise SchemaError(f"{where}: expected a mapping with albedo, density, anisotropy")
+    bad = sorted(set(spec) - {"albedo", "density", "anisotropy"})
+    if bad:
+        raise SchemaError(f"{where}: unknown field {bad[0]!r} (expected one of: albedo, anisotropy, density)")
+    out: dict[str, Any] = {}
+    if "albedo" in spec:
+        out["albedo"] = list(_color(rng, spec["albedo"], f"{where}.albedo"))
+    for key in ("density", "anisotropy"):
+        if key in spec:
+            out[key] = _number(rng, spec[key], f"{where}.{key}")
+    return out
+
+
 def material_rand(rng: np.random.Generator, template: dict, where: str = "material") -> Material:
     """Sample one concrete Material from a template."""
     t = dict(template)
@@ -99,6 +116,8 @@ def material_rand(rng: np.random.Generator, template: dict, where: str = "materi
     if "texture" in t:
         tex = _texture(rng, t.pop("texture"), f"{where}.texture")
         data["texture"] = None if tex is None else to_dict(tex)
+    if "medium" in t:
+        data["medium"] = _medium(rng, t.pop("medium"), f"{where}.medium")
     if "booster_class" in t:
         data["booster_class"] = t.pop("booster_class")
     if t:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Literal
 
@@ -36,12 +37,40 @@ class Texture:
 
 
 @dataclass
+class Medium:
+    """A homogeneous participating medium filling a dielectric's inside: milk, cloudy water, a frosted plastic's
+    body. Extinction `density` (per metre) splits into scattering (density * albedo) and absorption."""
+
+    albedo: RGB = (0.95, 0.95, 0.95)  # single-scattering albedo
+    density: float = 100.0  # extinction coefficient sigma_t, 1/m
+    anisotropy: float = 0.0  # Henyey-Greenstein g (0: isotropic; milk is slightly forward-scattering)
+
+    def __post_init__(self):
+        if not all(0.0 <= c <= 1.0 for c in self.albedo):
+            raise ValueError(f"medium.albedo: expected values in 0..1, got {list(self.albedo)}")
+        if not self.density > 0:
+            raise ValueError(f"medium.density: expected > 0 (1/m), got {self.density}")
+        if not -1.0 < self.anisotropy < 1.0:
+            raise ValueError(f"medium.anisotropy: expected -1 < g < 1, got {self.anisotropy}")
+
+    @property
+    def opaque(self) -> bool:
+        """Booster's rule as we apply it: a body is seen through (class 3) while 1 cm of it lets at least 5 % of
+        the light straight through; denser (milk, paint-like liquids) reads as a glossy opaque surface (class 1)."""
+        return self.density * OPAQUE_THICKNESS > -math.log(OPAQUE_TRANSMITTANCE)
+
+
+OPAQUE_THICKNESS, OPAQUE_TRANSMITTANCE = 0.01, 0.05  # metres, straight-through share: density > ~300/m
+
+
+@dataclass
 class Material:
     """One surface type.
 
     kind: diffuse (Lambert), plastic (diffuse base under a dielectric coat), conductor (metal; mirror at
     roughness 0), dielectric (glass/liquid), emitter (area light; `color` is its radiance).
-    roughness is the GGX alpha. `booster_class` overrides the class implied by `kind`.
+    roughness is the GGX alpha. `booster_class` overrides the class implied by `kind` (and `medium`); the
+    behind and layers labels see through a dielectric only while its class is 3.
     """
 
     kind: Literal["diffuse", "plastic", "conductor", "dielectric", "emitter"]
@@ -53,6 +82,7 @@ class Material:
     # glass-liquid interface takes the glass's index, so that surface refracts with the relative index.
     ext_ior: float = 1.0
     tint: RGB = (1.0, 1.0, 1.0)  # dielectric transmittance per interface
+    medium: Medium | None = None  # dielectric only: what fills its inside (scattering liquids, frosted plastic)
     booster_class: int | None = None
 
     def __post_init__(self):
@@ -64,14 +94,20 @@ class Material:
             raise ValueError(f"ior: expected 1 < ior < 4, got {self.ior}")
         if not 1.0 <= self.ext_ior < 4.0 or self.ext_ior == self.ior:
             raise ValueError(f"ext_ior: expected 1 <= ext_ior < 4 and != ior, got {self.ext_ior}")
+        if self.medium is not None and self.kind != "dielectric":
+            raise ValueError(f"medium: only a dielectric holds a medium, not a {self.kind}")
         if self.booster_class is not None and self.booster_class not in BOOSTER_CLASSES:
             raise ValueError(f"booster_class: expected 0..3, got {self.booster_class}")
 
     @property
     def transparent(self) -> bool:
-        """Seen through by the 'behind' ground truth."""
-        return self.kind == "dielectric"
+        """Seen through by the 'behind' and 'layers' ground truth: a class-3 dielectric."""
+        return self.kind == "dielectric" and material_class(self) == 3
 
 
 def material_class(m: Material) -> int:
-    return _DEFAULT_CLASS[m.kind] if m.booster_class is None else m.booster_class
+    if m.booster_class is not None:
+        return m.booster_class
+    if m.medium is not None and m.medium.opaque:
+        return 1  # a specular interface over a body one cannot see into
+    return _DEFAULT_CLASS[m.kind]

@@ -134,6 +134,29 @@ class LightConfig:
     # A folder of equirectangular HDR maps (.exr/.hdr, Blender's convention): each scene picks one, turned by
     # a random angle about z, instead of the procedural sky. The file used is recorded in scene.json.
     environment_dir: str | None = None
+    # Indoor lights (the room preset): point or spot lamps under the ceiling, and colour temperatures (a black
+    # body's colour) for them and the area lights; None keeps the lights white.
+    lamps: IntRange = (0, 0)
+    lamp_intensity: Range = (1.0, 4.0)  # radiant intensity, W/sr
+    spot_share: float = 0.5  # chance a lamp is a spot aimed at the objects
+    temperature_k: Range | None = None
+    # Chance of a sun (parallel light through the room's window) and a sky around it, when no environment_dir
+    # is given; its irradiance in W/m^2 (the sky's radiance is about environment_intensity).
+    sun: float = 0.0
+    sun_irradiance: Range = (4.0, 12.0)
+
+    def __post_init__(self):
+        if self.lamps[0] < 0 or self.lamps[1] < self.lamps[0]:
+            raise ValueError("lights.lamps: expected 0 <= lo <= hi")
+        _check_range("lights.lamp_intensity", self.lamp_intensity, positive=True)
+        _check_range("lights.sun_irradiance", self.sun_irradiance, positive=True)
+        if self.temperature_k is not None:
+            _check_range("lights.temperature_k", self.temperature_k, positive=True)
+            if not (1000 <= self.temperature_k[0] and self.temperature_k[1] <= 40000):
+                raise ValueError("lights.temperature_k: expected kelvin in 1000..40000")
+        for name in ("spot_share", "sun"):
+            if not 0.0 <= getattr(self, name) <= 1.0:
+                raise ValueError(f"lights.{name}: expected a probability in 0..1, got {getattr(self, name)}")
 
 
 @dataclass
@@ -181,9 +204,33 @@ PRESETS: dict[str, dict] = {
             "occluder_prob": 0.35,
         },
         "materials": {
-            "clutter": {"matte_textured": 1.0, "glossy_plastic": 1.0, "cardboard": 1.0, "fabric": 0.5, "ceramic": 1.0, "brushed_metal": 0.5}
+            "clutter": {
+                "matte_textured": 1.0,
+                "glossy_plastic": 1.0,
+                "cardboard": 1.0,
+                "fabric": 0.5,
+                "ceramic": 1.0,
+                "brushed_metal": 0.5,
+                "frosted_plastic": 0.3,
+            },
+            "vessel": {
+                "clear_glass": 3.0,
+                "tinted_glass": 1.0,
+                "crystal": 0.5,
+                "frosted_glass": 0.5,
+                "pet_plastic": 0.5,
+                "frosted_plastic": 0.3,
+            },
+            "liquid": {"water": 3.0, "juice": 1.0, "oil": 0.5, "wine": 1.0, "milk": 1.0, "cloudy_water": 0.4, "milky_liquid": 0.4},
         },
-        "lights": {"area_lights": [1, 2], "area_radiance": [4.0, 10.0], "environment_intensity": [0.6, 1.5]},
+        "lights": {
+            "area_lights": [1, 2],
+            "area_radiance": [4.0, 10.0],
+            "environment_intensity": [0.6, 1.5],
+            "lamps": [0, 2],
+            "temperature_k": [2700.0, 6500.0],
+            "sun": 0.6,
+        },
     },
     "tiny": {
         "layout": "tiny",

@@ -13,9 +13,10 @@ from clearstereo.materials.library import load_library, material_rand
 from clearstereo.materials.spec import Material, Texture
 from clearstereo.scenes import objects as fam
 from clearstereo.scenes.config import SceneConfig
+from clearstereo.scenes.lights import blackbody_rgb
 from clearstereo.scenes.mesh import build_mesh
 from clearstereo.scenes.room import room_rand
-from clearstereo.scenes.scene import Environment, Scene, SceneObject, Shape, StereoRig, look_at, to_matrix, trs
+from clearstereo.scenes.scene import Environment, Light, Scene, SceneObject, Shape, StereoRig, look_at, to_matrix, trs
 
 SAMPLER_VERSION = 1
 TABLE_GAP = 5e-4  # metres
@@ -103,6 +104,8 @@ class _Builder:
         self.objects: list[SceneObject] = []
         self.materials: dict = {}
         self.info: dict = {}  # layout facts recorded in scene.info
+        self.lights: list[Light] = []  # lamps and a sun, where the layout adds them
+        self.environment: Environment | None = None  # a layout's own sky (room: the sun's), else _environment's
 
     def material(self, role: str) -> str:
         m = self.cfg.materials
@@ -159,9 +162,9 @@ class _Builder:
             m = np.asarray(transform, dtype=np.float64) @ np.asarray(trs(part.offset))
             self.add(name + part.suffix, part.family, part.shape, m, material=key)
 
-    def emitter(self, name: str, transform, size: float, radiance: float) -> None:
+    def emitter(self, name: str, transform, size: float, radiance: float, colour=(1.0, 1.0, 1.0)) -> None:
         key = f"m{len(self.materials):03d}_light"
-        self.materials[key] = Material(kind="emitter", color=(radiance, radiance, radiance))
+        self.materials[key] = Material(kind="emitter", color=tuple(radiance * c for c in colour))
         self.add(name, "light", Shape("quad", {"size": [size, size]}), transform, material=key)
 
 
@@ -217,7 +220,9 @@ def _area_lights(
     for k in range(int(rng.integers(cfg.lights.area_lights[0], cfg.lights.area_lights[1] + 1))):
         pos = centre + np.array([rng.uniform(-spread, spread), rng.uniform(-spread, spread), rng.uniform(*up_dist)])
         m = look_at(pos, centre)  # its +z, the quad's emitting side, faces the centre
-        b.emitter(f"light{k}", m, float(rng.uniform(0.3, 0.6) * spread * 2), float(rng.uniform(*cfg.lights.area_radiance)))
+        size, radiance = float(rng.uniform(0.3, 0.6) * spread * 2), float(rng.uniform(*cfg.lights.area_radiance))
+        t = cfg.lights.temperature_k
+        b.emitter(f"light{k}", m, size, radiance, (1.0, 1.0, 1.0) if t is None else blackbody_rgb(float(rng.uniform(*t))))
 
 
 def object_rand(rng: np.random.Generator, family: str, cfg: SceneConfig) -> tuple[str, list]:
@@ -337,7 +342,7 @@ def scene_rand(seed: np.random.SeedSequence, cfg: SceneConfig, library: dict[str
     rng_cam, rng_obj, rng_mat, rng_light = (np.random.default_rng(s) for s in seed.spawn(4))
     b = _Builder(cfg, library, rng_mat)
     rig = LAYOUTS[cfg.layout](rng_cam, rng_obj, rng_light, cfg, b)
-    env = _environment(rng_light, cfg)
+    env = b.environment or _environment(rng_light, cfg)
     entropy = seed.entropy if isinstance(seed.entropy, int) else [int(v) for v in seed.entropy]
     info = {"layout": cfg.layout, "sampler_version": SAMPLER_VERSION, "seed_entropy": entropy, **b.info}
-    return Scene(rig=rig, objects=b.objects, materials=b.materials, environment=env, info=info)
+    return Scene(rig=rig, objects=b.objects, materials=b.materials, environment=env, lights=b.lights, info=info)

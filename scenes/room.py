@@ -10,6 +10,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from clearstereo.scenes import objects as fam
+from clearstereo.scenes.lights import lamp_rand, sun_and_sky
 from clearstereo.scenes.scene import Shape, look_at, to_matrix, trs
 
 GAP = 5e-4  # objects rest this far above their support (coplanar faces would z-fight in renderer and labels)
@@ -60,8 +61,10 @@ def _walls(rng, b, w: float, d: float, h: float, window: bool) -> dict | None:
         }
         for k, (px, pz, sw, sh) in pieces.items():
             b.add(f"wall_back_{k}", "wall", Shape("quad", {"size": [sw, sh], "uv_scale": _uv(sw, 1.0)}), trs((px, cy, pz), rot))
-        b.add("window", "window", Shape("box", {"size": [round(ww, 6), 0.006, round(wh, 6)]}), trs((wx, cy + 0.02, wz)))
-        info = {k: round(float(v), 6) for k, v in {"x": wx, "z": wz, "width": ww, "height": wh}.items()}
+        glazed = bool(rng.random() < 0.6)  # else an open window: the sun's light comes in only through an opening
+        if glazed:  # (a path tracer cannot carry a parallel light through a glass pane)
+            b.add("window", "window", Shape("box", {"size": [round(ww, 6), 0.006, round(wh, 6)]}), trs((wx, cy + 0.02, wz)))
+        info = {k: round(float(v), 6) for k, v in {"x": wx, "z": wz, "width": ww, "height": wh}.items()} | {"glazed": glazed}
     return info
 
 
@@ -113,7 +116,8 @@ def room_rand(rng_cam, rng_obj, rng_light, cfg, b) -> object:
 
     w, d, h = rng_obj.uniform(3.0, 5.0), rng_obj.uniform(3.0, 4.5), rng_obj.uniform(2.4, 2.9)
     b.add("floor", "floor", Shape("quad", {"size": [w, d], "uv_scale": _uv(max(w, d), 1.5)}), trs((0, 0, 0)))
-    if rng_obj.random() < 0.75:
+    ceiling = bool(rng_obj.random() < 0.75)
+    if ceiling:
         b.add(
             "ceiling", "wall", Shape("quad", {"size": [w, d], "uv_scale": _uv(max(w, d), 1.5)}), trs((0, 0, h), np.diag([1.0, -1.0, -1.0]))
         )
@@ -173,7 +177,14 @@ def room_rand(rng_cam, rng_obj, rng_light, cfg, b) -> object:
         p = eye + t * (target - eye) + t * np.linalg.norm(target - eye) * side
         kind, shape = fam.primitive_rand(rng_obj)
         b.add(f"occluder_{kind}", "primitive", shape, trs(p, fam.random_rotation(rng_obj), float(rng_obj.uniform(0.6, 1.0))))
-    _area_lights(rng_light, cfg, b, np.array([*main.centre, main.top]), (h - main.top - 0.02, h - main.top - 0.01), min(w, d) / 3)
+    centre = np.array([*main.centre, main.top])
+    _area_lights(rng_light, cfg, b, centre, (h - main.top - 0.02, h - main.top - 0.01), min(w, d) / 3)
+    for _ in range(int(rng_light.integers(cfg.lights.lamps[0], cfg.lights.lamps[1] + 1))):
+        b.lights.append(lamp_rand(rng_light, cfg, h - 0.08, centre, min(w, d) / 3))
+    sunlit = not ceiling or (window is not None and not window["glazed"])  # a way in for parallel light
+    if sunlit and not cfg.lights.environment_dir and rng_light.random() < cfg.lights.sun:
+        sun, b.environment = sun_and_sky(rng_light, cfg, towards=np.array([0.0, 1.0]))  # the window's outside
+        b.lights.append(sun)
     b.info["exposure"] = cfg.camera.exposure
     b.info["room"] = {"size": [round(float(v), 6) for v in (w, d, h)], "window": window, "supports": len(supports)}
     return rig

@@ -97,10 +97,36 @@ class SceneObject:
 
 
 @dataclass
-class Environment:
-    """Distant lighting: a constant colour, or a sky gradient over elevation (ground, horizon, zenith)."""
+class Light:
+    """A light without area (both renderers sample them directly). point: at `position`; spot: at `position`
+    shining along `direction` within `cone_deg` of it (hard edged); sun: parallel light travelling along
+    `direction`. `color` is linear RGB radiant intensity (W/sr) for point and spot, and irradiance (W/m^2) on a
+    surface facing the sun. `temperature_k` records the colour temperature `color` was made from."""
 
-    kind: Literal["constant", "gradient", "envmap"] = "constant"
+    kind: Literal["point", "spot", "sun"]
+    color: RGB = (1.0, 1.0, 1.0)
+    position: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    direction: tuple[float, float, float] = (0.0, 0.0, -1.0)
+    cone_deg: float = 30.0
+    temperature_k: float | None = None
+
+    def __post_init__(self):
+        if self.kind not in ("point", "spot", "sun"):
+            raise ValueError(f"kind: unknown light kind {self.kind!r} (known: point, spot, sun)")
+        if min(self.color) < 0 or not np.isfinite(self.color).all():
+            raise ValueError("color: expected finite values >= 0")
+        if not np.linalg.norm(self.direction) > 0:
+            raise ValueError("direction: expected a non-zero vector")
+        if not 0 < self.cone_deg < 90:
+            raise ValueError(f"cone_deg: expected 0 < cone_deg < 90, got {self.cone_deg}")
+
+
+@dataclass
+class Environment:
+    """Distant lighting: a constant colour, a sky gradient over elevation (ground, horizon, zenith), a
+    procedural sky (the gradient brightened around the sun, whose direct light is a `sun` Light) or a map."""
+
+    kind: Literal["constant", "gradient", "sky", "envmap"] = "constant"
     color: RGB = (1.0, 1.0, 1.0)
     intensity: float = 1.0
     ground: RGB = (0.3, 0.28, 0.25)
@@ -110,6 +136,9 @@ class Environment:
     # world +x, z up), turned about z by rotation_deg and scaled by intensity.
     path: str | None = None
     rotation_deg: float = 0.0
+    # sky: the unit direction towards the sun, and how bright the sky is around it (times the gradient)
+    sun_direction: tuple[float, float, float] = (0.0, 0.0, 1.0)
+    glow: float = 0.0
 
     def __post_init__(self):
         if self.kind == "envmap" and not self.path:
@@ -122,6 +151,7 @@ class Scene:
     objects: list[SceneObject]
     materials: dict[str, Material]
     environment: Environment = field(default_factory=Environment)
+    lights: list[Light] = field(default_factory=list)
     schema_version: int = SCHEMA_VERSION
     info: dict[str, Any] = field(default_factory=dict)  # provenance: layout, seed, sampler version
 

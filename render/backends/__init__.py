@@ -19,6 +19,9 @@ from clearstereo.scenes.scene import Scene
 
 # Enough bounces for nested glass seen in a mirror: a glass behind a glass is 8 interfaces, x2 for a mirror.
 DEFAULT_MAX_DEPTH = 32
+# Scenes with a scattering medium: light scatters about a hundred times inside milk before it leaves, and
+# cutting its paths at 32 bounces darkens it by a fifth (measured: 0.43 vs 0.55 converged, reached by 128).
+MEDIUM_MAX_DEPTH = 128
 
 
 class Backend(Protocol):

@@ -4,6 +4,7 @@ views rendered from one build. Only this module imports bpy."""
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import math
 import os
 import tempfile
@@ -15,10 +16,10 @@ import numpy as np
 from clearstereo.fileio import read_exr
 from clearstereo.materials.spec import Material
 from clearstereo.materials.textures import texture_image
-from clearstereo.render.backends import BackendUnavailable, BlenderOptions
+from clearstereo.render.backends import MEDIUM_MAX_DEPTH, BackendUnavailable, BlenderOptions
 from clearstereo.render.backends.environment import environment_image
 from clearstereo.scenes.mesh import TriangleMesh
-from clearstereo.scenes.scene import Scene
+from clearstereo.scenes.scene import Light, Scene
 
 SENSOR_WIDTH_MM = 36.0
 # Blender cameras look down -z with +y up; ours use OpenCV axes (x right, y down, z forward).
@@ -65,6 +66,28 @@ def camera_intrinsics(rig) -> dict:
     }
 
 
+IOR_ATTRIBUTE = "clearstereo_ior"
+# Cycles' point and spot power (W) for a radiant intensity of 1 W/sr: 4 pi (measured against Mitsuba and the
+# closed-form irradiance in tests/test_lights.py).
+POINT_WATTS_PER_W_SR = 4 * math.pi
+
+
+def _volume_key(m: Material) -> str:
+    """Surfaces of one medium: the same material but for the outside index (a liquid's glass-side face)."""
+    return repr(dataclasses.replace(m, ext_ior=1.0))
+
+
+def _with_normals(mesh: TriangleMesh) -> TriangleMesh:
+    """The mesh with shading normals: a flat-shaded one gets its own vertices per face and the face normal
+    (merged meshes share one normal layer, and a flat box must stay flat)."""
+    if mesh.normals is not None:
+        return mesh
+    tri = mesh.vertices[mesh.faces]
+    n = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    n /= np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-30)
+    return TriangleMesh(vertices=tri.reshape(-1, 3), faces=np.arange(3 * len(tri)).reshape(-1, 3), normals=np.repeat(n, 3, axis=0))
+
+
 class BlenderBackend:
     name = "blender"
 
@@ -83,6 +106,7 @@ class BlenderBackend:
             "blender": self.bpy.app.version_string,
             "spp": self.spp,
             "max_depth": self.max_depth,
+            "medium_max_depth": MEDIUM_MAX_DEPTH,
             "device": self.device,
             "denoise": self.denoise,
             "adaptive": self.adaptive,
@@ -100,7 +124,7 @@ class BlenderBackend:
         img.pack()  # float EXR inside the .blend, so export-blend files are self-contained
         return img
 
-    def _material(self, key: str, m: Material):
+    def _material(self, key: str, m: Material, ior_attribute: str | None = None):
         bpy = self.bpy
         mat = bpy.data.materials.new(key)
         nodes, links = mat.node_tree.nodes, mat.node_tree.links
@@ -139,6 +163,10 @@ class BlenderBackend:
             bsdf.inputs["Color"].default_value = (*m.tint, 1.0)
             bsdf.inputs["Roughness"].default_value = rough
             bsdf.inputs["IOR"].default_value = m.ior / m.ext_ior  # Cycles takes the relative index (normal side = outside)
+            if ior_attribute:  # per face (a medium's surfaces in one object, see _volume_object)
+                attr = nodes.new("ShaderNodeAttribute")
+                attr.attribute_type, attr.attribute_name = "GEOMETRY", ior_attribute
+                links.new(attr.outputs["Fac"], bsdf.inputs["IOR"])
         elif m.kind == "emitter":  # radiance from its front face only, as Mitsuba's area emitter (strength 1 = radiance)
             bsdf = nodes.new("ShaderNodeEmission")
             bsdf.inputs["Color"].default_value = (*m.color, 1.0)
@@ -150,6 +178,20 @@ class BlenderBackend:
         else:
             raise ValueError(f"material kind: unknown {m.kind!r} (known: diffuse, plastic, conductor, dielectric, emitter)")
         links.new(bsdf.outputs[0], out.inputs["Surface"])
+        if m.medium is not None:  # sigma_s = density * albedo, sigma_a = density * (1 - albedo), as Mitsuba's
+            md = m.medium
+            scatter, absorb, add = (
+                nodes.new("ShaderNodeVolumeScatter"),
+                nodes.new("ShaderNodeVolumeAbsorption"),
+                nodes.new("ShaderNodeAddShader"),
+            )
+            scatter.inputs["Color"].default_value = (*md.albedo, 1.0)
+            absorb.inputs["Color"].default_value = (*md.albedo, 1.0)  # absorbs density * (1 - colour)
+            scatter.inputs["Density"].default_value = absorb.inputs["Density"].default_value = md.density
+            scatter.inputs["Anisotropy"].default_value = md.anisotropy
+            links.new(scatter.outputs[0], add.inputs[0])
+            links.new(absorb.outputs[0], add.inputs[1])
+            links.new(add.outputs[0], out.inputs["Volume"])
         return mat
 
     def _mesh_object(self, name: str, mesh: TriangleMesh, mat):
@@ -165,6 +207,52 @@ class BlenderBackend:
         me.materials.append(mat)
         me.update()
         obj = bpy.data.objects.new(name, me)  # identity transform: vertices are already in world space
+        bpy.context.scene.collection.objects.link(obj)
+        return obj
+
+    def _volume_object(self, name: str, members: list[tuple[TriangleMesh, Material]]):
+        """The surfaces of one medium as one object and one shader. Cycles' volume stack leaves a volume only
+        through the object and shader it entered by: a liquid entered through its free surface and left through
+        its glass-side face (two objects, two indices) would otherwise stay 'inside' the milk. Each face's
+        relative index comes from a face attribute."""
+        m = members[0][1]
+        parts = [_with_normals(me) for me, _ in members]
+        offsets = np.cumsum([0] + [len(me.vertices) for me in parts[:-1]])
+        mesh = TriangleMesh(
+            vertices=np.concatenate([me.vertices for me in parts]),
+            faces=np.concatenate([me.faces + off for me, off in zip(parts, offsets)]),
+            normals=np.concatenate([me.normals for me in parts]),
+        )
+        obj = self._mesh_object(name, mesh, self._material(name, m, ior_attribute=IOR_ATTRIBUTE))
+        ior = np.concatenate([np.full(len(me.faces), mt.ior / mt.ext_ior, np.float32) for me, mt in members])
+        obj.data.attributes.new(IOR_ATTRIBUTE, "FLOAT", "FACE").data.foreach_set("value", ior)
+        obj["clearstereo_family"] = "volume"
+        obj["clearstereo_transparent"] = m.transparent
+        return obj
+
+    def _light(self, name: str, light: Light):
+        """A point, spot or sun lamp of zero size (hard shadows, as Mitsuba's delta lights)."""
+        bpy = self.bpy
+        from mathutils import Matrix
+
+        data = bpy.data.lights.new(name, type=light.kind.upper())
+        peak = max(light.color)
+        data.color = tuple(c / peak for c in light.color) if peak > 0 else (1.0, 1.0, 1.0)
+        if light.kind == "sun":
+            data.energy, data.angle = peak, 0.0  # strength = irradiance in W/m^2
+        else:
+            data.energy = peak * POINT_WATTS_PER_W_SR  # intensity -> Cycles' power
+            data.shadow_soft_size = 0.0
+            data.use_soft_falloff = False
+        if light.kind == "spot":
+            data.spot_size, data.spot_blend = 2 * math.radians(light.cone_deg), 0.0
+        obj = bpy.data.objects.new(name, data)
+        m = np.eye(4)
+        z = -np.asarray(light.direction, np.float64) / np.linalg.norm(light.direction)  # lamps shine along -z
+        x = np.cross([0.0, 0.0, 1.0] if abs(z[2]) < 0.9 else [0.0, 1.0, 0.0], z)
+        x /= np.linalg.norm(x)
+        m[:3, 0], m[:3, 1], m[:3, 2], m[:3, 3] = x, np.cross(z, x), z, light.position
+        obj.matrix_world = Matrix(m.tolist())
         bpy.context.scene.collection.objects.link(obj)
         return obj
 
@@ -205,13 +293,22 @@ class BlenderBackend:
         with quiet_stdout():
             bpy.ops.wm.read_factory_settings(use_empty=True)
         bs = bpy.context.scene
+        volumes: dict[str, list] = {}
         for k, (obj, mesh) in enumerate(zip(scene.objects, meshes)):
-            if len(mesh.faces):
-                key = obj.material
-                mat = bpy.data.materials.get(key) or self._material(key, scene.materials[key])
-                o = self._mesh_object(f"{k:05d}_{obj.name}", mesh, mat)
-                o["clearstereo_family"] = obj.family
-                o["clearstereo_transparent"] = scene.materials[key].transparent
+            if not len(mesh.faces):
+                continue
+            key, m = obj.material, scene.materials[obj.material]
+            if m.medium is not None:
+                volumes.setdefault(_volume_key(m), []).append((key, mesh))
+                continue
+            mat = bpy.data.materials.get(key) or self._material(key, m)
+            o = self._mesh_object(f"{k:05d}_{obj.name}", mesh, mat)
+            o["clearstereo_family"] = obj.family
+            o["clearstereo_transparent"] = m.transparent
+        for g, members in enumerate(volumes.values()):
+            self._volume_object(f"volume{g:03d}", [(mesh, scene.materials[key]) for key, mesh in members])
+        for k, light in enumerate(scene.lights):
+            self._light(f"lamp{k:03d}", light)
         bs.world = self._world(scene)
         cams = {v: self._camera(scene, v) for v in ("left", "right")}
         r = bs.render
@@ -227,9 +324,12 @@ class BlenderBackend:
         if self.denoise:  # the same filter and guides as the Mitsuba backend's --denoise
             c.denoiser, c.denoising_input_passes = "OPENIMAGEDENOISE", "RGB_ALBEDO_NORMAL"
         # Blender's defaults (and many pipelines) cut transmission paths too short for nested glass.
-        c.max_bounces = c.diffuse_bounces = c.glossy_bounces = c.transmission_bounces = self.max_depth
-        c.transparent_max_bounces = self.max_depth
-        c.volume_bounces = 0
+        # Scattering media need volume bounces, many (MEDIUM_MAX_DEPTH); other scenes keep 0 and their images.
+        media = any(m.medium is not None for m in scene.materials.values())
+        depth = max(self.max_depth, MEDIUM_MAX_DEPTH) if media else self.max_depth
+        c.max_bounces = c.diffuse_bounces = c.glossy_bounces = c.transmission_bounces = depth
+        c.transparent_max_bounces = depth
+        c.volume_bounces = depth if media else 0
         c.blur_glossy = 0.0  # no blurring of sharp reflections/refractions ("Filter Glossy" in the UI)
         c.caustics_reflective = c.caustics_refractive = True
         c.pixel_filter_type, c.filter_width = "BOX", 1.0  # as Mitsuba's box filter: the pixel's own area

@@ -20,13 +20,35 @@ def environment_image(env: Environment, width: int = 128, height: int = 64) -> n
     """(height, width, 3) float32 linear radiance; row 0 looks straight up (world +z), the last row down."""
     if env.kind == "envmap":
         return envmap_image(env)
+    if env.kind == "sky":
+        width, height = SKY_WIDTH, SKY_WIDTH // 2
     elev = np.pi / 2 - (np.arange(height) + 0.5) / height * np.pi
     s = np.sin(elev)[:, None]
     up = np.clip(s, 0, 1) ** 0.5
     down = np.clip(-s, 0, 1) ** 0.5
     zen, hor, gnd = (np.asarray(c, np.float64) for c in (env.zenith, env.horizon, env.ground))
     rgb = np.where(s >= 0, hor * (1 - up) + zen * up, hor * (1 - down) + gnd * down) * env.intensity
-    return np.ascontiguousarray(np.broadcast_to(rgb[:, None, :], (height, width, 3)), dtype=np.float32)
+    rgb = np.broadcast_to(rgb[:, None, :], (height, width, 3))
+    if env.kind == "sky":
+        rgb = rgb * _sun_glow(env, width, height)[..., None]
+    return np.ascontiguousarray(rgb, dtype=np.float32)
+
+
+SKY_WIDTH = 256  # a sky's map width: its glow is a few degrees wide
+
+
+def _sun_glow(env: Environment, width: int, height: int) -> np.ndarray:
+    """How much brighter the sky is near the sun (a forward-scattering lobe plus a wide aureole), per pixel of
+    the lat-long map; the sun's own light is a `sun` Light, not part of the map."""
+    elev = np.pi / 2 - (np.arange(height) + 0.5) / height * np.pi
+    # Blender's convention: u = 0.5 - azimuth / 2pi, azimuth measured from +x towards +y
+    az = (0.5 - (np.arange(width) + 0.5) / width) * 2 * np.pi
+    e, a = np.meshgrid(elev, az, indexing="ij")
+    d = np.stack([np.cos(e) * np.cos(a), np.cos(e) * np.sin(a), np.sin(e)], -1)
+    sun = np.asarray(env.sun_direction, np.float64)
+    cos = np.clip(d @ (sun / np.linalg.norm(sun)), -1, 1)
+    angle = np.arccos(cos)
+    return 1.0 + env.glow * (np.exp(-angle / 0.08) + 0.25 * np.exp(-angle / 0.6)) * (e > 0)
 
 
 def envmap_image(env: Environment) -> np.ndarray:

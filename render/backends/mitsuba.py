@@ -8,12 +8,12 @@ import time
 
 import numpy as np
 
-from clearstereo.materials.spec import Material
+from clearstereo.materials.spec import Material, Medium
 from clearstereo.materials.textures import texture_image
-from clearstereo.render.backends import BackendUnavailable, MitsubaOptions
+from clearstereo.render.backends import MEDIUM_MAX_DEPTH, BackendUnavailable, MitsubaOptions
 from clearstereo.render.backends.environment import MITSUBA_COLUMN_SHIFT, environment_image
 from clearstereo.scenes.mesh import TriangleMesh
-from clearstereo.scenes.scene import Scene
+from clearstereo.scenes.scene import Light, Scene
 
 log = logging.getLogger("clearstereo.render")
 # Mitsuba cameras look down +z with +x to the left and +y up; ours use OpenCV axes (x right, y down).
@@ -135,6 +135,7 @@ class MitsubaBackend:
             "variant": self.variant,
             "spp": self.spp,
             "max_depth": self.max_depth,
+            "medium_max_depth": MEDIUM_MAX_DEPTH,
             "rr_depth": self.rr_depth,
             **({"denoise": "oidn", "oidn": _oidn_version()} if self.denoise else {"denoise": False}),
         }
@@ -180,12 +181,40 @@ class MitsubaBackend:
             raise ValueError(f"material kind: unknown {m.kind!r} (known: diffuse, plastic, conductor, dielectric, emitter)")
         return {"type": "twosided", "bsdf": inner}  # quads and open user meshes are seen from both sides
 
+    def light(self, light: Light) -> dict:
+        if light.kind == "point":
+            return {"type": "point", "position": list(light.position), "intensity": _rgb(light.color)}
+        direction = np.asarray(light.direction, np.float64) / np.linalg.norm(light.direction)
+        if light.kind == "sun":
+            return {"type": "directional", "direction": direction.tolist(), "irradiance": _rgb(light.color)}
+        pos = np.asarray(light.position, np.float64)
+        up = [0.0, 0.0, 1.0] if abs(direction[2]) < 0.9 else [0.0, 1.0, 0.0]
+        return {
+            "type": "spot",
+            "to_world": self.mi.ScalarTransform4f().look_at(origin=pos.tolist(), target=(pos + direction).tolist(), up=up),
+            "intensity": _rgb(light.color),
+            "cutoff_angle": float(light.cone_deg),
+            "beam_width": float(light.cone_deg) * (1 - 1e-4),  # a hard edge, as Cycles' spot with blend 0
+        }
+
+    @staticmethod
+    def medium(md: Medium) -> dict:
+        # sigma_t = density; scattering = albedo * sigma_t, as the Cycles scatter + absorption pair.
+        return {
+            "type": "homogeneous",
+            "albedo": _rgb(md.albedo),
+            "sigma_t": float(md.density),
+            "phase": {"type": "hg", "g": float(md.anisotropy)},
+        }
+
     def _mesh(self, name: str, mesh: TriangleMesh, m: Material):
         mi = self.mi
         props = mi.Properties()
         props["bsdf"] = mi.load_dict(self.bsdf(m))
         if m.kind == "emitter":
             props["emitter"] = mi.load_dict({"type": "area", "radiance": _rgb(m.color)})
+        if m.medium is not None:
+            props["interior"] = mi.load_dict(self.medium(m.medium))
         has_n, has_uv = mesh.normals is not None, mesh.uvs is not None
         out = mi.Mesh(name, len(mesh.vertices), len(mesh.faces), has_vertex_normals=has_n, has_vertex_texcoords=has_uv, props=props)
         params = mi.traverse(out)
@@ -227,15 +256,23 @@ class MitsubaBackend:
 
     def scene_dict(self, scene: Scene, meshes: list[TriangleMesh]) -> dict:
         self._activate()
-        d: dict = {"type": "scene", "integrator": {"type": "path", "max_depth": self.max_depth, "rr_depth": self.rr_depth}}
+        # volpath only where a medium is: it costs more per bounce than path, and path's images stay as they were.
+        media = any(scene.materials[o.material].medium is not None for o in scene.objects)
+        depth = max(self.max_depth, MEDIUM_MAX_DEPTH) if media else self.max_depth
+        integrator = {"type": "volpath" if media else "path", "max_depth": depth, "rr_depth": self.rr_depth}
+        d: dict = {"type": "scene", "integrator": integrator}
         for view in ("left", "right"):
             d[view] = self._sensor(scene, view)
         for k, (obj, mesh) in enumerate(zip(scene.objects, meshes)):
             if len(mesh.faces):
                 d[f"obj{k:05d}"] = self._mesh(obj.name, mesh, scene.materials[obj.material])
+        for k, light in enumerate(scene.lights):
+            d[f"lamp{k:03d}"] = self.light(light)
         env = scene.environment
         if env.kind == "constant":
-            d["environment"] = {"type": "constant", "radiance": _rgb(np.asarray(env.color) * env.intensity)}
+            radiance = np.asarray(env.color) * env.intensity
+            if radiance.any():  # a black one would only take emitter samples (Mitsuba picks emitters uniformly)
+                d["environment"] = {"type": "constant", "radiance": _rgb(radiance)}
         else:
             d["environment"] = {
                 "type": "envmap",

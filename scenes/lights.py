@@ -1,0 +1,80 @@
+"""Light sources of the procedural scenes: colour temperature, lamps (point and spot) and a sun with its sky."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from clearstereo.scenes.scene import Environment, Light
+
+# CIE 1931 2-degree colour matching functions as the multi-lobe Gaussian fit of Wyman, Sloan and Shirley
+# (JCGT 2013): (weight, mean nm, sigma below the mean, sigma above).
+_CMF = {
+    "x": ((1.056, 599.8, 37.9, 31.0), (0.362, 442.0, 16.0, 26.7), (-0.065, 501.1, 20.4, 26.2)),
+    "y": ((0.821, 568.8, 46.9, 40.5), (0.286, 530.9, 16.3, 31.1)),
+    "z": ((1.217, 437.0, 11.8, 36.0), (0.681, 459.0, 26.0, 13.8)),
+}
+_XYZ_TO_LINEAR_SRGB = np.array([[3.2406, -1.5372, -0.4986], [-0.9689, 1.8758, 0.0415], [0.0557, -0.2040, 1.0570]])
+
+
+def _cmf(lobes, nm: np.ndarray) -> np.ndarray:
+    out = np.zeros_like(nm)
+    for w, mu, lo, hi in lobes:
+        sigma = np.where(nm < mu, lo, hi)
+        out += w * np.exp(-0.5 * ((nm - mu) / sigma) ** 2)
+    return out
+
+
+def blackbody_rgb(kelvin: float) -> tuple[float, float, float]:
+    """Linear sRGB (Rec. 709 primaries) colour of a black body at `kelvin`, scaled to luminance 1."""
+    nm = np.arange(380.0, 781.0, 1.0)
+    lam = nm * 1e-9
+    planck = 1.0 / (lam**5 * (np.exp(1.438777e-2 / (lam * kelvin)) - 1.0))  # the constants cancel in the scaling
+    xyz = np.array([(planck * _cmf(_CMF[c], nm)).sum() for c in "xyz"])
+    rgb = np.clip(_XYZ_TO_LINEAR_SRGB @ (xyz / xyz[1]), 0.0, None)
+    return tuple(float(v) for v in rgb / (0.2126 * rgb[0] + 0.7152 * rgb[1] + 0.0722 * rgb[2]))
+
+
+def lamp_rand(rng: np.random.Generator, cfg, ceiling: float, target: np.ndarray, spread: float) -> Light:
+    """A ceiling lamp above the scene's centre: a bare bulb (point) or a spot aimed at the objects."""
+    kelvin = float(rng.uniform(*cfg.lights.temperature_k))
+    pos = target + np.array([rng.uniform(-spread, spread), rng.uniform(-spread, spread), 0.0])
+    pos[2] = ceiling
+    strength = float(rng.uniform(*cfg.lights.lamp_intensity))
+    colour = tuple(round(strength * c, 6) for c in blackbody_rgb(kelvin))
+    if rng.random() < cfg.lights.spot_share:
+        aim = target + rng.uniform(-0.3, 0.3, 3) * np.array([1.0, 1.0, 0.0]) - pos
+        return Light(
+            kind="spot",
+            color=colour,
+            position=tuple(float(v) for v in pos),
+            direction=tuple(float(v) for v in aim / np.linalg.norm(aim)),
+            cone_deg=round(float(rng.uniform(20.0, 45.0)), 4),
+            temperature_k=round(kelvin, 2),
+        )
+    return Light(kind="point", color=colour, position=tuple(float(v) for v in pos), temperature_k=round(kelvin, 2))
+
+
+def sun_and_sky(rng: np.random.Generator, cfg, towards: np.ndarray | None = None) -> tuple[Light, Environment]:
+    """A sun (parallel light, 4500-6500 K) and a sky brightened around it. `towards`: a horizontal direction the
+    sun should roughly lie in (a window's outside), so its light falls into the room."""
+    az = np.arctan2(towards[1], towards[0]) + rng.uniform(-0.6, 0.6) if towards is not None else rng.uniform(0, 2 * np.pi)
+    elev = rng.uniform(np.deg2rad(15.0), np.deg2rad(55.0))
+    to_sun = np.array([np.cos(elev) * np.cos(az), np.cos(elev) * np.sin(az), np.sin(elev)])
+    kelvin = float(rng.uniform(4500.0, 6500.0))
+    irradiance = float(rng.uniform(*cfg.lights.sun_irradiance))
+    sun = Light(
+        kind="sun",
+        color=tuple(round(irradiance * c, 6) for c in blackbody_rgb(kelvin)),
+        direction=tuple(float(-v) for v in to_sun),
+        temperature_k=round(kelvin, 2),
+    )
+    sky = Environment(
+        kind="sky",
+        intensity=float(rng.uniform(*cfg.lights.environment_intensity)),
+        horizon=tuple(float(v) for v in rng.uniform([0.85, 0.85, 0.8], [1.0, 1.0, 1.0])),
+        zenith=tuple(float(v) for v in rng.uniform([0.15, 0.3, 0.6], [0.35, 0.5, 0.95])),
+        ground=tuple(float(v) for v in rng.uniform([0.15, 0.13, 0.1], [0.35, 0.32, 0.28])),
+        sun_direction=tuple(float(v) for v in to_sun),
+        glow=round(float(rng.uniform(2.0, 6.0)), 4),
+    )
+    return sun, sky

@@ -1,0 +1,171 @@
+"""Lights (point, spot, sun with its sky, colour temperature) and scattering media, in both backends against
+closed forms and each other."""
+
+import numpy as np
+import pytest
+from conftest import facing_camera, make_scene, rig
+from test_room import _tumbler
+
+from clearstereo.groundtruth.compute import compute_ground_truth
+from clearstereo.materials.spec import Material, Medium, Texture, material_class
+from clearstereo.render.backends import make_backend
+from clearstereo.render.backends.environment import environment_image
+from clearstereo.scenes.lights import blackbody_rgb
+from clearstereo.scenes.scene import Environment, Light, Shape, look_at, trs
+
+ALBEDO = 0.6
+PLANE_Z = 2.0
+
+
+def _lit_plane(light: Light):
+    """A grey Lambertian plane facing the camera at z = 2 (normal -z), black surroundings, one light."""
+    mats = {"grey": Material(kind="diffuse", color=(ALBEDO, ALBEDO, ALBEDO))}
+    scene = make_scene(
+        [(Shape("quad", {"size": [8.0, 8.0]}), "grey", facing_camera(PLANE_Z))], materials=mats, r=rig(width=48, height=36, f=40.0)
+    )
+    scene.environment = Environment(kind="constant", color=(0.0, 0.0, 0.0))
+    scene.lights = [light]
+    return scene
+
+
+def _expected(scene, light: Light) -> np.ndarray:
+    """Radiance of the plane at each pixel centre: albedo / pi times the irradiance the light gives there."""
+    o, d = scene.rig.pixel_rays("left")
+    p = o + d * PLANE_Z  # camera z = planar depth
+    n = np.array([0.0, 0.0, -1.0])
+    c = np.asarray(light.color)
+    if light.kind == "sun":
+        to_light = -np.asarray(light.direction) / np.linalg.norm(light.direction)
+        e = max(to_light @ n, 0.0) * np.ones(len(p))
+    else:
+        v = np.asarray(light.position) - p
+        r = np.linalg.norm(v, axis=1)
+        e = np.clip((v / r[:, None]) @ n, 0, None) / r**2
+        if light.kind == "spot":
+            axis = np.asarray(light.direction) / np.linalg.norm(light.direction)
+            e = e * ((-v / r[:, None]) @ axis > np.cos(np.deg2rad(light.cone_deg)))
+    return (ALBEDO / np.pi * e[:, None] * c).reshape(scene.rig.height, scene.rig.width, 3)
+
+
+LIGHTS = {
+    "point": Light(kind="point", color=(2.0, 1.5, 1.0), position=(0.3, -0.2, 0.5)),
+    "spot": Light(kind="spot", color=(3.0, 3.0, 3.0), position=(0.0, 0.0, 0.2), direction=(0.1, 0.05, 1.0), cone_deg=20.0),
+    "sun": Light(kind="sun", color=(1.0, 2.0, 3.0), direction=(0.3, 0.2, 1.0)),
+}
+
+
+@pytest.mark.parametrize("kind", list(LIGHTS))
+def test_delta_lights_match_the_closed_form_in_mitsuba(kind):
+    light = LIGHTS[kind]
+    scene = _lit_plane(light)
+    img = make_backend("mitsuba", spp=16).render(scene, scene.world_meshes(), seed=0)["left"]
+    ref = _expected(scene, light)
+    edge = np.zeros(ref.shape[:2], bool)
+    if kind == "spot":  # pixels the cone's edge crosses are partly lit
+        lit = ref[..., 0] > 0
+        for shift, axis in ((1, 0), (-1, 0), (1, 1), (-1, 1)):
+            edge |= lit != np.roll(lit, shift, axis)
+        assert 200 < lit.sum() < 0.8 * lit.size  # the cone really cuts the plane
+    err = np.abs(img - ref)[~edge]
+    assert err.max() < 0.02 * ref.max()  # direct light of a delta source: no noise beyond pixel integration
+
+
+@pytest.mark.parametrize("kind", list(LIGHTS))
+def test_delta_lights_agree_between_mitsuba_and_cycles(kind):
+    pytest.importorskip("bpy", reason="Blender's Python module is not installed")
+    scene = _lit_plane(LIGHTS[kind])
+    meshes = scene.world_meshes()
+    mi = make_backend("mitsuba", spp=16).render(scene, meshes, seed=0)["left"]
+    bl = make_backend("blender", spp=16).render(scene, meshes, seed=0)["left"]
+    # Cycles samples its lamps with the same closed form: equal up to float and pixel-filter noise
+    assert np.abs(mi.mean((0, 1)) - bl.mean((0, 1))).max() < 0.01 * mi.mean()
+    assert np.percentile(np.abs(mi - bl), 95) < 0.03 * mi.max()
+
+
+def test_colour_temperature_is_a_black_body_of_unit_luminance():
+    for k in (2700.0, 4000.0, 6504.0, 9000.0):
+        r, g, b = blackbody_rgb(k)
+        assert 0.2126 * r + 0.7152 * g + 0.0722 * b == pytest.approx(1.0)
+    assert np.allclose(blackbody_rgb(6504.0), 1.0, atol=0.05)  # D65's temperature is the sRGB white
+    warm, cool = blackbody_rgb(2700.0), blackbody_rgb(9000.0)
+    assert warm[0] > warm[1] > warm[2] and cool[2] > cool[1] > cool[0]
+
+
+def test_sky_is_brightest_around_the_sun_and_agrees_across_backends():
+    to_sun = np.array([0.5, 0.3, 0.6]) / np.linalg.norm([0.5, 0.3, 0.6])
+    env = Environment(kind="sky", intensity=1.0, sun_direction=tuple(to_sun), glow=4.0)
+    img = environment_image(env)
+    h, w = img.shape[:2]
+    # Blender's lat-long convention: row from elevation, column u = 0.5 - azimuth / 2 pi
+    row = int((np.pi / 2 - np.arcsin(to_sun[2])) / np.pi * h)
+    col = int((0.5 - np.arctan2(to_sun[1], to_sun[0]) / (2 * np.pi)) % 1.0 * w)
+    lum = img.sum(-1)
+    assert lum[row, col] > 0.9 * lum[: h // 2].max() and lum[row, col] > 3 * lum[row, (col + w // 2) % w]
+    pytest.importorskip("bpy", reason="Blender's Python module is not installed")
+    # seen by a camera looking towards the sun's side of the sky: both backends show the same sky
+    r = rig(width=48, height=36, f=30.0, pose=look_at((0, 0, 0), tuple(to_sun * [1, 1, 0.3])))
+    scene = make_scene([], r=r, env=env)
+    mi = make_backend("mitsuba", spp=8).render(scene, [], seed=0)["left"]
+    bl = make_backend("blender", spp=8).render(scene, [], seed=0)["left"]
+    assert np.abs(mi - bl).mean() < 0.02 * mi.mean()
+
+
+def test_scattering_media_take_the_booster_rule_and_stop_the_behind_label():
+    milk = Material(kind="dielectric", ior=1.35, medium=Medium(density=2000.0))
+    cloudy = Material(kind="dielectric", ior=1.33, medium=Medium(density=30.0))
+    assert material_class(milk) == 1 and not milk.transparent  # 1 cm lets exp(-20) through: opaque
+    assert material_class(cloudy) == 3 and cloudy.transparent  # 1 cm lets 74 % through
+    with pytest.raises(ValueError, match="only a dielectric"):
+        Material(kind="diffuse", medium=Medium())
+    scene, r = _milk_glass(2000.0, look_at((0.0, 0.0, 0.6), (0.0, 0.0, 0.0), up=(0.0, 1.0, 0.0)))
+    gt = compute_ground_truth(scene)
+    c = r.height // 2
+    # from straight above: first the milk's free surface, and behind it... the milk itself (opaque)
+    assert np.allclose(gt.depth_left_behind[c, c], 0.6 - 0.06 - 5e-4, atol=1e-6)
+    assert gt.class_left[c, c] == 1
+
+
+def _milk_glass(density, pose):
+    md = Medium(albedo=(0.99, 0.97, 0.9), density=density, anisotropy=0.2)
+    r = rig(width=48, height=48, f=60.0, baseline=0.05, pose=pose)
+    vessel, wetted, surface = _tumbler(0.06)
+    tex = Material(kind="diffuse", texture=Texture(kind="checker", scale=8, colors=((0.1, 0.1, 0.1), (0.8, 0.7, 0.5))))
+    mats = {
+        "table": tex,
+        "glass": Material(kind="dielectric", ior=1.5),
+        "milk": Material(kind="dielectric", ior=1.33, medium=md),
+        "milk_in_glass": Material(kind="dielectric", ior=1.33, ext_ior=1.5, medium=md),
+        "light": Material(kind="emitter", color=(8.0, 8.0, 8.0)),
+    }
+    scene = make_scene(
+        [
+            (Shape("quad", {"size": [2.0, 2.0]}), "table", trs((0, 0, 0))),
+            (Shape("revolve", {"profile": vessel, "segments": 48, "outward": "right"}), "glass", trs((0, 0, 5e-4))),
+            (Shape("revolve", {"profile": wetted, "segments": 48, "outward": "right"}), "milk_in_glass", trs((0, 0, 5e-4))),
+            (Shape("revolve", {"profile": surface, "segments": 48, "outward": "right"}), "milk", trs((0, 0, 5e-4))),
+            (Shape("quad", {"size": [0.3, 0.3]}), "light", np.asarray(look_at((0.2, -0.2, 0.5), (0, 0, 0.0)))),
+        ],
+        materials=mats,
+        r=r,
+        env=Environment(kind="gradient", intensity=0.5),
+    )
+    return scene, r
+
+
+@pytest.mark.parametrize("density", [30.0, 2000.0])
+def test_liquid_medium_inside_glass_renders_alike_in_both_backends(density):
+    """Seen from above, rays enter the liquid by its free surface and leave by its glass-side face: Cycles
+    must leave the medium there too (one object per medium, see blender._volume_object)."""
+    pytest.importorskip("bpy", reason="Blender's Python module is not installed")
+    scene, _ = _milk_glass(density, look_at((0.0, -0.12, 0.3), (0.0, 0.0, 0.04)))
+    meshes = scene.world_meshes()
+    gt = compute_ground_truth(scene)
+    liquid = np.isin(gt.instance_left, [3, 4])  # instances count from 1: the liquid's two faces
+    assert liquid.sum() > 40
+    a = make_backend("mitsuba", spp=256).render(scene, meshes, seed=0)["left"]
+    b = make_backend("mitsuba", spp=256).render(scene, meshes, seed=9)["left"]
+    bl = make_backend("blender", spp=256).render(scene, meshes, seed=0)["left"]
+    noise = np.abs(a[liquid].mean(0) - b[liquid].mean(0)).max()
+    # cloudy: within the noise; milk (a hundred scattering events a path): within 6 %, the documented tolerance
+    tolerance = 0.01 if density < 100 else 0.06
+    assert np.abs(a[liquid].mean(0) - bl[liquid].mean(0)).max() < 3 * noise + tolerance * a[liquid].mean()
