@@ -133,3 +133,18 @@ frosted_plastic:  # translucent polypropylene: a rough interface over a light, f
   ior: 1.49
   roughness: [0.15, 0.4]
   medium: {albedo: {min: [0.9, 0.9, 0.9], max: [0.99, 0.99, 0.99]}, density: [60, 250], anisotropy: [0.5, 0.8]}
+# Roughness that varies over the surface (RoughnessMap): brushing, scratches, smudges
+brushed_steel:
+  kind: conductor
+  color: {min: [0.6, 0.6, 0.6], max: [0.8, 0.8, 0.8]}
+  roughness: [0.03, 0.08]
+  roughness_map: {kinds: [brushed], high: [0.2, 0.35], scale: [4, 8]}
+scratched_metal:
+  kind: conductor
+  color: {choices: [[0.91, 0.92, 0.92], [0.95, 0.64, 0.54], [0.7, 0.7, 0.7]]}
+  roughness: [0.01, 0.05]
+  roughness_map: {kinds: [scratched, smudged], high: [0.25, 0.5], scale: [2, 5]}
+smudged_glass:  # fingerprints and grease on clear glass
+  kind: dielectric
+  ior: [1.45, 1.55]
+  roughness_map: {kinds: [smudged], high: [0.05, 0.15], scale: [2, 5]}

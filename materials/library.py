@@ -84,6 +84,26 @@ def _texture(rng: np.random.Generator, spec: Any, where: str) -> Texture | None:
     return from_dict(Texture, data, where)
 
 
+def _roughness_map(rng: np.random.Generator, spec: Any, where: str) -> dict | None:
+    if spec is None:
+        return None
+    if not isinstance(spec, dict):
+        raise SchemaError(f"{where}: expected a mapping with kinds, high, scale")
+    bad = sorted(set(spec) - {"kinds", "high", "scale", "resolution"})
+    if bad:
+        raise SchemaError(f"{where}: unknown field {bad[0]!r} (expected one of: high, kinds, resolution, scale)")
+    kinds = spec.get("kinds", ["smudged"])
+    if not isinstance(kinds, list) or not kinds:
+        raise SchemaError(f"{where}.kinds: expected a non-empty list")
+    return {
+        "kind": kinds[int(rng.integers(len(kinds)))],
+        "high": _number(rng, spec.get("high", 0.3), f"{where}.high"),
+        "scale": _number(rng, spec.get("scale", 4.0), f"{where}.scale"),
+        "seed": int(rng.integers(2**31)),
+        "resolution": int(spec.get("resolution", 256)),
+    }
+
+
 def _medium(rng: np.random.Generator, spec: Any, where: str) -> dict | None:
     if spec is None:
         return None
@@ -116,6 +136,8 @@ def material_rand(rng: np.random.Generator, template: dict, where: str = "materi
     if "texture" in t:
         tex = _texture(rng, t.pop("texture"), f"{where}.texture")
         data["texture"] = None if tex is None else to_dict(tex)
+    if "roughness_map" in t:
+        data["roughness_map"] = _roughness_map(rng, t.pop("roughness_map"), f"{where}.roughness_map")
     if "medium" in t:
         data["medium"] = _medium(rng, t.pop("medium"), f"{where}.medium")
     if "booster_class" in t:

@@ -36,6 +36,29 @@ class Texture:
             raise ValueError("texture: resolution must be >= 2 and scale > 0")
 
 
+ROUGHNESS_KINDS = ("brushed", "scratched", "smudged")
+
+
+@dataclass
+class RoughnessMap:
+    """Roughness that varies over a surface: brushed streaks along u, scratches, or smudges (fingerprints on glass
+    and steel). The GGX alpha is the material's `roughness` where the pattern is 0 and `high` where it is 1."""
+
+    kind: Literal["brushed", "scratched", "smudged"]
+    high: float = 0.3
+    scale: float = 4.0  # streaks, scratches or smudges per texture tile
+    seed: int = 0
+    resolution: int = 256
+
+    def __post_init__(self):
+        if self.kind not in ROUGHNESS_KINDS:
+            raise ValueError(f"roughness_map.kind: unknown {self.kind!r} (known: {', '.join(ROUGHNESS_KINDS)})")
+        if not 0.0 < self.high <= 1.0:
+            raise ValueError(f"roughness_map.high: expected 0 < high <= 1, got {self.high}")
+        if self.resolution < 2 or self.scale <= 0:
+            raise ValueError("roughness_map: resolution must be >= 2 and scale > 0")
+
+
 @dataclass
 class Medium:
     """A homogeneous participating medium filling a dielectric's inside: milk, cloudy water, a frosted plastic's
@@ -83,6 +106,7 @@ class Material:
     ext_ior: float = 1.0
     tint: RGB = (1.0, 1.0, 1.0)  # dielectric transmittance per interface
     medium: Medium | None = None  # dielectric only: what fills its inside (scattering liquids, frosted plastic)
+    roughness_map: RoughnessMap | None = None  # conductor and dielectric: roughness varying over the surface
     booster_class: int | None = None
 
     def __post_init__(self):
@@ -94,6 +118,8 @@ class Material:
             raise ValueError(f"ior: expected 1 < ior < 4, got {self.ior}")
         if not 1.0 <= self.ext_ior < 4.0 or self.ext_ior == self.ior:
             raise ValueError(f"ext_ior: expected 1 <= ext_ior < 4 and != ior, got {self.ext_ior}")
+        if self.roughness_map is not None and self.kind not in ("conductor", "dielectric"):
+            raise ValueError(f"roughness_map: only metals and dielectrics take one, not a {self.kind}")
         if self.medium is not None and self.kind != "dielectric":
             raise ValueError(f"medium: only a dielectric holds a medium, not a {self.kind}")
         if self.booster_class is not None and self.booster_class not in BOOSTER_CLASSES:

@@ -4,20 +4,24 @@ from __future__ import annotations
 
 import numpy as np
 
-from clearstereo.materials.spec import Texture
+from clearstereo.materials.spec import RoughnessMap, Texture
 
 
-def _periodic_value_noise(rng: np.random.Generator, res: int, cells: int) -> np.ndarray:
-    """Smooth periodic noise: a random `cells` x `cells` grid, bilinearly interpolated with smoothstep weights."""
-    grid = rng.random((cells, cells))
-    x = np.arange(res) * cells / res
-    i0 = np.floor(x).astype(int)
-    f = x - i0
-    f = f * f * (3 - 2 * f)
-    i1 = (i0 + 1) % cells
-    i0 %= cells
-    rows = grid[i0] * (1 - f)[:, None] + grid[i1] * f[:, None]
-    return rows[:, i0] * (1 - f)[None, :] + rows[:, i1] * f[None, :]
+def _periodic_value_noise(rng: np.random.Generator, res: int, cells: int, cells_x: int | None = None) -> np.ndarray:
+    """Smooth periodic noise: a random `cells` (rows) x `cells_x` grid, bilinearly interpolated with smoothstep
+    weights (cells_x defaults to cells)."""
+    cells_x = cells if cells_x is None else cells_x
+    grid = rng.random((cells, cells_x))
+
+    def axis(n):
+        x = np.arange(res) * n / res
+        i0 = np.floor(x).astype(int)
+        f = x - i0
+        return i0 % n, (i0 + 1) % n, f * f * (3 - 2 * f)
+
+    (r0, r1, fr), (c0, c1, fc) = axis(cells), axis(cells_x)
+    rows = grid[r0] * (1 - fr)[:, None] + grid[r1] * fr[:, None]
+    return rows[:, c0] * (1 - fc)[None, :] + rows[:, c1] * fc[None, :]
 
 
 def _fbm(rng: np.random.Generator, res: int, cells: int, octaves: int = 5, gain: float = 0.55) -> np.ndarray:
@@ -163,3 +167,42 @@ def srgb_to_linear(x: np.ndarray) -> np.ndarray:
 def linear_to_srgb(x: np.ndarray) -> np.ndarray:
     x = np.clip(x, 0.0, 1.0)
     return np.where(x <= 0.0031308, 12.92 * x, 1.055 * np.power(x, 1 / 2.4) - 0.055)
+
+
+def _brushed(rng, res: int, n: int) -> np.ndarray:
+    """Brushing marks: fine streaks running along u (rows of the image vary, columns barely)."""
+    streaks = _periodic_value_noise(rng, res, min(res, 48 * n), 2) * 0.6 + _periodic_value_noise(rng, res, min(res, 12 * n), 4) * 0.4
+    return np.clip((streaks - streaks.mean()) * 3.0 + 0.5, 0, 1)
+
+
+def _scratched(rng, res: int, n: int) -> np.ndarray:
+    """Thin straight scratches at random angles, drawn wrapped so the tile stays seamless."""
+    from PIL import Image, ImageDraw
+
+    img = Image.new("L", (res, res), 0)
+    draw = ImageDraw.Draw(img)
+    for _ in range(12 * n):
+        x, y = rng.uniform(0, res, 2)
+        a, length = rng.uniform(0, np.pi), rng.uniform(0.05, 0.4) * res
+        dx, dy = np.cos(a) * length / 2, np.sin(a) * length / 2
+        shade = int(rng.integers(120, 256))
+        for ox in (-res, 0, res):
+            for oy in (-res, 0, res):
+                draw.line([(x - dx + ox, y - dy + oy), (x + dx + ox, y + dy + oy)], fill=shade, width=1)
+    return np.asarray(img, dtype=np.float64) / 255.0
+
+
+def _smudged(rng, res: int, n: int) -> np.ndarray:
+    """Smudges and fingerprints: soft blotches of a greasy, rougher film over a cleaner surface."""
+    blotch = _fbm(rng, res, max(2, n), octaves=4)
+    t = np.clip((blotch - 0.52) / 0.18, 0, 1)
+    return t * t * (3 - 2 * t)
+
+
+_ROUGHNESS_PATTERNS = {"brushed": _brushed, "scratched": _scratched, "smudged": _smudged}
+
+
+def roughness_image(base: float, rm: RoughnessMap) -> np.ndarray:
+    """(res, res) float32 GGX alpha: `base` where the pattern is 0, rm.high where it is 1. Row 0 is v = 1."""
+    w = _ROUGHNESS_PATTERNS[rm.kind](np.random.default_rng(rm.seed), rm.resolution, max(1, int(round(rm.scale))))
+    return np.clip(base + (rm.high - base) * w, 1e-3, 1.0).astype(np.float32)

@@ -49,6 +49,7 @@ class ObjectConfig:
     mesh_dir: str | None = None  # OBJ/PLY/GLB/STL files for the "mesh" family
     scale: Range = (1.0, 1.0)  # extra size factor (flying layouts use metres-sized objects)
     occluder_prob: float = 0.0  # room: chance of an object between the camera and the scene
+    glass_door_prob: float = 0.0  # room: chance of a glass door or shower screen between the camera and the scene
 
     def __post_init__(self):
         if self.count[0] < 0 or self.count[1] < self.count[0]:
@@ -202,6 +203,7 @@ PRESETS: dict[str, dict] = {
             "count": [3, 7],
             "families": {"container": 3.0, "glassware": 1.0, "mug": 1.0, "kitchenware": 1.0, "primitive": 1.0, "pane": 0.3},
             "occluder_prob": 0.35,
+            "glass_door_prob": 0.5,
         },
         "materials": {
             "clutter": {
@@ -222,6 +224,8 @@ PRESETS: dict[str, dict] = {
                 "frosted_plastic": 0.3,
             },
             "liquid": {"water": 3.0, "juice": 1.0, "oil": 0.5, "wine": 1.0, "milk": 1.0, "cloudy_water": 0.4, "milky_liquid": 0.4},
+            "kitchenware": {"stainless": 2.0, "brushed_steel": 1.0, "scratched_metal": 1.0},
+            "window": {"window_glass": 2.0, "smudged_glass": 1.0},
         },
         "lights": {
             "area_lights": [1, 2],

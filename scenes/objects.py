@@ -28,6 +28,8 @@ FAMILY_ROLES = {
     "wall": "wall",
     "furniture": "furniture",
     "window": "window",
+    "glass_door": "window",  # a glass door or shower screen's pane, and its metal frame
+    "frame": "kitchenware",
 }
 # What objects.families may weight; container, mug and kitchenware are compound objects (scenes.vessels).
 SAMPLED_FAMILIES = ("glassware", "primitive", "pane", "mirror", "mesh", "container", "mug", "kitchenware")

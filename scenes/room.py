@@ -111,6 +111,62 @@ def _supports(rng, b, w: float, d: float, h: float) -> list[Support]:
     return out
 
 
+def _overlaps(a_lo, a_hi, b_lo, b_hi) -> bool:
+    return bool((a_lo < b_hi).all() and (b_lo < a_hi).all())
+
+
+def _footprint(sup: Support, margin: float = 0.05) -> tuple[np.ndarray, np.ndarray]:
+    corners = np.array([sup.to_world(np.array([sx, sy]) * sup.half) for sx in (-1, 1) for sy in (-1, 1)])
+    return corners.min(0) - margin, corners.max(0) + margin
+
+
+def _glass_door(rng, b, eye, target, supports: list[Support], w: float, d: float, avoid: list[np.ndarray]) -> dict | None:
+    """A glass door or shower screen standing on the floor between the camera and the objects, one of its edges
+    in view (part of the picture is seen through it), in a thin metal frame. None where it would not fit
+    (too close to the camera or to a point of `avoid`, or cutting furniture or walls)."""
+    view = (target - eye)[:2]
+    dist = float(np.linalg.norm(view))
+    if dist < 0.7:
+        return None
+    ahead = view / dist
+    side = np.array([-ahead[1], ahead[0]])
+    width, height, pane_t, bar = rng.uniform(0.7, 1.0), rng.uniform(1.8, 2.05), 0.008, 0.025
+    for _attempt in range(10):
+        t = rng.uniform(0.2, 0.6)
+        centre = eye[:2] + ahead * dist * t + side * rng.choice([-1.0, 1.0]) * rng.uniform(0.25, 0.5) * width
+        yaw = float(np.arctan2(ahead[1], ahead[0]) + np.pi / 2 + rng.uniform(-0.35, 0.35))  # its face to the camera
+        rot = fam.yaw(yaw)
+        # its footprint (with the frame) against the walls, the furniture and the camera
+        half = np.abs(rot[:2, :2]) @ np.array([width / 2 + bar, pane_t / 2 + bar])
+        lo, hi = centre - half, centre + half
+        inside = (lo > [-w / 2 + 0.05, -d / 2 + 0.05]).all() and (hi < [w / 2 - 0.05, d / 2 - 0.05]).all()
+        clear = not any(_overlaps(lo, hi, *_footprint(sup)) for sup in supports) and not any(
+            _overlaps(lo, hi, q[:2] - 0.2, q[:2] + 0.2) for q in [eye, *avoid]
+        )
+        if inside and clear:
+            break
+    else:
+        return None
+    b.add(
+        "glass_door",
+        "glass_door",
+        Shape("box", {"size": [round(width, 6), pane_t, round(height, 6)]}),
+        trs((*centre, GAP + height / 2), rot),
+    )
+    frame = None
+    for k, (x, z, sx, sz) in enumerate(
+        (
+            (-(width + bar) / 2, height / 2, bar, height + 2 * bar),
+            ((width + bar) / 2, height / 2, bar, height + 2 * bar),
+            (0.0, height + bar / 2, width, bar),
+        )
+    ):
+        pos = np.array([*centre, GAP]) + rot @ np.array([x, 0.0, z])
+        b.add(f"glass_door_frame{k}", "frame", Shape("box", {"size": [round(sx, 6), bar, round(sz, 6)]}), trs(pos, rot), material=frame)
+        frame = b.objects[-1].material  # one metal for the whole frame
+    return {"width": round(float(width), 6), "height": round(float(height), 6)}
+
+
 def room_rand(rng_cam, rng_obj, rng_light, cfg, b) -> object:
     from clearstereo.scenes.layouts import _area_lights, _bounds, _place_objects, _rig
 
@@ -171,13 +227,16 @@ def room_rand(rng_cam, rng_obj, rng_light, cfg, b) -> object:
     pose[:3, :3] = pose[:3, :3] @ np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])
     rig = _rig(rng_cam, cfg, to_matrix(pose))
 
+    avoid: list[np.ndarray] = []
     if rng_obj.random() < cfg.objects.occluder_prob:  # something between the camera and the objects, near the camera
         t = rng_obj.uniform(0.3, 0.5)
         side = pose[:3, 0] * rng_obj.choice([-1.0, 1.0]) * rng_obj.uniform(0.15, 0.3)  # towards an image edge
         p = eye + t * (target - eye) + t * np.linalg.norm(target - eye) * side
         kind, shape = fam.primitive_rand(rng_obj)
         b.add(f"occluder_{kind}", "primitive", shape, trs(p, fam.random_rotation(rng_obj), float(rng_obj.uniform(0.6, 1.0))))
+        avoid.append(p)
     centre = np.array([*main.centre, main.top])
+    door = _glass_door(rng_obj, b, eye, target, supports, w, d, avoid) if rng_obj.random() < cfg.objects.glass_door_prob else None
     _area_lights(rng_light, cfg, b, centre, (h - main.top - 0.02, h - main.top - 0.01), min(w, d) / 3)
     for _ in range(int(rng_light.integers(cfg.lights.lamps[0], cfg.lights.lamps[1] + 1))):
         b.lights.append(lamp_rand(rng_light, cfg, h - 0.08, centre, min(w, d) / 3))
@@ -186,5 +245,5 @@ def room_rand(rng_cam, rng_obj, rng_light, cfg, b) -> object:
         sun, b.environment = sun_and_sky(rng_light, cfg, towards=np.array([0.0, 1.0]))  # the window's outside
         b.lights.append(sun)
     b.info["exposure"] = cfg.camera.exposure
-    b.info["room"] = {"size": [round(float(v), 6) for v in (w, d, h)], "window": window, "supports": len(supports)}
+    b.info["room"] = {"size": [round(float(v), 6) for v in (w, d, h)], "window": window, "supports": len(supports), "glass_door": door}
     return rig

@@ -169,3 +169,51 @@ def test_liquid_medium_inside_glass_renders_alike_in_both_backends(density):
     # cloudy: within the noise; milk (a hundred scattering events a path): within 6 %, the documented tolerance
     tolerance = 0.01 if density < 100 else 0.06
     assert np.abs(a[liquid].mean(0) - bl[liquid].mean(0)).max() < 3 * noise + tolerance * a[liquid].mean()
+
+
+def test_roughness_maps_are_exact_patterns_and_render_alike_in_both_backends():
+    from clearstereo.materials.spec import RoughnessMap
+    from clearstereo.materials.textures import roughness_image
+
+    for kind in ("brushed", "scratched", "smudged"):
+        rm = RoughnessMap(kind=kind, high=0.4, scale=4, seed=3)
+        a = roughness_image(0.02, rm)
+        assert np.array_equal(a, roughness_image(0.02, rm)) and a.min() >= 0.02 - 1e-7 and a.max() <= 0.4 + 1e-7
+        assert (a > 0.2).mean() > 0.005 and (a < 0.1).mean() > 0.05  # both clean and rough parts
+    brushed = roughness_image(0.02, RoughnessMap(kind="brushed", high=0.4, scale=4, seed=3))
+    assert np.abs(np.diff(brushed, axis=1)).mean() < 0.2 * np.abs(np.diff(brushed, axis=0)).mean()  # streaks along u
+    with pytest.raises(ValueError, match="only metals and dielectrics"):
+        Material(kind="diffuse", roughness_map=RoughnessMap(kind="smudged"))
+    pytest.importorskip("bpy", reason="Blender's Python module is not installed")
+    mats = {
+        "steel": Material(
+            kind="conductor", color=(0.8, 0.8, 0.8), roughness=0.03, roughness_map=RoughnessMap(kind="brushed", high=0.3, scale=3, seed=1)
+        ),
+        "glass": Material(kind="dielectric", ior=1.5, roughness_map=RoughnessMap(kind="smudged", high=0.15, scale=3, seed=2)),
+        "tex": Material(kind="diffuse", texture=Texture(kind="checker", scale=6, colors=((0.1, 0.1, 0.1), (0.8, 0.7, 0.5)))),
+    }
+    tilt = np.asarray(look_at((0, 0, 2.5), (0.0, -1.0, 2.0)))  # a steel plate turned to mirror the checker
+    scene = make_scene(
+        [
+            (Shape("quad", {"size": [3.0, 3.0]}), "steel", tilt),
+            (
+                Shape("quad", {"size": [8.0, 8.0], "uv_scale": 2.0}),
+                "tex",
+                trs((0, 1.5, 2.5), np.array([[1.0, 0, 0], [0, 0, -1], [0, 1, 0]])),
+            ),
+            (Shape("box", {"size": [0.6, 0.6, 0.05]}), "glass", trs((0.4, 0.0, 1.5))),
+        ],
+        materials=mats,
+        r=rig(width=48, height=36, f=40.0),
+        env=Environment(kind="gradient", intensity=1.0),
+    )
+    meshes = scene.world_meshes()
+    a = make_backend("mitsuba", spp=64).render(scene, meshes, seed=0)["left"]
+    b = make_backend("mitsuba", spp=64).render(scene, meshes, seed=4)["left"]
+    bl = make_backend("blender", spp=64).render(scene, meshes, seed=0)["left"]
+    noise = np.abs(a - b).mean()
+    assert np.abs(a - bl).mean() < 1.5 * noise and abs(a.mean() - bl.mean()) < 0.03 * a.mean()
+    smooth = dict(mats, steel=Material(kind="conductor", color=(0.8, 0.8, 0.8), roughness=0.03))
+    scene.materials = smooth
+    plain = make_backend("mitsuba", spp=64).render(scene, meshes, seed=0)["left"]
+    assert np.abs(plain - a).mean() > 1.5 * noise  # the map changes the image

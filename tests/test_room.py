@@ -187,3 +187,38 @@ def test_room_scenes_rest_objects_on_their_supports():
         eye = np.asarray(scene.rig.pose)[:3, 3]
         assert abs(eye[0]) < w / 2 and abs(eye[1]) < d / 2 and 0 < eye[2] < h
     assert resting >= 6
+
+
+def test_glass_doors_stand_on_the_floor_clear_of_furniture_and_their_ground_truth_is_exact():
+    from clearstereo.scenes.config import SceneConfig, preset
+    from clearstereo.scenes.layouts import sample_seed, scene_rand
+    from clearstereo.schema import from_dict
+
+    data = preset("room")
+    data["objects"]["glass_door_prob"] = 1.0
+    cfg = from_dict(SceneConfig, {**data, "width": 40, "height": 24})
+    doors = 0
+    for i in range(12):
+        scene = scene_rand(sample_seed(0, i), cfg)
+        if not scene.info["room"]["glass_door"]:
+            continue
+        doors += 1
+        meshes = dict(zip([o.name for o in scene.objects], scene.world_meshes()))
+        pane = meshes["glass_door"].vertices
+        assert abs(pane[:, 2].min() - 5e-4) < 1e-6  # standing on the floor, not in it
+        assert scene.materials[next(o.material for o in scene.objects if o.name == "glass_door")].kind == "dielectric"
+        assert {o.family for o in scene.objects if o.name.startswith("glass_door")} == {"glass_door", "frame"}
+        lo, hi = pane.min(0), pane.max(0)
+        for name, m in meshes.items():  # no furniture, object or occluder inside the pane's box
+            if name.startswith(("glass_door", "floor", "wall", "ceiling", "window")):
+                continue
+            inside = ((m.vertices > lo) & (m.vertices < hi)).all(1)
+            assert not inside.any(), name
+        r = scene.rig
+        o, d = r.pixel_rays("left")
+        tris = np.concatenate([m.triangles for m in scene.world_meshes()])
+        ref = _brute_force_depth(tris, o, d).reshape(r.height, r.width)
+        gt = compute_ground_truth(scene)
+        hit = np.isfinite(ref)
+        assert np.abs(gt.disp_left[hit] - r.fx * r.baseline / ref[hit]).max() <= TOL_PX
+    assert doors >= 3

@@ -15,7 +15,7 @@ import numpy as np
 
 from clearstereo.fileio import read_exr
 from clearstereo.materials.spec import Material
-from clearstereo.materials.textures import texture_image
+from clearstereo.materials.textures import roughness_image, texture_image
 from clearstereo.render.backends import MEDIUM_MAX_DEPTH, BackendUnavailable, BlenderOptions
 from clearstereo.render.backends.environment import environment_image
 from clearstereo.scenes.mesh import TriangleMesh
@@ -143,6 +143,17 @@ class BlenderBackend:
             links.new(uv.outputs["UV"], tex.inputs["Vector"])
             links.new(tex.outputs["Color"], socket)
 
+        def roughness_socket(socket):
+            if m.roughness_map is None:
+                socket.default_value = rough
+                return
+            alpha = roughness_image(m.roughness, m.roughness_map)
+            tex = nodes.new("ShaderNodeTexImage")
+            tex.image = self._image(f"{key}_roughness", np.repeat(np.sqrt(alpha)[..., None], 3, axis=2))  # Blender's slider
+            tex.interpolation, tex.extension = "Linear", "REPEAT"
+            links.new(nodes.new("ShaderNodeTexCoord").outputs["UV"], tex.inputs["Vector"])
+            links.new(tex.outputs["Color"], socket)
+
         if m.kind == "diffuse":
             bsdf = nodes.new("ShaderNodeBsdfDiffuse")
             colour_socket(bsdf.inputs["Color"])
@@ -156,12 +167,12 @@ class BlenderBackend:
             bsdf = nodes.new("ShaderNodeBsdfGlossy")  # a tinted perfect reflector, as Mitsuba's conductor 'none'
             bsdf.distribution = "GGX"
             bsdf.inputs["Color"].default_value = (*m.color, 1.0)
-            bsdf.inputs["Roughness"].default_value = rough
+            roughness_socket(bsdf.inputs["Roughness"])
         elif m.kind == "dielectric":
             bsdf = nodes.new("ShaderNodeBsdfGlass")
             bsdf.distribution = "GGX"
             bsdf.inputs["Color"].default_value = (*m.tint, 1.0)
-            bsdf.inputs["Roughness"].default_value = rough
+            roughness_socket(bsdf.inputs["Roughness"])
             bsdf.inputs["IOR"].default_value = m.ior / m.ext_ior  # Cycles takes the relative index (normal side = outside)
             if ior_attribute:  # per face (a medium's surfaces in one object, see _volume_object)
                 attr = nodes.new("ShaderNodeAttribute")

@@ -9,7 +9,7 @@ import time
 import numpy as np
 
 from clearstereo.materials.spec import Material, Medium
-from clearstereo.materials.textures import texture_image
+from clearstereo.materials.textures import roughness_image, texture_image
 from clearstereo.render.backends import MEDIUM_MAX_DEPTH, BackendUnavailable, MitsubaOptions
 from clearstereo.render.backends.environment import MITSUBA_COLUMN_SHIFT, environment_image
 from clearstereo.scenes.mesh import TriangleMesh
@@ -155,6 +155,18 @@ class MitsubaBackend:
             "raw": True,
         }
 
+    def _alpha(self, m: Material):
+        if m.roughness_map is None:
+            return m.roughness
+        img = roughness_image(m.roughness, m.roughness_map)[::-1, :, None]  # row 0 at v = 0, as for colours
+        return {
+            "type": "bitmap",
+            "bitmap": self.mi.Bitmap(np.ascontiguousarray(img)),
+            "filter_type": "bilinear",
+            "wrap_mode": "repeat",
+            "raw": True,
+        }
+
     def bsdf(self, m: Material) -> dict:
         r = m.roughness
         if m.kind in ("diffuse", "emitter"):
@@ -164,18 +176,20 @@ class MitsubaBackend:
             if r > 0:
                 inner.update(alpha=r, distribution="ggx")
         elif m.kind == "conductor":
-            inner = {"type": "conductor" if r == 0 else "roughconductor", "material": "none", "specular_reflectance": _rgb(m.color)}
-            if r > 0:
-                inner.update(alpha=r, distribution="ggx")
+            rough = r > 0 or m.roughness_map is not None
+            inner = {"type": "roughconductor" if rough else "conductor", "material": "none", "specular_reflectance": _rgb(m.color)}
+            if rough:
+                inner.update(alpha=self._alpha(m), distribution="ggx")
         elif m.kind == "dielectric":
+            rough = r > 0 or m.roughness_map is not None
             d = {
-                "type": "dielectric" if r == 0 else "roughdielectric",
+                "type": "roughdielectric" if rough else "dielectric",
                 "int_ior": m.ior,
                 "ext_ior": m.ext_ior,
                 "specular_transmittance": _rgb(m.tint),
             }
-            if r > 0:
-                d.update(alpha=r, distribution="ggx")
+            if rough:
+                d.update(alpha=self._alpha(m), distribution="ggx")
             return d  # never two-sided: refraction needs to know inside from outside
         else:
             raise ValueError(f"material kind: unknown {m.kind!r} (known: diffuse, plastic, conductor, dielectric, emitter)")
