@@ -254,9 +254,16 @@ _WORKER: dict = {}
 _BACKEND_FIELDS = ("spp", "max_depth", "variant", "rr_depth", "device", "denoise", "adaptive", "threads")
 
 
+# Defaults a preset brings to a backend, where the config leaves the option unset. A closed room keeps light
+# bouncing: Russian roulette from the second bounce renders it about 2x faster, unbiased, with a little more
+# noise (bench/render_bench.py --preset room --rr-depth 5 2).
+PRESET_BACKEND_DEFAULTS = {("room", "mitsuba"): {"rr_depth": 2}}
+
+
 def backend_settings(cfg: DatasetConfig) -> dict:
-    """The backend options this config gives (the unset ones are left to the backend's defaults)."""
-    return {k: getattr(cfg, k) for k in _BACKEND_FIELDS if getattr(cfg, k) is not None}
+    """The backend options this config gives; unset ones take the preset's default, else the backend's."""
+    given = {k: getattr(cfg, k) for k in _BACKEND_FIELDS if getattr(cfg, k) is not None}
+    return {**PRESET_BACKEND_DEFAULTS.get((cfg.preset, cfg.backend), {}), **given}
 
 
 def _backend(cfg: DatasetConfig):

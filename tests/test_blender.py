@@ -125,3 +125,16 @@ def test_export_blend_opens_with_both_cameras(tiny_dataset, tmp_path):
     assert "['camera_left', 'camera_right'] True True" in probe.stdout, probe.stdout + probe.stderr
     bad = run_cli("export-blend", tmp_path, tmp_path / "x.blend")
     assert bad.returncode == 2 and "no scene.json" in bad.stderr
+
+
+@pytest.mark.parametrize("roughness, tolerance", [(0.0, 0.01), (0.3, 0.10)])
+def test_plastic_agrees_between_backends_within_the_documented_tolerance(roughness, tolerance):
+    """Smooth plastic is the same model in both; rough plastic is Mitsuba's principled against Cycles'
+    Principled: within 10 % (Mitsuba's roughplastic was 45 % darker here)."""
+    mats = {"p": Material(kind="plastic", color=(0.6, 0.6, 0.6), roughness=roughness)}
+    r = rig(width=32, height=24, f=30.0, pose=look_at((0, -1.0, 1.0), (0, 0, 0)))
+    scene = make_scene([(Shape("quad", {"size": [20.0, 20.0]}), "p", trs())], materials=mats, r=r, env=Environment(kind="gradient"))
+    meshes = scene.world_meshes()
+    mi = make_backend("mitsuba", spp=128).render(scene, meshes, seed=0)["left"].mean()
+    bl = make_backend("blender", spp=128).render(scene, meshes, seed=0)["left"].mean()
+    assert abs(bl / mi - 1) < tolerance, (mi, bl)

@@ -82,6 +82,54 @@ def _denoise(img: np.ndarray, aux: np.ndarray) -> np.ndarray:
     return np.asarray(pyoidn.denoise(color, albedo, normal, hdr=True, quality="high"), dtype=np.float32)
 
 
+GUIDE_DEPTH = 8  # specular interfaces a guide ray follows (a glass behind a glass is 4)
+
+
+def specular_guides(mi):
+    """The guides OIDN is trained with: albedo and shading normal of the first non-specular surface along each
+    camera ray, followed through mirrors and smooth glass (refraction taken, reflection where it is total) and
+    weighted by what those surfaces pass; a miss gives the environment's colour (clamped) and a zero normal.
+    First-hit guides show glass as a flat pane, and the denoiser then smooths away what is seen through it."""
+    import drjit as dr
+
+    class SpecularGuides(mi.SamplingIntegrator):
+        def aov_names(self):
+            return ["nx", "ny", "nz"]
+
+        @dr.syntax
+        def sample(self, scene, sampler, ray, medium=None, active=True):
+            import drjit as dr  # dr.syntax recompiles this body, which then sees globals but not closures
+            import mitsuba as mi
+
+            ray = mi.Ray3f(ray)
+            active = mi.Bool(active)
+            weight, albedo, normal = mi.Spectrum(1.0), mi.Spectrum(0.0), mi.Vector3f(0.0)
+            depth = mi.UInt32(0)
+            ctx = mi.BSDFContext()
+            env = scene.environment()
+            while active:
+                si = scene.ray_intersect(ray, active)
+                miss = active & ~si.is_valid()
+                if env is not None:
+                    albedo = dr.select(miss, weight * dr.clip(env.eval(si, miss), 0.0, 1.0), albedo)
+                active &= si.is_valid()
+                bsdf = si.bsdf(ray)
+                delta = mi.has_flag(bsdf.flags(), mi.BSDFFlags.Delta)
+                stop = active & (~delta | (depth + 1 >= GUIDE_DEPTH))
+                albedo = dr.select(stop, weight * bsdf.eval_diffuse_reflectance(si, stop), albedo)
+                normal = dr.select(stop, si.sh_frame.n, normal)
+                active &= ~stop
+                # sample1 = 1: a smooth dielectric refracts unless the reflection is total; mirrors reflect
+                bs, w = bsdf.sample(ctx, si, mi.Float(1.0), mi.Point2f(0.5, 0.5), active)
+                weight = dr.select(active, weight * w, weight)
+                active &= dr.any(w > 0)
+                ray = si.spawn_ray(si.to_world(bs.wo))
+                depth += 1
+            return albedo, mi.Bool(True), [normal.x, normal.y, normal.z]
+
+    return SpecularGuides(mi.Properties())
+
+
 def _mitsuba_columns(img: np.ndarray) -> np.ndarray:
     """Our (Blender-convention) lat-long image in Mitsuba's column convention."""
     return np.ascontiguousarray(np.roll(img, -int(round(MITSUBA_COLUMN_SHIFT * img.shape[1])), axis=1))
@@ -116,7 +164,10 @@ class MitsubaBackend:
 
     def _aux(self):
         if self._aux_integrator is None:
-            self._aux_integrator = self.mi.load_dict({"type": "aov", "aovs": "albedo:albedo,nn:sh_normal"})
+            if self.variant.startswith("scalar"):  # a Python integrator would run per sample in Python: first-hit guides
+                self._aux_integrator = self.mi.load_dict({"type": "aov", "aovs": "albedo:albedo,nn:sh_normal"})
+            else:
+                self._aux_integrator = specular_guides(self.mi)
         return self._aux_integrator
 
     def _activate(self) -> None:
@@ -171,10 +222,12 @@ class MitsubaBackend:
         r = m.roughness
         if m.kind in ("diffuse", "emitter"):
             inner = {"type": "diffuse", "reflectance": _rgb((0, 0, 0)) if m.kind == "emitter" else self._texture_or_rgb(m)}
+        elif m.kind == "plastic" and r == 0:  # smooth: equals Cycles' Principled at roughness 0 (within 0.1 %)
+            inner = {"type": "plastic", "diffuse_reflectance": self._texture_or_rgb(m), "int_ior": 1.49}
         elif m.kind == "plastic":
-            inner = {"type": "plastic" if r == 0 else "roughplastic", "diffuse_reflectance": self._texture_or_rgb(m), "int_ior": 1.49}
-            if r > 0:
-                inner.update(alpha=r, distribution="ggx")
+            # Rough: Mitsuba's roughplastic loses energy with roughness (30-90 % darker than Cycles' Principled
+            # at alpha 0.3-0.5); its principled BSDF stays within 2-9 % of Cycles (tests/test_blender.py).
+            inner = {"type": "principled", "base_color": self._texture_or_rgb(m), "roughness": math.sqrt(r), "metallic": 0.0, "eta": 1.49}
         elif m.kind == "conductor":
             rough = r > 0 or m.roughness_map is not None
             inner = {"type": "roughconductor" if rough else "conductor", "material": "none", "specular_reflectance": _rgb(m.color)}
