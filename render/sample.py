@@ -31,7 +31,7 @@ def versions() -> dict:
     return out
 
 
-AUTO_EXPOSURE_PERCENTILE, AUTO_EXPOSURE_TARGET, AUTO_EXPOSURE_RANGE = 99.0, 0.9, (0.25, 16.0)
+AUTO_EXPOSURE_PERCENTILE, AUTO_EXPOSURE_TARGET, AUTO_EXPOSURE_RANGE = 99.0, 0.9, (0.02, 16.0)
 
 
 def exposure_of(scene: Scene, left: np.ndarray) -> float:
@@ -39,8 +39,8 @@ def exposure_of(scene: Scene, left: np.ndarray) -> float:
     setting = scene.info.get("exposure", 1.0)
     if setting != "auto":
         return float(setting)
-    lum = left[..., :3] @ np.array([0.2126, 0.7152, 0.0722])
-    p = float(np.percentile(lum, AUTO_EXPOSURE_PERCENTILE))
+    # the brightest channel, not luminance: warm lamps and sunlit patches clip in red long before luminance does
+    p = float(np.percentile(left[..., :3].max(axis=-1), AUTO_EXPOSURE_PERCENTILE))
     return float(np.clip(AUTO_EXPOSURE_TARGET / max(p, 1e-6), *AUTO_EXPOSURE_RANGE))
 
 

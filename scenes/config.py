@@ -27,8 +27,9 @@ class CameraConfig:
     elevation_deg: Range = (15.0, 45.0)  # tabletop: above the table plane
     azimuth_deg: Range = (-35.0, 35.0)  # tabletop: around the table's vertical axis
     roll_deg: Range = (-5.0, 5.0)  # room: a hand-held rig's roll about its viewing axis
-    # Image scale before the sRGB encoding: a number, or "auto" (per scene, from the left view: its 99th
-    # luminance percentile maps to 0.9, so images are neither dark nor clipped; both views get the same factor).
+    # Image scale before the sRGB encoding: a number, or "auto" (per scene, from the left view: the 99th
+    # percentile of its brightest channel maps to 0.9, so images are neither dark nor clipped; both views get
+    # the same factor).
     exposure: float | Literal["auto"] = 1.0
 
     def __post_init__(self):
@@ -141,8 +142,9 @@ class LightConfig:
     lamp_intensity: Range = (1.0, 4.0)  # radiant intensity, W/sr
     spot_share: float = 0.5  # chance a lamp is a spot aimed at the objects
     temperature_k: Range | None = None
-    # Chance of a sun (parallel light through the room's window) and a sky around it, when no environment_dir
-    # is given; its irradiance in W/m^2 (the sky's radiance is about environment_intensity).
+    # Chance of a sun (a parallel light; in a room, through an open window or a missing ceiling) and a sky
+    # around it, when no environment_dir is given; its irradiance in W/m^2 (the sky's radiance is about
+    # environment_intensity). Any layout takes it; the room preset sets 0.6.
     sun: float = 0.0
     sun_irradiance: Range = (4.0, 12.0)
 

@@ -13,7 +13,7 @@ from clearstereo.materials.library import load_library, material_rand
 from clearstereo.materials.spec import Material, Texture
 from clearstereo.scenes import objects as fam
 from clearstereo.scenes.config import SceneConfig
-from clearstereo.scenes.lights import blackbody_rgb
+from clearstereo.scenes.lights import add_sun, blackbody_rgb
 from clearstereo.scenes.mesh import build_mesh
 from clearstereo.scenes.room import room_rand
 from clearstereo.scenes.scene import Environment, Light, Scene, SceneObject, Shape, StereoRig, look_at, to_matrix, trs
@@ -294,6 +294,7 @@ def tabletop_rand(rng_cam, rng_obj, rng_light, cfg: SceneConfig, b: _Builder) ->
 
     _place_objects(rng_obj, cfg, b, propose)
     _area_lights(rng_light, cfg, b, target, (1.2, 1.8), 0.8)
+    add_sun(rng_light, cfg, b)
     return rig
 
 
@@ -326,6 +327,7 @@ def flying_rand(rng_cam, rng_obj, rng_light, cfg: SceneConfig, b: _Builder, dept
 
     _place_objects(rng_obj, cfg, b, propose)
     _area_lights(rng_light, cfg, b, eye - pose[:3, 2] * 1.0, (1.0, 2.0), 1.5)
+    add_sun(rng_light, cfg, b)
     return rig
 
 

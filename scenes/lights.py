@@ -78,3 +78,11 @@ def sun_and_sky(rng: np.random.Generator, cfg, towards: np.ndarray | None = None
         glow=round(float(rng.uniform(2.0, 6.0)), 4),
     )
     return sun, sky
+
+
+def add_sun(rng: np.random.Generator, cfg, builder, towards: np.ndarray | None = None) -> None:
+    """With probability cfg.lights.sun (and no environment_dir), a sun and its sky for the builder's scene.
+    Draws nothing when the chance is 0, so layouts without a sun keep their random streams."""
+    if cfg.lights.sun > 0 and not cfg.lights.environment_dir and rng.random() < cfg.lights.sun:
+        sun, builder.environment = sun_and_sky(rng, cfg, towards)
+        builder.lights.append(sun)

@@ -10,7 +10,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from clearstereo.scenes import objects as fam
-from clearstereo.scenes.lights import lamp_rand, sun_and_sky
+from clearstereo.scenes.lights import add_sun, lamp_rand
 from clearstereo.scenes.scene import Shape, look_at, to_matrix, trs
 
 GAP = 5e-4  # objects rest this far above their support (coplanar faces would z-fight in renderer and labels)
@@ -241,9 +241,8 @@ def room_rand(rng_cam, rng_obj, rng_light, cfg, b) -> object:
     for _ in range(int(rng_light.integers(cfg.lights.lamps[0], cfg.lights.lamps[1] + 1))):
         b.lights.append(lamp_rand(rng_light, cfg, h - 0.08, centre, min(w, d) / 3))
     sunlit = not ceiling or (window is not None and not window["glazed"])  # a way in for parallel light
-    if sunlit and not cfg.lights.environment_dir and rng_light.random() < cfg.lights.sun:
-        sun, b.environment = sun_and_sky(rng_light, cfg, towards=np.array([0.0, 1.0]))  # the window's outside
-        b.lights.append(sun)
+    if sunlit:
+        add_sun(rng_light, cfg, b, towards=np.array([0.0, 1.0]))  # the window's outside
     b.info["exposure"] = cfg.camera.exposure
     b.info["room"] = {"size": [round(float(v), 6) for v in (w, d, h)], "window": window, "supports": len(supports), "glass_door": door}
     return rig

@@ -143,6 +143,8 @@ class Environment:
     def __post_init__(self):
         if self.kind == "envmap" and not self.path:
             raise ValueError("environment.path: required for an envmap")
+        if self.kind == "sky" and not np.linalg.norm(self.sun_direction) > 0:
+            raise ValueError("environment.sun_direction: expected a non-zero vector for a sky")
 
 
 @dataclass

@@ -178,3 +178,37 @@ def test_denoised_views_are_closer_to_the_reference_and_stay_consistent():
         return float(np.median(np.abs(w - np.clip(views["left"], 0, 1)).mean(axis=2)[vis & ok]))
 
     assert warp(den) <= warp(raw)
+
+
+def test_denoising_guides_follow_glass_to_the_surface_seen():
+    """The guides show what a glass pane shows (the checker behind it), not the pane itself."""
+    from clearstereo.materials.spec import Texture
+
+    checker = Material(kind="diffuse", texture=Texture(kind="checker", scale=8, colors=((0.05, 0.05, 0.05), (0.9, 0.9, 0.9))))
+    mats = {"checker": checker, "glass": Material(kind="dielectric", ior=1.5)}
+    r = rig(width=64, height=48, f=50.0)
+    c, s = np.cos(np.pi / 6), np.sin(np.pi / 6)
+    tilt = np.array([[c, 0, s], [0, 1, 0], [-s, 0, c]])
+    scene = make_scene(
+        [
+            (Shape("quad", {"size": [4.0, 4.0]}), "checker", facing_camera(3.0)),
+            (Shape("box", {"size": [0.8, 0.8, 0.05]}), "glass", trs((-0.5, 0.0, 2.0), tilt)),  # faces 30 deg off
+        ],
+        materials=mats,
+        r=r,
+    )
+    be = make_backend("mitsuba", spp=4)
+    mscene = be.load(scene, scene.world_meshes())
+    import mitsuba as mi
+
+    aux = np.array(mi.render(mscene, sensor=0, spp=8, integrator=be._aux()))
+    gt = compute_ground_truth(scene)
+    glass = _interior(gt.class_left == 3, gt.disp_left)
+    albedo, normal = aux[..., 0], aux[..., 3:6]
+    assert glass.sum() > 100
+    # through the pane: the checker's two colours (times the pane's two Fresnel transmissions), not one value
+    assert albedo[glass].max() > 0.7 and albedo[glass].min() < 0.1
+    # and the checker's normal (facing the camera, -z), not the tilted pane's own
+    assert np.allclose(normal[glass], [0.0, 0.0, -1.0], atol=1e-3)
+    first_hit = np.array(mi.render(mscene, sensor=0, spp=8, integrator=mi.load_dict({"type": "aov", "aovs": "nn:sh_normal"})))
+    assert np.abs(first_hit[glass][:, 2]).mean() < 0.95  # what the guides replace: the pane's tilted normal

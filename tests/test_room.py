@@ -149,7 +149,7 @@ def test_room_preset_renders_rooms_that_pass_check(tmp_path):
         families |= {o["family"] for o in scene["objects"]}
         assert scene["info"]["layout"] == "room" and scene["info"]["exposure"] == "auto"
         meta = json.loads((folder / "meta.json").read_text())
-        assert 0.25 <= meta["exposure"] <= 16
+        assert 0.02 <= meta["exposure"] <= 16
     assert {"floor", "wall", "furniture"} <= families
     # the same seed again: the same scene files and byte-identical ground truth
     again = tmp_path / "again"
@@ -222,3 +222,32 @@ def test_glass_doors_stand_on_the_floor_clear_of_furniture_and_their_ground_trut
         hit = np.isfinite(ref)
         assert np.abs(gt.disp_left[hit] - r.fx * r.baseline / ref[hit]).max() <= TOL_PX
     assert doors >= 3
+
+
+def test_room_lights_lamps_sun_and_sky_are_sampled_and_recorded():
+    from clearstereo.scenes.config import SceneConfig, preset
+    from clearstereo.scenes.layouts import sample_seed, scene_rand
+    from clearstereo.scenes.lights import blackbody_rgb
+    from clearstereo.schema import from_dict
+
+    cfg = from_dict(SceneConfig, preset("room"))
+    kinds, suns = set(), 0
+    for i in range(16):
+        scene = scene_rand(sample_seed(0, i), cfg)
+        for light in scene.lights:
+            kinds.add(light.kind)
+            assert light.temperature_k is not None
+            c = np.asarray(light.color)  # a black body's colour times the strength: its chromaticity
+            assert np.allclose(
+                c / c.sum(), np.divide(blackbody_rgb(light.temperature_k), sum(blackbody_rgb(light.temperature_k))), atol=1e-5
+            )
+        sun = [light for light in scene.lights if light.kind == "sun"]
+        if sun:
+            suns += 1
+            room = scene.info["room"]
+            assert scene.environment.kind == "sky" and np.dot(scene.environment.sun_direction, sun[0].direction) == pytest.approx(-1.0)
+            # a way in for the sun: no ceiling, or an open window
+            assert not any(o.name == "ceiling" for o in scene.objects) or (room["window"] and not room["window"]["glazed"])
+        emitters = [m for m in scene.materials.values() if m.kind == "emitter"]
+        assert emitters and all(len(set(np.round(m.color, 9))) > 1 for m in emitters)  # coloured, not white
+    assert kinds == {"point", "spot", "sun"} and suns >= 2

@@ -48,6 +48,8 @@ def world(tiny_dataset, tmp_path_factory):
     (w / "junk_meshes").mkdir()
     (w / "junk_meshes" / "broken.obj").write_text("this is not a mesh\n")
     (w / "badlib.yaml").write_text("shiny: {kind: unobtainium}\n")
+    (w / "milkylib.yaml").write_text("chalk: {kind: diffuse, medium: {density: 500}}\nfoggy: {kind: dielectric, medium: {density: -1}}\n")
+    (w / "roughlib.yaml").write_text("felt: {kind: diffuse, roughness_map: {kinds: [smudged]}}\n")
     (w / "notasample").mkdir()
     (w / "badscene").mkdir()
     (w / "badscene" / "scene.json").write_text("{ not json")
@@ -97,6 +99,17 @@ CASES = [
         "broken.obj",
     ),
     ("render --preset tiny --out {w}/o --set scene.materials.library=[{w}/badlib.yaml]", "badlib.yaml: shiny"),
+    ("render --preset tiny --out {w}/o --set scene.materials.library=[{w}/milkylib.yaml]", "chalk: medium: only a dielectric"),
+    (
+        "render --preset tiny --out {w}/o --set scene.materials.library=[{w}/roughlib.yaml]",
+        "felt: roughness_map: only metals and dielectrics",
+    ),
+    ("render --preset room --out {w}/o --set scene.lights.sun=2", "lights.sun: expected a probability in 0..1"),
+    (
+        "render --preset room --out {w}/o --set scene.lights.temperature_k=[500,3000]",
+        "lights.temperature_k: expected kelvin in 1000..40000",
+    ),
+    ("render --preset room --out {w}/o --set scene.lights.lamps=[3,1]", "lights.lamps: expected 0 <= lo <= hi"),
     ("render --preset tiny --out {w}/o --variant bogus", "--variant 'bogus': not supported"),
     ("render --preset tiny --out {w}/o --variant scalar_spectral", "--variant 'scalar_spectral': not supported"),
     ("render --preset tiny --out {w}/o --variant cuda_ad_rgb", "no CUDA device"),
