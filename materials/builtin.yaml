@@ -73,6 +73,7 @@ painted:
   kind: plastic
   texture: {kinds: [plaster], scale: [2, 4], colors: [random, random]}
   roughness: [0.3, 0.6]
+  bump_map: {kinds: [orange_peel], strength: [0.2, 0.5], scale: [2, 4]}
 fabric:
   kind: diffuse
   texture: {kinds: [fabric], scale: [6, 14], colors: [random, random]}
@@ -148,3 +149,13 @@ smudged_glass:  # fingerprints and grease on clear glass
   kind: dielectric
   ior: [1.45, 1.55]
   roughness_map: {kinds: [smudged], high: [0.05, 0.15], scale: [2, 5]}
+# Relief (BumpMap, a normal map: shading only, the labels keep the true geometry)
+ripple_glass:  # patterned glass of shower screens and doors
+  kind: dielectric
+  ior: [1.5, 1.53]
+  bump_map: {kinds: [ripple], strength: [0.5, 1.0], scale: [6, 14]}
+hammered_metal:
+  kind: conductor
+  color: {choices: [[0.91, 0.92, 0.92], [0.95, 0.64, 0.54], [1.0, 0.78, 0.34]]}
+  roughness: [0.02, 0.1]
+  bump_map: {kinds: [hammered], strength: [0.5, 1.0], scale: [3, 8]}

@@ -104,6 +104,26 @@ def _roughness_map(rng: np.random.Generator, spec: Any, where: str) -> dict | No
     }
 
 
+def _bump_map(rng: np.random.Generator, spec: Any, where: str) -> dict | None:
+    if spec is None:
+        return None
+    if not isinstance(spec, dict):
+        raise SchemaError(f"{where}: expected a mapping with kinds, strength, scale")
+    bad = sorted(set(spec) - {"kinds", "strength", "scale", "resolution"})
+    if bad:
+        raise SchemaError(f"{where}: unknown field {bad[0]!r} (expected one of: kinds, resolution, scale, strength)")
+    kinds = spec.get("kinds", ["orange_peel"])
+    if not isinstance(kinds, list) or not kinds:
+        raise SchemaError(f"{where}.kinds: expected a non-empty list")
+    return {
+        "kind": kinds[int(rng.integers(len(kinds)))],
+        "strength": _number(rng, spec.get("strength", 1.0), f"{where}.strength"),
+        "scale": _number(rng, spec.get("scale", 6.0), f"{where}.scale"),
+        "seed": int(rng.integers(2**31)),
+        "resolution": int(spec.get("resolution", 256)),
+    }
+
+
 def _medium(rng: np.random.Generator, spec: Any, where: str) -> dict | None:
     if spec is None:
         return None
@@ -136,6 +156,8 @@ def material_rand(rng: np.random.Generator, template: dict, where: str = "materi
     if "texture" in t:
         tex = _texture(rng, t.pop("texture"), f"{where}.texture")
         data["texture"] = None if tex is None else to_dict(tex)
+    if "bump_map" in t:
+        data["bump_map"] = _bump_map(rng, t.pop("bump_map"), f"{where}.bump_map")
     if "roughness_map" in t:
         data["roughness_map"] = _roughness_map(rng, t.pop("roughness_map"), f"{where}.roughness_map")
     if "medium" in t:

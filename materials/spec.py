@@ -59,6 +59,29 @@ class RoughnessMap:
             raise ValueError("roughness_map: resolution must be >= 2 and scale > 0")
 
 
+BUMP_KINDS = ("ripple", "hammered", "orange_peel")
+
+
+@dataclass
+class BumpMap:
+    """Small relief as a tangent-space normal map: `ripple` (patterned, shower-screen glass), `hammered`
+    (dented metal), `orange_peel` (the fine waviness of paint and glaze). `strength` scales the slopes."""
+
+    kind: Literal["ripple", "hammered", "orange_peel"]
+    strength: float = 1.0
+    scale: float = 6.0  # features per texture tile
+    seed: int = 0
+    resolution: int = 256
+
+    def __post_init__(self):
+        if self.kind not in BUMP_KINDS:
+            raise ValueError(f"bump_map.kind: unknown {self.kind!r} (known: {', '.join(BUMP_KINDS)})")
+        if not 0.0 < self.strength <= 5.0:
+            raise ValueError(f"bump_map.strength: expected 0 < strength <= 5, got {self.strength}")
+        if self.resolution < 8 or self.scale <= 0:
+            raise ValueError("bump_map: resolution must be >= 8 and scale > 0")
+
+
 @dataclass
 class Medium:
     """A homogeneous participating medium filling a dielectric's inside: milk, cloudy water, a frosted plastic's
@@ -107,6 +130,7 @@ class Material:
     tint: RGB = (1.0, 1.0, 1.0)  # dielectric transmittance per interface
     medium: Medium | None = None  # dielectric only: what fills its inside (scattering liquids, frosted plastic)
     roughness_map: RoughnessMap | None = None  # conductor and dielectric: roughness varying over the surface
+    bump_map: BumpMap | None = None  # relief on the surface (shading only: the geometry and its labels stay)
     booster_class: int | None = None
 
     def __post_init__(self):
@@ -120,6 +144,8 @@ class Material:
             raise ValueError(f"ext_ior: expected 1 <= ext_ior < 4 and != ior, got {self.ext_ior}")
         if self.roughness_map is not None and self.kind not in ("conductor", "dielectric"):
             raise ValueError(f"roughness_map: only metals and dielectrics take one, not a {self.kind}")
+        if self.bump_map is not None and self.kind == "emitter":
+            raise ValueError("bump_map: an emitter takes none")
         if self.medium is not None and self.kind != "dielectric":
             raise ValueError(f"medium: only a dielectric holds a medium, not a {self.kind}")
         if self.booster_class is not None and self.booster_class not in BOOSTER_CLASSES:

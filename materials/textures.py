@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from clearstereo.materials.spec import RoughnessMap, Texture
+from clearstereo.materials.spec import BumpMap, RoughnessMap, Texture
 
 
 def _periodic_value_noise(rng: np.random.Generator, res: int, cells: int, cells_x: int | None = None) -> np.ndarray:
@@ -206,3 +206,48 @@ def roughness_image(base: float, rm: RoughnessMap) -> np.ndarray:
     """(res, res) float32 GGX alpha: `base` where the pattern is 0, rm.high where it is 1. Row 0 is v = 1."""
     w = _ROUGHNESS_PATTERNS[rm.kind](np.random.default_rng(rm.seed), rm.resolution, max(1, int(round(rm.scale))))
     return np.clip(base + (rm.high - base) * w, 1e-3, 1.0).astype(np.float32)
+
+
+def _ripple(rng, res: int, n: int) -> np.ndarray:
+    """Patterned glass: rounded ridges along u, slightly wavy."""
+    v = (np.arange(res)[::-1, None] + 0.5) / res
+    wobble = _periodic_value_noise(rng, res, max(2, n // 2), max(2, n // 2))
+    return 0.5 + 0.5 * np.sin(2 * np.pi * (n * v + 0.3 * wobble))
+
+
+def _hammered(rng, res: int, n: int) -> np.ndarray:
+    """Hammer dents: round depressions at jittered cell centres (periodic), overlapping."""
+    grid = (np.arange(res) + 0.5) / res
+    u, v = np.meshgrid(grid, grid[::-1])
+    h = np.zeros((res, res))
+    centres = (np.stack(np.meshgrid(np.arange(n), np.arange(n)), -1).reshape(-1, 2) + rng.uniform(0.1, 0.9, (n * n, 2))) / n
+    radius = 0.6 / n
+    for cu, cv in centres:
+        du = (u - cu + 0.5) % 1.0 - 0.5  # wrapped: the tile stays seamless
+        dv = (v - cv + 0.5) % 1.0 - 0.5
+        d2 = (du * du + dv * dv) / radius**2
+        h = np.minimum(h, np.where(d2 < 1, -((1 - d2) ** 2), 0.0))
+    return h + 1.0
+
+
+def _orange_peel(rng, res: int, n: int) -> np.ndarray:
+    return _fbm(rng, res, max(2, 4 * n), octaves=2)
+
+
+_BUMP_PATTERNS = {"ripple": _ripple, "hammered": _hammered, "orange_peel": _orange_peel}
+BUMP_SLOPE = 0.15  # the steepest slope (rise over run within a feature) at strength 1
+
+
+def normal_image(bm: BumpMap) -> np.ndarray:
+    """(res, res, 3) float32 tangent-space normal map, OpenGL convention (x along u, y along v, z out), encoded
+    as 0.5 + 0.5 n. Row 0 is v = 1. Normals come from the height field's periodic central differences, scaled
+    so the mean feature slope is BUMP_SLOPE * strength."""
+    res, n = bm.resolution, max(1, int(round(bm.scale)))
+    h = _BUMP_PATTERNS[bm.kind](np.random.default_rng(bm.seed), res, n)
+    dh_du = (np.roll(h, -1, axis=1) - np.roll(h, 1, axis=1)) / 2
+    dh_dv = -(np.roll(h, -1, axis=0) - np.roll(h, 1, axis=0)) / 2  # rows run down, v runs up
+    mean = np.sqrt(dh_du**2 + dh_dv**2).mean()
+    k = BUMP_SLOPE * bm.strength / max(mean, 1e-12)
+    normal = np.stack([-k * dh_du, -k * dh_dv, np.ones_like(h)], -1)
+    normal /= np.linalg.norm(normal, axis=-1, keepdims=True)
+    return (0.5 + 0.5 * normal).astype(np.float32)

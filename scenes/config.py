@@ -101,6 +101,9 @@ class MaterialConfig:
     wall: dict[str, float] = field(default_factory=lambda: {"plaster": 3.0, "painted": 1.0, "brick": 0.5, "tiles": 0.5})
     furniture: dict[str, float] = field(default_factory=lambda: {"wood": 2.0, "marble": 1.0, "painted": 1.0, "stone": 0.5})
     window: dict[str, float] = field(default_factory=lambda: {"window_glass": 1.0})
+    screen: dict[str, float] = field(
+        default_factory=lambda: {"window_glass": 1.0, "smudged_glass": 1.0, "ripple_glass": 1.0, "frosted_glass": 0.5}
+    )  # glass doors and shower screens
     # A folder of the user's photo textures (PNG/JPEG): with probability photo_share a floor, wall, furniture,
     # background or clutter material is a diffuse surface with one of them (picked at random, in scene.json).
     texture_dir: str | None = None
@@ -125,6 +128,7 @@ class MaterialConfig:
         "wall",
         "furniture",
         "window",
+        "screen",
     )
 
 
@@ -226,7 +230,7 @@ PRESETS: dict[str, dict] = {
                 "frosted_plastic": 0.3,
             },
             "liquid": {"water": 3.0, "juice": 1.0, "oil": 0.5, "wine": 1.0, "milk": 1.0, "cloudy_water": 0.4, "milky_liquid": 0.4},
-            "kitchenware": {"stainless": 2.0, "brushed_steel": 1.0, "scratched_metal": 1.0},
+            "kitchenware": {"stainless": 2.0, "brushed_steel": 1.0, "scratched_metal": 1.0, "hammered_metal": 0.7},
             "window": {"window_glass": 2.0, "smudged_glass": 1.0},
         },
         "lights": {

@@ -28,7 +28,7 @@ FAMILY_ROLES = {
     "wall": "wall",
     "furniture": "furniture",
     "window": "window",
-    "glass_door": "window",  # a glass door or shower screen's pane, and its metal frame
+    "glass_door": "screen",  # a glass door or shower screen's pane, and its metal frame
     "frame": "kitchenware",
 }
 # What objects.families may weight; container, mug and kitchenware are compound objects (scenes.vessels).

@@ -63,7 +63,10 @@ def _walls(rng, b, w: float, d: float, h: float, window: bool) -> dict | None:
             b.add(f"wall_back_{k}", "wall", Shape("quad", {"size": [sw, sh], "uv_scale": _uv(sw, 1.0)}), trs((px, cy, pz), rot))
         glazed = bool(rng.random() < 0.6)  # else an open window: the sun's light comes in only through an opening
         if glazed:  # (a path tracer cannot carry a parallel light through a glass pane)
-            b.add("window", "window", Shape("box", {"size": [round(ww, 6), 0.006, round(wh, 6)]}), trs((wx, cy + 0.02, wz)))
+            # 2 cm behind the wall and 4 cm larger than the opening on each side (hidden by the wall): a ray
+            # through the opening at any angle meets the pane, no crack of sky at its edges
+            pane = [round(ww + 0.08, 6), 0.006, round(wh + 0.08, 6)]
+            b.add("window", "window", Shape("box", {"size": pane}), trs((wx, cy + 0.02, wz)))
         info = {k: round(float(v), 6) for k, v in {"x": wx, "z": wz, "width": ww, "height": wh}.items()} | {"glazed": glazed}
     return info
 

@@ -217,3 +217,62 @@ def test_roughness_maps_are_exact_patterns_and_render_alike_in_both_backends():
     scene.materials = smooth
     plain = make_backend("mitsuba", spp=64).render(scene, meshes, seed=0)["left"]
     assert np.abs(plain - a).mean() > 1.5 * noise  # the map changes the image
+
+
+def test_bump_maps_are_unit_normals_with_the_asked_slope():
+    from clearstereo.materials.spec import BumpMap
+    from clearstereo.materials.textures import BUMP_SLOPE, normal_image
+
+    for kind in ("ripple", "hammered", "orange_peel"):
+        bm = BumpMap(kind=kind, strength=0.8, scale=4, seed=1)
+        img = normal_image(bm)
+        assert np.array_equal(img, normal_image(bm))
+        n = img * 2 - 1
+        assert np.allclose(np.linalg.norm(n, axis=-1), 1, atol=1e-5) and (n[..., 2] > 0).all()
+        slope = np.hypot(n[..., 0], n[..., 1]) / n[..., 2]
+        assert slope.mean() == pytest.approx(BUMP_SLOPE * 0.8, rel=1e-4)
+    ripple = normal_image(BumpMap(kind="ripple", strength=1.0, scale=4)) * 2 - 1
+    assert np.abs(ripple[..., 1]).mean() > 20 * np.abs(ripple[..., 0]).mean()  # ridges along u tilt along v
+
+
+@pytest.mark.parametrize("kind", ["hammered", "ripple"])
+def test_bump_maps_render_alike_in_both_backends(kind):
+    """Tangent frames from the UVs agree (Mitsuba's normalmap, Cycles' Normal Map node) at moderate angles;
+    at grazing views with steep relief Cycles bends shading normals that would reflect below the surface."""
+    from clearstereo.materials.spec import BumpMap
+
+    pytest.importorskip("bpy", reason="Blender's Python module is not installed")
+    if kind == "hammered":
+        mat, shape = (
+            Material(kind="conductor", color=(0.8, 0.8, 0.8), roughness=0.02, bump_map=BumpMap(kind=kind, strength=0.7, scale=3, seed=1)),
+            Shape("quad", {"size": [3.0, 3.0]}),
+        )
+    else:  # a glass pane, closed
+        mat, shape = (
+            Material(kind="dielectric", ior=1.5, bump_map=BumpMap(kind=kind, strength=0.7, scale=4, seed=2)),
+            Shape("box", {"size": [3.0, 3.0, 0.01]}),
+        )
+    checker = Material(kind="diffuse", texture=Texture(kind="checker", scale=6, colors=((0.1, 0.1, 0.1), (0.8, 0.7, 0.5))))
+    tilt = np.asarray(look_at((0, 0, 2.5), (0.0, -1.0, 1.2)))
+    scene = make_scene(
+        [
+            (shape, "m", tilt),
+            (
+                Shape("quad", {"size": [8.0, 8.0], "uv_scale": 2.0}),
+                "tex",
+                trs((0, 1.5, 2.5), np.array([[1.0, 0, 0], [0, 0, -1], [0, 1, 0]])),
+            ),
+        ],
+        materials={"m": mat, "tex": checker},
+        r=rig(width=64, height=48, f=50.0),
+        env=Environment(kind="gradient", intensity=1.0),
+    )
+    meshes = scene.world_meshes()
+    a = make_backend("mitsuba", spp=64).render(scene, meshes, seed=0)["left"]
+    b = make_backend("mitsuba", spp=64).render(scene, meshes, seed=4)["left"]
+    bl = make_backend("blender", spp=64).render(scene, meshes, seed=0)["left"]
+    noise = np.abs(a - b).mean()
+    assert np.abs(a - bl).mean() < 1.3 * noise
+    scene.materials["m"] = Material(**{**mat.__dict__, "bump_map": None})
+    flat = make_backend("mitsuba", spp=64).render(scene, meshes, seed=0)["left"]
+    assert np.abs(flat - a).mean() > 3 * noise  # the relief shows

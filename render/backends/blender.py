@@ -15,7 +15,7 @@ import numpy as np
 
 from clearstereo.fileio import read_exr
 from clearstereo.materials.spec import Material
-from clearstereo.materials.textures import roughness_image, texture_image
+from clearstereo.materials.textures import normal_image, roughness_image, texture_image
 from clearstereo.render.backends import MEDIUM_MAX_DEPTH, BackendUnavailable, BlenderOptions
 from clearstereo.render.backends.environment import environment_image
 from clearstereo.scenes.mesh import TriangleMesh
@@ -113,11 +113,11 @@ class BlenderBackend:
         }
 
     # -- scene build -------------------------------------------------------------------------------------------
-    def _image(self, name: str, rgb: np.ndarray):
+    def _image(self, name: str, rgb: np.ndarray, colorspace: str = "Linear Rec.709"):
         bpy = self.bpy
         h, w = rgb.shape[:2]
         img = bpy.data.images.new(name, w, h, alpha=True, float_buffer=True)
-        img.colorspace_settings.name = "Linear Rec.709"  # before the pixels: changing it clears the buffer
+        img.colorspace_settings.name = colorspace  # before the pixels: changing it clears the buffer
         rgba = np.concatenate([rgb, np.ones((h, w, 1), np.float32)], axis=2)
         img.pixels.foreach_set(np.ascontiguousarray(rgba[::-1]).ravel())  # Blender stores rows bottom to top
         img.update()
@@ -188,6 +188,15 @@ class BlenderBackend:
             links.new(front.outputs[0], bsdf.inputs["Strength"])
         else:
             raise ValueError(f"material kind: unknown {m.kind!r} (known: diffuse, plastic, conductor, dielectric, emitter)")
+        if m.bump_map is not None and "Normal" in bsdf.inputs:  # tangent space from the UVs, as Mitsuba's normalmap
+            tex = nodes.new("ShaderNodeTexImage")
+            tex.image = self._image(f"{key}_normal", normal_image(m.bump_map), colorspace="Non-Color")
+            tex.interpolation, tex.extension = "Linear", "REPEAT"
+            links.new(nodes.new("ShaderNodeTexCoord").outputs["UV"], tex.inputs["Vector"])
+            nmap = nodes.new("ShaderNodeNormalMap")
+            nmap.space, nmap.uv_map = "TANGENT", "UVMap"
+            links.new(tex.outputs["Color"], nmap.inputs["Color"])
+            links.new(nmap.outputs["Normal"], bsdf.inputs["Normal"])
         links.new(bsdf.outputs[0], out.inputs["Surface"])
         if m.medium is not None:  # sigma_s = density * albedo, sigma_a = density * (1 - albedo), as Mitsuba's
             md = m.medium

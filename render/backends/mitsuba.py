@@ -9,7 +9,7 @@ import time
 import numpy as np
 
 from clearstereo.materials.spec import Material, Medium
-from clearstereo.materials.textures import roughness_image, texture_image
+from clearstereo.materials.textures import normal_image, roughness_image, texture_image
 from clearstereo.render.backends import MEDIUM_MAX_DEPTH, BackendUnavailable, MitsubaOptions
 from clearstereo.render.backends.environment import MITSUBA_COLUMN_SHIFT, environment_image
 from clearstereo.scenes.mesh import TriangleMesh
@@ -243,10 +243,24 @@ class MitsubaBackend:
             }
             if rough:
                 d.update(alpha=self._alpha(m), distribution="ggx")
-            return d  # never two-sided: refraction needs to know inside from outside
+            return self._bumped(m, d)  # never two-sided: refraction needs to know inside from outside
         else:
             raise ValueError(f"material kind: unknown {m.kind!r} (known: diffuse, plastic, conductor, dielectric, emitter)")
-        return {"type": "twosided", "bsdf": inner}  # quads and open user meshes are seen from both sides
+        return {"type": "twosided", "bsdf": self._bumped(m, inner)}  # quads and open meshes are seen from both sides
+
+    def _bumped(self, m: Material, bsdf: dict) -> dict:
+        """The BSDF under the material's normal map (tangent space from the UVs, as Cycles' Normal Map node)."""
+        if m.bump_map is None:
+            return bsdf
+        img = normal_image(m.bump_map)[::-1]  # row 0 at v = 0, as for colours
+        tex = {
+            "type": "bitmap",
+            "bitmap": self.mi.Bitmap(np.ascontiguousarray(img)),
+            "filter_type": "bilinear",
+            "wrap_mode": "repeat",
+            "raw": True,
+        }
+        return {"type": "normalmap", "normalmap": tex, "bsdf": bsdf}
 
     def light(self, light: Light) -> dict:
         if light.kind == "point":
