@@ -3,7 +3,7 @@
 Per resolution: ground-truth time for both views (first hit + behind + masks); per backend configuration the
 time per pair (pairs per minute), the share of a sample's time spent outside the renderer (scene build, GT,
 file writing) and, for Blender, the gain from building the scene once for both views.
-Prints one JSON object. Usage: python bench/render_bench.py [--preset room] [--scenes 2] [--sizes 480x270 960x540]
+Prints one JSON object. Usage: python bench/render_bench.py [--preset room] [--scenes 2] [--sizes 480x270 960x540] [--denoise]
 """
 
 from __future__ import annotations
@@ -29,8 +29,10 @@ def configs(args):
     for variant in args.variants:
         for spp in args.spp:
             for rr in args.rr_depth:
-                name = f"mitsuba-{variant}@{spp}spp" + ("" if rr == 5 else f"-rr{rr}")
-                yield name, "mitsuba", {"spp": spp, "variant": variant, "rr_depth": rr}, (1 if variant.startswith("scalar") else None)
+                for denoise in (False, True) if args.denoise else (False,):
+                    name = f"mitsuba-{variant}@{spp}spp" + ("" if rr == 5 else f"-rr{rr}") + ("+denoise" if denoise else "")
+                    options = {"spp": spp, "variant": variant, "rr_depth": rr, "denoise": denoise}
+                    yield name, "mitsuba", options, (1 if variant.startswith("scalar") else None)
     if "blender" in args.backends:
         for spp in args.spp:
             for denoise in (False, True):
@@ -46,6 +48,7 @@ def main() -> None:
     ap.add_argument("--variants", nargs="+", default=["llvm_ad_rgb", "scalar_rgb"])
     ap.add_argument("--backends", nargs="+", default=["mitsuba", "blender"])
     ap.add_argument("--rr-depth", nargs="+", type=int, default=[5], help="Mitsuba Russian-roulette depths to compare")
+    ap.add_argument("--denoise", action="store_true", help="Mitsuba also with --denoise (OIDN)")
     args = ap.parse_args()
     from clearstereo.render.backends import make_backend
 
