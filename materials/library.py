@@ -84,44 +84,23 @@ def _texture(rng: np.random.Generator, spec: Any, where: str) -> Texture | None:
     return from_dict(Texture, data, where)
 
 
-def _roughness_map(rng: np.random.Generator, spec: Any, where: str) -> dict | None:
+def _pattern_map(rng: np.random.Generator, spec: Any, where: str, kind: str, numbers: dict[str, float]) -> dict | None:
+    """A roughness or bump map from its template: one of `kinds` (default `kind`), the `numbers` (name ->
+    default; numbers or [lo, hi]), a seed for the pattern, and its resolution."""
     if spec is None:
         return None
+    allowed = {"kinds", "resolution", *numbers}
     if not isinstance(spec, dict):
-        raise SchemaError(f"{where}: expected a mapping with kinds, high, scale")
-    bad = sorted(set(spec) - {"kinds", "high", "scale", "resolution"})
+        raise SchemaError(f"{where}: expected a mapping with {', '.join(sorted(allowed))}")
+    bad = sorted(set(spec) - allowed)
     if bad:
-        raise SchemaError(f"{where}: unknown field {bad[0]!r} (expected one of: high, kinds, resolution, scale)")
-    kinds = spec.get("kinds", ["smudged"])
+        raise SchemaError(f"{where}: unknown field {bad[0]!r} (expected one of: {', '.join(sorted(allowed))})")
+    kinds = spec.get("kinds", [kind])
     if not isinstance(kinds, list) or not kinds:
         raise SchemaError(f"{where}.kinds: expected a non-empty list")
-    return {
-        "kind": kinds[int(rng.integers(len(kinds)))],
-        "high": _number(rng, spec.get("high", 0.3), f"{where}.high"),
-        "scale": _number(rng, spec.get("scale", 4.0), f"{where}.scale"),
-        "seed": int(rng.integers(2**31)),
-        "resolution": int(spec.get("resolution", 256)),
-    }
-
-
-def _bump_map(rng: np.random.Generator, spec: Any, where: str) -> dict | None:
-    if spec is None:
-        return None
-    if not isinstance(spec, dict):
-        raise SchemaError(f"{where}: expected a mapping with kinds, strength, scale")
-    bad = sorted(set(spec) - {"kinds", "strength", "scale", "resolution"})
-    if bad:
-        raise SchemaError(f"{where}: unknown field {bad[0]!r} (expected one of: kinds, resolution, scale, strength)")
-    kinds = spec.get("kinds", ["orange_peel"])
-    if not isinstance(kinds, list) or not kinds:
-        raise SchemaError(f"{where}.kinds: expected a non-empty list")
-    return {
-        "kind": kinds[int(rng.integers(len(kinds)))],
-        "strength": _number(rng, spec.get("strength", 1.0), f"{where}.strength"),
-        "scale": _number(rng, spec.get("scale", 6.0), f"{where}.scale"),
-        "seed": int(rng.integers(2**31)),
-        "resolution": int(spec.get("resolution", 256)),
-    }
+    out: dict[str, Any] = {"kind": kinds[int(rng.integers(len(kinds)))]}
+    out.update({name: _number(rng, spec.get(name, default), f"{where}.{name}") for name, default in numbers.items()})
+    return {**out, "seed": int(rng.integers(2**31)), "resolution": int(spec.get("resolution", 256))}
 
 
 def _medium(rng: np.random.Generator, spec: Any, where: str) -> dict | None:
@@ -157,9 +136,9 @@ def material_rand(rng: np.random.Generator, template: dict, where: str = "materi
         tex = _texture(rng, t.pop("texture"), f"{where}.texture")
         data["texture"] = None if tex is None else to_dict(tex)
     if "bump_map" in t:
-        data["bump_map"] = _bump_map(rng, t.pop("bump_map"), f"{where}.bump_map")
+        data["bump_map"] = _pattern_map(rng, t.pop("bump_map"), f"{where}.bump_map", "orange_peel", {"strength": 1.0, "scale": 6.0})
     if "roughness_map" in t:
-        data["roughness_map"] = _roughness_map(rng, t.pop("roughness_map"), f"{where}.roughness_map")
+        data["roughness_map"] = _pattern_map(rng, t.pop("roughness_map"), f"{where}.roughness_map", "smudged", {"high": 0.3, "scale": 4.0})
     if "medium" in t:
         data["medium"] = _medium(rng, t.pop("medium"), f"{where}.medium")
     if "booster_class" in t:

@@ -185,38 +185,43 @@ def test_roughness_maps_are_exact_patterns_and_render_alike_in_both_backends():
     with pytest.raises(ValueError, match="only metals and dielectrics"):
         Material(kind="diffuse", roughness_map=RoughnessMap(kind="smudged"))
     pytest.importorskip("bpy", reason="Blender's Python module is not installed")
-    mats = {
-        "steel": Material(
-            kind="conductor", color=(0.8, 0.8, 0.8), roughness=0.03, roughness_map=RoughnessMap(kind="brushed", high=0.3, scale=3, seed=1)
-        ),
-        "glass": Material(kind="dielectric", ior=1.5, roughness_map=RoughnessMap(kind="smudged", high=0.15, scale=3, seed=2)),
-        "tex": Material(kind="diffuse", texture=Texture(kind="checker", scale=6, colors=((0.1, 0.1, 0.1), (0.8, 0.7, 0.5)))),
-    }
-    tilt = np.asarray(look_at((0, 0, 2.5), (0.0, -1.0, 2.0)))  # a steel plate turned to mirror the checker
-    scene = make_scene(
-        [
-            (Shape("quad", {"size": [3.0, 3.0]}), "steel", tilt),
-            (
-                Shape("quad", {"size": [8.0, 8.0], "uv_scale": 2.0}),
-                "tex",
-                trs((0, 1.5, 2.5), np.array([[1.0, 0, 0], [0, 0, -1], [0, 1, 0]])),
-            ),
-            (Shape("box", {"size": [0.6, 0.6, 0.05]}), "glass", trs((0.4, 0.0, 1.5))),
-        ],
-        materials=mats,
-        r=rig(width=48, height=36, f=40.0),
-        env=Environment(kind="gradient", intensity=1.0),
+    steel = Material(
+        kind="conductor", color=(0.8, 0.8, 0.8), roughness=0.03, roughness_map=RoughnessMap(kind="brushed", high=0.3, scale=3, seed=1)
     )
-    meshes = scene.world_meshes()
-    a = make_backend("mitsuba", spp=64).render(scene, meshes, seed=0)["left"]
-    b = make_backend("mitsuba", spp=64).render(scene, meshes, seed=4)["left"]
-    bl = make_backend("blender", spp=64).render(scene, meshes, seed=0)["left"]
-    noise = np.abs(a - b).mean()
+    glass = Material(kind="dielectric", ior=1.5, roughness_map=RoughnessMap(kind="smudged", high=0.15, scale=3, seed=2))
+    tilt = np.asarray(look_at((0, 0, 2.5), (0.0, -1.0, 2.0)))  # a steel plate turned to mirror the checker
+    objects = [
+        (Shape("quad", {"size": [3.0, 3.0]}), "steel", tilt),
+        (Shape("box", {"size": [0.6, 0.6, 0.05]}), "glass", trs((0.4, 0.0, 1.5))),
+    ]
+    scene = _before_checker(objects, {"steel": steel, "glass": glass}, rig(width=48, height=36, f=40.0))
+    a, bl, noise = _mitsuba_twice_and_cycles(scene)
     assert np.abs(a - bl).mean() < 1.5 * noise and abs(a.mean() - bl.mean()) < 0.03 * a.mean()
-    smooth = dict(mats, steel=Material(kind="conductor", color=(0.8, 0.8, 0.8), roughness=0.03))
-    scene.materials = smooth
-    plain = make_backend("mitsuba", spp=64).render(scene, meshes, seed=0)["left"]
+    scene.materials["steel"] = Material(kind="conductor", color=(0.8, 0.8, 0.8), roughness=0.03)
+    plain = make_backend("mitsuba", spp=64).render(scene, scene.world_meshes(), seed=0)["left"]
     assert np.abs(plain - a).mean() > 1.5 * noise  # the map changes the image
+
+
+CHECKER = Material(kind="diffuse", texture=Texture(kind="checker", scale=6, colors=((0.1, 0.1, 0.1), (0.8, 0.7, 0.5))))
+
+
+def _before_checker(objects, materials, r):
+    """`objects` in front of a checker wall (facing -y at y = 1.5) that they mirror or refract, under a sky."""
+    wall = (
+        Shape("quad", {"size": [8.0, 8.0], "uv_scale": 2.0}),
+        "checker",
+        trs((0, 1.5, 2.5), np.array([[1.0, 0, 0], [0, 0, -1], [0, 1, 0]])),
+    )
+    return make_scene([*objects, wall], materials={**materials, "checker": CHECKER}, r=r, env=Environment(kind="gradient", intensity=1.0))
+
+
+def _mitsuba_twice_and_cycles(scene, spp=64):
+    """Mitsuba's left view, Cycles' and the noise (mean |difference| of two Mitsuba seeds)."""
+    meshes = scene.world_meshes()
+    a = make_backend("mitsuba", spp=spp).render(scene, meshes, seed=0)["left"]
+    b = make_backend("mitsuba", spp=spp).render(scene, meshes, seed=4)["left"]
+    bl = make_backend("blender", spp=spp).render(scene, meshes, seed=0)["left"]
+    return a, bl, float(np.abs(a - b).mean())
 
 
 def test_bump_maps_are_unit_normals_with_the_asked_slope():
@@ -252,27 +257,11 @@ def test_bump_maps_render_alike_in_both_backends(kind):
             Material(kind="dielectric", ior=1.5, bump_map=BumpMap(kind=kind, strength=0.7, scale=4, seed=2)),
             Shape("box", {"size": [3.0, 3.0, 0.01]}),
         )
-    checker = Material(kind="diffuse", texture=Texture(kind="checker", scale=6, colors=((0.1, 0.1, 0.1), (0.8, 0.7, 0.5))))
-    tilt = np.asarray(look_at((0, 0, 2.5), (0.0, -1.0, 1.2)))
-    scene = make_scene(
-        [
-            (shape, "m", tilt),
-            (
-                Shape("quad", {"size": [8.0, 8.0], "uv_scale": 2.0}),
-                "tex",
-                trs((0, 1.5, 2.5), np.array([[1.0, 0, 0], [0, 0, -1], [0, 1, 0]])),
-            ),
-        ],
-        materials={"m": mat, "tex": checker},
-        r=rig(width=64, height=48, f=50.0),
-        env=Environment(kind="gradient", intensity=1.0),
+    scene = _before_checker(
+        [(shape, "m", np.asarray(look_at((0, 0, 2.5), (0.0, -1.0, 1.2))))], {"m": mat}, rig(width=64, height=48, f=50.0)
     )
-    meshes = scene.world_meshes()
-    a = make_backend("mitsuba", spp=64).render(scene, meshes, seed=0)["left"]
-    b = make_backend("mitsuba", spp=64).render(scene, meshes, seed=4)["left"]
-    bl = make_backend("blender", spp=64).render(scene, meshes, seed=0)["left"]
-    noise = np.abs(a - b).mean()
+    a, bl, noise = _mitsuba_twice_and_cycles(scene)
     assert np.abs(a - bl).mean() < 1.3 * noise
     scene.materials["m"] = Material(**{**mat.__dict__, "bump_map": None})
-    flat = make_backend("mitsuba", spp=64).render(scene, meshes, seed=0)["left"]
+    flat = make_backend("mitsuba", spp=64).render(scene, scene.world_meshes(), seed=0)["left"]
     assert np.abs(flat - a).mean() > 3 * noise  # the relief shows
