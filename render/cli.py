@@ -148,7 +148,7 @@ def add_parsers(sub, formatter) -> None:
     from clearstereo.cli import add_set_option
 
     r = sub.add_parser("render", formatter_class=formatter, help="generate a dataset of rendered stereo pairs with exact ground truth")
-    r.add_argument("--preset", help="tiny | tabletop | flying (default: the config's, else tabletop)")
+    r.add_argument("--preset", help="tiny | tabletop | flying | room (default: the config's, else tabletop)")
     r.add_argument("--config", help="YAML/TOML/JSON dataset config (see README)")
     r.add_argument("--out", required=True, help="output dataset folder")
     r.add_argument("--num-scenes", type=int, help="number of samples (default: the config's)")

@@ -13,7 +13,7 @@ from clearstereo.materials.library import load_library, material_rand
 from clearstereo.materials.spec import Material, Texture
 from clearstereo.scenes import objects as fam
 from clearstereo.scenes.config import SceneConfig
-from clearstereo.scenes.lights import add_sun, blackbody_rgb
+from clearstereo.scenes.lights import add_sun, colour_temperature
 from clearstereo.scenes.mesh import build_mesh
 from clearstereo.scenes.room import room_rand
 from clearstereo.scenes.scene import Environment, Light, Scene, SceneObject, Shape, StereoRig, look_at, to_matrix, trs
@@ -221,8 +221,7 @@ def _area_lights(
         pos = centre + np.array([rng.uniform(-spread, spread), rng.uniform(-spread, spread), rng.uniform(*up_dist)])
         m = look_at(pos, centre)  # its +z, the quad's emitting side, faces the centre
         size, radiance = float(rng.uniform(0.3, 0.6) * spread * 2), float(rng.uniform(*cfg.lights.area_radiance))
-        t = cfg.lights.temperature_k
-        b.emitter(f"light{k}", m, size, radiance, (1.0, 1.0, 1.0) if t is None else blackbody_rgb(float(rng.uniform(*t))))
+        b.emitter(f"light{k}", m, size, radiance, colour_temperature(rng, cfg)[0])
 
 
 def object_rand(rng: np.random.Generator, family: str, cfg: SceneConfig) -> tuple[str, list]:

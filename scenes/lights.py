@@ -34,24 +34,31 @@ def blackbody_rgb(kelvin: float) -> tuple[float, float, float]:
     return tuple(float(v) for v in rgb / (0.2126 * rgb[0] + 0.7152 * rgb[1] + 0.0722 * rgb[2]))
 
 
+def colour_temperature(rng: np.random.Generator, cfg) -> tuple[tuple[float, float, float], float | None]:
+    """An indoor light's colour of unit luminance and its temperature: a black body at a kelvin drawn from
+    cfg.lights.temperature_k, or white (None) where that is unset (drawing nothing)."""
+    if cfg.lights.temperature_k is None:
+        return (1.0, 1.0, 1.0), None
+    kelvin = float(rng.uniform(*cfg.lights.temperature_k))
+    return blackbody_rgb(kelvin), kelvin
+
+
 def lamp_rand(rng: np.random.Generator, cfg, ceiling: float, target: np.ndarray, spread: float) -> Light:
     """A ceiling lamp above the scene's centre: a bare bulb (point) or a spot aimed at the objects."""
-    kelvin = float(rng.uniform(*cfg.lights.temperature_k))
+    rgb, kelvin = colour_temperature(rng, cfg)
     pos = target + np.array([rng.uniform(-spread, spread), rng.uniform(-spread, spread), 0.0])
     pos[2] = ceiling
     strength = float(rng.uniform(*cfg.lights.lamp_intensity))
-    colour = tuple(round(strength * c, 6) for c in blackbody_rgb(kelvin))
+    common = {
+        "color": tuple(round(strength * c, 6) for c in rgb),
+        "position": tuple(float(v) for v in pos),
+        "temperature_k": None if kelvin is None else round(kelvin, 2),
+    }
     if rng.random() < cfg.lights.spot_share:
         aim = target + rng.uniform(-0.3, 0.3, 3) * np.array([1.0, 1.0, 0.0]) - pos
-        return Light(
-            kind="spot",
-            color=colour,
-            position=tuple(float(v) for v in pos),
-            direction=tuple(float(v) for v in aim / np.linalg.norm(aim)),
-            cone_deg=round(float(rng.uniform(20.0, 45.0)), 4),
-            temperature_k=round(kelvin, 2),
-        )
-    return Light(kind="point", color=colour, position=tuple(float(v) for v in pos), temperature_k=round(kelvin, 2))
+        direction = tuple(float(v) for v in aim / np.linalg.norm(aim))
+        return Light(kind="spot", direction=direction, cone_deg=round(float(rng.uniform(20.0, 45.0)), 4), **common)
+    return Light(kind="point", **common)
 
 
 def sun_and_sky(rng: np.random.Generator, cfg, towards: np.ndarray | None = None) -> tuple[Light, Environment]:

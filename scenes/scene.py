@@ -166,6 +166,11 @@ class Scene:
         if len(self.objects) > 65535:
             raise ValueError("objects: at most 65535 (instance ids are uint16)")
 
+    @property
+    def has_media(self) -> bool:
+        """Whether an object's material holds a scattering medium (renderers then trace volumes, longer)."""
+        return any(self.materials[o.material].medium is not None for o in self.objects)
+
     def world_meshes(self) -> list[TriangleMesh]:
         """Every object's mesh in world space with vertices rounded to float32: the exact triangles the
         renderers receive, so the ground truth is computed on the same geometry that is drawn."""

@@ -251,3 +251,15 @@ def test_room_lights_lamps_sun_and_sky_are_sampled_and_recorded():
         emitters = [m for m in scene.materials.values() if m.kind == "emitter"]
         assert emitters and all(len(set(np.round(m.color, 9))) > 1 for m in emitters)  # coloured, not white
     assert kinds == {"point", "spot", "sun"} and suns >= 2
+
+
+def test_lamps_without_a_colour_temperature_are_white():
+    from clearstereo.scenes.config import SceneConfig, preset
+    from clearstereo.scenes.layouts import sample_seed, scene_rand
+    from clearstereo.schema import from_dict
+
+    data = preset("room")
+    data["lights"].update(temperature_k=None, lamps=[2, 2])
+    scene = scene_rand(sample_seed(0, 0), from_dict(SceneConfig, data))
+    lamps = [light for light in scene.lights if light.kind != "sun"]
+    assert len(lamps) == 2 and all(light.temperature_k is None and len(set(light.color)) == 1 for light in lamps)

@@ -19,7 +19,7 @@ from clearstereo.materials.textures import normal_image, roughness_image, textur
 from clearstereo.render.backends import MEDIUM_MAX_DEPTH, BackendUnavailable, BlenderOptions
 from clearstereo.render.backends.environment import environment_image
 from clearstereo.scenes.mesh import TriangleMesh
-from clearstereo.scenes.scene import Light, Scene
+from clearstereo.scenes.scene import Light, Scene, look_at
 
 SENSOR_WIDTH_MM = 36.0
 # Blender cameras look down -z with +y up; ours use OpenCV axes (x right, y down, z forward).
@@ -132,27 +132,26 @@ class BlenderBackend:
         out = nodes.new("ShaderNodeOutputMaterial")
         rough = math.sqrt(m.roughness)  # our roughness is the GGX alpha; Blender's slider is sqrt(alpha)
 
+        def image_into(socket, name: str, pixels: np.ndarray, colorspace: str = "Linear Rec.709"):
+            """A repeating image texture on the mesh's UVs, linked into `socket`."""
+            tex = nodes.new("ShaderNodeTexImage")
+            tex.image = self._image(f"{key}_{name}", pixels, colorspace)
+            tex.interpolation, tex.extension = "Linear", "REPEAT"
+            links.new(nodes.new("ShaderNodeTexCoord").outputs["UV"], tex.inputs["Vector"])
+            links.new(tex.outputs["Color"], socket)
+
         def colour_socket(socket):
             if m.texture is None:
                 socket.default_value = (*m.color, 1.0)
-                return
-            tex = nodes.new("ShaderNodeTexImage")
-            tex.image = self._image(f"{key}_texture", texture_image(m.texture))
-            tex.interpolation, tex.extension = "Linear", "REPEAT"
-            uv = nodes.new("ShaderNodeTexCoord")
-            links.new(uv.outputs["UV"], tex.inputs["Vector"])
-            links.new(tex.outputs["Color"], socket)
+            else:
+                image_into(socket, "texture", texture_image(m.texture))
 
         def roughness_socket(socket):
             if m.roughness_map is None:
                 socket.default_value = rough
-                return
-            alpha = roughness_image(m.roughness, m.roughness_map)
-            tex = nodes.new("ShaderNodeTexImage")
-            tex.image = self._image(f"{key}_roughness", np.repeat(np.sqrt(alpha)[..., None], 3, axis=2))  # Blender's slider
-            tex.interpolation, tex.extension = "Linear", "REPEAT"
-            links.new(nodes.new("ShaderNodeTexCoord").outputs["UV"], tex.inputs["Vector"])
-            links.new(tex.outputs["Color"], socket)
+            else:  # Blender's slider is sqrt(alpha), per texel
+                alpha = roughness_image(m.roughness, m.roughness_map)
+                image_into(socket, "roughness", np.repeat(np.sqrt(alpha)[..., None], 3, axis=2))
 
         if m.kind == "diffuse":
             bsdf = nodes.new("ShaderNodeBsdfDiffuse")
@@ -189,13 +188,9 @@ class BlenderBackend:
         else:
             raise ValueError(f"material kind: unknown {m.kind!r} (known: diffuse, plastic, conductor, dielectric, emitter)")
         if m.bump_map is not None and "Normal" in bsdf.inputs:  # tangent space from the UVs, as Mitsuba's normalmap
-            tex = nodes.new("ShaderNodeTexImage")
-            tex.image = self._image(f"{key}_normal", normal_image(m.bump_map), colorspace="Non-Color")
-            tex.interpolation, tex.extension = "Linear", "REPEAT"
-            links.new(nodes.new("ShaderNodeTexCoord").outputs["UV"], tex.inputs["Vector"])
             nmap = nodes.new("ShaderNodeNormalMap")
             nmap.space, nmap.uv_map = "TANGENT", "UVMap"
-            links.new(tex.outputs["Color"], nmap.inputs["Color"])
+            image_into(nmap.inputs["Color"], "normal", normal_image(m.bump_map), colorspace="Non-Color")
             links.new(nmap.outputs["Normal"], bsdf.inputs["Normal"])
         links.new(bsdf.outputs[0], out.inputs["Surface"])
         if m.medium is not None:  # sigma_s = density * albedo, sigma_a = density * (1 - albedo), as Mitsuba's
@@ -267,12 +262,10 @@ class BlenderBackend:
         if light.kind == "spot":
             data.spot_size, data.spot_blend = 2 * math.radians(light.cone_deg), 0.0
         obj = bpy.data.objects.new(name, data)
-        m = np.eye(4)
-        z = -np.asarray(light.direction, np.float64) / np.linalg.norm(light.direction)  # lamps shine along -z
-        x = np.cross([0.0, 0.0, 1.0] if abs(z[2]) < 0.9 else [0.0, 1.0, 0.0], z)
-        x /= np.linalg.norm(x)
-        m[:3, 0], m[:3, 1], m[:3, 2], m[:3, 3] = x, np.cross(z, x), z, light.position
-        obj.matrix_world = Matrix(m.tolist())
+        # Posed as a camera looking along the light (OpenCV axes), turned to Blender's: lamps shine along -z.
+        pos, d = np.asarray(light.position, np.float64), np.asarray(light.direction, np.float64)
+        up = (0.0, 0.0, 1.0) if abs(d[2]) < 0.9 * np.linalg.norm(d) else (0.0, 1.0, 0.0)
+        obj.matrix_world = Matrix((np.asarray(look_at(pos, pos + d, up)) @ _CV_TO_BLENDER).tolist())
         bpy.context.scene.collection.objects.link(obj)
         return obj
 
@@ -345,11 +338,10 @@ class BlenderBackend:
             c.denoiser, c.denoising_input_passes = "OPENIMAGEDENOISE", "RGB_ALBEDO_NORMAL"
         # Blender's defaults (and many pipelines) cut transmission paths too short for nested glass.
         # Scattering media need volume bounces, many (MEDIUM_MAX_DEPTH); other scenes keep 0 and their images.
-        media = any(m.medium is not None for m in scene.materials.values())
-        depth = max(self.max_depth, MEDIUM_MAX_DEPTH) if media else self.max_depth
+        depth = max(self.max_depth, MEDIUM_MAX_DEPTH) if scene.has_media else self.max_depth
         c.max_bounces = c.diffuse_bounces = c.glossy_bounces = c.transmission_bounces = depth
         c.transparent_max_bounces = depth
-        c.volume_bounces = depth if media else 0
+        c.volume_bounces = depth if scene.has_media else 0
         c.blur_glossy = 0.0  # no blurring of sharp reflections/refractions ("Filter Glossy" in the UI)
         c.caustics_reflective = c.caustics_refractive = True
         c.pixel_filter_type, c.filter_width = "BOX", 1.0  # as Mitsuba's box filter: the pixel's own area

@@ -30,17 +30,16 @@ def environment_image(env: Environment, width: int = 128, height: int = 64) -> n
     rgb = np.where(s >= 0, hor * (1 - up) + zen * up, hor * (1 - down) + gnd * down) * env.intensity
     rgb = np.broadcast_to(rgb[:, None, :], (height, width, 3))
     if env.kind == "sky":
-        rgb = rgb * _sun_glow(env, width, height)[..., None]
+        rgb = rgb * _sun_glow(env, elev, width)[..., None]
     return np.ascontiguousarray(rgb, dtype=np.float32)
 
 
 SKY_WIDTH = 256  # a sky's map width: its glow is a few degrees wide
 
 
-def _sun_glow(env: Environment, width: int, height: int) -> np.ndarray:
+def _sun_glow(env: Environment, elev: np.ndarray, width: int) -> np.ndarray:
     """How much brighter the sky is near the sun (a forward-scattering lobe plus a wide aureole), per pixel of
-    the lat-long map; the sun's own light is a `sun` Light, not part of the map."""
-    elev = np.pi / 2 - (np.arange(height) + 0.5) / height * np.pi
+    the lat-long map (rows at elevations `elev`); the sun's own light is a `sun` Light, not part of the map."""
     # Blender's convention: u = 0.5 - azimuth / 2pi, azimuth measured from +x towards +y
     az = (0.5 - (np.arange(width) + 0.5) / width) * 2 * np.pi
     e, a = np.meshgrid(elev, az, indexing="ij")

@@ -195,9 +195,11 @@ class MitsubaBackend:
     def _texture_or_rgb(self, m: Material):
         if m.texture is None:
             return _rgb(m.color)
-        img = texture_image(m.texture)
-        # Our texture images store row 0 at v = 1 (OpenGL/Blender); Mitsuba looks rows up from v = 0 downward,
-        # i.e. it expects row 0 at v = 0, so flip.
+        return self._bitmap(texture_image(m.texture))
+
+    def _bitmap(self, img: np.ndarray) -> dict:
+        """A repeating texture of our image pixels (colour, roughness or normals, taken as they are). Our images
+        store row 0 at v = 1 (OpenGL/Blender); Mitsuba looks rows up from v = 0 downward, so flip."""
         return {
             "type": "bitmap",
             "bitmap": self.mi.Bitmap(np.ascontiguousarray(img[::-1])),
@@ -209,14 +211,7 @@ class MitsubaBackend:
     def _alpha(self, m: Material):
         if m.roughness_map is None:
             return m.roughness
-        img = roughness_image(m.roughness, m.roughness_map)[::-1, :, None]  # row 0 at v = 0, as for colours
-        return {
-            "type": "bitmap",
-            "bitmap": self.mi.Bitmap(np.ascontiguousarray(img)),
-            "filter_type": "bilinear",
-            "wrap_mode": "repeat",
-            "raw": True,
-        }
+        return self._bitmap(roughness_image(m.roughness, m.roughness_map)[..., None])
 
     def bsdf(self, m: Material) -> dict:
         r = m.roughness
@@ -252,15 +247,7 @@ class MitsubaBackend:
         """The BSDF under the material's normal map (tangent space from the UVs, as Cycles' Normal Map node)."""
         if m.bump_map is None:
             return bsdf
-        img = normal_image(m.bump_map)[::-1]  # row 0 at v = 0, as for colours
-        tex = {
-            "type": "bitmap",
-            "bitmap": self.mi.Bitmap(np.ascontiguousarray(img)),
-            "filter_type": "bilinear",
-            "wrap_mode": "repeat",
-            "raw": True,
-        }
-        return {"type": "normalmap", "normalmap": tex, "bsdf": bsdf}
+        return {"type": "normalmap", "normalmap": self._bitmap(normal_image(m.bump_map)), "bsdf": bsdf}
 
     def light(self, light: Light) -> dict:
         if light.kind == "point":
@@ -338,9 +325,8 @@ class MitsubaBackend:
     def scene_dict(self, scene: Scene, meshes: list[TriangleMesh]) -> dict:
         self._activate()
         # volpath only where a medium is: it costs more per bounce than path, and path's images stay as they were.
-        media = any(scene.materials[o.material].medium is not None for o in scene.objects)
-        depth = max(self.max_depth, MEDIUM_MAX_DEPTH) if media else self.max_depth
-        integrator = {"type": "volpath" if media else "path", "max_depth": depth, "rr_depth": self.rr_depth}
+        depth = max(self.max_depth, MEDIUM_MAX_DEPTH) if scene.has_media else self.max_depth
+        integrator = {"type": "volpath" if scene.has_media else "path", "max_depth": depth, "rr_depth": self.rr_depth}
         d: dict = {"type": "scene", "integrator": integrator}
         for view in ("left", "right"):
             d[view] = self._sensor(scene, view)
