@@ -55,6 +55,9 @@ class ObjectConfig:
     def __post_init__(self):
         if self.count[0] < 0 or self.count[1] < self.count[0]:
             raise ValueError("objects.count: expected 0 <= lo <= hi")
+        for name in ("occluder_prob", "glass_door_prob"):
+            if not 0.0 <= getattr(self, name) <= 1.0:
+                raise ValueError(f"objects.{name}: expected a probability in 0..1, got {getattr(self, name)}")
         known = SAMPLED_FAMILIES
         for k, w in self.families.items():
             if k not in known:

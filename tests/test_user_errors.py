@@ -110,6 +110,7 @@ CASES = [
         "lights.temperature_k: expected kelvin in 1000..40000",
     ),
     ("render --preset room --out {w}/o --set scene.lights.lamps=[3,1]", "lights.lamps: expected 0 <= lo <= hi"),
+    ("render --preset room --out {w}/o --set scene.objects.glass_door_prob=2", "objects.glass_door_prob: expected a probability in 0..1"),
     ("render --preset tiny --out {w}/o --variant bogus", "--variant 'bogus': not supported"),
     ("render --preset tiny --out {w}/o --variant scalar_spectral", "--variant 'scalar_spectral': not supported"),
     ("render --preset tiny --out {w}/o --variant cuda_ad_rgb", "no CUDA device"),
