@@ -163,11 +163,43 @@ def write_json(path, obj) -> None:
     atomic_write_text(path, json.dumps(obj, indent=1) + "\n")
 
 
+MAGIC = (  # the first bytes of the files users hand to the wrong flag
+    (b"\x89PNG", "a PNG image"),
+    (b"\xff\xd8\xff", "a JPEG image"),
+    (b"Pf\n", "a PFM disparity map"),
+    (b"PF\n", "a PFM image"),
+    (b"\x76\x2f\x31\x01", "an OpenEXR image"),
+    (b"PK\x03\x04", "a zip archive (PyTorch checkpoints are one)"),
+    (b"\x80", "a Python pickle (an old-style PyTorch checkpoint)"),
+    (b"{", "a JSON file"),
+)
+
+
+def describe_file(path) -> str:
+    """What a file is, from its first bytes: 'a PNG image', 'a JSON file', ... or 'a text file' / 'a binary file'."""
+    with open(path, "rb") as f:
+        head = f.read(64)
+    for magic, what in MAGIC:
+        if head.startswith(magic):
+            return what
+    if not head:
+        return "an empty file"
+    try:
+        head.decode("utf-8")
+        return "a text file"
+    except UnicodeDecodeError:
+        return "a binary file"
+
+
 def read_json(path):
     try:
         return json.loads(Path(path).read_text())
-    except (OSError, json.JSONDecodeError) as e:
-        raise ValueError(f"{path}: cannot read JSON: {e}") from None
+    except UnicodeDecodeError:
+        raise ValueError(f"{path}: {describe_file(path)}, not a JSON file") from None
+    except json.JSONDecodeError as e:
+        raise ValueError(f"{path}: {describe_file(path)}, not valid JSON ({e})") from None
+    except OSError as e:
+        raise ValueError(f"{path}: cannot read JSON: {e.strerror or e}") from None
 
 
 def read_hdr(path) -> np.ndarray:

@@ -47,6 +47,9 @@ def _convert(tp: Any, value: Any, where: str) -> Any:
         return value
     if dataclasses.is_dataclass(tp):
         return from_dict(tp, value, where)
+    if origin is tuple and len(args) == 2 and args[0] is args[1] and args[0] in (int, float) and not isinstance(value, (list, tuple)):
+        v = _convert(args[0], value, where)  # a range given as one number: that constant
+        return (v, v)
     if origin in (list, tuple):
         if not isinstance(value, (list, tuple)):
             raise SchemaError(f"{where}: expected a list, got {type(value).__name__}")
@@ -61,7 +64,7 @@ def _convert(tp: Any, value: Any, where: str) -> Any:
         if not isinstance(value, dict):
             raise SchemaError(f"{where}: expected a mapping, got {type(value).__name__}")
         kt, vt = args if args else (Any, Any)
-        return {_convert(kt, k, where): _convert(vt, v, f"{where}.{k}") for k, v in value.items()}
+        return {_convert(kt, k, where): _convert(vt, v, field_path(where, str(k))) for k, v in value.items()}
     if tp is float:
         if isinstance(value, str):  # YAML 1.1 reads 1e-4 (no dot) as a string
             try:
@@ -86,8 +89,14 @@ def _convert(tp: Any, value: Any, where: str) -> Any:
     raise TypeError(f"unsupported field type {tp!r} at {where}")
 
 
-def from_dict(cls: type, data: Any, where: str = "config") -> Any:
-    """Build dataclass `cls` from `data`, checking names and types; `where` prefixes error messages."""
+def field_path(where: str, name: str) -> str:
+    """`where` extended by a field: 'FILE: scene.width' below a file (a `where` ending in ':'), else dotted."""
+    return f"{where} {name}" if where.endswith(":") else f"{where}.{name}"
+
+
+def from_dict(cls: type, data: Any, where: str = "config:") -> Any:
+    """Build dataclass `cls` from `data`, checking names and types; `where` prefixes error messages (a file or
+    other source ends in ':', as in 'config.yaml:', and its fields follow it: 'config.yaml: scene.width')."""
     if not isinstance(data, dict):
         raise SchemaError(f"{where}: expected a mapping, got {type(data).__name__}")
     hints = typing.get_type_hints(cls)
@@ -98,15 +107,15 @@ def from_dict(cls: type, data: Any, where: str = "config") -> Any:
     kwargs = {}
     for name, f in fields.items():
         if name in data:
-            kwargs[name] = _convert(hints[name], data[name], f"{where}.{name}")
+            kwargs[name] = _convert(hints[name], data[name], field_path(where, name))
         elif f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING:
-            raise SchemaError(f"{where}.{name}: missing required field")
+            raise SchemaError(f"{field_path(where, name)}: missing required field")
     try:
         return cls(**kwargs)
     except (ValueError, TypeError) as e:
         if isinstance(e, SchemaError):
             raise
-        raise SchemaError(f"{where}: {e}") from None
+        raise SchemaError(f"{where.removesuffix(':')}: {e}") from None
 
 
 def to_dict(obj: Any) -> Any:
@@ -168,6 +177,46 @@ def apply_overrides(data: dict, overrides: list[str], where: str = "--set", exam
         except yaml.YAMLError as e:
             raise SchemaError(f"{where} {item!r}: the value is not valid YAML ({' '.join(str(e).split())})") from None
     return data
+
+
+def layered_config(cls: type, data: dict, source: str, sets: list[str], flags: dict[str, tuple[str, Any]], example: str) -> Any:
+    """Config precedence, in one place: `data` (from a preset or file, checked as `source`) < --set KEY=VALUE <
+    flags ({field path: (flag as typed, value or None)}); a flag and a --set that give one field different values
+    are refused. Each layer is checked on its own, so an error names what the user typed: 'FILE: scene.width',
+    '--set lr=fast', '--width 0'. Returns the config."""
+    from_dict(cls, data, f"{source}:")
+    if sets:
+        apply_overrides(data, list(sets), example=example)
+        try:
+            from_dict(cls, data, "--set:")
+        except SchemaError as e:
+            raise SchemaError(_name_override(str(e).removeprefix("--set: "), sets)) from None
+    given = override_keys(list(sets))
+    for field_name, (flag, value) in flags.items():
+        if value is None:
+            continue
+        if field_name in given and given[field_name] != value:
+            raise SchemaError(f"{flag} {value} and --set {field_name}={given[field_name]} disagree: give one of them")
+        node = data
+        *parents, last = field_name.split(".")
+        for key in parents:
+            node = node.setdefault(key, {})
+        node[last] = value
+        try:
+            from_dict(cls, data, "command line:")
+        except SchemaError as e:
+            raise SchemaError(f"{flag} {value}: {str(e).rpartition(': ')[2]}") from None
+    return from_dict(cls, data, "command line:")
+
+
+def _name_override(message: str, sets: list[str]) -> str:
+    """'lr: expected a number' -> '--set lr=fast: expected a number' for the override that set that field."""
+    for item in sorted(sets, key=len, reverse=True):
+        key = item.partition("=")[0]
+        if message.startswith((f"{key}:", f"{key}[", f"{key}.")):
+            rest = message[len(key) :]
+            return f"--set {item}" + (rest if rest.startswith(":") else f": {rest.lstrip('.')}")
+    return f"--set: {message}"
 
 
 def override_keys(overrides: list[str]) -> dict[str, Any]:

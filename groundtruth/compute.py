@@ -12,10 +12,15 @@ import numpy as np
 from clearstereo.groundtruth.raycast import RayCaster
 from clearstereo.materials.spec import material_class
 from clearstereo.scenes.mesh import TriangleMesh
-from clearstereo.scenes.scene import Scene
+from clearstereo.scenes.scene import Scene, material_template  # noqa: F401 (re-exported)
 
 MAX_TRANSPARENT_LAYERS = 64  # nested glass: a cup behind a cup is 8 interfaces
 OCCLUSION_MARGIN = 1e-4  # a right-view ray must reach within 0.01% of the point's distance to see it
+# Walking along a ray, Embree resumes RESTART * max(t, 1) past each hit (its float32 cannot order closer faces);
+# every face inside that gap is found in float64 by `RayCaster.near_hits` instead, so none is skipped.
+RESTART = 1e-5
+SAME_CROSSING = 1e-9  # relative: hits of one object this close are one crossing (a ray through a shared edge)
+RECENT = 16  # faces remembered per ray so that none is counted twice
 
 
 @dataclass
@@ -50,10 +55,37 @@ def material_table(scene: Scene) -> list[str]:
     return list(scene.materials)
 
 
-def material_template(key: str) -> str:
-    """The template a sampled material came from: samplers name them m<NNN>_<template>."""
-    head, sep, rest = key.partition("_")
-    return rest if sep and len(head) == 4 and head[0] == "m" and head[1:].isdigit() else key
+def _nearest_per_ray(ray: np.ndarray, prim: np.ndarray, t: np.ndarray, owner: np.ndarray):
+    """The nearest candidate of each ray; exact ties go to the lower object index, then the lower triangle."""
+    order = np.lexsort((prim, owner, t, ray))
+    ray, prim = ray[order], prim[order]
+    first = np.r_[True, ray[1:] != ray[:-1]] if len(ray) else np.zeros(0, bool)
+    return ray[first], prim[first]
+
+
+def next_hits(caster: RayCaster, o, d, t_cur, seen_prim, seen_t) -> tuple[np.ndarray, np.ndarray]:
+    """The next face along each ray after the one at `t_cur`: the nearest not yet crossed within the restart
+    gap (float64), else Embree's first hit beyond it. A face is crossed once: faces in `seen_prim`, and faces
+    of the same object at the same distance as a seen one (the neighbour across a shared edge), are skipped.
+    Returns (primitive, exact t), -1 / inf where nothing is hit."""
+    scale = np.maximum(t_cur, 1.0)
+    eps, same = RESTART * scale, SAME_CROSSING * scale
+    ray, p, tt = caster.near_hits(o, d, t_cur - same, t_cur + eps)
+    owner = caster.owner[p]
+    sp = seen_prim[ray]
+    repeat = (sp == p[:, None]) | (
+        (sp >= 0) & (caster.owner[np.maximum(sp, 0)] == owner[:, None]) & (np.abs(seen_t[ray] - tt[:, None]) <= same[ray, None])
+    )
+    fresh = ~repeat.any(1)
+    ray, p = _nearest_per_ray(ray[fresh], p[fresh], tt[fresh], owner[fresh])
+    prim = np.full(len(o), -1, dtype=np.int64)
+    prim[ray] = p
+    rest = np.nonzero(prim < 0)[0]
+    _, prim[rest] = caster.intersect(o[rest] + (t_cur[rest] + eps[rest])[:, None] * d[rest], d[rest])
+    t = np.full(len(o), np.inf)
+    hit = prim >= 0
+    t[hit] = caster.exact_t(prim[hit], o[hit], d[hit])
+    return prim, t
 
 
 def compute_ground_truth(scene: Scene, meshes: list[TriangleMesh] | None = None, caster: RayCaster | None = None) -> GroundTruth:
@@ -78,29 +110,30 @@ def compute_ground_truth(scene: Scene, meshes: list[TriangleMesh] | None = None,
 
     obj = np.where(prim_left >= 0, caster.owner[np.maximum(prim_left, 0)], -1)
 
-    # Behind: march through transparent surfaces along the same straight ray; distances stay exact because
+    # Behind: walk through transparent surfaces along the same straight ray; distances stay exact because
     # each new hit is re-measured from the camera origin, not accumulated.
     # Every surface crossed is a layer (0 = the first surface), up to and including the first opaque one.
     behind = depth["left"].copy()
     layer_depth, layer_obj = [depth["left"].copy()], [obj.copy()]
     idx = np.nonzero(transparent[obj])[0]
     t_cur = depth["left"][idx]
+    seen_prim = np.full((len(idx), RECENT), -1, dtype=np.int64)  # the last faces crossed, newest first
+    seen_t = np.zeros((len(idx), RECENT))
+    seen_prim[:, 0], seen_t[:, 0] = prim_left[idx], t_cur
     for _ in range(MAX_TRANSPARENT_LAYERS):
         if len(idx) == 0:
             break
-        eps = 1e-5 * np.maximum(t_cur, 1.0)
-        start = origins[idx] + (t_cur + eps)[:, None] * dirs[idx]
-        _, p2 = caster.intersect(start, dirs[idx])
+        p2, t_new = next_hits(caster, origins[idx], dirs[idx], t_cur, seen_prim, seen_t)
         hit = p2 >= 0
-        t_new = np.zeros(len(idx))
-        t_new[hit] = caster.exact_t(p2[hit], origins[idx][hit], dirs[idx][hit])
         behind[idx] = np.where(hit, t_new, 0.0)
         owner = np.where(hit, caster.owner[np.maximum(p2, 0)], -1)
         ld, lo = np.zeros(h * w), np.full(h * w, -1, dtype=np.int64)
-        ld[idx], lo[idx] = t_new, owner
+        ld[idx], lo[idx] = np.where(hit, t_new, 0.0), owner
         layer_depth.append(ld)
         layer_obj.append(lo)
         keep = hit & transparent[owner]
+        seen_prim = np.concatenate([p2[:, None], seen_prim[:, :-1]], 1)[keep]
+        seen_t = np.concatenate([t_new[:, None], seen_t[:, :-1]], 1)[keep]
         idx, t_cur = idx[keep], t_new[keep]
     behind[idx] = 0.0  # more layers than the limit: no valid label
 

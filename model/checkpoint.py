@@ -7,6 +7,7 @@ Files are read with `weights_only=True`, so a checkpoint cannot run code.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
 from pathlib import Path
@@ -14,6 +15,7 @@ from pathlib import Path
 import torch
 
 from clearstereo.errors import UserError
+from clearstereo.fileio import describe_file
 from clearstereo.model.config import Iterations, ModelConfig, RunOptions
 from clearstereo.model.dinov2 import VIT_CONFIGS
 from clearstereo.model.stereo import StereoModel
@@ -43,6 +45,9 @@ def read_state_dict(path: str | os.PathLike) -> tuple[dict[str, torch.Tensor], d
     path = Path(path)
     if not path.is_file():
         raise CheckpointError(f"{path}: no such checkpoint file")
+    what = describe_file(path)
+    if not what.startswith(("a zip archive", "a Python pickle")):
+        raise CheckpointError(f"{path}: {what}, not a PyTorch checkpoint (.pth: an official or a clearstereo one)")
     try:
         obj = torch.load(path, map_location="cpu", weights_only=True)
     except Exception as e:  # UnpicklingError for code-carrying pickles, RuntimeError for corrupt zips
@@ -140,13 +145,31 @@ def load_model(path: str | os.PathLike, cfg: ModelConfig | None = None, strict: 
     sd, stored = read_state_dict(path)
     iterations = Iterations()
     if stored:
-        stored_cfg, iterations = _stored_config(stored, str(path))
-        cfg = cfg or stored_cfg
-    elif cfg is None:
-        cfg = infer_config(sd, str(path))
-    model = StereoModel(cfg, run, iterations)
+        own, iterations = _stored_config(stored, str(path))
+    else:
+        own = infer_config(sd, str(path))
+    if cfg is not None:
+        _same_architecture(own, cfg, str(path), compare=None if stored else ("mono_encoder", "global_fusion"))
+    model = StereoModel(cfg or own, run, iterations)
     load_weights(model, sd, str(path), strict)
     return model
+
+
+def architecture_name(cfg: ModelConfig) -> str:
+    return f"fused {cfg.mono_encoder}" + ("" if cfg.global_fusion else " without global fusion") if cfg.fused else "RAFT-Stereo"
+
+
+def _same_architecture(own: ModelConfig, wanted: ModelConfig, where: str, compare: tuple[str, ...] | None) -> None:
+    """One line when a checkpoint's architecture is not the one the config asks for (`compare`: the fields an
+    official file's keys tell; None: every field)."""
+    names = compare or [f.name for f in dataclasses.fields(ModelConfig)]
+    diff = [n for n in names if getattr(own, n) != getattr(wanted, n)]
+    if diff:
+        detail = ", ".join(f"{n} {getattr(own, n)!r} vs {getattr(wanted, n)!r}" for n in diff[:3])
+        raise CheckpointError(
+            f"{where}: a {architecture_name(own)} checkpoint, the config asks for {architecture_name(wanted)} ({detail}): "
+            "set model.* to the checkpoint's or start from another one"
+        )
 
 
 def save_model(model: StereoModel, path: str | os.PathLike) -> None:

@@ -109,6 +109,22 @@ def load_for_inference(args):
     return (fold_batchnorm(model) if args.fold_bn else model), iters, device
 
 
+def output_names(lefts: list[Path]) -> list[Path]:
+    """One PFM name per left image, unique: its path below the images' common folder ('Adirondack/im0.pfm' for
+    'trainingH/Adirondack/im0.png'), so pairs from many folders never overwrite each other. Two left images that
+    would still share a name (a.png and a.jpg) are refused before anything runs."""
+    import os
+
+    root = Path(os.path.commonpath([str(p.resolve().parent) for p in lefts]))
+    names = [p.resolve().relative_to(root).with_suffix(".pfm") for p in lefts]
+    seen: dict[Path, Path] = {}
+    for name, left in zip(names, lefts):
+        if name in seen:
+            raise UserError(f"--left: {seen[name]} and {left} would both be written as {name}: rename one or predict them apart")
+        seen[name] = left
+    return names
+
+
 def cmd_predict(args) -> int:
     require_torch()
     from tqdm import tqdm
@@ -122,9 +138,11 @@ def cmd_predict(args) -> int:
         raise UserError(f"--left gives {len(lefts)} images and --right {len(rights)}: expected one right image per left image")
     out = Path(args.out)
     many = len(lefts) > 1
-    if many and out.suffix.lower() == ".pfm":
-        raise UserError(f"--out {out}: {len(lefts)} pairs need an output folder, not a .pfm file")
-    if not many and out.suffix.lower() == ".pfm":
+    if many and out.suffix:
+        raise UserError(f"--out {out}: {len(lefts)} pairs need an output folder, not a {out.suffix} file")
+    if not many and out.suffix and out.suffix.lower() != ".pfm":
+        raise UserError(f"--out {out}: the disparity of one pair is a .pfm file (or give a folder); --png FILE adds a colour map")
+    if not many and out.suffix:
         check_writable_file(out, "--out")
     else:
         check_writable_dir(out, "--out")
@@ -136,8 +154,8 @@ def cmd_predict(args) -> int:
             raise UserError(
                 f"{left_path} is {sizes[0][0]}x{sizes[0][1]} but {right_path} is {sizes[1][0]}x{sizes[1][1]}: a pair must have one size"
             )
+    targets = [out] if not many and out.suffix else [out / name for name in output_names(lefts)]
     model, iters, device = load_for_inference(args)
-    targets = [out] if not many and out.suffix.lower() == ".pfm" else [out / f"{p.stem}.pfm" for p in lefts]
     for t in {t.parent for t in targets}:
         try:
             t.mkdir(parents=True, exist_ok=True)
@@ -174,11 +192,14 @@ def add_run_options(p) -> None:
 def add_parsers(sub, formatter) -> None:
     p = sub.add_parser("predict", formatter_class=formatter, help="disparity of stereo pairs from a checkpoint")
     p.add_argument("--checkpoint", required=True, help="official .pth (with or without 'module.') or a clearstereo checkpoint")
-    p.add_argument("--mono-weights", help="DepthAnything V2 weights (depth_anything_v2_vitl.pth) for the mono encoder")
+    p.add_argument(
+        "--mono-weights",
+        help="DepthAnything V2 weights (depth_anything_v2_vitl.pth) for the mono encoder (default: none, the checkpoint's)",
+    )
     p.add_argument("--left", required=True, help="left image, folder of left images, or a quoted glob ('data/*/im0.png')")
     p.add_argument("--right", required=True, help="right image(s), matched to the left ones in sorted order")
     p.add_argument("--out", required=True, help="disparity PFM for one pair (positive: x_left - x_right), or a folder for many")
-    p.add_argument("--png", help="one pair: also a colour-mapped PNG here (many pairs always get NAME.png beside NAME.pfm)")
+    p.add_argument("--png", help="one pair: also a colour-mapped PNG here (default: none; many pairs always get NAME.png beside NAME.pfm)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     add_run_options(p)
     p.set_defaults(fn=cmd_predict)

@@ -208,3 +208,23 @@ def renderer_mix(root: Path) -> dict[str, int]:
         key = " ".join(str(r.get(k)) for k in ("backend", "variant", "device") if r.get(k) is not None)
         counts[key] = counts.get(key, 0) + 1
     return counts
+
+
+def placements(root: Path) -> dict[str, dict]:
+    """What the layouts were asked to place and could not: {feature: {"asked", "placed", "not placed": {why: n}}}
+    from each scene.json's `info.room` records (a glass door asked with probability 1 that did not fit says why)."""
+    out: dict[str, dict] = {}
+    for folder in sample_format.sample_folders(root):
+        try:
+            info = read_json(folder / "scene.json").get("info", {}).get("room") or {}
+        except (ValueError, AttributeError):
+            continue
+        for feature, rec in info.items():
+            if isinstance(rec, dict) and "placed" in rec:
+                entry = out.setdefault(feature, {"asked": 0, "placed": 0, "not placed": {}})
+                entry["asked"] += 1
+                if rec["placed"]:
+                    entry["placed"] += 1
+                else:
+                    entry["not placed"][rec["why"]] = entry["not placed"].get(rec["why"], 0) + 1
+    return out

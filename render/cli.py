@@ -17,6 +17,16 @@ def _duration(seconds: float) -> str:
     return f"{int(m)} min {s:.0f} s" if m else f"{s:.1f} s"
 
 
+def require_dataset(path: str) -> Path:
+    """The dataset folder a subcommand reads, or one line saying it is not one."""
+    root = Path(path)
+    if not root.is_dir():
+        raise UserError(f"{root}: no such directory")
+    if not (root / "scenes").is_dir():
+        raise UserError(f"{root}: not a clearstereo dataset (no scenes/ folder)")
+    return root
+
+
 def cmd_render(args) -> int:
     from clearstereo.render.dataset import generate, load_config, parse_shard
 
@@ -35,6 +45,7 @@ def cmd_render(args) -> int:
         width=args.width,
         height=args.height,
         variant=args.variant,
+        rr_depth=args.rr_depth,
         exr=args.exr or None,
         device=args.device,
         denoise=args.denoise or None,
@@ -60,11 +71,9 @@ def cmd_render(args) -> int:
 def cmd_preview(args) -> int:
     from clearstereo.render.preview import contact_sheet
 
-    root = Path(args.dataset)
+    root = require_dataset(args.dataset)
     if args.max_samples < 1:
         raise UserError(f"--max-samples: expected >= 1, got {args.max_samples}")
-    if not (root / "scenes").is_dir():
-        raise UserError(f"{root}: not a clearstereo dataset (no scenes/ folder)")
     out = Path(args.out) if args.out else root / "preview.png"
     check_writable_file(out, "--out")
     try:
@@ -76,12 +85,12 @@ def cmd_preview(args) -> int:
 
 
 def cmd_check(args) -> int:
-    from clearstereo.render.check import check_dataset, renderer_mix
+    from clearstereo.render.check import check_dataset, placements, renderer_mix
     from clearstereo.sample_format import sample_folders
 
     root = Path(args.dataset)
-    if not root.is_dir():
-        raise UserError(f"{root}: no such directory")
+    if not (args.repair and (root / "manifest.json").is_file()):  # --repair rebuilds a dataset whose scenes/ went
+        root = require_dataset(args.dataset)
     if args.repair:
         from clearstereo.render.dataset import repair
 
@@ -101,6 +110,10 @@ def cmd_check(args) -> int:
             "NOTE: the samples were rendered differently, so their images differ in noise and shading: "
             + ", ".join(f"{k} ({v})" for k, v in sorted(mix.items()))
         )
+    for feature, rec in placements(root).items():
+        if rec["placed"] < rec["asked"]:
+            why = "; ".join(f"{w} ({k})" for w, k in sorted(rec["not placed"].items()))
+            print(f"NOTE: {feature.replace('_', ' ')} asked for in {rec['asked']} samples, placed in {rec['placed']}: {why}")
     good = n - len([k for k in bad if k != "manifest.json"])
     print(f"{good} of {n} samples good" + ("" if not bad else f", {len(bad)} problem entries"))
     return 1 if bad else 0
@@ -110,9 +123,7 @@ def cmd_stats(args) -> int:
     from clearstereo.fileio import write_json
     from clearstereo.render.stats import dataset_stats, stats_figure
 
-    root = Path(args.dataset)
-    if not (root / "scenes").is_dir():
-        raise UserError(f"{root}: not a clearstereo dataset (no scenes/ folder)")
+    root = require_dataset(args.dataset)
     out = Path(args.out) if args.out else root
     check_writable_dir(out, "--out")
     try:
@@ -149,25 +160,30 @@ def add_parsers(sub, formatter) -> None:
 
     r = sub.add_parser("render", formatter_class=formatter, help="generate a dataset of rendered stereo pairs with exact ground truth")
     r.add_argument("--preset", help="tiny | tabletop | flying | room (default: the config's, else tabletop)")
-    r.add_argument("--config", help="YAML/TOML/JSON dataset config (see README)")
+    r.add_argument("--config", help="YAML/TOML/JSON dataset config (see README; default: none, the preset alone)")
     r.add_argument("--out", required=True, help="output dataset folder")
     r.add_argument("--num-scenes", type=int, help="number of samples (default: the config's)")
     r.add_argument("--seed", type=int, help="dataset seed (default: the config's)")
     r.add_argument("--backend", help="mitsuba | blender (default: the config's, else mitsuba)")
-    r.add_argument("--spp", type=int, help="samples per pixel")
-    r.add_argument("--width", type=int, help="image width in pixels")
-    r.add_argument("--height", type=int, help="image height in pixels")
+    r.add_argument("--spp", type=int, help="samples per pixel (default: the config's, else 64)")
+    r.add_argument("--width", type=int, help="image width in pixels (default: the preset's: tiny 64, the others 480)")
+    r.add_argument("--height", type=int, help="image height in pixels (default: the preset's: tiny 48, the others 270)")
     r.add_argument("--variant", help="Mitsuba variant (default: cuda, else llvm, else scalar)")
+    r.add_argument("--rr-depth", type=int, help="Mitsuba: Russian roulette from this path depth (default: the preset's, room 2, else 5)")
     r.add_argument("--exr", action="store_true", help="also write linear left.exr / right.exr")
     r.add_argument("--device", choices=["cpu", "cuda", "optix"], help="Blender: Cycles device (default cpu)")
     r.add_argument(
         "--denoise", action="store_true", help="Intel Open Image Denoise on both views, guided by albedo and normals (both backends)"
     )
     r.add_argument("--adaptive", action="store_true", help="Blender: adaptive sampling")
-    r.add_argument("--threads", type=int, help="Blender: fixed CPU thread count")
+    r.add_argument("--threads", type=int, help="Blender: fixed CPU thread count (default: all cores)")
     r.add_argument("--shard", help="I/N: render every N-th sample starting at I (default: SLURM array, else all)")
     r.add_argument("--workers", type=int, default=1, help="parallel render processes")
-    r.add_argument("--overwrite", action="store_true", help="re-render samples that exist")
+    r.add_argument(
+        "--overwrite",
+        action="store_true",
+        help="re-render samples that exist, or write into a folder holding other files (deletes none of them)",
+    )
     add_set_option(r, "scene.objects.count=[2,4]")
     r.add_argument("--quiet", action="store_true", help="no progress bar")
     r.set_defaults(fn=cmd_render)

@@ -21,11 +21,11 @@ from typing import Literal
 
 from clearstereo.errors import UserError
 from clearstereo.fileio import check_writable_dir, read_json, write_json
-from clearstereo.render.sample import render_sample
+from clearstereo.render.sample import ASSETS, render_sample
 from clearstereo.sample_format import sample_dir, sample_folders
 from clearstereo.scenes.config import PRESETS, MaterialConfig, SceneConfig, preset
 from clearstereo.scenes.layouts import sample_seed, scene_rand
-from clearstereo.schema import SchemaError, apply_overrides, from_dict, override_keys, read_mapping, resolve_path, to_dict
+from clearstereo.schema import SchemaError, from_dict, layered_config, read_mapping, resolve_path, to_dict
 
 log = logging.getLogger("clearstereo.render")
 MANIFEST_VERSION = 1
@@ -57,6 +57,8 @@ class DatasetConfig:
     def __post_init__(self):
         if self.num_scenes < 0:
             raise ValueError("num_scenes: expected >= 0")
+        if self.seed < 0:
+            raise ValueError(f"seed: expected an integer >= 0, got {self.seed}")
         if self.spp < 1 or self.max_depth < 1:
             raise ValueError("spp/max_depth: expected >= 1")
 
@@ -70,6 +72,7 @@ FLAG_FIELDS = {
     "width": "scene.width",
     "height": "scene.height",
     "variant": "variant",
+    "rr_depth": "rr_depth",
     "exr": "exr",
     "device": "device",
     "denoise": "denoise",
@@ -93,20 +96,8 @@ def load_config(preset_name: str | None = None, config_file: str | None = None, 
     if not isinstance(data.get("scene", {}), dict):
         raise SchemaError(f"{config_file}: scene: expected a mapping")
     data = {**data, "preset": name, "scene": _merge(base, data.get("scene", {}))}
-    from_dict(DatasetConfig, data, config_file or "preset")
-    if sets:
-        apply_overrides(data, list(sets))
-        from_dict(DatasetConfig, data, "--set")
-    given = override_keys(list(sets))
-    for key, value in flags.items():
-        if value is None:
-            continue
-        field_name = FLAG_FIELDS[key]
-        if field_name in given and given[field_name] != value:
-            raise SchemaError(f"--{key.replace('_', '-')} {value} and --set {field_name}={given[field_name]} disagree: give one of them")
-        node = data["scene"] if field_name.startswith("scene.") else data
-        node[field_name.removeprefix("scene.")] = value
-    return from_dict(DatasetConfig, data, "command line")
+    fields = {FLAG_FIELDS[k]: (f"--{k.replace('_', '-')}", v) for k, v in flags.items()}
+    return layered_config(DatasetConfig, data, config_file or f"--preset {name}", list(sets), fields, "scene.camera.baseline=[0.05,0.1]")
 
 
 def _resolve_file_paths(data: dict, base: Path) -> None:
@@ -174,8 +165,10 @@ def is_complete(folder: Path) -> bool:
 
 
 def _comparable(config: dict) -> dict:
-    """A dataset may grow: sample i depends only on (config, seed, i), so the count is not part of its identity."""
-    return {k: v for k, v in config.items() if k != "num_scenes"}
+    """A dataset may grow: sample i depends only on (config, seed, i), so the count is not part of its identity.
+    The variant and device are compared as used (the renderer record), not as written: pinning the variant
+    that the automatic choice took continues the dataset."""
+    return {k: v for k, v in config.items() if k not in ("num_scenes", "variant", "device")}
 
 
 @contextlib.contextmanager
@@ -320,6 +313,68 @@ def _disk_full(e: OSError) -> bool:
     return e.errno in (errno.ENOSPC, getattr(errno, "EDQUOT", errno.ENOSPC))
 
 
+BYTES_PER_PIXEL = 600  # one sample's peak, measured at 960x540 (rays, labels, layers, both views' films)
+
+
+def check_memory(cfg: DatasetConfig) -> None:
+    """Refuse an image size whose sample cannot fit in this machine's memory, before anything is written."""
+    w, h = cfg.scene.width, cfg.scene.height
+    need = w * h * BYTES_PER_PIXEL
+    have = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    if need > have:
+        raise DatasetError(
+            f"--width {w} --height {h}: one sample needs about {need / 2**30:.0f} GiB, this machine has {have / 2**30:.0f} GiB"
+        )
+
+
+DATASET_ENTRIES = {"manifest.json", ".manifest.lock", "scenes", ASSETS}  # what a dataset folder holds at its top
+
+
+USER_FOLDERS = ("materials.texture_dir", "lights.environment_dir", "objects.mesh_dir")  # scene fields naming a folder
+
+
+def _folder_fields(cfg: DatasetConfig):
+    for field_name in USER_FOLDERS:
+        group, name = field_name.split(".")
+        yield field_name, getattr(cfg.scene, group), name
+
+
+def mirror_user_folders(out: Path, cfg: DatasetConfig) -> None:
+    """Copies (hard links where the disk allows) of every file in the config's user folders under
+    DIR/assets/folders/<field>/, same relative paths: a moved dataset still draws new samples and re-renders
+    broken ones with the same picks when the original folders are gone."""
+    import shutil
+
+    for field_name, group, name in _folder_fields(cfg):
+        src = getattr(group, name)
+        if not src or not Path(src).is_dir() or Path(src).resolve() == (out / ASSETS / "folders" / field_name).resolve():
+            continue
+        for f in sorted(q for q in Path(src).rglob("*") if q.is_file()):
+            dst = out / ASSETS / "folders" / field_name / f.relative_to(src)
+            if dst.exists() and dst.stat().st_size == f.stat().st_size:
+                continue
+            dst.parent.mkdir(parents=True, exist_ok=True)
+            tmp = dst.with_name(f".{dst.name}.tmp{os.getpid()}")
+            try:
+                os.link(f, tmp)
+            except OSError:
+                shutil.copyfile(f, tmp)
+            os.replace(tmp, dst)
+
+
+def with_dataset_folders(out: Path, cfg: DatasetConfig) -> DatasetConfig:
+    """The config with each user folder that no longer exists replaced by the dataset's own copy of it."""
+    import copy
+
+    cfg = copy.deepcopy(cfg)
+    for field_name, group, name in _folder_fields(cfg):
+        src, mirror = getattr(group, name), out / ASSETS / "folders" / field_name
+        if src and not Path(src).is_dir() and mirror.is_dir():
+            log.info("scene.%s: %s is gone; using the dataset's copy in %s", field_name, src, mirror)
+            setattr(group, name, str(mirror))
+    return cfg
+
+
 def prepare(out: Path, cfg: DatasetConfig, overwrite: bool = False):
     """Validate everything before anything is written: the output folder, the templates and the files the
     config refers to, the backend with its variant and device; then an existing dataset's compatibility.
@@ -328,14 +383,27 @@ def prepare(out: Path, cfg: DatasetConfig, overwrite: bool = False):
     from clearstereo.scenes.layouts import validate
 
     out = Path(out)
+    check_memory(cfg)
     check_writable_dir(out, "--out")
+    foreign = (
+        sorted(p.name for p in out.iterdir() if p.name not in DATASET_ENTRIES and not p.name.startswith(".manifest"))
+        if out.is_dir()
+        else []
+    )
+    if foreign and not overwrite:
+        raise DatasetError(
+            f"--out {str(out)!r}: holds files that are not a clearstereo dataset ({', '.join(foreign[:3])}"
+            f"{', ...' if len(foreign) > 3 else ''}): give a new or empty folder or a dataset to continue, or --overwrite "
+            "(which replaces only the dataset's own files)"
+        )
     library = load_library(cfg.scene.materials.library)
-    validate(cfg.scene, library)
+    effective = with_dataset_folders(out, cfg)
+    validate(effective.scene, library)
     backend = _backend(cfg)  # builds it: a missing renderer, variant or GPU fails here
     manifest = None if overwrite else read_manifest(out)
     if manifest is not None:
         _check_compatible(manifest, cfg, backend.info(), out)
-    return library, backend, manifest
+    return library, backend, manifest, effective
 
 
 def generate(
@@ -346,12 +414,13 @@ def generate(
 
     out = Path(out)
     t_start = time.perf_counter()
-    library, backend, manifest = prepare(out, cfg, overwrite)
+    library, backend, manifest, effective = prepare(out, cfg, overwrite)
     try:
         (out / "scenes").mkdir(parents=True, exist_ok=True)
         with manifest_lock(out):
             current = None if overwrite else read_manifest(out)
             write_json(out / "manifest.json", _new_manifest(cfg, backend.info(), current))
+        mirror_user_folders(out, cfg)
     except OSError as e:
         raise DatasetError(f"--out {str(out)!r}: cannot write there ({e.strerror})") from None
     mine = list(range(shard[0], cfg.num_scenes, shard[1]))
@@ -363,14 +432,14 @@ def generate(
     try:
         if workers <= 1:
             for i in todo:
-                timings.append(render_index(out, cfg, i, library))
+                timings.append(render_index(out, effective, i, library))
                 bar.update()
         else:
             import multiprocessing as mp
 
             ctx = mp.get_context("spawn")
             with ProcessPoolExecutor(workers, mp_context=ctx, initializer=_die_with_parent, initargs=(os.getpid(),)) as pool:
-                for _, t in pool.map(_worker_render, [(str(out), cfg, i) for i in todo]):
+                for _, t in pool.map(_worker_render, [(str(out), effective, i) for i in todo]):
                     timings.append(t)
                     bar.update()
     except OSError as e:
@@ -411,13 +480,13 @@ def repair(out: str | Path, progress: bool = True) -> dict:
     if manifest is None:
         raise DatasetError(f"{out}: no manifest.json (not a clearstereo dataset, or made before it was written)")
     cfg = from_dict(DatasetConfig, manifest["config"], f"{out / 'manifest.json'}: config")
-    library, backend, _ = prepare(out, cfg)
+    library, backend, _, effective = prepare(out, cfg)
     bad = check_dataset(out)
     indices = sorted(int(k) for k in bad if k.isdigit())
     present = {int(f.name) for f in sample_folders(out)}
     indices = sorted(set(indices) | (set(range(cfg.num_scenes)) - present))
     for i in tqdm(indices, desc=f"repair {out.name}", unit="pair", disable=not progress or not indices):
-        render_index(out, cfg, i, library)
+        render_index(out, effective, i, library)
     counts = update_manifest(out)
     return {"repaired": indices, **counts}
 

@@ -32,24 +32,46 @@ def sample_row(folder: Path, tiles=TILES) -> tuple[np.ndarray, tuple[float, floa
     return np.concatenate([images[t]() for t in tiles], axis=1), (lo, hi)
 
 
-def _legend(width: int, height: int = 34):
-    """A disparity colour bar (far to near) and the Booster class swatches."""
+def _legend(width: int, tiles=TILES):
+    """What the sheet's colours mean, one line each, for the tiles shown: the disparity colour bar (far to
+    near), the Booster class swatches (wrapped to the width), the occlusion convention. Nothing overlaps."""
     from PIL import Image, ImageDraw
 
     from clearstereo.materials.spec import BOOSTER_CLASSES
 
-    img = Image.new("RGB", (width, height), (255, 255, 255))
+    line = 16
+    probe = ImageDraw.Draw(Image.new("RGB", (1, 1)))
+    items: list[tuple] = []  # (kind, payload) drawn one below the other
+    if {"disparity", "behind"} & set(tiles):
+        items.append(("bar", "disparity: low (far) .. high (near), each row's range in its label; black = no surface"))
+    if "class" in tiles:
+        x, row = 4, []
+        for c, name in BOOSTER_CLASSES.items():
+            step = 14 + int(probe.textlength(f"{c} {name}")) + 12
+            if x + step > width and row:
+                items.append(("swatches", row))
+                x, row = 4, []
+            row.append((x, c, name))
+            x += step
+        items.append(("swatches", row))
+        items.append(("text", "class: black = nothing hit"))
+    if "occlusion" in tiles:
+        items.append(("text", "occlusion: white = seen by the right camera, black = occluded"))
+    img = Image.new("RGB", (width, 4 + line * len(items)), (255, 255, 255))
     draw = ImageDraw.Draw(img)
-    bar_w = min(220, width // 3)
-    ramp = colourise(np.linspace(1e-3, 1.0, bar_w)[None, :].repeat(10, 0), 0.0, 1.0)
-    img.paste(Image.fromarray(ramp), (4, 4))
-    draw.text((4, 16), "disparity: low (far) .. high (near), row range in its label; black = no surface", fill=(0, 0, 0))
-    x = max(bar_w + 12, width // 2)
-    for c, name in BOOSTER_CLASSES.items():
-        draw.rectangle([x, 4, x + 10, 14], fill=tuple(int(v) for v in CLASS_COLOURS[c]), outline=(0, 0, 0))
-        draw.text((x + 14, 3), f"{c} {name}", fill=(0, 0, 0))
-        x += 14 + int(draw.textlength(f"{c} {name}")) + 12
-    draw.text((max(bar_w + 12, width // 2), 18), "class: black = nothing hit; occlusion: white = seen by the right camera", fill=(0, 0, 0))
+    y = 3
+    for kind, payload in items:
+        if kind == "bar":
+            bar_w = min(160, width // 4)
+            img.paste(Image.fromarray(colourise(np.linspace(1e-3, 1.0, bar_w)[None, :].repeat(10, 0), 0.0, 1.0)), (4, y + 1))
+            draw.text((bar_w + 10, y), payload, fill=(0, 0, 0))
+        elif kind == "swatches":
+            for x, c, name in payload:
+                draw.rectangle([x, y + 1, x + 10, y + 11], fill=tuple(int(v) for v in CLASS_COLOURS[c]), outline=(0, 0, 0))
+                draw.text((x + 14, y), f"{c} {name}", fill=(0, 0, 0))
+        else:
+            draw.text((4, y), payload, fill=(0, 0, 0))
+        y += line
     return img
 
 
@@ -69,7 +91,7 @@ def contact_sheet(root: Path, out: Path, max_samples: int = 16, tiles=TILES) -> 
     w = max(max(r.shape[1] for r in rows), 640)
     tile_w = rows[0].shape[1] // len(tiles)
     label_h = 14
-    legend = _legend(w)
+    legend = _legend(w, tiles)
     canvas = Image.new("RGB", (w, label_h + sum(r.shape[0] + label_h for r in rows) + legend.height), (255, 255, 255))
     draw = ImageDraw.Draw(canvas)
     for k, name in enumerate(tiles):

@@ -12,6 +12,7 @@ import numpy as np
 from clearstereo import figures, sample_format
 from clearstereo.groundtruth.compute import material_template
 from clearstereo.materials.spec import BOOSTER_CLASSES
+from clearstereo.render.check import placements
 
 CLIPPED, BLACK = 254, 10  # 8-bit sRGB: a channel at or above CLIPPED is saturated; luminance below BLACK is black
 DISP_BINS = 32
@@ -74,19 +75,19 @@ def dataset_stats(root: Path) -> dict:
         "brightness_per_image": brightness,
         "clipped_share": clipped / total,
         "near_black_share": black / total,
+        "placements": placements(root),  # features asked for and how often they fitted (a room's glass door)
     }
 
 
 def stats_figure(stats: dict, out: Path) -> Path:
 
-    fig, ax = figures.pyplot().subplots(2, 3, figsize=(15, 8.5))
+    fig, ax = figures.pyplot().subplots(2, 3, figsize=(16, 9))
     shares = stats["class_pixel_share"]
-    ax[0, 0].bar(list(shares), [100 * v for v in shares.values()], color="#4c72b0")
-    ax[0, 0].set(title="pixels per Booster class (first surface)", ylabel="% of pixels")
-    ax[0, 0].tick_params(axis="x", rotation=25)
+    ax[0, 0].barh([k.split("/")[0] for k in shares][::-1], [100 * v for v in shares.values()][::-1], color="#4c72b0")
+    ax[0, 0].set(title="pixels per Booster class\n(first surface)", xlabel="% of pixels")
     mats = dict(list(stats["material_pixel_share"].items())[:12])
     ax[0, 1].barh(list(mats)[::-1], [100 * v for v in mats.values()][::-1], color="#55a868")
-    ax[0, 1].set(title="pixels per material template (top 12)", xlabel="% of pixels")
+    ax[0, 1].set(title="pixels per material template\n(top 12)", xlabel="% of pixels")
     edges = np.asarray(stats["disparity_bin_edges"])
     centres = (edges[:-1] + edges[1:]) / 2
     for key, counts in stats["disparity_histograms"].items():
@@ -97,16 +98,19 @@ def stats_figure(stats: dict, out: Path) -> Path:
     layers = stats["layers_per_pixel"]
     ax[1, 0].bar([int(k) for k in layers], list(layers.values()), color="#8172b2")
     ax[1, 0].set(title="surfaces crossed per pixel (layers)", xlabel="layers", ylabel="pixels", yscale="log")
+    ax[1, 0].xaxis.get_major_locator().set_params(integer=True)
     fams = stats["object_families"]
-    ax[1, 1].bar(list(fams), list(fams.values()), color="#c44e52")
-    ax[1, 1].set(title=f"objects per family ({stats['objects_per_sample']:.1f} per sample)", ylabel="objects")
-    ax[1, 1].tick_params(axis="x", rotation=35)
+    ax[1, 1].barh(list(fams)[::-1], list(fams.values())[::-1], color="#c44e52")
+    ax[1, 1].set(title=f"objects per family\n({stats['objects_per_sample']:.1f} per sample)", xlabel="objects")
     ax[1, 2].hist(stats["brightness_per_image"], bins=20, color="#dd8452")
     ax[1, 2].set(
-        title=f"image brightness (clipped {100 * stats['clipped_share']:.1f} %, near black {100 * stats['near_black_share']:.1f} %)",
+        title=f"image brightness\n(clipped {100 * stats['clipped_share']:.1f} %, near black {100 * stats['near_black_share']:.1f} %)",
         xlabel="mean sRGB luminance",
         ylabel="images",
     )
+    ax[1, 2].yaxis.get_major_locator().set_params(integer=True)
+    for a in ax.ravel():
+        a.tick_params(labelsize=8)
     fig.suptitle(f"{stats['samples']} samples")
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, 0, 1, 0.97))
     return figures.save(fig, out)

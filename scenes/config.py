@@ -51,11 +51,12 @@ class ObjectConfig:
     scale: Range = (1.0, 1.0)  # extra size factor (flying layouts use metres-sized objects)
     occluder_prob: float = 0.0  # room: chance of an object between the camera and the scene
     glass_door_prob: float = 0.0  # room: chance of a glass door or shower screen between the camera and the scene
+    layered_prob: float = 0.0  # chance that a filled container holds a floating liquid on its liquid (oil on water)
 
     def __post_init__(self):
         if self.count[0] < 0 or self.count[1] < self.count[0]:
             raise ValueError("objects.count: expected 0 <= lo <= hi")
-        for name in ("occluder_prob", "glass_door_prob"):
+        for name in ("occluder_prob", "glass_door_prob", "layered_prob"):
             if not 0.0 <= getattr(self, name) <= 1.0:
                 raise ValueError(f"objects.{name}: expected a probability in 0..1, got {getattr(self, name)}")
         known = SAMPLED_FAMILIES
@@ -96,6 +97,7 @@ class MaterialConfig:
         default_factory=lambda: {"clear_glass": 3.0, "tinted_glass": 1.0, "crystal": 0.5, "frosted_glass": 0.5, "pet_plastic": 0.5}
     )
     liquid: dict[str, float] = field(default_factory=lambda: {"water": 3.0, "juice": 1.0, "oil": 0.5, "wine": 1.0})
+    floating: dict[str, float] = field(default_factory=lambda: {"oil": 1.0})  # a clear liquid on another one
     cap: dict[str, float] = field(default_factory=lambda: {"cap_plastic": 2.0, "brushed_metal": 1.0})
     label: dict[str, float] = field(default_factory=lambda: {"label": 1.0})
     ceramic: dict[str, float] = field(default_factory=lambda: {"ceramic": 1.0})
@@ -123,6 +125,7 @@ class MaterialConfig:
         "mirror",
         "background",
         "liquid",
+        "floating",
         "cap",
         "label",
         "ceramic",
@@ -213,6 +216,7 @@ PRESETS: dict[str, dict] = {
             "families": {"container": 3.0, "glassware": 1.0, "mug": 1.0, "kitchenware": 1.0, "primitive": 1.0, "pane": 0.3},
             "occluder_prob": 0.35,
             "glass_door_prob": 0.5,
+            "layered_prob": 0.15,
         },
         "materials": {
             "clutter": {

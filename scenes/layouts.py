@@ -16,7 +16,19 @@ from clearstereo.scenes.config import SceneConfig
 from clearstereo.scenes.lights import add_sun, colour_temperature
 from clearstereo.scenes.mesh import build_mesh
 from clearstereo.scenes.room import room_rand
-from clearstereo.scenes.scene import Environment, Light, Scene, SceneObject, Shape, StereoRig, look_at, to_matrix, trs
+from clearstereo.scenes.scene import (
+    Environment,
+    Light,
+    Scene,
+    SceneObject,
+    Shape,
+    StereoRig,
+    look_at,
+    material_key,
+    material_template,
+    to_matrix,
+    trs,
+)
 
 SAMPLER_VERSION = 1
 TABLE_GAP = 5e-4  # metres
@@ -112,14 +124,14 @@ class _Builder:
         if m.texture_dir and role in PHOTO_ROLES and self.rng.random() < m.photo_share:
             files = user_files(m.texture_dir, IMAGE_SUFFIXES, "scene.materials.texture_dir")
             path = files[int(self.rng.integers(len(files)))]
-            key = f"m{len(self.materials):03d}_photo"
+            key = material_key(len(self.materials), "photo")
             self.materials[key] = Material(kind="diffuse", texture=Texture(kind="image", path=str(path.resolve())))
             return key
         weights = getattr(self.cfg.materials, role)
         name = _pick(self.rng, weights, f"materials.{role}")
         if name not in self.library:
             raise ValueError(f"materials.{role}.{name}: no such material template (known: {', '.join(sorted(self.library))})")
-        key = f"m{len(self.materials):03d}_{name}"
+        key = material_key(len(self.materials), name)
         self.materials[key] = material_rand(self.rng, self.library[name], f"material template {name!r}")
         return key
 
@@ -135,35 +147,46 @@ class _Builder:
         )
 
     def add_parts(self, name: str, parts: list, transform) -> None:
-        """A compound object: every part in the object's frame. A liquid's two faces share one sampled liquid;
-        its glass-side face sees the glass's index outside (`outside_of`)."""
+        """A compound object: every part in the object's frame. The faces of one liquid share its sampled
+        material (`body`); a face against another dielectric part (`outside_of`: a liquid's glass-side face, the
+        interface under a floating liquid) gets a copy whose outside index is that part's, and every other face
+        sees air."""
         import dataclasses
 
-        keys: list[str] = []
-        for part in parts:
-            if part.role == "liquid" and any(p.role == "liquid" for p in parts[: len(keys)]):
-                key = keys[next(i for i, p in enumerate(parts) if p.role == "liquid")]
-            else:
-                key = self.material(part.role)
-            outside = parts[part.outside_of].role if part.outside_of is not None else None
-            if outside is not None and self.materials[keys[part.outside_of]].kind == "dielectric":
-                glass_ior = self.materials[keys[part.outside_of]].ior
-                if glass_ior == self.materials[key].ior:
-                    from clearstereo.schema import SchemaError
+        from clearstereo.schema import SchemaError
 
+        base: list[str] = []  # each part's own sampled material
+        for part in parts:
+            if part.body is not None:
+                base.append(base[part.body])
+                continue
+            key = self.material(part.role)
+            if part.distinct_from is not None:  # a floating liquid on its own kind is no interface: draw again
+                for _ in range(10):
+                    if material_template(key) != material_template(base[part.distinct_from]):
+                        break
+                    del self.materials[key]
+                    key = self.material(part.role)
+            base.append(key)
+        for k, part in enumerate(parts):
+            key = base[k]
+            if part.outside_of is not None and self.materials[base[part.outside_of]].kind == "dielectric":
+                outside = self.materials[base[part.outside_of]]
+                if outside.ior == self.materials[key].ior:
+                    role = parts[part.outside_of].role
                     raise SchemaError(
-                        f"scene.materials.{outside} and .{part.role}: a {part.role} with its container's index "
-                        f"({glass_ior}) has no visible interface; give the templates different indices"
+                        f"scene.materials.{role} and .{part.role}: a {part.role} with the index of the {role} around it "
+                        f"({outside.ior}) has no visible interface; give the templates different indices"
                     )
-                derived = dataclasses.replace(self.materials[key], ext_ior=glass_ior)
-                key = f"m{len(self.materials):03d}_{key.split('_', 1)[1]}_in_{outside}"
-                self.materials[key] = derived
-            keys.append(key)
+                if part.outside_of > 0 and outside.medium is not None:
+                    raise SchemaError(f"scene.materials.{parts[part.outside_of].role}: a floating liquid must be clear (no medium)")
+                key = material_key(len(self.materials), f"{material_template(key)}_in_{parts[part.outside_of].role}")
+                self.materials[key] = dataclasses.replace(self.materials[base[k]], ext_ior=outside.ior)
             m = np.asarray(transform, dtype=np.float64) @ np.asarray(trs(part.offset))
             self.add(name + part.suffix, part.family, part.shape, m, material=key)
 
     def emitter(self, name: str, transform, size: float, radiance: float, colour=(1.0, 1.0, 1.0)) -> None:
-        key = f"m{len(self.materials):03d}_light"
+        key = material_key(len(self.materials), "light")
         self.materials[key] = Material(kind="emitter", color=tuple(radiance * c for c in colour))
         self.add(name, "light", Shape("quad", {"size": [size, size]}), transform, material=key)
 
@@ -228,7 +251,9 @@ def object_rand(rng: np.random.Generator, family: str, cfg: SceneConfig) -> tupl
     """(kind, parts) of one object of a sampled family: compound families give several parts."""
     from clearstereo.scenes import vessels
 
-    compound = {"container": vessels.container_rand, "mug": vessels.mug_rand, "kitchenware": vessels.kitchenware_rand}
+    if family == "container":
+        return vessels.container_rand(rng, layered=cfg.objects.layered_prob)
+    compound = {"mug": vessels.mug_rand, "kitchenware": vessels.kitchenware_rand}
     if family in compound:
         return compound[family](rng)
     kind, shape = fam.family_rand(rng, family, cfg.objects.mesh_dir)
@@ -256,8 +281,8 @@ def _place_objects(rng_obj, cfg: SceneConfig, b: _Builder, propose, count: tuple
             centre, radius, transform = proposal
             if all(np.linalg.norm(centre - c) > radius + r + 0.005 for c, r in placed):
                 placed.append((centre, radius))
-                if len(parts) == 1 and parts[0].offset == (0.0, 0.0, 0.0):
-                    b.add(f"{prefix}{family}{k}_{kind}", family, parts[0].shape, transform, role=parts[0].role)
+                if len(parts) == 1 and parts[0].offset == (0.0, 0.0, 0.0):  # recorded as its part (an empty container is glassware)
+                    b.add(f"{prefix}{family}{k}_{kind}", parts[0].family, parts[0].shape, transform, role=parts[0].role)
                 else:
                     b.add_parts(f"{prefix}{family}{k}_{kind}", parts, transform)
                 break

@@ -43,11 +43,14 @@ def colour_temperature(rng: np.random.Generator, cfg) -> tuple[tuple[float, floa
     return blackbody_rgb(kelvin), kelvin
 
 
-def lamp_rand(rng: np.random.Generator, cfg, ceiling: float, target: np.ndarray, spread: float) -> Light:
-    """A ceiling lamp above the scene's centre: a bare bulb (point) or a spot aimed at the objects."""
+def lamp_rand(rng: np.random.Generator, cfg, ceiling: float, target: np.ndarray, spread: float, inside=None) -> Light:
+    """A ceiling lamp above the scene's centre: a bare bulb (point) or a spot aimed at the objects; kept within
+    +-inside (x, y half extents of the room) when given."""
     rgb, kelvin = colour_temperature(rng, cfg)
     pos = target + np.array([rng.uniform(-spread, spread), rng.uniform(-spread, spread), 0.0])
     pos[2] = ceiling
+    if inside is not None:
+        pos[:2] = np.clip(pos[:2], -np.asarray(inside), inside)
     strength = float(rng.uniform(*cfg.lights.lamp_intensity))
     common = {
         "color": tuple(round(strength * c, 6) for c in rgb),

@@ -10,10 +10,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from clearstereo.scenes import objects as fam
-from clearstereo.scenes.lights import add_sun, lamp_rand
+from clearstereo.scenes.lights import add_sun, colour_temperature, lamp_rand
 from clearstereo.scenes.scene import Shape, look_at, to_matrix, trs
 
 GAP = 5e-4  # objects rest this far above their support (coplanar faces would z-fight in renderer and labels)
+DOOR_TRIES = 40  # spots tried for a glass door before the room records that none was clear
 WALL_T = 0.01  # a window's wall pieces and pane thickness scale
 FACING = {  # rotation taking a quad's +z to face into the room from each wall
     "back": np.array([[1.0, 0, 0], [0, 0, -1], [0, 1, 0]]),  # at +y, faces -y
@@ -90,8 +91,9 @@ def _table(rng, b, name: str, centre, half, top: float, yaw: float) -> None:
         )
 
 
-def _supports(rng, b, w: float, d: float, h: float) -> list[Support]:
-    """A table in the room, often a counter along a side wall, sometimes a shelf on the back wall."""
+def _supports(rng, b, w: float, d: float, h: float) -> tuple[list[Support], int]:
+    """A table in the room, often a counter along a side wall (clear of the table), sometimes a shelf on the
+    back wall; and the counter's wall (-1 left, 1 right, 0 none)."""
     out = []
     half = np.array([rng.uniform(0.4, 0.8), rng.uniform(0.3, 0.45)])
     centre = np.array([rng.uniform(-w / 2 + 1.0, w / 2 - 1.0), rng.uniform(-0.2, d / 2 - 1.0)])
@@ -99,19 +101,25 @@ def _supports(rng, b, w: float, d: float, h: float) -> list[Support]:
     yaw = rng.uniform(-0.3, 0.3)
     _table(rng, b, "table", centre, half, top, yaw)
     out.append(Support(top, centre, half, yaw, np.array([np.sin(yaw), -np.cos(yaw)])))
-    if rng.random() < 0.6:  # a counter along the left or right wall: a cabinet with a slab on top
+    counter_side = 0
+    if rng.random() < 0.6:  # a counter along the left or right wall: a cabinet with a slab on top, clear of the table
         side = -1 if rng.random() < 0.5 else 1
         depth, length, ctop = rng.uniform(0.55, 0.65), rng.uniform(1.2, min(2.4, d - 0.4)), rng.uniform(0.88, 0.92)
         cx, cy = side * (w / 2 - depth / 2), rng.uniform(-d / 2 + length / 2 + 0.1, d / 2 - length / 2 - 0.1)
-        b.add("counter_body", "furniture", Shape("box", {"size": [depth, length, ctop - 0.03]}), trs((cx, cy, (ctop - 0.03) / 2)))
-        b.add("counter_top", "furniture", Shape("box", {"size": [depth + 0.02, length, 0.03]}), trs((cx - side * 0.01, cy, ctop - 0.015)))
-        out.append(Support(ctop, np.array([cx - side * 0.01, cy]), np.array([(depth + 0.02) / 2, length / 2]), 0.0, np.array([-side, 0.0])))
+        counter = Support(ctop, np.array([cx - side * 0.01, cy]), np.array([(depth + 0.02) / 2, length / 2]), 0.0, np.array([-side, 0.0]))
+        if not _overlaps(*_footprint(out[0]), *_footprint(counter)):
+            b.add("counter_body", "furniture", Shape("box", {"size": [depth, length, ctop - 0.03]}), trs((cx, cy, (ctop - 0.03) / 2)))
+            b.add(
+                "counter_top", "furniture", Shape("box", {"size": [depth + 0.02, length, 0.03]}), trs((cx - side * 0.01, cy, ctop - 0.015))
+            )
+            out.append(counter)
+            counter_side = side
     if rng.random() < 0.5:  # a shelf board on the back wall
         length, depth, stop = rng.uniform(0.7, 1.2), rng.uniform(0.22, 0.3), rng.uniform(1.1, 1.6)
         sx = rng.uniform(-w / 2 + length / 2 + 0.2, w / 2 - length / 2 - 0.2)
         b.add("shelf", "furniture", Shape("box", {"size": [length, depth, 0.025]}), trs((sx, d / 2 - depth / 2, stop - 0.0125)))
         out.append(Support(stop, np.array([sx, d / 2 - depth / 2]), np.array([length / 2, depth / 2]), 0.0, np.array([0.0, -1.0])))
-    return out
+    return out, counter_side
 
 
 def _overlaps(a_lo, a_hi, b_lo, b_hi) -> bool:
@@ -123,18 +131,19 @@ def _footprint(sup: Support, margin: float = 0.05) -> tuple[np.ndarray, np.ndarr
     return corners.min(0) - margin, corners.max(0) + margin
 
 
-def _glass_door(rng, b, eye, target, supports: list[Support], w: float, d: float, avoid: list[np.ndarray]) -> dict | None:
+def _glass_door(rng, b, eye, target, supports: list[Support], w: float, d: float, avoid: list[np.ndarray]) -> dict:
     """A glass door or shower screen standing on the floor between the camera and the objects, one of its edges
-    in view (part of the picture is seen through it), in a thin metal frame. None where it would not fit
-    (too close to the camera or to a point of `avoid`, or cutting furniture or walls)."""
+    in view (part of the picture is seen through it), in a thin metal frame. Where it does not fit (the camera
+    too close to the objects, or every spot tried near the camera, a point of `avoid`, furniture or a wall),
+    the record says why instead."""
     view = (target - eye)[:2]
     dist = float(np.linalg.norm(view))
     if dist < 0.7:
-        return None
+        return {"placed": False, "why": "the camera is within 0.7 m of the objects (no room for a door between)"}
     ahead = view / dist
     side = np.array([-ahead[1], ahead[0]])
     width, height, pane_t, bar = rng.uniform(0.7, 1.0), rng.uniform(1.8, 2.05), 0.008, 0.025
-    for _attempt in range(10):
+    for _attempt in range(DOOR_TRIES):
         t = rng.uniform(0.2, 0.6)
         centre = eye[:2] + ahead * dist * t + side * rng.choice([-1.0, 1.0]) * rng.uniform(0.25, 0.5) * width
         yaw = float(np.arctan2(ahead[1], ahead[0]) + np.pi / 2 + rng.uniform(-0.35, 0.35))  # its face to the camera
@@ -149,7 +158,7 @@ def _glass_door(rng, b, eye, target, supports: list[Support], w: float, d: float
         if inside and clear:
             break
     else:
-        return None
+        return {"placed": False, "why": f"no spot clear of the walls, furniture and camera in {DOOR_TRIES} tries"}
     b.add(
         "glass_door",
         "glass_door",
@@ -157,21 +166,33 @@ def _glass_door(rng, b, eye, target, supports: list[Support], w: float, d: float
         trs((*centre, GAP + height / 2), rot),
     )
     frame = None
-    for k, (x, z, sx, sz) in enumerate(
+    for k, (x, z, sx, sz) in enumerate(  # side bars from the floor up (flush with the pane's edges), a top bar
         (
-            (-(width + bar) / 2, height / 2, bar, height + 2 * bar),
-            ((width + bar) / 2, height / 2, bar, height + 2 * bar),
+            (-(width + bar) / 2, (height + bar) / 2, bar, height + bar),
+            ((width + bar) / 2, (height + bar) / 2, bar, height + bar),
             (0.0, height + bar / 2, width, bar),
         )
     ):
         pos = np.array([*centre, GAP]) + rot @ np.array([x, 0.0, z])
-        b.add(f"glass_door_frame{k}", "frame", Shape("box", {"size": [round(sx, 6), bar, round(sz, 6)]}), trs(pos, rot), material=frame)
+        b.add(f"door_frame{k}", "frame", Shape("box", {"size": [round(sx, 6), bar, round(sz, 6)]}), trs(pos, rot), material=frame)
         frame = b.objects[-1].material  # one metal for the whole frame
-    return {"width": round(float(width), 6), "height": round(float(height), 6)}
+    return {"placed": True, "width": round(float(width), 6), "height": round(float(height), 6)}
+
+
+def _ceiling_lights(rng, cfg, b, centre, w: float, d: float, h: float, spread: float) -> None:
+    """Area lights as ceiling panels: level, facing down, wholly inside the room, each 1 cm below the last
+    (two overlapping coplanar emitters would z-fight)."""
+    for k in range(int(rng.integers(cfg.lights.area_lights[0], cfg.lights.area_lights[1] + 1))):
+        offset = rng.uniform(-spread, spread, 2)
+        size = min(float(rng.uniform(0.3, 0.6) * spread * 2), w - 0.2, d - 0.2)
+        radiance = float(rng.uniform(*cfg.lights.area_radiance))
+        room = np.array([w, d]) / 2 - size / 2 - 0.05
+        xy = np.clip(centre[:2] + offset, -room, room)
+        b.emitter(f"light{k}", trs((*xy, h - 0.02 - 0.01 * k), np.diag([1.0, -1.0, -1.0])), size, radiance, colour_temperature(rng, cfg)[0])
 
 
 def room_rand(rng_cam, rng_obj, rng_light, cfg, b) -> object:
-    from clearstereo.scenes.layouts import _area_lights, _bounds, _place_objects, _rig
+    from clearstereo.scenes.layouts import _bounds, _place_objects, _rig
 
     w, d, h = rng_obj.uniform(3.0, 5.0), rng_obj.uniform(3.0, 4.5), rng_obj.uniform(2.4, 2.9)
     b.add("floor", "floor", Shape("quad", {"size": [w, d], "uv_scale": _uv(max(w, d), 1.5)}), trs((0, 0, 0)))
@@ -181,14 +202,15 @@ def room_rand(rng_cam, rng_obj, rng_light, cfg, b) -> object:
             "ceiling", "wall", Shape("quad", {"size": [w, d], "uv_scale": _uv(max(w, d), 1.5)}), trs((0, 0, h), np.diag([1.0, -1.0, -1.0]))
         )
     window = _walls(rng_obj, b, w, d, h, rng_obj.random() < 0.7)
-    supports = _supports(rng_obj, b, w, d, h)
-    if rng_obj.random() < 0.3:  # a wall mirror on the right wall
+    supports, counter_side = _supports(rng_obj, b, w, d, h)
+    if rng_obj.random() < 0.3:  # a wall mirror on a side wall without the counter
         mw, mh = rng_obj.uniform(0.4, 0.9), rng_obj.uniform(0.5, 1.0)
+        side = -1.0 if counter_side == 1 else 1.0
         b.add(
             "wall_mirror",
             "mirror",
             Shape("box", {"size": [mw, 0.006, mh]}),
-            trs((w / 2 - 0.004, rng_obj.uniform(-d / 4, d / 4), rng_obj.uniform(1.0, 1.6)), fam.yaw(np.pi / 2)),
+            trs((side * (w / 2 - 0.004), rng_obj.uniform(-d / 4, d / 4), rng_obj.uniform(1.0, 1.6)), fam.yaw(side * np.pi / 2)),
         )
     scale_lo, scale_hi = cfg.objects.scale
 
@@ -240,9 +262,10 @@ def room_rand(rng_cam, rng_obj, rng_light, cfg, b) -> object:
         avoid.append(p)
     centre = np.array([*main.centre, main.top])
     door = _glass_door(rng_obj, b, eye, target, supports, w, d, avoid) if rng_obj.random() < cfg.objects.glass_door_prob else None
-    _area_lights(rng_light, cfg, b, centre, (h - main.top - 0.02, h - main.top - 0.01), min(w, d) / 3)
+    _ceiling_lights(rng_light, cfg, b, centre, w, d, h, min(w, d) / 3)
+    inside = np.array([w / 2 - 0.1, d / 2 - 0.1])
     for _ in range(int(rng_light.integers(cfg.lights.lamps[0], cfg.lights.lamps[1] + 1))):
-        b.lights.append(lamp_rand(rng_light, cfg, h - 0.08, centre, min(w, d) / 3))
+        b.lights.append(lamp_rand(rng_light, cfg, h - 0.08, centre, min(w, d) / 3, inside=inside))
     sunlit = not ceiling or (window is not None and not window["glazed"])  # a way in for parallel light
     if sunlit:
         add_sun(rng_light, cfg, b, towards=np.array([0.0, 1.0]))  # the window's outside

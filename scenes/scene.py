@@ -39,6 +39,17 @@ def _check_matrix(m: Matrix4, name: str, rigid: bool) -> None:
         raise ValueError(f"{name}: singular transform")
 
 
+def material_key(index: int, template: str) -> str:
+    """A sampled material's key in scene.materials: its number and the template it came from (m<NNN>_<template>)."""
+    return f"m{index:03d}_{template}"
+
+
+def material_template(key: str) -> str:
+    """The template a sampled material came from (the inverse of `material_key`); other keys are their own."""
+    head, sep, rest = key.partition("_")
+    return rest if sep and len(head) == 4 and head[0] == "m" and head[1:].isdigit() else key
+
+
 @dataclass
 class StereoRig:
     width: int

@@ -4,6 +4,8 @@ inside, cap, printed label). Each part is its own scene object with its own fami
 Liquid inside glass is modelled without coincident surfaces: below the fill line the glass's inner wall *is*
 the liquid's glass-side surface (a dielectric whose outside index is the glass's, so it refracts with the
 relative index), and the free surface is a liquid-air interface. The glass keeps the rest of its boundary.
+A clear liquid floating on another (oil on water) adds one liquid-liquid interface: the lower liquid's top face,
+whose outside index is the floating liquid's. Every interface is one surface that knows both of its sides.
 """
 
 from __future__ import annotations
@@ -25,8 +27,10 @@ class Part:
     family: str  # recorded in scene.json: glassware, liquid, cap, label, mug, kitchenware
     shape: Shape
     role: str  # material role (scene.materials.<role> weights)
-    outside_of: int | None = None  # index of the part whose (dielectric) index is this part's ext_ior
+    outside_of: int | None = None  # index of an earlier part whose (dielectric) index is this part's ext_ior
     offset: tuple[float, float, float] = (0.0, 0.0, 0.0)  # translation in the object's frame
+    body: int | None = None  # index of an earlier part whose material this one shares (another face of one liquid)
+    distinct_from: int | None = None  # an earlier part whose template this one's must differ from (no oil on oil)
 
 
 def _walls(z_ctrl, r_ctrl, thickness: float, bottom: float, n: int):
@@ -38,23 +42,30 @@ def _walls(z_ctrl, r_ctrl, thickness: float, bottom: float, n: int):
     return z, r, zi, ri
 
 
-def vessel_parts(z_ctrl, r_ctrl, thickness: float, bottom: float, fill: float | None, n: int = 24) -> list[list[list[float]]]:
+def vessel_parts(
+    z_ctrl, r_ctrl, thickness: float, bottom: float, fill: float | None, n: int = 24, float_top: float | None = None
+) -> list[list[list[float]]]:
     """Profiles (r, z) of an open vessel with walls: [vessel] when empty, else [vessel above the fill line plus
-    its outside, liquid's glass-side surface, liquid's free surface]. All use outward = "right"."""
+    its outside, liquid's glass-side surface, liquid's free surface]; with `float_top` (a floating liquid from
+    the fill line up to it) also [its glass-side band, its free surface], and the liquid's top face is then the
+    liquid-liquid interface. All use outward = "right"."""
     z, r, zi, ri = _walls(z_ctrl, r_ctrl, thickness, bottom, n)
     outer = [(0.0, z[0]), (r[0], z[0]), *zip(r, z), (r[-1], z[-1]), (r[-1] - thickness, z[-1])]
     inner_down = list(zip(ri[::-1], zi[::-1]))  # rim to bottom
     if fill is None:
         return [_round([*outer, *inner_down, inner_down[-1], (0.0, bottom)])]
     fill = float(np.clip(fill, bottom + 1e-3, zi[-1] - 1e-3))
-    rf = float(np.interp(fill, zi, ri))
-    ring = (rf, fill)
-    above = [p for p in inner_down if p[1] > fill]
+    top = fill if float_top is None else float(np.clip(float_top, fill + 1e-3, zi[-1] - 1e-3))
+    ring, top_ring = (float(np.interp(fill, zi, ri)), fill), (float(np.interp(top, zi, ri)), top)
+    above = [p for p in inner_down if p[1] > top]
     below_up = [p for p in inner_down[::-1] if p[1] < fill]  # bottom to the fill line
-    vessel = [*outer, *above, ring]
+    vessel = [*outer, *above, top_ring]
     wetted = [(0.0, bottom), below_up[0], *below_up, ring]  # axis -> wall -> up: its right side is the glass
-    surface = [ring, (0.0, fill)]  # towards the axis: its right side is up, the air
-    return [_round(p) for p in (vessel, wetted, surface)]
+    surface = [ring, (0.0, fill)]  # towards the axis: its right side is up (air, or the floating liquid)
+    out = [vessel, wetted, surface]
+    if float_top is not None:  # the floating liquid's wall band (fill line up to its top) and its free surface
+        out += [[ring, *(p for p in inner_down[::-1] if fill < p[1] < top), top_ring], [top_ring, (0.0, top)]]
+    return [_round(p) for p in out]
 
 
 def _revolve(profile) -> Shape:
@@ -70,9 +81,12 @@ def _outer_radius(profile, z0: float, z1: float) -> float:
 CONTAINERS = ("tumbler", "jar", "bottle", "wine_glass", "beaker", "flask", "carafe")
 
 
-def container_rand(rng: np.random.Generator, filled: float = 0.6, capped: float = 0.5, labelled: float = 0.4) -> tuple[str, list[Part]]:
-    """A glass container, liquid inside with probability `filled` (fill level random), bottles and jars
-    capped and labelled with the given probabilities."""
+def container_rand(
+    rng: np.random.Generator, filled: float = 0.6, capped: float = 0.5, labelled: float = 0.4, layered: float = 0.0
+) -> tuple[str, list[Part]]:
+    """A glass container, liquid inside with probability `filled` (fill level random), with a floating liquid
+    on it (oil on water) with probability `layered` of the filled ones, bottles and jars capped and labelled
+    with the given probabilities."""
     kind = CONTAINERS[int(rng.integers(len(CONTAINERS)))]
     th = float(rng.uniform(0.0015, 0.003))
     neck = None
@@ -103,18 +117,26 @@ def container_rand(rng: np.random.Generator, filled: float = 0.6, capped: float 
         hs, hb, rbw = rng.uniform(0.05, 0.09), rng.uniform(0.06, 0.1), rng.uniform(0.035, 0.05)
         z, rr, bottom = [hs, hs + hb * 0.15, hs + hb * 0.5, hs + hb], [0.005, rbw * 0.75, rbw, rbw * rng.uniform(0.72, 0.95)], hs + 0.005
     top = float(z[-1])
-    fill = None
+    fill = float_top = None
     if rng.random() < filled:
-        fill = bottom + float(rng.uniform(0.15, 0.85)) * ((top if neck is None or kind != "bottle" else float(z[2])) - bottom)
-    profiles = vessel_parts(z, rr, th, bottom, fill, n=32)
+        ceiling = (top if neck is None or kind != "bottle" else float(z[2])) - bottom
+        fill = bottom + float(rng.uniform(0.15, 0.85)) * ceiling
+        if layered > 0 and rng.random() < layered:  # a floating layer between the fill line and the liquid ceiling
+            float_top = fill + float(rng.uniform(0.2, 0.5)) * max(bottom + 0.95 * ceiling - fill, 2e-3)
+    profiles = vessel_parts(z, rr, th, bottom, fill, n=32, float_top=float_top)
     if kind == "wine_glass":  # replace the bowl's bottom cap by a solid foot and stem
         rf, tf, rs = rng.uniform(0.03, 0.045), rng.uniform(0.003, 0.005), 0.005
         foot = _round([(0.0, 0.0), (rf, 0.0), (rf, 0.0), (rf, tf), (rf, tf), (rs * 1.8, tf + 0.004), (rs, tf + 0.012), (rs, z[0])])
         profiles[0] = foot + profiles[0][2:]
     parts = [Part("", "glassware", _revolve(profiles[0]), "vessel")]
-    if fill is not None:
+    if float_top is not None:  # the floating liquid first: the liquid under it takes its index as outside
+        parts.append(Part("_floating", "liquid", _revolve(profiles[3]), "floating", outside_of=0))
+        parts.append(Part("_floating_surface", "liquid", _revolve(profiles[4]), "floating", body=1))
+        parts.append(Part("_liquid", "liquid", _revolve(profiles[1]), "liquid", outside_of=0, distinct_from=1))
+        parts.append(Part("_liquid_surface", "liquid", _revolve(profiles[2]), "liquid", outside_of=1, body=3))
+    elif fill is not None:
         parts.append(Part("_liquid", "liquid", _revolve(profiles[1]), "liquid", outside_of=0))
-        parts.append(Part("_liquid_surface", "liquid", _revolve(profiles[2]), "liquid"))
+        parts.append(Part("_liquid_surface", "liquid", _revolve(profiles[2]), "liquid", body=1))
     if neck is not None and rng.random() < capped:
         r_out = _outer_radius(profiles[0], top - 0.01, top) + 0.001
         hc = float(rng.uniform(0.012, 0.025))

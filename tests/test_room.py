@@ -200,17 +200,19 @@ def test_glass_doors_stand_on_the_floor_clear_of_furniture_and_their_ground_trut
     doors = 0
     for i in range(12):
         scene = scene_rand(sample_seed(0, i), cfg)
-        if not scene.info["room"]["glass_door"]:
+        record = scene.info["room"]["glass_door"]  # asked with probability 1: placed, or why not
+        if not record["placed"]:
+            assert record["why"] and not any(o.family == "glass_door" for o in scene.objects)
             continue
         doors += 1
         meshes = dict(zip([o.name for o in scene.objects], scene.world_meshes()))
         pane = meshes["glass_door"].vertices
         assert abs(pane[:, 2].min() - 5e-4) < 1e-6  # standing on the floor, not in it
         assert scene.materials[next(o.material for o in scene.objects if o.name == "glass_door")].kind == "dielectric"
-        assert {o.family for o in scene.objects if o.name.startswith("glass_door")} == {"glass_door", "frame"}
+        assert {o.family for o in scene.objects if o.name.startswith(("glass_door", "door_frame"))} == {"glass_door", "frame"}
         lo, hi = pane.min(0), pane.max(0)
         for name, m in meshes.items():  # no furniture, object or occluder inside the pane's box
-            if name.startswith(("glass_door", "floor", "wall", "ceiling", "window")):
+            if name.startswith(("glass_door", "door_frame", "floor", "wall", "ceiling", "window")):
                 continue
             inside = ((m.vertices > lo) & (m.vertices < hi)).all(1)
             assert not inside.any(), name
@@ -263,3 +265,84 @@ def test_lamps_without_a_colour_temperature_are_white():
     scene = scene_rand(sample_seed(0, 0), from_dict(SceneConfig, data))
     lamps = [light for light in scene.lights if light.kind != "sun"]
     assert len(lamps) == 2 and all(light.temperature_k is None and len(set(light.color)) == 1 for light in lamps)
+
+
+def _rooms(n: int, **objects):
+    from clearstereo.scenes.config import SceneConfig, preset
+    from clearstereo.scenes.layouts import sample_seed, scene_rand
+    from clearstereo.schema import from_dict
+
+    data = preset("room")
+    data["objects"].update(objects)
+    cfg = from_dict(SceneConfig, {**data, "width": 48, "height": 27})
+    return [scene_rand(sample_seed(3, i), cfg) for i in range(n)]
+
+
+def test_the_cut_check_finds_a_frame_in_the_floor_and_passes_flush_contact():
+    from clearstereo.groundtruth.intersect import cuts
+
+    floor = (Shape("quad", {"size": [4.0, 4.0]}), "matte", trs())
+    bar = (Shape("box", {"size": [0.025, 0.025, 2.0]}), "matte", trs((0, 0, 1.0 - 0.0245)))  # 24.5 mm into the floor
+    found = cuts(make_scene([floor, bar]))
+    assert len(found) == 1 and abs(found[0].depth - 0.0245) < 1e-4
+    flush = [
+        (Shape("box", {"size": [0.6, 0.008, 1.8]}), "glass", trs((0, 0, 0.9005))),  # a pane on the floor
+        (Shape("box", {"size": [0.025, 0.025, 1.825]}), "matte", trs((0.3125, 0, 0.9130))),  # its bar, flush
+        (Shape("box", {"size": [0.1, 0.1, 0.02]}), "matte", trs((1.0, 1.0, 0.7))),  # a table top ...
+        (Shape("box", {"size": [0.03, 0.03, 0.69]}), "matte", trs((1.0, 1.0, 0.345))),  # ... and its leg under it
+    ]
+    assert cuts(make_scene([floor, *flush])) == []
+
+
+def test_rooms_hold_together_over_50_rooms():
+    """No two solid parts of a room cut through each other (mesh test), every light is inside the room and
+    faces into it, and one family name per kind of object (an empty container is glassware)."""
+    from clearstereo.groundtruth.intersect import cuts
+
+    rooms = _rooms(50, glass_door_prob=1.0, occluder_prob=1.0, layered_prob=0.5)
+    for k, scene in enumerate(rooms):
+        assert cuts(scene) == [], k
+        w, d, h = scene.info["room"]["size"]
+        box = np.array([w / 2, d / 2])
+        for obj, mesh in zip(scene.objects, scene.world_meshes()):
+            if obj.family == "light":
+                v = mesh.vertices
+                assert (np.abs(v[:, :2]) < box).all() and (v[:, 2] > 0).all() and (v[:, 2] < h).all(), (k, obj.name)
+                n = np.cross(*(mesh.triangles[0, 1:] - mesh.triangles[0, 0]))
+                assert n[2] < 0, (k, obj.name)  # the emitting side faces down into the room
+        for light in scene.lights:
+            if light.kind != "sun":
+                p = np.asarray(light.position)
+                assert (np.abs(p[:2]) < box).all() and 0 < p[2] < h, (k, light)
+        for obj in scene.objects:
+            if "container" in obj.name and obj.name.rsplit("_", 1)[-1] in (
+                "tumbler",
+                "jar",
+                "bottle",
+                "wine_glass",
+                "beaker",
+                "flask",
+                "carafe",
+            ):
+                assert obj.family == "glassware", obj.name
+    assert sum(any(o.name.endswith("_floating") for o in s.objects) for s in rooms) >= 3  # oil on water occurs
+
+
+def test_a_door_asked_for_always_is_placed_or_the_scene_says_why(tmp_path):
+    rooms = _rooms(16, glass_door_prob=1.0)
+    records = [s.info["room"]["glass_door"] for s in rooms]
+    assert all(r["placed"] or r["why"] for r in records)
+    assert 0 < sum(r["placed"] for r in records) < 16
+    out = tmp_path / "ds"
+    res = run_cli(
+        "render", "--preset", "room", "--out", out, "--num-scenes", 6, "--spp", 1, "--width", 32, "--height", 18,
+        "--set", "scene.objects.glass_door_prob=1.0", "--quiet",
+    )  # fmt: skip
+    assert res.returncode == 0, res.stderr
+    res = run_cli("check", out)
+    stats = run_cli("stats", out, "--out", tmp_path / "st")
+    assert stats.returncode == 0, stats.stderr
+    rec = json.loads((tmp_path / "st" / "stats.json").read_text())["placements"]["glass_door"]
+    assert rec["asked"] == 6 and rec["placed"] + sum(rec["not placed"].values()) == 6
+    if rec["placed"] < 6:
+        assert f"NOTE: glass door asked for in 6 samples, placed in {rec['placed']}" in res.stdout

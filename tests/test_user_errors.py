@@ -11,7 +11,7 @@ from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 import pytest
-from conftest import ROOT, train_cli
+from conftest import ROOT, evaluate_cli, train_cli
 from PIL import Image
 
 TINY_TRAIN = ROOT / "configs" / "tiny.yaml"
@@ -67,6 +67,12 @@ def world(tiny_dataset, tmp_path_factory):
     res = train_cli(ds, run, cwd=w)
     assert res.returncode == 0, res.stderr[-2000:]
     (w / "emptyrun").mkdir()
+    (w / "badfield.yaml").write_text("preset: room\nscene:\n  lights:\n    lamps: many\n")
+    assert evaluate_cli(run / "checkpoints" / "model_0000001.pth", ds, run / "r.json", w / "preds").returncode == 0
+    shutil.rmtree(w / "preds")
+    (w / "dup").mkdir()  # two left images whose outputs would share one name (x.pfm)
+    shutil.copy(w / "a.png", w / "dup" / "x.png")
+    Image.open(w / "a.png").save(w / "dup" / "x.jpg")
     return w
 
 
@@ -77,7 +83,7 @@ CASES = [
     ("render --config {w}/missing.yaml --out {w}/o", "missing.yaml: cannot read"),
     ("render --config {w}/junk.yaml --out {w}/o", "junk.yaml: not valid"),
     ("render --config {w}/unknown.yaml --out {w}/o", "unknown field 'scenes'"),
-    ("render --preset tiny --out {w}/o --set scene.width=wide", "--set.scene.width: expected an integer"),
+    ("render --preset tiny --out {w}/o --set scene.width=wide", "--set scene.width=wide: expected an integer"),
     ("render --preset tiny --out {w}/o --set scene.width", "expected KEY=VALUE (e.g. --set scene.camera.baseline"),
     ("render --preset tiny --out {w}/o --set scene.materials.glass='{milky: 1}'", "scene.materials.glass.milky: no such material template"),
     (
@@ -118,12 +124,12 @@ CASES = [
     ("render --preset tiny --out {w}/o --adaptive", "'mitsuba' does not take option 'adaptive'"),
     ("render --preset tiny --out {w}/o --threads 1", "'mitsuba' does not take option 'threads'"),
     ("render --preset tiny --out {w}/o --device optix", "'mitsuba' does not take option 'device'"),
-    ("render --preset tiny --out {w}/o --backend povray", "backend: expected one of 'mitsuba', 'blender'"),
+    ("render --preset tiny --out {w}/o --backend povray", "--backend povray: expected one of 'mitsuba', 'blender'"),
     ("render --preset tiny --out {w}/o --shard 4/4", "--shard '4/4'"),
     ("render --preset tiny --out {w}/o --shard half", "--shard 'half'"),
     ("render --preset tiny --out {w}/o --workers 0", "--workers: expected >= 1"),
-    ("render --preset tiny --out {w}/o --spp 0", "command line: spp/max_depth: expected >= 1"),
-    ("render --preset tiny --out {w}/o --num-scenes -1", "num_scenes: expected >= 0"),
+    ("render --preset tiny --out {w}/o --spp 0", "--spp 0: expected >= 1"),
+    ("render --preset tiny --out {w}/o --num-scenes -1", "--num-scenes -1: expected >= 0"),
     ("render --preset tiny --out {w}/o --set spp=4 --spp 8", "--spp 8 and --set spp=4 disagree"),
     ("render --preset tiny --out {w}/file.txt", "exists and is not a folder"),
     ("render --preset tiny --out {w}/file.txt/sub", "cannot write there"),
@@ -135,7 +141,7 @@ CASES = [
     ("preview {w}/ds --out {w}/notasample", "is a folder"),
     ("preview {w}/ds --out {w}/file.txt/p.png", "cannot write there"),
     ("check {w}/nothing", "no such directory"),
-    ("check {w}/notasample --repair", "no manifest.json"),
+    ("check {w}/notasample --repair", "not a clearstereo dataset"),
     ("export-blend {w}/notasample {w}/x.blend", "not a sample folder"),
     ("export-blend {w}/ds/scenes/000000 {w}/x.obj", "expected a .blend"),
     ("export-blend {w}/badscene {w}/x.blend", "scene.json: not valid JSON"),
@@ -146,8 +152,8 @@ CASES = [
     ("train --config TINY --data clearstereo={w}/ds --out {w}/run --resume --overwrite", "either --resume or --overwrite"),
     ("train --config TINY --data clearstereo --out {w}/o", "expected KIND=PATH"),
     ("train --config TINY --data booster={w}/nothing --out {w}/o", "no such folder"),
-    ("train --config TINY --data clearstereo={w}/ds --set stage=warp --out {w}/o", "stage: expected one of"),
-    ("train --config TINY --data clearstereo={w}/ds --set lr=fast --out {w}/o", "--set.lr: expected a number"),
+    ("train --config TINY --data clearstereo={w}/ds --set stage=warp --out {w}/o", "--set stage=warp: expected one of"),
+    ("train --config TINY --data clearstereo={w}/ds --set lr=fast --out {w}/o", "--set lr=fast: expected a number"),
     ("train --config TINY --data clearstereo={w}/ds --set lr --out {w}/o", "e.g. --set lr=1e-4"),
     ("train --config TINY --data clearstereo={w}/ds --set steps=3 --steps 5 --out {w}/o", "--steps 5 and --set steps=3 disagree"),
     ("train --config {w}/missing.yaml --out {w}/o", "missing.yaml: cannot read"),
@@ -161,7 +167,7 @@ CASES = [
     ("evaluate --checkpoint {w}/m.pth --dataset clearstereo={w}/ds --iters 0", "--iters: expected >= 1"),
     ("evaluate --checkpoint {w}/m.pth --dataset flickr={w}/ds", "dataset 'flickr': unknown"),
     ("evaluate --checkpoint {w}/missing.pth --dataset clearstereo={w}/ds", "no such checkpoint file"),
-    ("evaluate --checkpoint {w}/file.txt --dataset clearstereo={w}/ds", "refused or unreadable"),
+    ("evaluate --checkpoint {w}/file.txt --dataset clearstereo={w}/ds", "a text file, not a PyTorch checkpoint"),
     # predict
     ("predict --checkpoint {w}/m.pth --left {w}/nothing.png --right {w}/a.png --out {w}/d.pfm", "--left"),
     ("predict --checkpoint {w}/m.pth --left {w}/a.png --right {w}/b.png --out {w}/d.pfm", "a pair must have one size"),
@@ -170,7 +176,30 @@ CASES = [
     ("predict --checkpoint {w}/m.pth --left {w}/lefts --right {w}/rights --out {w}/preds", "--left gives 2 images and --right 1"),
     ("predict --checkpoint {w}/m.pth --left {w}/lefts --right {w}/lefts --out {w}/d.pfm", "need an output folder"),
     ("predict --checkpoint {w}/m.pth --left {w}/a.png --right {w}/a.png --out {w}/file.txt/d.pfm", "cannot write there"),
-    ("predict --checkpoint {w}/file.txt --left {w}/a.png --right {w}/a.png --out {w}/d.pfm", "refused or unreadable"),
+    ("predict --checkpoint {w}/file.txt --left {w}/a.png --right {w}/a.png --out {w}/d.pfm", "a text file, not a PyTorch checkpoint"),
+    # what a new user hit (issue 17)
+    ("render --preset tiny --out {w}/o --seed -1", "--seed -1: expected an integer >= 0"),
+    ("render --preset tiny --out {w}/o --set seed=-5", "--set seed=-5: expected an integer >= 0"),
+    ("train --config TINY --data clearstereo={w}/ds --seed -1 --out {w}/o", "--seed -1: expected an integer >= 0"),
+    ("render --preset tiny --out {w}/o --width 32000 --height 18000", "--width 32000 --height 18000: one sample needs about"),
+    ("render --preset tiny --out {w}/o --width 0", "--width 0: expected at least 8 pixels"),
+    ("render --preset tiny --out {w}/lefts", "holds files that are not a clearstereo dataset (0.png, 1.png)"),
+    ("render --config {w}/badfield.yaml --out {w}/o", "badfield.yaml: scene.lights.lamps"),
+    ("render --preset tiny --num-scene 3 --out {w}/o", "unrecognized arguments: --num-scene"),
+    ("render --preset tiny --bogus", "unrecognized arguments: --bogus"),
+    ("check {w}/notasample", "not a clearstereo dataset"),
+    ("compare {w}/run/r.json --metric foo", "--metric foo: not in these results"),
+    ("compare {w}/run/r.json --regions nowhere", "--regions nowhere: matches no region"),
+    ("compare {w}/a.png", "a PNG image, not a JSON file"),
+    ("compare {w}/missing.json", "missing.json: cannot read"),
+    ("train --config TINY --data clearstereo={w}/ds --init {w}/a.png --out {w}/o", "a PNG image, not a PyTorch checkpoint"),
+    (
+        "train --config TINY --data clearstereo={w}/ds --init {w}/m.pth --out {w}/o",
+        "a RAFT-Stereo checkpoint, the config asks for fused vits",
+    ),
+    ("evaluate --checkpoint {w}/a.png --dataset clearstereo={w}/ds", "a PNG image, not a PyTorch checkpoint"),
+    ("predict --checkpoint {w}/m.pth --left {w}/a.png --right {w}/a.png --out {w}/a_disp.png", "the disparity of one pair is a .pfm file"),
+    ("predict --checkpoint {w}/m.pth --left {w}/dup --right {w}/dup --out {w}/preds", "would both be written as"),
 ]
 
 

@@ -98,12 +98,15 @@ def cmd_compare(args) -> int:
         runs[name] = data["results"]
     if args.out:
         check_writable_dir(args.out, "--out")
-    for metric in args.metric:
-        table, data = compare_table(runs, metric)
+    try:  # every metric and region is checked before anything is printed or written
+        tables = [(metric, *compare_table(runs, metric, args.regions)) for metric in args.metric]
+    except ValueError as e:
+        raise UserError(str(e)) from None
+    for metric, table, data in tables:
         print(table)
         if args.out:
             Path(args.out).mkdir(parents=True, exist_ok=True)
-            for chart in compare_charts(data, metric, Path(args.out)):
+            for chart in compare_charts(data, metric, Path(args.out), list(runs)):
                 log.info("wrote %s", chart)
     return 0
 
@@ -113,14 +116,19 @@ def add_parsers(sub, formatter) -> None:
     from clearstereo.model.cli import add_run_options
 
     t = sub.add_parser("train", formatter_class=formatter, help="fine-tune a stereo model on a mixture of datasets")
-    t.add_argument("--config", help="training YAML (configs/*.yaml)")
-    t.add_argument("--data", nargs="+", metavar="KIND=PATH[:WEIGHT]", help="e.g. sceneflow=/data/sf:1.0 clearstereo=out/glass:0.5")
-    t.add_argument("--val", nargs="+", metavar="KIND=PATH", help="held-out datasets for validation")
+    t.add_argument("--config", help="training YAML (configs/*.yaml; default: none, TrainConfig as it is)")
+    t.add_argument(
+        "--data",
+        nargs="+",
+        metavar="KIND=PATH[:WEIGHT]",
+        help="e.g. sceneflow=/data/sf:1.0 clearstereo=out/glass:0.5 (default: the config's)",
+    )
+    t.add_argument("--val", nargs="+", metavar="KIND=PATH", help="held-out datasets for validation (default: the config's, else none)")
     t.add_argument("--out", required=True, help="run folder (checkpoints, train.jsonl, tb/)")
     t.add_argument("--steps", type=int, help="optimizer steps (default: the config's)")
     t.add_argument("--stage", choices=["ilf", "registration", "fusion", "end-to-end"], help="what to train (default: the config's)")
-    t.add_argument("--init", help="official .pth or clearstereo checkpoint to start from")
-    t.add_argument("--mono-weights", help="DepthAnything V2 weights file")
+    t.add_argument("--init", help="official .pth or clearstereo checkpoint to start from (default: the config's, else random weights)")
+    t.add_argument("--mono-weights", help="DepthAnything V2 weights file (default: the config's, else none)")
     t.add_argument("--seed", type=int, help="run seed (default: the config's)")
     t.add_argument("--resume", action="store_true", help="continue the run in --out where it stopped")
     t.add_argument("--overwrite", action="store_true", help="replace the run that --out holds (its checkpoints and logs are deleted)")
@@ -136,9 +144,9 @@ def add_parsers(sub, formatter) -> None:
         "--dataset", nargs="+", required=True, metavar="KIND=PATH", help="booster=Booster/train/balanced middlebury=MiddEval3/trainingH ..."
     )
     e.add_argument("--resolution", choices=["full", "half", "quarter"], help="default: quarter for booster, else full")
-    e.add_argument("--limit", type=int, help="only the first N images of each dataset")
-    e.add_argument("--save-predictions", help="folder for positive-disparity PFM files named after each image")
-    e.add_argument("--out", help="results JSON (every number and the per-image values)")
+    e.add_argument("--limit", type=int, help="only the first N images of each dataset (default: all)")
+    e.add_argument("--save-predictions", help="folder for positive-disparity PFM files named after each image (default: none written)")
+    e.add_argument("--out", help="results JSON (every number and the per-image values; default: none written)")
     e.add_argument("--quiet", action="store_true", help="no progress bar")
     add_run_options(e)
     e.set_defaults(fn=cmd_evaluate)
@@ -147,5 +155,11 @@ def add_parsers(sub, formatter) -> None:
     c.add_argument("results", nargs="+", help="results JSON files written by evaluate --out")
     c.add_argument("--names", nargs="+", help="a name per run (default: the file names)")
     c.add_argument("--metric", nargs="+", default=["epe", "bad2"], help="metrics to compare (epe, rmse, bad1, bad2, bad3, ...)")
-    c.add_argument("--out", help="folder for one bar chart per dataset and metric (compare_DATASET_METRIC.png)")
+    c.add_argument(
+        "--regions",
+        nargs="+",
+        metavar="PATTERN",
+        help="only these regions (names or patterns: 'first/class*' 'All'; default: every region with pixels)",
+    )
+    c.add_argument("--out", help="folder for one bar chart per dataset and metric (compare_DATASET_METRIC.png; default: none written)")
     c.set_defaults(fn=cmd_compare)

@@ -8,7 +8,7 @@ from pathlib import Path
 from typing import Literal
 
 from clearstereo.model.config import ModelConfig
-from clearstereo.schema import SchemaError, apply_overrides, from_dict, override_keys, read_mapping, resolve_path
+from clearstereo.schema import layered_config, read_mapping, resolve_path
 from clearstereo.training.augment import AugmentConfig
 
 # Which predictions each stage trains on (model.train_outputs) and which parameters it updates.
@@ -50,6 +50,8 @@ class TrainConfig:
     val_samples: int = 20
 
     def __post_init__(self):
+        if self.seed < 0:
+            raise ValueError(f"seed: expected an integer >= 0, got {self.seed}")
         if self.batch_size < 1 or self.steps < 1 or self.train_iters < 1 or self.valid_iters < 1:
             raise ValueError("batch_size/steps/train_iters/valid_iters: expected >= 1")
         if self.stage != "end-to-end" and self.train_mono:
@@ -73,18 +75,8 @@ def load_train_config(path: str | None, sets: list[str] = (), **flags) -> TrainC
         for key in ("data", "val"):
             if isinstance(data.get(key), list):
                 data[key] = [_resolve_spec(v, base) if isinstance(v, str) else v for v in data[key]]
-        from_dict(TrainConfig, data, path)
-    if sets:
-        apply_overrides(data, list(sets), example="lr=1e-4")
-        from_dict(TrainConfig, data, "--set")
-    given = override_keys(list(sets))
-    for k, v in flags.items():
-        if v is None:
-            continue
-        if k in given and given[k] != v:
-            raise SchemaError(f"--{k.replace('_', '-')} {v} and --set {k}={given[k]} disagree: give one of them")
-        data[k] = v
-    return from_dict(TrainConfig, data, "command line")
+    fields = {k: (f"--{k.replace('_', '-')}", v) for k, v in flags.items()}
+    return layered_config(TrainConfig, data, path or "defaults", list(sets), fields, "lr=1e-4")
 
 
 def _resolve_spec(text: str, base: Path) -> str:

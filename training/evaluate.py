@@ -104,6 +104,25 @@ def regions(kind: str, s: dict) -> dict[str, tuple[np.ndarray, np.ndarray]]:
     return out
 
 
+SPLITS = ("All", "Trans", "NonTrans", "class0", "class1", "class2", "class3", "NonOcc", "Occ")
+
+
+def region_order(name: str) -> tuple:
+    """The documented order of regions in every table, results file and chart: the first-surface label before
+    the behind label, then All, Trans, NonTrans, class0-3 (Middlebury: All, NonOcc, Occ), then materials by name."""
+    label, _, split = name.rpartition("/")
+    material = split.startswith("material:")
+    return (("", "first", "behind").index(label) if label in ("", "first", "behind") else 3, material,
+            SPLITS.index(split) if split in SPLITS else len(SPLITS), split)  # fmt: skip
+
+
+def region_group(name: str) -> str:
+    """The chart panel a region belongs to: the label (first surface / behind glass) and classes or materials."""
+    label, _, split = name.rpartition("/")
+    kind = "materials" if split.startswith("material:") else "regions"
+    return f"{ {'first': 'first surface', 'behind': 'behind glass'}.get(label, label) }, {kind}" if label else kind
+
+
 @dataclass
 class EvalSet:
     spec: DataSpec
@@ -146,7 +165,9 @@ class EvalSet:
                 row[region] = m
             per_image.append(row)
         keep = METRICS[base]
-        summary = {r: {k: v for k, v in average(ms).items() if k in keep or k == "images"} for r, ms in per_region.items()}
+        summary = {
+            r: {k: v for k, v in average(per_region[r]).items() if k in keep or k == "images"} for r in sorted(per_region, key=region_order)
+        }
         return {
             "dataset": self.spec.kind,
             "root": str(self.spec.root),
@@ -177,14 +198,31 @@ def save_maps(stem: Path, pred: np.ndarray, gt: np.ndarray, valid: np.ndarray) -
     write_png(stem.with_name(stem.name + "_error.png"), img)
 
 
-def compare_table(runs: dict[str, list[dict]], metric: str) -> tuple[str, dict]:
+def compare_table(runs: dict[str, list[dict]], metric: str, patterns: list[str] | None = None) -> tuple[str, dict]:
     """Markdown tables of several evaluation runs side by side ({run name: results}), one per dataset, and the
-    numbers as {dataset: {region: {run: value or None}}} (None: the region had no pixels in that run)."""
+    numbers as {dataset: {region: {run: value or None}}} (None: the region had no pixels in that run). Regions
+    with pixels in no run are left out; `patterns` (fnmatch, e.g. 'first/class*') keeps only those regions.
+    An unknown metric or a pattern that matches no region is a ValueError naming what there is."""
+    from fnmatch import fnmatch
+
+    known_metrics = sorted({k for res in runs.values() for r in res for m in r["summary"].values() for k in m if k != "images"})
+    if metric not in known_metrics:
+        raise ValueError(f"--metric {metric}: not in these results (they hold: {', '.join(known_metrics)})")
+    all_regions = sorted({reg for res in runs.values() for r in res for reg in r["summary"]}, key=region_order)
+    for pat in patterns or []:
+        if not any(fnmatch(reg, pat) for reg in all_regions):
+            raise ValueError(f"--regions {pat}: matches no region (there are: {', '.join(all_regions)})")
     data: dict[str, dict[str, dict[str, float | None]]] = {}
     for run, results in runs.items():
         for r in results:
             for region, m in r["summary"].items():
+                if patterns and not any(fnmatch(region, pat) for pat in patterns):
+                    continue
                 data.setdefault(r["dataset"], {}).setdefault(region, {})[run] = m.get(metric) if m.get("images") else None
+    data = {
+        ds: {reg: rows[reg] for reg in sorted(rows, key=region_order) if any(v is not None for v in rows[reg].values())}
+        for ds, rows in data.items()
+    }
     lines = []
     for dataset, rows in data.items():
         lines += [f"### {dataset}: {metric}\n", "| region | " + " | ".join(runs) + " |", "|---|" + "---|" * len(runs)]
@@ -195,23 +233,30 @@ def compare_table(runs: dict[str, list[dict]], metric: str) -> tuple[str, dict]:
     return "\n".join(lines), data
 
 
-def compare_charts(data: dict, metric: str, out: Path) -> list[Path]:
-    """One grouped bar chart per dataset: regions along x, one bar per run (a gap where a run has no pixels)."""
+def compare_charts(data: dict, metric: str, out: Path, runs: list[str]) -> list[Path]:
+    """One figure per dataset: a panel of grouped bars for each region group (first-surface regions, behind
+    regions, then their materials), one bar per run, a gap where a run has no pixels in that region."""
     from clearstereo import figures
 
     written = []
     for dataset, rows in data.items():
-        runs = sorted({run for vals in rows.values() for run in vals}, key=list(next(iter(rows.values()))).index)
-        regions = list(rows)
-        fig, ax = figures.pyplot().subplots(figsize=(max(6.0, 0.6 * len(regions) * max(1, len(runs)) / 2 + 2), 4.5))
+        groups: dict[str, list[str]] = {}
+        for region in rows:
+            groups.setdefault(region_group(region), []).append(region)
+        widest = max(len(g) for g in groups.values())
+        fig, axes = figures.pyplot().subplots(
+            len(groups), 1, figsize=(min(18.0, max(6.0, 0.35 * widest * max(1, len(runs)) + 2.5)), 3.2 * len(groups)), squeeze=False
+        )
         width = 0.8 / max(1, len(runs))
-        for k, run in enumerate(runs):
-            vals = [rows[r].get(run) for r in regions]
-            xs = [i + k * width for i, v in enumerate(vals) if v is not None]
-            ax.bar(xs, [v for v in vals if v is not None], width, label=run)
-        ax.set_xticks([i + 0.4 - width / 2 for i in range(len(regions))], regions, rotation=40, ha="right", fontsize=8)
-        ax.set(title=f"{dataset}: {metric}", ylabel=metric)
-        ax.legend(fontsize=8)
+        for ax, (group, regions) in zip(axes[:, 0], groups.items()):
+            for k, run in enumerate(runs):
+                vals = [rows[r].get(run) for r in regions]
+                xs = [i + k * width for i, v in enumerate(vals) if v is not None]
+                ax.bar(xs, [v for v in vals if v is not None], width, label=run)
+            labels = [r.rpartition("/")[2].removeprefix("material:") for r in regions]
+            ax.set_xticks([i + 0.4 - width / 2 for i in range(len(regions))], labels, rotation=30, ha="right", fontsize=8)
+            ax.set(title=f"{dataset}: {metric}, {group}", ylabel=metric)
+            ax.legend(fontsize=8)
         fig.tight_layout()
         written.append(figures.save(fig, Path(out) / f"compare_{dataset}_{metric}.png"))
     return written

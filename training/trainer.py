@@ -131,6 +131,7 @@ def _disp_image(d: torch.Tensor, hi: float) -> torch.Tensor:
 
 
 RUN_FILES = ("checkpoints", "train.jsonl", "val.jsonl", "config.json", "tb")
+NO_STEP = "(no step taken)"  # marks a held run that never saved a checkpoint: it is replaced, not refused
 
 
 def check_run_folder(out: Path, resume: bool, overwrite: bool) -> list[str]:
@@ -139,6 +140,9 @@ def check_run_folder(out: Path, resume: bool, overwrite: bool) -> list[str]:
     if resume and overwrite:
         raise RunFolderError("give either --resume or --overwrite, not both")
     held = [name for name in RUN_FILES if (out / name).exists()]
+    if held and not resume and not any((out / "checkpoints").glob("*.pt*")):
+        log.info("%s holds a run that never took a step (%s): starting it again", out, ", ".join(held))
+        return [*held, NO_STEP]
     if resume and not (out / "checkpoints" / "trainer_state.pt").is_file():
         raise RunFolderError(
             f"--resume: {out / 'checkpoints' / 'trainer_state.pt'} does not exist (nothing to resume; drop --resume to start)"
@@ -152,10 +156,10 @@ def check_run_folder(out: Path, resume: bool, overwrite: bool) -> list[str]:
 
 
 def prepare_run_folder(out: Path, held: list[str], overwrite: bool) -> None:
-    if overwrite:
+    if overwrite or NO_STEP in held:
         import shutil
 
-        for name in held:
+        for name in (n for n in held if n != NO_STEP):
             (shutil.rmtree if (out / name).is_dir() else os.remove)(out / name)
     try:
         (out / "checkpoints").mkdir(parents=True, exist_ok=True)
@@ -326,7 +330,7 @@ def train(cfg: TrainConfig, out: str | Path, resume: bool = False, progress: boo
     if writer is not None:
         writer.close()
     if skipped:
-        log.warning("skipped %d bad samples (--skip-bad)", skipped)
+        log.warning("skipped %d bad samples (skip_bad: true)", skipped)
     if env.world > 1:
         dist.barrier()
         dist.destroy_process_group()

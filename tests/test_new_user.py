@@ -1,0 +1,246 @@
+"""What a new user hit (issue 17): results kept apart, moved datasets that heal and grow, folders that are not
+ours left alone, retries after a failed start, help and messages that say what is used, readable figures."""
+
+import json
+import re
+import shutil
+
+import numpy as np
+import pytest
+from conftest import ROOT, run_cli, train_args
+from PIL import Image
+
+TINY = ["--preset", "tiny", "--spp", "2"]
+
+
+def _model(path):
+    import torch
+
+    from clearstereo.model.checkpoint import save_model
+    from clearstereo.model.config import ModelConfig
+    from clearstereo.model.stereo import StereoModel
+
+    torch.manual_seed(0)
+    save_model(StereoModel(ModelConfig(mono_encoder=None, hidden_dims=(32, 32, 32))), path)
+    return path
+
+
+def test_predict_over_many_folders_keeps_every_result(tmp_path):
+    """The README's Middlebury example: trainingH/*/im0.png gives one PFM and PNG per scene folder."""
+    ckpt = _model(tmp_path / "m.pth")
+    rng = np.random.default_rng(0)
+    for scene in ("Adirondack", "Jadeplant", "Motorcycle"):
+        (tmp_path / "trainingH" / scene).mkdir(parents=True)
+        for name in ("im0.png", "im1.png"):
+            Image.fromarray(rng.integers(0, 255, (32, 64, 3), dtype=np.uint8)).save(tmp_path / "trainingH" / scene / name)
+    res = run_cli(
+        "predict", "--checkpoint", ckpt, "--left", f"{tmp_path}/trainingH/*/im0.png", "--right", f"{tmp_path}/trainingH/*/im1.png",
+        "--out", tmp_path / "preds", "--iters", 1, "--quiet",
+    )  # fmt: skip
+    assert res.returncode == 0, res.stderr
+    written = sorted(str(p.relative_to(tmp_path / "preds")) for p in (tmp_path / "preds").rglob("*.*"))
+    assert written == [f"{s}/im0.{e}" for s in ("Adirondack", "Jadeplant", "Motorcycle") for e in ("pfm", "png")]
+    assert "3 disparities" in res.stdout
+    one = run_cli(
+        "predict", "--checkpoint", ckpt, "--left", tmp_path / "trainingH/Jadeplant/im0.png", "--right",
+        tmp_path / "trainingH/Jadeplant/im1.png", "--out", tmp_path / "one.pfm", "--png", tmp_path / "one.png", "--iters", 1,
+    )  # fmt: skip
+    assert one.returncode == 0 and (tmp_path / "one.pfm").is_file() and (tmp_path / "one.png").is_file(), one.stderr
+
+
+def test_a_moved_dataset_repairs_and_grows_without_its_asset_folders(tmp_path):
+    """Photo textures from a folder; the dataset moves, the folder is deleted: check --repair re-renders a
+    damaged sample byte-identically and a larger --num-scenes adds samples with the same picks."""
+    from clearstereo import sample_format
+
+    photos = tmp_path / "photos"
+    photos.mkdir()
+    rng = np.random.default_rng(1)
+    for k in range(3):
+        Image.fromarray(rng.integers(0, 255, (16, 16, 3), dtype=np.uint8)).save(photos / f"p{k}.png")
+    cfg = tmp_path / "cfg.yaml"
+    cfg.write_text("preset: tabletop\nscene:\n  width: 48\n  height: 32\n  materials:\n    texture_dir: photos\n    photo_share: 1.0\n")
+    common = ["--config", cfg, "--spp", 2, "--seed", 4, "--quiet"]
+    out = tmp_path / "ds"
+    assert run_cli("render", *common, "--num-scenes", 2, "--out", out).returncode == 0
+    reference = tmp_path / "reference"  # the same dataset grown in place, for comparison
+    assert run_cli("render", *common, "--num-scenes", 3, "--out", reference).returncode == 0
+    moved = tmp_path / "elsewhere" / "ds"
+    shutil.move(out, moved)
+    shutil.rmtree(photos)
+    (moved / "scenes" / "000001" / "disp_left.pfm").write_bytes(b"junk")
+    res = run_cli("check", moved, "--repair")
+    assert res.returncode == 0 and "repaired 1 samples" in res.stdout, res.stdout + res.stderr
+    grown = run_cli("render", *common, "--num-scenes", 3, "--out", moved)
+    assert grown.returncode == 0, grown.stderr
+    for i in range(3):
+        for name in ("scene.json", *sample_format.GT_FILES, "left.png"):
+            a = (moved / "scenes" / f"{i:06d}" / name).read_bytes()
+            assert a == (reference / "scenes" / f"{i:06d}" / name).read_bytes(), (i, name)
+
+
+def test_render_leaves_a_folder_that_is_not_a_dataset_alone(tmp_path):
+    mine = tmp_path / "textures"
+    mine.mkdir()
+    (mine / "wood.png").write_bytes(b"user's file")
+    res = run_cli("render", *TINY, "--num-scenes", 1, "--out", mine, "--quiet")
+    assert res.returncode == 2 and "not a clearstereo dataset (wood.png)" in res.stderr
+    assert sorted(p.name for p in mine.iterdir()) == ["wood.png"]
+    res = run_cli("render", *TINY, "--num-scenes", 1, "--out", mine, "--overwrite", "--quiet")
+    assert res.returncode == 0, res.stderr
+    assert (mine / "wood.png").read_bytes() == b"user's file" and (mine / "scenes" / "000000").is_dir()
+    assert run_cli("render", *TINY, "--num-scenes", 2, "--out", tmp_path / "new", "--quiet").returncode == 0
+    assert run_cli("render", *TINY, "--num-scenes", 3, "--out", tmp_path / "new", "--quiet").returncode == 0  # a dataset grows
+
+
+def test_a_training_run_that_failed_at_start_does_not_block_its_retry(tiny_dataset, tmp_path):
+    bad = tmp_path / "bad"
+    shutil.copytree(tiny_dataset, bad)
+    for f in (bad / "scenes").glob("*/disp_left.pfm"):
+        f.write_bytes(b"broken")
+    out = tmp_path / "run"
+    res = run_cli(*train_args(bad, out))
+    assert res.returncode != 0
+    assert not any((out / "checkpoints").glob("*.pt*"))
+    res = run_cli(*train_args(tiny_dataset, out))  # the same command on good data: starts again
+    assert res.returncode == 0, res.stderr[-1500:]
+    assert (out / "checkpoints" / "trainer_state.pt").is_file()
+    assert [json.loads(r)["step"] for r in (out / "train.jsonl").read_text().splitlines()] == [1]
+    res = run_cli(*train_args(tiny_dataset, out))  # a run that took a step is never replaced silently
+    assert res.returncode == 2 and "holds a run" in res.stderr
+
+
+def test_pinning_the_variant_the_automatic_choice_took_continues_the_dataset(tiny_dataset, tmp_path):
+    ds = tmp_path / "ds"
+    shutil.copytree(tiny_dataset, ds)
+    variant = json.loads((ds / "manifest.json").read_text())["renderer"]["variant"]
+    res = run_cli("render", "--preset", "tiny", "--seed", 7, "--spp", 8, "--num-scenes", 5, "--variant", variant, "--out", ds, "--quiet")
+    assert res.returncode == 0, res.stderr
+    assert (ds / "scenes" / "000004").is_dir()
+
+
+def _parser_flags():
+    import argparse
+
+    from clearstereo.cli import build_parser
+
+    p = build_parser()
+    sub = next(a for a in p._actions if isinstance(a, argparse._SubParsersAction))
+    return p, {name: sp for name, sp in sub.choices.items()}
+
+
+def test_help_shows_the_value_used_never_none_and_never_twice():
+    import argparse
+
+    _, subs = _parser_flags()
+    for name, sp in subs.items():
+        text = sp.format_help()
+        assert "(default: None)" not in text, name
+        for action in sp._actions:
+            h = action.help or ""
+            assert h.count("default") <= 1, (name, action.option_strings)
+            if action.option_strings and not action.required and not isinstance(action, (argparse._StoreTrueAction, argparse._HelpAction)):
+                formatted = sp._get_formatter()._get_help_string(action)
+                assert "default" in formatted, (name, action.option_strings, h)
+
+
+def test_every_flag_the_readme_and_messages_name_exists():
+    """`clearstereo SUB ... --flag` in the README's commands, `python bench/X.py ... --flag`, and every --flag a
+    message of the package names, exist in the parser they belong to."""
+    import subprocess
+    import sys
+
+    top, subs = _parser_flags()
+    known = {name: set(sp._option_string_actions) | set(top._option_string_actions) for name, sp in subs.items()}
+    every = set().union(*known.values())
+    readme = (ROOT / "README.md").read_text()
+    checked = 0
+    for block in re.findall(r"```bash\n(.*?)```", readme, re.S):
+        for command in block.replace("\\\n", " ").splitlines():
+            for m in re.finditer(r"clearstereo (\w[\w-]*)(.*?)(?=&&|\||$|#)", command):
+                sub, rest = m.group(1), m.group(2)
+                if sub in known:
+                    for flag in re.findall(r"(?<![\w-])--[a-z][a-z0-9-]*", rest):
+                        assert flag in known[sub], (sub, flag, command)
+                        checked += 1
+    benches = {}
+    for m in re.finditer(r"python bench/(\w+)\.py([^`\n]*)", readme):
+        script, rest = m.group(1), m.group(2)
+        if script not in benches:
+            res = subprocess.run([sys.executable, str(ROOT / "bench" / f"{script}.py"), "--help"], capture_output=True, text=True)
+            assert res.returncode == 0, (script, res.stderr)
+            benches[script] = set(re.findall(r"--[a-z][a-z0-9-]*", res.stdout))
+        for flag in re.findall(r"(?<![\w-])--[a-z][a-z0-9-]*", rest):
+            assert flag in benches[script], (script, flag)
+            checked += 1
+    external = {"--array", "--nproc_per_node", "--index-url", "--cpus-per-task", "--time"}  # sbatch, torchrun, pip
+    for flag in re.findall(r"`(--[a-z][a-z0-9_-]*)", readme):  # flags named in the prose
+        assert flag in every or flag in external or any(flag in b for b in benches.values()), flag
+    assert checked > 40
+    for folder in ("clearstereo", "scenes", "materials", "groundtruth", "render", "training", "model"):
+        for path in (ROOT / folder).rglob("*.py"):
+            for literal in _message_strings(path):
+                for flag in re.findall(r"(?<![\w-])--[a-z][a-z0-9-]*", literal):
+                    assert flag in every or flag == "--help", (str(path.relative_to(ROOT)), flag, literal)
+
+
+def _message_strings(path):
+    """The string constants of a module that are not docstrings (messages, help texts, log lines)."""
+    import ast
+
+    tree = ast.parse(path.read_text())
+    docs = set()
+    for node in ast.walk(tree):
+        if isinstance(node, (ast.Module, ast.FunctionDef, ast.ClassDef, ast.AsyncFunctionDef)) and ast.get_docstring(node) is not None:
+            docs.add(id(node.body[0].value))
+    return [n.value for n in ast.walk(tree) if isinstance(n, ast.Constant) and isinstance(n.value, str) and id(n) not in docs]
+
+
+def test_a_plain_number_where_a_range_is_expected_is_that_constant():
+    from clearstereo.render.dataset import load_config
+
+    cfg = load_config("room", sets=["scene.camera.baseline=0.1", "scene.lights.environment_intensity=1.0"])
+    assert cfg.scene.camera.baseline == (0.1, 0.1) and cfg.scene.lights.environment_intensity == (1.0, 1.0)
+
+
+def test_verbose_logs_are_ours_and_torchrun_ranks_beyond_0_are_quiet(tiny_dataset, tmp_path):
+    import os
+    import subprocess
+    import sys
+
+    res = run_cli("-v", "stats", tiny_dataset, "--out", tmp_path / "st")
+    assert res.returncode == 0 and "STREAM" not in res.stderr and "PIL" not in res.stderr and "findfont" not in res.stderr
+    env = {**os.environ, "RANK": "1"}
+    res = subprocess.run(
+        [sys.executable, "-m", "clearstereo", "render", *TINY, "--num-scenes", "1", "--out", str(tmp_path / "r")],
+        capture_output=True, text=True, env=env, cwd=ROOT,
+    )  # fmt: skip
+    assert res.returncode == 0 and "done: rendered" not in res.stderr, res.stderr
+
+
+def test_evaluate_tables_have_the_documented_order():
+    from clearstereo.training.evaluate import region_order
+
+    names = ["behind/material:water", "first/class2", "behind/All", "first/material:clear_glass", "first/All", "first/Trans", "All"]
+    assert sorted(names, key=region_order) == [
+        "All",
+        "first/All",
+        "first/Trans",
+        "first/class2",
+        "first/material:clear_glass",
+        "behind/All",
+        "behind/material:water",
+    ]
+
+
+@pytest.mark.parametrize("tiles", [["left", "disparity"], ["left", "right", "disparity", "behind", "class", "occlusion"]])
+def test_preview_legend_names_only_what_is_shown(tiny_dataset, tmp_path, tiles):
+    from clearstereo.render.preview import _legend
+
+    legend = np.asarray(_legend(640, tuple(tiles)))
+    rows = (legend < 200).any(axis=(1, 2))  # lines that hold ink
+    expected = 1 + ("class" in tiles) * 2 + ("occlusion" in tiles)
+    blocks = np.count_nonzero(np.diff(rows.astype(int)) == 1) + int(rows[0])
+    assert blocks == expected  # one separate line per entry: nothing drawn over anything
+    res = run_cli("preview", tiny_dataset, "--out", tmp_path / "p.png", "--tiles", *tiles)
+    assert res.returncode == 0, res.stderr
