@@ -10,13 +10,20 @@ from __future__ import annotations
 
 import argparse
 import json
-import sys
 import time
 from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+
+def _reference_walk():
+    """tests/reference_walk.py, imported by its file path (benches leave the import path alone)."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("reference_walk", Path(__file__).resolve().parents[1] / "tests" / "reference_walk.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
 
 
 def main() -> None:
@@ -25,8 +32,7 @@ def main() -> None:
     ap.add_argument("--size", default="120x68")
     ap.add_argument("--seed", type=int, default=0)
     args = ap.parse_args()
-    from reference_walk import brute_force_layers
-
+    brute_force_layers = _reference_walk().brute_force_layers
     from clearstereo.groundtruth import compute_ground_truth
     from clearstereo.render.dataset import load_config
     from clearstereo.scenes.layouts import sample_seed, scene_rand

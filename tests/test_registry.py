@@ -47,7 +47,7 @@ def test_unknown_stage_is_an_error():
     from clearstereo.schema import SchemaError
     from clearstereo.training.config import load_train_config
 
-    with pytest.raises(SchemaError, match="stage: expected one of 'ilf', 'registration', 'fusion', 'end-to-end'"):
+    with pytest.raises(SchemaError, match="--set stage=warp: expected one of 'ilf', 'registration', 'fusion', 'end-to-end'"):
         load_train_config(None, ["stage=warp"])
 
 

@@ -74,8 +74,9 @@ def test_compare_puts_runs_side_by_side_and_maps_are_written(tiny_dataset, tmp_p
     row = next(line for line in res.stdout.splitlines() if line.startswith("| first/All |"))
     assert row == f"| first/All | {runs[0]['first/All']['epe']:.3f} | {runs[1]['first/All']['epe']:.3f} |"
     empty = [r for r, m in runs[0].items() if not m.get("images")]
-    for region in empty:  # no pixels: shown as such, never as a zero
-        assert f"| {region} | - | - |" in res.stdout
+    assert empty
+    for region in empty:  # no pixels in any run: left out, never shown as a zero
+        assert f"| {region} |" not in res.stdout
     assert (tmp_path / "cmp" / "compare_clearstereo_epe.png").is_file()
     bad = run_cli("compare", tmp_path / "r0.json", tmp_path / "pred0" / "clearstereo" / "000000.pfm")
     assert bad.returncode == 2 and "Traceback" not in bad.stderr
