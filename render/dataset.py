@@ -313,7 +313,7 @@ def _disk_full(e: OSError) -> bool:
     return e.errno in (errno.ENOSPC, getattr(errno, "EDQUOT", errno.ENOSPC))
 
 
-BYTES_PER_PIXEL = 600  # one sample's peak, measured at 960x540 (rays, labels, layers, both views' films)
+BYTES_PER_PIXEL = 600  # a room sample peaks at about 380 B per pixel (Mitsuba llvm, 960x540 -> 1920x1080); denoising guides add more
 
 
 def check_memory(cfg: DatasetConfig) -> None:
