@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import argparse
 import json
 import logging
 from pathlib import Path
@@ -48,7 +49,7 @@ def cmd_render(args) -> int:
         rr_depth=args.rr_depth,
         exr=args.exr or None,
         device=args.device,
-        denoise=args.denoise or None,
+        denoise=args.denoise,
         adaptive=args.adaptive or None,
         threads=args.threads,
     )
@@ -173,7 +174,10 @@ def add_parsers(sub, formatter) -> None:
     r.add_argument("--exr", action="store_true", help="also write linear left.exr / right.exr")
     r.add_argument("--device", choices=["cpu", "cuda", "optix"], help="Blender: Cycles device (default cpu)")
     r.add_argument(
-        "--denoise", action="store_true", help="Intel Open Image Denoise on both views, guided by albedo and normals (both backends)"
+        "--denoise",
+        action=argparse.BooleanOptionalAction,
+        help="Intel Open Image Denoise on both views, guided by albedo and normals (both backends; default: the preset's, "
+        "room on where the denoiser is installed, else off)",
     )
     r.add_argument("--adaptive", action="store_true", help="Blender: adaptive sampling")
     r.add_argument("--threads", type=int, help="Blender: fixed CPU thread count (default: all cores)")

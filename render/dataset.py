@@ -49,7 +49,7 @@ class DatasetConfig:
     variant: str | None = None  # Mitsuba variant; default: best available
     rr_depth: int | None = None  # Mitsuba: Russian roulette from this path depth (default 5)
     device: Literal["cpu", "cuda", "optix"] | None = None  # Blender: Cycles device (Mitsuba picks cuda by variant)
-    denoise: bool | None = None  # Blender: OIDN denoising
+    denoise: bool | None = None  # OIDN on both views (both backends); None: the preset's default (room: on)
     adaptive: bool | None = None  # Blender: adaptive sampling
     threads: int | None = None  # Blender: fixed CPU thread count
     scene: SceneConfig = field(default_factory=SceneConfig)
@@ -249,14 +249,20 @@ _BACKEND_FIELDS = ("spp", "max_depth", "variant", "rr_depth", "device", "denoise
 
 # Defaults a preset brings to a backend, where the config leaves the option unset. A closed room keeps light
 # bouncing: Russian roulette from the second bounce renders it about 2x faster, unbiased, with a little more
-# noise (bench/render_bench.py --preset room --rr-depth 5 2).
-PRESET_BACKEND_DEFAULTS = {("room", "mitsuba"): {"rr_depth": 2}}
+# noise (bench/render_bench.py --preset room --rr-depth 5 2). Rooms are denoised (clean images, as a camera's)
+# where the denoiser is installed: Cycles has its own, Mitsuba needs the `denoise` extra (pyoidn).
+PRESET_BACKEND_DEFAULTS = {("room", "mitsuba"): {"rr_depth": 2, "denoise": "if installed"}, ("room", "blender"): {"denoise": True}}
 
 
 def backend_settings(cfg: DatasetConfig) -> dict:
     """The backend options this config gives; unset ones take the preset's default, else the backend's."""
+    import importlib.util
+
     given = {k: getattr(cfg, k) for k in _BACKEND_FIELDS if getattr(cfg, k) is not None}
-    return {**PRESET_BACKEND_DEFAULTS.get((cfg.preset, cfg.backend), {}), **given}
+    out = {**PRESET_BACKEND_DEFAULTS.get((cfg.preset, cfg.backend), {}), **given}
+    if out.get("denoise") == "if installed":
+        out["denoise"] = importlib.util.find_spec("pyoidn") is not None
+    return out
 
 
 def _backend(cfg: DatasetConfig):

@@ -27,6 +27,13 @@ class CameraConfig:
     elevation_deg: Range = (15.0, 45.0)  # tabletop: above the table plane
     azimuth_deg: Range = (-35.0, 35.0)  # tabletop: around the table's vertical axis
     roll_deg: Range = (-5.0, 5.0)  # room: a hand-held rig's roll about its viewing axis
+    # Room: "table_side" puts the rig beside the support at the objects' cluster, as Booster's rig stood
+    # (0.3-1.2 m away, `height` above the support top, pitched down by `pitch_deg`, the cluster filling `fill`
+    # of the image width); "far" is the older view of the whole support from `distance` / `elevation_deg`.
+    rig: Literal["table_side", "far"] = "far"
+    height: Range = (0.1, 0.6)  # room table_side: eye above the support top, metres
+    pitch_deg: Range = (5.0, 40.0)  # room table_side: looking down by this much
+    fill: Range = (0.5, 0.9)  # room table_side: share of the image width the objects' cluster spans
     # Image scale before the sRGB encoding: a number, or "auto" (per scene, from the left view: the 99th
     # percentile of its brightest channel maps to 0.9, so images are neither dark nor clipped; both views get
     # the same factor).
@@ -38,6 +45,11 @@ class CameraConfig:
         if self.hfov_deg[1] >= 170:
             raise ValueError("camera.hfov_deg: expected < 170 degrees")
         _check_range("camera.distance", self.distance, positive=True)
+        _check_range("camera.height", self.height, positive=True)
+        _check_range("camera.pitch_deg", self.pitch_deg)
+        _check_range("camera.fill", self.fill, positive=True)
+        if not (-89 < self.pitch_deg[0] and self.pitch_deg[1] < 89) or self.fill[1] > 1.0:
+            raise ValueError("camera.pitch_deg: expected -89..89 degrees; camera.fill: expected shares in (0, 1]")
 
 
 @dataclass
@@ -52,10 +64,12 @@ class ObjectConfig:
     occluder_prob: float = 0.0  # room: chance of an object between the camera and the scene
     glass_door_prob: float = 0.0  # room: chance of a glass door or shower screen between the camera and the scene
     layered_prob: float = 0.0  # chance that a filled container holds a floating liquid on its liquid (oil on water)
+    cluster_radius: Range = (0.12, 0.3)  # room table_side: the main objects stand within this radius of one point
 
     def __post_init__(self):
         if self.count[0] < 0 or self.count[1] < self.count[0]:
             raise ValueError("objects.count: expected 0 <= lo <= hi")
+        _check_range("objects.cluster_radius", self.cluster_radius, positive=True)
         for name in ("occluder_prob", "glass_door_prob", "layered_prob"):
             if not 0.0 <= getattr(self, name) <= 1.0:
                 raise ValueError(f"objects.{name}: expected a probability in 0..1, got {getattr(self, name)}")
@@ -205,15 +219,16 @@ PRESETS: dict[str, dict] = {
         "width": 480,
         "height": 270,
         "camera": {
-            "distance": [0.35, 2.0],
-            "elevation_deg": [8.0, 50.0],
+            "rig": "table_side",
+            "distance": [0.3, 1.2],
+            "elevation_deg": [8.0, 50.0],  # the far rig's
             "azimuth_deg": [-50.0, 50.0],
             "hfov_deg": [55.0, 75.0],
             "exposure": "auto",
         },
         "objects": {
-            "count": [3, 7],
-            "families": {"container": 3.0, "glassware": 1.0, "mug": 1.0, "kitchenware": 1.0, "primitive": 1.0, "pane": 0.3},
+            "count": [6, 12],
+            "families": {"container": 4.0, "glassware": 2.0, "mug": 1.0, "kitchenware": 0.7, "primitive": 0.5, "pane": 0.2},
             "occluder_prob": 0.35,
             "glass_door_prob": 0.5,
             "layered_prob": 0.15,

@@ -260,20 +260,20 @@ def object_rand(rng: np.random.Generator, family: str, cfg: SceneConfig) -> tupl
     return kind, [vessels.Part("", family, shape, ROLE[family])]
 
 
-def _parts_vertices(parts) -> np.ndarray:
+def parts_vertices(parts) -> np.ndarray:
     return np.concatenate([build_mesh(p.shape.kind, p.shape.params).vertices + np.asarray(p.offset) for p in parts])
 
 
-def _place_objects(rng_obj, cfg: SceneConfig, b: _Builder, propose, count: tuple[int, int] | None = None, prefix: str = "") -> None:
+def _place_objects(rng_obj, cfg: SceneConfig, b: _Builder, propose, count: tuple[int, int] | None = None, prefix: str = "") -> list:
     """Rejection-sample non-overlapping bounding spheres; `propose(rng, family, shape, vertices)` ->
-    (centre, radius, transform) or None."""
+    (centre, radius, transform) or None. Returns the (centre, radius) of each placed object."""
     placed: list[tuple[np.ndarray, float]] = []
     lo, hi = count or cfg.objects.count
     n = int(rng_obj.integers(lo, hi + 1))
     for k in range(n):
         family = _pick(rng_obj, cfg.objects.families, "objects.families")
         kind, parts = object_rand(rng_obj, family, cfg)
-        vertices = _parts_vertices(parts)  # once per object, not per placement attempt
+        vertices = parts_vertices(parts)  # once per object, not per placement attempt
         for _attempt in range(40):
             proposal = propose(rng_obj, family, parts[0].shape, vertices)
             if proposal is None:
@@ -286,6 +286,7 @@ def _place_objects(rng_obj, cfg: SceneConfig, b: _Builder, propose, count: tuple
                 else:
                     b.add_parts(f"{prefix}{family}{k}_{kind}", parts, transform)
                 break
+    return placed
 
 
 def tabletop_rand(rng_cam, rng_obj, rng_light, cfg: SceneConfig, b: _Builder) -> StereoRig:

@@ -38,6 +38,17 @@ class Support:
         c, s = np.cos(self.yaw), np.sin(self.yaw)
         return self.centre + np.array([[c, -s], [s, c]]) @ local_xy
 
+    def to_local(self, xy: np.ndarray) -> np.ndarray:
+        c, s = np.cos(self.yaw), np.sin(self.yaw)
+        return np.array([[c, s], [-s, c]]) @ (np.asarray(xy) - self.centre)
+
+    def local_front(self) -> np.ndarray:
+        """The approach direction in the support's own frame (its local -y for a table, +-x for a counter)."""
+        return self.to_local(self.centre + self.front)
+
+    def contains(self, xy: np.ndarray, margin: float = 0.0) -> bool:
+        return bool((np.abs(self.to_local(xy)) <= self.half + margin).all())
+
 
 def _uv(size: float, tile: float) -> float:
     return round(size / tile, 6)
@@ -132,20 +143,19 @@ def _footprint(sup: Support, margin: float = 0.05) -> tuple[np.ndarray, np.ndarr
 
 
 def _glass_door(rng, b, eye, target, supports: list[Support], w: float, d: float, avoid: list[np.ndarray]) -> dict:
-    """A glass door or shower screen standing on the floor between the camera and the objects, one of its edges
-    in view (part of the picture is seen through it), in a thin metal frame. Where it does not fit (the camera
-    too close to the objects, or every spot tried near the camera, a point of `avoid`, furniture or a wall),
-    the record says why instead."""
+    """A glass door or shower screen standing on the floor, in a thin metal frame: between the camera and the
+    objects with one of its edges in view (part of the picture is seen through it), or, when the camera stands
+    within 0.7 m of the objects, behind them (the room beyond is seen through it). Where it does not fit (every
+    spot tried cuts a wall or furniture, or stands at the camera or a point of `avoid`) the record says why."""
     view = (target - eye)[:2]
     dist = float(np.linalg.norm(view))
-    if dist < 0.7:
-        return {"placed": False, "why": "the camera is within 0.7 m of the objects (no room for a door between)"}
+    behind = dist < 0.7
     ahead = view / dist
     side = np.array([-ahead[1], ahead[0]])
     width, height, pane_t, bar = rng.uniform(0.7, 1.0), rng.uniform(1.8, 2.05), 0.008, 0.025
     for _attempt in range(DOOR_TRIES):
-        t = rng.uniform(0.2, 0.6)
-        centre = eye[:2] + ahead * dist * t + side * rng.choice([-1.0, 1.0]) * rng.uniform(0.25, 0.5) * width
+        reach = dist + rng.uniform(0.6, 1.6) if behind else dist * rng.uniform(0.2, 0.6)
+        centre = eye[:2] + ahead * reach + side * rng.choice([-1.0, 1.0]) * rng.uniform(0.25, 0.5) * width
         yaw = float(np.arctan2(ahead[1], ahead[0]) + np.pi / 2 + rng.uniform(-0.35, 0.35))  # its face to the camera
         rot = fam.yaw(yaw)
         # its footprint (with the frame) against the walls, the furniture and the camera
@@ -176,7 +186,7 @@ def _glass_door(rng, b, eye, target, supports: list[Support], w: float, d: float
         pos = np.array([*centre, GAP]) + rot @ np.array([x, 0.0, z])
         b.add(f"door_frame{k}", "frame", Shape("box", {"size": [round(sx, 6), bar, round(sz, 6)]}), trs(pos, rot), material=frame)
         frame = b.objects[-1].material  # one metal for the whole frame
-    return {"placed": True, "width": round(float(width), 6), "height": round(float(height), 6)}
+    return {"placed": True, "where": "behind" if behind else "between", "width": round(float(width), 6), "height": round(float(height), 6)}
 
 
 def _ceiling_lights(rng, cfg, b, centre, w: float, d: float, h: float, spread: float) -> None:
@@ -189,6 +199,69 @@ def _ceiling_lights(rng, cfg, b, centre, w: float, d: float, h: float, spread: f
         room = np.array([w, d]) / 2 - size / 2 - 0.05
         xy = np.clip(centre[:2] + offset, -room, room)
         b.emitter(f"light{k}", trs((*xy, h - 0.02 - 0.01 * k), np.diag([1.0, -1.0, -1.0])), size, radiance, colour_temperature(rng, cfg)[0])
+
+
+def _cluster(rng, cfg, sup: Support) -> tuple[np.ndarray, float]:
+    """Where the main objects stand: a disc (local centre, radius) on the support, near its approached edge."""
+    radius = float(min(rng.uniform(*cfg.objects.cluster_radius), *(sup.half - 0.02)))
+    f = sup.local_front()
+    u = np.array([-f[1], f[0]])
+    depth, across = float(np.abs(sup.half @ np.abs(f))), float(np.abs(sup.half @ np.abs(u)))
+    along = rng.uniform(-1.0, 1.0) * max(across - radius, 0.0)
+    # a strip of 4-20 cm left free at the edge, for a foreground object between the camera and the cluster
+    inward = max(depth - radius - rng.uniform(0.04, 0.2), radius - depth)
+    return along * u + inward * f, radius
+
+
+def _table_side_eye(rng, cfg, sup: Support, cluster, supports: list[Support], w: float, d: float, h: float):
+    """A rig standing at the support: the cluster fills `fill` of the image width from 0.3-1.2 m (camera.distance),
+    `height` above the support top, pitched down by `pitch_deg`, from the approached side within `azimuth_deg`;
+    never inside furniture or a wall (tries again, then keeps the nearest clear spot in the room)."""
+    cam = cfg.camera
+    centre = sup.to_world(cluster[0])
+    target = np.array([*centre, sup.top + 0.06])  # about the objects' mid height
+    tan_half = np.tan(np.deg2rad(np.mean(cam.hfov_deg)) / 2)
+    for _ in range(20):
+        dist = float(np.clip(cluster[1] / (rng.uniform(*cam.fill) * tan_half), *cam.distance))
+        pitch = np.deg2rad(rng.uniform(*cam.pitch_deg))
+        rise = float(np.clip(0.06 + dist * np.tan(pitch), *cam.height))
+        az = np.arctan2(sup.front[1], sup.front[0]) + np.deg2rad(rng.uniform(*cam.azimuth_deg))
+        eye = np.array([*(centre + dist * np.array([np.cos(az), np.sin(az)])), sup.top + rise])
+        inside = (np.abs(eye[:2]) < [w / 2 - 0.15, d / 2 - 0.15]).all() and 0.2 < eye[2] < h - 0.15
+        if inside and not any(s.contains(eye[:2], 0.05) and eye[2] < s.top + 0.05 for s in supports):
+            return eye, target
+    return np.clip(eye, [-w / 2 + 0.15, -d / 2 + 0.15, 0.2], [w / 2 - 0.15, d / 2 - 0.15, h - 0.15]), target
+
+
+def _occluder(rng, cfg, b, sup: Support, eye, target, pose, placed, on) -> dict:
+    """A bottle, mug or box standing on the support's edge nearer the camera than the cluster, towards an
+    image edge: partly hides the objects as a real foreground object does. Records why when none fits."""
+    from clearstereo.scenes.layouts import object_rand, parts_vertices
+
+    family = ("container", "mug", "primitive")[int(rng.integers(3))]
+    kind, parts = object_rand(rng, family, cfg)
+    if family == "primitive":  # an upright box (a carton), not a tilted shape in the air
+        size = [round(float(v), 6) for v in rng.uniform([0.05, 0.05, 0.08], [0.1, 0.1, 0.2])]
+        kind, parts[0].shape = "box", Shape("box", {"size": size})
+    vertices = parts_vertices(parts)
+    f = sup.local_front()
+    depth = float(np.abs(sup.half @ np.abs(f)))
+    cam, aim = sup.to_local(eye[:2]), sup.to_local(target[:2])
+    side = sup.to_local(sup.centre + pose[:3, 0][:2]) * rng.choice([-1.0, 1.0])  # towards an image edge
+    for _ in range(30):
+        edge = depth - rng.uniform(0.03, 0.12)  # how far out along the approach direction: near the edge
+        k = (edge - aim @ f) / ((cam - aim) @ f) if abs((cam - aim) @ f) > 1e-9 else 0.0
+        local = aim + np.clip(k, 0.0, 1.0) * (cam - aim) + side * rng.uniform(0.02, 0.15)
+        spot = sup.to_world(local)
+        proposal = on(sup, spot=spot)(rng, family, parts[0].shape, vertices)
+        if proposal is None:
+            continue
+        at, radius, transform = proposal
+        if all(np.linalg.norm(at[:2] - q[:2]) > radius + r + 0.005 for q, r in placed):
+            placed.append((at, radius))
+            b.add_parts(f"occluder_{kind}", parts, transform)
+            return {"placed": True, "family": family, "at": [round(float(v), 6) for v in at]}
+    return {"placed": False, "why": "no free spot on the support between the camera and the objects in 30 tries"}
 
 
 def room_rand(rng_cam, rng_obj, rng_light, cfg, b) -> object:
@@ -214,18 +287,29 @@ def room_rand(rng_cam, rng_obj, rng_light, cfg, b) -> object:
         )
     scale_lo, scale_hi = cfg.objects.scale
 
-    def on(support: Support, margin_front: float = 0.0):
+    def on(support: Support, disc: tuple[np.ndarray, float] | None = None, spot: np.ndarray | None = None):
+        """Proposals resting on `support`, inside its rectangle: anywhere, inside `disc` ((local centre, radius)),
+        or at the world point `spot`."""
+
         def propose(rng, family, shape, vertices):
             s = float(rng.uniform(scale_lo, scale_hi))
             rot = fam.yaw(rng.uniform(0, 2 * np.pi))
-            if family == "kitchenware" and shape.kind == "box":
-                rot = fam.yaw(rng.uniform(0, 2 * np.pi))  # cutlery lies flat already
             lo, hi = _bounds(vertices, rot, s)
             radius = float(np.linalg.norm((hi - lo)[:2]) / 2)
             room = support.half - radius - 0.01
             if (room <= 0).any():
                 return None
-            local = np.array([rng.uniform(-room[0], room[0]), rng.uniform(-room[1], room[1] - margin_front)])
+            if spot is not None:
+                local = support.to_local(spot)
+                if (np.abs(local) > room).any():
+                    return None
+            elif disc is None:
+                local = np.array([rng.uniform(-room[0], room[0]), rng.uniform(-room[1], room[1])])
+            else:
+                r, a = disc[1] * np.sqrt(rng.random()), rng.uniform(0, 2 * np.pi)
+                local = disc[0] + r * np.array([np.cos(a), np.sin(a)])
+                if (np.abs(local) > room).any():
+                    return None
             xy = support.to_world(local)
             offset = -(lo + hi) / 2
             pos = np.array([xy[0] + offset[0], xy[1] + offset[1], support.top - lo[2] + GAP])
@@ -234,18 +318,23 @@ def room_rand(rng_cam, rng_obj, rng_light, cfg, b) -> object:
         return propose
 
     main = supports[int(rng_obj.integers(len(supports)))] if len(supports) > 1 and rng_obj.random() < 0.3 else supports[0]
-    _place_objects(rng_obj, cfg, b, on(main))
+    cam = cfg.camera
+    cluster = _cluster(rng_obj, cfg, main) if cam.rig == "table_side" else None
+    placed = _place_objects(rng_obj, cfg, b, on(main, cluster))
     for k, sup in enumerate(s for s in supports if s is not main):
         _place_objects(rng_obj, cfg, b, on(sup), count=(0, 3), prefix=f"s{k}_")
 
-    # A hand-held rig: a point above the main support seen from its front, 0.3-2.5 m away, small roll.
-    cam = cfg.camera
-    target = np.array([*main.to_world(np.array([rng_cam.uniform(-0.5, 0.5) * main.half[0], 0.0])), main.top + rng_cam.uniform(0.03, 0.15)])
-    dist = rng_cam.uniform(*cam.distance)
-    elev = np.deg2rad(rng_cam.uniform(*cam.elevation_deg))
-    az = np.arctan2(main.front[1], main.front[0]) + np.deg2rad(rng_cam.uniform(*cam.azimuth_deg))
-    eye = target + dist * np.array([np.cos(az) * np.cos(elev), np.sin(az) * np.cos(elev), np.sin(elev)])
-    eye = np.clip(eye, [-w / 2 + 0.1, -d / 2 + 0.1, 0.3], [w / 2 - 0.1, d / 2 - 0.1, h - 0.15])
+    if cluster is not None:
+        eye, target = _table_side_eye(rng_cam, cfg, main, cluster, supports, w, d, h)
+    else:  # the far view: a point above the main support seen from its front, small roll
+        target = np.array(
+            [*main.to_world(np.array([rng_cam.uniform(-0.5, 0.5) * main.half[0], 0.0])), main.top + rng_cam.uniform(0.03, 0.15)]
+        )
+        dist = rng_cam.uniform(*cam.distance)
+        elev = np.deg2rad(rng_cam.uniform(*cam.elevation_deg))
+        az = np.arctan2(main.front[1], main.front[0]) + np.deg2rad(rng_cam.uniform(*cam.azimuth_deg))
+        eye = target + dist * np.array([np.cos(az) * np.cos(elev), np.sin(az) * np.cos(elev), np.sin(elev)])
+        eye = np.clip(eye, [-w / 2 + 0.1, -d / 2 + 0.1, 0.3], [w / 2 - 0.1, d / 2 - 0.1, h - 0.15])
     pose = np.asarray(look_at(eye, target))
     roll = np.deg2rad(rng_cam.uniform(*cam.roll_deg))
     c, s = np.cos(roll), np.sin(roll)
@@ -253,13 +342,11 @@ def room_rand(rng_cam, rng_obj, rng_light, cfg, b) -> object:
     rig = _rig(rng_cam, cfg, to_matrix(pose))
 
     avoid: list[np.ndarray] = []
-    if rng_obj.random() < cfg.objects.occluder_prob:  # something between the camera and the objects, near the camera
-        t = rng_obj.uniform(0.3, 0.5)
-        side = pose[:3, 0] * rng_obj.choice([-1.0, 1.0]) * rng_obj.uniform(0.15, 0.3)  # towards an image edge
-        p = eye + t * (target - eye) + t * np.linalg.norm(target - eye) * side
-        kind, shape = fam.primitive_rand(rng_obj)
-        b.add(f"occluder_{kind}", "primitive", shape, trs(p, fam.random_rotation(rng_obj), float(rng_obj.uniform(0.6, 1.0))))
-        avoid.append(p)
+    occluder = None
+    if rng_obj.random() < cfg.objects.occluder_prob:  # a real object standing nearer the camera, towards an image edge
+        occluder = _occluder(rng_obj, cfg, b, main, eye, target, pose, placed, on)
+        if occluder["placed"]:
+            avoid.append(np.asarray(occluder.pop("at")))
     centre = np.array([*main.centre, main.top])
     door = _glass_door(rng_obj, b, eye, target, supports, w, d, avoid) if rng_obj.random() < cfg.objects.glass_door_prob else None
     _ceiling_lights(rng_light, cfg, b, centre, w, d, h, min(w, d) / 3)
@@ -270,5 +357,12 @@ def room_rand(rng_cam, rng_obj, rng_light, cfg, b) -> object:
     if sunlit:
         add_sun(rng_light, cfg, b, towards=np.array([0.0, 1.0]))  # the window's outside
     b.info["exposure"] = cfg.camera.exposure
-    b.info["room"] = {"size": [round(float(v), 6) for v in (w, d, h)], "window": window, "supports": len(supports), "glass_door": door}
+    b.info["room"] = {
+        "size": [round(float(v), 6) for v in (w, d, h)],
+        "window": window,
+        "supports": len(supports),
+        "glass_door": door,
+        "occluder": occluder,
+        "rig": cam.rig,
+    }
     return rig

@@ -346,3 +346,71 @@ def test_a_door_asked_for_always_is_placed_or_the_scene_says_why(tmp_path):
     assert rec["asked"] == 6 and rec["placed"] + sum(rec["not placed"].values()) == 6
     if rec["placed"] < 6:
         assert f"NOTE: glass door asked for in 6 samples, placed in {rec['placed']}" in res.stdout
+
+
+def test_table_side_rig_frames_a_cluster_of_glass_and_nothing_floats():
+    """The room default: the rig stands 0.3-1.2 m from the objects' cluster, 0.1-0.6 m above the support, looking
+    down; every object rests on a support (lowest point within 1 mm of its top) and the occluder is one of them;
+    transparent objects fill a large share of the frame."""
+    rooms = _rooms(50, occluder_prob=1.0)
+    shares, in_view, occluders = [], [], 0
+    for k, scene in enumerate(rooms):
+        meshes = dict(zip([o.name for o in scene.objects], scene.world_meshes()))
+        tops = sorted({round(float(m.vertices[:, 2].max()), 6) for n, m in meshes.items() if n.endswith("_top") or n in ("shelf",)})
+        heads = {o.name for o in scene.objects}
+        from clearstereo.groundtruth.intersect import compound_of
+
+        for o in scene.objects:
+            if o.family in ("glassware", "mug", "kitchenware", "primitive", "pane") and compound_of(o.name, heads) == o.name:
+                zmin = float(meshes[o.name].vertices[:, 2].min())
+                assert any(abs(zmin - t) <= 1e-3 for t in tops), (k, o.name, zmin, tops)
+        occ = scene.info["room"]["occluder"]
+        if occ and occ["placed"]:
+            occluders += 1
+            assert any(o.name.startswith("occluder_") for o in scene.objects)
+        eye = np.asarray(scene.rig.pose)[:3, 3]
+        target_dist = min(
+            np.linalg.norm(eye[:2] - meshes[o.name].vertices[:, :2].mean(0)) for o in scene.objects if o.family == "glassware"
+        )
+        assert target_dist < 1.6, k
+        gt = compute_ground_truth(scene)
+        fam = np.array([o.family for o in scene.objects] + ["none"])
+        transparent = np.array([scene.materials[o.material].transparent for o in scene.objects] + [False])
+        inst = gt.instance_left.astype(int) - 1
+        vessel = transparent[inst] & ~np.isin(fam[inst], ["window", "glass_door", "none"])
+        shares.append(vessel.mean())
+        in_view.append(len({compound_of(scene.objects[i].name, heads) for i in np.unique(inst[vessel])}))
+    assert np.median(shares) >= 0.15, np.median(shares)
+    assert np.mean(np.array(in_view) >= 3) >= 0.8, in_view
+    assert occluders >= 15
+
+
+def _photometric_margin(root) -> float:
+    """1 - (mean |left - right warped by the true disparity|) / (the same at +-1 px), on matte pixels the right
+    camera sees: how much the images themselves tell the true disparity from a wrong one."""
+    from clearstereo import sample_format
+    from clearstereo.render.check import sample_right_at
+
+    at, off = [], []
+    for folder in sample_format.sample_folders(root):
+        s = sample_format.load(folder, ["left", "right", "disp_left", "class_left", "occ_left"])
+        left, disp = s["left"].astype(np.float64), s["disp_left"].astype(np.float64)
+        mask = (s["class_left"] == 0) & (s["occ_left"] > 0) & (disp > 0)
+        warped = {k: sample_right_at(s["right"].astype(np.float64), disp + k) for k in (-1.0, 0.0, 1.0)}
+        for k, (w, ok) in warped.items():
+            m = mask & ok & warped[-1.0][1] & warped[1.0][1]
+            (at if k == 0 else off).append(np.abs(w - left).mean(axis=2)[m].mean())
+    return 1.0 - float(np.mean(at)) / float(np.mean(off))
+
+
+def test_rooms_are_clean_by_default_and_their_images_tell_the_true_disparity(tmp_path):
+    """The README's first command, smaller: denoised by default (the denoise extra is installed here), and the
+    photometric error at the true disparity is at least 10 % below that at +-1 px; --no-denoise turns it off."""
+    pytest.importorskip("pyoidn", reason="the denoise extra is not installed")
+    common = ["render", "--preset", "room", "--num-scenes", 3, "--spp", 16, "--width", 160, "--height", 90, "--quiet"]
+    assert run_cli(*common, "--out", tmp_path / "clean").returncode == 0
+    assert run_cli(*common, "--out", tmp_path / "raw", "--no-denoise").returncode == 0
+    meta = json.loads((tmp_path / "clean" / "scenes" / "000000" / "meta.json").read_text())
+    assert meta["renderer"]["denoise"] == "oidn", meta["renderer"]
+    clean, raw = _photometric_margin(tmp_path / "clean"), _photometric_margin(tmp_path / "raw")
+    assert clean >= 0.10 and clean > raw, (clean, raw)

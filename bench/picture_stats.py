@@ -1,0 +1,131 @@
+"""What a preset's pictures hold and how they look, over many samples: Booster class shares, the share of pixels
+whose first surface is a transparent object (vessels, liquids, panes; not windows, doors or screens), how many
+transparent objects are in view, clipped and near-black shares, and image statistics (RMS contrast, mean
+luminance gradient, Hasler-Suesstrunk colourfulness).
+
+Renders N samples of a preset into a temporary dataset (Mitsuba, as `clearstereo render` does) and reads them
+back. Prints one JSON object.
+Usage: python bench/picture_stats.py [--preset room] [--num 100] [--size 160x90] [--spp 16]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+CLIPPED = 254  # an 8-bit sRGB channel at or above this is saturated
+BLACK = 10  # an 8-bit sRGB luminance below this is near black
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--preset", default="room")
+    ap.add_argument("--num", type=int, default=100)
+    ap.add_argument("--size", default="160x90")
+    ap.add_argument("--spp", type=int, default=16)
+    ap.add_argument("--seed", type=int, default=0)
+    args = ap.parse_args()
+    from clearstereo import sample_format
+
+    w, h = args.size.split("x")
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp) / "ds"
+        cmd = [
+            sys.executable,
+            "-m",
+            "clearstereo",
+            "render",
+            "--preset",
+            args.preset,
+            "--num-scenes",
+            str(args.num),
+            "--width",
+            w,
+            "--height",
+            h,
+            "--spp",
+            str(args.spp),
+            "--seed",
+            str(args.seed),
+            "--out",
+            str(out),
+            "--quiet",
+        ]
+        subprocess.run(cmd, check=True)
+        clipped, black, exposures, per_image, looks, coverage, in_view = 0, 0, [], [], [], [], []
+        total, classes = 0, np.zeros(5)
+        for folder in sample_format.sample_folders(out):
+            img = sample_format.read(folder, "left").astype(np.float64)
+            lum = img @ np.array([0.2126, 0.7152, 0.0722])
+            c, b = int((img >= CLIPPED).any(axis=2).sum()), int((lum < BLACK).sum())
+            clipped, black, total = clipped + c, black + b, total + lum.size
+            per_image.append((c / lum.size, b / lum.size))
+            exposures.append(json.loads((folder / "meta.json").read_text()).get("exposure", 1.0))
+            looks.append(_looks(img, lum))
+            cls = sample_format.read(folder, "class_left")
+            classes += np.bincount(np.minimum(cls.ravel(), 4), minlength=5)
+            share, n = _transparent_objects(folder, sample_format)
+            coverage.append(share)
+            in_view.append(n)
+    per, looks = np.array(per_image), np.array(looks)
+    print(
+        json.dumps(
+            {
+                "preset": args.preset,
+                "samples": len(per_image),
+                "size": args.size,
+                "spp": args.spp,
+                "class_share": {name: float(v) for name, v in zip(("0", "1", "2", "3", "none"), classes / classes.sum())},
+                "transparent_object_share_median": float(np.median(coverage)),
+                "transparent_object_share_p25": float(np.percentile(coverage, 25)),
+                "transparent_objects_in_view_median": float(np.median(in_view)),
+                "samples_with_3_or_more_transparent_objects": float(np.mean(np.array(in_view) >= 3)),
+                "rms_contrast_median": float(np.median(looks[:, 0])),
+                "mean_gradient_median": float(np.median(looks[:, 1])),
+                "colourfulness_median": float(np.median(looks[:, 2])),
+                "clipped_share": clipped / total,
+                "near_black_share": black / total,
+                "clipped_share_p95_image": float(np.percentile(per[:, 0], 95)),
+                "near_black_share_p95_image": float(np.percentile(per[:, 1], 95)),
+                "exposure_min": float(np.min(exposures)),
+                "exposure_median": float(np.median(exposures)),
+                "exposure_max": float(np.max(exposures)),
+                "definitions": f"clipped: any sRGB channel >= {CLIPPED}; near black: sRGB luminance < {BLACK}",
+            },
+            indent=1,
+        )
+    )
+
+
+def _looks(img: np.ndarray, lum: np.ndarray) -> tuple[float, float, float]:
+    """RMS contrast of luminance / 255, mean |gradient| of luminance per pixel (8-bit units), and colourfulness
+    (Hasler and Suesstrunk 2003, on 8-bit sRGB)."""
+    gy, gx = np.gradient(lum)
+    rg, yb = img[..., 0] - img[..., 1], 0.5 * (img[..., 0] + img[..., 1]) - img[..., 2]
+    colourful = np.hypot(rg.std(), yb.std()) + 0.3 * np.hypot(rg.mean(), yb.mean())
+    return float(lum.std() / 255.0), float(np.hypot(gx, gy).mean()), float(colourful)
+
+
+def _transparent_objects(folder, sample_format) -> tuple[float, int]:
+    """The share of pixels whose first surface is a transparent object (not a window, door or screen), and how
+    many such objects (a container and its liquid count once) are in view."""
+    from clearstereo.groundtruth.intersect import compound_of
+    from clearstereo.scenes.scene import load_scene
+
+    scene = load_scene(folder / "scene.json")
+    transparent = [scene.materials[o.material].transparent and o.family not in ("window", "glass_door") for o in scene.objects]
+    inst = sample_format.read(folder, "instance_left").astype(np.int64) - 1
+    mask = np.array([*transparent, False])[inst]
+    names = {o.name for o in scene.objects}
+    seen = {compound_of(scene.objects[i].name, names) for i in np.unique(inst[mask])}
+    return float(mask.mean()), len(seen)
+
+
+if __name__ == "__main__":
+    main()
