@@ -80,6 +80,11 @@ def dataset_stats(root: Path) -> dict:
 
 
 def stats_figure(stats: dict, out: Path) -> Path:
+    return figures.save(stats_plot(stats), out)
+
+
+def stats_plot(stats: dict):
+    """The stats figure (matplotlib): class and material shares, disparity histograms, layers, families, brightness."""
 
     fig, ax = figures.pyplot().subplots(2, 3, figsize=(16, 9))
     shares = stats["class_pixel_share"]
@@ -113,4 +118,4 @@ def stats_figure(stats: dict, out: Path) -> Path:
         a.tick_params(labelsize=8)
     fig.suptitle(f"{stats['samples']} samples")
     fig.tight_layout(rect=(0, 0, 1, 0.97))
-    return figures.save(fig, out)
+    return fig

@@ -244,3 +244,28 @@ def test_preview_legend_names_only_what_is_shown(tiny_dataset, tmp_path, tiles):
     assert blocks == expected  # one separate line per entry: nothing drawn over anything
     res = run_cli("preview", tiny_dataset, "--out", tmp_path / "p.png", "--tiles", *tiles)
     assert res.returncode == 0, res.stderr
+
+
+def test_stats_and_compare_figures_have_no_colliding_or_cut_text(tiny_dataset):
+    """stats.png and a compare chart of a clearstereo evaluation with many material regions: no two texts overlap
+    and none leaves the figure; compare groups regions into panels and leaves empty regions out."""
+    from clearstereo import figures
+    from clearstereo.render.stats import dataset_stats, stats_plot
+    from clearstereo.training.evaluate import compare_plot, compare_table
+
+    stats = dataset_stats(tiny_dataset)
+    stats["object_families"] = {f"family_with_a_long_name_{k}": k for k in range(14)}  # a room's many families
+    assert figures.text_overlaps(stats_plot(stats)) == []
+    regions = ["All", "Trans", "NonTrans", "class0", "class1", "class2", "class3"] + [f"material:template_{k}" for k in range(30)]
+    summary = {
+        f"{lab}/{r}": {"images": 0 if r == "class1" else 2, "epe": 1.0 + k / 10}
+        for lab in ("first", "behind")
+        for k, r in enumerate(regions)
+    }
+    runs = {name: [{"dataset": "clearstereo", "summary": summary}] for name in ("base", "tuned")}
+    _, data = compare_table(runs, "epe")
+    rows = data["clearstereo"]
+    assert "first/class1" not in rows and len(rows) == 2 * (len(regions) - 1)
+    fig = compare_plot(rows, "epe", list(runs), "clearstereo")
+    assert len(fig.axes) == 2 * (1 + 3)  # first surface / behind glass: classes, then 30 materials over 3 panels
+    assert figures.text_overlaps(fig) == []

@@ -234,32 +234,44 @@ def compare_table(runs: dict[str, list[dict]], metric: str, patterns: list[str] 
 
 
 def compare_charts(data: dict, metric: str, out: Path, runs: list[str]) -> list[Path]:
-    """One figure per dataset: a panel of grouped bars for each region group (first-surface regions, behind
-    regions, then their materials), one bar per run, a gap where a run has no pixels in that region."""
+    """One figure per dataset (compare_DATASET_METRIC.png), see `compare_plot`."""
     from clearstereo import figures
 
-    written = []
-    for dataset, rows in data.items():
-        groups: dict[str, list[str]] = {}
-        for region in rows:
-            groups.setdefault(region_group(region), []).append(region)
-        widest = max(len(g) for g in groups.values())
-        fig, axes = figures.pyplot().subplots(
-            len(groups), 1, figsize=(min(18.0, max(6.0, 0.35 * widest * max(1, len(runs)) + 2.5)), 3.2 * len(groups)), squeeze=False
-        )
-        width = 0.8 / max(1, len(runs))
-        for ax, (group, regions) in zip(axes[:, 0], groups.items()):
-            for k, run in enumerate(runs):
-                vals = [rows[r].get(run) for r in regions]
-                xs = [i + k * width for i, v in enumerate(vals) if v is not None]
-                ax.bar(xs, [v for v in vals if v is not None], width, label=run)
-            labels = [r.rpartition("/")[2].removeprefix("material:") for r in regions]
-            ax.set_xticks([i + 0.4 - width / 2 for i in range(len(regions))], labels, rotation=30, ha="right", fontsize=8)
-            ax.set(title=f"{dataset}: {metric}, {group}", ylabel=metric)
-            ax.legend(fontsize=8)
-        fig.tight_layout()
-        written.append(figures.save(fig, Path(out) / f"compare_{dataset}_{metric}.png"))
-    return written
+    return [figures.save(compare_plot(rows, metric, runs, ds), Path(out) / f"compare_{ds}_{metric}.png") for ds, rows in data.items()]
+
+
+PANEL_REGIONS = 12
+
+
+def compare_plot(rows: dict, metric: str, runs: list[str], dataset: str):
+    """A panel of grouped bars for each region group (first-surface regions, behind regions, then their
+    materials), one bar per run, a gap where a run has no pixels in that region."""
+    from clearstereo import figures
+
+    groups: dict[str, list[str]] = {}
+    for region in rows:
+        groups.setdefault(region_group(region), []).append(region)
+    panels = {}  # at most PANEL_REGIONS a panel: long material lists go on over several
+    for group, regions in groups.items():
+        for k in range(0, len(regions), PANEL_REGIONS):
+            panels[group + (f" ({k // PANEL_REGIONS + 1})" if len(regions) > PANEL_REGIONS else "")] = regions[k : k + PANEL_REGIONS]
+    groups = panels
+    widest = max(len(g) for g in groups.values())
+    fig, axes = figures.pyplot().subplots(
+        len(groups), 1, figsize=(min(18.0, max(6.0, 0.3 * widest * max(2, len(runs)) + 2.5)), 3.4 * len(groups)), squeeze=False
+    )
+    width = 0.8 / max(1, len(runs))
+    for ax, (group, regions) in zip(axes[:, 0], groups.items()):
+        for k, run in enumerate(runs):
+            vals = [rows[r].get(run) for r in regions]
+            xs = [i + k * width for i, v in enumerate(vals) if v is not None]
+            ax.bar(xs, [v for v in vals if v is not None], width, label=run)
+        labels = [r.rpartition("/")[2].removeprefix("material:") for r in regions]
+        ax.set_xticks([i + 0.4 - width / 2 for i in range(len(regions))], labels, rotation=30, ha="right", fontsize=8)
+        ax.set(title=f"{dataset}: {metric}, {group}", ylabel=metric)
+        ax.legend(fontsize=8)
+    fig.tight_layout()
+    return fig
 
 
 def markdown_table(results: list[dict]) -> str:
