@@ -43,7 +43,11 @@ def text_overlaps(fig) -> list[tuple[str, str]]:
         inside = box.x1 > frame.x0 and box.x0 < frame.x1 and box.y1 > frame.y0 and box.y0 < frame.y1
         if box.width > 0 and box.height > 0 and inside:  # wholly outside: a tick beyond the limits, never drawn
             boxes.append((t.get_text(), box))
-    out = [(name, "the figure's edge") for name, b in boxes if b.x0 < frame.x0 - 1 or b.x1 > frame.x1 + 1 or b.y0 < frame.y0 - 1 or b.y1 > frame.y1 + 1]
+    out = [
+        (name, "the figure's edge")
+        for name, b in boxes
+        if b.x0 < frame.x0 - 1 or b.x1 > frame.x1 + 1 or b.y0 < frame.y0 - 1 or b.y1 > frame.y1 + 1
+    ]
     for i, (na, a) in enumerate(boxes):
         for nb, b in boxes[i + 1 :]:
             if a.x0 < b.x1 - 1 and b.x0 < a.x1 - 1 and a.y0 < b.y1 - 1 and b.y0 < a.y1 - 1:
