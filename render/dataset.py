@@ -59,6 +59,9 @@ class DatasetConfig:
             raise ValueError("num_scenes: expected >= 0")
         if self.seed < 0:
             raise ValueError(f"seed: expected an integer >= 0, got {self.seed}")
+        for name in ("rr_depth", "threads"):
+            if getattr(self, name) is not None and getattr(self, name) < 1:
+                raise ValueError(f"{name}: expected >= 1, got {getattr(self, name)}")
         if self.spp < 1 or self.max_depth < 1:
             raise ValueError("spp/max_depth: expected >= 1")
 

@@ -48,8 +48,10 @@ class CameraConfig:
         _check_range("camera.height", self.height, positive=True)
         _check_range("camera.pitch_deg", self.pitch_deg)
         _check_range("camera.fill", self.fill, positive=True)
-        if not (-89 < self.pitch_deg[0] and self.pitch_deg[1] < 89) or self.fill[1] > 1.0:
-            raise ValueError("camera.pitch_deg: expected -89..89 degrees; camera.fill: expected shares in (0, 1]")
+        if not (-89 < self.pitch_deg[0] and self.pitch_deg[1] < 89):
+            raise ValueError(f"camera.pitch_deg: expected -89..89 degrees, got {list(self.pitch_deg)}")
+        if self.fill[1] > 1.0:
+            raise ValueError(f"camera.fill: expected shares in (0, 1], got {list(self.fill)}")
 
 
 @dataclass
