@@ -30,6 +30,7 @@ def main() -> None:
     ap.add_argument("--size", default="160x90")
     ap.add_argument("--spp", type=int, default=16)
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--workers", type=int, default=1)
     args = ap.parse_args()
     from clearstereo import sample_format
 
@@ -55,10 +56,12 @@ def main() -> None:
             str(args.seed),
             "--out",
             str(out),
+            "--workers",
+            str(args.workers),
             "--quiet",
         ]
         subprocess.run(cmd, check=True)
-        clipped, black, exposures, per_image, looks, coverage, in_view = 0, 0, [], [], [], [], []
+        clipped, black, exposures, per_image, looks, coverage, in_view, objects = 0, 0, [], [], [], [], [], []
         total, classes = 0, np.zeros(5)
         for folder in sample_format.sample_folders(out):
             img = sample_format.read(folder, "left").astype(np.float64)
@@ -70,9 +73,10 @@ def main() -> None:
             looks.append(_looks(img, lum))
             cls = sample_format.read(folder, "class_left")
             classes += np.bincount(np.minimum(cls.ravel(), 4), minlength=5)
-            share, n = _transparent_objects(folder, sample_format)
+            share, n, k = _objects_in_view(folder, sample_format)
             coverage.append(share)
             in_view.append(n)
+            objects.append(k)
     per, looks = np.array(per_image), np.array(looks)
     print(
         json.dumps(
@@ -86,6 +90,9 @@ def main() -> None:
                 "transparent_object_share_p25": float(np.percentile(coverage, 25)),
                 "transparent_objects_in_view_median": float(np.median(in_view)),
                 "samples_with_3_or_more_transparent_objects": float(np.mean(np.array(in_view) >= 3)),
+                "objects_in_view_median": float(np.median(objects)),
+                "objects_in_view_p10_p90": [float(np.percentile(objects, 10)), float(np.percentile(objects, 90))],
+                "samples_with_8_to_25_objects_in_view": float(np.mean((np.array(objects) >= 8) & (np.array(objects) <= 25))),
                 "rms_contrast_median": float(np.median(looks[:, 0])),
                 "mean_gradient_median": float(np.median(looks[:, 1])),
                 "colourfulness_median": float(np.median(looks[:, 2])),
@@ -112,9 +119,14 @@ def _looks(img: np.ndarray, lum: np.ndarray) -> tuple[float, float, float]:
     return float(lum.std() / 255.0), float(np.hypot(gx, gy).mean()), float(colourful)
 
 
-def _transparent_objects(folder, sample_format) -> tuple[float, int]:
-    """The share of pixels whose first surface is a transparent object (not a window, door or screen), and how
-    many such objects (a container and its liquid count once) are in view."""
+# The room's structure, not things on it
+STRUCTURE = ("floor", "wall", "furniture", "window", "glass_door", "frame", "light", "mirror", "background")
+
+
+def _objects_in_view(folder, sample_format) -> tuple[float, int, int]:
+    """The share of pixels whose first surface is a transparent object (not a window, door or screen), how many
+    such objects (a container and its liquid count once) are in view, and how many objects of any kind (the
+    room's structure aside) are."""
     from clearstereo.groundtruth.intersect import compound_of
     from clearstereo.scenes.scene import load_scene
 
@@ -124,7 +136,8 @@ def _transparent_objects(folder, sample_format) -> tuple[float, int]:
     mask = np.array([*transparent, False])[inst]
     names = {o.name for o in scene.objects}
     seen = {compound_of(scene.objects[i].name, names) for i in np.unique(inst[mask])}
-    return float(mask.mean()), len(seen)
+    things = {compound_of(scene.objects[i].name, names) for i in np.unique(inst[inst >= 0]) if scene.objects[i].family not in STRUCTURE}
+    return float(mask.mean()), len(seen), len(things)
 
 
 if __name__ == "__main__":

@@ -54,6 +54,21 @@ FILES: tuple[SampleFile, ...] = (
     SampleFile("scene", "scene.json", "json", None, 0, "the full scene description: re-rendering it reproduces the sample"),
     SampleFile("meta", "meta.json", "json", None, 0, "seeds, versions, backend settings, timings"),
 )
+# With several illuminations (render --illuminations K): left.png/right.png are illumination 0 (the lights of
+# scene.json); illumination k >= 1 is ILLUMINATIONS/<k>/left.png, right.png, its lights in ILLUMINATIONS_JSON.
+ILLUMINATIONS = "illuminations"
+ILLUMINATIONS_JSON = "illuminations.json"
+
+
+def illumination_dir(folder: Path, k: int) -> Path:
+    """The folder holding illumination k's left.png and right.png (k = 0: the sample folder itself)."""
+    return Path(folder) if k == 0 else Path(folder) / ILLUMINATIONS / str(k)
+
+
+def illumination_count(meta: dict) -> int:
+    return int(meta.get("illuminations", 1))
+
+
 BY_KEY = {f.key: f for f in FILES}
 GT_FILES = tuple(f.name for f in FILES if f.ground_truth)
 SAMPLE_FILES = tuple(f.name for f in FILES)

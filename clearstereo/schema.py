@@ -118,10 +118,19 @@ def from_dict(cls: type, data: Any, where: str = "config:") -> Any:
         raise SchemaError(f"{where.removesuffix(':')}: {e}") from None
 
 
+# Field metadata of an optional field added after files were written: left out of to_dict while it holds its
+# default, so the files of earlier scenes stay byte-identical.
+OMIT_DEFAULT = {"omit_default": True}
+
+
 def to_dict(obj: Any) -> Any:
     """Plain JSON-able structure (tuples become lists)."""
     if dataclasses.is_dataclass(obj):
-        return {f.name: to_dict(getattr(obj, f.name)) for f in dataclasses.fields(obj)}
+        return {
+            f.name: to_dict(getattr(obj, f.name))
+            for f in dataclasses.fields(obj)
+            if not (f.metadata.get("omit_default") and getattr(obj, f.name) == f.default)
+        }
     if isinstance(obj, (list, tuple)):
         return [to_dict(v) for v in obj]
     if isinstance(obj, dict):

@@ -45,44 +45,63 @@ frosted_glass:
   roughness: [0.08, 0.3]
 
 # --- Indoor materials (the room preset): procedural families with real-world palettes -----------------------
+# Palettes are linear RGB of real-world surfaces; {palette, contrast} draws a light colour and darkens it for the
+# pattern's dark parts. 2048-pixel textures on 0.4 m tiles (scenes.room.TILE): 0.2 mm texels.
 wood_floor:
-  kind: plastic  # varnished
-  texture: {kinds: [wood], scale: [4, 8], colors: [{min: [0.05, 0.025, 0.01], max: [0.15, 0.08, 0.04]}, {min: [0.3, 0.16, 0.07], max: [0.6, 0.4, 0.2]}]}
+  kind: plastic  # varnished boards
+  texture: {kinds: [wood], scale: [3, 3], resolution: 2048, colors: {palette: &woods [[0.57, 0.32, 0.13], [0.17, 0.07, 0.03], [0.69, 0.42, 0.21], [0.45, 0.15, 0.06], [0.75, 0.52, 0.26], [0.6, 0.45, 0.26]], contrast: [0.35, 0.55]}}
   roughness: [0.15, 0.4]
-wood:
-  kind: diffuse
-  texture: {kinds: [wood], scale: [2, 5], colors: [{min: [0.04, 0.02, 0.01], max: [0.2, 0.1, 0.05]}, {min: [0.35, 0.2, 0.08], max: [0.7, 0.5, 0.3]}]}
+wood:  # furniture veneer
+  kind: plastic
+  texture: {kinds: [wood], scale: [2, 3], resolution: 2048, colors: {palette: *woods, contrast: [0.3, 0.5]}}
+  roughness: [0.2, 0.45]
+laminate:  # a plain or faintly patterned plastic laminate
+  kind: plastic
+  texture: {kinds: [granite, plaster], scale: [4, 8], resolution: 2048, colors: {palette: [[0.75, 0.75, 0.73], [0.6, 0.6, 0.6], [0.73, 0.64, 0.48], [0.35, 0.35, 0.36], [0.8, 0.78, 0.74]], contrast: [0.04, 0.12]}}
+  roughness: [0.2, 0.4]
+melamine:  # white melamine board
+  kind: plastic
+  texture: {kinds: [plaster], scale: [4, 8], resolution: 2048, colors: {palette: [[0.82, 0.82, 0.8], [0.78, 0.78, 0.76], [0.8, 0.78, 0.72]], contrast: [0.03, 0.07]}}
+  roughness: [0.15, 0.35]
 marble:
   kind: plastic
-  texture: {kinds: [marble], scale: [1, 3], colors: [{min: [0.05, 0.05, 0.05], max: [0.3, 0.3, 0.32]}, {min: [0.6, 0.6, 0.6], max: [0.85, 0.85, 0.82]}]}
+  texture: {kinds: [marble], scale: [1, 2], resolution: 2048, colors: {palette: [[0.8, 0.8, 0.78], [0.75, 0.72, 0.66], [0.55, 0.55, 0.55], [0.12, 0.12, 0.12]], contrast: [0.4, 0.75]}}
   roughness: [0.02, 0.2]
-stone:
-  kind: diffuse
-  texture: {kinds: [marble, noise], scale: [2, 6], colors: [{min: [0.08, 0.08, 0.07], max: [0.2, 0.18, 0.16]}, {min: [0.3, 0.28, 0.25], max: [0.55, 0.5, 0.45]}]}
-tiles:
-  kind: plastic  # glazed
-  texture: {kinds: [tiles], scale: [4, 10], colors: [{min: [0.05, 0.05, 0.05], max: [0.25, 0.25, 0.25]}, random]}
+stone:  # granite and similar stone
+  kind: plastic
+  texture: {kinds: [granite], scale: [4, 8], resolution: 2048, colors: {palette: [[0.45, 0.45, 0.44], [0.55, 0.5, 0.43], [0.2, 0.2, 0.21], [0.6, 0.58, 0.55]], contrast: [0.45, 0.7]}}
+  roughness: [0.1, 0.35]
+tiles:  # glazed tiles and their grout
+  kind: plastic
+  texture: {kinds: [tiles], scale: [2, 4], resolution: 2048, colors: {palette: [[0.82, 0.82, 0.8], [0.78, 0.74, 0.64], [0.6, 0.6, 0.6], [0.55, 0.65, 0.72], [0.55, 0.62, 0.52]], contrast: [0.25, 0.5]}}
   roughness: [0.05, 0.25]
 brick:
   kind: diffuse
-  texture: {kinds: [brick], scale: [4, 8], colors: [{min: [0.25, 0.24, 0.22], max: [0.45, 0.43, 0.4]}, {min: [0.3, 0.08, 0.04], max: [0.55, 0.2, 0.1]}]}
-plaster:
+  texture: {kinds: [brick], scale: [2, 2], resolution: 2048, colors: [{min: [0.25, 0.24, 0.22], max: [0.45, 0.43, 0.4]}, {min: [0.3, 0.08, 0.04], max: [0.55, 0.2, 0.1]}]}
+plaster:  # white, grey or beige plaster
   kind: diffuse
-  texture: {kinds: [plaster], scale: [2, 6], colors: [{min: [0.25, 0.25, 0.23], max: [0.5, 0.48, 0.45]}, {min: [0.55, 0.53, 0.5], max: [0.85, 0.83, 0.8]}]}
-painted:
+  texture: {kinds: [plaster], scale: [2, 6], resolution: 2048, colors: {palette: [[0.8, 0.8, 0.78], [0.75, 0.73, 0.68], [0.6, 0.6, 0.6], [0.73, 0.64, 0.48], [0.7, 0.68, 0.62]], contrast: [0.08, 0.18]}}
+painted:  # pale emulsion paint
   kind: plastic
-  texture: {kinds: [plaster], scale: [2, 4], colors: [random, random]}
+  texture: {kinds: [plaster], scale: [2, 4], resolution: 2048, colors: {palette: [[0.82, 0.82, 0.8], [0.78, 0.76, 0.7], [0.62, 0.63, 0.62], [0.62, 0.68, 0.74], [0.64, 0.7, 0.6], [0.8, 0.74, 0.56], [0.78, 0.68, 0.62]], contrast: [0.06, 0.14]}}
   roughness: [0.3, 0.6]
-  bump_map: {kinds: [orange_peel], strength: [0.2, 0.5], scale: [2, 4]}
+  bump_map: {kinds: [orange_peel], strength: [0.2, 0.5], scale: [2, 4], resolution: 1024}
+painted_bold:  # a saturated accent wall (rare in the room preset)
+  kind: plastic
+  texture: {kinds: [plaster], scale: [2, 4], resolution: 2048, colors: {palette: [[0.05, 0.12, 0.3], [0.45, 0.12, 0.05], [0.06, 0.2, 0.1], [0.6, 0.4, 0.05], [0.25, 0.06, 0.12]], contrast: [0.06, 0.14]}}
+  roughness: [0.3, 0.6]
+ceiling_white:
+  kind: diffuse
+  texture: {kinds: [plaster], scale: [2, 4], resolution: 2048, colors: {palette: [[0.82, 0.82, 0.8], [0.8, 0.79, 0.75]], contrast: [0.04, 0.08]}}
 fabric:
   kind: diffuse
   texture: {kinds: [fabric], scale: [6, 14], colors: [random, random]}
 cardboard:
   kind: diffuse
   texture: {kinds: [paper], scale: [2, 4], colors: [{min: [0.02, 0.02, 0.02], max: [0.1, 0.08, 0.06]}, {min: [0.4, 0.28, 0.15], max: [0.7, 0.6, 0.45]}]}
-label:
+label:  # a printed bottle, jar or can label: brand, product, volume, logo, barcode
   kind: diffuse
-  texture: {kinds: [paper], scale: [3, 6], colors: [{min: [0.01, 0.01, 0.01], max: [0.3, 0.1, 0.1]}, {min: [0.7, 0.7, 0.65], max: [0.95, 0.95, 0.9]}]}
+  texture: {kinds: [label], resolution: 1024, colors: [{choices: [[0.01, 0.01, 0.01], [0.02, 0.03, 0.1], [0.12, 0.02, 0.01], [0.01, 0.06, 0.02]]}, {choices: [[0.88, 0.87, 0.82], [0.8, 0.72, 0.55], [0.75, 0.82, 0.85], [0.85, 0.8, 0.5], [0.9, 0.9, 0.9]]}]}
 ceramic:
   kind: plastic
   color: {choices: [[0.8, 0.8, 0.78], [0.7, 0.15, 0.1], [0.1, 0.2, 0.5], [0.15, 0.15, 0.15], [0.85, 0.7, 0.4]]}
@@ -159,3 +178,51 @@ hammered_metal:
   color: {choices: [[0.91, 0.92, 0.92], [0.95, 0.64, 0.54], [1.0, 0.78, 0.34]]}
   roughness: [0.02, 0.1]
   bump_map: {kinds: [hammered], strength: [0.5, 1.0], scale: [3, 8]}
+# --- Everyday things (scenes.everyday): printed graphics (Pillow's font; colours: ink, paper), food, plants --
+black_plastic:
+  kind: plastic
+  color: {min: [0.015, 0.015, 0.015], max: [0.04, 0.04, 0.04]}
+  roughness: [0.2, 0.45]
+book_cover:
+  kind: plastic  # laminated board
+  texture: {kinds: [cover], resolution: 1024, colors: [{choices: [[0.01, 0.01, 0.012], [0.02, 0.03, 0.08], [0.08, 0.01, 0.01]]}, {choices: [[0.8, 0.75, 0.62], [0.55, 0.65, 0.75], [0.5, 0.6, 0.45], [0.7, 0.7, 0.7], [0.75, 0.55, 0.15], [0.85, 0.85, 0.82], [0.7, 0.4, 0.3]]}]}
+  roughness: [0.25, 0.5]
+book_pages:
+  kind: diffuse
+  texture: {kinds: [noise], scale: [48, 96], resolution: 512, colors: [{min: [0.6, 0.57, 0.48], max: [0.7, 0.66, 0.56]}, {min: [0.78, 0.75, 0.65], max: [0.86, 0.83, 0.74]}]}
+carton:
+  kind: diffuse
+  texture: {kinds: [carton], resolution: 1024, colors: [{choices: [[0.01, 0.01, 0.01], [0.02, 0.04, 0.12], [0.1, 0.02, 0.01]]}, {choices: [[0.85, 0.85, 0.82], [0.8, 0.72, 0.55], [0.45, 0.3, 0.17], [0.7, 0.8, 0.85], [0.9, 0.8, 0.45]]}]}
+terracotta:
+  kind: diffuse
+  texture: {kinds: [noise], scale: [24, 64], resolution: 512, colors: [{min: [0.25, 0.08, 0.03], max: [0.35, 0.12, 0.05]}, {min: [0.45, 0.17, 0.08], max: [0.55, 0.24, 0.12]}]}
+towel:
+  kind: diffuse
+  texture: {kinds: [fabric], scale: [40, 64], resolution: 1024, colors: [{choices: [[0.5, 0.5, 0.48], [0.35, 0.3, 0.25], [0.3, 0.38, 0.45], [0.35, 0.42, 0.33], [0.55, 0.5, 0.4]]}, {choices: [[0.85, 0.85, 0.83], [0.7, 0.62, 0.52], [0.6, 0.7, 0.8], [0.62, 0.7, 0.58], [0.85, 0.8, 0.7]]}]}
+apple:
+  kind: plastic  # a waxy skin
+  texture: {kinds: [noise], scale: [6, 12], colors: [{choices: [[0.25, 0.015, 0.01], [0.18, 0.3, 0.02]]}, {choices: [[0.55, 0.05, 0.03], [0.45, 0.55, 0.08], [0.7, 0.45, 0.05]]}]}
+  roughness: [0.25, 0.4]
+orange:
+  kind: plastic
+  color: {min: [0.7, 0.2, 0.01], max: [0.85, 0.3, 0.02]}
+  roughness: [0.3, 0.45]
+  bump_map: {kinds: [orange_peel], strength: [1.0, 2.0], scale: [24, 40]}
+lemon:
+  kind: plastic
+  color: {min: [0.7, 0.55, 0.02], max: [0.85, 0.7, 0.06]}
+  roughness: [0.3, 0.45]
+  bump_map: {kinds: [orange_peel], strength: [0.8, 1.6], scale: [24, 40]}
+banana:
+  kind: diffuse
+  texture: {kinds: [noise], scale: [8, 16], colors: [{min: [0.35, 0.25, 0.03], max: [0.45, 0.32, 0.05]}, {min: [0.75, 0.6, 0.05], max: [0.85, 0.7, 0.1]}]}
+stem:
+  kind: diffuse
+  color: {min: [0.08, 0.05, 0.02], max: [0.15, 0.1, 0.04]}
+soil:
+  kind: diffuse
+  texture: {kinds: [noise], scale: [32, 64], resolution: 512, colors: [{min: [0.01, 0.008, 0.005], max: [0.03, 0.02, 0.012]}, {min: [0.06, 0.04, 0.025], max: [0.1, 0.07, 0.04]}]}
+leaf:
+  kind: plastic
+  texture: {kinds: [noise], scale: [8, 16], colors: [{min: [0.01, 0.05, 0.01], max: [0.03, 0.1, 0.02]}, {min: [0.05, 0.18, 0.03], max: [0.12, 0.3, 0.06]}]}
+  roughness: [0.3, 0.5]

@@ -44,6 +44,25 @@ def _color(rng: np.random.Generator, spec: Any, where: str) -> tuple[float, floa
     raise SchemaError(f"{where}: expected [r, g, b], 'random', {{min, max}} or {{choices}}, got {spec!r}")
 
 
+def _palette(rng: np.random.Generator, spec: dict, where: str) -> tuple[tuple, tuple]:
+    """Two related colours: a light one from `palette` (each channel varied by +-`jitter`), and the same
+    darkened by `contrast` (a number or [lo, hi]): a wall's paint and its shadows, a wood's early and late
+    growth, a tile and its grout."""
+    bad = sorted(set(spec) - {"palette", "contrast", "jitter"})
+    if bad:
+        raise SchemaError(f"{where}: unknown field {bad[0]!r} (expected palette, contrast, jitter)")
+    palette = spec["palette"]
+    if not isinstance(palette, list) or not palette:
+        raise SchemaError(f"{where}.palette: expected a non-empty list of [r, g, b]")
+    base = np.asarray(_color(rng, palette[int(rng.integers(len(palette)))], f"{where}.palette"), float)
+    jitter = _number(rng, spec.get("jitter", 0.04), f"{where}.jitter")
+    light = np.clip(base * (1 + rng.uniform(-jitter, jitter, 3)), 0, 1)
+    contrast = _number(rng, spec.get("contrast", 0.3), f"{where}.contrast")
+    if not 0 <= contrast <= 1:
+        raise SchemaError(f"{where}.contrast: expected 0..1, got {contrast}")
+    return tuple(float(c) for c in light * (1 - contrast)), tuple(float(c) for c in light)
+
+
 def _texture(rng: np.random.Generator, spec: Any, where: str) -> Texture | None:
     if spec is None:
         return None
@@ -62,10 +81,12 @@ def _texture(rng: np.random.Generator, spec: Any, where: str) -> Texture | None:
         # A dark and a light colour: contrast is what makes texture useful to a matcher.
         c0 = tuple(float(c) for c in rng.uniform(0.01, 0.25, 3))
         c1 = tuple(float(c) for c in rng.uniform(0.35, 0.9, 3))
+    elif isinstance(colors, dict) and "palette" in colors:
+        c0, c1 = _palette(rng, colors, f"{where}.colors")
     elif isinstance(colors, list) and len(colors) == 2:
         c0, c1 = _color(rng, colors[0], f"{where}.colors[0]"), _color(rng, colors[1], f"{where}.colors[1]")
     else:
-        raise SchemaError(f"{where}.colors: expected 'random' or two colours")
+        raise SchemaError(f"{where}.colors: expected 'random', two colours or {{palette, contrast}}")
     path = None
     if kind == "image":
         paths = spec.get("paths")

@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Literal
+
+from clearstereo.schema import OMIT_DEFAULT
 
 # Booster's material classes (mask_cat.png): opaque matte -> transparent.
 BOOSTER_CLASSES = {0: "matte/textured opaque", 1: "glossy opaque", 2: "metal/mirror", 3: "transparent"}
@@ -12,20 +14,31 @@ _DEFAULT_CLASS = {"diffuse": 0, "emitter": 0, "plastic": 1, "conductor": 2, "die
 
 RGB = tuple[float, float, float]
 MATERIAL_KINDS = tuple(_DEFAULT_CLASS)
-TEXTURE_KINDS = ("checker", "stripes", "noise", "image", "wood", "marble", "tiles", "brick", "fabric", "plaster", "paper")
+TEXTURE_KINDS = (
+    "checker", "stripes", "noise", "image", "wood", "marble", "tiles", "brick", "fabric", "plaster", "paper",
+    "granite", "label", "cover", "spine", "carton",
+)  # fmt: skip
+PRINT_KINDS = ("label", "cover", "spine", "carton")  # printed graphics: text in Pillow's font, logos, barcodes
 
 
 @dataclass
 class Texture:
     """A procedural or image texture, regenerated bit-identically from these fields by `texture_image`."""
 
-    kind: Literal["checker", "stripes", "noise", "image", "wood", "marble", "tiles", "brick", "fabric", "plaster", "paper"]
+    kind: Literal[
+        "checker", "stripes", "noise", "image", "wood", "marble", "tiles", "brick", "fabric", "plaster", "paper",
+        "granite", "label", "cover", "spine", "carton",
+    ]  # fmt: skip
     colors: tuple[RGB, RGB] = ((0.05, 0.05, 0.05), (0.8, 0.8, 0.8))  # linear RGB; the pattern blends the two
     scale: float = 8.0  # pattern periods across the texture image
     seed: int = 0  # noise and the procedural families (wood, marble, tiles, ...)
     angle: float = 0.0  # stripes only, degrees
     path: str | None = None  # image only
     resolution: int = 256
+    # Printed kinds: the width/height of the surface the image is laid on (a label's circumference over its
+    # height), so the print keeps its proportions; and the words printed (drawn at sampling, recorded).
+    aspect: float = field(default=1.0, metadata=OMIT_DEFAULT)
+    text: list[str] | None = field(default=None, metadata=OMIT_DEFAULT)
 
     def __post_init__(self):
         if self.kind not in TEXTURE_KINDS:
@@ -34,6 +47,8 @@ class Texture:
             raise ValueError("texture.path: required for an image texture")
         if self.resolution < 2 or self.scale <= 0:
             raise ValueError("texture: resolution must be >= 2 and scale > 0")
+        if not 0.02 <= self.aspect <= 50:
+            raise ValueError(f"texture.aspect: expected 0.02..50, got {self.aspect}")
 
 
 ROUGHNESS_KINDS = ("brushed", "scratched", "smudged")

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from clearstereo.materials.spec import BumpMap, RoughnessMap, Texture
+from clearstereo.materials.spec import PRINT_KINDS, BumpMap, RoughnessMap, Texture
 
 
 def _periodic_value_noise(rng: np.random.Generator, res: int, cells: int, cells_x: int | None = None) -> np.ndarray:
@@ -26,6 +26,7 @@ def _periodic_value_noise(rng: np.random.Generator, res: int, cells: int, cells_
 
 def _fbm(rng: np.random.Generator, res: int, cells: int, octaves: int = 5, gain: float = 0.55) -> np.ndarray:
     """Periodic fractal value noise in [0, 1]."""
+    cells = min(cells, res)  # at least one octave, also on a texture smaller than the noise's first cells
     w, amp, total = np.zeros((res, res)), 1.0, 0.0
     for _ in range(octaves):
         if cells > res:
@@ -37,23 +38,57 @@ def _fbm(rng: np.random.Generator, res: int, cells: int, octaves: int = 5, gain:
     return w / total
 
 
+def _fibres(rng, res: int, along: int, across: int) -> np.ndarray:
+    """Streaks along u: noise with `across` cells down the rows and `along` cells across the columns."""
+    return _periodic_value_noise(rng, res, min(res, across), min(res, along))
+
+
 def _wood(rng, u, v, res, n):
-    """Planks along u (n per tile), each with its own growth rings bent by noise, and dark plank joints."""
-    warp = _fbm(rng, res, 4)
-    plank = np.floor(v * n)
-    phase = rng.uniform(0, 1, n)[plank.astype(int) % n]
-    rings = 0.5 + 0.5 * np.sin(2 * np.pi * (6 * (v * n - plank) + 3 * warp + phase * 5 + 0.5 * np.sin(2 * np.pi * u)))
-    grain = _fbm(rng, res, 64, octaves=2)
-    w = 0.35 + 0.45 * rings**3 + 0.2 * grain
-    joint = np.abs(v * n - np.round(v * n)) < 0.02
-    return np.where(joint, 0.05, np.clip(w * rng.uniform(0.8, 1.0, n)[plank.astype(int) % n], 0, 1))
+    """Boards along u (n per tile, each with its own figure and shade): flat-sawn growth rings as broad
+    wavering bands along the board (light early wood grading into darker late wood), colour streaks and fine
+    fibres along the grain, pores, and dark joints between boards and where boards butt end to end."""
+    y = v * n
+    board = np.floor(y).astype(int) % n
+    local = y - np.floor(y)
+    # the rings: a board's across-position bent by slow noise stretched along the grain, and a cathedral arch
+    bend = _fibres(rng, res, 2, 2 * n) * 0.7 + _fibres(rng, res, 5, 6 * n) * 0.3
+    arch = np.abs(np.sin(np.pi * (u * rng.integers(1, 3, n)[board] + rng.uniform(0, 1, n)[board])))
+    rings = (local - 0.5) ** 2 * rng.uniform(8, 20, n)[board] + 1.2 * bend + 0.8 * arch + rng.uniform(0, 10, n)[board]
+    f = rings * rng.uniform(1.5, 3.0, n)[board]
+    f = f - np.floor(f)
+    late = np.clip((f - 0.45) / 0.45, 0, 1) ** 1.5  # early wood light, grading into dark late wood
+    streaks = _fibres(rng, res, 4, res // 16)  # colour streaks along the grain
+    fibres = _fibres(rng, res, 16, res // 2) * 0.6 + _fibres(rng, res, 48, res // 4) * 0.4
+    pores = np.clip((_fibres(rng, res, 96, res // 2) - 0.75) / 0.1, 0, 1)
+    w = 0.85 - 0.5 * late + 0.25 * (streaks - 0.5) + 0.35 * (fibres - 0.5) - 0.15 * pores
+    w *= rng.uniform(0.85, 1.05, n)[board]
+    joint = np.minimum(local, 1 - local) < 0.004 * n  # about 1.5 mm at 0.4 m tiles
+    ends = rng.uniform(0, 1, n)[board]  # one butt joint per board per tile, at its own place
+    butt = (np.abs(((u - ends + 0.5) % 1.0) - 0.5) < 0.0015) & (n > 2)
+    return np.clip(np.where(joint | butt, 0.1, w), 0, 1)
 
 
 def _marble(rng, u, v, res, n):
-    """Veins: a sine of a turbulent phase, sharpened."""
-    turb = _fbm(rng, res, 4, octaves=6)
-    veins = np.abs(np.sin(np.pi * (n * (u + v) + 6 * turb)))  # 0 on a vein
-    return np.clip(veins**0.35 * 0.85 + 0.15 * _fbm(rng, res, 32), 0, 1)
+    """Marble: long wispy veins across the slab (a sine of a gently turbulent phase, the width varying along
+    them), fainter fine veins, soft clouds and fine crystals."""
+    turb = _fbm(rng, res, 2, octaves=8, gain=0.6)
+    turb2 = _fbm(rng, res, 4, octaves=7, gain=0.6)
+    width = 0.02 + 0.06 * _fbm(rng, res, 3, octaves=3)
+    main = np.abs(np.sin(np.pi * (n * (u + 0.3 * v) + 1.8 * turb)))
+    fine = np.abs(np.sin(np.pi * (3 * n * (0.5 * u - v) + 3.0 * turb2)))
+    veins = np.exp(-main / width) + 0.35 * np.exp(-fine / 0.02)
+    clouds = _fbm(rng, res, 3, octaves=5)
+    crystals = _periodic_value_noise(rng, res, res // 4)
+    return np.clip(0.95 - 0.8 * veins - 0.25 * (clouds - 0.5) + 0.05 * (crystals - 0.5), 0, 1)
+
+
+def _granite(rng, u, v, res, n):
+    """Granite and similar stone: a mottled ground with dark and light grains of several sizes."""
+    ground = _fbm(rng, res, max(4, n), octaves=5)
+    grains = _periodic_value_noise(rng, res, res // 6) * 0.6 + _periodic_value_noise(rng, res, res // 3) * 0.4
+    dark = np.clip((grains - 0.62) / 0.1, 0, 1)
+    light = np.clip((0.3 - grains) / 0.1, 0, 1)
+    return np.clip(0.6 + 0.35 * (ground - 0.5) - 0.5 * dark + 0.3 * light, 0, 1)
 
 
 def _masonry(rng, u, v, n: int, brick: bool, grout: float):
@@ -88,7 +123,8 @@ def _fabric(rng, u, v, res, n):
 
 def _plaster(rng, u, v, res, n):
     """Painted plaster: low-contrast blotches and fine grit (enough texture for a matcher, still a wall)."""
-    return np.clip(0.55 + 0.5 * (_fbm(rng, res, max(2, n)) - 0.5) + 0.35 * (_fbm(rng, res, 128, octaves=2) - 0.5), 0, 1)
+    grit = _fbm(rng, res, 128, octaves=2) * 0.6 + _periodic_value_noise(rng, res, max(2, res // 4)) * 0.4
+    return np.clip(0.55 + 0.5 * (_fbm(rng, res, max(2, n)) - 0.5) + 0.35 * (grit - 0.5), 0, 1)
 
 
 def _paper(rng, u, v, res, n):
@@ -108,11 +144,43 @@ def _paper(rng, u, v, res, n):
 
 
 # Procedural families beyond two-colour patterns: w in [0, 1] blends colors[0] (w = 0) into colors[1].
-_PATTERNS = {"wood": _wood, "marble": _marble, "tiles": _tiles, "brick": _brick, "fabric": _fabric, "plaster": _plaster, "paper": _paper}
+_PATTERNS = {
+    "wood": _wood,
+    "marble": _marble,
+    "granite": _granite,
+    "tiles": _tiles,
+    "brick": _brick,
+    "fabric": _fabric,
+    "plaster": _plaster,
+    "paper": _paper,
+}
 
 
 def texture_image(tex: Texture, base_dir: str | None = None) -> np.ndarray:
-    """(res, res, 3) float32 linear RGB. Row 0 is the top of the image (v = 1)."""
+    """(res, res, 3) float32 linear RGB. Row 0 is the top of the image (v = 1). Read-only: the last few are
+    kept, since a scene's walls, or a table's top and legs, share one texture and each backend asks per
+    object."""
+    return _cached_texture(repr(tex), tex, base_dir)
+
+
+_CACHE: dict[tuple, np.ndarray] = {}
+CACHE_SIZE = 12
+
+
+def _cached_texture(key: str, tex: Texture, base_dir: str | None) -> np.ndarray:
+    k = (key, base_dir)
+    if k in _CACHE:
+        _CACHE[k] = _CACHE.pop(k)  # most recently used last
+        return _CACHE[k]
+    img = _texture_image(tex, base_dir)
+    img.setflags(write=False)
+    _CACHE[k] = img
+    while len(_CACHE) > CACHE_SIZE:
+        del _CACHE[next(iter(_CACHE))]
+    return img
+
+
+def _texture_image(tex: Texture, base_dir: str | None = None) -> np.ndarray:
     res = tex.resolution
     c0, c1 = np.asarray(tex.colors[0], np.float64), np.asarray(tex.colors[1], np.float64)
     v, u = np.meshgrid((np.arange(res)[::-1] + 0.5) / res, (np.arange(res) + 0.5) / res, indexing="ij")
@@ -129,7 +197,7 @@ def texture_image(tex: Texture, base_dir: str | None = None) -> np.ndarray:
         rng = np.random.default_rng(tex.seed)
         w = np.zeros((res, res))
         amp, total = 1.0, 0.0
-        cells = max(2, int(round(tex.scale)))
+        cells = min(max(2, int(round(tex.scale))), res)
         for _ in range(5):  # fractal octaves: fine detail gives stereo matching something to hold on to
             if cells > res:
                 break
@@ -139,6 +207,10 @@ def texture_image(tex: Texture, base_dir: str | None = None) -> np.ndarray:
             cells *= 2
         w /= total
         w = np.clip((w - w.mean()) * 2.5 + 0.5, 0, 1)
+    elif tex.kind in PRINT_KINDS:
+        from clearstereo.materials.prints import print_image
+
+        return print_image(tex)
     elif tex.kind in _PATTERNS:
         w = _PATTERNS[tex.kind](np.random.default_rng(tex.seed), u, v, res, max(1, int(round(tex.scale))))
     elif tex.kind == "image":

@@ -20,6 +20,7 @@ PHOTO_SLACK = 0.002
 PHOTO_REL_SLACK = 0.05  # at low spp, auto exposure and dim rooms, noise sets a floor that shifts move at random
 PHOTO_SHIFTS = (-2.0, -1.0, 1.0, 2.0)
 PHOTO_MIN_PIXELS = 30
+PHOTO_MIN_GRADIENT = 0.01  # sRGB units per pixel: where there is texture to align
 
 
 def load_sample(folder: Path) -> dict:
@@ -51,6 +52,15 @@ def photometric_error(left: np.ndarray, right: np.ndarray, disp: np.ndarray, mas
     return med(disp), min(med(disp + o) for o in PHOTO_SHIFTS)
 
 
+def _textured(img: np.ndarray) -> np.ndarray:
+    """Pixels with horizontal detail (|d lum / dx| over PHOTO_MIN_GRADIENT): only there does a shifted warp
+    differ from the true one. A white wall or a melamine top aligns as well 1 px off as at the truth."""
+    lum = img.astype(np.float64).mean(axis=2) / 255.0
+    gx = np.zeros_like(lum)
+    gx[:, 1:-1] = np.abs(lum[:, 2:] - lum[:, :-2]) / 2
+    return gx > PHOTO_MIN_GRADIENT
+
+
 def _interior(mask: np.ndarray, disp: np.ndarray, max_step: float = 0.5) -> np.ndarray:
     """Pixels of `mask` whose 4-neighbours are in the mask and have nearly the same disparity."""
     m = mask.copy()
@@ -79,7 +89,31 @@ def _read_checked(folder: Path) -> tuple[list[str], dict | None]:
     except ValueError as e:
         return [" ".join(str(e).split())], None
     problems = sample_format.problems_of_arrays(s)
+    problems += _illumination_problems(folder, s)
     return problems, (None if problems else s)
+
+
+def _illumination_problems(folder: Path, s: dict) -> list[str]:
+    """Each further illumination (meta.json 'illuminations') has its two views, readable and of the sample's size."""
+    out = []
+    for k in range(1, sample_format.illumination_count(s["meta"])):
+        d = sample_format.illumination_dir(folder, k)
+        for view in ("left", "right"):
+            f = d / f"{view}.png"
+            try:
+                img = sample_format.read(d, view)
+            except (OSError, ValueError):
+                out.append(
+                    f"{f.relative_to(folder)}: missing or unreadable (illumination {k} of {sample_format.illumination_count(s['meta'])})"
+                )
+                continue
+            if img.shape != s["left"].shape:
+                out.append(
+                    f"{f.relative_to(folder)}: {img.shape[1]}x{img.shape[0]}, expected the sample's {s['left'].shape[1]}x{s['left'].shape[0]}"
+                )
+    if sample_format.illumination_count(s["meta"]) > 1 and not (folder / sample_format.ILLUMINATIONS_JSON).is_file():
+        out.append(f"missing {sample_format.ILLUMINATIONS_JSON}")
+    return out
 
 
 def quick_problems(folder: Path) -> list[str]:
@@ -146,16 +180,17 @@ def consistency_problems(s: dict) -> list[str]:
     if vis.any():
         dr_at, ok = sample_right_at(dr, dl)
         inner = _interior(vis, dl) & ok
+        core = _interior(inner, dl)  # two pixels in: no pixel whose footprint straddles a silhouette
         if inner.sum() >= 10:
             agree = (np.abs(dr_at - dl) < LR_TOLERANCE_PX)[inner].mean()
             if agree < LR_MIN_AGREEMENT:
                 problems.append(f"left-right disparity consistency: {agree:.1%} of visible pixels agree within {LR_TOLERANCE_PX} px")
-        matte = inner & (s["class_left"] == 0)
+        matte = core & (s["class_left"] == 0) & _textured(s["left"])
         if matte.sum() >= PHOTO_MIN_PIXELS:
             err, off = photometric_error(s["left"], s["right"], dl, matte)
             if err > off + max(PHOTO_SLACK, PHOTO_REL_SLACK * err):
                 problems.append(
-                    f"photometric: median |left - warped right| = {err:.3f} on matte pixels, but {off:.3f} with the "
+                    f"photometric: median |left - warped right| = {err:.3f} on textured matte pixels, but {off:.3f} with the "
                     f"disparity shifted by 1-2 px (the ground truth should align best)"
                 )
     return problems

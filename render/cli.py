@@ -52,6 +52,7 @@ def cmd_render(args) -> int:
         denoise=args.denoise,
         adaptive=args.adaptive or None,
         threads=args.threads,
+        illuminations=args.illuminations,
     )
     shard = parse_shard(args.shard)
     s = generate(args.out, cfg, shard=shard, workers=args.workers, overwrite=args.overwrite, progress=not args.quiet)
@@ -172,6 +173,11 @@ def add_parsers(sub, formatter) -> None:
     r.add_argument("--variant", help="Mitsuba variant (default: cuda, else llvm, else scalar)")
     r.add_argument("--rr-depth", type=int, help="Mitsuba: Russian roulette from this path depth (default: the preset's, room 2, else 5)")
     r.add_argument("--exr", action="store_true", help="also write linear left.exr / right.exr")
+    r.add_argument(
+        "--illuminations",
+        type=int,
+        help="lighting set-ups per scene, sharing one ground truth (illuminations/<k>/left.png ...; default 1)",
+    )
     r.add_argument("--device", choices=["cpu", "cuda", "optix"], help="Blender: Cycles device (default cpu)")
     r.add_argument(
         "--denoise",

@@ -24,6 +24,7 @@ from clearstereo.fileio import check_writable_dir, read_json, write_json
 from clearstereo.render.sample import ASSETS, render_sample
 from clearstereo.sample_format import sample_dir, sample_folders
 from clearstereo.scenes.config import PRESETS, MaterialConfig, SceneConfig, preset
+from clearstereo.scenes.illumination import relight
 from clearstereo.scenes.layouts import sample_seed, scene_rand
 from clearstereo.schema import SchemaError, from_dict, layered_config, read_mapping, resolve_path, to_dict
 
@@ -52,6 +53,8 @@ class DatasetConfig:
     denoise: bool | None = None  # OIDN on both views (both backends); None: the preset's default (room: on)
     adaptive: bool | None = None  # Blender: adaptive sampling
     threads: int | None = None  # Blender: fixed CPU thread count
+    # Lighting set-ups per scene (scenes.illumination): the same geometry and cameras, ground truth computed once
+    illuminations: int = 1
     scene: SceneConfig = field(default_factory=SceneConfig)
 
     def __post_init__(self):
@@ -64,6 +67,8 @@ class DatasetConfig:
                 raise ValueError(f"{name}: expected >= 1, got {getattr(self, name)}")
         if self.spp < 1 or self.max_depth < 1:
             raise ValueError("spp/max_depth: expected >= 1")
+        if not 1 <= self.illuminations <= 64:
+            raise ValueError(f"illuminations: expected 1..64, got {self.illuminations}")
 
 
 # Flags of `clearstereo render` and the config field each one sets.
@@ -81,6 +86,7 @@ FLAG_FIELDS = {
     "denoise": "denoise",
     "adaptive": "adaptive",
     "threads": "threads",
+    "illuminations": "illuminations",
 }
 
 
@@ -284,7 +290,8 @@ def render_index(out: Path, cfg: DatasetConfig, index: int, library: dict | None
     scene = scene_rand(seed, cfg.scene, library)
     render_seed = int(seed.generate_state(1)[0])
     meta = {"index": index, "dataset_seed": cfg.seed, "seed_entropy": [cfg.seed, index], "preset": cfg.preset, "spp": cfg.spp}
-    return render_sample(sample_dir(out, index), scene, _backend(cfg), render_seed, meta, exr=cfg.exr)
+    relit = [relight(scene, seed, k, cfg.scene) for k in range(1, cfg.illuminations)]
+    return render_sample(sample_dir(out, index), scene, _backend(cfg), render_seed, meta, exr=cfg.exr, relit=relit)
 
 
 def _worker_render(args) -> tuple[int, dict]:

@@ -12,10 +12,11 @@ from pathlib import Path
 import numpy as np
 
 from clearstereo import sample_format
-from clearstereo.fileio import atomic_write_text, write_exr
+from clearstereo.fileio import atomic_write_text, write_exr, write_json
 from clearstereo.groundtruth import GroundTruth, compute_ground_truth
 from clearstereo.groundtruth.compute import material_table, material_template
 from clearstereo.materials.textures import linear_to_srgb
+from clearstereo.render.camera import develop
 from clearstereo.scenes.scene import Scene
 
 
@@ -29,19 +30,6 @@ def versions() -> dict:
         except metadata.PackageNotFoundError:
             out[pkg] = None
     return out
-
-
-AUTO_EXPOSURE_PERCENTILE, AUTO_EXPOSURE_TARGET, AUTO_EXPOSURE_RANGE = 99.0, 0.9, (0.02, 16.0)
-
-
-def exposure_of(scene: Scene, left: np.ndarray) -> float:
-    """The scale applied to both linear views before the sRGB encoding (scene.info['exposure'], default 1)."""
-    setting = scene.info.get("exposure", 1.0)
-    if setting != "auto":
-        return float(setting)
-    # the brightest channel, not luminance: warm lamps and sunlit patches clip in red long before luminance does
-    p = float(np.percentile(left[..., :3].max(axis=-1), AUTO_EXPOSURE_PERCENTILE))
-    return float(np.clip(AUTO_EXPOSURE_TARGET / max(p, 1e-6), *AUTO_EXPOSURE_RANGE))
 
 
 def to_srgb8(linear: np.ndarray) -> np.ndarray:
@@ -80,6 +68,22 @@ def _asset(src: Path, root: Path) -> Path:
     return dst
 
 
+def _write_views(folder: Path, views: dict, linear: dict | None) -> None:
+    folder.mkdir(parents=True, exist_ok=True)
+    for view in ("left", "right"):
+        sample_format.write(folder, view, views[view])
+        if linear is not None:
+            write_exr(folder / f"{view}.exr", {c: linear[view][..., k] for k, c in enumerate("RGB")})
+
+
+def _lighting(scene: Scene) -> dict:
+    """What lights an illumination: its lights, environment and emitter radiances (scene.json's geometry)."""
+    from clearstereo.schema import to_dict
+
+    emitters = {o.material: list(scene.materials[o.material].color) for o in scene.objects if scene.materials[o.material].kind == "emitter"}
+    return {"lights": to_dict(scene.lights), "environment": to_dict(scene.environment), "emitters": emitters}
+
+
 def materials_meta(scene: Scene) -> dict:
     """{id: {key, template, class}} for the ids of material_left.png."""
     from clearstereo.materials.spec import material_class
@@ -98,8 +102,10 @@ def write_ground_truth(folder: Path, gt: GroundTruth) -> None:
             sample_format.write(folder, f.key, getattr(gt, f.key))
 
 
-def render_sample(final: Path, scene: Scene, backend, render_seed: int, meta: dict, exr: bool = False) -> dict:
-    """Render `scene` into the folder `final` atomically (temp folder, then rename). Returns the timings."""
+def render_sample(final: Path, scene: Scene, backend, render_seed: int, meta: dict, exr: bool = False, relit: list[Scene] = ()) -> dict:
+    """Render `scene` into the folder `final` atomically (temp folder, then rename). Returns the timings.
+    `relit`: the same scene under further illuminations (scenes.illumination), rendered into
+    illuminations/<k>/ with the ground truth of `scene`, which they share."""
     final = Path(final)
     tmp = final.with_name(f".tmp-{final.name}-{socket.gethostname()}-{os.getpid()}")
     if tmp.exists():
@@ -113,28 +119,39 @@ def render_sample(final: Path, scene: Scene, backend, render_seed: int, meta: di
         t2 = time.perf_counter()
         images = backend.render(scene, meshes, seed=render_seed)
         t3 = time.perf_counter()
-        exposure = exposure_of(scene, images["left"])
-        for view in ("left", "right"):
-            sample_format.write(tmp, view, to_srgb8(images[view] * exposure))
-        if exr:
-            for view in ("left", "right"):
-                write_exr(tmp / f"{view}.exr", {c: images[view][..., k] for k, c in enumerate("RGB")})
+        backend_timings = dict(backend.timings)
+        views, developed = develop(scene, images, render_seed)
+        _write_views(tmp, views, images if exr else None)
+        t_relit = time.perf_counter()
+        lighting = []
+        for k, variant in enumerate(relit, start=1):  # same meshes, same ground truth, other lights
+            seed_k = (int(render_seed) + 7919 * k) % 2**31
+            more = backend.render(variant, meshes, seed=seed_k)
+            views_k, developed_k = develop(variant, more, seed_k)
+            _write_views(sample_format.illumination_dir(tmp, k), views_k, more if exr else None)
+            lighting.append({"illumination": k, "render_seed": seed_k, **developed_k, **_lighting(variant)})
+        if relit:
+            lighting.insert(0, {"illumination": 0, "render_seed": int(render_seed), **developed, **_lighting(scene)})
+            write_json(tmp / sample_format.ILLUMINATIONS_JSON, lighting)
         write_ground_truth(tmp, gt)
         sample_format.write(tmp, "calib", scene.rig.calib())
         atomic_write_text(tmp / sample_format.BY_KEY["scene"].name, portable_scene_json(scene, final) + "\n")
-        timings = {"meshes_s": t1 - t0, "ground_truth_s": t2 - t1, "backend_s": t3 - t2, **backend.timings}
-        timings["write_s"] = time.perf_counter() - t3
+        timings = {"meshes_s": t1 - t0, "ground_truth_s": t2 - t1, "backend_s": t3 - t2, **backend_timings}
+        if relit:
+            timings["illuminations_s"] = time.perf_counter() - t_relit
+        timings["write_s"] = time.perf_counter() - t3 - timings.get("illuminations_s", 0.0)
         sample_format.write(
             tmp,
             "meta",
             {
                 **meta,
                 "materials": materials_meta(scene),
-                "exposure": exposure,
+                **developed,
                 "render_seed": int(render_seed),
                 "renderer": backend.info(),
                 "versions": versions(),
                 "timings": timings,
+                **({"illuminations": 1 + len(relit)} if relit else {}),
             },
         )
         if final.exists():  # --overwrite: swap in the new folder, then drop the old one

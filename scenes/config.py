@@ -20,6 +20,29 @@ def _check_range(name: str, r, positive: bool = False) -> None:
 
 
 @dataclass
+class SensorConfig:
+    """A camera sensor's imperfections, drawn per scene and applied to each view independently (its own
+    noise): shot noise (variance `shot` x signal, signal in the exposed linear image, 1 = white), read noise
+    (standard deviation), a slight optical blur (Gaussian, pixels) and vignetting (relative fall-off at the
+    image corners). Ground truth is untouched."""
+
+    enabled: bool = False
+    shot: Range = (0.0005, 0.003)
+    read: Range = (0.001, 0.004)
+    blur_px: Range = (0.3, 0.7)
+    vignetting: Range = (0.1, 0.3)
+
+    def __post_init__(self):
+        for name in ("shot", "read", "blur_px", "vignetting"):
+            r = getattr(self, name)
+            _check_range(f"camera.sensor.{name}", r)
+            if r[0] < 0:
+                raise ValueError(f"camera.sensor.{name}: expected values >= 0, got {list(r)}")
+        if self.vignetting[1] >= 1:
+            raise ValueError(f"camera.sensor.vignetting: expected < 1, got {list(self.vignetting)}")
+
+
+@dataclass
 class CameraConfig:
     baseline: Range = (0.05, 0.12)  # metres
     hfov_deg: Range = (50.0, 70.0)  # horizontal field of view; fx = width / (2 tan(hfov / 2))
@@ -38,6 +61,13 @@ class CameraConfig:
     # percentile of its brightest channel maps to 0.9, so images are neither dark nor clipped; both views get
     # the same factor).
     exposure: float | Literal["auto"] = 1.0
+    # What the camera does to the light it records (render.camera): white balance ("grey_world": the left
+    # view's mean is made neutral; "lights": the scene's lights' mean colour is), the tone curve ("srgb": clip
+    # and encode; "filmic": a camera-like shoulder that rolls highlights off instead of clipping), and an
+    # optional sensor model (off unless sensor.enabled).
+    white_balance: Literal["none", "grey_world", "lights"] = "none"
+    tone: Literal["srgb", "filmic"] = "srgb"
+    sensor: SensorConfig = field(default_factory=lambda: SensorConfig())
 
     def __post_init__(self):
         _check_range("camera.baseline", self.baseline, positive=True)
@@ -67,10 +97,13 @@ class ObjectConfig:
     glass_door_prob: float = 0.0  # room: chance of a glass door or shower screen between the camera and the scene
     layered_prob: float = 0.0  # chance that a filled container holds a floating liquid on its liquid (oil on water)
     cluster_radius: Range = (0.12, 0.3)  # room table_side: the main objects stand within this radius of one point
+    glass_count: IntRange = (0, 0)  # room: of the main objects, this many containers or glassware placed first
 
     def __post_init__(self):
         if self.count[0] < 0 or self.count[1] < self.count[0]:
             raise ValueError("objects.count: expected 0 <= lo <= hi")
+        if self.glass_count[0] < 0 or self.glass_count[1] < self.glass_count[0]:
+            raise ValueError("objects.glass_count: expected 0 <= lo <= hi")
         _check_range("objects.cluster_radius", self.cluster_radius, positive=True)
         for name in ("occluder_prob", "glass_door_prob", "layered_prob"):
             if not 0.0 <= getattr(self, name) <= 1.0:
@@ -118,9 +151,22 @@ class MaterialConfig:
     label: dict[str, float] = field(default_factory=lambda: {"label": 1.0})
     ceramic: dict[str, float] = field(default_factory=lambda: {"ceramic": 1.0})
     kitchenware: dict[str, float] = field(default_factory=lambda: {"stainless": 2.0, "brushed_metal": 1.0})
+    # Everyday things (scenes.everyday); fruit, leaves and soil take templates named after them.
+    grip: dict[str, float] = field(default_factory=lambda: {"black_plastic": 1.0})  # a pan's handle
+    book_cover: dict[str, float] = field(default_factory=lambda: {"book_cover": 1.0})
+    book_pages: dict[str, float] = field(default_factory=lambda: {"book_pages": 1.0})
+    carton: dict[str, float] = field(default_factory=lambda: {"carton": 1.0})
+    pot: dict[str, float] = field(default_factory=lambda: {"terracotta": 2.0, "ceramic": 1.0})
+    towel: dict[str, float] = field(default_factory=lambda: {"towel": 1.0})
     floor: dict[str, float] = field(default_factory=lambda: {"wood_floor": 2.0, "tiles": 1.0, "stone": 1.0})
-    wall: dict[str, float] = field(default_factory=lambda: {"plaster": 3.0, "painted": 1.0, "brick": 0.5, "tiles": 0.5})
-    furniture: dict[str, float] = field(default_factory=lambda: {"wood": 2.0, "marble": 1.0, "painted": 1.0, "stone": 0.5})
+    # Walls mostly white, grey, beige or pale; a saturated paint (painted_bold) is rare.
+    wall: dict[str, float] = field(
+        default_factory=lambda: {"plaster": 3.0, "painted": 1.5, "painted_bold": 0.1, "brick": 0.2, "tiles": 0.3}
+    )
+    ceiling: dict[str, float] = field(default_factory=lambda: {"ceiling_white": 1.0})
+    furniture: dict[str, float] = field(
+        default_factory=lambda: {"wood": 3.0, "laminate": 1.0, "melamine": 0.7, "marble": 0.4, "stone": 0.3}
+    )
     window: dict[str, float] = field(default_factory=lambda: {"window_glass": 1.0})
     screen: dict[str, float] = field(
         default_factory=lambda: {"window_glass": 1.0, "smudged_glass": 1.0, "ripple_glass": 1.0, "frosted_glass": 0.5}
@@ -129,10 +175,16 @@ class MaterialConfig:
     # background or clutter material is a diffuse surface with one of them (picked at random, in scene.json).
     texture_dir: str | None = None
     photo_share: float = 0.5
+    # Texture resolutions fitted to the view (scenes.texel): no texel larger than a pixel of the scene's camera
+    # at this image width, at the nearest distance (from 0.3 m) a surface comes to the camera. None keeps the
+    # templates' resolutions.
+    texel_width: int | None = None
 
     def __post_init__(self):
         if not 0.0 <= self.photo_share <= 1.0:
             raise ValueError(f"materials.photo_share: expected 0..1, got {self.photo_share}")
+        if self.texel_width is not None and not 8 <= self.texel_width <= 16384:
+            raise ValueError(f"materials.texel_width: expected 8..16384 pixels, got {self.texel_width}")
 
     ROLES = (
         "glass",
@@ -146,8 +198,15 @@ class MaterialConfig:
         "label",
         "ceramic",
         "kitchenware",
+        "grip",
+        "book_cover",
+        "book_pages",
+        "carton",
+        "pot",
+        "towel",
         "floor",
         "wall",
+        "ceiling",
         "furniture",
         "window",
         "screen",
@@ -227,15 +286,32 @@ PRESETS: dict[str, dict] = {
             "azimuth_deg": [-50.0, 50.0],
             "hfov_deg": [55.0, 75.0],
             "exposure": "auto",
+            "white_balance": "grey_world",
+            "tone": "filmic",
         },
         "objects": {
-            "count": [6, 12],
-            "families": {"container": 4.0, "glassware": 2.0, "mug": 1.0, "kitchenware": 0.7, "primitive": 0.5, "pane": 0.2},
+            "count": [10, 20],
+            "glass_count": [3, 6],
+            "families": {
+                "container": 2.0,
+                "glassware": 1.0,
+                "mug": 1.0,
+                "kitchenware": 0.5,
+                "cutlery": 0.8,
+                "tableware": 0.8,
+                "book": 0.6,
+                "carton": 0.6,
+                "can": 0.5,
+                "fruit": 1.0,
+                "plant": 0.3,
+                "towel": 0.4,
+            },
             "occluder_prob": 0.35,
             "glass_door_prob": 0.5,
             "layered_prob": 0.15,
         },
         "materials": {
+            "texel_width": 1280,
             "clutter": {
                 "matte_textured": 1.0,
                 "glossy_plastic": 1.0,

@@ -9,8 +9,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from clearstereo.materials import prints
 from clearstereo.materials.library import load_library, material_rand
-from clearstereo.materials.spec import Material, Texture
+from clearstereo.materials.spec import PRINT_KINDS, Material, Texture
 from clearstereo.scenes import objects as fam
 from clearstereo.scenes.config import SceneConfig
 from clearstereo.scenes.lights import add_sun, colour_temperature
@@ -29,6 +30,7 @@ from clearstereo.scenes.scene import (
     to_matrix,
     trs,
 )
+from clearstereo.scenes.texel import fit_resolutions
 
 SAMPLER_VERSION = 1
 TABLE_GAP = 5e-4  # metres
@@ -119,8 +121,15 @@ class _Builder:
         self.lights: list[Light] = []  # lamps and a sun, where the layout adds them
         self.environment: Environment | None = None  # a layout's own sky (room: the sun's), else _environment's
 
-    def material(self, role: str) -> str:
+    def material(self, role: str, template: str | None = None) -> str:
+        """A new material of `role` (drawn by the role's weights), or of the named template."""
         m = self.cfg.materials
+        if template is not None:
+            if template not in self.library:
+                raise ValueError(f"material template {template!r}: not in the library (known: {', '.join(sorted(self.library))})")
+            key = material_key(len(self.materials), template)
+            self.materials[key] = material_rand(self.rng, self.library[template], f"material template {template!r}")
+            return key
         if m.texture_dir and role in PHOTO_ROLES and self.rng.random() < m.photo_share:
             files = user_files(m.texture_dir, IMAGE_SUFFIXES, "scene.materials.texture_dir")
             path = files[int(self.rng.integers(len(files)))]
@@ -160,7 +169,7 @@ class _Builder:
             if part.body is not None:
                 base.append(base[part.body])
                 continue
-            key = self.material(part.role)
+            key = self.material(part.role, part.template)
             if part.distinct_from is not None:  # a floating liquid on its own kind is no interface: draw again
                 for _ in range(10):
                     if material_template(key) != material_template(base[part.distinct_from]):
@@ -169,7 +178,7 @@ class _Builder:
                     key = self.material(part.role)
             base.append(key)
         for k, part in enumerate(parts):
-            key = base[k]
+            key = self._printed(base[k], part)
             if part.outside_of is not None and self.materials[base[part.outside_of]].kind == "dielectric":
                 outside = self.materials[base[part.outside_of]]
                 if outside.ior == self.materials[key].ior:
@@ -182,8 +191,27 @@ class _Builder:
                     raise SchemaError(f"scene.materials.{parts[part.outside_of].role}: a floating liquid must be clear (no medium)")
                 key = material_key(len(self.materials), f"{material_template(key)}_in_{parts[part.outside_of].role}")
                 self.materials[key] = dataclasses.replace(self.materials[base[k]], ext_ior=outside.ior)
-            m = np.asarray(transform, dtype=np.float64) @ np.asarray(trs(part.offset))
+            m = np.asarray(transform, dtype=np.float64) @ np.asarray(trs(part.offset, part_rotation(part)))
             self.add(name + part.suffix, part.family, part.shape, m, material=key)
+
+    def _printed(self, key: str, part) -> str:
+        """A printed material fitted to this part's surface. A part's own draw is fitted in place (its aspect,
+        and the words it prints fixed in its texture, so parts sharing it print the same); a part showing
+        another face of a shared print (a book's spine: `layout`) gets a copy under its own key."""
+        import dataclasses
+
+        m = self.materials[key]
+        tex = m.texture
+        if tex is None or tex.kind not in PRINT_KINDS or (part.aspect is None and part.layout is None):
+            return key
+        text = tex.text if tex.text is not None else prints.words(np.random.default_rng(tex.seed), tex.kind)
+        fitted = dataclasses.replace(tex, aspect=part.aspect or tex.aspect, kind=part.layout or tex.kind, text=text)
+        if part.layout is None:
+            self.materials[key] = dataclasses.replace(m, texture=fitted)
+            return key
+        new = material_key(len(self.materials), f"{material_template(key)}_{part.layout}")
+        self.materials[new] = dataclasses.replace(m, texture=fitted)
+        return new
 
     def emitter(self, name: str, transform, size: float, radiance: float, colour=(1.0, 1.0, 1.0)) -> None:
         key = material_key(len(self.materials), "light")
@@ -250,28 +278,49 @@ def _area_lights(
 def object_rand(rng: np.random.Generator, family: str, cfg: SceneConfig) -> tuple[str, list]:
     """(kind, parts) of one object of a sampled family: compound families give several parts."""
     from clearstereo.scenes import vessels
+    from clearstereo.scenes.everyday import EVERYDAY
 
     if family == "container":
         return vessels.container_rand(rng, layered=cfg.objects.layered_prob)
-    compound = {"mug": vessels.mug_rand, "kitchenware": vessels.kitchenware_rand}
-    if family in compound:
-        return compound[family](rng)
+    if family in EVERYDAY:
+        return EVERYDAY[family](rng)
     kind, shape = fam.family_rand(rng, family, cfg.objects.mesh_dir)
     return kind, [vessels.Part("", family, shape, ROLE[family])]
 
 
+def part_rotation(part) -> np.ndarray | None:
+    return None if part.rotation is None else np.asarray(part.rotation, dtype=np.float64)
+
+
 def parts_vertices(parts) -> np.ndarray:
-    return np.concatenate([build_mesh(p.shape.kind, p.shape.params).vertices + np.asarray(p.offset) for p in parts])
+    """Every vertex of a compound object in its own frame (each part rotated, then offset)."""
+    out = []
+    for p in parts:
+        v = build_mesh(p.shape.kind, p.shape.params).vertices
+        r = part_rotation(p)
+        out.append((v if r is None else v @ r.T) + np.asarray(p.offset))
+    return np.concatenate(out)
 
 
-def _place_objects(rng_obj, cfg: SceneConfig, b: _Builder, propose, count: tuple[int, int] | None = None, prefix: str = "") -> list:
+def _place_objects(
+    rng_obj,
+    cfg: SceneConfig,
+    b: _Builder,
+    propose,
+    count: tuple[int, int] | None = None,
+    prefix: str = "",
+    families: dict[str, float] | None = None,
+    placed: list | None = None,
+) -> list:
     """Rejection-sample non-overlapping bounding spheres; `propose(rng, family, shape, vertices)` ->
-    (centre, radius, transform) or None. Returns the (centre, radius) of each placed object."""
-    placed: list[tuple[np.ndarray, float]] = []
+    (centre, radius, transform) or None. Families by `families` (default objects.families), clear of the
+    objects already `placed` (extended in place). Returns the (centre, radius) of every placed object."""
+    placed = [] if placed is None else placed
+    first = len(placed)  # object names go on numbering after those
     lo, hi = count or cfg.objects.count
     n = int(rng_obj.integers(lo, hi + 1))
-    for k in range(n):
-        family = _pick(rng_obj, cfg.objects.families, "objects.families")
+    for k in range(first, first + n):
+        family = _pick(rng_obj, families or cfg.objects.families, "objects.families")
         kind, parts = object_rand(rng_obj, family, cfg)
         vertices = parts_vertices(parts)  # once per object, not per placement attempt
         for _attempt in range(40):
@@ -281,7 +330,9 @@ def _place_objects(rng_obj, cfg: SceneConfig, b: _Builder, propose, count: tuple
             centre, radius, transform = proposal
             if all(np.linalg.norm(centre - c) > radius + r + 0.005 for c, r in placed):
                 placed.append((centre, radius))
-                if len(parts) == 1 and parts[0].offset == (0.0, 0.0, 0.0):  # recorded as its part (an empty container is glassware)
+                p0 = parts[0]
+                if len(parts) == 1 and p0.offset == (0.0, 0.0, 0.0) and (p0.template, p0.aspect, p0.rotation) == (None, None, None):
+                    # recorded as its part (an empty container is glassware)
                     b.add(f"{prefix}{family}{k}_{kind}", parts[0].family, parts[0].shape, transform, role=parts[0].role)
                 else:
                     b.add_parts(f"{prefix}{family}{k}_{kind}", parts, transform)
@@ -363,6 +414,20 @@ def tiny_rand(rng_cam, rng_obj, rng_light, cfg: SceneConfig, b: _Builder) -> Ste
 LAYOUTS = {"tabletop": tabletop_rand, "flying": flying_rand, "tiny": tiny_rand, "room": room_rand}
 
 
+def _camera_processing(seed: np.random.SeedSequence, cfg: SceneConfig) -> dict | None:
+    """What the camera does to the image (render.camera), where it does anything: recorded in scene.info.
+    The sensor's draws come from their own stream (the seed's fifth child by key), so turning it on changes
+    nothing else in the scene."""
+    cam = cfg.camera
+    if (cam.white_balance, cam.tone, cam.sensor.enabled) == ("none", "srgb", False):
+        return None
+    sensor = None
+    if cam.sensor.enabled:
+        rng = np.random.default_rng(np.random.SeedSequence(seed.entropy, spawn_key=(*seed.spawn_key, 4)))
+        sensor = {k: round(float(rng.uniform(*getattr(cam.sensor, k))), 6) for k in ("shot", "read", "blur_px", "vignetting")}
+    return {"white_balance": cam.white_balance, "tone": cam.tone, "sensor": sensor}
+
+
 def scene_rand(seed: np.random.SeedSequence, cfg: SceneConfig, library: dict[str, dict] | None = None) -> Scene:
     """One procedural scene. Deterministic in (seed, cfg, library)."""
     library = load_library(cfg.materials.library) if library is None else library
@@ -370,6 +435,12 @@ def scene_rand(seed: np.random.SeedSequence, cfg: SceneConfig, library: dict[str
     b = _Builder(cfg, library, rng_mat)
     rig = LAYOUTS[cfg.layout](rng_cam, rng_obj, rng_light, cfg, b)
     env = b.environment or _environment(rng_light, cfg)
+    camera = _camera_processing(seed, cfg)
+    if camera is not None:
+        b.info["camera"] = camera
     entropy = seed.entropy if isinstance(seed.entropy, int) else [int(v) for v in seed.entropy]
     info = {"layout": cfg.layout, "sampler_version": SAMPLER_VERSION, "seed_entropy": entropy, **b.info}
-    return Scene(rig=rig, objects=b.objects, materials=b.materials, environment=env, lights=b.lights, info=info)
+    scene = Scene(rig=rig, objects=b.objects, materials=b.materials, environment=env, lights=b.lights, info=info)
+    if cfg.materials.texel_width is not None:
+        fit_resolutions(scene, cfg.materials.texel_width)
+    return scene

@@ -13,7 +13,11 @@ from clearstereo.scenes import objects as fam
 from clearstereo.scenes.lights import add_sun, colour_temperature, lamp_rand
 from clearstereo.scenes.scene import Shape, look_at, to_matrix, trs
 
+# The world size of one texture tile on the room's surfaces: with 2048-pixel textures a texel is 0.2 mm, under a
+# pixel of a 1280x720 camera at its closest (0.3 m, 75 degrees: 0.36 mm; 55 degrees: 0.24 mm).
+TILE = 0.4
 GAP = 5e-4  # objects rest this far above their support (coplanar faces would z-fight in renderer and labels)
+GLASS_FAMILIES = ("container", "glassware")  # placed first in the cluster (objects.glass_count of them)
 DOOR_TRIES = 40  # spots tried for a glass door before the room records that none was clear
 WALL_T = 0.01  # a window's wall pieces and pane thickness scale
 FACING = {  # rotation taking a quad's +z to face into the room from each wall
@@ -50,17 +54,14 @@ class Support:
         return bool((np.abs(self.to_local(xy)) <= self.half + margin).all())
 
 
-def _uv(size: float, tile: float) -> float:
-    return round(size / tile, 6)
-
-
 def _walls(rng, b, w: float, d: float, h: float, window: bool) -> dict | None:
     """Four walls facing in; the back one with a window opening and its pane when `window`."""
     info = None
+    paint = b.material("wall")  # one paint, plaster or tile for every wall of the room
     for side, (cx, cy, length) in {"back": (0, d / 2, w), "front": (0, -d / 2, w), "left": (-w / 2, 0, d), "right": (w / 2, 0, d)}.items():
         rot = FACING[side]
         if side != "back" or not window:
-            b.add(f"wall_{side}", "wall", Shape("quad", {"size": [length, h], "uv_scale": _uv(length, 1.0)}), trs((cx, cy, h / 2), rot))
+            b.add(f"wall_{side}", "wall", Shape("quad", {"size": [length, h], "tile": TILE}), trs((cx, cy, h / 2), rot), material=paint)
             continue
         ww, wh = rng.uniform(0.8, 1.6), rng.uniform(0.8, 1.3)
         wx, wz = rng.uniform(-w / 2 + ww / 2 + 0.3, w / 2 - ww / 2 - 0.3), rng.uniform(0.9 + wh / 2, min(h - 0.2 - wh / 2, 2.2))
@@ -72,7 +73,7 @@ def _walls(rng, b, w: float, d: float, h: float, window: bool) -> dict | None:
             "t": (wx, (z1 + h) / 2, ww, h - z1),
         }
         for k, (px, pz, sw, sh) in pieces.items():
-            b.add(f"wall_back_{k}", "wall", Shape("quad", {"size": [sw, sh], "uv_scale": _uv(sw, 1.0)}), trs((px, cy, pz), rot))
+            b.add(f"wall_back_{k}", "wall", Shape("quad", {"size": [sw, sh], "tile": TILE}), trs((px, cy, pz), rot), material=paint)
         glazed = bool(rng.random() < 0.6)  # else an open window: the sun's light comes in only through an opening
         if glazed:  # (a path tracer cannot carry a parallel light through a glass pane)
             # 2 cm behind the wall and 4 cm larger than the opening on each side (hidden by the wall): a ray
@@ -86,7 +87,12 @@ def _walls(rng, b, w: float, d: float, h: float, window: bool) -> dict | None:
 def _table(rng, b, name: str, centre, half, top: float, yaw: float) -> None:
     thick = rng.uniform(0.025, 0.05)
     rot = fam.yaw(yaw)
-    b.add(f"{name}_top", "furniture", Shape("box", {"size": [2 * half[0], 2 * half[1], thick]}), trs((*centre, top - thick / 2), rot))
+    b.add(
+        f"{name}_top",
+        "furniture",
+        Shape("box", {"size": [2 * half[0], 2 * half[1], thick], "tile": TILE}),
+        trs((*centre, top - thick / 2), rot),
+    )
     material = b.objects[-1].material  # legs of the same wood/stone as the top
     leg = rng.uniform(0.03, 0.06)
     for k, (sx, sy) in enumerate(((1, 1), (1, -1), (-1, 1), (-1, -1))):
@@ -96,7 +102,7 @@ def _table(rng, b, name: str, centre, half, top: float, yaw: float) -> None:
         b.add(
             f"{name}_leg{k}",
             "furniture",
-            Shape("box", {"size": [leg, leg, top - thick]}),
+            Shape("box", {"size": [leg, leg, top - thick], "tile": TILE}),
             trs((*xy, (top - thick) / 2), rot),
             material=material,
         )
@@ -119,16 +125,26 @@ def _supports(rng, b, w: float, d: float, h: float) -> tuple[list[Support], int]
         cx, cy = side * (w / 2 - depth / 2), rng.uniform(-d / 2 + length / 2 + 0.1, d / 2 - length / 2 - 0.1)
         counter = Support(ctop, np.array([cx - side * 0.01, cy]), np.array([(depth + 0.02) / 2, length / 2]), 0.0, np.array([-side, 0.0]))
         if not _overlaps(*_footprint(out[0]), *_footprint(counter)):
-            b.add("counter_body", "furniture", Shape("box", {"size": [depth, length, ctop - 0.03]}), trs((cx, cy, (ctop - 0.03) / 2)))
             b.add(
-                "counter_top", "furniture", Shape("box", {"size": [depth + 0.02, length, 0.03]}), trs((cx - side * 0.01, cy, ctop - 0.015))
+                "counter_body",
+                "furniture",
+                Shape("box", {"size": [depth, length, ctop - 0.03], "tile": TILE}),
+                trs((cx, cy, (ctop - 0.03) / 2)),
+            )
+            b.add(
+                "counter_top",
+                "furniture",
+                Shape("box", {"size": [depth + 0.02, length, 0.03], "tile": TILE}),
+                trs((cx - side * 0.01, cy, ctop - 0.015)),
             )
             out.append(counter)
             counter_side = side
     if rng.random() < 0.5:  # a shelf board on the back wall
         length, depth, stop = rng.uniform(0.7, 1.2), rng.uniform(0.22, 0.3), rng.uniform(1.1, 1.6)
         sx = rng.uniform(-w / 2 + length / 2 + 0.2, w / 2 - length / 2 - 0.2)
-        b.add("shelf", "furniture", Shape("box", {"size": [length, depth, 0.025]}), trs((sx, d / 2 - depth / 2, stop - 0.0125)))
+        b.add(
+            "shelf", "furniture", Shape("box", {"size": [length, depth, 0.025], "tile": TILE}), trs((sx, d / 2 - depth / 2, stop - 0.0125))
+        )
         out.append(Support(stop, np.array([sx, d / 2 - depth / 2]), np.array([length / 2, depth / 2]), 0.0, np.array([0.0, -1.0])))
     return out, counter_side
 
@@ -234,15 +250,12 @@ def _table_side_eye(rng, cfg, sup: Support, cluster, supports: list[Support], w:
 
 
 def _occluder(rng, cfg, b, sup: Support, eye, target, pose, placed, on) -> dict:
-    """A bottle, mug or box standing on the support's edge nearer the camera than the cluster, towards an
+    """A bottle, mug, printed carton or can standing on the support's edge nearer the camera than the cluster, towards an
     image edge: partly hides the objects as a real foreground object does. Records why when none fits."""
     from clearstereo.scenes.layouts import object_rand, parts_vertices
 
-    family = ("container", "mug", "primitive")[int(rng.integers(3))]
+    family = ("container", "mug", "carton", "can")[int(rng.integers(4))]
     kind, parts = object_rand(rng, family, cfg)
-    if family == "primitive":  # an upright box (a carton), not a tilted shape in the air
-        size = [round(float(v), 6) for v in rng.uniform([0.05, 0.05, 0.08], [0.1, 0.1, 0.2])]
-        kind, parts[0].shape = "box", Shape("box", {"size": size})
     vertices = parts_vertices(parts)
     f = sup.local_front()
     depth = float(np.abs(sup.half @ np.abs(f)))
@@ -268,11 +281,15 @@ def room_rand(rng_cam, rng_obj, rng_light, cfg, b) -> object:
     from clearstereo.scenes.layouts import _bounds, _place_objects, _rig
 
     w, d, h = rng_obj.uniform(3.0, 5.0), rng_obj.uniform(3.0, 4.5), rng_obj.uniform(2.4, 2.9)
-    b.add("floor", "floor", Shape("quad", {"size": [w, d], "uv_scale": _uv(max(w, d), 1.5)}), trs((0, 0, 0)))
+    b.add("floor", "floor", Shape("quad", {"size": [w, d], "tile": TILE}), trs((0, 0, 0)))
     ceiling = bool(rng_obj.random() < 0.75)
     if ceiling:
         b.add(
-            "ceiling", "wall", Shape("quad", {"size": [w, d], "uv_scale": _uv(max(w, d), 1.5)}), trs((0, 0, h), np.diag([1.0, -1.0, -1.0]))
+            "ceiling",
+            "wall",
+            Shape("quad", {"size": [w, d], "tile": TILE}),
+            trs((0, 0, h), np.diag([1.0, -1.0, -1.0])),
+            role="ceiling",
         )
     window = _walls(rng_obj, b, w, d, h, rng_obj.random() < 0.7)
     supports, counter_side = _supports(rng_obj, b, w, d, h)
@@ -320,7 +337,13 @@ def room_rand(rng_cam, rng_obj, rng_light, cfg, b) -> object:
     main = supports[int(rng_obj.integers(len(supports)))] if len(supports) > 1 and rng_obj.random() < 0.3 else supports[0]
     cam = cfg.camera
     cluster = _cluster(rng_obj, cfg, main) if cam.rig == "table_side" else None
-    placed = _place_objects(rng_obj, cfg, b, on(main, cluster))
+    # glass first (Booster's scenes are about it), then everything the families weight, in the same cluster
+    glass = {f: w for f, w in cfg.objects.families.items() if f in GLASS_FAMILIES and w > 0}
+    placed = _place_objects(rng_obj, cfg, b, on(main, cluster), count=cfg.objects.glass_count, families=glass) if glass else []
+    lo, hi = cfg.objects.count
+    rest = (max(lo - len(placed), 0), max(hi - len(placed), 0))
+    around = None if cluster is None else (cluster[0], 2.5 * cluster[1])  # the everyday things around the glass
+    _place_objects(rng_obj, cfg, b, on(main, around), count=rest, placed=placed)
     for k, sup in enumerate(s for s in supports if s is not main):
         _place_objects(rng_obj, cfg, b, on(sup), count=(0, 3), prefix=f"s{k}_")
 

@@ -31,6 +31,10 @@ class Part:
     offset: tuple[float, float, float] = (0.0, 0.0, 0.0)  # translation in the object's frame
     body: int | None = None  # index of an earlier part whose material this one shares (another face of one liquid)
     distinct_from: int | None = None  # an earlier part whose template this one's must differ from (no oil on oil)
+    template: str | None = None  # a material template by name instead of the role's weights (a lemon's peel)
+    aspect: float | None = None  # a printed material: the width/height of the surface it covers (Texture.aspect)
+    layout: str | None = None  # a printed material shared with `body`, laid out as this print kind (a book's spine)
+    rotation: tuple | None = None  # 3x3 rotation in the object's frame, applied before `offset`
 
 
 def _walls(z_ctrl, r_ctrl, thickness: float, bottom: float, n: int):
@@ -153,27 +157,5 @@ def container_rand(
         z0, z1 = top * 0.15, top * (0.45 if kind == "bottle" else 0.7)
         rl = _outer_radius(profiles[0], z0, z1) + 0.0005
         label = Shape("revolve", {"profile": _round([(rl, z0), (rl, z1)]), "segments": SEGMENTS, "outward": "right"})
-        parts.append(Part("_label", "label", label, "label"))
+        parts.append(Part("_label", "label", label, "label", aspect=round(2 * np.pi * rl / (z1 - z0), 6)))
     return kind, parts
-
-
-def mug_rand(rng: np.random.Generator) -> tuple[str, list[Part]]:
-    """An opaque ceramic mug (thick walls)."""
-    h, rb = rng.uniform(0.08, 0.11), rng.uniform(0.035, 0.045)
-    prof = vessel_parts([0, h / 2, h], [rb, rb * 1.02, rb * 1.05], float(rng.uniform(0.004, 0.006)), 0.008, None)[0]
-    return "mug", [Part("", "mug", _revolve(prof), "ceramic")]
-
-
-def kitchenware_rand(rng: np.random.Generator) -> tuple[str, list[Part]]:
-    """Metal kitchenware: a pot or pan (with a handle), or cutlery lying flat."""
-    kind = ("pot", "pan", "cutlery")[int(rng.integers(3))]
-    if kind == "cutlery":
-        size = [float(rng.uniform(0.17, 0.23)), float(rng.uniform(0.014, 0.025)), float(rng.uniform(0.002, 0.004))]
-        return "cutlery", [Part("", "kitchenware", Shape("box", {"size": [round(v, 6) for v in size]}), "kitchenware")]
-    r = float(rng.uniform(0.07, 0.12))
-    h = float(rng.uniform(0.09, 0.15)) if kind == "pot" else float(rng.uniform(0.035, 0.05))
-    prof = vessel_parts([0, h / 2, h], [r, r, r * 1.02], 0.002, 0.003, None)[0]
-    length = round(float(rng.uniform(0.12, 0.18)), 6)
-    handle = Shape("box", {"size": [length, 0.025, 0.012]})
-    at = (round(r * 1.02 + length / 2 - 0.004, 6), 0.0, round(h * 0.8, 6))  # reaches 4 mm into the wall: attached
-    return kind, [Part("", "kitchenware", _revolve(prof), "kitchenware"), Part("_handle", "kitchenware", handle, "kitchenware", offset=at)]

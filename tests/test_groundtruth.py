@@ -45,6 +45,21 @@ def test_slanted_plane_closed_form():
     assert np.abs(gt.disp_right - r.fx * r.baseline / z_r).max() <= TOL_PX
 
 
+def assert_first_surface_matches_brute_force(scene, min_hits: int = 20) -> None:
+    """The left view's first-surface disparity (and which pixels hit) equals a float64 brute-force ray cast
+    over every triangle of the scene."""
+    from clearstereo.groundtruth import compute_ground_truth
+
+    r = scene.rig
+    o, dirs = r.pixel_rays("left")
+    gt = compute_ground_truth(scene)
+    tris = np.concatenate([m.triangles for m in scene.world_meshes()])
+    ref = _brute_force_depth(tris, o, dirs).reshape(r.height, r.width)
+    hit = np.isfinite(ref)
+    assert hit.sum() > min_hits and np.array_equal(hit, gt.depth_left > 0)
+    assert np.abs(gt.disp_left[hit] - r.fx * r.baseline / ref[hit]).max() <= TOL_PX
+
+
 def _brute_force_depth(tris, origins, dirs):
     """Float64 Moller-Trumbore against every triangle: the reference answer for a triangulated shape."""
     v0, e1, e2 = tris[:, 0], tris[:, 1] - tris[:, 0], tris[:, 2] - tris[:, 0]

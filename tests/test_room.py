@@ -5,13 +5,13 @@ import json
 import numpy as np
 import pytest
 from conftest import MATTE, make_scene, rig, run_cli
-from test_groundtruth import TOL_PX, _brute_force_depth
+from test_groundtruth import TOL_PX, _brute_force_depth, assert_first_surface_matches_brute_force
 
 from clearstereo.groundtruth import compute_ground_truth
 from clearstereo.materials.spec import Material, Texture
 from clearstereo.scenes.mesh import build_mesh
 from clearstereo.scenes.scene import Shape, look_at, trs
-from clearstereo.scenes.vessels import container_rand, kitchenware_rand, mug_rand, vessel_parts
+from clearstereo.scenes.vessels import container_rand, vessel_parts
 
 WATER = Material(kind="dielectric", ior=1.33)
 GLASS = Material(kind="dielectric", ior=1.5)
@@ -92,9 +92,10 @@ def test_liquid_interface_uses_the_relative_index_in_both_backends():
     bpy.data.materials.remove(mat)
 
 
-@pytest.mark.parametrize("sampler", [container_rand, mug_rand, kitchenware_rand])
+@pytest.mark.parametrize("sampler", [container_rand])
 def test_compound_objects_are_exact_against_brute_force(sampler):
-    """Every part of a sampled container/mug/kitchenware item: ray-cast depth equals brute force."""
+    """Every part of a sampled container: ray-cast depth equals brute force (the everyday families:
+    tests/test_everyday.py)."""
     rng = np.random.default_rng(4)
     r = rig(width=40, height=40, f=45.0, baseline=0.05, pose=look_at((0.0, -0.35, 0.25), (0.0, 0.0, 0.06)))
     objects, mats = [], {"matte": MATTE}
@@ -103,15 +104,8 @@ def test_compound_objects_are_exact_against_brute_force(sampler):
         for part in parts:
             mats[f"m{len(objects)}"] = MATTE
             objects.append((part.shape, f"m{len(objects)}", trs(part.offset)))
-        assert parts[0].family in ("glassware", "mug", "kitchenware")
-        o, dirs = r.pixel_rays("left")
-        scene = make_scene(objects, materials=mats, r=r)
-        gt = compute_ground_truth(scene)
-        tris = np.concatenate([m.triangles for m in scene.world_meshes()])
-        ref = _brute_force_depth(tris, o, dirs).reshape(r.height, r.width)
-        hit = np.isfinite(ref)
-        assert hit.sum() > 20 and np.array_equal(hit, gt.depth_left > 0)
-        assert np.abs(gt.disp_left[hit] - r.fx * r.baseline / ref[hit]).max() <= TOL_PX
+        assert parts[0].family == "glassware"
+        assert_first_surface_matches_brute_force(make_scene(objects, materials=mats, r=r))
         objects, mats = [], {"matte": MATTE}
 
 
@@ -139,7 +133,7 @@ def test_indoor_textures_are_deterministic_varied_and_tileable(kind):
 def test_room_preset_renders_rooms_that_pass_check(tmp_path):
     out = tmp_path / "room"
     res = run_cli(
-        "render", "--preset", "room", "--num-scenes", 3, "--width", 96, "--height", 64, "--spp", 4, "--seed", 1, "--out", out, "--quiet"
+        "render", "--preset", "room", "--num-scenes", 3, "--width", 160, "--height", 96, "--spp", 8, "--seed", 1, "--out", out, "--quiet"
     )
     assert res.returncode == 0, res.stderr
     assert run_cli("check", out).returncode == 0
@@ -154,7 +148,7 @@ def test_room_preset_renders_rooms_that_pass_check(tmp_path):
     # the same seed again: the same scene files and byte-identical ground truth
     again = tmp_path / "again"
     res = run_cli(
-        "render", "--preset", "room", "--num-scenes", 3, "--width", 96, "--height", 64, "--spp", 4, "--seed", 1, "--out", again, "--quiet"
+        "render", "--preset", "room", "--num-scenes", 3, "--width", 160, "--height", 96, "--spp", 8, "--seed", 1, "--out", again, "--quiet"
     )
     assert res.returncode == 0, res.stderr
     from clearstereo.sample_format import GT_FILES
@@ -165,28 +159,36 @@ def test_room_preset_renders_rooms_that_pass_check(tmp_path):
 
 
 def test_room_scenes_rest_objects_on_their_supports():
+    from clearstereo.groundtruth.intersect import compound_of
     from clearstereo.scenes.config import SceneConfig, preset
     from clearstereo.scenes.layouts import sample_seed, scene_rand
+    from clearstereo.scenes.objects import SAMPLED_FAMILIES
     from clearstereo.schema import from_dict
 
-    cfg = from_dict(SceneConfig, preset("room"))
-    resting = 0
-    for i in range(6):
+    cfg = from_dict(SceneConfig, {**preset("room"), "width": 96, "height": 54})
+    resting, families = 0, set()
+    for i in range(12):
         scene = scene_rand(sample_seed(0, i), cfg)
         meshes = dict(zip([o.name for o in scene.objects], scene.world_meshes()))
         tops = sorted(
             {round(float(m.vertices[:, 2].max()), 6) for n, m in meshes.items() if n.endswith("_top") or n in ("shelf", "counter_top")}
         )
+        lowest: dict[str, float] = {}
+        for o in scene.objects:  # each placed object's lowest point, over all its parts
+            group = compound_of(o.name, set(meshes))
+            lowest[group] = min(lowest.get(group, np.inf), float(meshes[o.name].vertices[:, 2].min()))
         for o in scene.objects:
-            if o.family in ("glassware", "mug", "kitchenware", "container") and not o.name.endswith(("_cap", "_label", "_handle")):
-                zmin = float(meshes[o.name].vertices[:, 2].min())
-                assert any(abs(zmin - (t + 5e-4)) < 1e-6 for t in tops), (o.name, zmin, tops)
+            if o.name in lowest and o.family in SAMPLED_FAMILIES and o.family not in ("mirror", "pane") and "_" in o.name:
+                zmin = lowest[o.name]
+                assert any(abs(zmin - (t + 5e-4)) < 1e-3 for t in tops), (o.name, zmin, tops)  # within 1 mm of a top
+                assert any(abs(zmin - (t + 5e-4)) < 1e-6 for t in tops), (o.name, zmin, tops)  # (in fact 0.5 mm above it)
                 resting += 1
+                families.add(o.family)
         # the rig stays inside the room
         w, d, h = scene.info["room"]["size"]
         eye = np.asarray(scene.rig.pose)[:3, 3]
         assert abs(eye[0]) < w / 2 and abs(eye[1]) < d / 2 and 0 < eye[2] < h
-    assert resting >= 6
+    assert resting >= 60 and len(families) >= 8, (resting, families)
 
 
 def test_glass_doors_stand_on_the_floor_clear_of_furniture_and_their_ground_truth_is_exact():
@@ -359,11 +361,15 @@ def test_table_side_rig_frames_a_cluster_of_glass_and_nothing_floats():
         tops = sorted({round(float(m.vertices[:, 2].max()), 6) for n, m in meshes.items() if n.endswith("_top") or n in ("shelf",)})
         heads = {o.name for o in scene.objects}
         from clearstereo.groundtruth.intersect import compound_of
+        from clearstereo.scenes.objects import SAMPLED_FAMILIES
 
+        lowest: dict[str, float] = {}  # each placed object's lowest point over all its parts
         for o in scene.objects:
-            if o.family in ("glassware", "mug", "kitchenware", "primitive", "pane") and compound_of(o.name, heads) == o.name:
-                zmin = float(meshes[o.name].vertices[:, 2].min())
-                assert any(abs(zmin - t) <= 1e-3 for t in tops), (k, o.name, zmin, tops)
+            group = compound_of(o.name, heads)
+            lowest[group] = min(lowest.get(group, np.inf), float(meshes[o.name].vertices[:, 2].min()))
+        for o in scene.objects:
+            if o.family in SAMPLED_FAMILIES and o.family != "mirror" and compound_of(o.name, heads) == o.name and "_" in o.name:
+                assert any(abs(lowest[o.name] - t) <= 1e-3 for t in tops), (k, o.name, lowest[o.name], tops)
         occ = scene.info["room"]["occluder"]
         if occ and occ["placed"]:
             occluders += 1

@@ -104,24 +104,44 @@ class ClearStereo(StereoDataset):
     """clearstereo's own `render` output. label: 'first' (surface, glass included) or 'behind' (seen through)."""
 
     layout = "<root>/scenes/<index>/{left.png, right.png, disp_left.pfm, disp_left_behind.pfm, occ_left.png, class_left.png}"
+    # (and illuminations/<k>/{left.png, right.png} for a dataset rendered with --illuminations K)
     # first: the first surface (glass included); behind: what glass hides; layers: the first surface as `disp`
     # plus every layer up to the first opaque surface as `layers` (L, H, W).
     LABELS = {"first": "disp_left", "behind": "disp_left_behind", "layers": "disp_left"}
 
-    def __init__(self, root, label: str = "first"):
+    # illuminations: "all" makes each lighting set-up of a sample (render --illuminations K) its own item, with
+    # the sample's ground truth (named <index> for the first, <index>/<k> for the others); "first" keeps one.
+    ILLUMINATIONS = ("all", "first")
+
+    def __init__(self, root, label: str = "first", illuminations: str = "all"):
         if label not in self.LABELS:
             raise ValueError(f"label: expected one of {', '.join(self.LABELS)}, got {label!r}")
-        self.label = label
+        if illuminations not in self.ILLUMINATIONS:
+            raise ValueError(f"illuminations: expected one of {', '.join(self.ILLUMINATIONS)}, got {illuminations!r}")
+        self.label, self.illuminations = label, illuminations
         super().__init__(root)
 
     def scan(self):
-        return [Item(f.name, {"dir": f}) for f in sample_format.sample_folders(self.root) if (f / "meta.json").is_file()]
+        items = []
+        for f in sample_format.sample_folders(self.root):
+            if not (f / "meta.json").is_file():
+                continue
+            items.append(Item(f.name, {"dir": f, "images": f}))
+            if self.illuminations == "all":
+                k = 1
+                while (sample_format.illumination_dir(f, k) / "left.png").is_file():
+                    items.append(Item(f"{f.name}/{k}", {"dir": f, "images": sample_format.illumination_dir(f, k)}))
+                    k += 1
+        return items
 
     def load(self, item):
         d = item.paths["dir"]
         try:
             keys = ["left", "right", "disp_left", "disp_left_behind", "occ_left", "class_left", "material_left", "meta"]
             s = sample_format.load(d, keys + (["disp_left_layers"] if self.label == "layers" else []))
+            if item.paths["images"] != d:  # another illumination: its own views, the sample's ground truth
+                s["left"] = sample_format.read(item.paths["images"], "left")
+                s["right"] = sample_format.read(item.paths["images"], "right")
         except (OSError, ValueError) as e:
             raise SampleError(str(e)) from None
         disp = s[self.LABELS[self.label]]

@@ -1,0 +1,120 @@
+"""What a camera does between the light reaching it and the 8-bit image: white balance, exposure, an optional
+sensor (vignetting, blur, shot and read noise, each view its own), and a tone curve. The renderers' linear
+images (denoised first, where denoising is on) go in; ground truth never passes through here.
+
+The settings come from `scene.info["camera"]` (drawn by the scene sampler from `scene.camera`); a scene
+without it is developed as before: no white balance, clip and sRGB-encode.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from clearstereo.materials.textures import linear_to_srgb
+from clearstereo.scenes.scene import Scene
+
+GAIN_RANGE = (0.4, 2.5)  # white-balance gains beyond these are a scene with no neutral in it, not a colour cast
+AUTO_EXPOSURE_PERCENTILE, AUTO_EXPOSURE_RANGE = 99.0, (0.02, 16.0)
+# Where auto exposure puts the 99th percentile of the brightest channel: 0.9 of white for a plain sRGB
+# encoding; for the filmic curve the input the shoulder takes to 0.86 (white tables and walls stay off white).
+AUTO_EXPOSURE_TARGET = {"srgb": 0.9, "filmic": 1.6}
+
+
+def settings(scene: Scene) -> dict:
+    cam = scene.info.get("camera") or {}
+    return {"white_balance": cam.get("white_balance", "none"), "tone": cam.get("tone", "srgb"), "sensor": cam.get("sensor")}
+
+
+def _illuminant(scene: Scene) -> np.ndarray:
+    """The scene lights' mean colour, each weighted by its power on the order of what reaches the objects:
+    lamps by intensity, area emitters by radiance x area, the sun by irradiance, the sky by its intensity."""
+    total = np.zeros(3)
+    for light in scene.lights:
+        total += np.asarray(light.color, float) * (4 * np.pi if light.kind != "sun" else 1.0)
+    meshes = None
+    for k, obj in enumerate(scene.objects):
+        m = scene.materials[obj.material]
+        if m.kind == "emitter":
+            meshes = scene.world_meshes() if meshes is None else meshes
+            t = meshes[k].triangles
+            area = 0.5 * np.linalg.norm(np.cross(t[:, 1] - t[:, 0], t[:, 2] - t[:, 0]), axis=1).sum()
+            total += np.asarray(m.color, float) * area * np.pi
+    env = scene.environment
+    if env is not None and env.kind == "gradient":
+        total += np.mean([env.horizon, env.zenith], axis=0) * env.intensity * np.pi
+    return total if total.max() > 0 else np.ones(3)
+
+
+def white_balance_gains(scene: Scene, left: np.ndarray, mode: str) -> np.ndarray:
+    """Per-channel gains (green fixed at 1) that make the estimated illuminant neutral: grey world (the mean
+    of the left view's well-exposed pixels, the top 1 % and the black ones left out) or the scene's lights."""
+    if mode == "none":
+        return np.ones(3)
+    if mode == "lights":
+        est = _illuminant(scene)
+    else:
+        rgb = left[..., :3].reshape(-1, 3).astype(np.float64)
+        peak = rgb.max(axis=1)
+        keep = (peak > 1e-4) & (peak < np.percentile(peak, 99.0))
+        est = rgb[keep].mean(axis=0) if keep.sum() > 16 else np.ones(3)
+    gains = est[1] / np.maximum(est, 1e-12)
+    return np.clip(gains, *GAIN_RANGE)
+
+
+def exposure_of(scene: Scene, left: np.ndarray, tone: str = "srgb") -> float:
+    """The scale applied to both (white-balanced) linear views (scene.info['exposure'], default 1)."""
+    setting = scene.info.get("exposure", 1.0)
+    if setting != "auto":
+        return float(setting)
+    # the brightest channel, not luminance: warm lamps and sunlit patches clip in red long before luminance does
+    p = float(np.percentile(left[..., :3].max(axis=-1), AUTO_EXPOSURE_PERCENTILE))
+    return float(np.clip(AUTO_EXPOSURE_TARGET[tone] / max(p, 1e-6), *AUTO_EXPOSURE_RANGE))
+
+
+def filmic(x: np.ndarray) -> np.ndarray:
+    """A film-like tone curve: a slight toe, a linear middle and a shoulder that approaches white without
+    clipping (Narkowicz's rational fit of the ACES reference tone scale, normalised to approach 1)."""
+    x = np.maximum(x, 0.0)
+    # scaled by 2.43 / 2.51 so that it tends to white instead of crossing it (the fit reaches 1 at x = 7.2)
+    return x * (2.51 * x + 0.03) / (x * (2.43 * x + 0.59) + 0.14) * (2.43 / 2.51)
+
+
+def _gaussian_blur(img: np.ndarray, sigma: float) -> np.ndarray:
+    if sigma <= 0:
+        return img
+    r = max(1, int(np.ceil(3 * sigma)))
+    k = np.exp(-0.5 * (np.arange(-r, r + 1) / sigma) ** 2)
+    k /= k.sum()
+    out = np.pad(img, ((r, r), (r, r), (0, 0)), mode="reflect")
+    out = sum(k[i] * out[i : i + img.shape[0]] for i in range(2 * r + 1))  # rows
+    return sum(k[i] * out[:, i : i + img.shape[1]] for i in range(2 * r + 1))  # columns
+
+
+def apply_sensor(img: np.ndarray, sensor: dict, rng: np.random.Generator) -> np.ndarray:
+    """Vignetting and blur (the lens), then shot and read noise (the sensor) on an exposed linear image."""
+    h, w = img.shape[:2]
+    y, x = np.mgrid[0:h, 0:w]
+    r2 = (((x + 0.5) - w / 2) ** 2 + ((y + 0.5) - h / 2) ** 2) / ((w / 2) ** 2 + (h / 2) ** 2)
+    out = img[..., :3] * (1.0 - sensor["vignetting"] * r2)[..., None]
+    out = _gaussian_blur(out, sensor["blur_px"])
+    sd = np.sqrt(sensor["shot"] * np.maximum(out, 0.0) + sensor["read"] ** 2)
+    return out + sd * rng.standard_normal(out.shape)
+
+
+def develop(scene: Scene, images: dict[str, np.ndarray], render_seed: int) -> tuple[dict[str, np.ndarray], dict]:
+    """The 8-bit sRGB views of a scene's linear renders, and what was done (for meta.json)."""
+    s = settings(scene)
+    gains = white_balance_gains(scene, images["left"], s["white_balance"])
+    exposure = exposure_of(scene, images["left"][..., :3] * gains, s["tone"])
+    out = {}
+    for k, view in enumerate(("left", "right")):
+        lin = images[view][..., :3] * (gains * exposure)
+        if s["sensor"] is not None:  # each view its own noise, from the render seed and the view
+            rng = np.random.default_rng(np.random.SeedSequence(int(render_seed), spawn_key=(k, 1)))
+            lin = apply_sensor(lin, s["sensor"], rng)
+        display = filmic(lin) if s["tone"] == "filmic" else np.clip(lin, 0.0, 1.0)
+        out[view] = np.floor(linear_to_srgb(display) * 255.0 + 0.5).astype(np.uint8)
+    record = {"exposure": exposure, "white_balance": {"mode": s["white_balance"], "gains": [round(float(g), 6) for g in gains]}}
+    record["tone"] = s["tone"]
+    record["sensor"] = s["sensor"]
+    return out, record
