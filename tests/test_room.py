@@ -397,7 +397,7 @@ def _photometric_margin(root) -> float:
     from clearstereo import sample_format
     from clearstereo.render.check import sample_right_at
 
-    at, off = [], []
+    at, off = [], []  # every such pixel of every sample (a sample may have none)
     for folder in sample_format.sample_folders(root):
         s = sample_format.load(folder, ["left", "right", "disp_left", "class_left", "occ_left"])
         left, disp = s["left"].astype(np.float64), s["disp_left"].astype(np.float64)
@@ -405,8 +405,8 @@ def _photometric_margin(root) -> float:
         warped = {k: sample_right_at(s["right"].astype(np.float64), disp + k) for k in (-1.0, 0.0, 1.0)}
         for k, (w, ok) in warped.items():
             m = mask & ok & warped[-1.0][1] & warped[1.0][1]
-            (at if k == 0 else off).append(np.abs(w - left).mean(axis=2)[m].mean())
-    return 1.0 - float(np.mean(at)) / float(np.mean(off))
+            (at if k == 0 else off).append(np.abs(w - left).mean(axis=2)[m])
+    return 1.0 - float(np.concatenate(at).mean()) / float(np.concatenate(off).mean())
 
 
 def test_rooms_are_clean_by_default_and_their_images_tell_the_true_disparity(tmp_path):
