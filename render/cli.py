@@ -167,7 +167,7 @@ def add_parsers(sub, formatter) -> None:
     r.add_argument("--num-scenes", type=int, help="number of samples (default: the config's)")
     r.add_argument("--seed", type=int, help="dataset seed (default: the config's)")
     r.add_argument("--backend", help="mitsuba | blender (default: the config's, else mitsuba)")
-    r.add_argument("--spp", type=int, help="samples per pixel (default: the config's, else 64)")
+    r.add_argument("--spp", type=int, help="samples per pixel (default: the config's, else the preset's: room 16 denoised, others 64)")
     r.add_argument("--width", type=int, help="image width in pixels (default: the preset's: tiny 64, the others 480)")
     r.add_argument("--height", type=int, help="image height in pixels (default: the preset's: tiny 48, the others 270)")
     r.add_argument("--variant", help="Mitsuba variant (default: cuda, else llvm, else scalar)")

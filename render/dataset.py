@@ -42,7 +42,7 @@ class DatasetConfig:
     num_scenes: int = 8
     seed: int = 0
     backend: Literal["mitsuba", "blender"] = "mitsuba"
-    spp: int = 64
+    spp: int | None = None  # samples per pixel; None: the preset's (room: 16, denoised), else DEFAULT_SPP
     max_depth: int = 32  # light-path bounces; glass needs many
     exr: bool = False  # also write linear left.exr/right.exr
     # Backend-specific options; None = not given (the backend's default). Giving one the backend does not take
@@ -65,7 +65,7 @@ class DatasetConfig:
         for name in ("rr_depth", "threads"):
             if getattr(self, name) is not None and getattr(self, name) < 1:
                 raise ValueError(f"{name}: expected >= 1, got {getattr(self, name)}")
-        if self.spp < 1 or self.max_depth < 1:
+        if (self.spp is not None and self.spp < 1) or self.max_depth < 1:
             raise ValueError("spp/max_depth: expected >= 1")
         if not 1 <= self.illuminations <= 64:
             raise ValueError(f"illuminations: expected 1..64, got {self.illuminations}")
@@ -176,8 +176,12 @@ def is_complete(folder: Path) -> bool:
 def _comparable(config: dict) -> dict:
     """A dataset may grow: sample i depends only on (config, seed, i), so the count is not part of its identity.
     The variant and device are compared as used (the renderer record), not as written: pinning the variant
-    that the automatic choice took continues the dataset."""
-    return {k: v for k, v in config.items() if k not in ("num_scenes", "variant", "device")}
+    that the automatic choice took continues the dataset. spp is compared as applied (a preset's default or
+    the one given: a dataset written when 64 was every preset's default resumes at 64)."""
+    out = {k: v for k, v in config.items() if k not in ("num_scenes", "variant", "device")}
+    if out.get("spp") is None:
+        out["spp"] = PRESET_BACKEND_DEFAULTS.get((config.get("preset"), config.get("backend")), {}).get("spp", DEFAULT_SPP)
+    return out
 
 
 @contextlib.contextmanager
@@ -260,7 +264,12 @@ _BACKEND_FIELDS = ("spp", "max_depth", "variant", "rr_depth", "device", "denoise
 # bouncing: Russian roulette from the second bounce renders it about 2x faster, unbiased, with a little more
 # noise (bench/render_bench.py --preset room --rr-depth 5 2). Rooms are denoised (clean images, as a camera's)
 # where the denoiser is installed: Cycles has its own, Mitsuba needs the `denoise` extra (pyoidn).
-PRESET_BACKEND_DEFAULTS = {("room", "mitsuba"): {"rr_depth": 2, "denoise": "if installed"}, ("room", "blender"): {"denoise": True}}
+# Denoised, 16 spp is cleaner than 64 raw (README, "Clean images") at a quarter of the time.
+DEFAULT_SPP = 64
+PRESET_BACKEND_DEFAULTS = {
+    ("room", "mitsuba"): {"spp": 16, "rr_depth": 2, "denoise": "if installed"},
+    ("room", "blender"): {"spp": 16, "denoise": True},
+}
 
 
 def backend_settings(cfg: DatasetConfig) -> dict:
@@ -268,7 +277,7 @@ def backend_settings(cfg: DatasetConfig) -> dict:
     import importlib.util
 
     given = {k: getattr(cfg, k) for k in _BACKEND_FIELDS if getattr(cfg, k) is not None}
-    out = {**PRESET_BACKEND_DEFAULTS.get((cfg.preset, cfg.backend), {}), **given}
+    out = {"spp": DEFAULT_SPP, **PRESET_BACKEND_DEFAULTS.get((cfg.preset, cfg.backend), {}), **given}
     if out.get("denoise") == "if installed":
         out["denoise"] = importlib.util.find_spec("pyoidn") is not None
     return out
@@ -289,7 +298,7 @@ def render_index(out: Path, cfg: DatasetConfig, index: int, library: dict | None
     seed = sample_seed(cfg.seed, index)
     scene = scene_rand(seed, cfg.scene, library)
     render_seed = int(seed.generate_state(1)[0])
-    meta = {"index": index, "dataset_seed": cfg.seed, "seed_entropy": [cfg.seed, index], "preset": cfg.preset, "spp": cfg.spp}
+    meta = {"index": index, "dataset_seed": cfg.seed, "seed_entropy": [cfg.seed, index], "preset": cfg.preset, "spp": backend_settings(cfg)["spp"]}
     relit = [relight(scene, seed, k, cfg.scene) for k in range(1, cfg.illuminations)]
     return render_sample(sample_dir(out, index), scene, _backend(cfg), render_seed, meta, exr=cfg.exr, relit=relit)
 
