@@ -298,7 +298,13 @@ def render_index(out: Path, cfg: DatasetConfig, index: int, library: dict | None
     seed = sample_seed(cfg.seed, index)
     scene = scene_rand(seed, cfg.scene, library)
     render_seed = int(seed.generate_state(1)[0])
-    meta = {"index": index, "dataset_seed": cfg.seed, "seed_entropy": [cfg.seed, index], "preset": cfg.preset, "spp": backend_settings(cfg)["spp"]}
+    meta = {
+        "index": index,
+        "dataset_seed": cfg.seed,
+        "seed_entropy": [cfg.seed, index],
+        "preset": cfg.preset,
+        "spp": backend_settings(cfg)["spp"],
+    }
     relit = [relight(scene, seed, k, cfg.scene) for k in range(1, cfg.illuminations)]
     return render_sample(sample_dir(out, index), scene, _backend(cfg), render_seed, meta, exr=cfg.exr, relit=relit)
 
