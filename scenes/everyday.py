@@ -36,9 +36,8 @@ UPRIGHT = _rotation(lying_flat())  # an outline extruded along z stood in the xz
 
 
 def _revolve(profile, segments: int = SEGMENTS, outward: str = "right") -> Shape:
-    return Shape(
-        "revolve", {"profile": _round(profile) if not isinstance(profile[0], list) else profile, "segments": segments, "outward": outward}
-    )
+    # rounding is idempotent: profiles from vessel_parts (already rounded) keep their exact values
+    return Shape("revolve", {"profile": _round(profile), "segments": segments, "outward": outward})
 
 
 def _solid(profile, segments: int = SEGMENTS) -> Shape:
