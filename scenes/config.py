@@ -290,7 +290,7 @@ PRESETS: dict[str, dict] = {
             "tone": "filmic",
         },
         "objects": {
-            "count": [10, 20],
+            "count": [12, 22],
             "glass_count": [3, 6],
             "families": {
                 "container": 2.0,

@@ -11,7 +11,7 @@ import numpy as np
 
 from clearstereo.scenes import objects as fam
 from clearstereo.scenes.lights import add_sun, colour_temperature, lamp_rand
-from clearstereo.scenes.scene import Shape, look_at, to_matrix, trs
+from clearstereo.scenes.scene import Shape, StereoRig, look_at, to_matrix, trs
 
 # The world size of one texture tile on the room's surfaces: with 2048-pixel textures a texel is 0.2 mm, under a
 # pixel of a 1280x720 camera at its closest (0.3 m, 75 degrees: 0.36 mm; 55 degrees: 0.24 mm).
@@ -229,6 +229,22 @@ def _cluster(rng, cfg, sup: Support) -> tuple[np.ndarray, float]:
     return along * u + inward * f, radius
 
 
+VIEW_MARGIN = 0.06  # share of the image width/height kept free at its edges when placing in view
+
+
+def _seen_on(rng, rig: StereoRig, top: float) -> np.ndarray | None:
+    """Where a left-camera ray through a random pixel (inside the image's margins) meets the plane z = top;
+    None when it points above the horizon or too far (over 3 m) for a table."""
+    m = VIEW_MARGIN
+    x, y = rng.uniform(m, 1 - m) * rig.width, rng.uniform(m, 1 - m) * rig.height
+    pose = np.asarray(rig.pose, dtype=np.float64)
+    d = pose[:3, :3] @ np.array([(x - rig.cx) / rig.fx, (y - rig.cy) / rig.fy, 1.0])
+    if d[2] >= -1e-6:
+        return None
+    t = (top - pose[2, 3]) / d[2]
+    return (pose[:3, 3] + t * d)[:2] if 0 < t < 3.0 else None
+
+
 def _table_side_eye(rng, cfg, sup: Support, cluster, supports: list[Support], w: float, d: float, h: float):
     """A rig standing at the support: the cluster fills `fill` of the image width from 0.3-1.2 m (camera.distance),
     `height` above the support top, pitched down by `pitch_deg`, from the approached side within `azimuth_deg`;
@@ -304,9 +320,9 @@ def room_rand(rng_cam, rng_obj, rng_light, cfg, b) -> object:
         )
     scale_lo, scale_hi = cfg.objects.scale
 
-    def on(support: Support, disc: tuple[np.ndarray, float] | None = None, spot: np.ndarray | None = None):
+    def on(support: Support, disc: tuple[np.ndarray, float] | None = None, spot: np.ndarray | None = None, view: StereoRig | None = None):
         """Proposals resting on `support`, inside its rectangle: anywhere, inside `disc` ((local centre, radius)),
-        or at the world point `spot`."""
+        at the world point `spot`, or where a random ray of the left camera `view` meets its top."""
 
         def propose(rng, family, shape, vertices):
             s = float(rng.uniform(scale_lo, scale_hi))
@@ -316,8 +332,11 @@ def room_rand(rng_cam, rng_obj, rng_light, cfg, b) -> object:
             room = support.half - radius - 0.01
             if (room <= 0).any():
                 return None
-            if spot is not None:
-                local = support.to_local(spot)
+            at = _seen_on(rng, view, support.top) if view is not None else spot
+            if view is not None and at is None:
+                return None
+            if at is not None:
+                local = support.to_local(at)
                 if (np.abs(local) > room).any():
                     return None
             elif disc is None:
@@ -340,13 +359,6 @@ def room_rand(rng_cam, rng_obj, rng_light, cfg, b) -> object:
     # glass first (Booster's scenes are about it), then everything the families weight, in the same cluster
     glass = {f: w for f, w in cfg.objects.families.items() if f in GLASS_FAMILIES and w > 0}
     placed = _place_objects(rng_obj, cfg, b, on(main, cluster), count=cfg.objects.glass_count, families=glass) if glass else []
-    lo, hi = cfg.objects.count
-    rest = (max(lo - len(placed), 0), max(hi - len(placed), 0))
-    around = None if cluster is None else (cluster[0], 2.5 * cluster[1])  # the everyday things around the glass
-    _place_objects(rng_obj, cfg, b, on(main, around), count=rest, placed=placed)
-    for k, sup in enumerate(s for s in supports if s is not main):
-        _place_objects(rng_obj, cfg, b, on(sup), count=(0, 3), prefix=f"s{k}_")
-
     if cluster is not None:
         eye, target = _table_side_eye(rng_cam, cfg, main, cluster, supports, w, d, h)
     else:  # the far view: a point above the main support seen from its front, small roll
@@ -363,6 +375,13 @@ def room_rand(rng_cam, rng_obj, rng_light, cfg, b) -> object:
     c, s = np.cos(roll), np.sin(roll)
     pose[:3, :3] = pose[:3, :3] @ np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])
     rig = _rig(rng_cam, cfg, to_matrix(pose))
+
+    lo, hi = cfg.objects.count
+    rest = (max(lo - len(placed), 0), max(hi - len(placed), 0))
+    # The everyday things around the glass, where the camera sees the support (the far view: anywhere on it).
+    _place_objects(rng_obj, cfg, b, on(main, view=rig if cluster is not None else None), count=rest, placed=placed)
+    for k, sup in enumerate(s for s in supports if s is not main):
+        _place_objects(rng_obj, cfg, b, on(sup), count=(0, 3), prefix=f"s{k}_")
 
     avoid: list[np.ndarray] = []
     occluder = None
