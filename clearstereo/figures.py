@@ -18,12 +18,12 @@ def pyplot():
 
 
 def save(fig, out: Path, dpi: int = 90) -> Path:
-    out = Path(out)
-    tmp = out.with_name(f".{out.name}.tmp")
-    fig.savefig(tmp, format="png", dpi=dpi)
-    pyplot().close(fig)
-    tmp.replace(out)
-    return out
+    from clearstereo.fileio import atomic_write
+
+    try:
+        return atomic_write(out, lambda tmp: fig.savefig(tmp, format="png", dpi=dpi))
+    finally:
+        pyplot().close(fig)
 
 
 def text_overlaps(fig) -> list[tuple[str, str]]:

@@ -38,7 +38,9 @@ def check_writable_dir(path, what: str) -> None:
     _writable_parent(path, what, itself=True)
 
 
-def _atomic(path: Path, write) -> None:
+def atomic_write(path, write) -> Path:
+    """`write(tmp)` to a temporary name beside `path` (this process's own), then renamed over `path`: readers
+    see the old file or the whole new one, never a part; the temporary is removed if `write` fails."""
     path = Path(path)
     tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
     try:
@@ -47,6 +49,7 @@ def _atomic(path: Path, write) -> None:
     finally:
         if tmp.exists():
             tmp.unlink()
+    return path
 
 
 def write_pfm(path, data: np.ndarray) -> None:
@@ -64,7 +67,7 @@ def write_pfm(path, data: np.ndarray) -> None:
         with open(tmp, "wb") as f:
             f.write(header + f"{a.shape[1]} {a.shape[0]}\n".encode() + b"-1.0\n" + body)
 
-    _atomic(path, write)
+    atomic_write(path, write)
 
 
 def read_pfm(path) -> np.ndarray:
@@ -101,7 +104,7 @@ def write_exr(path, channels: dict[str, np.ndarray]) -> None:
         with OpenEXR.File(header, data) as f:
             f.write(str(tmp))
 
-    _atomic(path, write)
+    atomic_write(path, write)
 
 
 def read_exr(path) -> dict[str, np.ndarray]:
@@ -125,7 +128,7 @@ def write_png(path, image: np.ndarray) -> None:
         img = Image.fromarray(np.ascontiguousarray(a))
     else:
         raise ValueError(f"write_png: expected uint8 or uint16, got {a.dtype}")
-    _atomic(path, lambda tmp: img.save(tmp, format="PNG"))
+    atomic_write(path, lambda tmp: img.save(tmp, format="PNG"))
 
 
 def read_png(path) -> np.ndarray:
@@ -156,7 +159,7 @@ def read_rgb(path) -> np.ndarray:
 
 
 def atomic_write_text(path, text: str) -> None:
-    _atomic(path, lambda tmp: Path(tmp).write_text(text))
+    atomic_write(path, lambda tmp: Path(tmp).write_text(text))
 
 
 def write_json(path, obj) -> None:

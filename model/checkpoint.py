@@ -15,7 +15,7 @@ from pathlib import Path
 import torch
 
 from clearstereo.errors import UserError
-from clearstereo.fileio import describe_file
+from clearstereo.fileio import atomic_write, describe_file
 from clearstereo.model.config import Iterations, ModelConfig, RunOptions
 from clearstereo.model.dinov2 import VIT_CONFIGS
 from clearstereo.model.stereo import StereoModel
@@ -180,6 +180,4 @@ def save_model(model: StereoModel, path: str | os.PathLike) -> None:
     path = Path(path)
     state = {f"module.{k}": v for k, v in model.state_dict().items()}
     state[CONFIG_KEY] = json.dumps({"architecture": to_dict(model.cfg), "iterations": to_dict(model.iterations)})
-    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
-    torch.save(state, tmp)
-    os.replace(tmp, path)
+    atomic_write(path, lambda tmp: torch.save(state, tmp))

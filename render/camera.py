@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from clearstereo import seeds
 from clearstereo.materials.textures import linear_to_srgb
 from clearstereo.scenes.scene import Scene
 
@@ -110,7 +111,7 @@ def develop(scene: Scene, images: dict[str, np.ndarray], render_seed: int) -> tu
     for k, view in enumerate(("left", "right")):
         lin = images[view][..., :3] * (gains * exposure)
         if s["sensor"] is not None:  # each view its own noise, from the render seed and the view
-            rng = np.random.default_rng(np.random.SeedSequence(int(render_seed), spawn_key=(k, 1)))
+            rng = seeds.rng(render_seed, k, seeds.SENSOR_NOISE)
             lin = apply_sensor(lin, s["sensor"], rng)
         display = filmic(lin) if s["tone"] == "filmic" else np.clip(lin, 0.0, 1.0)
         out[view] = np.floor(linear_to_srgb(display) * 255.0 + 0.5).astype(np.uint8)

@@ -8,6 +8,7 @@ import numpy as np
 
 from clearstereo import sample_format
 from clearstereo.colour import CLASS_COLOURS, colourise
+from clearstereo.fileio import atomic_write
 from clearstereo.render.check import load_sample
 
 TILES = ("left", "right", "disparity", "behind", "class", "occlusion")
@@ -104,7 +105,4 @@ def contact_sheet(root: Path, out: Path, max_samples: int = 16, tiles=TILES) -> 
     canvas.paste(legend, (0, y))
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = out.with_name(f".{out.name}.tmp")
-    canvas.save(tmp, format="PNG")
-    tmp.replace(out)
-    return out
+    return atomic_write(out, lambda tmp: canvas.save(tmp, format="PNG"))

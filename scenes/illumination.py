@@ -4,8 +4,8 @@ the same geometry, materials and cameras (so the same ground truth, computed onc
 An illumination changes only what emits or lights: lamps moved, dimmed, re-coloured or switched off; ceiling
 panels dimmed, re-coloured or off (a panel that is off is a dark panel, still there); the sun turned about the
 vertical or gone (window light off); the sky or environment map turned and made brighter or darker. Each
-illumination k >= 1 draws from its own stream, the sample's seed with key (.., 5, k), so illumination k is the
-same whatever K is.
+illumination k >= 1 draws from its own stream, (seeds.ILLUMINATION, k) of the sample's seed, so illumination k
+is the same whatever K is.
 """
 
 from __future__ import annotations
@@ -15,10 +15,9 @@ import dataclasses
 
 import numpy as np
 
+from clearstereo import seeds
 from clearstereo.scenes.lights import colour_temperature
 from clearstereo.scenes.scene import Scene
-
-STREAM = 5  # the seed's child key for illuminations (0-3: camera, objects, materials, lights; 4: sensor)
 
 
 def relight(scene: Scene, seed: np.random.SeedSequence, k: int, cfg) -> Scene:
@@ -26,7 +25,7 @@ def relight(scene: Scene, seed: np.random.SeedSequence, k: int, cfg) -> Scene:
     `cfg.lights` ranges (scenes.config.LightConfig). Objects, shapes, transforms and the rig are untouched."""
     if k < 1:
         raise ValueError(f"illumination index: expected >= 1, got {k}")
-    rng = np.random.default_rng(np.random.SeedSequence(seed.entropy, spawn_key=(*seed.spawn_key, STREAM, k)))
+    rng = seeds.rng(seed, seeds.ILLUMINATION, k)
     out = copy.deepcopy(scene)
     room = np.asarray(scene.info.get("room", {}).get("size", [np.inf, np.inf, np.inf]), float)
     lights = []

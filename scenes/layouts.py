@@ -7,8 +7,11 @@ say, the object count does not change the lighting.
 
 from __future__ import annotations
 
+import copy
+
 import numpy as np
 
+from clearstereo import seeds
 from clearstereo.materials import prints
 from clearstereo.materials.library import load_library, material_rand
 from clearstereo.materials.spec import PRINT_KINDS, Material, Texture
@@ -86,6 +89,13 @@ def validate(cfg: SceneConfig, library: dict[str, dict]) -> None:
         for f in user_files(cfg.lights.environment_dir, ENV_SUFFIXES, "scene.lights.environment_dir"):
             if not hdr_header_ok(f):
                 raise SchemaError(f"scene.lights.environment_dir: {f}: not an OpenEXR or Radiance .hdr file")
+    if cfg.objects.families.get("asset", 0) > 0:
+        from clearstereo.scenes.assets import check_assets
+
+        try:
+            check_assets(cfg.objects.asset_dir)
+        except ValueError as e:
+            raise SchemaError(f"scene.objects.asset_dir: {str(e).removeprefix('objects.asset_dir: ')}") from None
     if cfg.objects.families.get("mesh", 0) > 0:
         try:
             files = fam.mesh_files(cfg.objects.mesh_dir)
@@ -168,6 +178,10 @@ class _Builder:
         for part in parts:
             if part.body is not None:
                 base.append(base[part.body])
+                continue
+            if part.material is not None:  # the asset file's own material
+                base.append(material_key(len(self.materials), "asset"))
+                self.materials[base[-1]] = copy.deepcopy(part.material)
                 continue
             key = self.material(part.role, part.template)
             if part.distinct_from is not None:  # a floating liquid on its own kind is no interface: draw again
@@ -284,6 +298,10 @@ def object_rand(rng: np.random.Generator, family: str, cfg: SceneConfig) -> tupl
         return vessels.container_rand(rng, layered=cfg.objects.layered_prob)
     if family in EVERYDAY:
         return EVERYDAY[family](rng)
+    if family == "asset":
+        from clearstereo.scenes.assets import asset_rand
+
+        return asset_rand(rng, cfg.objects.asset_dir)
     kind, shape = fam.family_rand(rng, family, cfg.objects.mesh_dir)
     return kind, [vessels.Part("", family, shape, ROLE[family])]
 
@@ -331,11 +349,15 @@ def _place_objects(
             if all(np.linalg.norm(centre - c) > radius + r + 0.005 for c, r in placed):
                 placed.append((centre, radius))
                 p0 = parts[0]
-                if len(parts) == 1 and p0.offset == (0.0, 0.0, 0.0) and (p0.template, p0.aspect, p0.rotation) == (None, None, None):
+                if len(parts) == 1 and p0.offset == (0.0, 0.0, 0.0) and (p0.template, p0.aspect, p0.rotation, p0.material) == (None,) * 4:
                     # recorded as its part (an empty container is glassware)
                     b.add(f"{prefix}{family}{k}_{kind}", parts[0].family, parts[0].shape, transform, role=parts[0].role)
                 else:
                     b.add_parts(f"{prefix}{family}{k}_{kind}", parts, transform)
+                if family == "asset":
+                    from clearstereo.scenes.assets import asset_record
+
+                    b.info.setdefault("assets", {}).setdefault(kind, asset_record(parts))
                 break
     return placed
 
@@ -416,22 +438,22 @@ LAYOUTS = {"tabletop": tabletop_rand, "flying": flying_rand, "tiny": tiny_rand, 
 
 def _camera_processing(seed: np.random.SeedSequence, cfg: SceneConfig) -> dict | None:
     """What the camera does to the image (render.camera), where it does anything: recorded in scene.info.
-    The sensor's draws come from their own stream (the seed's fifth child by key), so turning it on changes
-    nothing else in the scene."""
+    The sensor's draws come from their own stream (seeds.SENSOR), so turning it on changes nothing else
+    in the scene."""
     cam = cfg.camera
     if (cam.white_balance, cam.tone, cam.sensor.enabled) == ("none", "srgb", False):
         return None
     sensor = None
     if cam.sensor.enabled:
-        rng = np.random.default_rng(np.random.SeedSequence(seed.entropy, spawn_key=(*seed.spawn_key, 4)))
+        rng = seeds.rng(seed, seeds.SENSOR)
         sensor = {k: round(float(rng.uniform(*getattr(cam.sensor, k))), 6) for k in ("shot", "read", "blur_px", "vignetting")}
     return {"white_balance": cam.white_balance, "tone": cam.tone, "sensor": sensor}
 
 
 def scene_rand(seed: np.random.SeedSequence, cfg: SceneConfig, library: dict[str, dict] | None = None) -> Scene:
-    """One procedural scene. Deterministic in (seed, cfg, library)."""
+    """One procedural scene. Deterministic in (seed, cfg, library); `seed` is read, never advanced."""
     library = load_library(cfg.materials.library) if library is None else library
-    rng_cam, rng_obj, rng_mat, rng_light = (np.random.default_rng(s) for s in seed.spawn(4))
+    rng_cam, rng_obj, rng_mat, rng_light = (seeds.rng(seed, k) for k in (seeds.CAMERA, seeds.OBJECTS, seeds.MATERIALS, seeds.LIGHTS))
     b = _Builder(cfg, library, rng_mat)
     rig = LAYOUTS[cfg.layout](rng_cam, rng_obj, rng_light, cfg, b)
     env = b.environment or _environment(rng_light, cfg)

@@ -199,3 +199,20 @@ def test_each_object_family_is_built_twice_to_the_same_bytes(family, tmp_path):
     assert any(o.family == family for o in scene.objects), [o.family for o in scene.objects]
     meshes_a, meshes_b = scene.world_meshes(), scene_from_dict(json.loads(b)).world_meshes()
     assert all(np.array_equal(x.vertices, y.vertices) and np.array_equal(x.faces, y.faces) for x, y in zip(meshes_a, meshes_b))
+
+
+@pytest.mark.parametrize("preset_name", ["tiny", "room"])
+def test_a_seed_is_read_not_advanced(preset_name):
+    """The same SeedSequence object, given twice, gives the same scene (spawn() on it would give other children
+    the second time); and the named streams are the children a fresh sequence's spawn() hands out, so scenes
+    made before the streams had names stay the same."""
+    from clearstereo import seeds
+
+    cfg = from_dict(SceneConfig, {**preset(preset_name), "width": 64, "height": 48})
+    seed = sample_seed(3, 1)
+    assert scene_rand(seed, cfg).to_json() == scene_rand(seed, cfg).to_json()
+    assert seed.n_children_spawned == 0
+    fresh = sample_seed(3, 1).spawn(6)
+    for k in (seeds.CAMERA, seeds.OBJECTS, seeds.MATERIALS, seeds.LIGHTS, seeds.SENSOR, seeds.ILLUMINATION):
+        assert (seeds.stream(seed, k).generate_state(4) == fresh[k].generate_state(4)).all()
+    assert seeds.uint32(seed, 1, 2) == seeds.uint32(sample_seed(3, 1), 1, 2) != seeds.uint32(seed, 0, 2)

@@ -24,7 +24,7 @@ import torch
 import torch.distributed as dist
 
 from clearstereo.errors import UserError
-from clearstereo.fileio import check_writable_dir, write_json
+from clearstereo.fileio import atomic_write, atomic_write_text, check_writable_dir, write_json
 from clearstereo.model.checkpoint import load_depth_anything, load_model, load_weights, read_state_dict, save_model
 from clearstereo.model.config import Iterations, RunOptions
 from clearstereo.model.stereo import StereoModel
@@ -89,9 +89,7 @@ class _Dist:
 
 
 def _atomic_torch_save(obj, path: Path) -> None:
-    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
-    torch.save(obj, tmp)
-    os.replace(tmp, path)
+    atomic_write(path, lambda tmp: torch.save(obj, tmp))
 
 
 def build_model(cfg: TrainConfig) -> StereoModel:
@@ -342,9 +340,7 @@ def _truncate_log(path: Path, step: int) -> None:
     if not path.exists():
         return
     keep = [line for line in path.read_text().splitlines() if line.strip() and json.loads(line)["step"] <= step]
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text("".join(line + "\n" for line in keep))
-    os.replace(tmp, path)
+    atomic_write_text(path, "".join(line + "\n" for line in keep))
 
 
 class _Validator:

@@ -8,6 +8,7 @@ import time
 
 import numpy as np
 
+from clearstereo import seeds
 from clearstereo.materials.spec import Material, Medium
 from clearstereo.materials.textures import normal_image, roughness_image, texture_image
 from clearstereo.render.backends import MEDIUM_MAX_DEPTH, BackendUnavailable, MitsubaOptions
@@ -365,7 +366,10 @@ class MitsubaBackend:
             if self.denoise:
                 # The guides (first-hit albedo and shading normal, what OIDN is trained with) in their own cheap
                 # pass at a fixed spp, so denoising costs the same at any spp.
-                aux = self.mi.render(mscene, sensor=index[view], spp=AUX_SPP, seed=(int(seed) * 2 + k + 1) % 2**32, integrator=self._aux())
+                # its own seed stream: the right view's render seed would correlate the guides with that image
+                aux = self.mi.render(
+                    mscene, sensor=index[view], spp=AUX_SPP, seed=seeds.uint32(seed, k, seeds.GUIDES), integrator=self._aux()
+                )
                 img = _denoise(img, np.array(aux, dtype=np.float32))
             out[view] = img
         self.timings = {"scene_build_s": t1 - t0, "render_views_s": time.perf_counter() - t1}
