@@ -33,12 +33,16 @@ class Texture:
     scale: float = 8.0  # pattern periods across the texture image
     seed: int = 0  # noise and the procedural families (wood, marble, tiles, ...)
     angle: float = 0.0  # stripes only, degrees
-    path: str | None = None  # image only
+    path: str | None = None  # image only: an image file, or a glTF/GLB file holding the image (`image`)
     resolution: int = 256
     # Printed kinds: the width/height of the surface the image is laid on (a label's circumference over its
     # height), so the print keeps its proportions; and the words printed (drawn at sampling, recorded).
     aspect: float = field(default=1.0, metadata=OMIT_DEFAULT)
     text: list[str] | None = field(default=None, metadata=OMIT_DEFAULT)
+    # Image kind: which image of the glTF file at `path` (its `images` index); and a linear factor the image is
+    # multiplied by (glTF's baseColorFactor).
+    image: int | None = field(default=None, metadata=OMIT_DEFAULT)
+    factor: RGB = field(default=(1.0, 1.0, 1.0), metadata=OMIT_DEFAULT)
 
     def __post_init__(self):
         if self.kind not in TEXTURE_KINDS:
@@ -47,6 +51,8 @@ class Texture:
             raise ValueError("texture.path: required for an image texture")
         if self.resolution < 2 or self.scale <= 0:
             raise ValueError("texture: resolution must be >= 2 and scale > 0")
+        if self.image is not None and (self.kind != "image" or self.image < 0):
+            raise ValueError(f"texture.image: an index >= 0 into a glTF file's images, for an image texture (got {self.image})")
         if not 0.02 <= self.aspect <= 50:
             raise ValueError(f"texture.aspect: expected 0.02..50, got {self.aspect}")
 

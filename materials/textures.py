@@ -222,11 +222,18 @@ def _texture_image(tex: Texture, base_dir: str | None = None) -> np.ndarray:
         if base_dir is not None and not p.is_absolute():
             p = Path(base_dir) / p
         try:
-            img = Image.open(p).convert("RGB").resize((res, res), Image.BICUBIC)
-        except OSError as e:
+            src = p
+            if tex.image is not None:  # an image inside a glTF asset
+                import io
+
+                from clearstereo.gltf import read_gltf
+
+                src = io.BytesIO(read_gltf(p).image_bytes(tex.image)[0])
+            img = Image.open(src).convert("RGB").resize((res, res), Image.BICUBIC)
+        except (OSError, ValueError) as e:
             raise ValueError(f"texture.path: cannot read image {str(p)!r}: {e}") from None
         srgb = np.asarray(img, dtype=np.float64) / 255.0
-        return srgb_to_linear(srgb).astype(np.float32)
+        return (srgb_to_linear(srgb) * np.asarray(tex.factor)).astype(np.float32)
     else:  # pragma: no cover - Literal-checked on load
         raise ValueError(f"texture.kind: unknown {tex.kind!r}")
     return (c0 * (1 - w[..., None]) + c1 * w[..., None]).astype(np.float32)

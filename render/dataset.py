@@ -20,7 +20,7 @@ from pathlib import Path
 from typing import Literal
 
 from clearstereo.errors import UserError
-from clearstereo.fileio import check_writable_dir, read_json, write_json
+from clearstereo.fileio import atomic_write, check_writable_dir, read_json, write_json
 from clearstereo.render.sample import ASSETS, render_sample
 from clearstereo.sample_format import sample_dir, sample_folders
 from clearstereo.scenes.config import PRESETS, MaterialConfig, SceneConfig, preset
@@ -114,7 +114,7 @@ def _resolve_file_paths(data: dict, base: Path) -> None:
     if not isinstance(scene, dict):
         return
     objects, materials, lights = scene.get("objects"), scene.get("materials"), scene.get("lights")
-    for section, key in ((objects, "mesh_dir"), (materials, "texture_dir"), (lights, "environment_dir")):
+    for section, key in ((objects, "mesh_dir"), (objects, "asset_dir"), (materials, "texture_dir"), (lights, "environment_dir")):
         if isinstance(section, dict) and isinstance(section.get(key), str):
             section[key] = resolve_path(section[key], base)
     if isinstance(materials, dict) and isinstance(materials.get("library"), list):
@@ -361,7 +361,7 @@ def check_memory(cfg: DatasetConfig) -> None:
 DATASET_ENTRIES = {"manifest.json", ".manifest.lock", "scenes", ASSETS}  # what a dataset folder holds at its top
 
 
-USER_FOLDERS = ("materials.texture_dir", "lights.environment_dir", "objects.mesh_dir")  # scene fields naming a folder
+USER_FOLDERS = ("materials.texture_dir", "lights.environment_dir", "objects.mesh_dir", "objects.asset_dir")  # scene fields naming a folder
 
 
 def _folder_fields(cfg: DatasetConfig):
@@ -374,8 +374,6 @@ def mirror_user_folders(out: Path, cfg: DatasetConfig) -> None:
     """Copies (hard links where the disk allows) of every file in the config's user folders under
     DIR/assets/folders/<field>/, same relative paths: a moved dataset still draws new samples and re-renders
     broken ones with the same picks when the original folders are gone."""
-    import shutil
-
     for field_name, group, name in _folder_fields(cfg):
         src = getattr(group, name)
         if not src or not Path(src).is_dir() or Path(src).resolve() == (out / ASSETS / "folders" / field_name).resolve():
@@ -385,12 +383,14 @@ def mirror_user_folders(out: Path, cfg: DatasetConfig) -> None:
             if dst.exists() and dst.stat().st_size == f.stat().st_size:
                 continue
             dst.parent.mkdir(parents=True, exist_ok=True)
-            tmp = dst.with_name(f".{dst.name}.tmp{os.getpid()}")
-            try:
-                os.link(f, tmp)
-            except OSError:
-                shutil.copyfile(f, tmp)
-            os.replace(tmp, dst)
+            atomic_write(dst, lambda tmp, f=f: _link_or_copy(f, tmp))
+
+
+def _link_or_copy(src: Path, dst: Path) -> None:
+    try:
+        os.link(src, dst)
+    except OSError:
+        shutil.copyfile(src, dst)
 
 
 def with_dataset_folders(out: Path, cfg: DatasetConfig) -> DatasetConfig:

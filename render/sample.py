@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from clearstereo import sample_format
-from clearstereo.fileio import atomic_write_text, write_exr, write_json
+from clearstereo.fileio import atomic_write, atomic_write_text, write_exr, write_json
 from clearstereo.groundtruth import GroundTruth, compute_ground_truth
 from clearstereo.groundtruth.compute import material_table, material_template
 from clearstereo.materials.textures import linear_to_srgb
@@ -59,12 +59,24 @@ def _asset(src: Path, root: Path) -> Path:
     import hashlib
 
     data = src.read_bytes()
+    if src.suffix.lower() == ".gltf":
+        from clearstereo.gltf import external_files, read_gltf
+
+        beside = external_files(read_gltf(src))
+        if beside:  # a .gltf and the buffers and images it names, copied together into one folder
+            h = hashlib.sha256(data)
+            for name in beside:
+                h.update(name.encode() + b"\0" + (src.parent / name).read_bytes())
+            folder = root / ASSETS / f"{h.hexdigest()[:16]}-{src.stem}"
+            for name in [*beside, src.name]:
+                if not (folder / name).exists():
+                    (folder / name).parent.mkdir(parents=True, exist_ok=True)
+                    atomic_write(folder / name, lambda tmp, name=name: tmp.write_bytes((src.parent / name).read_bytes()))
+            return folder / src.name
     dst = root / ASSETS / f"{hashlib.sha256(data).hexdigest()[:16]}-{src.name}"
     if not dst.exists():  # content-addressed: shards writing the same file at once write the same bytes
         dst.parent.mkdir(parents=True, exist_ok=True)
-        tmp = dst.with_name(f".{dst.name}.tmp{os.getpid()}")
-        tmp.write_bytes(data)
-        os.replace(tmp, dst)
+        atomic_write(dst, lambda tmp: tmp.write_bytes(data))
     return dst
 
 

@@ -91,7 +91,8 @@ class ObjectConfig:
     families: dict[str, float] = field(
         default_factory=lambda: {"glassware": 3.0, "primitive": 2.0, "pane": 0.6, "mirror": 0.6, "mesh": 0.0}
     )
-    mesh_dir: str | None = None  # OBJ/PLY/GLB/STL files for the "mesh" family
+    mesh_dir: str | None = None  # OBJ/PLY/GLB/STL files for the "mesh" family (shapes only; our materials)
+    asset_dir: str | None = None  # glTF/GLB files for the "asset" family (with their own materials)
     scale: Range = (1.0, 1.0)  # extra size factor (flying layouts use metres-sized objects)
     occluder_prob: float = 0.0  # room: chance of an object between the camera and the scene
     glass_door_prob: float = 0.0  # room: chance of a glass door or shower screen between the camera and the scene
@@ -118,6 +119,8 @@ class ObjectConfig:
             raise ValueError("objects.families: at least one weight must be > 0")
         if self.families.get("mesh", 0) > 0 and not self.mesh_dir:
             raise ValueError("objects.mesh_dir: required when the 'mesh' family has a weight")
+        if self.families.get("asset", 0) > 0 and not self.asset_dir:
+            raise ValueError("objects.asset_dir: required when the 'asset' family has a weight")
 
 
 @dataclass

@@ -378,6 +378,13 @@ def load_mesh_file(path: str, size: float = 1.0) -> TriangleMesh:
     return _drop_degenerate(mesh)
 
 
+def _gltf_part(path: str, material: int, scale: float = 1.0) -> TriangleMesh:
+    """One part of a glTF asset (scenes.assets): the file's triangles of one material."""
+    from clearstereo.scenes.assets import load_gltf_part
+
+    return load_gltf_part(path, material, scale)
+
+
 BUILDERS = {
     "revolve": revolve,
     "sphere": sphere,
@@ -388,6 +395,7 @@ BUILDERS = {
     "extrude": extrude,
     "sweep": sweep,
     "file": load_mesh_file,
+    "gltf": _gltf_part,
 }
 
 

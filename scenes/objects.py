@@ -35,7 +35,7 @@ FAMILY_ROLES = {
 # compound objects whose parts name their own roles.
 SAMPLED_FAMILIES = (
     "glassware", "primitive", "pane", "mirror", "mesh", "container", "mug", "kitchenware",
-    "cutlery", "tableware", "book", "carton", "can", "fruit", "plant", "towel",
+    "cutlery", "tableware", "book", "carton", "can", "fruit", "plant", "towel", "asset",
 )  # fmt: skip
 
 

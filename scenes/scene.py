@@ -202,7 +202,7 @@ class Scene:
         """(path, setter) of every file the scene reads: user meshes and image textures."""
         out = []
         for obj in self.objects:
-            if obj.shape.kind == "file":
+            if obj.shape.kind in ("file", "gltf"):
                 out.append((obj.shape.params["path"], lambda v, p=obj.shape.params: p.__setitem__("path", v)))
         for m in self.materials.values():
             if m.texture is not None and m.texture.kind == "image":

@@ -35,6 +35,7 @@ class Part:
     aspect: float | None = None  # a printed material: the width/height of the surface it covers (Texture.aspect)
     layout: str | None = None  # a printed material shared with `body`, laid out as this print kind (a book's spine)
     rotation: tuple | None = None  # 3x3 rotation in the object's frame, applied before `offset`
+    material: object | None = None  # a materials.spec.Material of its own (a glTF asset's), not drawn by role
 
 
 def _walls(z_ctrl, r_ctrl, thickness: float, bottom: float, n: int):

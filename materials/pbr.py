@@ -1,0 +1,133 @@
+"""glTF metallic-roughness materials as ours, by their dominant branch, with what could not be kept said.
+
+A glTF material becomes one of our kinds (materials.spec), which sets its Booster class and whether the
+ground truth sees through it:
+- transmission >= 0.5 (KHR_materials_transmission): a dielectric (class 3) with the KHR_materials_ior index
+  (1.5 by default), GGX alpha = roughness^2, and a per-interface tint: from KHR_materials_volume's attenuation
+  over its thickness (two interfaces per wall), else the base colour;
+- else metallic >= 0.5: a conductor (class 2) of the base colour;
+- else roughness < 0.5: plastic (class 1: a glossy coat over the base colour or its texture);
+- else diffuse (class 0) of the base colour or its texture.
+Base colour textures are rendered (the image inside the file, times baseColorFactor). What is not rendered is
+listed in the notes (scene.info.assets): metallic-roughness and transmission textures are taken at their mean,
+normal maps, emission, alpha cut-outs, KHR_materials_specular and texture transforms are left out.
+"""
+
+from __future__ import annotations
+
+import io
+
+import numpy as np
+
+from clearstereo.gltf import NO_MATERIAL, Gltf, GltfError
+from clearstereo.materials.spec import Material, Texture, material_class
+
+TRANSMISSIVE, METALLIC, GLOSSY = 0.5, 0.5, 0.5  # the dominant-branch thresholds (factor x texture mean)
+MAX_TEXTURE = 4096
+
+
+def _image_index(g: Gltf, info: dict, where: str) -> int:
+    textures = g.doc.get("textures", [])
+    t = textures[info["index"]]
+    if "source" not in t:
+        raise GltfError(f"{g.path}: {where}: texture {info['index']} has no PNG/JPEG source")
+    return int(t["source"])
+
+
+def _image(g: Gltf, index: int) -> np.ndarray:
+    from PIL import Image
+
+    return np.asarray(Image.open(io.BytesIO(g.image_bytes(index)[0])).convert("RGB"), dtype=np.float64) / 255.0
+
+
+def _resolution(g: Gltf, index: int) -> int:
+    from PIL import Image
+
+    w, h = Image.open(io.BytesIO(g.image_bytes(index)[0])).size
+    return int(min(max(2 ** int(np.ceil(np.log2(max(w, h, 8)))), 8), MAX_TEXTURE))
+
+
+def gltf_material(g: Gltf, index: int) -> tuple[Material, list[str]]:
+    """Our material for glTF material `index` (NO_MATERIAL: glTF's default material), and the notes on what
+    of it is not rendered as the file says."""
+    m = {} if index == NO_MATERIAL else g.doc["materials"][index]
+    where = "the default material" if index == NO_MATERIAL else f"materials[{index}] ({m.get('name', 'unnamed')})"
+    pbr = m.get("pbrMetallicRoughness", {})
+    ext = m.get("extensions", {})
+    notes = []
+    base = np.asarray(pbr.get("baseColorFactor", (1.0, 1.0, 1.0, 1.0))[:3], dtype=np.float64)
+    metallic, rough = float(pbr.get("metallicFactor", 1.0)), float(pbr.get("roughnessFactor", 1.0))
+    if "metallicRoughnessTexture" in pbr:
+        mr = _image(g, _image_index(g, pbr["metallicRoughnessTexture"], where)).reshape(-1, 3).mean(0)
+        rough, metallic = rough * float(mr[1]), metallic * float(mr[2])  # glTF: roughness in G, metallic in B
+        notes.append("metallicRoughnessTexture: taken at its mean")
+    transmission = float(ext.get("KHR_materials_transmission", {}).get("transmissionFactor", 0.0))
+    if "transmissionTexture" in ext.get("KHR_materials_transmission", {}):
+        info = ext["KHR_materials_transmission"]["transmissionTexture"]
+        transmission *= float(_image(g, _image_index(g, info, where))[..., 0].mean())  # red channel
+        notes.append("transmissionTexture: taken at its mean")
+    texture = None
+    if "baseColorTexture" in pbr:
+        info = pbr["baseColorTexture"]
+        image = _image_index(g, info, where)
+        texture = Texture(
+            kind="image", path=str(g.path), image=image, factor=tuple(float(c) for c in base), resolution=_resolution(g, image)
+        )
+        if info.get("texCoord", 0) != 0:
+            notes.append("baseColorTexture: reads TEXCOORD_0, the file asks for another set")
+        if "KHR_texture_transform" in info.get("extensions", {}):
+            notes.append("baseColorTexture: KHR_texture_transform left out")
+    for key, what in (("normalTexture", "normal map"), ("emissiveTexture", "emission")):
+        if key in m:
+            notes.append(f"{key}: the {what} is not rendered")
+    if any(c > 0 for c in m.get("emissiveFactor", (0, 0, 0))) and "emissiveTexture" not in m:
+        notes.append("emissiveFactor: emission is not rendered")
+    if m.get("alphaMode", "OPAQUE") != "OPAQUE":
+        notes.append(f"alphaMode {m['alphaMode']}: rendered and labelled opaque")
+    if "KHR_materials_specular" in ext:
+        notes.append("KHR_materials_specular: left out")
+    alpha = float(np.clip(rough, 0.0, 1.0)) ** 2  # glTF roughness is perceptual; ours is the GGX alpha
+    mean_base = base * (np.asarray(texture_mean(texture)) if texture is not None else 1.0)
+    if transmission >= TRANSMISSIVE:
+        ior = float(ext.get("KHR_materials_ior", {}).get("ior", 1.5))
+        if not 1.0 < ior < 4.0:
+            raise GltfError(f"{g.path}: {where}: KHR_materials_ior {ior}; expected 1 < ior < 4")
+        volume = ext.get("KHR_materials_volume", {})
+        thickness, distance = float(volume.get("thicknessFactor", 0.0)), float(volume.get("attenuationDistance", np.inf))
+        if thickness > 0 and np.isfinite(distance):
+            colour = np.asarray(volume.get("attenuationColor", (1.0, 1.0, 1.0)), dtype=np.float64)
+            tint = np.clip(colour, 1e-6, 1.0) ** (thickness / (2.0 * distance))
+        else:
+            tint = mean_base
+        if texture is not None:
+            notes.append("baseColorTexture: a transmissive surface takes its mean as tint")
+        mat = Material(kind="dielectric", ior=ior, roughness=alpha, tint=_rgb(tint))
+    elif metallic >= METALLIC:
+        if texture is not None:
+            notes.append("baseColorTexture: a metal takes its mean colour")
+        mat = Material(kind="conductor", color=_rgb(mean_base), roughness=alpha)
+    elif rough < GLOSSY:
+        mat = Material(kind="plastic", color=_rgb(base), texture=texture, roughness=alpha)
+    else:
+        mat = Material(kind="diffuse", color=_rgb(base), texture=texture)
+    return mat, notes
+
+
+def texture_mean(texture: Texture) -> tuple[float, float, float]:
+    """The mean linear colour of a glTF image texture (before its factor)."""
+    from clearstereo.gltf import read_gltf
+    from clearstereo.materials.textures import srgb_to_linear
+
+    img = _image(read_gltf(texture.path), texture.image)
+    return tuple(float(c) for c in srgb_to_linear(img).reshape(-1, 3).mean(0))
+
+
+def describe(g: Gltf, index: int) -> dict:
+    """What glTF material `index` became: for scene.info.assets."""
+    mat, notes = gltf_material(g, index)
+    name = "default" if index == NO_MATERIAL else g.doc["materials"][index].get("name", f"material {index}")
+    return {"index": index, "name": name, "kind": mat.kind, "class": material_class(mat), "notes": notes}
+
+
+def _rgb(c) -> tuple[float, float, float]:
+    return tuple(round(float(v), 6) for v in np.clip(c, 0.0, 1.0))
