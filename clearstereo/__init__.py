@@ -5,7 +5,8 @@ Subpackages, in the direction data flows: `scenes` (scene description, seeded sa
 Booster classes, textures) -> `groundtruth` (exact labels from geometry) and `render` (image backends, sample
 writer, dataset layout) -> files on disk -> `training` (readers, loss, trainer, evaluation) <-> `model`
 (networks, checkpoints). The modules at this level are shared by all of them: `schema` (typed config files),
-`fileio` (PFM/EXR/PNG/JSON, atomic writes), `sample_format` (the files of one sample), `errors`, `cli`.
+`fileio` (PFM/EXR/PNG/JSON, atomic writes), `sample_format` (the files of one sample), `seeds` (named random
+streams), `gltf` (the glTF/GLB reader), `colour`, `figures`, `errors`, and `cli` (the dispatcher).
 """
 
 from importlib import metadata as _metadata

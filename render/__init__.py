@@ -1,1 +1,2 @@
-"""Exact ground truth, image backends (Mitsuba, Blender), sample writers and the dataset layout."""
+"""Image backends (Mitsuba, Blender) behind one interface, the camera (white balance, tone, sensor), the sample
+writer, the dataset layout, and the subcommands that make and inspect datasets. Ground truth is groundtruth's."""

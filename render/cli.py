@@ -1,4 +1,4 @@
-"""Subcommands that make and inspect datasets: `render`, `preview`, `check`, `export-blend`."""
+"""Subcommands that make and inspect datasets: `render`, `preview`, `check`, `stats`, `export-blend`."""
 
 from __future__ import annotations
 

@@ -534,6 +534,7 @@ def _recount(out: Path) -> dict:
     families, templates, classes = collections.Counter(), collections.Counter(), collections.Counter()
     present = []
     from clearstereo.materials.spec import Material, material_class
+    from clearstereo.scenes.scene import material_template
 
     for folder in sample_folders(out):
         if not is_complete(folder):
@@ -542,7 +543,7 @@ def _recount(out: Path) -> dict:
         scene = read_json(folder / "scene.json")
         for obj in scene["objects"]:
             families[obj["family"]] += 1
-            templates[obj["material"].split("_", 1)[-1]] += 1
+            templates[material_template(obj["material"])] += 1
             m = from_dict(Material, scene["materials"][obj["material"]], "material")
             classes[str(material_class(m))] += 1
     manifest.update(

@@ -1,7 +1,8 @@
 """The `room` layout: an indoor scene as Booster records them. Floor, walls, an optional ceiling and window
 (a glass pane with the environment behind it), furniture whose tops are the support surfaces (a table, a
-counter against a wall, a wall shelf), objects resting on them, clutter, an occluder near the camera, and a
-hand-held stereo rig 0.3-2.5 m from the objects with a small roll. World: z up, the floor at z = 0."""
+counter against a wall, a wall shelf), objects resting on them, a real object standing nearer the camera, and
+a stereo rig at the table side (0.3-1.2 m from the objects, `camera.rig: table_side`) or the older far view of
+the whole support (`far`), with a small roll. World: z up, the floor at z = 0."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""`clearstereo train` and `clearstereo evaluate`."""
+"""`clearstereo train`, `clearstereo evaluate` and `clearstereo compare`."""
 
 from __future__ import annotations
 

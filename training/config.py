@@ -79,10 +79,23 @@ def load_train_config(path: str | None, sets: list[str] = (), **flags) -> TrainC
     return layered_config(TrainConfig, data, path or "defaults", list(sets), fields, "lr=1e-4")
 
 
-def _resolve_spec(text: str, base: Path) -> str:
-    """KIND=PATH[:WEIGHT] with a relative PATH made absolute against `base`."""
+_WEIGHT = re.compile(r"(.*):([0-9]*\.?[0-9]+(?:[eE][-+]?\d+)?)")
+
+
+def split_spec(text: str) -> tuple[str, str, str | None] | None:
+    """KIND=PATH[:WEIGHT] -> (kind, path, weight text or None); None where there is no '='. A trailing ':number'
+    is the weight, so paths may hold colons."""
     kind, sep, rest = text.partition("=")
     if not sep:
+        return None
+    m = _WEIGHT.fullmatch(rest)
+    return (kind, m.group(1), m.group(2)) if m else (kind, rest, None)
+
+
+def _resolve_spec(text: str, base: Path) -> str:
+    """KIND=PATH[:WEIGHT] with a relative PATH made absolute against `base`."""
+    parts = split_spec(text)
+    if parts is None:
         return text
-    m = re.fullmatch(r"(.*?)(:[0-9]*\.?[0-9]+(?:[eE][-+]?\d+)?)?", rest)
-    return f"{kind}={resolve_path(m.group(1), base)}{m.group(2) or ''}"
+    kind, path, weight = parts
+    return f"{kind}={resolve_path(path, base)}{'' if weight is None else ':' + weight}"

@@ -8,13 +8,13 @@ only on (seed, step, rank): a resumed run reads exactly what an uninterrupted on
 from __future__ import annotations
 
 import logging
-import re
 from dataclasses import dataclass
 
 import numpy as np
 import torch
 
 from clearstereo.training.augment import AugmentConfig, augment
+from clearstereo.training.config import split_spec
 from clearstereo.training.datasets import LayoutError, SampleError, StereoDataset, open_dataset
 
 log = logging.getLogger("clearstereo.train")
@@ -29,11 +29,11 @@ class DataSpec:
 
 def parse_spec(text: str, where: str = "--data") -> DataSpec:
     """'kind=/path[:weight]' (e.g. sceneflow=/data/sf:1.0, clearstereo-behind=out/glass:0.5)."""
-    kind, sep, rest = text.partition("=")
-    if not sep or not kind or not rest:
+    parts = split_spec(text)
+    if parts is None or not parts[0] or not parts[1]:
         raise LayoutError(f"{where} {text!r}: expected KIND=PATH[:WEIGHT], e.g. clearstereo=out/demo:0.5")
-    m = re.fullmatch(r"(.*):([0-9]*\.?[0-9]+(?:[eE][-+]?\d+)?)", rest)
-    root, weight = (m.group(1), float(m.group(2))) if m else (rest, 1.0)
+    kind, root, weight_text = parts
+    weight = 1.0 if weight_text is None else float(weight_text)
     if weight <= 0:
         raise LayoutError(f"{where} {text!r}: the weight must be > 0")
     return DataSpec(kind, root, weight)
