@@ -13,6 +13,7 @@ BOOSTER_CLASSES = {0: "matte/textured opaque", 1: "glossy opaque", 2: "metal/mir
 _DEFAULT_CLASS = {"diffuse": 0, "emitter": 0, "plastic": 1, "conductor": 2, "dielectric": 3}
 
 RGB = tuple[float, float, float]
+PLASTIC_IOR = 1.49  # the dielectric coat of a plastic (acrylic/polystyrene-like), in every backend
 MATERIAL_KINDS = tuple(_DEFAULT_CLASS)
 TEXTURE_KINDS = (
     "checker", "stripes", "noise", "image", "wood", "marble", "tiles", "brick", "fabric", "plaster", "paper",

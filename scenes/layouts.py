@@ -36,7 +36,7 @@ from clearstereo.scenes.scene import (
 from clearstereo.scenes.texel import fit_resolutions
 
 SAMPLER_VERSION = 1
-TABLE_GAP = 5e-4  # metres
+TABLE_GAP = fam.TABLE_GAP
 ROLE = fam.FAMILY_ROLES
 
 

@@ -12,6 +12,7 @@ import numpy as np
 
 from clearstereo.scenes.scene import Shape
 
+TABLE_GAP = 5e-4  # metres: objects rest this far above their support (coplanar faces would z-fight in renderer and labels)
 MESH_SUFFIXES = (".obj", ".ply", ".glb", ".gltf", ".stl", ".off")
 
 

@@ -17,7 +17,6 @@ from clearstereo.scenes.scene import Shape, StereoRig, look_at, to_matrix, trs
 # The world size of one texture tile on the room's surfaces: with 2048-pixel textures a texel is 0.2 mm, under a
 # pixel of a 1280x720 camera at its closest (0.3 m, 75 degrees: 0.36 mm; 55 degrees: 0.24 mm).
 TILE = 0.4
-GAP = 5e-4  # objects rest this far above their support (coplanar faces would z-fight in renderer and labels)
 GLASS_FAMILIES = ("container", "glassware")  # placed first in the cluster (objects.glass_count of them)
 DOOR_TRIES = 40  # spots tried for a glass door before the room records that none was clear
 WALL_T = 0.01  # a window's wall pieces and pane thickness scale
@@ -190,7 +189,7 @@ def _glass_door(rng, b, eye, target, supports: list[Support], w: float, d: float
         "glass_door",
         "glass_door",
         Shape("box", {"size": [round(width, 6), pane_t, round(height, 6)]}),
-        trs((*centre, GAP + height / 2), rot),
+        trs((*centre, fam.TABLE_GAP + height / 2), rot),
     )
     frame = None
     for k, (x, z, sx, sz) in enumerate(  # side bars from the floor up (flush with the pane's edges), a top bar
@@ -200,7 +199,7 @@ def _glass_door(rng, b, eye, target, supports: list[Support], w: float, d: float
             (0.0, height + bar / 2, width, bar),
         )
     ):
-        pos = np.array([*centre, GAP]) + rot @ np.array([x, 0.0, z])
+        pos = np.array([*centre, fam.TABLE_GAP]) + rot @ np.array([x, 0.0, z])
         b.add(f"door_frame{k}", "frame", Shape("box", {"size": [round(sx, 6), bar, round(sz, 6)]}), trs(pos, rot), material=frame)
         frame = b.objects[-1].material  # one metal for the whole frame
     return {"placed": True, "where": "behind" if behind else "between", "width": round(float(width), 6), "height": round(float(height), 6)}
@@ -349,7 +348,7 @@ def room_rand(rng_cam, rng_obj, rng_light, cfg, b) -> object:
                     return None
             xy = support.to_world(local)
             offset = -(lo + hi) / 2
-            pos = np.array([xy[0] + offset[0], xy[1] + offset[1], support.top - lo[2] + GAP])
+            pos = np.array([xy[0] + offset[0], xy[1] + offset[1], support.top - lo[2] + fam.TABLE_GAP])
             return np.array([xy[0], xy[1], support.top]), radius, np.asarray(trs(pos, rot, s))
 
         return propose

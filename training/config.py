@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Literal
 
-from clearstereo.model.config import ModelConfig
+from clearstereo.model.config import OFFICIAL_TRAIN_ITERS, OFFICIAL_VALID_ITERS, ModelConfig
 from clearstereo.schema import layered_config, read_mapping, resolve_path
 from clearstereo.training.augment import AugmentConfig
 
@@ -26,8 +26,8 @@ class TrainConfig:
     val: list[str] = field(default_factory=list)
     augment: AugmentConfig = field(default_factory=AugmentConfig)
     batch_size: int = 8
-    train_iters: int = 22  # GRU iterations per training step (the official recipe's)
-    valid_iters: int = 32  # iterations for validation; stored in checkpoints as what predict/evaluate default to
+    train_iters: int = OFFICIAL_TRAIN_ITERS  # GRU iterations per training step (the official recipe's)
+    valid_iters: int = OFFICIAL_VALID_ITERS  # iterations for validation; stored in checkpoints as what predict/evaluate default to
     # How the network runs (never stored in checkpoints; see model.config.RunOptions).
     corr_implementation: Literal["reg", "alt"] = "reg"
     channels_last_encoders: bool = False

@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from clearstereo.fileio import read_exr
-from clearstereo.materials.spec import Material
+from clearstereo.materials.spec import PLASTIC_IOR, Material
 from clearstereo.materials.textures import normal_image, roughness_image, texture_image
 from clearstereo.render.backends import MEDIUM_MAX_DEPTH, BackendUnavailable, BlenderOptions
 from clearstereo.render.backends.environment import environment_image
@@ -160,7 +160,7 @@ class BlenderBackend:
             bsdf = nodes.new("ShaderNodeBsdfPrincipled")
             colour_socket(bsdf.inputs["Base Color"])
             bsdf.inputs["Roughness"].default_value = rough
-            bsdf.inputs["IOR"].default_value = 1.49
+            bsdf.inputs["IOR"].default_value = PLASTIC_IOR
             bsdf.inputs["Metallic"].default_value = 0.0
         elif m.kind == "conductor":
             bsdf = nodes.new("ShaderNodeBsdfGlossy")  # a tinted perfect reflector, as Mitsuba's conductor 'none'

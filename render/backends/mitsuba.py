@@ -9,7 +9,7 @@ import time
 import numpy as np
 
 from clearstereo import seeds
-from clearstereo.materials.spec import Material, Medium
+from clearstereo.materials.spec import PLASTIC_IOR, Material, Medium
 from clearstereo.materials.textures import normal_image, roughness_image, texture_image
 from clearstereo.render.backends import MEDIUM_MAX_DEPTH, BackendUnavailable, MitsubaOptions
 from clearstereo.render.backends.environment import MITSUBA_COLUMN_SHIFT, environment_image
@@ -219,11 +219,17 @@ class MitsubaBackend:
         if m.kind in ("diffuse", "emitter"):
             inner = {"type": "diffuse", "reflectance": _rgb((0, 0, 0)) if m.kind == "emitter" else self._texture_or_rgb(m)}
         elif m.kind == "plastic" and r == 0:  # smooth: equals Cycles' Principled at roughness 0 (within 0.1 %)
-            inner = {"type": "plastic", "diffuse_reflectance": self._texture_or_rgb(m), "int_ior": 1.49}
+            inner = {"type": "plastic", "diffuse_reflectance": self._texture_or_rgb(m), "int_ior": PLASTIC_IOR}
         elif m.kind == "plastic":
             # Rough: Mitsuba's roughplastic loses energy with roughness (30-90 % darker than Cycles' Principled
             # at alpha 0.3-0.5); its principled BSDF stays within 2-9 % of Cycles (tests/test_blender.py).
-            inner = {"type": "principled", "base_color": self._texture_or_rgb(m), "roughness": math.sqrt(r), "metallic": 0.0, "eta": 1.49}
+            inner = {
+                "type": "principled",
+                "base_color": self._texture_or_rgb(m),
+                "roughness": math.sqrt(r),
+                "metallic": 0.0,
+                "eta": PLASTIC_IOR,
+            }
         elif m.kind == "conductor":
             rough = r > 0 or m.roughness_map is not None
             inner = {"type": "roughconductor" if rough else "conductor", "material": "none", "specular_reflectance": _rgb(m.color)}
