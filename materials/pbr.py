@@ -8,9 +8,10 @@ ground truth sees through it:
 - else metallic >= 0.5: a conductor (class 2) of the base colour;
 - else roughness < 0.5: plastic (class 1: a glossy coat over the base colour or its texture);
 - else diffuse (class 0) of the base colour or its texture.
-Base colour textures are rendered (the image inside the file, times baseColorFactor). What is not rendered is
-listed in the notes (scene.info.assets): metallic-roughness and transmission textures are taken at their mean,
-normal maps, emission, alpha cut-outs, KHR_materials_specular and texture transforms are left out.
+Base colour textures (the image inside the file, times baseColorFactor) and normal maps (normalTexture, with
+its scale) are rendered. What is not rendered as the file says is listed in the notes (scene.info.assets):
+metallic-roughness and transmission textures are taken at their mean; emission, alpha cut-outs,
+KHR_materials_specular and texture transforms are left out.
 """
 
 from __future__ import annotations
@@ -20,7 +21,7 @@ import io
 import numpy as np
 
 from clearstereo.gltf import NO_MATERIAL, Gltf, GltfError
-from clearstereo.materials.spec import Material, Texture, material_class
+from clearstereo.materials.spec import BumpMap, Material, Texture, material_class
 
 TRANSMISSIVE, METALLIC, GLOSSY = 0.5, 0.5, 0.5  # the dominant-branch thresholds (factor x texture mean)
 MAX_TEXTURE = 4096
@@ -77,9 +78,19 @@ def gltf_material(g: Gltf, index: int) -> tuple[Material, list[str]]:
             notes.append("baseColorTexture: reads TEXCOORD_0, the file asks for another set")
         if "KHR_texture_transform" in info.get("extensions", {}):
             notes.append("baseColorTexture: KHR_texture_transform left out")
-    for key, what in (("normalTexture", "normal map"), ("emissiveTexture", "emission")):
-        if key in m:
-            notes.append(f"{key}: the {what} is not rendered")
+    bump = None
+    if "normalTexture" in m:
+        info = m["normalTexture"]
+        image = _image_index(g, info, where)
+        strength = float(info.get("scale", 1.0))
+        if not 0.0 < strength <= 5.0:
+            notes.append(f"normalTexture: scale {strength} taken as {min(max(strength, 1e-3), 5.0)}")
+            strength = min(max(strength, 1e-3), 5.0)
+        bump = BumpMap(kind="image", path=str(g.path), image=image, strength=strength, resolution=_resolution(g, image))
+        if info.get("texCoord", 0) != 0:
+            notes.append("normalTexture: reads TEXCOORD_0, the file asks for another set")
+    if "emissiveTexture" in m:
+        notes.append("emissiveTexture: emission is not rendered")
     if any(c > 0 for c in m.get("emissiveFactor", (0, 0, 0))) and "emissiveTexture" not in m:
         notes.append("emissiveFactor: emission is not rendered")
     if m.get("alphaMode", "OPAQUE") != "OPAQUE":
@@ -101,15 +112,15 @@ def gltf_material(g: Gltf, index: int) -> tuple[Material, list[str]]:
             tint = mean_base
         if texture is not None:
             notes.append("baseColorTexture: a transmissive surface takes its mean as tint")
-        mat = Material(kind="dielectric", ior=ior, roughness=alpha, tint=_rgb(tint))
+        mat = Material(kind="dielectric", ior=ior, roughness=alpha, tint=_rgb(tint), bump_map=bump)
     elif metallic >= METALLIC:
         if texture is not None:
             notes.append("baseColorTexture: a metal takes its mean colour")
-        mat = Material(kind="conductor", color=_rgb(mean_base), roughness=alpha)
+        mat = Material(kind="conductor", color=_rgb(mean_base), roughness=alpha, bump_map=bump)
     elif rough < GLOSSY:
-        mat = Material(kind="plastic", color=_rgb(base), texture=texture, roughness=alpha)
+        mat = Material(kind="plastic", color=_rgb(base), texture=texture, roughness=alpha, bump_map=bump)
     else:
-        mat = Material(kind="diffuse", color=_rgb(base), texture=texture)
+        mat = Material(kind="diffuse", color=_rgb(base), texture=texture, bump_map=bump)
     return mat, notes
 
 

@@ -81,25 +81,31 @@ class RoughnessMap:
             raise ValueError("roughness_map: resolution must be >= 2 and scale > 0")
 
 
-BUMP_KINDS = ("ripple", "hammered", "orange_peel")
+BUMP_KINDS = ("ripple", "hammered", "orange_peel", "image")
 
 
 @dataclass
 class BumpMap:
     """Small relief as a tangent-space normal map: `ripple` (patterned, shower-screen glass), `hammered`
-    (dented metal), `orange_peel` (the fine waviness of paint and glaze). `strength` scales the slopes."""
+    (dented metal), `orange_peel` (the fine waviness of paint and glaze), or `image`: a normal map image in the
+    OpenGL convention (glTF's), image `image` of the glTF file at `path`. `strength` scales the slopes (an
+    image's x and y, as glTF's normalTexture.scale)."""
 
-    kind: Literal["ripple", "hammered", "orange_peel"]
+    kind: Literal["ripple", "hammered", "orange_peel", "image"]
     strength: float = 1.0
     scale: float = 6.0  # features per texture tile
     seed: int = 0
     resolution: int = 256
+    path: str | None = field(default=None, metadata=OMIT_DEFAULT)  # image kind: the glTF file
+    image: int | None = field(default=None, metadata=OMIT_DEFAULT)  # image kind: its images index
 
     def __post_init__(self):
         if self.kind not in BUMP_KINDS:
             raise ValueError(f"bump_map.kind: unknown {self.kind!r} (known: {', '.join(BUMP_KINDS)})")
         if not 0.0 < self.strength <= 5.0:
             raise ValueError(f"bump_map.strength: expected 0 < strength <= 5, got {self.strength}")
+        if (self.kind == "image") != (self.path is not None and self.image is not None):
+            raise ValueError("bump_map.path/image: a glTF file and its image index, for (and only for) kind image")
         if self.resolution < 8 or self.scale <= 0:
             raise ValueError("bump_map: resolution must be >= 8 and scale > 0")
 

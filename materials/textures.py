@@ -317,10 +317,33 @@ _BUMP_PATTERNS = {"ripple": _ripple, "hammered": _hammered, "orange_peel": _oran
 BUMP_SLOPE = 0.15  # the steepest slope (rise over run within a feature) at strength 1
 
 
+def _normal_map_image(bm: BumpMap) -> np.ndarray:
+    """A glTF normal texture (stored linearly, 0.5 + 0.5 n, +y towards the image's top: our v), its slopes
+    scaled by `strength`, resampled to the map's resolution."""
+    import io
+
+    from PIL import Image
+
+    from clearstereo.gltf import read_gltf
+
+    try:
+        img = Image.open(io.BytesIO(read_gltf(bm.path).image_bytes(bm.image)[0])).convert("RGB")
+    except (OSError, ValueError) as e:
+        raise ValueError(f"bump_map.path: cannot read normal map {bm.path!r} image {bm.image}: {e}") from None
+    img = img.resize((bm.resolution, bm.resolution), Image.BILINEAR)
+    n = np.asarray(img, dtype=np.float64) / 255.0 * 2.0 - 1.0
+    n[..., :2] *= bm.strength
+    n[..., 2] = np.maximum(n[..., 2], 1e-3)  # never below the surface
+    n /= np.linalg.norm(n, axis=-1, keepdims=True)
+    return (0.5 + 0.5 * n).astype(np.float32)
+
+
 def normal_image(bm: BumpMap) -> np.ndarray:
     """(res, res, 3) float32 tangent-space normal map, OpenGL convention (x along u, y along v, z out), encoded
     as 0.5 + 0.5 n. Row 0 is v = 1. Normals come from the height field's periodic central differences, scaled
     so the mean feature slope is BUMP_SLOPE * strength."""
+    if bm.kind == "image":
+        return _normal_map_image(bm)
     res, n = bm.resolution, max(1, int(round(bm.scale)))
     h = _BUMP_PATTERNS[bm.kind](np.random.default_rng(bm.seed), res, n)
     dh_du = (np.roll(h, -1, axis=1) - np.roll(h, 1, axis=1)) / 2

@@ -199,7 +199,7 @@ class Scene:
         return out
 
     def user_files(self) -> list[tuple[str, Any]]:
-        """(path, setter) of every file the scene reads: user meshes and image textures."""
+        """(path, setter) of every file the scene reads: user meshes, glTF assets, image textures and normal maps."""
         out = []
         for obj in self.objects:
             if obj.shape.kind in ("file", "gltf"):
@@ -207,6 +207,8 @@ class Scene:
         for m in self.materials.values():
             if m.texture is not None and m.texture.kind == "image":
                 out.append((m.texture.path, lambda v, t=m.texture: setattr(t, "path", v)))
+            if m.bump_map is not None and m.bump_map.kind == "image":
+                out.append((m.bump_map.path, lambda v, b=m.bump_map: setattr(b, "path", v)))
         if self.environment.kind == "envmap":
             out.append((self.environment.path, lambda v, e=self.environment: setattr(e, "path", v)))
         return out

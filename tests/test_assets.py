@@ -14,7 +14,7 @@ from test_groundtruth import assert_first_surface_matches_brute_force
 from clearstereo.gltf import NO_MATERIAL, GltfError, read_gltf
 from clearstereo.materials.pbr import gltf_material
 from clearstereo.materials.spec import material_class
-from clearstereo.materials.textures import srgb_to_linear, texture_image
+from clearstereo.materials.textures import normal_image, srgb_to_linear, texture_image
 from clearstereo.scenes.assets import Y_UP_TO_Z_UP, material_groups
 from clearstereo.scenes.config import SceneConfig, preset
 from clearstereo.scenes.layouts import sample_seed, scene_rand
@@ -167,7 +167,11 @@ def test_materials_by_their_dominant_branch(tmp_path):
     assert (glass.kind, material_class(glass), glass.ior, glass.transparent) == ("dielectric", 3, 1.45, True)
     # attenuation over the 1 cm thickness, split over the wall's two interfaces
     assert np.allclose(glass.tint, np.array([0.8, 0.9, 1.0]) ** (0.01 / 0.1), atol=1e-6)
-    assert any("normalTexture" in n for n in n2) and n0 == []
+    assert n0 == [] and not any("normalTexture" in n for n in n2)
+    # the normal map is the image inside the file, read linearly (0.5 + 0.5 n): the blue corner's normal
+    assert (glass.bump_map.kind, glass.bump_map.image, glass.bump_map.strength) == ("image", 0, 1.0)
+    n = np.array(BLUE) / 255 * 2 - 1
+    assert np.allclose(normal_image(glass.bump_map)[0, 0], 0.5 + 0.5 * n / np.linalg.norm(n), atol=1e-6)
     default, _ = gltf_material(g, NO_MATERIAL)  # glTF's default material: metallic 1, roughness 1
     assert (default.kind, default.roughness) == ("conductor", 1.0)
     # the base colour image is read from inside the file, sRGB decoded; its top-left quarter is blue
