@@ -9,8 +9,10 @@ ground truth sees through it:
 - else roughness < 0.5: plastic (class 1: a glossy coat over the base colour or its texture);
 - else diffuse (class 0) of the base colour or its texture.
 Base colour textures (the image inside the file, times baseColorFactor) and normal maps (normalTexture, with
-its scale) are rendered. What is not rendered as the file says is listed in the notes (scene.info.assets):
-metallic-roughness and transmission textures are taken at their mean; emission, alpha cut-outs,
+its scale) are rendered, and so is the metallic-roughness texture's roughness on metals and transmissive
+surfaces (a RoughnessMap of kind image). What is not rendered as the file says is listed in the notes
+(scene.info.assets): metallic-roughness textures on other surfaces and transmission textures are taken at their
+mean (and metalness always decides the kind as a whole); emission, alpha cut-outs,
 KHR_materials_specular and texture transforms are left out.
 """
 
@@ -21,7 +23,7 @@ import io
 import numpy as np
 
 from clearstereo.gltf import NO_MATERIAL, Gltf, GltfError
-from clearstereo.materials.spec import BumpMap, Material, Texture, material_class
+from clearstereo.materials.spec import BumpMap, Material, RoughnessMap, Texture, material_class
 
 TRANSMISSIVE, METALLIC, GLOSSY = 0.5, 0.5, 0.5  # the dominant-branch thresholds (factor x texture mean)
 MAX_TEXTURE = 4096
@@ -58,10 +60,14 @@ def gltf_material(g: Gltf, index: int) -> tuple[Material, list[str]]:
     notes = []
     base = np.asarray(pbr.get("baseColorFactor", (1.0, 1.0, 1.0, 1.0))[:3], dtype=np.float64)
     metallic, rough = float(pbr.get("metallicFactor", 1.0)), float(pbr.get("roughnessFactor", 1.0))
+    rough_map = None
     if "metallicRoughnessTexture" in pbr:
-        mr = _image(g, _image_index(g, pbr["metallicRoughnessTexture"], where)).reshape(-1, 3).mean(0)
+        image = _image_index(g, pbr["metallicRoughnessTexture"], where)
+        mr = _image(g, image).reshape(-1, 3).mean(0)
+        rough_map = RoughnessMap(
+            kind="image", path=str(g.path), image=image, high=min(max(rough, 1e-3), 1.0), resolution=_resolution(g, image)
+        )
         rough, metallic = rough * float(mr[1]), metallic * float(mr[2])  # glTF: roughness in G, metallic in B
-        notes.append("metallicRoughnessTexture: taken at its mean")
     transmission = float(ext.get("KHR_materials_transmission", {}).get("transmissionFactor", 0.0))
     if "transmissionTexture" in ext.get("KHR_materials_transmission", {}):
         info = ext["KHR_materials_transmission"]["transmissionTexture"]
@@ -112,16 +118,16 @@ def gltf_material(g: Gltf, index: int) -> tuple[Material, list[str]]:
             tint = mean_base
         if texture is not None:
             notes.append("baseColorTexture: a transmissive surface takes its mean as tint")
-        mat = Material(kind="dielectric", ior=ior, roughness=alpha, tint=_rgb(tint), bump_map=bump)
-    elif metallic >= METALLIC:
+        return Material(kind="dielectric", ior=ior, roughness=alpha, tint=_rgb(tint), bump_map=bump, roughness_map=rough_map), notes
+    if metallic >= METALLIC:
         if texture is not None:
             notes.append("baseColorTexture: a metal takes its mean colour")
-        mat = Material(kind="conductor", color=_rgb(mean_base), roughness=alpha, bump_map=bump)
-    elif rough < GLOSSY:
-        mat = Material(kind="plastic", color=_rgb(base), texture=texture, roughness=alpha, bump_map=bump)
-    else:
-        mat = Material(kind="diffuse", color=_rgb(base), texture=texture, bump_map=bump)
-    return mat, notes
+        return Material(kind="conductor", color=_rgb(mean_base), roughness=alpha, bump_map=bump, roughness_map=rough_map), notes
+    if rough_map is not None:
+        notes.append("metallicRoughnessTexture: a non-metal takes its mean roughness")
+    if rough < GLOSSY:
+        return Material(kind="plastic", color=_rgb(base), texture=texture, roughness=alpha, bump_map=bump), notes
+    return Material(kind="diffuse", color=_rgb(base), texture=texture, bump_map=bump), notes
 
 
 def texture_mean(texture: Texture) -> tuple[float, float, float]:

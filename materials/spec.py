@@ -58,19 +58,23 @@ class Texture:
             raise ValueError(f"texture.aspect: expected 0.02..50, got {self.aspect}")
 
 
-ROUGHNESS_KINDS = ("brushed", "scratched", "smudged")
+ROUGHNESS_KINDS = ("brushed", "scratched", "smudged", "image")
 
 
 @dataclass
 class RoughnessMap:
     """Roughness that varies over a surface: brushed streaks along u, scratches, or smudges (fingerprints on glass
-    and steel). The GGX alpha is the material's `roughness` where the pattern is 0 and `high` where it is 1."""
+    and steel). The GGX alpha is the material's `roughness` where the pattern is 0 and `high` where it is 1.
+    `image`: a glTF metallic-roughness texture (image `image` of the glTF file at `path`), whose green channel
+    times `high` (roughnessFactor) is the perceptual roughness: alpha = (high * G)^2."""
 
-    kind: Literal["brushed", "scratched", "smudged"]
+    kind: Literal["brushed", "scratched", "smudged", "image"]
     high: float = 0.3
     scale: float = 4.0  # streaks, scratches or smudges per texture tile
     seed: int = 0
     resolution: int = 256
+    path: str | None = field(default=None, metadata=OMIT_DEFAULT)  # image kind: the glTF file
+    image: int | None = field(default=None, metadata=OMIT_DEFAULT)  # image kind: its images index
 
     def __post_init__(self):
         if self.kind not in ROUGHNESS_KINDS:
@@ -79,6 +83,8 @@ class RoughnessMap:
             raise ValueError(f"roughness_map.high: expected 0 < high <= 1, got {self.high}")
         if self.resolution < 2 or self.scale <= 0:
             raise ValueError("roughness_map: resolution must be >= 2 and scale > 0")
+        if (self.kind == "image") != (self.path is not None and self.image is not None):
+            raise ValueError("roughness_map.path/image: a glTF file and its image index, for (and only for) kind image")
 
 
 BUMP_KINDS = ("ripple", "hammered", "orange_peel", "image")

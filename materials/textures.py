@@ -282,7 +282,10 @@ _ROUGHNESS_PATTERNS = {"brushed": _brushed, "scratched": _scratched, "smudged": 
 
 
 def roughness_image(base: float, rm: RoughnessMap) -> np.ndarray:
-    """(res, res) float32 GGX alpha: `base` where the pattern is 0, rm.high where it is 1. Row 0 is v = 1."""
+    """(res, res) float32 GGX alpha: `base` where the pattern is 0, rm.high where it is 1 (an image: (high * its
+    green channel)^2, glTF's metallic-roughness texture). Row 0 is v = 1."""
+    if rm.kind == "image":
+        return np.clip((rm.high * _gltf_image(rm.path, rm.image, rm.resolution)[..., 1]) ** 2, 1e-3, 1.0).astype(np.float32)
     w = _ROUGHNESS_PATTERNS[rm.kind](np.random.default_rng(rm.seed), rm.resolution, max(1, int(round(rm.scale))))
     return np.clip(base + (rm.high - base) * w, 1e-3, 1.0).astype(np.float32)
 
@@ -317,9 +320,8 @@ _BUMP_PATTERNS = {"ripple": _ripple, "hammered": _hammered, "orange_peel": _oran
 BUMP_SLOPE = 0.15  # the steepest slope (rise over run within a feature) at strength 1
 
 
-def _normal_map_image(bm: BumpMap) -> np.ndarray:
-    """A glTF normal texture (stored linearly, 0.5 + 0.5 n, +y towards the image's top: our v), its slopes
-    scaled by `strength`, resampled to the map's resolution."""
+def _gltf_image(path: str, image: int, res: int) -> np.ndarray:
+    """(res, res, 3) float64 in [0, 1] of a data image (not colour: no sRGB decoding) inside a glTF file."""
     import io
 
     from PIL import Image
@@ -327,11 +329,16 @@ def _normal_map_image(bm: BumpMap) -> np.ndarray:
     from clearstereo.gltf import read_gltf
 
     try:
-        img = Image.open(io.BytesIO(read_gltf(bm.path).image_bytes(bm.image)[0])).convert("RGB")
+        img = Image.open(io.BytesIO(read_gltf(path).image_bytes(image)[0])).convert("RGB")
     except (OSError, ValueError) as e:
-        raise ValueError(f"bump_map.path: cannot read normal map {bm.path!r} image {bm.image}: {e}") from None
-    img = img.resize((bm.resolution, bm.resolution), Image.BILINEAR)
-    n = np.asarray(img, dtype=np.float64) / 255.0 * 2.0 - 1.0
+        raise ValueError(f"{path}: cannot read image {image}: {e}") from None
+    return np.asarray(img.resize((res, res), Image.BILINEAR), dtype=np.float64) / 255.0
+
+
+def _normal_map_image(bm: BumpMap) -> np.ndarray:
+    """A glTF normal texture (stored linearly, 0.5 + 0.5 n, +y towards the image's top: our v), its slopes
+    scaled by `strength`, resampled to the map's resolution."""
+    n = _gltf_image(bm.path, bm.image, bm.resolution) * 2.0 - 1.0
     n[..., :2] *= bm.strength
     n[..., 2] = np.maximum(n[..., 2], 1e-3)  # never below the surface
     n /= np.linalg.norm(n, axis=-1, keepdims=True)

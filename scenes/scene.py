@@ -207,6 +207,8 @@ class Scene:
         for m in self.materials.values():
             if m.texture is not None and m.texture.kind == "image":
                 out.append((m.texture.path, lambda v, t=m.texture: setattr(t, "path", v)))
+            if m.roughness_map is not None and m.roughness_map.kind == "image":
+                out.append((m.roughness_map.path, lambda v, r=m.roughness_map: setattr(r, "path", v)))
             if m.bump_map is not None and m.bump_map.kind == "image":
                 out.append((m.bump_map.path, lambda v, b=m.bump_map: setattr(b, "path", v)))
         if self.environment.kind == "envmap":

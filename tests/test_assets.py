@@ -14,7 +14,7 @@ from test_groundtruth import assert_first_surface_matches_brute_force
 from clearstereo.gltf import NO_MATERIAL, GltfError, read_gltf
 from clearstereo.materials.pbr import gltf_material
 from clearstereo.materials.spec import material_class
-from clearstereo.materials.textures import normal_image, srgb_to_linear, texture_image
+from clearstereo.materials.textures import normal_image, roughness_image, srgb_to_linear, texture_image
 from clearstereo.scenes.assets import Y_UP_TO_Z_UP, material_groups
 from clearstereo.scenes.config import SceneConfig, preset
 from clearstereo.scenes.layouts import sample_seed, scene_rand
@@ -27,6 +27,7 @@ _FACES = np.array(
     dtype=np.uint16,
 )
 RED, BLUE = (200, 30, 30), (30, 30, 200)
+MR = (0, 128, 255)  # a metallic-roughness texture: roughness 128/255 (G), metallic 1 (B)
 
 
 def _box(size):
@@ -38,12 +39,13 @@ def _quat_y(deg):
     return [0.0, float(np.sin(a)), 0.0, float(np.cos(a))]
 
 
-def _png() -> bytes:
+def _png(colour=None) -> bytes:
     from PIL import Image
 
     img = np.zeros((4, 4, 3), np.uint8)
-    img[:] = RED
-    img[:2, :2] = BLUE  # top-left quarter blue
+    img[:] = RED if colour is None else colour
+    if colour is None:
+        img[:2, :2] = BLUE  # top-left quarter blue
     buf = io.BytesIO()
     Image.fromarray(img).save(buf, format="PNG")
     return buf.getvalue()
@@ -82,7 +84,7 @@ def write_glb(path, extensions_required=(), mode=4):
         meshes.append(
             {"primitives": [{"attributes": {"POSITION": pos, "TEXCOORD_0": tex}, "indices": idx, "material": material, "mode": mode}]}
         )
-    image_view = add(_png())
+    image_view, mr_view = add(_png()), add(_png(MR))
     doc = {
         "asset": {"version": "2.0"},
         "scene": 0,
@@ -93,7 +95,12 @@ def write_glb(path, extensions_required=(), mode=4):
             {"name": "painted", "pbrMetallicRoughness": {"baseColorTexture": {"index": 0}, "metallicFactor": 0.0, "roughnessFactor": 0.8}},
             {
                 "name": "steel",
-                "pbrMetallicRoughness": {"baseColorFactor": [0.9, 0.9, 0.9, 1], "metallicFactor": 1.0, "roughnessFactor": 0.3},
+                "pbrMetallicRoughness": {
+                    "baseColorFactor": [0.9, 0.9, 0.9, 1],
+                    "metallicFactor": 1.0,
+                    "roughnessFactor": 0.3,
+                    "metallicRoughnessTexture": {"index": 1},
+                },
             },
             {
                 "name": "glass",
@@ -106,8 +113,8 @@ def write_glb(path, extensions_required=(), mode=4):
                 "normalTexture": {"index": 0},
             },
         ],
-        "textures": [{"source": 0}],
-        "images": [{"bufferView": image_view, "mimeType": "image/png"}],
+        "textures": [{"source": 0}, {"source": 1}],
+        "images": [{"bufferView": image_view, "mimeType": "image/png"}, {"bufferView": mr_view, "mimeType": "image/png"}],
         "accessors": accessors,
         "bufferViews": views,
         "buffers": [{"byteLength": sum(len(b) for b in blobs)}],
@@ -163,7 +170,10 @@ def test_materials_by_their_dominant_branch(tmp_path):
     g = read_gltf(write_glb(tmp_path / "a.glb"))
     (painted, n0), (steel, _), (glass, n2) = (gltf_material(g, k) for k in range(3))
     assert (painted.kind, material_class(painted)) == ("diffuse", 0) and painted.texture.image == 0
-    assert (steel.kind, material_class(steel), steel.roughness) == ("conductor", 2, pytest.approx(0.09))
+    alpha = (0.3 * 128 / 255) ** 2  # roughnessFactor x G, squared
+    assert (steel.kind, material_class(steel), steel.roughness) == ("conductor", 2, pytest.approx(alpha))
+    assert (steel.roughness_map.kind, steel.roughness_map.image) == ("image", 1)
+    assert np.allclose(roughness_image(steel.roughness, steel.roughness_map), alpha, atol=1e-6)
     assert (glass.kind, material_class(glass), glass.ior, glass.transparent) == ("dielectric", 3, 1.45, True)
     # attenuation over the 1 cm thickness, split over the wall's two interfaces
     assert np.allclose(glass.tint, np.array([0.8, 0.9, 1.0]) ** (0.01 / 0.1), atol=1e-6)
