@@ -17,6 +17,7 @@ import numpy as np
 from clearstereo.gltf import GLTF_SUFFIXES, GltfError, read_gltf, triangle_primitives
 from clearstereo.materials.pbr import gltf_material
 from clearstereo.scenes.mesh import TriangleMesh
+from clearstereo.scenes.objects import user_files
 from clearstereo.scenes.scene import Shape
 
 Y_UP_TO_Z_UP = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])
@@ -25,13 +26,7 @@ DRAWN_SIZE = (0.08, 0.3)  # metres: the diagonal given to an asset outside METRI
 
 
 def asset_files(asset_dir: str) -> list[Path]:
-    d = Path(asset_dir)
-    if not d.is_dir():
-        raise ValueError(f"objects.asset_dir: {asset_dir!r} is not a directory")
-    files = sorted(p for p in d.rglob("*") if p.suffix.lower() in GLTF_SUFFIXES)
-    if not files:
-        raise ValueError(f"objects.asset_dir: no glTF files ({', '.join(GLTF_SUFFIXES)}) in {asset_dir!r}")
-    return files
+    return user_files(asset_dir, GLTF_SUFFIXES, "objects.asset_dir")
 
 
 @functools.lru_cache(maxsize=8)

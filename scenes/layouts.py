@@ -45,21 +45,6 @@ ENV_SUFFIXES = (".exr", ".hdr")
 PHOTO_ROLES = ("floor", "wall", "furniture", "background", "clutter")
 
 
-def user_files(folder: str, suffixes: tuple[str, ...], where: str) -> list:
-    """The files of a user folder with these suffixes, sorted (the pick is seeded, so the order must be fixed)."""
-    from pathlib import Path
-
-    from clearstereo.schema import SchemaError
-
-    d = Path(folder)
-    if not d.is_dir():
-        raise SchemaError(f"{where}: {folder!r} is not a folder")
-    files = sorted(p for p in d.rglob("*") if p.suffix.lower() in suffixes and p.is_file())
-    if not files:
-        raise SchemaError(f"{where}: no {'/'.join(suffixes)} files in {folder!r}")
-    return files
-
-
 def validate(cfg: SceneConfig, library: dict[str, dict]) -> None:
     """Everything a config refers to, checked before any sample is drawn: each weight table names known
     templates with non-negative weights (one positive), and every user mesh loads."""
@@ -77,7 +62,7 @@ def validate(cfg: SceneConfig, library: dict[str, dict]) -> None:
     if cfg.materials.texture_dir:
         from PIL import Image
 
-        for f in user_files(cfg.materials.texture_dir, IMAGE_SUFFIXES, "scene.materials.texture_dir"):
+        for f in fam.user_files(cfg.materials.texture_dir, IMAGE_SUFFIXES, "scene.materials.texture_dir"):
             try:
                 with Image.open(f) as img:
                     img.verify()
@@ -86,7 +71,7 @@ def validate(cfg: SceneConfig, library: dict[str, dict]) -> None:
     if cfg.lights.environment_dir:
         from clearstereo.fileio import hdr_header_ok
 
-        for f in user_files(cfg.lights.environment_dir, ENV_SUFFIXES, "scene.lights.environment_dir"):
+        for f in fam.user_files(cfg.lights.environment_dir, ENV_SUFFIXES, "scene.lights.environment_dir"):
             if not hdr_header_ok(f):
                 raise SchemaError(f"scene.lights.environment_dir: {f}: not an OpenEXR or Radiance .hdr file")
     if cfg.objects.families.get("asset", 0) > 0:
@@ -141,7 +126,7 @@ class _Builder:
             self.materials[key] = material_rand(self.rng, self.library[template], f"material template {template!r}")
             return key
         if m.texture_dir and role in PHOTO_ROLES and self.rng.random() < m.photo_share:
-            files = user_files(m.texture_dir, IMAGE_SUFFIXES, "scene.materials.texture_dir")
+            files = fam.user_files(m.texture_dir, IMAGE_SUFFIXES, "scene.materials.texture_dir")
             path = files[int(self.rng.integers(len(files)))]
             key = material_key(len(self.materials), "photo")
             self.materials[key] = Material(kind="diffuse", texture=Texture(kind="image", path=str(path.resolve())))
@@ -261,7 +246,7 @@ def _rig(rng: np.random.Generator, cfg: SceneConfig, pose) -> StereoRig:
 
 def _environment(rng: np.random.Generator, cfg: SceneConfig) -> Environment:
     if cfg.lights.environment_dir:
-        files = user_files(cfg.lights.environment_dir, ENV_SUFFIXES, "scene.lights.environment_dir")
+        files = fam.user_files(cfg.lights.environment_dir, ENV_SUFFIXES, "scene.lights.environment_dir")
         path = files[int(rng.integers(len(files)))]
         return Environment(
             kind="envmap",

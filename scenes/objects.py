@@ -144,14 +144,21 @@ def mirror_rand(rng: np.random.Generator) -> tuple[str, Shape]:
     return "mirror", Shape("box", {"size": [round(float(w), 6), 0.005, round(float(h), 6)]})
 
 
-def mesh_files(mesh_dir: str) -> list[Path]:
-    d = Path(mesh_dir)
+def user_files(folder: str, suffixes: tuple[str, ...], where: str) -> list[Path]:
+    """The files of a user folder with these suffixes, sorted (the pick is seeded, so the order must be fixed)."""
+    from clearstereo.schema import SchemaError
+
+    d = Path(folder)
     if not d.is_dir():
-        raise ValueError(f"objects.mesh_dir: {mesh_dir!r} is not a directory")
-    files = sorted(p for p in d.rglob("*") if p.suffix.lower() in MESH_SUFFIXES)
+        raise SchemaError(f"{where}: {folder!r} is not a folder")
+    files = sorted(p for p in d.rglob("*") if p.suffix.lower() in suffixes and p.is_file())
     if not files:
-        raise ValueError(f"objects.mesh_dir: no mesh files ({', '.join(MESH_SUFFIXES)}) in {mesh_dir!r}")
+        raise SchemaError(f"{where}: no {'/'.join(suffixes)} files in {folder!r}")
     return files
+
+
+def mesh_files(mesh_dir: str) -> list[Path]:
+    return user_files(mesh_dir, MESH_SUFFIXES, "objects.mesh_dir")
 
 
 def mesh_rand(rng: np.random.Generator, mesh_dir: str) -> tuple[str, Shape]:

@@ -94,11 +94,11 @@ CASES = [
     ("render --preset tiny --out {w}/o --set scene.objects.families='{mesh: 1}'", "mesh_dir: required"),
     (
         "render --preset tiny --out {w}/o --set scene.objects.families='{mesh: 1}' --set scene.objects.mesh_dir={w}/nothing",
-        "is not a directory",
+        "is not a folder",
     ),
     (
         "render --preset tiny --out {w}/o --set scene.objects.families='{mesh: 1}' --set scene.objects.mesh_dir={w}/empty_meshes",
-        "no mesh files",
+        "no .obj/.ply/.glb/.gltf/.stl/.off files",
     ),
     (
         "render --preset tiny --out {w}/o --set scene.objects.families='{mesh: 1}' --set scene.objects.mesh_dir={w}/junk_meshes",
