@@ -111,6 +111,7 @@ def asset_record(parts: list) -> dict:
         "file": Path(params["path"]).name,
         "sha256": hashlib.sha256(g.path.read_bytes()).hexdigest()[:16],
         "scale": params["scale"],
+        "up": "+y (glTF's), turned to +z",
         "materials": [describe(g, p.shape.params["material"]) for p in parts],
     }
 

@@ -209,6 +209,7 @@ def test_assets_in_a_scene_have_exact_labels(tmp_path):
     assert kinds == ["conductor", "conductor", "dielectric", "dielectric", "diffuse", "diffuse"]
     record = scene.info["assets"]["stand"]
     assert record["scale"] == 1.0 and [m["class"] for m in record["materials"]] == [0, 2, 3]
+    assert record["up"].startswith("+y") and len(record["sha256"]) == 16
     # resting on the table: the lowest point of each asset 0.5 mm above its top
     lowest: dict[str, float] = {}
     for o, m in zip(scene.objects, scene.world_meshes()):
