@@ -67,17 +67,6 @@ def _unknown_flags(parser: argparse.ArgumentParser, argv: list[str]) -> list[str
     return [a.split("=", 1)[0] for a in argv if a.startswith("--") and a.split("=", 1)[0] not in known]
 
 
-def add_set_option(parser: argparse.ArgumentParser, example: str) -> None:
-    """The `--set KEY=VALUE` override every config-driven subcommand takes (repeatable)."""
-    parser.add_argument(
-        "--set",
-        action="append",
-        default=[],
-        metavar="KEY=VALUE",
-        help=f"override any config field, e.g. --set {example} (repeat the flag for more; default: none)",
-    )
-
-
 def build_parser() -> argparse.ArgumentParser:
     from clearstereo import __version__
     from clearstereo.model import cli as model_cli

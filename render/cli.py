@@ -158,7 +158,7 @@ def cmd_export_blend(args) -> int:
 
 
 def add_parsers(sub, formatter) -> None:
-    from clearstereo.cli import add_set_option
+    from clearstereo.cliargs import add_set_option
 
     r = sub.add_parser("render", formatter_class=formatter, help="generate a dataset of rendered stereo pairs with exact ground truth")
     r.add_argument("--preset", help="tiny | tabletop | flying | room (default: the config's, else tabletop)")

@@ -161,3 +161,24 @@ def test_predict_and_train_run_from_a_folder_with_the_users_own_packages(tmp_pat
     assert res.returncode == 0 and (tmp_path / "d.pfm").is_file(), res.stderr[-2000:]
     res = train_cli(tiny_dataset, "run", cwd=tmp_path)
     assert res.returncode == 0 and (tmp_path / "run" / "checkpoints" / "model_0000001.pth").is_file(), res.stderr[-2000:]
+
+
+def test_subcommands_import_helpers_not_each_other():
+    """The dispatcher (clearstereo.cli) imports the subcommands, never the other way round; a subcommand module
+    takes shared arguments from clearstereo.cliargs and library code from its packages, not from another
+    package's cli.py."""
+    for path in python_files(*SOURCE_DIRS):
+        rel = str(path.relative_to(ROOT))
+        own = f"clearstereo.{path.relative_to(ROOT).parts[0]}.cli"
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.Import):
+                names = [a.name for a in node.names]
+            elif isinstance(node, ast.ImportFrom) and node.module:
+                names = [node.module, *(f"{node.module}.{a.name}" for a in node.names)]
+            else:
+                continue
+            for module in names:
+                if rel != "clearstereo/__main__.py":
+                    assert module != "clearstereo.cli", f"{rel} imports the dispatcher"
+                if module.endswith(".cli") and module != "clearstereo.cli" and rel != "clearstereo/cli.py":
+                    assert module == own, f"{rel} imports {module}"

@@ -14,7 +14,7 @@ log = logging.getLogger("clearstereo")
 def cmd_train(args) -> int:
     import time
 
-    from clearstereo.model.cli import require_torch
+    from clearstereo.model.runtime import require_torch
 
     require_torch()
     from clearstereo.training.config import load_train_config
@@ -48,11 +48,11 @@ def cmd_train(args) -> int:
 
 
 def cmd_evaluate(args) -> int:
-    from clearstereo.model.cli import require_torch
+    from clearstereo.model.runtime import require_torch
 
     require_torch()
     from clearstereo.fileio import check_writable_dir, check_writable_file
-    from clearstereo.model.cli import load_for_inference
+    from clearstereo.model.runtime import load_for_inference
     from clearstereo.training.data import parse_spec
     from clearstereo.training.evaluate import EvalSet, markdown_table, write_results
 
@@ -112,8 +112,8 @@ def cmd_compare(args) -> int:
 
 
 def add_parsers(sub, formatter) -> None:
-    from clearstereo.cli import add_set_option
-    from clearstereo.model.cli import add_run_options
+    from clearstereo.cliargs import add_set_option
+    from clearstereo.model.runtime import add_run_options
 
     t = sub.add_parser("train", formatter_class=formatter, help="fine-tune a stereo model on a mixture of datasets")
     t.add_argument("--config", help="training YAML (configs/*.yaml; default: none, TrainConfig as it is)")
