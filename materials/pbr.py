@@ -18,6 +18,8 @@ KHR_materials_specular and texture transforms are left out.
 
 from __future__ import annotations
 
+import copy
+import functools
 import io
 
 import numpy as np
@@ -52,7 +54,21 @@ def _resolution(g: Gltf, index: int) -> int:
 
 def gltf_material(g: Gltf, index: int) -> tuple[Material, list[str]]:
     """Our material for glTF material `index` (NO_MATERIAL: glTF's default material), and the notes on what
-    of it is not rendered as the file says."""
+    of it is not rendered as the file says. Worked out once per file and material (its images are decoded
+    for their means): every placement of an asset gets a copy."""
+    mat, notes = _cached(str(g.path.resolve()), g.path.stat().st_mtime_ns, index)
+    return copy.deepcopy(mat), list(notes)
+
+
+@functools.lru_cache(maxsize=64)
+def _cached(resolved: str, mtime_ns: int, index: int) -> tuple[Material, tuple[str, ...]]:
+    from clearstereo.gltf import read_gltf
+
+    mat, notes = _material(read_gltf(resolved), index)
+    return mat, tuple(notes)
+
+
+def _material(g: Gltf, index: int) -> tuple[Material, list[str]]:
     m = {} if index == NO_MATERIAL else g.doc["materials"][index]
     where = "the default material" if index == NO_MATERIAL else f"materials[{index}] ({m.get('name', 'unnamed')})"
     pbr = m.get("pbrMetallicRoughness", {})

@@ -339,10 +339,10 @@ def _place_objects(
                     b.add(f"{prefix}{family}{k}_{kind}", parts[0].family, parts[0].shape, transform, role=parts[0].role)
                 else:
                     b.add_parts(f"{prefix}{family}{k}_{kind}", parts, transform)
-                if family == "asset":
+                if family == "asset" and kind not in b.info.get("assets", {}):
                     from clearstereo.scenes.assets import asset_record
 
-                    b.info.setdefault("assets", {}).setdefault(kind, asset_record(parts))
+                    b.info.setdefault("assets", {})[kind] = asset_record(parts)
                 break
     return placed
 
