@@ -378,8 +378,18 @@ def room_rand(rng_cam, rng_obj, rng_light, cfg, b) -> object:
 
     lo, hi = cfg.objects.count
     rest = (max(lo - len(placed), 0), max(hi - len(placed), 0))
+    seen = on(main, view=rig if cluster is not None else None)
+    families = cfg.objects.families
+    if families.get("asset", 0) > 0:  # the user's own assets next, before clutter fills the view: their share of the rest
+        share = families["asset"] / sum(w for f, w in families.items() if f not in GLASS_FAMILIES and w > 0)
+        n = max(1, int(round(share * sum(rest) / 2)))
+        before = len(placed)
+        _place_objects(rng_obj, cfg, b, seen, count=(n, n), families={"asset": families["asset"]}, placed=placed)
+        rest = (max(rest[0] - (len(placed) - before), 0), max(rest[1] - (len(placed) - before), 0))
+        families = {f: w for f, w in families.items() if f != "asset"}
     # The everyday things around the glass, where the camera sees the support (the far view: anywhere on it).
-    _place_objects(rng_obj, cfg, b, on(main, view=rig if cluster is not None else None), count=rest, placed=placed)
+    if any(w > 0 for f, w in families.items()):
+        _place_objects(rng_obj, cfg, b, seen, count=rest, placed=placed, families=families)
     for k, sup in enumerate(s for s in supports if s is not main):
         _place_objects(rng_obj, cfg, b, on(sup), count=(0, 3), prefix=f"s{k}_")
 

@@ -307,3 +307,28 @@ def compute_gt(scene):
     from clearstereo.groundtruth import compute_ground_truth
 
     return compute_ground_truth(scene).depth_left > 0
+
+
+def test_assets_stand_in_rooms_where_the_camera_sees_them(tmp_path):
+    """In the room preset the user's assets are placed right after the glass (their share of the rest), so that
+    they find room in view of the camera before the clutter: over three rooms, at least three of them are seen."""
+    (tmp_path / "assets").mkdir()
+    write_glb(tmp_path / "assets" / "stand.glb")
+    data = preset("room")
+    data["objects"] = {**data["objects"], "asset_dir": str(tmp_path / "assets"), "families": {**data["objects"]["families"], "asset": 2.0}}
+    cfg = from_dict(SceneConfig, {**data, "width": 96, "height": 54})
+    seen = 0
+    for i in range(3):
+        scene = scene_rand(sample_seed(1, i), cfg)
+        names = [o.name.rsplit("_", 1)[0] for o in scene.objects if o.family == "asset"]
+        if names:
+            inst = compute_gt_instances(scene)
+            seen += len({scene.objects[k].name.rsplit("_", 1)[0] for k in inst if scene.objects[k].family == "asset"})
+    assert seen >= 3
+
+
+def compute_gt_instances(scene):
+    from clearstereo.groundtruth import compute_ground_truth
+
+    inst = compute_ground_truth(scene).instance_left.astype(int) - 1
+    return set(np.unique(inst[inst >= 0]).tolist())
