@@ -26,6 +26,7 @@ import numpy as np
 
 from clearstereo.gltf import NO_MATERIAL, Gltf, GltfError
 from clearstereo.materials.spec import BumpMap, Material, RoughnessMap, Texture, material_class
+from clearstereo.materials.textures import gltf_image, srgb_to_linear
 
 TRANSMISSIVE, METALLIC, GLOSSY = 0.5, 0.5, 0.5  # the dominant-branch thresholds (factor x texture mean)
 MAX_TEXTURE = 4096
@@ -40,9 +41,7 @@ def _image_index(g: Gltf, info: dict, where: str) -> int:
 
 
 def _image(g: Gltf, index: int) -> np.ndarray:
-    from PIL import Image
-
-    return np.asarray(Image.open(io.BytesIO(g.image_bytes(index)[0])).convert("RGB"), dtype=np.float64) / 255.0
+    return gltf_image(str(g.path), index)
 
 
 def _resolution(g: Gltf, index: int) -> int:
@@ -148,10 +147,7 @@ def _material(g: Gltf, index: int) -> tuple[Material, list[str]]:
 
 def texture_mean(texture: Texture) -> tuple[float, float, float]:
     """The mean linear colour of a glTF image texture (before its factor)."""
-    from clearstereo.gltf import read_gltf
-    from clearstereo.materials.textures import srgb_to_linear
-
-    img = _image(read_gltf(texture.path), texture.image)
+    img = gltf_image(texture.path, texture.image)
     return tuple(float(c) for c in srgb_to_linear(img).reshape(-1, 3).mean(0))
 
 

@@ -285,7 +285,7 @@ def roughness_image(base: float, rm: RoughnessMap) -> np.ndarray:
     """(res, res) float32 GGX alpha: `base` where the pattern is 0, rm.high where it is 1 (an image: (high * its
     green channel)^2, glTF's metallic-roughness texture). Row 0 is v = 1."""
     if rm.kind == "image":
-        return np.clip((rm.high * _gltf_image(rm.path, rm.image, rm.resolution)[..., 1]) ** 2, 1e-3, 1.0).astype(np.float32)
+        return np.clip((rm.high * gltf_image(rm.path, rm.image, rm.resolution)[..., 1]) ** 2, 1e-3, 1.0).astype(np.float32)
     w = _ROUGHNESS_PATTERNS[rm.kind](np.random.default_rng(rm.seed), rm.resolution, max(1, int(round(rm.scale))))
     return np.clip(base + (rm.high - base) * w, 1e-3, 1.0).astype(np.float32)
 
@@ -320,8 +320,9 @@ _BUMP_PATTERNS = {"ripple": _ripple, "hammered": _hammered, "orange_peel": _oran
 BUMP_SLOPE = 0.15  # the steepest slope (rise over run within a feature) at strength 1
 
 
-def _gltf_image(path: str, image: int, res: int) -> np.ndarray:
-    """(res, res, 3) float64 in [0, 1] of a data image (not colour: no sRGB decoding) inside a glTF file."""
+def gltf_image(path: str, image: int, res: int | None = None) -> np.ndarray:
+    """(H, W, 3) float64 in [0, 1] of image `image` inside a glTF file, as stored (no sRGB decoding); resampled
+    to (res, res) when `res` is given."""
     import io
 
     from PIL import Image
@@ -332,13 +333,13 @@ def _gltf_image(path: str, image: int, res: int) -> np.ndarray:
         img = Image.open(io.BytesIO(read_gltf(path).image_bytes(image)[0])).convert("RGB")
     except (OSError, ValueError) as e:
         raise ValueError(f"{path}: cannot read image {image}: {e}") from None
-    return np.asarray(img.resize((res, res), Image.BILINEAR), dtype=np.float64) / 255.0
+    return np.asarray(img if res is None else img.resize((res, res), Image.BILINEAR), dtype=np.float64) / 255.0
 
 
 def _normal_map_image(bm: BumpMap) -> np.ndarray:
     """A glTF normal texture (stored linearly, 0.5 + 0.5 n, +y towards the image's top: our v), its slopes
     scaled by `strength`, resampled to the map's resolution."""
-    n = _gltf_image(bm.path, bm.image, bm.resolution) * 2.0 - 1.0
+    n = gltf_image(bm.path, bm.image, bm.resolution) * 2.0 - 1.0
     n[..., :2] *= bm.strength
     n[..., 2] = np.maximum(n[..., 2], 1e-3)  # never below the surface
     n /= np.linalg.norm(n, axis=-1, keepdims=True)
