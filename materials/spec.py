@@ -65,16 +65,17 @@ ROUGHNESS_KINDS = ("brushed", "scratched", "smudged", "image")
 class RoughnessMap:
     """Roughness that varies over a surface: brushed streaks along u, scratches, or smudges (fingerprints on glass
     and steel). The GGX alpha is the material's `roughness` where the pattern is 0 and `high` where it is 1.
-    `image`: a glTF metallic-roughness texture (image `image` of the glTF file at `path`), whose green channel
-    times `high` (roughnessFactor) is the perceptual roughness: alpha = (high * G)^2."""
+    `image`: a glTF metallic-roughness texture (image `image` of the glTF file at `path`) or an image file
+    (`path`, no `image`: a Blender roughness image), whose green channel times `high` (roughnessFactor) is the
+    perceptual roughness: alpha = (high * G)^2."""
 
     kind: Literal["brushed", "scratched", "smudged", "image"]
     high: float = 0.3
     scale: float = 4.0  # streaks, scratches or smudges per texture tile
     seed: int = 0
     resolution: int = 256
-    path: str | None = field(default=None, metadata=OMIT_DEFAULT)  # image kind: the glTF file
-    image: int | None = field(default=None, metadata=OMIT_DEFAULT)  # image kind: its images index
+    path: str | None = field(default=None, metadata=OMIT_DEFAULT)  # image kind: the glTF or image file
+    image: int | None = field(default=None, metadata=OMIT_DEFAULT)  # image kind: its images index (glTF)
 
     def __post_init__(self):
         if self.kind not in ROUGHNESS_KINDS:
@@ -83,8 +84,8 @@ class RoughnessMap:
             raise ValueError(f"roughness_map.high: expected 0 < high <= 1, got {self.high}")
         if self.resolution < 2 or self.scale <= 0:
             raise ValueError("roughness_map: resolution must be >= 2 and scale > 0")
-        if (self.kind == "image") != (self.path is not None and self.image is not None):
-            raise ValueError("roughness_map.path/image: a glTF file and its image index, for (and only for) kind image")
+        if (self.kind == "image") != (self.path is not None) or (self.image is not None and self.kind != "image"):
+            raise ValueError("roughness_map.path/image: an image file (or a glTF file and its image index), for (and only for) kind image")
 
 
 BUMP_KINDS = ("ripple", "hammered", "orange_peel", "image")
@@ -94,7 +95,7 @@ BUMP_KINDS = ("ripple", "hammered", "orange_peel", "image")
 class BumpMap:
     """Small relief as a tangent-space normal map: `ripple` (patterned, shower-screen glass), `hammered`
     (dented metal), `orange_peel` (the fine waviness of paint and glaze), or `image`: a normal map image in the
-    OpenGL convention (glTF's), image `image` of the glTF file at `path`. `strength` scales the slopes (an
+    OpenGL convention (glTF's and Blender's), image `image` of the glTF file at `path`, or the image file `path`. `strength` scales the slopes (an
     image's x and y, as glTF's normalTexture.scale)."""
 
     kind: Literal["ripple", "hammered", "orange_peel", "image"]
@@ -102,16 +103,16 @@ class BumpMap:
     scale: float = 6.0  # features per texture tile
     seed: int = 0
     resolution: int = 256
-    path: str | None = field(default=None, metadata=OMIT_DEFAULT)  # image kind: the glTF file
-    image: int | None = field(default=None, metadata=OMIT_DEFAULT)  # image kind: its images index
+    path: str | None = field(default=None, metadata=OMIT_DEFAULT)  # image kind: the glTF or image file
+    image: int | None = field(default=None, metadata=OMIT_DEFAULT)  # image kind: its images index (glTF)
 
     def __post_init__(self):
         if self.kind not in BUMP_KINDS:
             raise ValueError(f"bump_map.kind: unknown {self.kind!r} (known: {', '.join(BUMP_KINDS)})")
         if not 0.0 < self.strength <= 5.0:
             raise ValueError(f"bump_map.strength: expected 0 < strength <= 5, got {self.strength}")
-        if (self.kind == "image") != (self.path is not None and self.image is not None):
-            raise ValueError("bump_map.path/image: a glTF file and its image index, for (and only for) kind image")
+        if (self.kind == "image") != (self.path is not None) or (self.image is not None and self.kind != "image"):
+            raise ValueError("bump_map.path/image: an image file (or a glTF file and its image index), for (and only for) kind image")
         if self.resolution < 8 or self.scale <= 0:
             raise ValueError("bump_map: resolution must be >= 8 and scale > 0")
 

@@ -320,9 +320,9 @@ _BUMP_PATTERNS = {"ripple": _ripple, "hammered": _hammered, "orange_peel": _oran
 BUMP_SLOPE = 0.15  # the steepest slope (rise over run within a feature) at strength 1
 
 
-def gltf_image(path: str, image: int, res: int | None = None) -> np.ndarray:
-    """(H, W, 3) float64 in [0, 1] of image `image` inside a glTF file, as stored (no sRGB decoding); resampled
-    to (res, res) when `res` is given."""
+def gltf_image(path: str, image: int | None, res: int | None = None) -> np.ndarray:
+    """(H, W, 3) float64 in [0, 1] of image `image` inside a glTF file (None: the image file at `path`), as
+    stored (no sRGB decoding); resampled to (res, res) when `res` is given."""
     import io
 
     from PIL import Image
@@ -330,9 +330,10 @@ def gltf_image(path: str, image: int, res: int | None = None) -> np.ndarray:
     from clearstereo.gltf import read_gltf
 
     try:
-        img = Image.open(io.BytesIO(read_gltf(path).image_bytes(image)[0])).convert("RGB")
+        src = path if image is None else io.BytesIO(read_gltf(path).image_bytes(image)[0])
+        img = Image.open(src).convert("RGB")
     except (OSError, ValueError) as e:
-        raise ValueError(f"{path}: cannot read image {image}: {e}") from None
+        raise ValueError(f"{path}: cannot read image{'' if image is None else f' {image}'}: {e}") from None
     return np.asarray(img if res is None else img.resize((res, res), Image.BILINEAR), dtype=np.float64) / 255.0
 
 

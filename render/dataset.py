@@ -21,6 +21,7 @@ from typing import Literal
 
 from clearstereo.errors import UserError
 from clearstereo.fileio import atomic_write, check_writable_dir, read_json, write_json
+from clearstereo.render.backends import mitsuba_refusal
 from clearstereo.render.sample import ASSETS, render_sample
 from clearstereo.sample_format import sample_dir, sample_folders
 from clearstereo.scenes.config import PRESETS, MaterialConfig, SceneConfig, preset
@@ -113,8 +114,14 @@ def _resolve_file_paths(data: dict, base: Path) -> None:
     scene = data.get("scene")
     if not isinstance(scene, dict):
         return
-    objects, materials, lights = scene.get("objects"), scene.get("materials"), scene.get("lights")
-    for section, key in ((objects, "mesh_dir"), (objects, "asset_dir"), (materials, "texture_dir"), (lights, "environment_dir")):
+    objects, materials, lights, world = (scene.get(k) for k in ("objects", "materials", "lights", "world"))
+    for section, key in (
+        (objects, "mesh_dir"),
+        (objects, "asset_dir"),
+        (materials, "texture_dir"),
+        (lights, "environment_dir"),
+        (world, "blend"),
+    ):
         if isinstance(section, dict) and isinstance(section.get(key), str):
             section[key] = resolve_path(section[key], base)
     if isinstance(materials, dict) and isinstance(materials.get("library"), list):
@@ -262,13 +269,15 @@ _BACKEND_FIELDS = ("spp", "max_depth", "variant", "rr_depth", "device", "denoise
 
 # Defaults a preset brings to a backend, where the config leaves the option unset. A closed room keeps light
 # bouncing: Russian roulette from the second bounce renders it about 2x faster, unbiased, with a little more
-# noise (bench/render_bench.py --preset room --rr-depth 5 2). Rooms are denoised (clean images, as a camera's)
+# noise (bench/render_bench.py --preset room --rr-depth 5 2). Rooms (ours and a user's .blend) are denoised (clean images, as a camera's)
 # where the denoiser is installed: Cycles has its own, Mitsuba needs the `denoise` extra (pyoidn).
 # Denoised, 16 spp is cleaner than 64 raw (README, "Clean images") at a quarter of the time.
 DEFAULT_SPP = 64
 PRESET_BACKEND_DEFAULTS = {
     ("room", "mitsuba"): {"spp": 16, "rr_depth": 2, "denoise": "if installed"},
     ("room", "blender"): {"spp": 16, "denoise": True},
+    ("blend", "mitsuba"): {"spp": 16, "rr_depth": 2, "denoise": "if installed"},
+    ("blend", "blender"): {"spp": 16, "denoise": True},
 }
 
 
@@ -362,28 +371,45 @@ DATASET_ENTRIES = {"manifest.json", ".manifest.lock", "scenes", ASSETS}  # what 
 
 
 USER_FOLDERS = ("materials.texture_dir", "lights.environment_dir", "objects.mesh_dir", "objects.asset_dir")  # scene fields naming a folder
+USER_FILES = ("world.blend",)  # scene fields naming a file
 
 
-def _folder_fields(cfg: DatasetConfig):
-    for field_name in USER_FOLDERS:
+def _folder_fields(cfg: DatasetConfig, fields=USER_FOLDERS):
+    for field_name in fields:
         group, name = field_name.split(".")
         yield field_name, getattr(cfg.scene, group), name
 
 
+def _file_fields(cfg: DatasetConfig):
+    return _folder_fields(cfg, USER_FILES)
+
+
 def mirror_user_folders(out: Path, cfg: DatasetConfig) -> None:
-    """Copies (hard links where the disk allows) of every file in the config's user folders under
-    DIR/assets/folders/<field>/, same relative paths: a moved dataset still draws new samples and re-renders
+    """Copies (hard links where the disk allows) of every file in the config's user folders, and of its user
+    files (a .blend world), under DIR/assets/folders/<field>/, same relative paths: a moved dataset still draws new samples and re-renders
     broken ones with the same picks when the original folders are gone."""
     for field_name, group, name in _folder_fields(cfg):
         src = getattr(group, name)
         if not src or not Path(src).is_dir() or Path(src).resolve() == (out / ASSETS / "folders" / field_name).resolve():
             continue
         for f in sorted(q for q in Path(src).rglob("*") if q.is_file()):
-            dst = out / ASSETS / "folders" / field_name / f.relative_to(src)
-            if dst.exists() and dst.stat().st_size == f.stat().st_size:
-                continue
-            dst.parent.mkdir(parents=True, exist_ok=True)
-            atomic_write(dst, lambda tmp, f=f: _link_or_copy(f, tmp))
+            _mirror(f, out / ASSETS / "folders" / field_name / f.relative_to(src))
+    for field_name, group, name in _file_fields(cfg):
+        src = getattr(group, name)
+        if src and Path(src).is_file() and Path(src).resolve().parent != (out / ASSETS / "folders" / field_name).resolve():
+            dst = out / ASSETS / "folders" / field_name / Path(src).name
+            if not dst.exists():  # a .blend with its images packed in: it renders without the user's folders
+                from clearstereo.scenes.blendfile import packed_copy
+
+                dst.parent.mkdir(parents=True, exist_ok=True)
+                packed_copy(src, dst)
+
+
+def _mirror(f: Path, dst: Path) -> None:
+    if dst.exists() and dst.stat().st_size == f.stat().st_size:
+        return
+    dst.parent.mkdir(parents=True, exist_ok=True)
+    atomic_write(dst, lambda tmp: _link_or_copy(f, tmp))
 
 
 def _link_or_copy(src: Path, dst: Path) -> None:
@@ -394,7 +420,7 @@ def _link_or_copy(src: Path, dst: Path) -> None:
 
 
 def with_dataset_folders(out: Path, cfg: DatasetConfig) -> DatasetConfig:
-    """The config with each user folder that no longer exists replaced by the dataset's own copy of it."""
+    """The config with each user folder or file that no longer exists replaced by the dataset's own copy of it."""
     import copy
 
     cfg = copy.deepcopy(cfg)
@@ -402,6 +428,12 @@ def with_dataset_folders(out: Path, cfg: DatasetConfig) -> DatasetConfig:
         src, mirror = getattr(group, name), out / ASSETS / "folders" / field_name
         if src and not Path(src).is_dir() and mirror.is_dir():
             log.info("scene.%s: %s is gone; using the dataset's copy in %s", field_name, src, mirror)
+            setattr(group, name, str(mirror))
+    for field_name, group, name in _file_fields(cfg):
+        src = getattr(group, name)
+        mirror = out / ASSETS / "folders" / field_name / Path(src or "-").name
+        if src and not Path(src).is_file() and mirror.is_file():
+            log.info("scene.%s: %s is gone; using the dataset's copy %s", field_name, src, mirror)
             setattr(group, name, str(mirror))
     return cfg
 
@@ -430,6 +462,12 @@ def prepare(out: Path, cfg: DatasetConfig, overwrite: bool = False):
     library = load_library(cfg.scene.materials.library)
     effective = with_dataset_folders(out, cfg)
     validate(effective.scene, library)
+    if effective.scene.layout == "blend" and cfg.backend == "mitsuba":
+        from clearstereo.scenes.blendroom import mitsuba_refusals
+
+        refused = mitsuba_refusals(effective.scene, library)
+        if refused:
+            raise SchemaError(mitsuba_refusal(Path(effective.scene.world.blend).name, refused))
     backend = _backend(cfg)  # builds it: a missing renderer, variant or GPU fails here
     manifest = None if overwrite else read_manifest(out)
     if manifest is not None:

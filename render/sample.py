@@ -50,8 +50,11 @@ def portable_scene_json(scene: Scene, folder: Path) -> str:
         return scene.to_json()
     portable = copy.deepcopy(scene)
     root = folder.parent.parent
+    copies: dict[str, str] = {}  # one copy per file (a .blend world is named by every one of its parts)
     for path, set_path in portable.user_files():
-        set_path(os.path.relpath(_asset(Path(path), root), folder))
+        if path not in copies:
+            copies[path] = os.path.relpath(_asset(Path(path), root), folder)
+        set_path(copies[path])
     return portable.to_json()
 
 
@@ -76,7 +79,12 @@ def _asset(src: Path, root: Path) -> Path:
     dst = root / ASSETS / f"{hashlib.sha256(data).hexdigest()[:16]}-{src.name}"
     if not dst.exists():  # content-addressed: shards writing the same file at once write the same bytes
         dst.parent.mkdir(parents=True, exist_ok=True)
-        atomic_write(dst, lambda tmp: tmp.write_bytes(data))
+        if src.suffix.lower() == ".blend":  # with the images it reads packed in (named by the user's file)
+            from clearstereo.scenes.blendfile import packed_copy
+
+            packed_copy(src, dst)
+        else:
+            atomic_write(dst, lambda tmp: tmp.write_bytes(data))
     return dst
 
 

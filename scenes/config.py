@@ -251,14 +251,41 @@ class LightConfig:
 
 
 @dataclass
+class WorldConfig:
+    """A user's .blend as the world (the `blend` layout, scenes.blendroom). `materials` overrides the class
+    worked out from a material's node tree: fnmatch patterns of material names -> a material kind (diffuse,
+    plastic, conductor, dielectric, emitter) or a template of the library. `cameras`: the file's cameras to
+    take as left views (one per sample, drawn), instead of rigs placed beside a support. Supports: upward
+    faces `support_height` metres high (world z), at least `support_area` square metres, `clearance` free above."""
+
+    blend: str | None = None
+    materials: dict[str, str] = field(default_factory=dict)
+    cameras: list[str] = field(default_factory=list)
+    support_height: Range = (0.3, 1.5)
+    support_area: float = 0.04
+    clearance: float = 0.25
+
+    def __post_init__(self):
+        _check_range("world.support_height", self.support_height)
+        if not self.support_area > 0 or not self.clearance > 0:
+            raise ValueError("world.support_area/clearance: expected positive values")
+        from clearstereo.materials.spec import MATERIAL_KINDS
+
+        for pattern, value in self.materials.items():
+            if not isinstance(value, str) or not value:
+                raise ValueError(f"world.materials.{pattern}: expected a material kind ({', '.join(MATERIAL_KINDS)}) or template name")
+
+
+@dataclass
 class SceneConfig:
-    layout: Literal["tabletop", "flying", "tiny", "room"] = "tabletop"
+    layout: Literal["tabletop", "flying", "tiny", "room", "blend"] = "tabletop"
     width: int = 480
     height: int = 270
     camera: CameraConfig = field(default_factory=CameraConfig)
     objects: ObjectConfig = field(default_factory=ObjectConfig)
     materials: MaterialConfig = field(default_factory=MaterialConfig)
     lights: LightConfig = field(default_factory=LightConfig)
+    world: WorldConfig = field(default_factory=WorldConfig)
 
     def __post_init__(self):
         if self.width < 8 or self.height < 8:
@@ -353,6 +380,17 @@ PRESETS: dict[str, dict] = {
         "objects": {"count": [1, 3], "scale": [3.0, 5.0]},
         "lights": {"area_lights": [1, 1]},
     },
+}
+
+
+# A user's .blend as the room: our glass and everyday things on its supports, the room's camera and framing.
+PRESETS["blend"] = {
+    "layout": "blend",
+    "width": 480,
+    "height": 270,
+    "camera": {k: v for k, v in PRESETS["room"]["camera"].items() if k not in ("elevation_deg", "azimuth_deg")},
+    "objects": {**copy.deepcopy(PRESETS["room"]["objects"]), "count": [8, 16], "occluder_prob": 0.0, "glass_door_prob": 0.0},
+    "materials": copy.deepcopy(PRESETS["room"]["materials"]),
 }
 
 

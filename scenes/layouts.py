@@ -81,6 +81,10 @@ def validate(cfg: SceneConfig, library: dict[str, dict]) -> None:
             check_assets(cfg.objects.asset_dir)
         except ValueError as e:
             raise SchemaError(f"scene.objects.asset_dir: {str(e).removeprefix('objects.asset_dir: ')}") from None
+    if cfg.layout == "blend":
+        from clearstereo.scenes.blendroom import check_world
+
+        check_world(cfg, library)
     if cfg.objects.families.get("mesh", 0) > 0:
         try:
             files = fam.mesh_files(cfg.objects.mesh_dir)
@@ -418,7 +422,13 @@ def tiny_rand(rng_cam, rng_obj, rng_light, cfg: SceneConfig, b: _Builder) -> Ste
     return flying_rand(rng_cam, rng_obj, rng_light, cfg, b, depth=(1.0, 2.5), backdrop=(3.0, 4.0))
 
 
-LAYOUTS = {"tabletop": tabletop_rand, "flying": flying_rand, "tiny": tiny_rand, "room": room_rand}
+def blend_rand(rng_cam, rng_obj, rng_light, cfg: SceneConfig, b: _Builder) -> StereoRig:
+    from clearstereo.scenes.blendroom import blend_rand as world_rand  # bpy only where a .blend is read
+
+    return world_rand(rng_cam, rng_obj, rng_light, cfg, b)
+
+
+LAYOUTS = {"tabletop": tabletop_rand, "flying": flying_rand, "tiny": tiny_rand, "room": room_rand, "blend": blend_rand}
 
 
 def _camera_processing(seed: np.random.SeedSequence, cfg: SceneConfig) -> dict | None:

@@ -385,6 +385,13 @@ def _gltf_part(path: str, material: int, scale: float = 1.0) -> TriangleMesh:
     return load_gltf_part(path, material, scale)
 
 
+def _blend_part(path: str, material: str) -> TriangleMesh:
+    """The triangles of one material of a .blend world (scenes.blendfile), in world space."""
+    from clearstereo.scenes.blendfile import load_blend_part
+
+    return load_blend_part(path, material)
+
+
 BUILDERS = {
     "revolve": revolve,
     "sphere": sphere,
@@ -396,6 +403,7 @@ BUILDERS = {
     "sweep": sweep,
     "file": load_mesh_file,
     "gltf": _gltf_part,
+    "blend": _blend_part,
 }
 
 

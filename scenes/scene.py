@@ -199,10 +199,11 @@ class Scene:
         return out
 
     def user_files(self) -> list[tuple[str, Any]]:
-        """(path, setter) of every file the scene reads: user meshes, glTF assets, image textures and normal maps."""
+        """(path, setter) of every file the scene reads: user meshes, glTF assets, a .blend world, image textures and
+        normal maps."""
         out = []
         for obj in self.objects:
-            if obj.shape.kind in ("file", "gltf"):
+            if obj.shape.kind in ("file", "gltf", "blend"):
                 out.append((obj.shape.params["path"], lambda v, p=obj.shape.params: p.__setitem__("path", v)))
         for m in self.materials.values():
             if m.texture is not None and m.texture.kind == "image":

@@ -39,6 +39,15 @@ class BackendUnavailable(UserError, RuntimeError):
     """A renderer is not installed or cannot run here; the message says how to get it."""
 
 
+def mitsuba_refusal(blend_name: str, refused: list[str]) -> str:
+    """The one line refusing a .blend world Mitsuba would not draw as Cycles renders it (scenes.blendroom)."""
+    more = f" (and {len(refused) - 1} more)" if len(refused) > 1 else ""
+    return (
+        f"{blend_name}: the Mitsuba backend cannot draw {refused[0]}{more} as Cycles renders it; "
+        "render it with --backend blender, or name the material in scene.world.materials"
+    )
+
+
 @dataclass(frozen=True)
 class MitsubaOptions:
     spp: int = 64

@@ -3,7 +3,6 @@ views rendered from one build. Only this module imports bpy."""
 
 from __future__ import annotations
 
-import contextlib
 import dataclasses
 import math
 import os
@@ -13,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
+from clearstereo.bpymodule import BlenderMissing, bpy_module, quiet_stdout
 from clearstereo.fileio import read_exr
 from clearstereo.materials.spec import PLASTIC_IOR, Material
 from clearstereo.materials.textures import normal_image, roughness_image, texture_image
@@ -28,29 +28,9 @@ _CV_TO_BLENDER = np.diag([1.0, -1.0, -1.0, 1.0])
 
 def import_bpy():
     try:
-        import bpy
-    except ImportError as e:
-        raise BackendUnavailable(
-            f"Blender's Python module is not installed ({e}); run: pip install 'bpy==5.0.1' (Python 3.11; it needs numpy<2)"
-        ) from None
-    return bpy
-
-
-@contextlib.contextmanager
-def quiet_stdout():
-    """Cycles and write_still print to the C-level stdout ("Saved: ..."): keep progress bars and logs clean."""
-    import sys
-
-    sys.stdout.flush()
-    saved = os.dup(1)
-    devnull = os.open(os.devnull, os.O_WRONLY)
-    try:
-        os.dup2(devnull, 1)
-        yield
-    finally:
-        os.dup2(saved, 1)
-        os.close(saved)
-        os.close(devnull)
+        return bpy_module()
+    except BlenderMissing as e:
+        raise BackendUnavailable(str(e)) from None
 
 
 def camera_intrinsics(rig) -> dict:
@@ -303,29 +283,40 @@ class BlenderBackend:
     def build(self, scene: Scene, meshes: list[TriangleMesh]) -> dict:
         """A fresh Blender scene for `scene`; returns the camera objects."""
         bpy = self.bpy
-        with quiet_stdout():
-            bpy.ops.wm.read_factory_settings(use_empty=True)
+        from clearstereo.scenes.blendfile import WORLD_FAMILIES, open_blend, world_file
+
+        blend = world_file(scene)
+        if blend is not None:  # the user's .blend as it is (its materials, lights and world), ours added to it
+            open_blend(bpy, Path(blend))
+            for layer in bpy.context.scene.view_layers:
+                layer.use = layer == bpy.context.view_layer
+        else:
+            with quiet_stdout():
+                bpy.ops.wm.read_factory_settings(use_empty=True)
         bs = bpy.context.scene
         volumes: dict[str, list] = {}
+        made: dict = {}  # our materials by key (a user's file may hold materials of any name)
         for k, (obj, mesh) in enumerate(zip(scene.objects, meshes)):
-            if not len(mesh.faces):
+            if not len(mesh.faces) or (blend is not None and obj.family in WORLD_FAMILIES):
                 continue
             key, m = obj.material, scene.materials[obj.material]
             if m.medium is not None:
                 volumes.setdefault(_volume_key(m), []).append((key, mesh))
                 continue
-            mat = bpy.data.materials.get(key) or self._material(key, m)
+            mat = made.get(key) or made.setdefault(key, self._material(key, m))
             o = self._mesh_object(f"{k:05d}_{obj.name}", mesh, mat)
             o["clearstereo_family"] = obj.family
             o["clearstereo_transparent"] = m.transparent
         for g, members in enumerate(volumes.values()):
             self._volume_object(f"volume{g:03d}", [(mesh, scene.materials[key]) for key, mesh in members])
-        for k, light in enumerate(scene.lights):
-            self._light(f"lamp{k:03d}", light)
-        bs.world = self._world(scene)
+        if blend is None:  # a .blend world's lights and world are the file's own (scene.lights converts them)
+            for k, light in enumerate(scene.lights):
+                self._light(f"lamp{k:03d}", light)
+            bs.world = self._world(scene)
         cams = {v: self._camera(scene, v) for v in ("left", "right")}
         r = bs.render
         r.engine = "CYCLES"
+        r.use_compositing = r.use_sequencer = r.use_motion_blur = False
         r.resolution_x, r.resolution_y, r.resolution_percentage = scene.rig.width, scene.rig.height, 100
         r.film_transparent = False
         if self.threads:

@@ -11,10 +11,11 @@ import numpy as np
 from clearstereo import seeds
 from clearstereo.materials.spec import PLASTIC_IOR, Material, Medium
 from clearstereo.materials.textures import normal_image, roughness_image, texture_image
-from clearstereo.render.backends import MEDIUM_MAX_DEPTH, BackendUnavailable, MitsubaOptions
+from clearstereo.render.backends import MEDIUM_MAX_DEPTH, BackendUnavailable, MitsubaOptions, mitsuba_refusal
 from clearstereo.render.backends.environment import MITSUBA_COLUMN_SHIFT, environment_image
 from clearstereo.scenes.mesh import TriangleMesh
 from clearstereo.scenes.scene import Light, Scene
+from clearstereo.schema import SchemaError
 
 log = logging.getLogger("clearstereo.render")
 # Mitsuba cameras look down +z with +x to the left and +y up; ours use OpenCV axes (x right, y down).
@@ -330,6 +331,9 @@ class MitsubaBackend:
         }
 
     def scene_dict(self, scene: Scene, meshes: list[TriangleMesh]) -> dict:
+        refused = scene.info.get("world", {}).get("mitsuba_refusals")
+        if refused:  # a .blend world (scenes.blendroom) holding what Mitsuba would not draw as Cycles renders it
+            raise SchemaError(mitsuba_refusal(scene.info["world"]["file"], refused))
         self._activate()
         # volpath only where a medium is: it costs more per bounce than path, and path's images stay as they were.
         depth = max(self.max_depth, MEDIUM_MAX_DEPTH) if scene.has_media else self.max_depth

@@ -1,0 +1,305 @@
+"""A Blender material's Booster class and our material for it, from its node tree (as `scenes.blendfile` reads it).
+
+The surface shader linked to the active Material Output decides, by its dominant branch:
+- Principled BSDF: transmission >= 0.5 -> dielectric (class 3, seen through by the labels) with its IOR and
+  base colour as tint; else metallic >= 0.5 -> conductor (class 2) of the base colour; else a plastic coat over
+  the base colour or its image, class 1 while roughness < 0.5 (or a coat >= 0.5), else class 0;
+- Glass and Refraction BSDF -> dielectric (3); Glossy/Anisotropic BSDF -> conductor (2); Diffuse BSDF -> diffuse
+  (0); Emission -> emitter;
+- Mix Shader: the branch its factor weighs more (a Fresnel or Layer Weight factor: the first, as at normal
+  incidence); Add Shader: the more specular branch (dielectric > conductor > plastic > diffuse), an Emission
+  added to a surface being that surface.
+An input driven by an image texture counts at the image's mean. Anything else cannot be classified: one line
+naming the material and node, unless the config's override table (`scene.world.materials`, fnmatch patterns of
+material names -> a material kind or a template of the library) names it.
+
+The Blender backend renders the file's own materials; the material made here is what the Mitsuba backend draws.
+Where it is not what Cycles renders (mixtures, partial metalness or transmission, coats, alpha, emission on a
+surface, textures other than an sRGB base colour image, a normal map image, or a metal's or glass's roughness
+image, all on the UV map), the record says why in `mitsuba` and the Mitsuba backend refuses the scene with that
+line; nothing is silently replaced.
+"""
+
+from __future__ import annotations
+
+import fnmatch
+import math
+
+from clearstereo.materials.spec import MATERIAL_KINDS, BumpMap, Material, RoughnessMap, Texture, material_class
+
+TRANSMISSIVE, METALLIC, GLOSSY = 0.5, 0.5, 0.5  # dominant-branch thresholds, as materials.pbr's
+EXACT = 0.02  # a weight this close to 0 or 1 is taken as exactly that for Mitsuba
+IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg")
+SPECULARITY = {"dielectric": 3, "conductor": 2, "plastic": 1, "diffuse": 0, "emitter": -1}
+
+
+class Unclassified(ValueError):
+    pass
+
+
+class _Tree:
+    def __init__(self, name: str, tree: dict):
+        self.name, self.nodes = name, tree["nodes"]
+        self.refusals: list[str] = []  # why Mitsuba's material would not be what Cycles renders
+
+    def refuse(self, why: str) -> None:
+        if why not in self.refusals:
+            self.refusals.append(why)
+
+    def unclassified(self, node: str, why: str) -> Unclassified:
+        t = self.nodes[node]["type"] if node in self.nodes else "?"
+        return Unclassified(f"material {self.name!r}: node {node!r} ({t}): {why}")
+
+    def input(self, node: str, ident: str) -> dict:
+        return self.nodes[node]["inputs"].get(ident, {"name": ident, "value": None})
+
+    def _image_node(self, name: str) -> dict | None:
+        """The image texture node `name`, or None if it is another node; an image without pixels is an error."""
+        n = self.nodes[name]
+        if n["type"] != "ShaderNodeTexImage":
+            return None
+        if not n["image"].get("mean"):
+            raise self.unclassified(name, f"its image {n['image'].get('name')!r} cannot be read ({n['image'].get('path')})")
+        return n
+
+    def scalar(self, node: str, ident: str, default: float) -> float:
+        """The input's value: its own, or the mean of an image texture's (Mitsuba then refused)."""
+        s = self.input(node, ident)
+        if "link" not in s:
+            v = s["value"]
+            return default if v is None else float(v if not isinstance(v, list) else v[0])
+        src, _out = s["link"]
+        n = self._image_node(src)
+        if n is not None:
+            self.refuse(f"{s['name']} from image {n['image'].get('name')!r} (taken at its mean)")
+            return float(sum(n["image"]["mean"][:3]) / 3)
+        raise self.unclassified(src, f"drives {s['name']!r} of {node!r}; only constants and image textures are read")
+
+    def colour(self, node: str, ident: str) -> tuple[tuple[float, float, float], dict | None]:
+        """(constant or mean colour, the image texture node it comes from or None)."""
+        s = self.input(node, ident)
+        if "link" not in s:
+            v = s["value"] or [0.8, 0.8, 0.8]
+            return (float(v[0]), float(v[1]), float(v[2])), None
+        src, _out = s["link"]
+        n = self._image_node(src)
+        if n is not None:
+            mean = n["image"]["mean"]
+            return (mean[0], mean[1], mean[2]), {**n, "node": src}
+        raise self.unclassified(src, f"drives {s['name']!r} of {node!r}; only constants and image textures are read")
+
+
+def _image_file(t: _Tree, tex: dict, role: str, colorspace: tuple[str, ...]) -> str | None:
+    """The image file Mitsuba can read for an image texture node, or None (refused, with the reason)."""
+    img = tex["image"]
+    if tex["inputs"].get("Vector", {}).get("link"):
+        t.refuse(f"{role} image {img.get('name')!r} through a mapping or coordinate node (only the UV map is read)")
+    elif not img.get("path"):
+        t.refuse(f"{role} image {img.get('name')!r} has no file")
+    elif img.get("source") != "FILE":
+        t.refuse(f"{role} image {img.get('name')!r} is not a single image file ({img.get('source')})")
+    elif not img["path"].lower().endswith(IMAGE_SUFFIXES):
+        t.refuse(f"{role} image {img.get('name')!r} is not a PNG or JPEG file")
+    elif img.get("colorspace") not in colorspace:
+        t.refuse(f"{role} image {img.get('name')!r} in colour space {img.get('colorspace')!r} (expected {' or '.join(colorspace)})")
+    else:
+        return img["path"]
+    return None
+
+
+def _principled(t: _Tree, node: str) -> Material:
+    rgb, tex = t.colour(node, "Base Color")
+    metallic = t.scalar(node, "Metallic", 0.0)
+    transmission = t.scalar(node, "Transmission Weight", 0.0)
+    rough = t.scalar(node, "Roughness", 0.5)
+    ior = t.scalar(node, "IOR", 1.5)
+    coat = t.scalar(node, "Coat Weight", 0.0)
+    alpha = t.scalar(node, "Alpha", 1.0)
+    emission = t.scalar(node, "Emission Strength", 0.0)
+    for w, name in ((metallic, "metallic"), (transmission, "transmission")):
+        if EXACT < w < 1 - EXACT:
+            t.refuse(f"{name} {w:.3g} (a mixture)")
+    if coat > EXACT:
+        t.refuse(f"coat weight {coat:.3g}")
+    if alpha < 1 - EXACT:
+        t.refuse(f"alpha {alpha:.3g}")
+    if emission > 0 and max(t.colour(node, "Emission Color")[0]) > 0:
+        t.refuse("emission on a surface")
+    alpha_ggx = min(max(rough, 0.0), 1.0) ** 2  # Blender's roughness slider is sqrt(GGX alpha)
+    bump = _normal_map(t, node)
+    if transmission >= TRANSMISSIVE and metallic < METALLIC:
+        if tex is not None:
+            t.refuse("a textured base colour on glass (its tint is taken at the image's mean)")
+        return Material(
+            kind="dielectric", ior=min(max(ior, 1.0001), 3.99), tint=rgb, roughness=alpha_ggx,
+            roughness_map=_roughness_map(t, node), bump_map=bump,
+        )  # fmt: skip
+    if metallic >= METALLIC:
+        if tex is not None:
+            t.refuse("a textured metal colour (taken at the image's mean)")
+        return Material(kind="conductor", color=rgb, roughness=alpha_ggx, roughness_map=_roughness_map(t, node), bump_map=bump)
+    if t.input(node, "Roughness").get("link"):
+        t.refuse("roughness image on a non-metal (taken at its mean)")
+    texture = None
+    if tex is not None:
+        path = _image_file(t, tex, "base colour", ("sRGB",))
+        texture = Texture(kind="image", path=path) if path else None
+    glossy = rough < GLOSSY or coat >= 0.5
+    return Material(kind="plastic", color=rgb, texture=texture, roughness=alpha_ggx, bump_map=bump, booster_class=1 if glossy else 0)
+
+
+def _roughness_map(t: _Tree, node: str) -> RoughnessMap | None:
+    s = t.input(node, "Roughness")
+    if "link" not in s:
+        return None
+    tex = t.nodes[s["link"][0]]
+    if s["link"][1] != "Color":
+        t.refuse(f"roughness from the {s['link'][1]!r} output of an image (only its colour is read)")
+        return None
+    path = _image_file(t, tex, "roughness", ("Non-Color", "Linear Rec.709"))
+    return RoughnessMap(kind="image", path=path, high=1.0) if path else None
+
+
+def _normal_map(t: _Tree, node: str) -> BumpMap | None:
+    s = t.input(node, "Normal")
+    if "link" not in s:
+        return None
+    src = s["link"][0]
+    n = t.nodes[src]
+    if n["type"] != "ShaderNodeNormalMap" or n.get("space") != "TANGENT":
+        t.refuse(f"normal from node {src!r} (only a tangent-space Normal Map of an image is read)")
+        return None
+    colour = n["inputs"].get("Color", {})
+    strength = n["inputs"].get("Strength", {}).get("value", 1.0)
+    if "link" not in colour or t.nodes[colour["link"][0]]["type"] != "ShaderNodeTexImage":
+        t.refuse(f"normal map {src!r} without an image texture")
+        return None
+    path = _image_file(t, t.nodes[colour["link"][0]], "normal map", ("Non-Color",))
+    if path is None or not 0 < float(strength) <= 5:
+        if path is not None:
+            t.refuse(f"normal map strength {strength}")
+        return None
+    return BumpMap(kind="image", path=path, strength=float(strength))
+
+
+def _simple(t: _Tree, node: str, kind: str) -> Material:
+    rgb, tex = t.colour(node, "Color")
+    rough = t.scalar(node, "Roughness", 0.0) if "Roughness" in t.nodes[node]["inputs"] else 0.0
+    if tex is not None and kind != "diffuse":
+        t.refuse(f"a textured colour on a {kind} (taken at the image's mean)")
+    if kind == "diffuse":
+        if rough > EXACT:
+            t.refuse(f"diffuse roughness {rough:.3g} (Oren-Nayar; Mitsuba's is Lambert)")
+        path = _image_file(t, tex, "diffuse colour", ("sRGB",)) if tex is not None else None
+        return Material(kind="diffuse", color=rgb, texture=Texture(kind="image", path=path) if path else None)
+    if kind == "emitter":
+        strength = t.scalar(node, "Strength", 1.0)
+        t.refuse("an emissive surface (Cycles lights both faces, Mitsuba's area emitter the front one)")
+        return Material(kind="emitter", color=tuple(c * strength for c in rgb))
+    if kind == "conductor":
+        if abs(t.scalar(node, "Anisotropy", 0.0)) > EXACT:
+            t.refuse("anisotropic reflection")
+        return Material(kind="conductor", color=rgb, roughness=rough**2)
+    ior = t.scalar(node, "IOR", 1.5)
+    if t.nodes[node]["type"] == "ShaderNodeBsdfRefraction":
+        t.refuse("Refraction BSDF (refraction without reflection)")
+    return Material(kind="dielectric", tint=rgb, ior=min(max(ior, 1.0001), 3.99), roughness=rough**2)
+
+
+SHADERS = {
+    "ShaderNodeBsdfPrincipled": _principled,
+    "ShaderNodeBsdfDiffuse": lambda t, n: _simple(t, n, "diffuse"),
+    "ShaderNodeBsdfGlossy": lambda t, n: _simple(t, n, "conductor"),
+    "ShaderNodeBsdfAnisotropic": lambda t, n: _simple(t, n, "conductor"),
+    "ShaderNodeBsdfGlass": lambda t, n: _simple(t, n, "dielectric"),
+    "ShaderNodeBsdfRefraction": lambda t, n: _simple(t, n, "dielectric"),
+    "ShaderNodeEmission": lambda t, n: _simple(t, n, "emitter"),
+}
+FRESNEL_FACTORS = ("ShaderNodeFresnel", "ShaderNodeLayerWeight")
+
+
+def _shader(t: _Tree, node: str, where: str) -> Material:
+    n = t.nodes[node]
+    if n["mute"]:
+        raise t.unclassified(node, "muted")
+    if n["type"] in SHADERS:
+        return SHADERS[n["type"]](t, node)
+    if n["type"] == "ShaderNodeMixShader":
+        fac = n["inputs"].get("Fac", {})
+        shaders = [k for k in n["inputs"] if k.startswith("Shader")]
+        if len(shaders) != 2:
+            raise t.unclassified(node, "a Mix Shader without two shader inputs")
+        if "link" in fac:
+            if t.nodes[fac["link"][0]]["type"] not in FRESNEL_FACTORS:
+                raise t.unclassified(fac["link"][0], "drives a Mix Shader's factor; only constants, Fresnel and Layer Weight are read")
+            pick, w = 0, None
+        else:
+            w = float(fac["value"])
+            pick = 1 if w > 0.5 else 0
+        if w is None or EXACT < w < 1 - EXACT:
+            t.refuse(f"Mix Shader {node!r} (a blend of two shaders)")
+        return _branch(t, node, shaders[pick], where)
+    if n["type"] == "ShaderNodeAddShader":
+        shaders = [k for k in n["inputs"] if k.startswith("Shader")]
+        got = [_branch(t, node, k, where) for k in shaders]
+        t.refuse(f"Add Shader {node!r} (a sum of two shaders)")
+        return max(got, key=lambda m: SPECULARITY[m.kind])
+    raise t.unclassified(node, "not a shader whose class can be told (Principled, Glass, Refraction, Glossy, Diffuse, Emission, Mix, Add)")
+
+
+def _branch(t: _Tree, node: str, ident: str, where: str) -> Material:
+    s = t.nodes[node]["inputs"][ident]
+    if "link" not in s:  # an unlinked shader input renders black
+        return Material(kind="diffuse", color=(0.0, 0.0, 0.0))
+    return _shader(t, s["link"][0], where)
+
+
+def _surface(name: str, tree: dict | None) -> tuple[Material, list[str], str]:
+    if tree is None:  # a material without nodes, or triangles without a material: Cycles' default grey
+        return Material(kind="diffuse", color=(0.8, 0.8, 0.8)), [], "no node tree: Blender's default grey"
+    t = _Tree(name, tree)
+    out = tree["output"]
+    if out is None:
+        raise Unclassified(f"material {name!r}: no active Material Output node")
+    surface = t.nodes[out]["inputs"].get("Surface", {})
+    if "link" not in surface:
+        return Material(kind="diffuse", color=(0.0, 0.0, 0.0)), [], "Surface not linked: black"
+    if t.nodes[out]["inputs"].get("Volume", {}).get("link"):
+        t.refuse("a volume shader")
+    if t.nodes[out]["inputs"].get("Displacement", {}).get("link"):
+        t.refuse("displacement")
+    src = surface["link"][0]
+    m = _shader(t, src, name)
+    return m, t.refusals, f"node tree: {t.nodes[src]['type']} {src!r}"
+
+
+def override_for(name: str, overrides: dict[str, str]) -> tuple[str, str] | None:
+    """(pattern, value) of the first override whose fnmatch pattern matches `name`."""
+    for pattern, value in overrides.items():
+        if fnmatch.fnmatchcase(name, pattern):
+            return pattern, value
+    return None
+
+
+def blend_material(name: str, tree: dict | None, overrides: dict[str, str], library: dict[str, dict], rng) -> tuple[Material, dict]:
+    """Our material for Blender material `name` and its record (class, kind, where it came from, and whether
+    Mitsuba draws it as Cycles renders it). Unclassifiable trees raise Unclassified unless overridden."""
+    hit = override_for(name, overrides)
+    if hit is not None:
+        pattern, value = hit
+        if value in MATERIAL_KINDS:
+            m = Material(kind=value)
+        else:
+            from clearstereo.materials.library import material_rand
+
+            m = material_rand(rng, library[value], f"scene.world.materials.{pattern}")
+        record = {"from": f"override {pattern!r} -> {value}", "mitsuba": f"renders the override {value!r}"}
+    else:
+        m, refusals, source = _surface(name, tree)
+        record = {"from": source, "mitsuba": "as Cycles" if not refusals else "refused: " + "; ".join(refusals)}
+    record = {"kind": m.kind, "class": material_class(m), "transparent": m.transparent, **record}
+    if m.kind == "dielectric":
+        record["ior"] = round(m.ior, 6)
+    if not math.isfinite(m.roughness):
+        raise Unclassified(f"material {name!r}: roughness is not finite")
+    return m, record
