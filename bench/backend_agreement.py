@@ -3,6 +3,7 @@ Monte Carlo noise (Mitsuba against itself with another seed). Prints one JSON ob
 relative difference of the region's mean colour (|cycles - mitsuba| / mitsuba, worst channel) and the noise's.
 
 Usage: python bench/backend_agreement.py [--preset room] [--scenes 4] [--size 160x90] [--spp 128]
+       python bench/backend_agreement.py --preset blend --blend kitchen.blend   (a .blend world)
 """
 
 from __future__ import annotations
@@ -29,9 +30,11 @@ def main() -> None:
     ap.add_argument("--scenes", type=int, default=4)
     ap.add_argument("--size", default="160x90")
     ap.add_argument("--spp", type=int, default=128)
+    ap.add_argument("--blend", help="the .blend world of the blend preset")
     args = ap.parse_args()
     w, h = map(int, args.size.split("x"))
-    cfg = from_dict(SceneConfig, {**preset(args.preset), "width": w, "height": h})
+    world = {"world": {"blend": args.blend}} if args.blend else {}
+    cfg = from_dict(SceneConfig, {**preset(args.preset), "width": w, "height": h, **world})
     mitsuba, cycles = make_backend("mitsuba", spp=args.spp), make_backend("blender", spp=args.spp)
     rows = []
     for i in range(args.scenes):

@@ -2,8 +2,9 @@
 
 The surface shader linked to the active Material Output decides, by its dominant branch:
 - Principled BSDF: transmission >= 0.5 -> dielectric (class 3, seen through by the labels) with its IOR and
-  base colour as tint; else metallic >= 0.5 -> conductor (class 2) of the base colour; else a plastic coat over
-  the base colour or its image, class 1 while roughness < 0.5 (or a coat >= 0.5), else class 0;
+  base colour as tint; else metallic >= 0.5 -> conductor (class 2) of the base colour; else, while roughness
+  < 0.5 (or a coat >= 0.5), a plastic coat over the base colour or its image (class 1), else diffuse (class 0:
+  at that roughness Cycles' Principled is closer to Lambert than to Mitsuba's rough plastic, bench/backend_agreement.py);
 - Glass and Refraction BSDF -> dielectric (3); Glossy/Anisotropic BSDF -> conductor (2); Diffuse BSDF -> diffuse
   (0); Emission -> emitter;
 - Mix Shader: the branch its factor weighs more (a Fresnel or Layer Weight factor: the first, as at normal
@@ -144,8 +145,9 @@ def _principled(t: _Tree, node: str) -> Material:
     if tex is not None:
         path = _image_file(t, tex, "base colour", ("sRGB",))
         texture = Texture(kind="image", path=path) if path else None
-    glossy = rough < GLOSSY or coat >= 0.5
-    return Material(kind="plastic", color=rgb, texture=texture, roughness=alpha_ggx, bump_map=bump, booster_class=1 if glossy else 0)
+    if rough < GLOSSY or coat >= 0.5:
+        return Material(kind="plastic", color=rgb, texture=texture, roughness=alpha_ggx, bump_map=bump)
+    return Material(kind="diffuse", color=rgb, texture=texture, bump_map=bump)
 
 
 def _roughness_map(t: _Tree, node: str) -> RoughnessMap | None:

@@ -70,6 +70,9 @@ class RunOptions:
     checkpoint_updates: bool = False
     # Which predictions training returns: ILF only, ILF + registered mono depth, or everything (the default).
     train_outputs: Literal["ilf", "registration", "fusion"] = "fusion"
+    # torch.compile the GRU update block and the global fusion, the small ops run once per iteration (on a GPU
+    # most of the time between the big convolutions); compiled on the first forward.
+    compile: bool = False
 
     def __post_init__(self):
         if self.iters < 1:

@@ -54,6 +54,7 @@ def load_for_inference(args):
         mixed_precision=args.amp != "none",
         amp_dtype="float16" if args.amp == "fp16" else "bfloat16",
         channels_last_encoders=args.channels_last,
+        compile=args.compile,
     )
     model = load_model(args.checkpoint, run=run)
     if getattr(args, "mono_weights", None):
@@ -79,6 +80,9 @@ def add_run_options(p) -> None:
     p.add_argument("--amp", choices=["none", "bf16", "fp16"], default="none", help="autocast the networks (faster, not equal to fp32)")
     p.add_argument(
         "--channels-last", action="store_true", help="run the encoders in NHWC (faster on CPU, off the official output by ~0.01 px)"
+    )
+    p.add_argument(
+        "--compile", action="store_true", help="torch.compile the GRU update and the global fusion (compiles on the first image)"
     )
     p.add_argument("--fold-bn", action="store_true", help="fold batch norms into convolutions (same outputs; measure before use)")
     p.add_argument("--device", default="auto", help="auto | cpu | cuda | cuda:N")

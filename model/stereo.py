@@ -51,6 +51,13 @@ class StereoModel(nn.Module):
         self.run = from_dict(RunOptions, {**to_dict(self.run), **options}, "run options")
         return self
 
+    def _compile(self) -> None:
+        """In place (nn.Module.compile), so state_dict keys and checkpoints stay as they are."""
+        for name in ("update_block", "refinement"):
+            module = getattr(self, name, None)
+            if module is not None and getattr(module, "_compiled_call_impl", None) is None:
+                module.compile()
+
     def _autocast(self, device: torch.device):
         if not self.run.mixed_precision:
             return nullcontext()
@@ -74,6 +81,8 @@ class StereoModel(nn.Module):
         depth and the fused result, as `run.train_outputs` says). `trace`, when given, receives internals."""
         cfg, run = self.cfg, self.run
         iters = iters or run.iters
+        if run.compile:
+            self._compile()
         fmt = torch.channels_last if run.channels_last_encoders else torch.contiguous_format
         image1 = (2 * (image1 / 255.0) - 1.0).contiguous(memory_format=fmt)
         image2 = (2 * (image2 / 255.0) - 1.0).contiguous(memory_format=fmt)

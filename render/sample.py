@@ -105,13 +105,17 @@ def _lighting(scene: Scene) -> dict:
 
 
 def materials_meta(scene: Scene) -> dict:
-    """{id: {key, template, class}} for the ids of material_left.png."""
+    """{id: {key, template, class}} for the ids of material_left.png (a .blend world's also name the material and
+    where its class came from)."""
     from clearstereo.materials.spec import material_class
 
-    return {
-        str(i + 1): {"key": k, "template": material_template(k), "class": material_class(scene.materials[k])}
-        for i, k in enumerate(material_table(scene))
-    }
+    world = {v["key"]: (name, v["from"]) for name, v in scene.info.get("world", {}).get("materials", {}).items()}
+    out = {}
+    for i, k in enumerate(material_table(scene)):
+        out[str(i + 1)] = {"key": k, "template": material_template(k), "class": material_class(scene.materials[k])}
+        if k in world:  # a .blend world's material: its name and what its class came from
+            out[str(i + 1)].update(blend_material=world[k][0], **{"from": world[k][1]})
+    return out
 
 
 def write_ground_truth(folder: Path, gt: GroundTruth) -> None:

@@ -250,11 +250,12 @@ def _concat(meshes: list[TriangleMesh]) -> TriangleMesh:
     return TriangleMesh(v, np.arange(len(v)).reshape(-1, 3), uv, n)
 
 
-_GRABBED: dict = {}
+_GRABBED: dict = {}  # what the engine's render() collected
+_ENGINE_REGISTERED: list = []
 
 
 def _engine(bpy):
-    if getattr(bpy.types, ENGINE, None) is not None:
+    if _ENGINE_REGISTERED:  # registered once per process (it outlives opened files)
         return
 
     class DepsgraphGrab(bpy.types.RenderEngine):  # noqa: E306 - defined where bpy is at hand
@@ -266,6 +267,7 @@ def _engine(bpy):
 
     DepsgraphGrab.__name__ = ENGINE
     bpy.utils.register_class(DepsgraphGrab)
+    _ENGINE_REGISTERED.append(DepsgraphGrab)
 
 
 def open_blend(bpy, path: Path) -> None:

@@ -51,8 +51,9 @@ def brute_force_layers(scene: Scene, meshes=None, view: str = "left", chunk: int
     return out
 
 
-def compare_layers(gt, ref, rig, tol_px: float = 1e-4) -> None:
-    """Every pixel's layers (count, objects, disparities within tol_px) and behind label equal the reference."""
+def compare_layers(gt, ref, rig, tol_px: float = 1e-4, transparent=None) -> None:
+    """Every pixel's layers (count, objects, disparities within tol_px) and behind label equal the reference.
+    With `transparent` (per object), a walk whose last hit is transparent left the scene: no behind label."""
     fb = rig.fx * rig.baseline
     n_layers = (gt.layers_disp > 0).sum(0).ravel()
     disp = gt.layers_disp.reshape(len(gt.layers_disp), -1)
@@ -65,4 +66,7 @@ def compare_layers(gt, ref, rig, tol_px: float = 1e-4) -> None:
         want = np.array([fb / t for t, _ in walk])
         assert np.abs(disp[: len(walk), px] - want).max() <= tol_px, (px, walk, disp[:, px])
         assert list(inst[: len(walk), px]) == [b + 1 for _, b in walk], (px, walk, inst[:, px])
-        assert behind[px] == disp[len(walk) - 1, px]
+        if transparent is not None and transparent[walk[-1][1]]:
+            assert behind[px] == 0, (px, walk, behind[px])
+        else:
+            assert behind[px] == disp[len(walk) - 1, px]

@@ -175,6 +175,20 @@ def test_classes_from_node_trees_and_our_objects_on_the_table(room):
     assert np.abs(eye[:2]).max() < 2.0 and 0.6 < eye[2] < 1.3
 
 
+def test_every_label_through_the_worlds_glass_matches_a_brute_force_walk(room):
+    """Every layer, the behind label and which object each is, against a float64 walk over every triangle."""
+    from reference_walk import brute_force_layers, compare_layers
+
+    from clearstereo.groundtruth import compute_ground_truth
+
+    scene = scene_rand(sample_seed(4, 0), blend_cfg(room, 48, 32))
+    meshes = scene.world_meshes()
+    gt = compute_ground_truth(scene, meshes)
+    transparent = [scene.materials[o.material].transparent for o in scene.objects]
+    compare_layers(gt, brute_force_layers(scene, meshes), scene.rig, transparent=transparent)  # the room is open: rays leave it
+    assert (gt.class_left == 3).sum() > 20 and (gt.layers_disp[1] > 0).sum() > 20
+
+
 def test_the_files_cameras_as_left_views(room):
     scene = scene_rand(sample_seed(0, 0), blend_cfg(room, 120, 80, cameras=["Cam"]))
     r = scene.rig
@@ -282,8 +296,10 @@ def test_a_dataset_of_a_blend_world_in_both_backends(room, tmp_path):
     paths = {o["shape"]["params"]["path"] for o in scene["objects"] if o["shape"]["kind"] == "blend"}
     assert len(paths) == 1 and next(iter(paths)).startswith("../../assets/") and next(iter(paths)).endswith("-room.blend")
     meta = json.loads((folder / "meta.json").read_text())
-    by_template = {v["template"]: v["class"] for v in meta["materials"].values()}
-    assert scene["info"]["world"]["materials"]["glass"]["class"] == 3 and 3 in by_template.values()
+    world = {v["blend_material"]: v for v in meta["materials"].values() if "blend_material" in v}
+    assert (world["glass"]["class"], world["metal"]["class"], world["floor"]["class"]) == (3, 2, 0)
+    assert world["glass"]["from"].startswith("node tree: ShaderNodeBsdfPrincipled")
+    assert scene["info"]["world"]["materials"]["glass"]["class"] == 3
     cls = sample_format.read(folder, "class_left")
     assert (cls == 3).sum() > 20
     assert run_cli("check", out).returncode == 0
@@ -335,10 +351,26 @@ def test_bad_worlds_are_one_line_and_write_nothing(tmp_path, make, message):
     assert len(res.stderr.strip().splitlines()) == 1 and not (tmp_path / "ds").exists()
 
 
-def test_the_demo_kitchen_holds_supports_and_rigs(tmp_path):
+def test_the_demo_kitchen_holds_supports_rigs_and_a_users_asset(tmp_path):
+    """The README's example: the kitchen's supports and rigs, with a glTF asset among our objects; one pair
+    renders from the command line and passes check."""
+    from test_assets import write_glb
+
     from clearstereo.scenes.kitchen import build_kitchen
 
     path = build_kitchen(tmp_path / "kitchen.blend")
+    (tmp_path / "assets").mkdir()
+    write_glb(tmp_path / "assets" / "stand.glb")
+    with_asset = from_dict(
+        SceneConfig,
+        {**preset("blend"), "width": 160, "height": 90, "world": {"blend": str(path)},
+         "objects": {**preset("blend")["objects"], "asset_dir": str(tmp_path / "assets"), "families": {"container": 1.0, "asset": 3.0}}},
+    )  # fmt: skip
+    assert any(o.family == "asset" for o in scene_rand(sample_seed(0, 0), with_asset).objects)
+    res = run_cli("render", "--preset", "blend", "--num-scenes", 1, "--width", 64, "--height", 48, "--spp", 4,
+                  "--set", f"scene.world.blend={path}", "--out", tmp_path / "ds", "--quiet")  # fmt: skip
+    assert res.returncode == 0, res.stderr
+    assert run_cli("check", tmp_path / "ds").returncode == 0
     cfg = blend_cfg(path, 160, 90)
     tops = set()
     for i in range(4):

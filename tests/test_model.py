@@ -331,6 +331,21 @@ def test_bf16_training_step_keeps_the_guidance_in_float32():
     assert torch.isfinite(loss) and model.refinement.conf_estimate[0].weight.grad is not None
 
 
+def test_compiled_update_and_fusion_keep_the_outputs_and_the_weights_names():
+    """--compile (torch.compile of the GRU update block and the global fusion, in place): the same disparity
+    within the float noise, the same state_dict keys, so checkpoints load either way."""
+    left, right = (x[..., :64, :96] for x in inputs_a())
+    model = reference_model("vits", iters=3)
+    keys = list(model.state_dict())
+    with torch.no_grad():
+        eager = model(left, right, test_mode=True)[1]
+        model.configure(compile=True)
+        compiled = model(left, right, test_mode=True)[1]
+    assert model.update_block._compiled_call_impl is not None and model.refinement._compiled_call_impl is not None
+    assert list(model.state_dict()) == keys
+    assert torch.allclose(eager, compiled, atol=1e-3, rtol=1e-4), float((eager - compiled).abs().max())
+
+
 def test_folding_batch_norm_keeps_the_outputs():
     from clearstereo.model.inference import fold_batchnorm
 

@@ -137,3 +137,16 @@ def test_train_user_errors(tmp_path):
     assert res.returncode == 2 and "KIND=PATH" in res.stderr
     res = run_cli("train", "--config", TINY, "--set", "stage=warp", "--data", "x=y", "--out", tmp_path / "o", "--quiet")
     assert res.returncode == 2 and "stage" in res.stderr
+
+
+def test_train_device_amp_and_compile_flags(tiny_dataset, tmp_path):
+    """--device cuda on a machine without one is one line, exit 2, nothing trained; --device cpu --amp bf16
+    trains and records the settings in the run's config."""
+    import json
+
+    res = train_cli(tiny_dataset, tmp_path / "gpu", "--device", "cuda")
+    assert res.returncode == 2 and "Traceback" not in res.stderr and "--device cuda: no CUDA device" in res.stderr, res.stderr
+    res = train_cli(tiny_dataset, tmp_path / "cpu", "--device", "cpu", "--amp", "bf16", "--set", "val_every=1000")
+    assert res.returncode == 0, res.stderr
+    cfg = json.loads(next((tmp_path / "cpu").glob("*config*.json")).read_text())
+    assert (cfg["device"], cfg["amp"], cfg["compile"]) == ("cpu", "bf16", False)

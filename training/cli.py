@@ -23,6 +23,7 @@ def cmd_train(args) -> int:
     if not args.config and not args.data:
         raise UserError("give --config FILE.yaml (see configs/) and/or --data KIND=PATH")
     flags = {"steps": args.steps, "init": args.init, "mono_weights": args.mono_weights, "stage": args.stage, "seed": args.seed}
+    flags |= {"device": args.device, "amp": args.amp, "compile": args.compile or None}
     if args.data:
         flags["data"] = args.data
     if args.val:
@@ -130,6 +131,11 @@ def add_parsers(sub, formatter) -> None:
     t.add_argument("--init", help="official .pth or clearstereo checkpoint to start from (default: the config's, else random weights)")
     t.add_argument("--mono-weights", help="DepthAnything V2 weights file (default: the config's, else none)")
     t.add_argument("--seed", type=int, help="run seed (default: the config's)")
+    t.add_argument(
+        "--device", choices=["auto", "cpu", "cuda"], help="where to train (default: the config's, else auto: a GPU when there is one)"
+    )
+    t.add_argument("--amp", choices=["none", "bf16", "fp16"], help="autocast the networks (default: the config's, else none)")
+    t.add_argument("--compile", action="store_true", help="torch.compile the GRU update and the global fusion (default: the config's)")
     t.add_argument("--resume", action="store_true", help="continue the run in --out where it stopped")
     t.add_argument("--overwrite", action="store_true", help="replace the run that --out holds (its checkpoints and logs are deleted)")
     add_set_option(t, "lr=1e-4")

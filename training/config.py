@@ -38,6 +38,8 @@ class TrainConfig:
     gamma: float = 0.9
     grad_clip: float = 1.0
     amp: Literal["none", "bf16", "fp16"] = "none"
+    compile: bool = False  # torch.compile the GRU update block and the global fusion (model.config.RunOptions)
+    device: str = "auto"  # auto (a GPU when there is one) | cpu | cuda; under torchrun each process takes cuda:LOCAL_RANK
     seed: int = 0
     num_workers: int = 2
     skip_bad: bool = False
@@ -60,6 +62,8 @@ class TrainConfig:
             raise ValueError(f"stage: {self.stage!r} needs the fused model (model.mono_encoder)")
         if self.checkpoint_every < 1 or self.val_every < 1 or self.log_every < 1:
             raise ValueError("*_every: expected >= 1")
+        if self.device not in ("auto", "cpu", "cuda"):
+            raise ValueError(f"device: expected auto, cpu or cuda, got {self.device!r}")
 
 
 def load_train_config(path: str | None, sets: list[str] = (), **flags) -> TrainConfig:

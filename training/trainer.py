@@ -73,13 +73,16 @@ def freeze_bn(model: torch.nn.Module) -> None:
 
 
 class _Dist:
-    def __init__(self):
+    def __init__(self, device: str = "auto"):
         self.world = int(os.environ.get("WORLD_SIZE", "1"))
         self.rank = int(os.environ.get("RANK", "0"))
         self.local_rank = int(os.environ.get("LOCAL_RANK", "0"))
+        if device == "cuda" and not torch.cuda.is_available():
+            raise UserError("--device cuda: no CUDA device is available here (use cpu or auto)")
+        cuda = device == "cuda" or (device == "auto" and torch.cuda.is_available())
         if self.world > 1 and not dist.is_initialized():
-            dist.init_process_group(backend="nccl" if torch.cuda.is_available() else "gloo")
-        self.device = torch.device(f"cuda:{self.local_rank}" if torch.cuda.is_available() else "cpu")
+            dist.init_process_group(backend="nccl" if cuda else "gloo")
+        self.device = torch.device(f"cuda:{self.local_rank}" if cuda else "cpu")
         if self.device.type == "cuda":
             torch.cuda.set_device(self.device)
 
@@ -102,6 +105,7 @@ def build_model(cfg: TrainConfig) -> StereoModel:
         channels_last_encoders=cfg.channels_last_encoders,
         checkpoint_updates=cfg.checkpoint_updates,
         train_outputs=STAGE_OUTPUTS[cfg.stage],
+        compile=cfg.compile,
     )
     model = load_model(cfg.init, cfg=cfg.model, run=run) if cfg.init else StereoModel(cfg.model, run)
     model.iterations = Iterations(train=cfg.train_iters, valid=cfg.valid_iters)
@@ -168,7 +172,7 @@ def prepare_run_folder(out: Path, held: list[str], overwrite: bool) -> None:
 def train(cfg: TrainConfig, out: str | Path, resume: bool = False, progress: bool = True, overwrite: bool = False) -> dict:
     from tqdm import tqdm
 
-    env = _Dist()
+    env = _Dist(cfg.device)
     out = Path(out)
     ckpt_dir = out / "checkpoints"
     # Everything is checked before anything is written: run folder, data, validation sets, weights.
