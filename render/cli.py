@@ -159,14 +159,16 @@ def cmd_export_blend(args) -> int:
 
 def add_parsers(sub, formatter) -> None:
     from clearstereo.cliargs import add_set_option
+    from clearstereo.render.backends import BACKENDS
+    from clearstereo.scenes.config import PRESETS
 
     r = sub.add_parser("render", formatter_class=formatter, help="generate a dataset of rendered stereo pairs with exact ground truth")
-    r.add_argument("--preset", help="tiny | tabletop | flying | room (default: the config's, else tabletop)")
+    r.add_argument("--preset", help=f"{' | '.join(PRESETS)} (default: the config's, else tabletop)")
     r.add_argument("--config", help="YAML/TOML/JSON dataset config (see README; default: none, the preset alone)")
     r.add_argument("--out", required=True, help="output dataset folder")
     r.add_argument("--num-scenes", type=int, help="number of samples (default: the config's)")
     r.add_argument("--seed", type=int, help="dataset seed (default: the config's)")
-    r.add_argument("--backend", help="mitsuba | blender (default: the config's, else mitsuba)")
+    r.add_argument("--backend", help=f"{' | '.join(BACKENDS)} (default: the config's, else mitsuba)")
     r.add_argument("--spp", type=int, help="samples per pixel (default: the config's, else the preset's: room 16 denoised, others 64)")
     r.add_argument("--width", type=int, help="image width in pixels (default: the preset's: tiny 64, the others 480)")
     r.add_argument("--height", type=int, help="image height in pixels (default: the preset's: tiny 48, the others 270)")

@@ -68,3 +68,60 @@ def test_mitsuba_variant_is_scoped_to_its_backend():
     again = scalar.render(scene, scene.world_meshes(), seed=0)
     assert scalar.info()["variant"] == "scalar_rgb" and llvm.info()["variant"] == "llvm_ad_rgb"
     assert np.array_equal(again["left"], alone) and mi.variant() == "scalar_rgb"
+
+
+def _literal(cls, name):
+    import typing
+
+    return set(typing.get_args(typing.get_type_hints(cls)[name]))
+
+
+def test_every_choice_comes_from_its_registry():
+    """Each kind is registered once; the config Literals, the CLI's choices and help, the presets and the
+    evaluation protocols all name exactly what the registries hold."""
+    from clearstereo.cli import build_parser
+    from clearstereo.materials import spec
+    from clearstereo.render.backends import BACKENDS
+    from clearstereo.render.dataset import DatasetConfig
+    from clearstereo.scenes.config import PRESETS, MaterialConfig, SceneConfig
+    from clearstereo.scenes.layouts import LAYOUTS
+    from clearstereo.scenes.objects import FAMILY_ROLES, SAMPLED_FAMILIES
+    from clearstereo.training.datasets import READERS
+    from clearstereo.training.evaluate import METRICS
+
+    assert _literal(DatasetConfig, "backend") == set(BACKENDS)
+    assert _literal(SceneConfig, "layout") == set(LAYOUTS) and {p["layout"] for p in PRESETS.values()} <= set(LAYOUTS)
+    assert _literal(spec.Material, "kind") == set(spec.MATERIAL_KINDS)
+    assert _literal(spec.Texture, "kind") == set(spec.TEXTURE_KINDS)
+    assert _literal(spec.RoughnessMap, "kind") == set(spec.ROUGHNESS_KINDS)
+    assert _literal(spec.BumpMap, "kind") == set(spec.BUMP_KINDS)
+    from clearstereo.scenes.layouts import object_rand
+
+    from clearstereo.materials.library import load_library
+
+    cfg, library = SceneConfig(), load_library([])
+    for family in set(SAMPLED_FAMILIES) - {"mesh", "asset"}:  # those two read the user's folders
+        kind, parts = object_rand(np.random.default_rng(0), family, cfg)
+        known = [p.body is not None or (p.template in library if p.template else p.role in MaterialConfig.ROLES) for p in parts]
+        assert parts and all(known), (family, [(p.role, p.template) for p in parts])
+    assert set(FAMILY_ROLES.values()) <= set(MaterialConfig.ROLES) | {"light"}
+    assert set(READERS) <= set(METRICS) | {"clearstereo-behind", "clearstereo-layers"}, "a reader without a protocol"
+    sub = next(a for a in build_parser()._actions if a.dest == "command").choices
+    render = {a.dest: a for a in sub["render"]._actions}
+    assert all(name in render["preset"].help for name in PRESETS) and all(name in render["backend"].help for name in BACKENDS)
+    for cmd in ("predict", "evaluate"):
+        assert "compile" in {a.dest for a in sub[cmd]._actions}
+    assert {"device", "amp", "compile"} <= {a.dest for a in sub["train"]._actions}
+
+
+def test_every_material_kind_has_a_handler_in_each_backend():
+    """A kind added to materials.spec without its Mitsuba and Blender handlers fails here."""
+    import inspect
+
+    from clearstereo.materials.spec import MATERIAL_KINDS
+    from clearstereo.render.backends import blender, mitsuba
+
+    for module, fn in ((mitsuba, mitsuba.MitsubaBackend.bsdf), (blender, blender.BlenderBackend._material)):
+        source = inspect.getsource(fn)
+        missing = [k for k in MATERIAL_KINDS if f'"{k}"' not in source]
+        assert not missing, f"{module.__name__}: no handler for {missing}"
