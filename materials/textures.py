@@ -304,11 +304,19 @@ def _hammered(rng, res: int, n: int) -> np.ndarray:
     h = np.zeros((res, res))
     centres = (np.stack(np.meshgrid(np.arange(n), np.arange(n)), -1).reshape(-1, 2) + rng.uniform(0.1, 0.9, (n * n, 2))) / n
     radius = 0.6 / n
+    k = int(np.ceil(radius * res)) + 2  # a dent reaches this many pixels from its centre
     for cu, cv in centres:
-        du = (u - cu + 0.5) % 1.0 - 0.5  # wrapped: the tile stays seamless
-        dv = (v - cv + 0.5) % 1.0 - 0.5
+        # only the window around the dent (wrapped: the tile stays seamless); the same values as over the whole image
+        if 2 * k + 1 < res:
+            cols = np.arange(int(cu * res) - k, int(cu * res) + k + 1) % res
+            rows = np.arange(res - 1 - int(cv * res) - k, res - 1 - int(cv * res) + k + 1) % res
+            win = np.ix_(rows, cols)
+        else:
+            win = (slice(None), slice(None))
+        du = (u[win] - cu + 0.5) % 1.0 - 0.5
+        dv = (v[win] - cv + 0.5) % 1.0 - 0.5
         d2 = (du * du + dv * dv) / radius**2
-        h = np.minimum(h, np.where(d2 < 1, -((1 - d2) ** 2), 0.0))
+        h[win] = np.minimum(h[win], np.where(d2 < 1, -((1 - d2) ** 2), 0.0))
     return h + 1.0
 
 

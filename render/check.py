@@ -43,11 +43,15 @@ def sample_right_at(right: np.ndarray, disp: np.ndarray) -> tuple[np.ndarray, np
 
 
 def photometric_error(left: np.ndarray, right: np.ndarray, disp: np.ndarray, mask: np.ndarray) -> tuple[float, float]:
-    """Median |left - right warped by disp| on `mask`, and the smallest of the same with disp shifted."""
+    """Median |left - right warped by disp| on `mask`, and the smallest of the same with disp shifted. The
+    median difference between the views is taken out first: on a smooth shading gradient (a lamp's fall-off on
+    a plain wall) a small brightness offset between the views (each denoised on its own) would otherwise look
+    like a shift, while a wrong warp of real texture is not an offset."""
 
     def med(d):
         warped, _ = sample_right_at(right, d)
-        return float(np.median(np.abs(warped - left.astype(np.float64)).mean(axis=2)[mask]) / 255.0)
+        diff = (warped - left.astype(np.float64)).mean(axis=2)[mask]
+        return float(np.median(np.abs(diff - np.median(diff))) / 255.0)
 
     return med(disp), min(med(disp + o) for o in PHOTO_SHIFTS)
 

@@ -370,7 +370,7 @@ class BlenderBackend:
         bs = self.bpy.context.scene
         bs.camera = cam
         bs.render.filepath = str(path)
-        with quiet_stdout():
+        with quiet_stdout(stderr=True):  # Cycles' warnings go to stderr; its errors raise
             self.bpy.ops.render.render(write_still=True)
         ch = read_exr(path)
         for key in ("RGBA", "RGB"):  # OpenEXR's Python API groups R, G, B(, A) into one array
@@ -380,7 +380,8 @@ class BlenderBackend:
 
     def render(self, scene: Scene, meshes: list[TriangleMesh], seed: int = 0) -> dict[str, np.ndarray]:
         t0 = time.perf_counter()
-        cams = self.build(scene, meshes)  # built once, rendered from both cameras
+        with quiet_stdout(stderr=True):  # Cycles warns of GPU libraries it does not find when it sets up its denoiser
+            cams = self.build(scene, meshes)  # built once, rendered from both cameras
         t1 = time.perf_counter()
         out = {}
         with tempfile.TemporaryDirectory(prefix="clearstereo-blender-") as tmp:
