@@ -40,6 +40,17 @@ class CheckpointError(UserError, ValueError):
     """A checkpoint that cannot be read or does not fit the model; the message names the file and keys."""
 
 
+def _load(path: Path):
+    """Memory-mapped where the file allows (the zip format, PyTorch >= 1.6): the weights are read as the
+    model uses them instead of held twice while loading (a ViT-L checkpoint is 1.4 GB)."""
+    try:
+        return torch.load(path, map_location="cpu", weights_only=True, mmap=True)
+    except RuntimeError as e:
+        if "mmap" not in str(e):  # the legacy format cannot be mapped; anything else is a real error
+            raise
+        return torch.load(path, map_location="cpu", weights_only=True)
+
+
 def read_state_dict(path: str | os.PathLike) -> tuple[dict[str, torch.Tensor], dict | None]:
     """(bare state dict without `module.`, our model config or None)."""
     path = Path(path)
@@ -49,7 +60,7 @@ def read_state_dict(path: str | os.PathLike) -> tuple[dict[str, torch.Tensor], d
     if not what.startswith(("a zip archive", "a Python pickle")):
         raise CheckpointError(f"{path}: {what}, not a PyTorch checkpoint (.pth: an official or a clearstereo one)")
     try:
-        obj = torch.load(path, map_location="cpu", weights_only=True)
+        obj = _load(path)
     except Exception as e:  # UnpicklingError for code-carrying pickles, RuntimeError for corrupt zips
         raise CheckpointError(
             f"{path}: refused or unreadable as a plain weights file ({type(e).__name__}: {str(e).splitlines()[0][:200]})"
@@ -103,15 +114,16 @@ def _report(model_sd: dict, sd: dict, where: str) -> list[str]:
     return lines
 
 
-def load_weights(model: torch.nn.Module, sd: dict[str, torch.Tensor], where: str, strict: bool = True) -> list[str]:
-    """Load with a readable report. The fixed LBP kernel is rebuilt from the offsets, never read."""
+def load_weights(model: torch.nn.Module, sd: dict[str, torch.Tensor], where: str, strict: bool = True, assign: bool = False) -> list[str]:
+    """Load with a readable report. The fixed LBP kernel is rebuilt from the offsets, never read. `assign`: the
+    file's tensors become the parameters (no copy; only for a model no optimizer holds yet)."""
     sd = {k: v for k, v in sd.items() if k != LBP_KEY}
     model_sd = {k: v for k, v in model.state_dict().items() if k != LBP_KEY}
     problems = _report(model_sd, sd, where)
     if problems and strict:
         raise CheckpointError(f"{where} does not fit the model: " + "; ".join(problems))
-    usable = {k: v for k, v in sd.items() if k in model_sd and v.shape == model_sd[k].shape}
-    model.load_state_dict(usable, strict=False)
+    usable = {k: v for k, v in sd.items() if k in model_sd and v.shape == model_sd[k].shape and v.dtype == model_sd[k].dtype}
+    model.load_state_dict(usable, strict=False, assign=assign)
     if isinstance(model, StereoModel) and model.cfg.fused:
         model.lbp_encoder.reset_kernel(model.cfg.lbp_offsets)
     return problems
@@ -151,7 +163,9 @@ def load_model(path: str | os.PathLike, cfg: ModelConfig | None = None, strict: 
     if cfg is not None:
         _same_architecture(own, cfg, str(path), compare=None if stored else ("mono_encoder", "global_fusion"))
     model = StereoModel(cfg or own, run, iterations)
-    load_weights(model, sd, str(path), strict)
+    # assigned, not copied: the file's (mapped) tensors become the parameters and the built ones are freed, so
+    # the weights are never held twice (a model just built: no optimizer holds its parameters yet)
+    load_weights(model, sd, str(path), strict, assign=True)
     return model
 
 
