@@ -26,9 +26,9 @@ from __future__ import annotations
 import fnmatch
 import math
 
+from clearstereo.materials.pbr import GLOSSY, METALLIC, TRANSMISSIVE  # one dominant-branch rule for glTF and Blender
 from clearstereo.materials.spec import MATERIAL_KINDS, BumpMap, Material, RoughnessMap, Texture, material_class
 
-TRANSMISSIVE, METALLIC, GLOSSY = 0.5, 0.5, 0.5  # dominant-branch thresholds, as materials.pbr's
 EXACT = 0.02  # a weight this close to 0 or 1 is taken as exactly that for Mitsuba
 IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg")
 SPECULARITY = {"dielectric": 3, "conductor": 2, "plastic": 1, "diffuse": 0, "emitter": -1}

@@ -16,7 +16,7 @@ import numpy as np
 
 from clearstereo.gltf import GLTF_SUFFIXES, GltfError, read_gltf, triangle_primitives
 from clearstereo.materials.pbr import gltf_material
-from clearstereo.scenes.mesh import TriangleMesh
+from clearstereo.scenes.mesh import TriangleMesh, concat_meshes
 from clearstereo.scenes.objects import user_files
 from clearstereo.scenes.scene import Shape
 
@@ -42,16 +42,7 @@ def _groups(resolved: str, mtime_ns: int) -> dict[int, TriangleMesh]:
         parts.setdefault(material, []).append(mesh)
     if not parts:
         raise GltfError(f"{g.path}: holds no triangles in its scene")
-    return {k: _concat(v) for k, v in sorted(parts.items())}
-
-
-def _concat(meshes: list[TriangleMesh]) -> TriangleMesh:
-    """One mesh of several; normals and UVs kept only where every piece has them."""
-    offsets = np.cumsum([0] + [len(m.vertices) for m in meshes])[:-1]
-    uv = np.concatenate([m.uvs for m in meshes]) if all(m.uvs is not None for m in meshes) else None
-    n = np.concatenate([m.normals for m in meshes]) if all(m.normals is not None for m in meshes) else None
-    faces = np.concatenate([m.faces + o for m, o in zip(meshes, offsets)])
-    return TriangleMesh(np.concatenate([m.vertices for m in meshes]), faces, uv, n)
+    return {k: concat_meshes(v) for k, v in sorted(parts.items())}
 
 
 def material_groups(path: str | Path) -> dict[int, TriangleMesh]:

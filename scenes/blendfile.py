@@ -23,7 +23,7 @@ import numpy as np
 
 from clearstereo.bpymodule import bpy_module, quiet_stdout
 from clearstereo.fileio import atomic_write
-from clearstereo.scenes.mesh import TriangleMesh
+from clearstereo.scenes.mesh import TriangleMesh, concat_meshes
 
 NO_MATERIAL = "(none)"  # triangles without a material: Cycles shades them a plain grey diffuse
 BLEND_SUFFIX = ".blend"
@@ -238,16 +238,9 @@ def _collect(bpy, depsgraph, out: dict) -> None:
             idx = faces[sel].ravel()
             mesh = TriangleMesh(v[idx], np.arange(len(idx)).reshape(-1, 3), None if uv is None else uv[idx], nrm[idx])
             parts.setdefault(str(name), []).append(mesh.transformed(m))
-    out["groups"] = {k: _concat(parts[k]) for k in sorted(parts)}
+    out["groups"] = {k: concat_meshes(parts[k]) for k in sorted(parts)}
     out["lights"], out["camera_invisible"], out["holdout"] = lights, sorted(invisible), sorted(holdout)
     out["unit_scale"] = scale
-
-
-def _concat(meshes: list[TriangleMesh]) -> TriangleMesh:
-    uv = np.concatenate([m.uvs for m in meshes]) if all(m.uvs is not None for m in meshes) else None
-    v = np.concatenate([m.vertices for m in meshes])
-    n = np.concatenate([m.normals for m in meshes])
-    return TriangleMesh(v, np.arange(len(v)).reshape(-1, 3), uv, n)
 
 
 _GRABBED: dict = {}  # what the engine's render() collected

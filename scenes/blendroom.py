@@ -14,7 +14,7 @@ import numpy as np
 from clearstereo.materials.blendmat import EXACT, Unclassified, blend_material
 from clearstereo.scenes.blendfile import BlendWorld, read_blend
 from clearstereo.scenes.scene import Environment, Light, Shape, StereoRig, to_matrix, trs
-from clearstereo.scenes.worldgeometry import MIN_ROOM, find_supports, support_proposer, table_side_rig, world_geometry
+from clearstereo.scenes.worldgeometry import MIN_ROOM, disc_points, find_supports, support_proposer, table_side_rig, world_geometry
 from clearstereo.schema import SchemaError
 
 GLASS_FAMILIES = ("container", "glassware")  # placed first, in the cluster the rig frames
@@ -109,12 +109,16 @@ def _environment(world: BlendWorld) -> tuple[Environment, list[str]]:
     return Environment(kind="envmap", path=img["path"], intensity=float(strength)), []
 
 
+def _camera(cfg, world: BlendWorld, name: str) -> dict:
+    if name not in world.cameras:
+        raise SchemaError(f"scene.world.cameras: {_where(cfg)} has no camera {name!r} (it has: {', '.join(world.cameras) or 'none'})")
+    return world.cameras[name]
+
+
 def _user_rig(rng, cfg, world: BlendWorld) -> tuple[StereoRig, str]:
     names = cfg.world.cameras
     name = names[int(rng.integers(len(names)))]
-    if name not in world.cameras:
-        raise SchemaError(f"scene.world.cameras: {_where(cfg)} has no camera {name!r} (it has: {', '.join(world.cameras) or 'none'})")
-    c = world.cameras[name]
+    c = _camera(cfg, world, name)
     if c["type"] != "PERSP":
         raise SchemaError(f"scene.world.cameras: camera {name!r} is {c['type'].lower()}, expected a perspective camera")
     w, h = cfg.width, cfg.height
@@ -183,9 +187,7 @@ def _cluster_and_rig(rng_cam, rng_obj, cfg, geo, supports):
         sup = supports[0] if len(supports) == 1 or rng_obj.random() < 0.5 else supports[int(rng_obj.integers(len(supports)))]
         radius = float(rng_obj.uniform(*cfg.objects.cluster_radius))
         centre = sup.sample(rng_obj)
-        ring = np.linspace(0, 2 * np.pi, 12, endpoint=False)
-        room = np.vstack([centre, centre + MIN_ROOM * np.column_stack([np.cos(ring), np.sin(ring)])])
-        if not geo.rests(room, sup.top).all():  # a glass finds no room there (a narrow sill, an edge)
+        if not geo.rests(disc_points(centre, MIN_ROOM), sup.top).all():  # a glass finds no room there (a narrow sill, an edge)
             continue
         rig = table_side_rig(rng_cam, cfg, geo, sup, centre, radius)
         if rig is not None:
@@ -251,11 +253,6 @@ def check_world(cfg, library: dict[str, dict]) -> None:
         world = read_blend(cfg.world.blend)
     except BlendError as e:
         raise SchemaError(f"scene.world.blend: {e}") from None
-    for name in world.groups:
-        try:
-            blend_material(name, world.materials.get(name), cfg.world.materials, library, np.random.default_rng(0))
-        except Unclassified as e:
-            raise SchemaError(f"{_where(cfg)}: {e}; name it in scene.world.materials (a pattern -> a material kind or template)") from None
+    _convert(_Discard(library), cfg, world)  # every material classified (or overridden)
     for name in cfg.world.cameras:
-        if name not in world.cameras:
-            raise SchemaError(f"scene.world.cameras: {_where(cfg)} has no camera {name!r} (it has: {', '.join(world.cameras) or 'none'})")
+        _camera(cfg, world, name)

@@ -39,6 +39,15 @@ class TriangleMesh:
         return float(np.einsum("ij,ij->i", t[:, 0], np.cross(t[:, 1], t[:, 2])).sum() / 6.0)
 
 
+def concat_meshes(meshes: list[TriangleMesh]) -> TriangleMesh:
+    """One mesh of several; normals and UVs kept only where every piece has them."""
+    offsets = np.cumsum([0] + [len(m.vertices) for m in meshes])[:-1]
+    uv = np.concatenate([m.uvs for m in meshes]) if all(m.uvs is not None for m in meshes) else None
+    n = np.concatenate([m.normals for m in meshes]) if all(m.normals is not None for m in meshes) else None
+    faces = np.concatenate([m.faces + o for m, o in zip(meshes, offsets)])
+    return TriangleMesh(np.concatenate([m.vertices for m in meshes]), faces, uv, n)
+
+
 def _grid_faces(rows: int, cols: int) -> np.ndarray:
     """Two triangles per cell of a (rows+1) x (cols+1) vertex grid laid out row-major."""
     r, c = np.meshgrid(np.arange(rows), np.arange(cols), indexing="ij")

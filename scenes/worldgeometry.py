@@ -32,6 +32,12 @@ _PROBE_DIRS = np.array(
 _PROBE_DIRS /= np.linalg.norm(_PROBE_DIRS, axis=1, keepdims=True)
 
 
+def disc_points(xy: np.ndarray, radius: float) -> np.ndarray:
+    """A disc's centre and 12 points on its rim: the footprint tested against a support."""
+    ring = np.linspace(0, 2 * np.pi, 12, endpoint=False)
+    return np.vstack([xy, xy + radius * np.column_stack([np.cos(ring), np.sin(ring)])])
+
+
 @dataclass
 class GeoSupport:
     """An upward surface of the world: its height, triangles (n, 3, 3), area and xy bounds."""
@@ -245,9 +251,7 @@ def support_proposer(cfg, geo: WorldGeometry, supports: list[GeoSupport], sup: G
             xy = disc[0] + r * np.array([np.cos(a), np.sin(a)])
         else:
             xy = on.sample(rng)
-        ring = np.linspace(0, 2 * np.pi, 12, endpoint=False)
-        foot = np.vstack([xy, xy + (radius + 0.005) * np.column_stack([np.cos(ring), np.sin(ring)])])
-        if not geo.rests(foot, on.top).all():
+        if not geo.rests(disc_points(xy, radius + 0.005), on.top).all():
             return None
         offset = -(lo + hi) / 2
         pos = np.array([xy[0] + offset[0], xy[1] + offset[1], on.top - lo[2] + fam.TABLE_GAP])
