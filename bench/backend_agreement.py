@@ -15,8 +15,9 @@ import numpy as np
 
 from clearstereo.groundtruth import compute_ground_truth
 from clearstereo.render.backends import make_backend
-from clearstereo.scenes.config import SceneConfig, preset
+from clearstereo.scenes.config import SceneConfig
 from clearstereo.scenes.layouts import sample_seed, scene_rand
+from clearstereo.scenes.presets import preset
 from clearstereo.schema import from_dict
 
 

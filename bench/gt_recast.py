@@ -34,7 +34,7 @@ def main() -> None:
     args = ap.parse_args()
     brute_force_layers = _reference_walk().brute_force_layers
     from clearstereo.groundtruth import compute_ground_truth
-    from clearstereo.render.dataset import load_config
+    from clearstereo.render.dataset_config import load_config
     from clearstereo.scenes.layouts import sample_seed, scene_rand
 
     w, h = (int(v) for v in args.size.split("x"))

@@ -18,8 +18,9 @@ import numpy as np
 from clearstereo.groundtruth import compute_ground_truth
 from clearstereo.materials.textures import linear_to_srgb
 from clearstereo.render.check import _interior, sample_right_at
-from clearstereo.scenes.config import SceneConfig, preset
+from clearstereo.scenes.config import SceneConfig
 from clearstereo.scenes.layouts import sample_seed, scene_rand
+from clearstereo.scenes.presets import preset
 from clearstereo.schema import from_dict
 
 REGIONS = {"glass": (3,), "metal": (2,), "matte": (0,)}

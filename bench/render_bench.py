@@ -20,8 +20,9 @@ import numpy as np
 
 from clearstereo.groundtruth.compute import compute_ground_truth
 from clearstereo.render.sample import render_sample
-from clearstereo.scenes.config import SceneConfig, preset
+from clearstereo.scenes.config import SceneConfig
 from clearstereo.scenes.layouts import sample_seed, scene_rand
+from clearstereo.scenes.presets import preset
 from clearstereo.schema import from_dict
 
 

@@ -62,8 +62,9 @@ def main() -> None:
     from clearstereo.groundtruth import compute_ground_truth
     from clearstereo.materials.library import load_library
     from clearstereo.scenes import blendfile
-    from clearstereo.scenes.config import SceneConfig, preset
+    from clearstereo.scenes.config import SceneConfig
     from clearstereo.scenes.layouts import sample_seed, scene_rand
+    from clearstereo.scenes.presets import preset
     from clearstereo.schema import from_dict
 
     with tempfile.TemporaryDirectory(prefix="world-bench-") as tmp:

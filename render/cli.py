@@ -29,7 +29,9 @@ def require_dataset(path: str) -> Path:
 
 
 def cmd_render(args) -> int:
-    from clearstereo.render.dataset import generate, load_config, parse_shard
+    from clearstereo.render.dataset_config import load_config
+    from clearstereo.render.generate import generate
+    from clearstereo.render.sharding import parse_shard
 
     if args.preset and args.config:
         raise UserError("give either --preset or --config (a config file may name its preset)")
@@ -94,7 +96,7 @@ def cmd_check(args) -> int:
     if not (args.repair and (root / "manifest.json").is_file()):  # --repair rebuilds a dataset whose scenes/ went
         root = require_dataset(args.dataset)
     if args.repair:
-        from clearstereo.render.dataset import repair
+        from clearstereo.render.generate import repair
 
         fixed = repair(root, progress=not args.quiet)
         print(
@@ -160,7 +162,7 @@ def cmd_export_blend(args) -> int:
 def add_parsers(sub, formatter) -> None:
     from clearstereo.cliargs import add_set_option
     from clearstereo.render.backends import BACKENDS
-    from clearstereo.scenes.config import PRESETS
+    from clearstereo.scenes.presets import PRESETS
 
     r = sub.add_parser("render", formatter_class=formatter, help="generate a dataset of rendered stereo pairs with exact ground truth")
     r.add_argument("--preset", help=f"{' | '.join(PRESETS)} (default: the config's, else tabletop)")

@@ -75,7 +75,7 @@ def test_installed_names_and_entry_points_work_beside_a_users_own_packages(tmp_p
         (tmp_path / name / "__init__.py").write_text(f"raise SystemExit('the user {name}/ was imported')\n")
     code = (
         "import importlib.util, sys; import clearstereo, clearstereo.cli, clearstereo.model.checkpoint, "
-        "clearstereo.training.trainer, clearstereo.render.dataset; "
+        "clearstereo.training.trainer, clearstereo.render.generate; "
         "print([n for n in ('scenes', 'materials', 'groundtruth', 'cli', 'confschema') if importlib.util.find_spec(n)])"
     )
     res = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True)

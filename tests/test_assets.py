@@ -16,8 +16,9 @@ from clearstereo.materials.pbr import gltf_material
 from clearstereo.materials.spec import material_class
 from clearstereo.materials.textures import normal_image, roughness_image, srgb_to_linear, texture_image
 from clearstereo.scenes.assets import Y_UP_TO_Z_UP, material_groups
-from clearstereo.scenes.config import SceneConfig, preset
+from clearstereo.scenes.config import SceneConfig
 from clearstereo.scenes.layouts import sample_seed, scene_rand
+from clearstereo.scenes.presets import preset
 from clearstereo.schema import from_dict
 
 # a box in glTF's Y-up frame: 8 corners, 12 outward CCW triangles

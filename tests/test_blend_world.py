@@ -13,8 +13,9 @@ pytest.importorskip("bpy", reason="Blender's Python module (pip install bpy==5.0
 
 from clearstereo.materials.blendmat import Unclassified, blend_material  # noqa: E402
 from clearstereo.scenes.blendfile import BlendError, read_blend  # noqa: E402
-from clearstereo.scenes.config import SceneConfig, preset  # noqa: E402
+from clearstereo.scenes.config import SceneConfig
 from clearstereo.scenes.layouts import sample_seed, scene_rand  # noqa: E402
+from clearstereo.scenes.presets import preset  # noqa: E402
 from clearstereo.schema import SchemaError, from_dict  # noqa: E402
 
 CYLINDER_TRIS = 4 * 32 - 4  # Blender's default 32-sided cylinder: 32 side quads, two 32-gon caps

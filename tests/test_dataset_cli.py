@@ -152,7 +152,8 @@ def test_shards_cover_the_dataset_exactly_once(tiny_dataset, tmp_path):
 
 
 def test_slurm_arrays_with_any_step_and_offset_map_to_distinct_shards():
-    from clearstereo.render.dataset import DatasetError, parse_shard
+    from clearstereo.render.dataset_config import DatasetError
+    from clearstereo.render.sharding import parse_shard
 
     def env(task, lo, hi, step, count):
         return {

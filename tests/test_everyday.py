@@ -133,8 +133,9 @@ def test_prints_are_deterministic_carry_their_words_and_differ_by_seed(kind):
 
 
 def test_a_book_spine_shares_the_cover_print_and_a_bottle_label_fits_its_band():
-    from clearstereo.scenes.config import SceneConfig, preset
+    from clearstereo.scenes.config import SceneConfig
     from clearstereo.scenes.layouts import sample_seed, scene_rand
+    from clearstereo.scenes.presets import preset
     from clearstereo.schema import from_dict
 
     data = preset("room")
@@ -173,8 +174,9 @@ def test_no_texel_is_larger_than_a_pixel_of_a_720p_camera_where_a_surface_is_see
     """Room scenes: for every textured surface in view, its largest texel (stretch / resolution) is no wider
     than a pixel of the scene's camera at 1280 px across, at the nearest depth the surface is seen at (from
     0.3 m: the closest camera distance)."""
-    from clearstereo.scenes.config import SceneConfig, preset
+    from clearstereo.scenes.config import SceneConfig
     from clearstereo.scenes.layouts import sample_seed, scene_rand
+    from clearstereo.scenes.presets import preset
     from clearstereo.schema import from_dict
 
     cfg = from_dict(SceneConfig, {**preset("room"), "width": 128, "height": 72})

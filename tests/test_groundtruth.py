@@ -175,8 +175,9 @@ def test_left_right_consistency_on_visible_pixels():
 
 def test_tabletop_glass_always_has_a_behind_label():
     """Glass stands just above the table: no coplanar faces, so every ray through glass finds what is behind."""
-    from clearstereo.scenes.config import SceneConfig, preset
+    from clearstereo.scenes.config import SceneConfig
     from clearstereo.scenes.layouts import sample_seed, scene_rand
+    from clearstereo.scenes.presets import preset
     from clearstereo.schema import from_dict
 
     cfg = from_dict(

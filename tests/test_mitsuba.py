@@ -157,8 +157,9 @@ def test_denoised_views_are_closer_to_the_reference_and_stay_consistent():
     the raw one, and both views are denoised alike (the left-right warp error does not grow)."""
     pytest.importorskip("pyoidn", reason="pip install pyoidn")
     from clearstereo.render.check import _interior, sample_right_at
-    from clearstereo.scenes.config import SceneConfig, preset
+    from clearstereo.scenes.config import SceneConfig
     from clearstereo.scenes.layouts import sample_seed, scene_rand
+    from clearstereo.scenes.presets import preset
     from clearstereo.schema import from_dict
 
     scene = scene_rand(sample_seed(0, 1), from_dict(SceneConfig, {**preset("tabletop"), "width": 120, "height": 68}))

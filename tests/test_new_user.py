@@ -197,7 +197,7 @@ def _message_strings(path):
 
 
 def test_a_plain_number_where_a_range_is_expected_is_that_constant():
-    from clearstereo.render.dataset import load_config
+    from clearstereo.render.dataset_config import load_config
 
     cfg = load_config("room", sets=["scene.camera.baseline=0.1", "scene.lights.environment_intensity=1.0"])
     assert cfg.scene.camera.baseline == (0.1, 0.1) and cfg.scene.lights.environment_intensity == (1.0, 1.0)

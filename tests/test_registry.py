@@ -82,10 +82,11 @@ def test_every_choice_comes_from_its_registry():
     from clearstereo.cli import build_parser
     from clearstereo.materials import spec
     from clearstereo.render.backends import BACKENDS
-    from clearstereo.render.dataset import DatasetConfig
-    from clearstereo.scenes.config import PRESETS, MaterialConfig, SceneConfig
+    from clearstereo.render.dataset_config import DatasetConfig
+    from clearstereo.scenes.config import MaterialConfig, SceneConfig
     from clearstereo.scenes.layouts import LAYOUTS
     from clearstereo.scenes.objects import FAMILY_ROLES, SAMPLED_FAMILIES
+    from clearstereo.scenes.presets import PRESETS
     from clearstereo.training.datasets import READERS
     from clearstereo.training.evaluate import METRICS
 

@@ -160,9 +160,10 @@ def test_room_preset_renders_rooms_that_pass_check(tmp_path):
 
 def test_room_scenes_rest_objects_on_their_supports():
     from clearstereo.groundtruth.intersect import compound_of
-    from clearstereo.scenes.config import SceneConfig, preset
+    from clearstereo.scenes.config import SceneConfig
     from clearstereo.scenes.layouts import sample_seed, scene_rand
     from clearstereo.scenes.objects import SAMPLED_FAMILIES
+    from clearstereo.scenes.presets import preset
     from clearstereo.schema import from_dict
 
     cfg = from_dict(SceneConfig, {**preset("room"), "width": 96, "height": 54})
@@ -192,8 +193,9 @@ def test_room_scenes_rest_objects_on_their_supports():
 
 
 def test_glass_doors_stand_on_the_floor_clear_of_furniture_and_their_ground_truth_is_exact():
-    from clearstereo.scenes.config import SceneConfig, preset
+    from clearstereo.scenes.config import SceneConfig
     from clearstereo.scenes.layouts import sample_seed, scene_rand
+    from clearstereo.scenes.presets import preset
     from clearstereo.schema import from_dict
 
     data = preset("room")
@@ -229,9 +231,10 @@ def test_glass_doors_stand_on_the_floor_clear_of_furniture_and_their_ground_trut
 
 
 def test_room_lights_lamps_sun_and_sky_are_sampled_and_recorded():
-    from clearstereo.scenes.config import SceneConfig, preset
+    from clearstereo.scenes.config import SceneConfig
     from clearstereo.scenes.layouts import sample_seed, scene_rand
     from clearstereo.scenes.lights import blackbody_rgb
+    from clearstereo.scenes.presets import preset
     from clearstereo.schema import from_dict
 
     cfg = from_dict(SceneConfig, preset("room"))
@@ -258,8 +261,9 @@ def test_room_lights_lamps_sun_and_sky_are_sampled_and_recorded():
 
 
 def test_lamps_without_a_colour_temperature_are_white():
-    from clearstereo.scenes.config import SceneConfig, preset
+    from clearstereo.scenes.config import SceneConfig
     from clearstereo.scenes.layouts import sample_seed, scene_rand
+    from clearstereo.scenes.presets import preset
     from clearstereo.schema import from_dict
 
     data = preset("room")
@@ -270,8 +274,9 @@ def test_lamps_without_a_colour_temperature_are_white():
 
 
 def _rooms(n: int, **objects):
-    from clearstereo.scenes.config import SceneConfig, preset
+    from clearstereo.scenes.config import SceneConfig
     from clearstereo.scenes.layouts import sample_seed, scene_rand
+    from clearstereo.scenes.presets import preset
     from clearstereo.schema import from_dict
 
     data = preset("room")

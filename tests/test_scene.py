@@ -8,9 +8,10 @@ from conftest import make_scene
 
 from clearstereo.groundtruth.raycast import RayCaster
 from clearstereo.scenes import mesh as M
-from clearstereo.scenes.config import SceneConfig, preset
+from clearstereo.scenes.config import SceneConfig
 from clearstereo.scenes.layouts import TABLE_GAP, sample_seed, scene_rand
 from clearstereo.scenes.objects import glassware_rand
+from clearstereo.scenes.presets import preset
 from clearstereo.scenes.scene import Shape, load_scene, scene_from_dict, trs
 from clearstereo.schema import SchemaError, from_dict
 
@@ -155,8 +156,9 @@ def test_textures_are_deterministic_and_image_textures_are_linearised(tmp_path):
 
 
 def _scene_bytes(preset_name: str, families: dict | None, index: int) -> str:
-    from clearstereo.scenes.config import SceneConfig, preset
+    from clearstereo.scenes.config import SceneConfig
     from clearstereo.scenes.layouts import sample_seed, scene_rand
+    from clearstereo.scenes.presets import preset
     from clearstereo.schema import from_dict
 
     data = preset(preset_name)

@@ -1,0 +1,134 @@
+"""What `clearstereo render` is asked for: the dataset config, its layers (preset < file < --set < flags)
+and the backend options it applies."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Literal
+
+from clearstereo.errors import UserError
+from clearstereo.scenes.config import MaterialConfig, SceneConfig
+from clearstereo.scenes.presets import DEFAULT_SPP, PRESET_BACKEND_DEFAULTS, PRESETS, preset
+from clearstereo.schema import SchemaError, layered_config, read_mapping, resolve_path
+
+
+class DatasetError(UserError, ValueError):
+    """A user error about the output directory, shard spec or an existing dataset."""
+
+
+@dataclass
+class DatasetConfig:
+    preset: str = "tabletop"
+    num_scenes: int = 8
+    seed: int = 0
+    backend: Literal["mitsuba", "blender"] = "mitsuba"
+    spp: int | None = None  # samples per pixel; None: the preset's (room: 16, denoised), else DEFAULT_SPP
+    max_depth: int = 32  # light-path bounces; glass needs many
+    exr: bool = False  # also write linear left.exr/right.exr
+    # Backend-specific options; None = not given (the backend's default). Giving one the backend does not take
+    # is an error (see render.backends), so what the manifest records is what was applied.
+    variant: str | None = None  # Mitsuba variant; default: best available
+    rr_depth: int | None = None  # Mitsuba: Russian roulette from this path depth (default 5)
+    device: Literal["cpu", "cuda", "optix"] | None = None  # Blender: Cycles device (Mitsuba picks cuda by variant)
+    denoise: bool | None = None  # OIDN on both views (both backends); None: the preset's default (room: on)
+    adaptive: bool | None = None  # Blender: adaptive sampling
+    threads: int | None = None  # Blender: fixed CPU thread count
+    # Lighting set-ups per scene (scenes.illumination): the same geometry and cameras, ground truth computed once
+    illuminations: int = 1
+    scene: SceneConfig = field(default_factory=SceneConfig)
+
+    def __post_init__(self):
+        if self.num_scenes < 0:
+            raise ValueError("num_scenes: expected >= 0")
+        if self.seed < 0:
+            raise ValueError(f"seed: expected an integer >= 0, got {self.seed}")
+        for name in ("rr_depth", "threads"):
+            if getattr(self, name) is not None and getattr(self, name) < 1:
+                raise ValueError(f"{name}: expected >= 1, got {getattr(self, name)}")
+        if (self.spp is not None and self.spp < 1) or self.max_depth < 1:
+            raise ValueError("spp/max_depth: expected >= 1")
+        if not 1 <= self.illuminations <= 64:
+            raise ValueError(f"illuminations: expected 1..64, got {self.illuminations}")
+
+
+# Flags of `clearstereo render` and the config field each one sets.
+FLAG_FIELDS = {
+    "num_scenes": "num_scenes",
+    "seed": "seed",
+    "backend": "backend",
+    "spp": "spp",
+    "width": "scene.width",
+    "height": "scene.height",
+    "variant": "variant",
+    "rr_depth": "rr_depth",
+    "exr": "exr",
+    "device": "device",
+    "denoise": "denoise",
+    "adaptive": "adaptive",
+    "threads": "threads",
+    "illuminations": "illuminations",
+}
+
+
+def load_config(preset_name: str | None = None, config_file: str | None = None, sets: list[str] = (), **flags) -> DatasetConfig:
+    """Preset < config file < --set KEY=VALUE < explicit flags (None flags are ignored). A flag and a --set that
+    give one field different values are refused. Paths in the file resolve against the file's folder.
+    Each layer is checked on its own, so an error names where the bad value came from."""
+    data: dict = read_mapping(config_file) if config_file else {}
+    if config_file:
+        _resolve_file_paths(data, Path(config_file).resolve().parent)
+    name = preset_name or data.get("preset", "tabletop")
+    try:
+        base = preset(name)
+    except KeyError:
+        raise SchemaError(f"--preset: unknown preset {name!r} (available: {', '.join(PRESETS)})") from None
+    if not isinstance(data.get("scene", {}), dict):
+        raise SchemaError(f"{config_file}: scene: expected a mapping")
+    data = {**data, "preset": name, "scene": _merge(base, data.get("scene", {}))}
+    fields = {FLAG_FIELDS[k]: (f"--{k.replace('_', '-')}", v) for k, v in flags.items()}
+    return layered_config(DatasetConfig, data, config_file or f"--preset {name}", list(sets), fields, "scene.camera.baseline=[0.05,0.1]")
+
+
+def _resolve_file_paths(data: dict, base: Path) -> None:
+    scene = data.get("scene")
+    if not isinstance(scene, dict):
+        return
+    objects, materials, lights, world = (scene.get(k) for k in ("objects", "materials", "lights", "world"))
+    for section, key in (
+        (objects, "mesh_dir"),
+        (objects, "asset_dir"),
+        (materials, "texture_dir"),
+        (lights, "environment_dir"),
+        (world, "blend"),
+    ):
+        if isinstance(section, dict) and isinstance(section.get(key), str):
+            section[key] = resolve_path(section[key], base)
+    if isinstance(materials, dict) and isinstance(materials.get("library"), list):
+        materials["library"] = [resolve_path(p, base) if isinstance(p, str) else p for p in materials["library"]]
+
+
+# Weight tables are replaced, not merged: `families: {glassware: 1}` means glassware only.
+_WEIGHT_TABLES = {"families", *MaterialConfig.ROLES}
+
+
+def _merge(base: dict, over: dict) -> dict:
+    out = dict(base)
+    for k, v in over.items():
+        nested = isinstance(v, dict) and isinstance(out.get(k), dict) and k not in _WEIGHT_TABLES
+        out[k] = _merge(out[k], v) if nested else v
+    return out
+
+
+BACKEND_FIELDS = ("spp", "max_depth", "variant", "rr_depth", "device", "denoise", "adaptive", "threads")
+
+
+def backend_settings(cfg: DatasetConfig) -> dict:
+    """The backend options this config gives; unset ones take the preset's default, else the backend's."""
+    import importlib.util
+
+    given = {k: getattr(cfg, k) for k in BACKEND_FIELDS if getattr(cfg, k) is not None}
+    out = {"spp": DEFAULT_SPP, **PRESET_BACKEND_DEFAULTS.get((cfg.preset, cfg.backend), {}), **given}
+    if out.get("denoise") == "if installed":
+        out["denoise"] = importlib.util.find_spec("pyoidn") is not None
+    return out

@@ -1,0 +1,144 @@
+"""DIR/manifest.json: what a dataset was made with, under a lock that shards share, and what it holds now.
+
+Layout: DIR/manifest.json and DIR/scenes/<index:06d>/ (see clearstereo.sample_format). Sample i is a pure
+function of (config, seed, i), so shards, resumes and single re-renders all agree.
+"""
+
+from __future__ import annotations
+
+import collections
+import contextlib
+import shutil
+from pathlib import Path
+
+from clearstereo.fileio import read_json, write_json
+from clearstereo.render.dataset_config import DatasetConfig, DatasetError
+from clearstereo.sample_format import sample_folders
+from clearstereo.scenes.presets import DEFAULT_SPP, PRESET_BACKEND_DEFAULTS
+from clearstereo.schema import from_dict, to_dict
+
+MANIFEST_VERSION = 1
+
+
+def is_complete(folder: Path) -> bool:
+    """Done means readable and whole, not merely present: a corrupt sample is rendered again."""
+    from clearstereo.render.check import quick_problems
+
+    return not quick_problems(folder)
+
+
+def _comparable(config: dict) -> dict:
+    """A dataset may grow: sample i depends only on (config, seed, i), so the count is not part of its identity.
+    The variant and device are compared as used (the renderer record), not as written: pinning the variant
+    that the automatic choice took continues the dataset. spp is compared as applied (a preset's default or
+    the one given: a dataset written when 64 was every preset's default resumes at 64)."""
+    out = {k: v for k, v in config.items() if k not in ("num_scenes", "variant", "device")}
+    if out.get("spp") is None:
+        out["spp"] = PRESET_BACKEND_DEFAULTS.get((config.get("preset"), config.get("backend")), {}).get("spp", DEFAULT_SPP)
+    return out
+
+
+@contextlib.contextmanager
+def manifest_lock(out: Path):
+    """Serialises read-modify-write of manifest.json between shards that finish together."""
+    import fcntl
+
+    with open(out / ".manifest.lock", "a") as f:
+        fcntl.flock(f, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(f, fcntl.LOCK_UN)
+
+
+def read_manifest(out: Path) -> dict | None:
+    path = out / "manifest.json"
+    if not path.exists():
+        return None
+    try:
+        manifest = read_json(path)
+    except ValueError as e:
+        raise DatasetError(f"{e}; repair or remove it, or use --overwrite") from None
+    if not isinstance(manifest, dict) or not isinstance(manifest.get("config"), dict):
+        raise DatasetError(f"{path}: not a clearstereo manifest (no config); use --overwrite or another --out")
+    return manifest
+
+
+def check_compatible(manifest: dict, cfg: DatasetConfig, renderer: dict, out: Path) -> None:
+    if _comparable(manifest["config"]) != _comparable(to_dict(cfg)):
+        old, new = _comparable(manifest["config"]), _comparable(to_dict(cfg))
+        diff = sorted(k for k in set(old) | set(new) if old.get(k) != new.get(k))
+        raise DatasetError(
+            f"{out / 'manifest.json'}: this folder holds a dataset made with another config (differs in: "
+            f"{', '.join(diff)}); use the same options to resume or grow it, --overwrite to replace it, or another --out"
+        )
+    old = manifest.get("renderer")
+    keys = ("backend", "variant", "device")
+    if old and any(old.get(k) != renderer.get(k) for k in keys):
+        fmt = lambda r: " ".join(str(r.get(k)) for k in keys if r.get(k) is not None)  # noqa: E731
+        raise DatasetError(
+            f"{out}: its samples were rendered with {fmt(old)}, this run would use {fmt(renderer)}: images would "
+            "mix; make the same renderer available (e.g. apt-get install libllvm19 for llvm_ad_rgb) or use another --out"
+        )
+
+
+def new_manifest(cfg: DatasetConfig, renderer: dict, old: dict | None) -> dict:
+    from clearstereo.render.sample import versions
+
+    num = max(cfg.num_scenes, int(old.get("num_scenes", 0)) if old else 0)
+    manifest = dict(old or {})
+    manifest.update(
+        {
+            "manifest_version": MANIFEST_VERSION,
+            "generator": "clearstereo",
+            "generator_version": versions()["clearstereo"],
+            "num_scenes": num,
+            "config": {**to_dict(cfg), "num_scenes": num},
+            "renderer": (old or {}).get("renderer") or renderer,
+        }
+    )
+    return manifest
+
+
+def clean_temp(out: Path, indices: list[int]) -> None:
+    """Leftovers of a killed run, for this shard's indices only (other shards may be writing theirs)."""
+    mine = {f"{i:06d}" for i in indices}
+    for p in (out / "scenes").glob(".tmp-*"):
+        if p.name.split("-")[1] in mine:
+            shutil.rmtree(p, ignore_errors=True)
+
+
+def update_manifest(out: Path) -> dict:
+    """Recount what is on disk (under the lock): good samples present and the material/object mixes."""
+    out = Path(out)
+    with manifest_lock(out):
+        return _recount(out)
+
+
+def _recount(out: Path) -> dict:
+    manifest = read_json(out / "manifest.json")
+    families, templates, classes = collections.Counter(), collections.Counter(), collections.Counter()
+    present = []
+    from clearstereo.materials.spec import Material, material_class
+    from clearstereo.scenes.scene import material_template
+
+    for folder in sample_folders(out):
+        if not is_complete(folder):
+            continue
+        present.append(int(folder.name))
+        scene = read_json(folder / "scene.json")
+        for obj in scene["objects"]:
+            families[obj["family"]] += 1
+            templates[material_template(obj["material"])] += 1
+            m = from_dict(Material, scene["materials"][obj["material"]], "material")
+            classes[str(material_class(m))] += 1
+    manifest.update(
+        {
+            "samples_present": len(present),
+            "object_families": dict(sorted(families.items())),
+            "material_templates": dict(sorted(templates.items())),
+            "material_classes": dict(sorted(classes.items())),
+        }
+    )
+    write_json(out / "manifest.json", manifest)
+    return {"present": len(present), "expected": manifest["num_scenes"]}

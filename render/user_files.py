@@ -1,0 +1,83 @@
+"""The user's folders and files a config names (textures, HDRIs, meshes, glTF assets, a .blend world), mirrored
+inside the dataset so that a moved dataset still renders."""
+
+from __future__ import annotations
+
+import logging
+import os
+import shutil
+from pathlib import Path
+
+from clearstereo.fileio import atomic_write
+from clearstereo.render.dataset_config import DatasetConfig
+from clearstereo.render.sample import ASSETS
+
+log = logging.getLogger("clearstereo.render")
+
+
+USER_FOLDERS = ("materials.texture_dir", "lights.environment_dir", "objects.mesh_dir", "objects.asset_dir")  # scene fields naming a folder
+USER_FILES = ("world.blend",)  # scene fields naming a file
+
+
+def _folder_fields(cfg: DatasetConfig, fields=USER_FOLDERS):
+    for field_name in fields:
+        group, name = field_name.split(".")
+        yield field_name, getattr(cfg.scene, group), name
+
+
+def _file_fields(cfg: DatasetConfig):
+    return _folder_fields(cfg, USER_FILES)
+
+
+def mirror_user_folders(out: Path, cfg: DatasetConfig) -> None:
+    """Copies (hard links where the disk allows) of every file in the config's user folders, and of its user
+    files (a .blend world), under DIR/assets/folders/<field>/, same relative paths: a moved dataset still draws new samples and re-renders
+    broken ones with the same picks when the original folders are gone."""
+    for field_name, group, name in _folder_fields(cfg):
+        src = getattr(group, name)
+        if not src or not Path(src).is_dir() or Path(src).resolve() == (out / ASSETS / "folders" / field_name).resolve():
+            continue
+        for f in sorted(q for q in Path(src).rglob("*") if q.is_file()):
+            _mirror(f, out / ASSETS / "folders" / field_name / f.relative_to(src))
+    for field_name, group, name in _file_fields(cfg):
+        src = getattr(group, name)
+        if src and Path(src).is_file() and Path(src).resolve().parent != (out / ASSETS / "folders" / field_name).resolve():
+            dst = out / ASSETS / "folders" / field_name / Path(src).name
+            if not dst.exists():  # a .blend with its images packed in: it renders without the user's folders
+                from clearstereo.scenes.blendfile import packed_copy
+
+                dst.parent.mkdir(parents=True, exist_ok=True)
+                packed_copy(src, dst)
+
+
+def _mirror(f: Path, dst: Path) -> None:
+    if dst.exists() and dst.stat().st_size == f.stat().st_size:
+        return
+    dst.parent.mkdir(parents=True, exist_ok=True)
+    atomic_write(dst, lambda tmp: _link_or_copy(f, tmp))
+
+
+def _link_or_copy(src: Path, dst: Path) -> None:
+    try:
+        os.link(src, dst)
+    except OSError:
+        shutil.copyfile(src, dst)
+
+
+def with_dataset_folders(out: Path, cfg: DatasetConfig) -> DatasetConfig:
+    """The config with each user folder or file that no longer exists replaced by the dataset's own copy of it."""
+    import copy
+
+    cfg = copy.deepcopy(cfg)
+    for field_name, group, name in _folder_fields(cfg):
+        src, mirror = getattr(group, name), out / ASSETS / "folders" / field_name
+        if src and not Path(src).is_dir() and mirror.is_dir():
+            log.info("scene.%s: %s is gone; using the dataset's copy in %s", field_name, src, mirror)
+            setattr(group, name, str(mirror))
+    for field_name, group, name in _file_fields(cfg):
+        src = getattr(group, name)
+        mirror = out / ASSETS / "folders" / field_name / Path(src or "-").name
+        if src and not Path(src).is_file() and mirror.is_file():
+            log.info("scene.%s: %s is gone; using the dataset's copy %s", field_name, src, mirror)
+            setattr(group, name, str(mirror))
+    return cfg

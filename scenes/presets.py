@@ -1,0 +1,126 @@
+"""The built-in presets: scene settings by name, and the render settings each brings to a backend."""
+
+from __future__ import annotations
+
+import copy
+
+PRESETS: dict[str, dict] = {
+    "tabletop": {"layout": "tabletop", "width": 480, "height": 270},
+    "flying": {
+        "layout": "flying",
+        "width": 480,
+        "height": 270,
+        "camera": {"baseline": [0.1, 0.35], "hfov_deg": [40.0, 70.0]},
+        "objects": {
+            "count": [6, 14],
+            "scale": [3.0, 9.0],
+            "families": {"glassware": 2.0, "primitive": 3.0, "pane": 0.8, "mirror": 0.8, "mesh": 0.0},
+        },
+    },
+    "room": {
+        "layout": "room",
+        "width": 480,
+        "height": 270,
+        "camera": {
+            "rig": "table_side",
+            "distance": [0.3, 1.2],
+            "elevation_deg": [8.0, 50.0],  # the far rig's
+            "azimuth_deg": [-50.0, 50.0],
+            "hfov_deg": [55.0, 75.0],
+            "exposure": "auto",
+            "white_balance": "grey_world",
+            "tone": "filmic",
+        },
+        "objects": {
+            "count": [12, 22],
+            "glass_count": [3, 6],
+            "families": {
+                "container": 2.0,
+                "glassware": 1.0,
+                "mug": 1.0,
+                "kitchenware": 0.5,
+                "cutlery": 0.8,
+                "tableware": 0.8,
+                "book": 0.6,
+                "carton": 0.6,
+                "can": 0.5,
+                "fruit": 1.0,
+                "plant": 0.3,
+                "towel": 0.4,
+            },
+            "occluder_prob": 0.35,
+            "glass_door_prob": 0.5,
+            "layered_prob": 0.15,
+        },
+        "materials": {
+            "texel_width": 1280,
+            "clutter": {
+                "matte_textured": 1.0,
+                "glossy_plastic": 1.0,
+                "cardboard": 1.0,
+                "fabric": 0.5,
+                "ceramic": 1.0,
+                "brushed_metal": 0.5,
+                "frosted_plastic": 0.3,
+            },
+            "vessel": {
+                "clear_glass": 3.0,
+                "tinted_glass": 1.0,
+                "crystal": 0.5,
+                "frosted_glass": 0.5,
+                "pet_plastic": 0.5,
+                "frosted_plastic": 0.3,
+            },
+            "liquid": {"water": 3.0, "juice": 1.0, "oil": 0.5, "wine": 1.0, "milk": 1.0, "cloudy_water": 0.4, "milky_liquid": 0.4},
+            "kitchenware": {"stainless": 2.0, "brushed_steel": 1.0, "scratched_metal": 1.0, "hammered_metal": 0.7},
+            "window": {"window_glass": 2.0, "smudged_glass": 1.0},
+        },
+        "lights": {
+            "area_lights": [1, 2],
+            "area_radiance": [4.0, 10.0],
+            "environment_intensity": [0.6, 1.5],
+            "lamps": [0, 2],
+            "temperature_k": [2700.0, 6500.0],
+            "sun": 0.6,
+        },
+    },
+    "tiny": {
+        "layout": "tiny",
+        "width": 64,
+        "height": 48,
+        "camera": {"baseline": [0.08, 0.12], "hfov_deg": [55.0, 65.0]},
+        "objects": {"count": [1, 3], "scale": [3.0, 5.0]},
+        "lights": {"area_lights": [1, 1]},
+    },
+}
+
+
+# A user's .blend as the room: our glass and everyday things on its supports, the room's camera and framing.
+PRESETS["blend"] = {
+    "layout": "blend",
+    "width": 480,
+    "height": 270,
+    "camera": {k: v for k, v in PRESETS["room"]["camera"].items() if k not in ("elevation_deg", "azimuth_deg")},
+    "objects": {**copy.deepcopy(PRESETS["room"]["objects"]), "count": [8, 16], "occluder_prob": 0.0, "glass_door_prob": 0.0},
+    "materials": copy.deepcopy(PRESETS["room"]["materials"]),
+}
+
+
+def preset(name: str) -> dict:
+    if name not in PRESETS:
+        raise KeyError(name)
+    return copy.deepcopy(PRESETS[name])
+
+
+# Defaults a preset brings to a backend, where the dataset config leaves the option unset. A closed room keeps light
+# bouncing: Russian roulette from the second bounce renders it about 2x faster, unbiased, with a little more
+# noise (bench/render_bench.py --preset room --rr-depth 5 2). Rooms (ours and a user's .blend) are denoised (clean images, as a camera's)
+# where the denoiser is installed: Cycles has its own, Mitsuba needs the `denoise` extra (pyoidn).
+# Denoised, 16 spp is cleaner than 64 raw (README, "Clean images") at a quarter of the time.
+DEFAULT_SPP = 64
+PRESET_BACKEND_DEFAULTS = {
+    ("room", "mitsuba"): {"spp": 16, "rr_depth": 2, "denoise": "if installed"},
+    ("room", "blender"): {"spp": 16, "denoise": True},
+    ("blend", "mitsuba"): {"spp": 16, "rr_depth": 2, "denoise": "if installed"},
+    ("blend", "blender"): {"spp": 16, "denoise": True},
+}
