@@ -115,13 +115,10 @@ def test_every_choice_comes_from_its_registry():
 
 
 def test_every_material_kind_has_a_handler_in_each_backend():
-    """A kind added to materials.spec without its Mitsuba and Blender handlers fails here."""
-    import inspect
-
+    """A kind added to materials.spec without its Mitsuba and Blender handlers fails here (and a handler for a
+    kind nobody can write is dead code)."""
     from clearstereo.materials.spec import MATERIAL_KINDS
     from clearstereo.render.backends import blender, mitsuba
 
-    for module, fn in ((mitsuba, mitsuba.MitsubaBackend.bsdf), (blender, blender.BlenderBackend._material)):
-        source = inspect.getsource(fn)
-        missing = [k for k in MATERIAL_KINDS if f'"{k}"' not in source]
-        assert not missing, f"{module.__name__}: no handler for {missing}"
+    assert set(mitsuba.BSDFS) == set(MATERIAL_KINDS)
+    assert set(blender.SHADERS) == set(MATERIAL_KINDS)

@@ -105,88 +105,19 @@ class BlenderBackend:
         return img
 
     def _material(self, key: str, m: Material, ior_attribute: str | None = None):
-        bpy = self.bpy
-        mat = bpy.data.materials.new(key)
-        nodes, links = mat.node_tree.nodes, mat.node_tree.links
-        nodes.clear()
-        out = nodes.new("ShaderNodeOutputMaterial")
-        rough = math.sqrt(m.roughness)  # our roughness is the GGX alpha; Blender's slider is sqrt(alpha)
-
-        def image_into(socket, name: str, pixels: np.ndarray, colorspace: str = "Linear Rec.709"):
-            """A repeating image texture on the mesh's UVs, linked into `socket`."""
-            tex = nodes.new("ShaderNodeTexImage")
-            tex.image = self._image(f"{key}_{name}", pixels, colorspace)
-            tex.interpolation, tex.extension = "Linear", "REPEAT"
-            links.new(nodes.new("ShaderNodeTexCoord").outputs["UV"], tex.inputs["Vector"])
-            links.new(tex.outputs["Color"], socket)
-
-        def colour_socket(socket):
-            if m.texture is None:
-                socket.default_value = (*m.color, 1.0)
-            else:
-                image_into(socket, "texture", texture_image(m.texture))
-
-        def roughness_socket(socket):
-            if m.roughness_map is None:
-                socket.default_value = rough
-            else:  # Blender's slider is sqrt(alpha), per texel
-                alpha = roughness_image(m.roughness, m.roughness_map)
-                image_into(socket, "roughness", np.repeat(np.sqrt(alpha)[..., None], 3, axis=2))
-
-        if m.kind == "diffuse":
-            bsdf = nodes.new("ShaderNodeBsdfDiffuse")
-            colour_socket(bsdf.inputs["Color"])
-        elif m.kind == "plastic":
-            bsdf = nodes.new("ShaderNodeBsdfPrincipled")
-            colour_socket(bsdf.inputs["Base Color"])
-            bsdf.inputs["Roughness"].default_value = rough
-            bsdf.inputs["IOR"].default_value = PLASTIC_IOR
-            bsdf.inputs["Metallic"].default_value = 0.0
-        elif m.kind == "conductor":
-            bsdf = nodes.new("ShaderNodeBsdfGlossy")  # a tinted perfect reflector, as Mitsuba's conductor 'none'
-            bsdf.distribution = "GGX"
-            bsdf.inputs["Color"].default_value = (*m.color, 1.0)
-            roughness_socket(bsdf.inputs["Roughness"])
-        elif m.kind == "dielectric":
-            bsdf = nodes.new("ShaderNodeBsdfGlass")
-            bsdf.distribution = "GGX"
-            bsdf.inputs["Color"].default_value = (*m.tint, 1.0)
-            roughness_socket(bsdf.inputs["Roughness"])
-            bsdf.inputs["IOR"].default_value = m.ior / m.ext_ior  # Cycles takes the relative index (normal side = outside)
-            if ior_attribute:  # per face (a medium's surfaces in one object, see _volume_object)
-                attr = nodes.new("ShaderNodeAttribute")
-                attr.attribute_type, attr.attribute_name = "GEOMETRY", ior_attribute
-                links.new(attr.outputs["Fac"], bsdf.inputs["IOR"])
-        elif m.kind == "emitter":  # radiance from its front face only, as Mitsuba's area emitter (strength 1 = radiance)
-            bsdf = nodes.new("ShaderNodeEmission")
-            bsdf.inputs["Color"].default_value = (*m.color, 1.0)
-            front = nodes.new("ShaderNodeMath")
-            front.operation = "SUBTRACT"
-            front.inputs[0].default_value = 1.0
-            links.new(nodes.new("ShaderNodeNewGeometry").outputs["Backfacing"], front.inputs[1])
-            links.new(front.outputs[0], bsdf.inputs["Strength"])
-        else:
-            raise ValueError(f"material kind: unknown {m.kind!r} (known: diffuse, plastic, conductor, dielectric, emitter)")
+        mat = self.bpy.data.materials.new(key)
+        mat.node_tree.nodes.clear()
+        tree = _Tree(self, key, mat.node_tree)
+        out = tree.new("ShaderNodeOutputMaterial")
+        bsdf = SHADERS[m.kind](tree, m, ior_attribute)
         if m.bump_map is not None and "Normal" in bsdf.inputs:  # tangent space from the UVs, as Mitsuba's normalmap
-            nmap = nodes.new("ShaderNodeNormalMap")
+            nmap = tree.new("ShaderNodeNormalMap")
             nmap.space, nmap.uv_map = "TANGENT", "UVMap"
-            image_into(nmap.inputs["Color"], "normal", normal_image(m.bump_map), colorspace="Non-Color")
-            links.new(nmap.outputs["Normal"], bsdf.inputs["Normal"])
-        links.new(bsdf.outputs[0], out.inputs["Surface"])
-        if m.medium is not None:  # sigma_s = density * albedo, sigma_a = density * (1 - albedo), as Mitsuba's
-            md = m.medium
-            scatter, absorb, add = (
-                nodes.new("ShaderNodeVolumeScatter"),
-                nodes.new("ShaderNodeVolumeAbsorption"),
-                nodes.new("ShaderNodeAddShader"),
-            )
-            scatter.inputs["Color"].default_value = (*md.albedo, 1.0)
-            absorb.inputs["Color"].default_value = (*md.albedo, 1.0)  # absorbs density * (1 - colour)
-            scatter.inputs["Density"].default_value = absorb.inputs["Density"].default_value = md.density
-            scatter.inputs["Anisotropy"].default_value = md.anisotropy
-            links.new(scatter.outputs[0], add.inputs[0])
-            links.new(absorb.outputs[0], add.inputs[1])
-            links.new(add.outputs[0], out.inputs["Volume"])
+            tree.image_into(nmap.inputs["Color"], "normal", normal_image(m.bump_map), colorspace="Non-Color")
+            tree.link(nmap.outputs["Normal"], bsdf.inputs["Normal"])
+        tree.link(bsdf.outputs[0], out.inputs["Surface"])
+        if m.medium is not None:
+            tree.link(_volume_shader(tree, m.medium), out.inputs["Volume"])
         return mat
 
     def _mesh_object(self, name: str, mesh: TriangleMesh, mat):
@@ -433,3 +364,116 @@ class BlenderBackend:
         self.bpy.context.scene.camera = cams["left"]
         with quiet_stdout():
             self.bpy.ops.wm.save_as_mainfile(filepath=str(Path(path).resolve()), compress=True)
+
+
+class _Tree:
+    """One material's node tree while it is built: new nodes, links, and the sockets our inputs feed."""
+
+    def __init__(self, backend: BlenderBackend, key: str, node_tree):
+        self.backend, self.key = backend, key
+        self.nodes, self.links = node_tree.nodes, node_tree.links
+
+    def new(self, kind: str):
+        return self.nodes.new(kind)
+
+    def link(self, src, dst) -> None:
+        self.links.new(src, dst)
+
+    def image_into(self, socket, name: str, pixels: np.ndarray, colorspace: str = "Linear Rec.709") -> None:
+        """A repeating image texture on the mesh's UVs, linked into `socket`."""
+        tex = self.new("ShaderNodeTexImage")
+        tex.image = self.backend._image(f"{self.key}_{name}", pixels, colorspace)
+        tex.interpolation, tex.extension = "Linear", "REPEAT"
+        self.link(self.new("ShaderNodeTexCoord").outputs["UV"], tex.inputs["Vector"])
+        self.link(tex.outputs["Color"], socket)
+
+    def colour(self, socket, m: Material) -> None:
+        if m.texture is None:
+            socket.default_value = (*m.color, 1.0)
+        else:
+            self.image_into(socket, "texture", texture_image(m.texture))
+
+    def roughness(self, socket, m: Material) -> None:
+        if m.roughness_map is None:
+            socket.default_value = math.sqrt(m.roughness)  # our roughness is the GGX alpha; Blender's slider is sqrt(alpha)
+        else:  # per texel
+            alpha = roughness_image(m.roughness, m.roughness_map)
+            self.image_into(socket, "roughness", np.repeat(np.sqrt(alpha)[..., None], 3, axis=2))
+
+
+# One surface shader per material kind (materials.spec.MATERIAL_KINDS): (tree, material, per-face IOR attribute
+# or None) -> the BSDF node whose first output is the surface.
+SHADERS: dict = {}
+
+
+def _shader(kind: str):
+    def register(fn):
+        SHADERS[kind] = fn
+        return fn
+
+    return register
+
+
+@_shader("diffuse")
+def _diffuse(tree: _Tree, m: Material, ior_attribute):
+    bsdf = tree.new("ShaderNodeBsdfDiffuse")
+    tree.colour(bsdf.inputs["Color"], m)
+    return bsdf
+
+
+@_shader("plastic")
+def _plastic(tree: _Tree, m: Material, ior_attribute):
+    bsdf = tree.new("ShaderNodeBsdfPrincipled")
+    tree.colour(bsdf.inputs["Base Color"], m)
+    bsdf.inputs["Roughness"].default_value = math.sqrt(m.roughness)
+    bsdf.inputs["IOR"].default_value = PLASTIC_IOR
+    bsdf.inputs["Metallic"].default_value = 0.0
+    return bsdf
+
+
+@_shader("conductor")
+def _conductor(tree: _Tree, m: Material, ior_attribute):
+    bsdf = tree.new("ShaderNodeBsdfGlossy")  # a tinted perfect reflector, as Mitsuba's conductor 'none'
+    bsdf.distribution = "GGX"
+    bsdf.inputs["Color"].default_value = (*m.color, 1.0)
+    tree.roughness(bsdf.inputs["Roughness"], m)
+    return bsdf
+
+
+@_shader("dielectric")
+def _dielectric(tree: _Tree, m: Material, ior_attribute):
+    bsdf = tree.new("ShaderNodeBsdfGlass")
+    bsdf.distribution = "GGX"
+    bsdf.inputs["Color"].default_value = (*m.tint, 1.0)
+    tree.roughness(bsdf.inputs["Roughness"], m)
+    bsdf.inputs["IOR"].default_value = m.ior / m.ext_ior  # Cycles takes the relative index (normal side = outside)
+    if ior_attribute:  # per face (a medium's surfaces in one object, see _volume_object)
+        attr = tree.new("ShaderNodeAttribute")
+        attr.attribute_type, attr.attribute_name = "GEOMETRY", ior_attribute
+        tree.link(attr.outputs["Fac"], bsdf.inputs["IOR"])
+    return bsdf
+
+
+@_shader("emitter")
+def _emitter(tree: _Tree, m: Material, ior_attribute):
+    """Radiance from its front face only, as Mitsuba's area emitter (strength 1 = radiance)."""
+    bsdf = tree.new("ShaderNodeEmission")
+    bsdf.inputs["Color"].default_value = (*m.color, 1.0)
+    front = tree.new("ShaderNodeMath")
+    front.operation = "SUBTRACT"
+    front.inputs[0].default_value = 1.0
+    tree.link(tree.new("ShaderNodeNewGeometry").outputs["Backfacing"], front.inputs[1])
+    tree.link(front.outputs[0], bsdf.inputs["Strength"])
+    return bsdf
+
+
+def _volume_shader(tree: _Tree, md):
+    """sigma_s = density * albedo, sigma_a = density * (1 - albedo), as Mitsuba's homogeneous medium."""
+    scatter, absorb, add = (tree.new("ShaderNodeVolumeScatter"), tree.new("ShaderNodeVolumeAbsorption"), tree.new("ShaderNodeAddShader"))
+    scatter.inputs["Color"].default_value = (*md.albedo, 1.0)
+    absorb.inputs["Color"].default_value = (*md.albedo, 1.0)  # absorbs density * (1 - colour)
+    scatter.inputs["Density"].default_value = absorb.inputs["Density"].default_value = md.density
+    scatter.inputs["Anisotropy"].default_value = md.anisotropy
+    tree.link(scatter.outputs[0], add.inputs[0])
+    tree.link(absorb.outputs[0], add.inputs[1])
+    return add.outputs[0]

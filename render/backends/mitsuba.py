@@ -216,39 +216,9 @@ class MitsubaBackend:
         return self._bitmap(roughness_image(m.roughness, m.roughness_map)[..., None])
 
     def bsdf(self, m: Material) -> dict:
-        r = m.roughness
-        if m.kind in ("diffuse", "emitter"):
-            inner = {"type": "diffuse", "reflectance": _rgb((0, 0, 0)) if m.kind == "emitter" else self._texture_or_rgb(m)}
-        elif m.kind == "plastic" and r == 0:  # smooth: equals Cycles' Principled at roughness 0 (within 0.1 %)
-            inner = {"type": "plastic", "diffuse_reflectance": self._texture_or_rgb(m), "int_ior": PLASTIC_IOR}
-        elif m.kind == "plastic":
-            # Rough: Mitsuba's roughplastic loses energy with roughness (30-90 % darker than Cycles' Principled
-            # at alpha 0.3-0.5); its principled BSDF stays within 2-9 % of Cycles (tests/test_blender.py).
-            inner = {
-                "type": "principled",
-                "base_color": self._texture_or_rgb(m),
-                "roughness": math.sqrt(r),
-                "metallic": 0.0,
-                "eta": PLASTIC_IOR,
-            }
-        elif m.kind == "conductor":
-            rough = r > 0 or m.roughness_map is not None
-            inner = {"type": "roughconductor" if rough else "conductor", "material": "none", "specular_reflectance": _rgb(m.color)}
-            if rough:
-                inner.update(alpha=self._alpha(m), distribution="ggx")
-        elif m.kind == "dielectric":
-            rough = r > 0 or m.roughness_map is not None
-            d = {
-                "type": "roughdielectric" if rough else "dielectric",
-                "int_ior": m.ior,
-                "ext_ior": m.ext_ior,
-                "specular_transmittance": _rgb(m.tint),
-            }
-            if rough:
-                d.update(alpha=self._alpha(m), distribution="ggx")
-            return self._bumped(m, d)  # never two-sided: refraction needs to know inside from outside
-        else:
-            raise ValueError(f"material kind: unknown {m.kind!r} (known: diffuse, plastic, conductor, dielectric, emitter)")
+        inner = BSDFS[m.kind](self, m)
+        if m.kind == "dielectric":
+            return self._bumped(m, inner)  # never two-sided: refraction needs to know inside from outside
         return {"type": "twosided", "bsdf": self._bumped(m, inner)}  # quads and open meshes are seen from both sides
 
     def _bumped(self, m: Material, bsdf: dict) -> dict:
@@ -384,3 +354,65 @@ class MitsubaBackend:
             out[view] = img
         self.timings = {"scene_build_s": t1 - t0, "render_views_s": time.perf_counter() - t1}
         return out
+
+
+# One BSDF per material kind (materials.spec.MATERIAL_KINDS): (backend, material) -> its plugin dict, before
+# the normal map and the two-sided wrapper.
+BSDFS: dict = {}
+
+
+def _bsdf(*kinds: str):
+    def register(fn):
+        for kind in kinds:
+            BSDFS[kind] = fn
+        return fn
+
+    return register
+
+
+@_bsdf("diffuse")
+def _diffuse(be: MitsubaBackend, m: Material) -> dict:
+    return {"type": "diffuse", "reflectance": be._texture_or_rgb(m)}
+
+
+@_bsdf("emitter")
+def _emitter_surface(be: MitsubaBackend, m: Material) -> dict:
+    return {"type": "diffuse", "reflectance": _rgb((0, 0, 0))}  # the light is the area emitter of its mesh
+
+
+@_bsdf("plastic")
+def _plastic(be: MitsubaBackend, m: Material) -> dict:
+    if m.roughness == 0:  # smooth: equals Cycles' Principled at roughness 0 (within 0.1 %)
+        return {"type": "plastic", "diffuse_reflectance": be._texture_or_rgb(m), "int_ior": PLASTIC_IOR}
+    # Rough: Mitsuba's roughplastic loses energy with roughness (30-90 % darker than Cycles' Principled at alpha
+    # 0.3-0.5); its principled BSDF stays within 2-9 % of Cycles (tests/test_blender.py).
+    return {
+        "type": "principled",
+        "base_color": be._texture_or_rgb(m),
+        "roughness": math.sqrt(m.roughness),
+        "metallic": 0.0,
+        "eta": PLASTIC_IOR,
+    }
+
+
+@_bsdf("conductor")
+def _conductor(be: MitsubaBackend, m: Material) -> dict:
+    rough = m.roughness > 0 or m.roughness_map is not None
+    d = {"type": "roughconductor" if rough else "conductor", "material": "none", "specular_reflectance": _rgb(m.color)}
+    if rough:
+        d.update(alpha=be._alpha(m), distribution="ggx")
+    return d
+
+
+@_bsdf("dielectric")
+def _dielectric(be: MitsubaBackend, m: Material) -> dict:
+    rough = m.roughness > 0 or m.roughness_map is not None
+    d = {
+        "type": "roughdielectric" if rough else "dielectric",
+        "int_ior": m.ior,
+        "ext_ior": m.ext_ior,
+        "specular_transmittance": _rgb(m.tint),
+    }
+    if rough:
+        d.update(alpha=be._alpha(m), distribution="ggx")
+    return d
