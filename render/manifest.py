@@ -64,10 +64,25 @@ def read_manifest(out: Path) -> dict | None:
     return manifest
 
 
+def _as_now(config: dict) -> dict:
+    """A manifest's config with the fields added since it was written at their defaults (which reproduce what
+    the older version drew), so a dataset made before a new option still resumes."""
+    try:
+        return to_dict(from_dict(DatasetConfig, config, "manifest config"))
+    except (ValueError, TypeError):
+        return config  # not loadable any more: compared as written, and the difference is named
+
+
+def _differences(old, new, prefix: str = "") -> list[str]:
+    if isinstance(old, dict) and isinstance(new, dict):
+        return [d for k in sorted(set(old) | set(new)) for d in _differences(old.get(k), new.get(k), f"{prefix}{k}.")]
+    return [] if old == new else [prefix.rstrip(".")]
+
+
 def check_compatible(manifest: dict, cfg: DatasetConfig, renderer: dict, out: Path) -> None:
-    if _comparable(manifest["config"]) != _comparable(to_dict(cfg)):
-        old, new = _comparable(manifest["config"]), _comparable(to_dict(cfg))
-        diff = sorted(k for k in set(old) | set(new) if old.get(k) != new.get(k))
+    old, new = _comparable(_as_now(manifest["config"])), _comparable(to_dict(cfg))
+    if old != new:
+        diff = _differences(old, new)
         raise DatasetError(
             f"{out / 'manifest.json'}: this folder holds a dataset made with another config (differs in: "
             f"{', '.join(diff)}); use the same options to resume or grow it, --overwrite to replace it, or another --out"

@@ -13,6 +13,7 @@ import numpy as np
 
 from clearstereo.materials.blendmat import EXACT, Unclassified, blend_material
 from clearstereo.scenes.blendfile import BlendWorld, read_blend
+from clearstereo.scenes.placement import place_objects
 from clearstereo.scenes.scene import Environment, Light, Shape, StereoRig, to_matrix, trs
 from clearstereo.scenes.worldgeometry import MIN_ROOM, disc_points, find_supports, support_proposer, table_side_rig, world_geometry
 from clearstereo.schema import SchemaError
@@ -198,7 +199,6 @@ def _cluster_and_rig(rng_cam, rng_obj, cfg, geo, supports):
 def blend_rand(rng_cam, rng_obj, rng_light, cfg, b) -> StereoRig:
     """Glass first (in the cluster the rig frames, or where the file's camera sees a support), then everything
     else the families weight where the left camera sees a support."""
-    from clearstereo.scenes.layouts import _place_objects
 
     world = read_blend(cfg.world.blend)
     records, refusals = _convert(b, cfg, world)
@@ -216,11 +216,11 @@ def blend_rand(rng_cam, rng_obj, rng_light, cfg, b) -> StereoRig:
         first = support_proposer(cfg, geo, supports, sup, disc=(centre, radius))
     placed: list = []
     if glass:
-        _place_objects(rng_obj, cfg, b, first, count=cfg.objects.glass_count, families=glass, placed=placed)
+        place_objects(rng_obj, cfg, b, first, count=cfg.objects.glass_count, families=glass, placed=placed)
     lo, hi = cfg.objects.count
     if any(w > 0 for w in others.values()):
         rest = (max(lo - len(placed), 0), max(hi - len(placed), 0))
-        _place_objects(rng_obj, cfg, b, support_proposer(cfg, geo, supports, None, view=rig), count=rest, placed=placed, families=others)
+        place_objects(rng_obj, cfg, b, support_proposer(cfg, geo, supports, None, view=rig), count=rest, placed=placed, families=others)
     b.info["exposure"] = cfg.camera.exposure
     b.info["world"] = {
         "file": world.path.name,

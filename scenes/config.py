@@ -276,6 +276,34 @@ class WorldConfig:
 
 
 @dataclass
+class RoomConfig:
+    """The `room` layout's shell and furniture: its size and how often each element is there."""
+
+    width: Range = (3.0, 5.0)  # metres along x (the back wall's length)
+    depth: Range = (3.0, 4.5)
+    height: Range = (2.4, 2.9)
+    ceiling_prob: float = 0.75  # else open to the sky (sunlight comes in)
+    window_prob: float = 0.7  # a window in the back wall
+    glazed_prob: float = 0.6  # the window has a glass pane (else an opening that lets the sun in)
+    counter_prob: float = 0.6  # a counter along a side wall (kept only where it clears the table)
+    shelf_prob: float = 0.5  # a shelf board on the back wall
+    wall_mirror_prob: float = 0.3  # a mirror on the side wall without the counter
+    other_support_prob: float = 0.3  # the main objects stand on the counter or shelf instead of the table
+    other_support_count: IntRange = (0, 3)  # objects on each support that is not the main one
+
+    def __post_init__(self):
+        for name, least in (("width", 2.5), ("depth", 2.5), ("height", 2.4)):  # the table, counter and window fit
+            _check_range(f"room.{name}", getattr(self, name), positive=True)
+            if getattr(self, name)[0] < least:
+                raise ValueError(f"room.{name}: expected at least {least} m, got {getattr(self, name)[0]}")
+        for name in ("ceiling_prob", "window_prob", "glazed_prob", "counter_prob", "shelf_prob", "wall_mirror_prob", "other_support_prob"):
+            if not 0.0 <= getattr(self, name) <= 1.0:
+                raise ValueError(f"room.{name}: expected a probability in 0..1, got {getattr(self, name)}")
+        if self.other_support_count[0] < 0 or self.other_support_count[1] < self.other_support_count[0]:
+            raise ValueError("room.other_support_count: expected 0 <= lo <= hi")
+
+
+@dataclass
 class SceneConfig:
     layout: Literal["tabletop", "flying", "tiny", "room", "blend"] = "tabletop"
     width: int = 480
@@ -285,6 +313,7 @@ class SceneConfig:
     materials: MaterialConfig = field(default_factory=MaterialConfig)
     lights: LightConfig = field(default_factory=LightConfig)
     world: WorldConfig = field(default_factory=WorldConfig)
+    room: RoomConfig = field(default_factory=RoomConfig)  # the room layout only
 
     def __post_init__(self):
         if self.width < 8 or self.height < 8:

@@ -18,7 +18,7 @@ from clearstereo.materials.spec import PRINT_KINDS, Material, Texture
 from clearstereo.scenes import objects as fam
 from clearstereo.scenes.config import SceneConfig
 from clearstereo.scenes.lights import add_sun, colour_temperature
-from clearstereo.scenes.mesh import build_mesh
+from clearstereo.scenes.placement import bounds, part_rotation, pick, place_objects, rig_rand
 from clearstereo.scenes.room import room_rand
 from clearstereo.scenes.scene import (
     Environment,
@@ -101,14 +101,6 @@ def sample_seed(dataset_seed: int, index: int) -> np.random.SeedSequence:
     return np.random.SeedSequence([int(dataset_seed), int(index)])
 
 
-def _pick(rng: np.random.Generator, weights: dict[str, float], where: str) -> str:
-    names = [k for k, w in weights.items() if w > 0]
-    if not names:
-        raise ValueError(f"{where}: no entry with a positive weight")
-    p = np.array([weights[k] for k in names], dtype=np.float64)
-    return names[int(rng.choice(len(names), p=p / p.sum()))]
-
-
 class _Builder:
     """Accumulates objects and their per-object materials."""
 
@@ -136,7 +128,7 @@ class _Builder:
             self.materials[key] = Material(kind="diffuse", texture=Texture(kind="image", path=str(path.resolve())))
             return key
         weights = getattr(self.cfg.materials, role)
-        name = _pick(self.rng, weights, f"materials.{role}")
+        name = pick(self.rng, weights, f"materials.{role}")
         if name not in self.library:
             raise ValueError(f"materials.{role}.{name}: no such material template (known: {', '.join(sorted(self.library))})")
         key = material_key(len(self.materials), name)
@@ -222,30 +214,10 @@ class _Builder:
         self.add(name, "light", Shape("quad", {"size": [size, size]}), transform, material=key)
 
 
-def _bounds(vertices: np.ndarray, rotation: np.ndarray, scale: float) -> tuple[np.ndarray, np.ndarray]:
-    v = vertices @ (rotation * scale).T
-    return v.min(0), v.max(0)
-
-
 def _texture_repeats(cfg: SceneConfig) -> float:
     """Background texture repeats scale with the image width, so texture cells stay several pixels wide
     (a checker finer than a pixel aliases to noise that neither a matcher nor the photometric check can use)."""
     return round(cfg.width / 480.0, 6)
-
-
-def _rig(rng: np.random.Generator, cfg: SceneConfig, pose) -> StereoRig:
-    hfov = np.deg2rad(rng.uniform(*cfg.camera.hfov_deg))
-    f = cfg.width / (2 * np.tan(hfov / 2))
-    return StereoRig(
-        width=cfg.width,
-        height=cfg.height,
-        fx=float(f),
-        fy=float(f),
-        cx=cfg.width / 2,
-        cy=cfg.height / 2,
-        baseline=float(rng.uniform(*cfg.camera.baseline)),
-        pose=pose,
-    )
 
 
 def _environment(rng: np.random.Generator, cfg: SceneConfig) -> Environment:
@@ -278,85 +250,12 @@ def _area_lights(
         b.emitter(f"light{k}", m, size, radiance, colour_temperature(rng, cfg)[0])
 
 
-def object_rand(rng: np.random.Generator, family: str, cfg: SceneConfig) -> tuple[str, list]:
-    """(kind, parts) of one object of a sampled family: compound families give several parts."""
-    from clearstereo.scenes import vessels
-    from clearstereo.scenes.everyday import EVERYDAY
-
-    if family == "container":
-        return vessels.container_rand(rng, layered=cfg.objects.layered_prob)
-    if family in EVERYDAY:
-        return EVERYDAY[family](rng)
-    if family == "asset":
-        from clearstereo.scenes.assets import asset_rand
-
-        return asset_rand(rng, cfg.objects.asset_dir)
-    kind, shape = fam.family_rand(rng, family, cfg.objects.mesh_dir)
-    return kind, [vessels.Part("", family, shape, ROLE[family])]
-
-
-def part_rotation(part) -> np.ndarray | None:
-    return None if part.rotation is None else np.asarray(part.rotation, dtype=np.float64)
-
-
-def parts_vertices(parts) -> np.ndarray:
-    """Every vertex of a compound object in its own frame (each part rotated, then offset)."""
-    out = []
-    for p in parts:
-        v = build_mesh(p.shape.kind, p.shape.params).vertices
-        r = part_rotation(p)
-        out.append((v if r is None else v @ r.T) + np.asarray(p.offset))
-    return np.concatenate(out)
-
-
-def _place_objects(
-    rng_obj,
-    cfg: SceneConfig,
-    b: _Builder,
-    propose,
-    count: tuple[int, int] | None = None,
-    prefix: str = "",
-    families: dict[str, float] | None = None,
-    placed: list | None = None,
-) -> list:
-    """Rejection-sample non-overlapping bounding spheres; `propose(rng, family, shape, vertices)` ->
-    (centre, radius, transform) or None. Families by `families` (default objects.families), clear of the
-    objects already `placed` (extended in place). Returns the (centre, radius) of every placed object."""
-    placed = [] if placed is None else placed
-    first = len(placed)  # object names go on numbering after those
-    lo, hi = count or cfg.objects.count
-    n = int(rng_obj.integers(lo, hi + 1))
-    for k in range(first, first + n):
-        family = _pick(rng_obj, families or cfg.objects.families, "objects.families")
-        kind, parts = object_rand(rng_obj, family, cfg)
-        vertices = parts_vertices(parts)  # once per object, not per placement attempt
-        for _attempt in range(40):
-            proposal = propose(rng_obj, family, parts[0].shape, vertices)
-            if proposal is None:
-                continue
-            centre, radius, transform = proposal
-            if all(np.linalg.norm(centre - c) > radius + r + 0.005 for c, r in placed):
-                placed.append((centre, radius))
-                p0 = parts[0]
-                if len(parts) == 1 and p0.offset == (0.0, 0.0, 0.0) and (p0.template, p0.aspect, p0.rotation, p0.material) == (None,) * 4:
-                    # recorded as its part (an empty container is glassware)
-                    b.add(f"{prefix}{family}{k}_{kind}", parts[0].family, parts[0].shape, transform, role=parts[0].role)
-                else:
-                    b.add_parts(f"{prefix}{family}{k}_{kind}", parts, transform)
-                if family == "asset" and kind not in b.info.get("assets", {}):
-                    from clearstereo.scenes.assets import asset_record
-
-                    b.info.setdefault("assets", {})[kind] = asset_record(parts)
-                break
-    return placed
-
-
 def tabletop_rand(rng_cam, rng_obj, rng_light, cfg: SceneConfig, b: _Builder) -> StereoRig:
     cam = cfg.camera
     target = np.array([0.0, 0.0, 0.05])
     d, e, a = rng_cam.uniform(*cam.distance), np.deg2rad(rng_cam.uniform(*cam.elevation_deg)), np.deg2rad(rng_cam.uniform(*cam.azimuth_deg))
     eye = target + d * np.array([np.sin(a) * np.cos(e), -np.cos(a) * np.cos(e), np.sin(e)])
-    rig = _rig(rng_cam, cfg, look_at(eye, target + rng_cam.uniform(-0.03, 0.03, 3)))
+    rig = rig_rand(rng_cam, cfg, look_at(eye, target + rng_cam.uniform(-0.03, 0.03, 3)))
 
     tex = _texture_repeats(cfg)
     b.add("table", "background", Shape("quad", {"size": [4.0, 4.0], "uv_scale": 6.0 * tex}), trs())
@@ -370,7 +269,7 @@ def tabletop_rand(rng_cam, rng_obj, rng_light, cfg: SceneConfig, b: _Builder) ->
         rot = fam.yaw(rng.uniform(0, 2 * np.pi))
         if family == "primitive" and shape.kind in ("cylinder",) and rng.random() < 0.3:
             rot = rot @ fam.lying_flat()
-        lo, hi = _bounds(vertices, rot, s)
+        lo, hi = bounds(vertices, rot, s)
         radius = float(np.linalg.norm((hi - lo)[:2]) / 2)
         xy = np.array([rng.uniform(-0.3, 0.3), rng.uniform(-0.25, wall_y - radius - 0.01)])
         offset = -(lo + hi) / 2
@@ -379,7 +278,7 @@ def tabletop_rand(rng_cam, rng_obj, rng_light, cfg: SceneConfig, b: _Builder) ->
         pos = np.array([xy[0] + offset[0], xy[1] + offset[1], -lo[2] + TABLE_GAP])
         return np.array([xy[0], xy[1], 0.0]), radius, np.asarray(trs(pos, rot, s))
 
-    _place_objects(rng_obj, cfg, b, propose)
+    place_objects(rng_obj, cfg, b, propose)
     _area_lights(rng_light, cfg, b, target, (1.2, 1.8), 0.8)
     add_sun(rng_light, cfg, b)
     return rig
@@ -388,7 +287,7 @@ def tabletop_rand(rng_cam, rng_obj, rng_light, cfg: SceneConfig, b: _Builder) ->
 def flying_rand(rng_cam, rng_obj, rng_light, cfg: SceneConfig, b: _Builder, depth=(1.5, 7.0), backdrop=(9.0, 14.0)) -> StereoRig:
     eye = np.array([0.0, 0.0, 1.5])
     target = eye + np.array([rng_cam.uniform(-0.15, 0.15), 1.0, rng_cam.uniform(-0.1, 0.1)])
-    rig = _rig(rng_cam, cfg, look_at(eye, target))
+    rig = rig_rand(rng_cam, cfg, look_at(eye, target))
     pose = np.asarray(rig.pose)
     tan_x = rig.width / (2 * rig.fx)
     tan_y = rig.height / (2 * rig.fy)
@@ -405,14 +304,14 @@ def flying_rand(rng_cam, rng_obj, rng_light, cfg: SceneConfig, b: _Builder, dept
     def propose(rng, family, shape, vertices):
         s = float(rng.uniform(scale_lo, scale_hi))
         rot = fam.random_rotation(rng)
-        lo, hi = _bounds(vertices, rot, s)
+        lo, hi = bounds(vertices, rot, s)
         radius = float(np.linalg.norm(hi - lo) / 2)
         z = rng.uniform(max(depth[0], radius + 0.3), min(depth[1], zb - radius - 0.2))
         cam_pt = np.array([rng.uniform(-0.9, 0.9) * z * tan_x, rng.uniform(-0.9, 0.9) * z * tan_y, z])
         centre = pose[:3, :3] @ cam_pt + pose[:3, 3]
         return centre, radius, np.asarray(trs(centre - (lo + hi) / 2, rot, s))
 
-    _place_objects(rng_obj, cfg, b, propose)
+    place_objects(rng_obj, cfg, b, propose)
     _area_lights(rng_light, cfg, b, eye - pose[:3, 2] * 1.0, (1.0, 2.0), 1.5)
     add_sun(rng_light, cfg, b)
     return rig

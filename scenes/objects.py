@@ -169,7 +169,7 @@ def mesh_rand(rng: np.random.Generator, mesh_dir: str) -> tuple[str, Shape]:
 
 def family_rand(rng: np.random.Generator, family: str, mesh_dir: str | None = None) -> tuple[str, Shape]:
     """(object name, shape) of one object of a single-part family (glassware, primitive, pane, mirror, mesh);
-    the compound families are scenes.layouts.object_rand's."""
+    the compound families are scenes.placement.object_rand's."""
     samplers = {
         "glassware": glassware_rand,
         "primitive": primitive_rand,

@@ -12,6 +12,7 @@ import numpy as np
 
 from clearstereo.scenes import objects as fam
 from clearstereo.scenes.lights import add_sun, colour_temperature, lamp_rand
+from clearstereo.scenes.placement import bounds, object_rand, parts_vertices, place_objects, rig_rand
 from clearstereo.scenes.scene import Shape, StereoRig, look_at, to_matrix, trs
 
 # The world size of one texture tile on the room's surfaces: with 2048-pixel textures a texel is 0.2 mm, under a
@@ -54,7 +55,7 @@ class Support:
         return bool((np.abs(self.to_local(xy)) <= self.half + margin).all())
 
 
-def _walls(rng, b, w: float, d: float, h: float, window: bool) -> dict | None:
+def _walls(rng, b, w: float, d: float, h: float, window: bool, glazed_prob: float) -> dict | None:
     """Four walls facing in; the back one with a window opening and its pane when `window`."""
     info = None
     paint = b.material("wall")  # one paint, plaster or tile for every wall of the room
@@ -74,7 +75,7 @@ def _walls(rng, b, w: float, d: float, h: float, window: bool) -> dict | None:
         }
         for k, (px, pz, sw, sh) in pieces.items():
             b.add(f"wall_back_{k}", "wall", Shape("quad", {"size": [sw, sh], "tile": TILE}), trs((px, cy, pz), rot), material=paint)
-        glazed = bool(rng.random() < 0.6)  # else an open window: the sun's light comes in only through an opening
+        glazed = bool(rng.random() < glazed_prob)  # else an open window: the sun's light comes in only through an opening
         if glazed:  # (a path tracer cannot carry a parallel light through a glass pane)
             # 2 cm behind the wall and 4 cm larger than the opening on each side (hidden by the wall): a ray
             # through the opening at any angle meets the pane, no crack of sky at its edges
@@ -108,7 +109,7 @@ def _table(rng, b, name: str, centre, half, top: float, yaw: float) -> None:
         )
 
 
-def _supports(rng, b, w: float, d: float, h: float) -> tuple[list[Support], int]:
+def _supports(rng, b, w: float, d: float, h: float, rc) -> tuple[list[Support], int]:
     """A table in the room, often a counter along a side wall (clear of the table), sometimes a shelf on the
     back wall; and the counter's wall (-1 left, 1 right, 0 none)."""
     out = []
@@ -119,7 +120,7 @@ def _supports(rng, b, w: float, d: float, h: float) -> tuple[list[Support], int]
     _table(rng, b, "table", centre, half, top, yaw)
     out.append(Support(top, centre, half, yaw, np.array([np.sin(yaw), -np.cos(yaw)])))
     counter_side = 0
-    if rng.random() < 0.6:  # a counter along the left or right wall: a cabinet with a slab on top, clear of the table
+    if rng.random() < rc.counter_prob:  # a counter along the left or right wall: a cabinet with a slab on top, clear of the table
         side = -1 if rng.random() < 0.5 else 1
         depth, length, ctop = rng.uniform(0.55, 0.65), rng.uniform(1.2, min(2.4, d - 0.4)), rng.uniform(0.88, 0.92)
         cx, cy = side * (w / 2 - depth / 2), rng.uniform(-d / 2 + length / 2 + 0.1, d / 2 - length / 2 - 0.1)
@@ -139,7 +140,7 @@ def _supports(rng, b, w: float, d: float, h: float) -> tuple[list[Support], int]
             )
             out.append(counter)
             counter_side = side
-    if rng.random() < 0.5:  # a shelf board on the back wall
+    if rng.random() < rc.shelf_prob:  # a shelf board on the back wall
         length, depth, stop = rng.uniform(0.7, 1.2), rng.uniform(0.22, 0.3), rng.uniform(1.1, 1.6)
         sx = rng.uniform(-w / 2 + length / 2 + 0.2, w / 2 - length / 2 - 0.2)
         b.add(
@@ -265,10 +266,9 @@ def _table_side_eye(rng, cfg, sup: Support, cluster, supports: list[Support], w:
     return np.clip(eye, [-w / 2 + 0.15, -d / 2 + 0.15, 0.2], [w / 2 - 0.15, d / 2 - 0.15, h - 0.15]), target
 
 
-def _occluder(rng, cfg, b, sup: Support, eye, target, pose, placed, on) -> dict:
+def _occluder(rng, cfg, b, sup: Support, eye, target, pose, placed) -> dict:
     """A bottle, mug, printed carton or can standing on the support's edge nearer the camera than the cluster, towards an
     image edge: partly hides the objects as a real foreground object does. Records why when none fits."""
-    from clearstereo.scenes.layouts import object_rand, parts_vertices
 
     family = ("container", "mug", "carton", "can")[int(rng.integers(4))]
     kind, parts = object_rand(rng, family, cfg)
@@ -282,7 +282,7 @@ def _occluder(rng, cfg, b, sup: Support, eye, target, pose, placed, on) -> dict:
         k = (edge - aim @ f) / ((cam - aim) @ f) if abs((cam - aim) @ f) > 1e-9 else 0.0
         local = aim + np.clip(k, 0.0, 1.0) * (cam - aim) + side * rng.uniform(0.02, 0.15)
         spot = sup.to_world(local)
-        proposal = on(sup, spot=spot)(rng, family, parts[0].shape, vertices)
+        proposal = _resting(cfg, sup, spot=spot)(rng, family, parts[0].shape, vertices)
         if proposal is None:
             continue
         at, radius, transform = proposal
@@ -293,12 +293,22 @@ def _occluder(rng, cfg, b, sup: Support, eye, target, pose, placed, on) -> dict:
     return {"placed": False, "why": "no free spot on the support between the camera and the objects in 30 tries"}
 
 
-def room_rand(rng_cam, rng_obj, rng_light, cfg, b) -> object:
-    from clearstereo.scenes.layouts import _bounds, _place_objects, _rig
+@dataclass
+class _Shell:
+    """The room around the objects: its size, whether it has a ceiling, its window and its supports."""
 
-    w, d, h = rng_obj.uniform(3.0, 5.0), rng_obj.uniform(3.0, 4.5), rng_obj.uniform(2.4, 2.9)
+    size: np.ndarray  # (w, d, h)
+    ceiling: bool
+    window: dict | None
+    supports: list[Support]
+
+
+def _shell(rng, cfg, b) -> _Shell:
+    """Floor, ceiling, walls with a window, the furniture (the supports) and a wall mirror."""
+    rc = cfg.room
+    w, d, h = rng.uniform(*rc.width), rng.uniform(*rc.depth), rng.uniform(*rc.height)
     b.add("floor", "floor", Shape("quad", {"size": [w, d], "tile": TILE}), trs((0, 0, 0)))
-    ceiling = bool(rng_obj.random() < 0.75)
+    ceiling = bool(rng.random() < rc.ceiling_prob)
     if ceiling:
         b.add(
             "ceiling",
@@ -307,114 +317,139 @@ def room_rand(rng_cam, rng_obj, rng_light, cfg, b) -> object:
             trs((0, 0, h), np.diag([1.0, -1.0, -1.0])),
             role="ceiling",
         )
-    window = _walls(rng_obj, b, w, d, h, rng_obj.random() < 0.7)
-    supports, counter_side = _supports(rng_obj, b, w, d, h)
-    if rng_obj.random() < 0.3:  # a wall mirror on a side wall without the counter
-        mw, mh = rng_obj.uniform(0.4, 0.9), rng_obj.uniform(0.5, 1.0)
+    window = _walls(rng, b, w, d, h, rng.random() < rc.window_prob, rc.glazed_prob)
+    supports, counter_side = _supports(rng, b, w, d, h, rc)
+    if rng.random() < rc.wall_mirror_prob:  # on a side wall without the counter
+        mw, mh = rng.uniform(0.4, 0.9), rng.uniform(0.5, 1.0)
         side = -1.0 if counter_side == 1 else 1.0
         b.add(
             "wall_mirror",
             "mirror",
             Shape("box", {"size": [mw, 0.006, mh]}),
-            trs((side * (w / 2 - 0.004), rng_obj.uniform(-d / 4, d / 4), rng_obj.uniform(1.0, 1.6)), fam.yaw(side * np.pi / 2)),
+            trs((side * (w / 2 - 0.004), rng.uniform(-d / 4, d / 4), rng.uniform(1.0, 1.6)), fam.yaw(side * np.pi / 2)),
         )
+    return _Shell(np.array([w, d, h]), ceiling, window, supports)
+
+
+def _resting(
+    cfg, support: Support, disc: tuple[np.ndarray, float] | None = None, spot: np.ndarray | None = None, view: StereoRig | None = None
+):
+    """Proposals (for `place_objects`) resting on `support`, inside its rectangle: anywhere, inside `disc`
+    ((local centre, radius)), at the world point `spot`, or where a random ray of the left camera `view` meets
+    its top."""
     scale_lo, scale_hi = cfg.objects.scale
 
-    def on(support: Support, disc: tuple[np.ndarray, float] | None = None, spot: np.ndarray | None = None, view: StereoRig | None = None):
-        """Proposals resting on `support`, inside its rectangle: anywhere, inside `disc` ((local centre, radius)),
-        at the world point `spot`, or where a random ray of the left camera `view` meets its top."""
-
-        def propose(rng, family, shape, vertices):
-            s = float(rng.uniform(scale_lo, scale_hi))
-            rot = fam.yaw(rng.uniform(0, 2 * np.pi))
-            lo, hi = _bounds(vertices, rot, s)
-            radius = float(np.linalg.norm((hi - lo)[:2]) / 2)
-            room = support.half - radius - 0.01
-            if (room <= 0).any():
+    def propose(rng, family, shape, vertices):
+        s = float(rng.uniform(scale_lo, scale_hi))
+        rot = fam.yaw(rng.uniform(0, 2 * np.pi))
+        lo, hi = bounds(vertices, rot, s)
+        radius = float(np.linalg.norm((hi - lo)[:2]) / 2)
+        room = support.half - radius - 0.01
+        if (room <= 0).any():
+            return None
+        at = _seen_on(rng, view, support.top) if view is not None else spot
+        if view is not None and at is None:
+            return None
+        if at is not None:
+            local = support.to_local(at)
+            if (np.abs(local) > room).any():
                 return None
-            at = _seen_on(rng, view, support.top) if view is not None else spot
-            if view is not None and at is None:
+        elif disc is None:
+            local = np.array([rng.uniform(-room[0], room[0]), rng.uniform(-room[1], room[1])])
+        else:
+            r, a = disc[1] * np.sqrt(rng.random()), rng.uniform(0, 2 * np.pi)
+            local = disc[0] + r * np.array([np.cos(a), np.sin(a)])
+            if (np.abs(local) > room).any():
                 return None
-            if at is not None:
-                local = support.to_local(at)
-                if (np.abs(local) > room).any():
-                    return None
-            elif disc is None:
-                local = np.array([rng.uniform(-room[0], room[0]), rng.uniform(-room[1], room[1])])
-            else:
-                r, a = disc[1] * np.sqrt(rng.random()), rng.uniform(0, 2 * np.pi)
-                local = disc[0] + r * np.array([np.cos(a), np.sin(a)])
-                if (np.abs(local) > room).any():
-                    return None
-            xy = support.to_world(local)
-            offset = -(lo + hi) / 2
-            pos = np.array([xy[0] + offset[0], xy[1] + offset[1], support.top - lo[2] + fam.TABLE_GAP])
-            return np.array([xy[0], xy[1], support.top]), radius, np.asarray(trs(pos, rot, s))
+        xy = support.to_world(local)
+        offset = -(lo + hi) / 2
+        pos = np.array([xy[0] + offset[0], xy[1] + offset[1], support.top - lo[2] + fam.TABLE_GAP])
+        return np.array([xy[0], xy[1], support.top]), radius, np.asarray(trs(pos, rot, s))
 
-        return propose
+    return propose
 
-    main = supports[int(rng_obj.integers(len(supports)))] if len(supports) > 1 and rng_obj.random() < 0.3 else supports[0]
+
+def _rig_at(rng, cfg, main: Support, cluster, shell: _Shell) -> tuple[StereoRig, np.ndarray, np.ndarray, np.ndarray]:
+    """The stereo rig at the table side of the cluster (or the far view of the whole support), with a small
+    roll: (rig, eye, target, pose)."""
     cam = cfg.camera
-    cluster = _cluster(rng_obj, cfg, main) if cam.rig == "table_side" else None
-    # glass first (Booster's scenes are about it), then everything the families weight, in the same cluster
-    glass = {f: w for f, w in cfg.objects.families.items() if f in GLASS_FAMILIES and w > 0}
-    placed = _place_objects(rng_obj, cfg, b, on(main, cluster), count=cfg.objects.glass_count, families=glass) if glass else []
+    w, d, h = shell.size
     if cluster is not None:
-        eye, target = _table_side_eye(rng_cam, cfg, main, cluster, supports, w, d, h)
-    else:  # the far view: a point above the main support seen from its front, small roll
-        target = np.array(
-            [*main.to_world(np.array([rng_cam.uniform(-0.5, 0.5) * main.half[0], 0.0])), main.top + rng_cam.uniform(0.03, 0.15)]
-        )
-        dist = rng_cam.uniform(*cam.distance)
-        elev = np.deg2rad(rng_cam.uniform(*cam.elevation_deg))
-        az = np.arctan2(main.front[1], main.front[0]) + np.deg2rad(rng_cam.uniform(*cam.azimuth_deg))
+        eye, target = _table_side_eye(rng, cfg, main, cluster, shell.supports, w, d, h)
+    else:  # the far view: a point above the main support seen from its front
+        target = np.array([*main.to_world(np.array([rng.uniform(-0.5, 0.5) * main.half[0], 0.0])), main.top + rng.uniform(0.03, 0.15)])
+        dist = rng.uniform(*cam.distance)
+        elev = np.deg2rad(rng.uniform(*cam.elevation_deg))
+        az = np.arctan2(main.front[1], main.front[0]) + np.deg2rad(rng.uniform(*cam.azimuth_deg))
         eye = target + dist * np.array([np.cos(az) * np.cos(elev), np.sin(az) * np.cos(elev), np.sin(elev)])
         eye = np.clip(eye, [-w / 2 + 0.1, -d / 2 + 0.1, 0.3], [w / 2 - 0.1, d / 2 - 0.1, h - 0.15])
     pose = np.asarray(look_at(eye, target))
-    roll = np.deg2rad(rng_cam.uniform(*cam.roll_deg))
+    roll = np.deg2rad(rng.uniform(*cam.roll_deg))
     c, s = np.cos(roll), np.sin(roll)
     pose[:3, :3] = pose[:3, :3] @ np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])
-    rig = _rig(rng_cam, cfg, to_matrix(pose))
+    return rig_rand(rng, cfg, to_matrix(pose)), eye, target, pose
 
+
+def _fill(rng, cfg, b, main: Support, shell: _Shell, seen, placed: list) -> None:
+    """After the glass: the user's assets, then the everyday things where the camera sees the main support,
+    and a few objects on each other support."""
     lo, hi = cfg.objects.count
     rest = (max(lo - len(placed), 0), max(hi - len(placed), 0))
-    seen = on(main, view=rig if cluster is not None else None)
     families = cfg.objects.families
     if families.get("asset", 0) > 0:  # the user's own assets next, before clutter fills the view: their share of the rest
         share = families["asset"] / sum(w for f, w in families.items() if f not in GLASS_FAMILIES and w > 0)
         n = max(1, int(round(share * sum(rest) / 2)))
         before = len(placed)
-        _place_objects(rng_obj, cfg, b, seen, count=(n, n), families={"asset": families["asset"]}, placed=placed)
+        place_objects(rng, cfg, b, seen, count=(n, n), families={"asset": families["asset"]}, placed=placed)
         rest = (max(rest[0] - (len(placed) - before), 0), max(rest[1] - (len(placed) - before), 0))
         families = {f: w for f, w in families.items() if f != "asset"}
-    # The everyday things around the glass, where the camera sees the support (the far view: anywhere on it).
-    if any(w > 0 for f, w in families.items()):
-        _place_objects(rng_obj, cfg, b, seen, count=rest, placed=placed, families=families)
-    for k, sup in enumerate(s for s in supports if s is not main):
-        _place_objects(rng_obj, cfg, b, on(sup), count=(0, 3), prefix=f"s{k}_")
+    if any(w > 0 for f, w in families.items()):  # the far view: anywhere on the support
+        place_objects(rng, cfg, b, seen, count=rest, placed=placed, families=families)
+    for k, sup in enumerate(s for s in shell.supports if s is not main):
+        place_objects(rng, cfg, b, _resting(cfg, sup), count=tuple(cfg.room.other_support_count), prefix=f"s{k}_")
+
+
+def _light(rng, cfg, b, main: Support, shell: _Shell) -> None:
+    """Ceiling panels, lamps, and the sun where it has a way in (no ceiling, or an open window)."""
+    w, d, h = shell.size
+    centre = np.array([*main.centre, main.top])
+    _ceiling_lights(rng, cfg, b, centre, w, d, h, min(w, d) / 3)
+    inside = np.array([w / 2 - 0.1, d / 2 - 0.1])
+    for _ in range(int(rng.integers(cfg.lights.lamps[0], cfg.lights.lamps[1] + 1))):
+        b.lights.append(lamp_rand(rng, cfg, h - 0.08, centre, min(w, d) / 3, inside=inside))
+    if not shell.ceiling or (shell.window is not None and not shell.window["glazed"]):
+        add_sun(rng, cfg, b, towards=np.array([0.0, 1.0]))  # the window's outside
+
+
+def room_rand(rng_cam, rng_obj, rng_light, cfg, b) -> StereoRig:
+    shell = _shell(rng_obj, cfg, b)
+    supports = shell.supports
+    other = len(supports) > 1 and rng_obj.random() < cfg.room.other_support_prob
+    main = supports[int(rng_obj.integers(len(supports)))] if other else supports[0]
+    table_side = cfg.camera.rig == "table_side"
+    cluster = _cluster(rng_obj, cfg, main) if table_side else None
+    # glass first (Booster's scenes are about it), then everything the families weight, in the same cluster
+    glass = {f: w for f, w in cfg.objects.families.items() if f in GLASS_FAMILIES and w > 0}
+    placed = place_objects(rng_obj, cfg, b, _resting(cfg, main, cluster), count=cfg.objects.glass_count, families=glass) if glass else []
+    rig, eye, target, pose = _rig_at(rng_cam, cfg, main, cluster, shell)
+    _fill(rng_obj, cfg, b, main, shell, _resting(cfg, main, view=rig if table_side else None), placed)
 
     avoid: list[np.ndarray] = []
     occluder = None
     if rng_obj.random() < cfg.objects.occluder_prob:  # a real object standing nearer the camera, towards an image edge
-        occluder = _occluder(rng_obj, cfg, b, main, eye, target, pose, placed, on)
+        occluder = _occluder(rng_obj, cfg, b, main, eye, target, pose, placed)
         if occluder["placed"]:
             avoid.append(np.asarray(occluder.pop("at")))
-    centre = np.array([*main.centre, main.top])
+    w, d, _ = shell.size
     door = _glass_door(rng_obj, b, eye, target, supports, w, d, avoid) if rng_obj.random() < cfg.objects.glass_door_prob else None
-    _ceiling_lights(rng_light, cfg, b, centre, w, d, h, min(w, d) / 3)
-    inside = np.array([w / 2 - 0.1, d / 2 - 0.1])
-    for _ in range(int(rng_light.integers(cfg.lights.lamps[0], cfg.lights.lamps[1] + 1))):
-        b.lights.append(lamp_rand(rng_light, cfg, h - 0.08, centre, min(w, d) / 3, inside=inside))
-    sunlit = not ceiling or (window is not None and not window["glazed"])  # a way in for parallel light
-    if sunlit:
-        add_sun(rng_light, cfg, b, towards=np.array([0.0, 1.0]))  # the window's outside
+    _light(rng_light, cfg, b, main, shell)
     b.info["exposure"] = cfg.camera.exposure
     b.info["room"] = {
-        "size": [round(float(v), 6) for v in (w, d, h)],
-        "window": window,
+        "size": [round(float(v), 6) for v in shell.size],
+        "window": shell.window,
         "supports": len(supports),
         "glass_door": door,
         "occluder": occluder,
-        "rig": cam.rig,
+        "rig": cfg.camera.rig,
     }
     return rig

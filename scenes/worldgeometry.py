@@ -17,6 +17,7 @@ import numpy as np
 
 from clearstereo.scenes import objects as fam
 from clearstereo.scenes.blendfile import BlendWorld
+from clearstereo.scenes.placement import bounds, rig_rand
 from clearstereo.scenes.scene import StereoRig, look_at, to_matrix, trs
 
 UP_COS = np.cos(np.deg2rad(10.0))
@@ -210,27 +211,25 @@ def table_side_rig(rng, cfg, geo: WorldGeometry, sup: GeoSupport, centre: np.nda
         eye = np.array([*(centre + dist * np.array([np.cos(az), np.sin(az)])), sup.top + rise])
         if not _clear_eye(geo, eye, target, sup.top):
             continue
-        from clearstereo.scenes.layouts import _rig
 
         pose = np.asarray(look_at(eye, target))
         roll = np.deg2rad(rng.uniform(*cam.roll_deg))
         c, s = np.cos(roll), np.sin(roll)
         pose[:3, :3] = pose[:3, :3] @ np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])
-        return _rig(rng, cfg, to_matrix(pose))
+        return rig_rand(rng, cfg, to_matrix(pose))
     return None
 
 
 def support_proposer(cfg, geo: WorldGeometry, supports: list[GeoSupport], sup: GeoSupport | None, disc=None, view: StereoRig | None = None):
     """Proposals resting on a support: `sup` (inside `disc` (centre, radius) if given), or where a random ray of
     the left camera `view` meets any support."""
-    from clearstereo.scenes.layouts import _bounds
 
     scale_lo, scale_hi = cfg.objects.scale
 
     def propose(rng, family, shape, vertices):
         s = float(rng.uniform(scale_lo, scale_hi))
         rot = fam.yaw(rng.uniform(0, 2 * np.pi))
-        lo, hi = _bounds(vertices, rot, s)
+        lo, hi = bounds(vertices, rot, s)
         radius = float(np.linalg.norm((hi - lo)[:2]) / 2)
         on = sup
         if view is not None:

@@ -209,6 +209,24 @@ def test_user_errors_exit_2_with_one_clear_line(tmp_path, args, message):
 def test_resuming_with_another_config_is_refused(tiny_dataset):
     res = run_cli("render", *TINY, "--out", tiny_dataset, "--num-scenes", 4, "--seed", 99)
     assert res.returncode == 2 and "another config" in res.stderr
+    same = ["--preset", "tiny", "--seed", 7, "--spp", 8, "--quiet"]  # as the fixture made it
+    res = run_cli("render", *same, "--out", tiny_dataset, "--num-scenes", 4, "--set", "scene.objects.count=[1,2]")
+    assert res.returncode == 2 and "(differs in: scene.objects.count)" in res.stderr  # the field, not just "scene"
+
+
+def test_a_dataset_written_before_a_new_option_still_resumes(tiny_dataset, tmp_path):
+    """A manifest without a section added since (scene.room) is read with that section's defaults."""
+    import json
+    import shutil
+
+    out = tmp_path / "old"
+    shutil.copytree(tiny_dataset, out)
+    manifest = json.loads((out / "manifest.json").read_text())
+    del manifest["config"]["scene"]["room"]
+    (out / "manifest.json").write_text(json.dumps(manifest))
+    res = run_cli("render", "--preset", "tiny", "--seed", 7, "--spp", 8, "--quiet", "--out", out, "--num-scenes", 5)
+    assert res.returncode == 0, res.stderr
+    assert json.loads((out / "manifest.json").read_text())["samples_present"] == 5
 
 
 def test_workers_and_overwrite_give_the_same_ground_truth(tiny_dataset, tmp_path):

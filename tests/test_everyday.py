@@ -11,8 +11,8 @@ from clearstereo.groundtruth import compute_ground_truth
 from clearstereo.materials.spec import Texture
 from clearstereo.materials.textures import texture_image
 from clearstereo.scenes.everyday import EVERYDAY
-from clearstereo.scenes.layouts import part_rotation, parts_vertices
 from clearstereo.scenes.mesh import build_mesh, extrude, sweep
+from clearstereo.scenes.placement import part_rotation, parts_vertices
 from clearstereo.scenes.scene import look_at, trs
 
 

@@ -97,7 +97,7 @@ def test_every_choice_comes_from_its_registry():
     assert _literal(spec.RoughnessMap, "kind") == set(spec.ROUGHNESS_KINDS)
     assert _literal(spec.BumpMap, "kind") == set(spec.BUMP_KINDS)
     from clearstereo.materials.library import load_library
-    from clearstereo.scenes.layouts import object_rand
+    from clearstereo.scenes.placement import object_rand
 
     cfg, library = SceneConfig(), load_library([])
     for family in set(SAMPLED_FAMILIES) - {"mesh", "asset"}:  # those two read the user's folders

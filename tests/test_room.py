@@ -425,3 +425,32 @@ def test_rooms_are_clean_by_default_and_their_images_tell_the_true_disparity(tmp
     assert meta["renderer"]["denoise"] == "oidn", meta["renderer"]
     clean, raw = _photometric_margin(tmp_path / "clean"), _photometric_margin(tmp_path / "raw")
     assert clean >= 0.10 and clean > raw, (clean, raw)
+
+
+def test_the_room_shell_is_shaped_by_its_config_fields():
+    """scene.room.* reach the sampler: sizes within their ranges, elements always or never there, and a
+    bad value is refused by name."""
+    from clearstereo.scenes.config import SceneConfig
+    from clearstereo.scenes.layouts import sample_seed, scene_rand
+    from clearstereo.scenes.presets import preset
+    from clearstereo.schema import SchemaError, from_dict
+
+    base = {**preset("room"), "width": 64, "height": 48}
+    never = {"ceiling_prob": 0.0, "window_prob": 0.0, "counter_prob": 0.0, "shelf_prob": 0.0, "wall_mirror_prob": 0.0}
+    always = {"ceiling_prob": 1.0, "window_prob": 1.0, "glazed_prob": 1.0, "shelf_prob": 1.0, "wall_mirror_prob": 1.0}
+    for room, expect in ((never, False), (always, True)):
+        cfg = from_dict(SceneConfig, {**base, "room": {**room, "width": [4.0, 4.2], "depth": [3.5, 3.6], "height": [2.6, 2.7]}})
+        for i in range(4):
+            scene = scene_rand(sample_seed(3, i), cfg)
+            names = {o.name for o in scene.objects}
+            w, d, h = scene.info["room"]["size"]
+            assert 4.0 <= w <= 4.2 and 3.5 <= d <= 3.6 and 2.6 <= h <= 2.7
+            for name in ("ceiling", "window", "shelf", "wall_mirror"):
+                assert (name in names) is expect, (name, expect)
+            assert (scene.info["room"]["window"] is not None) is expect
+            if not expect:
+                assert scene.info["room"]["supports"] == 1 and "counter_top" not in names
+    with pytest.raises(SchemaError, match="room.wall_mirror_prob"):
+        from_dict(SceneConfig, {**base, "room": {"wall_mirror_prob": 1.5}}, "scene")
+    with pytest.raises(SchemaError, match="room.width"):
+        from_dict(SceneConfig, {**base, "room": {"width": [1.0, 2.0]}}, "scene")

@@ -1,0 +1,112 @@
+"""What the layouts (tabletop, flying, room, a .blend world) share to fill a scene: one object of a family,
+its extent, rejection-sampled placement without overlap, and the stereo rig at a pose."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from clearstereo.scenes import objects as fam
+from clearstereo.scenes.config import SceneConfig
+from clearstereo.scenes.mesh import build_mesh
+from clearstereo.scenes.scene import StereoRig
+
+
+def pick(rng: np.random.Generator, weights: dict[str, float], where: str) -> str:
+    names = [k for k, w in weights.items() if w > 0]
+    if not names:
+        raise ValueError(f"{where}: no entry with a positive weight")
+    p = np.array([weights[k] for k in names], dtype=np.float64)
+    return names[int(rng.choice(len(names), p=p / p.sum()))]
+
+
+def bounds(vertices: np.ndarray, rotation: np.ndarray, scale: float) -> tuple[np.ndarray, np.ndarray]:
+    v = vertices @ (rotation * scale).T
+    return v.min(0), v.max(0)
+
+
+def rig_rand(rng: np.random.Generator, cfg: SceneConfig, pose) -> StereoRig:
+    hfov = np.deg2rad(rng.uniform(*cfg.camera.hfov_deg))
+    f = cfg.width / (2 * np.tan(hfov / 2))
+    return StereoRig(
+        width=cfg.width,
+        height=cfg.height,
+        fx=float(f),
+        fy=float(f),
+        cx=cfg.width / 2,
+        cy=cfg.height / 2,
+        baseline=float(rng.uniform(*cfg.camera.baseline)),
+        pose=pose,
+    )
+
+
+def object_rand(rng: np.random.Generator, family: str, cfg: SceneConfig) -> tuple[str, list]:
+    """(kind, parts) of one object of a sampled family: compound families give several parts."""
+    from clearstereo.scenes import vessels
+    from clearstereo.scenes.everyday import EVERYDAY
+
+    if family == "container":
+        return vessels.container_rand(rng, layered=cfg.objects.layered_prob)
+    if family in EVERYDAY:
+        return EVERYDAY[family](rng)
+    if family == "asset":
+        from clearstereo.scenes.assets import asset_rand
+
+        return asset_rand(rng, cfg.objects.asset_dir)
+    kind, shape = fam.family_rand(rng, family, cfg.objects.mesh_dir)
+    return kind, [vessels.Part("", family, shape, fam.FAMILY_ROLES[family])]
+
+
+def part_rotation(part) -> np.ndarray | None:
+    return None if part.rotation is None else np.asarray(part.rotation, dtype=np.float64)
+
+
+def parts_vertices(parts) -> np.ndarray:
+    """Every vertex of a compound object in its own frame (each part rotated, then offset)."""
+    out = []
+    for p in parts:
+        v = build_mesh(p.shape.kind, p.shape.params).vertices
+        r = part_rotation(p)
+        out.append((v if r is None else v @ r.T) + np.asarray(p.offset))
+    return np.concatenate(out)
+
+
+def place_objects(
+    rng_obj,
+    cfg: SceneConfig,
+    b,
+    propose,
+    count: tuple[int, int] | None = None,
+    prefix: str = "",
+    families: dict[str, float] | None = None,
+    placed: list | None = None,
+) -> list:
+    """Rejection-sample non-overlapping bounding spheres; `propose(rng, family, shape, vertices)` ->
+    (centre, radius, transform) or None. Families by `families` (default objects.families), clear of the
+    objects already `placed` (extended in place). Returns the (centre, radius) of every placed object."""
+    placed = [] if placed is None else placed
+    first = len(placed)  # object names go on numbering after those
+    lo, hi = count or cfg.objects.count
+    n = int(rng_obj.integers(lo, hi + 1))
+    for k in range(first, first + n):
+        family = pick(rng_obj, families or cfg.objects.families, "objects.families")
+        kind, parts = object_rand(rng_obj, family, cfg)
+        vertices = parts_vertices(parts)  # once per object, not per placement attempt
+        for _attempt in range(40):
+            proposal = propose(rng_obj, family, parts[0].shape, vertices)
+            if proposal is None:
+                continue
+            centre, radius, transform = proposal
+            if all(np.linalg.norm(centre - c) > radius + r + 0.005 for c, r in placed):
+                placed.append((centre, radius))
+                p0 = parts[0]
+                if len(parts) == 1 and p0.offset == (0.0, 0.0, 0.0) and (p0.template, p0.aspect, p0.rotation, p0.material) == (None,) * 4:
+                    # recorded as its part (an empty container is glassware)
+                    b.add(f"{prefix}{family}{k}_{kind}", parts[0].family, parts[0].shape, transform, role=parts[0].role)
+                else:
+                    b.add_parts(f"{prefix}{family}{k}_{kind}", parts, transform)
+                if family == "asset" and kind not in b.info.get("assets", {}):
+                    from clearstereo.scenes.assets import asset_record
+
+                    b.info.setdefault("assets", {})[kind] = asset_record(parts)
+                break
+    return placed
