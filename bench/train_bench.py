@@ -81,7 +81,7 @@ def loader_throughput(spec: str, crop, n: int, workers: int) -> dict:
     import torch
 
     from clearstereo.training.augment import AugmentConfig
-    from clearstereo.training.data import MixtureStream, PositionSampler, parse_spec
+    from clearstereo.training.mix import MixtureStream, PositionSampler, parse_spec
 
     stream = MixtureStream([parse_spec(spec)], AugmentConfig(crop=tuple(crop)), seed=0)
     loader = torch.utils.data.DataLoader(

@@ -6,10 +6,10 @@ from PIL import Image
 
 from clearstereo.fileio import write_pfm
 from clearstereo.training.augment import AugmentConfig, augment
-from clearstereo.training.data import MixtureStream, PositionSampler, parse_spec
-from clearstereo.training.datasets import LayoutError, SampleError, open_dataset
 from clearstereo.training.evaluate import _resize_sample, regions
 from clearstereo.training.metrics import average, image_metrics
+from clearstereo.training.mix import MixtureStream, PositionSampler, parse_spec
+from clearstereo.training.readers import LayoutError, SampleError, open_dataset
 
 RNG = np.random.default_rng(0)
 H, W = 24, 40

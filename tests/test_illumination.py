@@ -41,7 +41,7 @@ def test_an_illumination_changes_the_lights_and_nothing_the_ground_truth_sees():
 
 def test_illuminations_on_disk_pass_check_and_the_reader_gives_each_one(tmp_path):
     from clearstereo.sample_format import illumination_dir, read
-    from clearstereo.training.datasets import ClearStereo
+    from clearstereo.training.readers import ClearStereo
 
     out = tmp_path / "lit"
     r = run_cli("render", "--preset", "tiny", "--num-scenes", "2", "--spp", "4", "--illuminations", "3", "--out", out)

@@ -62,7 +62,7 @@ def test_layers_file_round_trips_and_check_catches_a_wrong_layer(tiny_dataset, t
 
 
 def test_training_reader_gives_every_label(tiny_dataset):
-    from clearstereo.training.datasets import open_dataset
+    from clearstereo.training.readers import open_dataset
 
     first, behind, layers = (open_dataset(f"clearstereo-{k}", str(tiny_dataset))[1] for k in ("first", "behind", "layers"))
     assert np.array_equal(first["disp"], layers["disp"]) and np.array_equal(layers["layers"][0], first["disp"])

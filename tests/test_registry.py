@@ -31,8 +31,8 @@ def test_unknown_family_material_and_texture_kinds_are_errors():
 
 
 def test_unknown_dataset_kind_and_protocol_are_errors(tmp_path):
-    from clearstereo.training.datasets import LayoutError, open_dataset
     from clearstereo.training.evaluate import regions
+    from clearstereo.training.readers import LayoutError, open_dataset
 
     with pytest.raises(LayoutError, match="unknown .*available: .*booster"):
         open_dataset("flickr", str(tmp_path))
@@ -87,8 +87,8 @@ def test_every_choice_comes_from_its_registry():
     from clearstereo.scenes.layouts import LAYOUTS
     from clearstereo.scenes.objects import FAMILY_ROLES, SAMPLED_FAMILIES
     from clearstereo.scenes.presets import PRESETS
-    from clearstereo.training.datasets import READERS
     from clearstereo.training.evaluate import METRICS
+    from clearstereo.training.readers import READERS
 
     assert _literal(DatasetConfig, "backend") == set(BACKENDS)
     assert _literal(SceneConfig, "layout") == set(LAYOUTS) and {p["layout"] for p in PRESETS.values()} <= set(LAYOUTS)

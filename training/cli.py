@@ -54,8 +54,8 @@ def cmd_evaluate(args) -> int:
     require_torch()
     from clearstereo.fileio import check_writable_dir, check_writable_file
     from clearstereo.model.runtime import load_for_inference
-    from clearstereo.training.data import parse_spec
     from clearstereo.training.evaluate import EvalSet, markdown_table, write_results
+    from clearstereo.training.mix import parse_spec
 
     if args.limit is not None and args.limit < 1:
         raise UserError(f"--limit: expected >= 1, got {args.limit}")

@@ -18,9 +18,9 @@ from pathlib import Path
 import numpy as np
 
 from clearstereo.model.inference import predict_disparity
-from clearstereo.training.data import DataSpec
-from clearstereo.training.datasets import LayoutError, open_dataset
 from clearstereo.training.metrics import average, image_metrics
+from clearstereo.training.mix import DataSpec
+from clearstereo.training.readers import LayoutError, open_dataset
 
 METRICS = {
     "booster": ("epe", "rmse", "bad2", "bad3", "bad5", "bad6", "bad8"),

@@ -15,7 +15,7 @@ import torch
 
 from clearstereo.training.augment import AugmentConfig, augment
 from clearstereo.training.config import split_spec
-from clearstereo.training.datasets import LayoutError, SampleError, StereoDataset, open_dataset
+from clearstereo.training.readers import LayoutError, SampleError, StereoDataset, open_dataset
 
 log = logging.getLogger("clearstereo.train")
 
