@@ -61,10 +61,107 @@ def run_one(args) -> dict:
     }
     if dev.type == "cuda":
         out["peak_gpu_gb"] = torch.cuda.max_memory_allocated() / 2**30
+    if args.stages:
+        out["stages_s"] = stage_times(model, left, right, args.iters)
     if args.flops:
         out["gflops"] = _gflops(model, left, right, args.iters)
         out["gflops_per_s"] = out["gflops"] / out["seconds"]
     return out
+
+
+# The stages of one forward pass, by the modules (or correlation calls) that run them.
+STAGE_MODULES = {
+    "depth_anything": "cnet.depth_anything",  # the DepthAnything V2 ViT and its DPT head (fused model)
+    "context_encoder": "cnet",  # the context network, without DepthAnything
+    "feature_encoder": "fnet",  # both images
+    "update_iterations": "update_block",  # the GRU updates, every iteration
+    "ilf_guidance": ("lbp_encoder", "modulater"),  # local ordering maps and the Beta guidance, every iteration
+}
+GF_METHODS = ("register", "fuse")  # global fusion: methods of model.refinement, not its forward
+
+
+def stage_times(model, left, right, iters: int) -> dict:
+    """Seconds per stage of one more forward pass, timed at module boundaries (forward pre/post hooks) and
+    around the correlation volume and its lookups; `other` is what lies between them (normalisation, the
+    upsampling of the prediction, Python)."""
+    import time
+
+    import torch
+
+    import clearstereo.model.stereo as stereo
+
+    spent = {k: 0.0 for k in (*STAGE_MODULES, "global_fusion", "correlation_volume", "correlation_lookup")}
+    hooks, started = [], {}
+    for stage, names in STAGE_MODULES.items():
+        for name in (names,) if isinstance(names, str) else names:
+            module = model.get_submodule(name) if _has(model, name) else None
+            if module is None:
+                continue
+            hooks.append(module.register_forward_pre_hook(lambda m, a, k=(stage, name): started.__setitem__(k, time.perf_counter())))
+            hooks.append(module.register_forward_hook(lambda m, a, o, k=(stage, name): _add(spent, started, k)))
+
+    make_corr = stereo.make_corr
+
+    def timed_corr(*a, **kw):
+        t = time.perf_counter()
+        corr = make_corr(*a, **kw)
+        spent["correlation_volume"] += time.perf_counter() - t
+
+        def lookup(coords):
+            t = time.perf_counter()
+            r = corr(coords)
+            spent["correlation_lookup"] += time.perf_counter() - t
+            return r
+
+        return lookup
+
+    stereo.make_corr = timed_corr
+    refinement = getattr(model, "refinement", None)
+    for name in GF_METHODS if refinement is not None else ():
+        setattr(refinement, name, _timed(getattr(refinement, name), spent, "global_fusion"))
+    try:
+        with torch.inference_mode():
+            t = time.perf_counter()
+            model(left, right, iters=iters, test_mode=True)
+            total = time.perf_counter() - t
+    finally:
+        stereo.make_corr = make_corr
+        for name in GF_METHODS if refinement is not None else ():
+            delattr(refinement, name)  # the class's methods again
+        for h in hooks:
+            h.remove()
+    if spent["depth_anything"]:
+        spent["context_encoder"] -= spent["depth_anything"]  # nested in cnet
+    out = {k: round(v, 3) for k, v in spent.items()}
+    out["other"] = round(total - sum(spent.values()), 3)
+    out["total"] = round(total, 3)
+    return out
+
+
+def _timed(fn, spent: dict, key: str):
+    import time
+
+    def run(*a, **kw):
+        t = time.perf_counter()
+        r = fn(*a, **kw)
+        spent[key] += time.perf_counter() - t
+        return r
+
+    return run
+
+
+def _has(model, name: str) -> bool:
+    try:
+        model.get_submodule(name)
+        return True
+    except AttributeError:
+        return False
+
+
+def _add(spent: dict, started: dict, key) -> None:
+    import time
+
+    spent[key[0]] += time.perf_counter() - started.pop(key)
 
 
 def _gflops(model, left, right, iters: int) -> float:
@@ -94,6 +191,7 @@ def main() -> None:
     ap.add_argument("--warmup", type=int, default=1)
     ap.add_argument("--fold-bn", type=int, default=1, help="fold batch norms into convolutions (what predict/evaluate do)")
     ap.add_argument("--flops", type=int, default=1, help="also count GFLOP per pair (two short extra runs)")
+    ap.add_argument("--stages", type=int, default=1, help="also time each stage (one more forward pass)")
     ap.add_argument("--corr", default="reg", help=argparse.SUPPRESS)
     ap.add_argument("--size", default="384x1248", help=argparse.SUPPRESS)
     args = ap.parse_args()
@@ -119,6 +217,8 @@ def main() -> None:
             str(args.fold_bn),
             "--flops",
             str(args.flops),
+            "--stages",
+            str(args.stages),
         ],
     )
     summary = {}

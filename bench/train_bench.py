@@ -3,6 +3,7 @@ memory layouts, and data-loader throughput (samples/s with augmentation) against
 
 Each configuration runs in its own process. Prints one JSON object.
 Usage: python bench/train_bench.py --data clearstereo=out/big [--crop 320 736] [--iters 22] [--steps 2]
+       [--checkpoints none convolutions all]  (what the GRU updates keep for backward; ratios in relative_to_none)
 """
 
 from __future__ import annotations
@@ -26,7 +27,7 @@ def run_one(args) -> dict:
     torch.set_num_threads(args.threads)
     torch.manual_seed(0)
     dev = torch.device(args.device)
-    cfg, run, fmt = model_config(args, checkpoint_updates=bool(args.checkpoint_updates))
+    cfg, run, fmt = model_config(args, checkpoint_updates=args.checkpoint)
     model = StereoModel(cfg, run).to(dev)
     names = set(trainable_parameters(model, "end-to-end"))
     for n, p in model.named_parameters():
@@ -60,7 +61,7 @@ def run_one(args) -> dict:
     out = {
         "model": args.model,
         "amp": args.amp,
-        "checkpoint_updates": bool(args.checkpoint_updates),
+        "checkpoint_updates": args.checkpoint,
         "layout": args.layout,
         "crop": list(args.crop),
         "iters": args.iters,
@@ -72,6 +73,27 @@ def run_one(args) -> dict:
     }
     if dev.type == "cuda":
         out["peak_gpu_gb"] = torch.cuda.max_memory_allocated() / 2**30
+    return out
+
+
+def _relative(rows: list[dict]) -> list[dict]:
+    """Each checkpointing policy's step time and peak memory over keeping everything ("none", what the model
+    did before checkpointing was a default), for the same model, precision and layout."""
+    base = {(r["model"], r["amp"], r["layout"]): r for r in rows if r.get("checkpoint_updates") == "none" and "seconds_per_step" in r}
+    out = []
+    for r in rows:
+        b = base.get((r.get("model"), r.get("amp"), r.get("layout")))
+        if b is not None and r is not b and "seconds_per_step" in r:
+            out.append(
+                {
+                    "model": r["model"],
+                    "amp": r["amp"],
+                    "checkpoint_updates": r["checkpoint_updates"],
+                    "time": round(r["seconds_per_step"] / b["seconds_per_step"], 3),
+                    "peak_rss": round(r["peak_rss_gb"] / b["peak_rss_gb"], 3),
+                    "loss_equal": r["last_loss"] == b["last_loss"],
+                }
+            )
     return out
 
 
@@ -105,12 +127,18 @@ def main() -> None:
     ap.add_argument("--steps", type=int, default=2)
     ap.add_argument("--data", help="KIND=PATH for the data-loader throughput (images larger than the crop)")
     ap.add_argument("--loader-samples", type=int, default=20)
-    ap.add_argument("--checkpoint-updates", type=int, default=0, help="recompute GRU updates in backward (memory)")
+    ap.add_argument(
+        "--checkpoints",
+        nargs="+",
+        default=["none", "convolutions", "all"],
+        help="what GRU updates keep for the backward pass (RunOptions.checkpoint_updates; none = every activation)",
+    )
+    ap.add_argument("--checkpoint", default="none", help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.one:
         print(json.dumps(run_one(args)))
         return
-    axes = {"model": args.models, "amp": args.amps, "layout": args.layouts}
+    axes = {"model": args.models, "amp": args.amps, "layout": args.layouts, "checkpoint": args.checkpoints}
     rows = sweep(
         __file__,
         axes,
@@ -121,8 +149,6 @@ def main() -> None:
             str(args.iters),
             "--batch",
             str(args.batch),
-            "--checkpoint-updates",
-            str(args.checkpoint_updates),
             "--steps",
             str(args.steps),
             "--threads",
@@ -131,7 +157,7 @@ def main() -> None:
             args.device,
         ],
     )
-    report = {"device": args.device, "threads": args.threads, "rows": rows}
+    report = {"device": args.device, "threads": args.threads, "rows": rows, "relative_to_none": _relative(rows)}
     if args.data:
         report["loader"] = [loader_throughput(args.data, args.crop, args.loader_samples, w) for w in (0, 2)]
     print(json.dumps(report, indent=1))

@@ -9,11 +9,14 @@
 from __future__ import annotations
 
 import math
+import typing
 from dataclasses import dataclass, field
 from typing import Literal
 
 from clearstereo.model.fusion import DEFAULT_LBP_OFFSETS
 
+CheckpointUpdates = Literal["none", "convolutions", "all"]
+CHECKPOINT_UPDATES = typing.get_args(CheckpointUpdates)
 OFFICIAL_TRAIN_ITERS = 22  # the official recipe's train_iters
 OFFICIAL_VALID_ITERS = 32  # and valid_iters (the evaluation protocol)
 
@@ -65,9 +68,11 @@ class RunOptions:
     # CPU). Opt-in: at 384x1248 x 32 iterations it moved the disparity up to 0.015 px from the official output,
     # ten times the official code's own 1- vs 2-thread noise (the GRU amplifies the rounding differences).
     channels_last_encoders: bool = False
-    # Training only: recompute each GRU update in the backward pass instead of storing its activations
-    # (memory of the iterations drops from O(iters) to O(1) at the cost of one more update per iteration).
-    checkpoint_updates: bool = False
+    # Training only: what each GRU update keeps for the backward pass. "none" keeps every activation; "all"
+    # recomputes the whole update in the backward pass (one more update per iteration); "convolutions" keeps only
+    # the convolutions' outputs and recomputes the cheap element-wise rest. Same gradients, bit for bit. At
+    # 224x512, 22 iterations, ViT-L: peak RSS 6.4 / 4.0 / 4.9 GB, step time +0 / +11 / +6 %. (true/false: all/none)
+    checkpoint_updates: CheckpointUpdates | bool = "none"
     # Which predictions training returns: ILF only, ILF + registered mono depth, or everything (the default).
     train_outputs: Literal["ilf", "registration", "fusion"] = "fusion"
     # torch.compile the GRU update block and the global fusion, the small ops run once per iteration (on a GPU
@@ -75,6 +80,10 @@ class RunOptions:
     compile: bool = False
 
     def __post_init__(self):
+        if isinstance(self.checkpoint_updates, bool):  # the on/off switch of earlier versions
+            self.checkpoint_updates = "all" if self.checkpoint_updates else "none"
+        if self.checkpoint_updates not in CHECKPOINT_UPDATES:
+            raise ValueError(f"checkpoint_updates: expected one of {', '.join(CHECKPOINT_UPDATES)}, got {self.checkpoint_updates!r}")
         if self.iters < 1:
             raise ValueError(f"iters: expected >= 1, got {self.iters}")
 

@@ -7,6 +7,7 @@ Sign convention as upstream: predictions are "flow" x_right - x_left = -disparit
 from __future__ import annotations
 
 from contextlib import nullcontext
+from functools import partial
 
 import torch
 import torch.nn as nn
@@ -17,6 +18,23 @@ from clearstereo.model.corr import make_corr
 from clearstereo.model.fusion import BetaModulator, GlobalFusion, LBPEncoder
 from clearstereo.model.layers import BasicEncoder, MultiBasicEncoder
 from clearstereo.model.update import MultiUpdateBlock, convex_upsample
+
+
+def _keep_convolutions(ctx, op, *args, **kwargs):
+    """Selective checkpointing policy: store what a convolution computed, recompute everything else."""
+    from torch.utils.checkpoint import CheckpointPolicy
+
+    if op in (torch.ops.aten.convolution.default, torch.ops.aten.mkldnn_convolution.default):
+        return CheckpointPolicy.MUST_SAVE
+    return CheckpointPolicy.PREFER_RECOMPUTE
+
+
+def _checkpoint_context(policy: str) -> dict:
+    if policy != "convolutions":
+        return {}
+    from torch.utils.checkpoint import create_selective_checkpoint_contexts
+
+    return {"context_fn": partial(create_selective_checkpoint_contexts, _keep_convolutions)}
 
 
 class StereoModel(nn.Module):
@@ -128,9 +146,15 @@ class StereoModel(nn.Module):
                     dist = torch.distributions.Beta(alpha, beta, validate_args=False)  # NaN must reach the loss check
                     guidance = dist.rsample() if self.training else dist.mean
             with self._autocast(image1.device):
-                if run.checkpoint_updates and self.training and torch.is_grad_enabled():
+                if run.checkpoint_updates != "none" and self.training and torch.is_grad_enabled():
                     net_list, up_mask, delta = checkpoint(
-                        self.update_block, net_list, inp_list, corr, flow.to(net_list[0].dtype), use_reentrant=False
+                        self.update_block,
+                        net_list,
+                        inp_list,
+                        corr,
+                        flow.to(net_list[0].dtype),
+                        use_reentrant=False,
+                        **_checkpoint_context(run.checkpoint_updates),
                     )
                 else:
                     # Test mode reads only the last iteration's up-sampling, and with GF not even that (GF has its

@@ -20,7 +20,7 @@ class FlowHead(nn.Module):
         super().__init__()
         self.conv1 = nn.Conv2d(input_dim, hidden_dim, 3, padding=1)
         self.conv2 = nn.Conv2d(hidden_dim, output_dim, 3, padding=1)
-        self.relu = nn.ReLU(inplace=True)
+        self.relu = nn.ReLU()
 
     def forward(self, x):
         return self.conv2(self.relu(self.conv1(x)))
@@ -74,9 +74,7 @@ class MultiUpdateBlock(nn.Module):
         self.gru32 = ConvGRU(hidden_dims[0], hidden_dims[1])
         self.head_name = "flow_head" if flow_channels == 2 else "disp_head"
         setattr(self, self.head_name, FlowHead(hidden_dims[2], 256, flow_channels))
-        self.mask = nn.Sequential(
-            nn.Conv2d(hidden_dims[2], 256, 3, padding=1), nn.ReLU(inplace=True), nn.Conv2d(256, factor * factor * 9, 1)
-        )
+        self.mask = nn.Sequential(nn.Conv2d(hidden_dims[2], 256, 3, padding=1), nn.ReLU(), nn.Conv2d(256, factor * factor * 9, 1))
 
     def forward(self, net, inp, corr, flow, with_mask: bool = True):
         """with_mask=False skips the up-sampling mask head (None instead) for iterations whose

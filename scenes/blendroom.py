@@ -13,12 +13,11 @@ import numpy as np
 
 from clearstereo.materials.blendmat import EXACT, Unclassified, blend_material
 from clearstereo.scenes.blendfile import BlendWorld, read_blend
+from clearstereo.scenes.families import glass_families
 from clearstereo.scenes.placement import place_objects
 from clearstereo.scenes.scene import Environment, Light, Shape, StereoRig, to_matrix, trs
 from clearstereo.scenes.worldgeometry import MIN_ROOM, disc_points, find_supports, support_proposer, table_side_rig, world_geometry
 from clearstereo.schema import SchemaError
-
-GLASS_FAMILIES = ("container", "glassware")  # placed first, in the cluster the rig frames
 
 
 def _where(cfg) -> str:
@@ -205,8 +204,8 @@ def blend_rand(rng_cam, rng_obj, rng_light, cfg, b) -> StereoRig:
     geo = world_geometry(world)
     supports = _supports(cfg, geo)
     families = cfg.objects.families
-    glass = {f: w for f, w in families.items() if f in GLASS_FAMILIES and w > 0}
-    others = {f: w for f, w in families.items() if f not in GLASS_FAMILIES}
+    glass = {f: w for f, w in families.items() if f in glass_families() and w > 0}
+    others = {f: w for f, w in families.items() if f not in glass_families()}
     camera_name = None
     if cfg.world.cameras:
         rig, camera_name = _user_rig(rng_cam, cfg, world)

@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Literal
 
-from clearstereo.scenes.objects import SAMPLED_FAMILIES
+from clearstereo.scenes.families import FAMILIES
 
 Range = tuple[float, float]
 IntRange = tuple[int, int]
@@ -95,6 +95,9 @@ class ObjectConfig:
     scale: Range = (1.0, 1.0)  # extra size factor (flying layouts use metres-sized objects)
     occluder_prob: float = 0.0  # room: chance of an object between the camera and the scene
     glass_door_prob: float = 0.0  # room: chance of a glass door or shower screen between the camera and the scene
+    filled_prob: float = 0.6  # chance that a container holds a liquid
+    capped_prob: float = 0.5  # chance that a bottle or jar is capped
+    labelled_prob: float = 0.4  # chance that a bottle or jar carries a printed label
     layered_prob: float = 0.0  # chance that a filled container holds a floating liquid on its liquid (oil on water)
     cluster_radius: Range = (0.12, 0.3)  # room table_side: the main objects stand within this radius of one point
     glass_count: IntRange = (0, 0)  # room: of the main objects, this many containers or glassware placed first
@@ -105,10 +108,10 @@ class ObjectConfig:
         if self.glass_count[0] < 0 or self.glass_count[1] < self.glass_count[0]:
             raise ValueError("objects.glass_count: expected 0 <= lo <= hi")
         _check_range("objects.cluster_radius", self.cluster_radius, positive=True)
-        for name in ("occluder_prob", "glass_door_prob", "layered_prob"):
+        for name in ("occluder_prob", "glass_door_prob", "filled_prob", "capped_prob", "labelled_prob", "layered_prob"):
             if not 0.0 <= getattr(self, name) <= 1.0:
                 raise ValueError(f"objects.{name}: expected a probability in 0..1, got {getattr(self, name)}")
-        known = SAMPLED_FAMILIES
+        known = FAMILIES
         for k, w in self.families.items():
             if k not in known:
                 raise ValueError(f"objects.families.{k}: unknown family (expected one of: {', '.join(sorted(known))})")

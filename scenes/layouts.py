@@ -1,8 +1,9 @@
-"""Seeded scene layouts: tabletop (ClearGrasp/TranScene-like), flying (FlyingThings-like) and tiny.
+"""Seeded scene layouts by name (`LAYOUTS`): tabletop (ClearGrasp/TranScene-like), flying (FlyingThings-like),
+tiny, room (`scenes.room`) and blend (a user's .blend, `scenes.blendroom`), and the scene builder they share.
 
-A sample's randomness comes from one SeedSequence of (dataset seed, sample index), split into independent
-streams for camera, objects, materials and lights, so any sample can be regenerated alone and changing,
-say, the object count does not change the lighting.
+A sample's randomness comes from one SeedSequence of (dataset seed, sample index); each stream (camera,
+objects, materials, lights, sensor) is derived from it by key (`clearstereo.seeds`), never by spawning, so any
+sample can be regenerated alone and changing, say, the object count does not change the lighting.
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ from clearstereo.materials.library import load_library, material_rand
 from clearstereo.materials.spec import PRINT_KINDS, Material, Texture
 from clearstereo.scenes import objects as fam
 from clearstereo.scenes.config import SceneConfig
+from clearstereo.scenes.families import FAMILIES
 from clearstereo.scenes.lights import add_sun, colour_temperature
 from clearstereo.scenes.placement import bounds, part_rotation, pick, place_objects, rig_rand
 from clearstereo.scenes.room import room_rand
@@ -267,7 +269,8 @@ def tabletop_rand(rng_cam, rng_obj, rng_light, cfg: SceneConfig, b: _Builder) ->
     def propose(rng, family, shape, vertices):
         s = float(rng.uniform(scale_lo, scale_hi))
         rot = fam.yaw(rng.uniform(0, 2 * np.pi))
-        if family == "primitive" and shape.kind in ("cylinder",) and rng.random() < 0.3:
+        lying = FAMILIES[family].lying_prob
+        if lying > 0 and shape.kind == "cylinder" and rng.random() < lying:
             rot = rot @ fam.lying_flat()
         lo, hi = bounds(vertices, rot, s)
         radius = float(np.linalg.norm((hi - lo)[:2]) / 2)

@@ -32,12 +32,6 @@ FAMILY_ROLES = {
     "glass_door": "screen",  # a glass door or shower screen's pane, and its metal frame
     "frame": "kitchenware",
 }
-# What objects.families may weight; container (scenes.vessels) and the everyday things (scenes.everyday) are
-# compound objects whose parts name their own roles.
-SAMPLED_FAMILIES = (
-    "glassware", "primitive", "pane", "mirror", "mesh", "container", "mug", "kitchenware",
-    "cutlery", "tableware", "book", "carton", "can", "fruit", "plant", "towel", "asset",
-)  # fmt: skip
 
 
 def _catmull_rom(z_ctrl, r_ctrl, n: int) -> tuple[np.ndarray, np.ndarray]:

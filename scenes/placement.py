@@ -5,8 +5,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from clearstereo.scenes import objects as fam
 from clearstereo.scenes.config import SceneConfig
+from clearstereo.scenes.families import FAMILIES
 from clearstereo.scenes.mesh import build_mesh
 from clearstereo.scenes.scene import StereoRig
 
@@ -40,20 +40,10 @@ def rig_rand(rng: np.random.Generator, cfg: SceneConfig, pose) -> StereoRig:
 
 
 def object_rand(rng: np.random.Generator, family: str, cfg: SceneConfig) -> tuple[str, list]:
-    """(kind, parts) of one object of a sampled family: compound families give several parts."""
-    from clearstereo.scenes import vessels
-    from clearstereo.scenes.everyday import EVERYDAY
-
-    if family == "container":
-        return vessels.container_rand(rng, layered=cfg.objects.layered_prob)
-    if family in EVERYDAY:
-        return EVERYDAY[family](rng)
-    if family == "asset":
-        from clearstereo.scenes.assets import asset_rand
-
-        return asset_rand(rng, cfg.objects.asset_dir)
-    kind, shape = fam.family_rand(rng, family, cfg.objects.mesh_dir)
-    return kind, [vessels.Part("", family, shape, fam.FAMILY_ROLES[family])]
+    """(kind, parts) of one object of a registered family (`scenes.families`): compound families give several parts."""
+    if family not in FAMILIES:
+        raise ValueError(f"objects.families: unknown family {family!r} (known: {', '.join(FAMILIES)})")
+    return FAMILIES[family].sample(rng, cfg)
 
 
 def part_rotation(part) -> np.ndarray | None:

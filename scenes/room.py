@@ -11,6 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from clearstereo.scenes import objects as fam
+from clearstereo.scenes.families import glass_families, occluder_families
 from clearstereo.scenes.lights import add_sun, colour_temperature, lamp_rand
 from clearstereo.scenes.placement import bounds, object_rand, parts_vertices, place_objects, rig_rand
 from clearstereo.scenes.scene import Shape, StereoRig, look_at, to_matrix, trs
@@ -18,7 +19,6 @@ from clearstereo.scenes.scene import Shape, StereoRig, look_at, to_matrix, trs
 # The world size of one texture tile on the room's surfaces: with 2048-pixel textures a texel is 0.2 mm, under a
 # pixel of a 1280x720 camera at its closest (0.3 m, 75 degrees: 0.36 mm; 55 degrees: 0.24 mm).
 TILE = 0.4
-GLASS_FAMILIES = ("container", "glassware")  # placed first in the cluster (objects.glass_count of them)
 DOOR_TRIES = 40  # spots tried for a glass door before the room records that none was clear
 WALL_T = 0.01  # a window's wall pieces and pane thickness scale
 FACING = {  # rotation taking a quad's +z to face into the room from each wall
@@ -270,7 +270,8 @@ def _occluder(rng, cfg, b, sup: Support, eye, target, pose, placed) -> dict:
     """A bottle, mug, printed carton or can standing on the support's edge nearer the camera than the cluster, towards an
     image edge: partly hides the objects as a real foreground object does. Records why when none fits."""
 
-    family = ("container", "mug", "carton", "can")[int(rng.integers(4))]
+    families = occluder_families()
+    family = families[int(rng.integers(len(families)))]
     kind, parts = object_rand(rng, family, cfg)
     vertices = parts_vertices(parts)
     f = sup.local_front()
@@ -397,7 +398,7 @@ def _fill(rng, cfg, b, main: Support, shell: _Shell, seen, placed: list) -> None
     rest = (max(lo - len(placed), 0), max(hi - len(placed), 0))
     families = cfg.objects.families
     if families.get("asset", 0) > 0:  # the user's own assets next, before clutter fills the view: their share of the rest
-        share = families["asset"] / sum(w for f, w in families.items() if f not in GLASS_FAMILIES and w > 0)
+        share = families["asset"] / sum(w for f, w in families.items() if f not in glass_families() and w > 0)
         n = max(1, int(round(share * sum(rest) / 2)))
         before = len(placed)
         place_objects(rng, cfg, b, seen, count=(n, n), families={"asset": families["asset"]}, placed=placed)
@@ -429,7 +430,7 @@ def room_rand(rng_cam, rng_obj, rng_light, cfg, b) -> StereoRig:
     table_side = cfg.camera.rig == "table_side"
     cluster = _cluster(rng_obj, cfg, main) if table_side else None
     # glass first (Booster's scenes are about it), then everything the families weight, in the same cluster
-    glass = {f: w for f, w in cfg.objects.families.items() if f in GLASS_FAMILIES and w > 0}
+    glass = {f: w for f, w in cfg.objects.families.items() if f in glass_families() and w > 0}
     placed = place_objects(rng_obj, cfg, b, _resting(cfg, main, cluster), count=cfg.objects.glass_count, families=glass) if glass else []
     rig, eye, target, pose = _rig_at(rng_cam, cfg, main, cluster, shell)
     _fill(rng_obj, cfg, b, main, shell, _resting(cfg, main, view=rig if table_side else None), placed)

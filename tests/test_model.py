@@ -304,9 +304,10 @@ def test_bf16_autocast_stays_close_to_fp32():
 
 
 def test_checkpointed_updates_give_the_same_gradients():
+    """Every policy (and the old on/off switch) gives the gradients of keeping everything."""
     left, right = (x[..., :64, :96] for x in inputs_a())
     grads = []
-    for ckpt in (False, True):
+    for ckpt in ("none", "all", "convolutions", True):
         torch.manual_seed(0)
         model = reference_model("vits", checkpoint_updates=ckpt).train()
         for m in model.modules():
@@ -315,9 +316,14 @@ def test_checkpointed_updates_give_the_same_gradients():
         torch.manual_seed(3)
         sum(p.abs().mean() for p in model(left, right, iters=3)).backward()
         grads.append({n: p.grad.clone() for n, p in model.named_parameters() if p.grad is not None})
-    assert grads[0].keys() == grads[1].keys()
-    for n in grads[0]:
-        assert torch.allclose(grads[0][n], grads[1][n], rtol=1e-4, atol=1e-6), n
+    for other in grads[1:]:
+        assert grads[0].keys() == other.keys()
+        for n in grads[0]:
+            assert torch.allclose(grads[0][n], other[n], rtol=1e-4, atol=1e-6), n
+    assert RunOptions(checkpoint_updates=True).checkpoint_updates == "all"
+    assert RunOptions(checkpoint_updates=False).checkpoint_updates == "none"
+    with pytest.raises(ValueError, match="checkpoint_updates"):
+        RunOptions(checkpoint_updates="some")
 
 
 def test_bf16_training_step_keeps_the_guidance_in_float32():

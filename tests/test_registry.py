@@ -84,8 +84,9 @@ def test_every_choice_comes_from_its_registry():
     from clearstereo.render.backends import BACKENDS
     from clearstereo.render.dataset_config import DatasetConfig
     from clearstereo.scenes.config import MaterialConfig, SceneConfig
+    from clearstereo.scenes.families import FAMILIES, glass_families, occluder_families
     from clearstereo.scenes.layouts import LAYOUTS
-    from clearstereo.scenes.objects import FAMILY_ROLES, SAMPLED_FAMILIES
+    from clearstereo.scenes.objects import FAMILY_ROLES
     from clearstereo.scenes.presets import PRESETS
     from clearstereo.training.evaluate import METRICS
     from clearstereo.training.readers import READERS
@@ -100,7 +101,8 @@ def test_every_choice_comes_from_its_registry():
     from clearstereo.scenes.placement import object_rand
 
     cfg, library = SceneConfig(), load_library([])
-    for family in set(SAMPLED_FAMILIES) - {"mesh", "asset"}:  # those two read the user's folders
+    assert glass_families() <= set(FAMILIES) and set(occluder_families()) <= set(FAMILIES)
+    for family in set(FAMILIES) - {"mesh", "asset"}:  # those two read the user's folders
         kind, parts = object_rand(np.random.default_rng(0), family, cfg)
         known = [p.body is not None or (p.template in library if p.template else p.role in MaterialConfig.ROLES) for p in parts]
         assert parts and all(known), (family, [(p.role, p.template) for p in parts])

@@ -161,8 +161,8 @@ def test_room_preset_renders_rooms_that_pass_check(tmp_path):
 def test_room_scenes_rest_objects_on_their_supports():
     from clearstereo.groundtruth.intersect import compound_of
     from clearstereo.scenes.config import SceneConfig
+    from clearstereo.scenes.families import FAMILIES as SAMPLED_FAMILIES
     from clearstereo.scenes.layouts import sample_seed, scene_rand
-    from clearstereo.scenes.objects import SAMPLED_FAMILIES
     from clearstereo.scenes.presets import preset
     from clearstereo.schema import from_dict
 
@@ -366,7 +366,7 @@ def test_table_side_rig_frames_a_cluster_of_glass_and_nothing_floats():
         tops = sorted({round(float(m.vertices[:, 2].max()), 6) for n, m in meshes.items() if n.endswith("_top") or n in ("shelf",)})
         heads = {o.name for o in scene.objects}
         from clearstereo.groundtruth.intersect import compound_of
-        from clearstereo.scenes.objects import SAMPLED_FAMILIES
+        from clearstereo.scenes.families import FAMILIES as SAMPLED_FAMILIES
 
         lowest: dict[str, float] = {}  # each placed object's lowest point over all its parts
         for o in scene.objects:

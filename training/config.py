@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Literal
 
-from clearstereo.model.config import OFFICIAL_TRAIN_ITERS, OFFICIAL_VALID_ITERS, ModelConfig
+from clearstereo.model.config import OFFICIAL_TRAIN_ITERS, OFFICIAL_VALID_ITERS, CheckpointUpdates, ModelConfig
 from clearstereo.schema import layered_config, read_mapping, resolve_path
 from clearstereo.training.augment import AugmentConfig
 
@@ -31,7 +31,7 @@ class TrainConfig:
     # How the network runs (never stored in checkpoints; see model.config.RunOptions).
     corr_implementation: Literal["reg", "alt"] = "reg"
     channels_last_encoders: bool = False
-    checkpoint_updates: bool = False
+    checkpoint_updates: CheckpointUpdates | bool = "convolutions"  # what GRU updates keep for backward (RunOptions)
     steps: int = 100_000
     lr: float = 2e-4
     weight_decay: float = 1e-5
@@ -52,6 +52,8 @@ class TrainConfig:
     val_samples: int = 20
 
     def __post_init__(self):
+        if isinstance(self.checkpoint_updates, bool):  # the on/off switch of earlier versions (config.json of older runs)
+            self.checkpoint_updates = "all" if self.checkpoint_updates else "none"
         if self.seed < 0:
             raise ValueError(f"seed: expected an integer >= 0, got {self.seed}")
         if self.batch_size < 1 or self.steps < 1 or self.train_iters < 1 or self.valid_iters < 1:
