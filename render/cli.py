@@ -29,7 +29,7 @@ def require_dataset(path: str) -> Path:
 
 
 def cmd_render(args) -> int:
-    from clearstereo.render.dataset_config import load_config
+    from clearstereo.render.dataset_config import FLAG_FIELDS, load_config
     from clearstereo.render.generate import generate
     from clearstereo.render.sharding import parse_shard
 
@@ -37,25 +37,8 @@ def cmd_render(args) -> int:
         raise UserError("give either --preset or --config (a config file may name its preset)")
     if args.workers < 1:
         raise UserError(f"--workers: expected >= 1, got {args.workers}")
-    cfg = load_config(
-        args.preset,
-        args.config,
-        args.set,
-        num_scenes=args.num_scenes,
-        seed=args.seed,
-        backend=args.backend,
-        spp=args.spp,
-        width=args.width,
-        height=args.height,
-        variant=args.variant,
-        rr_depth=args.rr_depth,
-        exr=args.exr or None,
-        device=args.device,
-        denoise=args.denoise,
-        adaptive=args.adaptive or None,
-        threads=args.threads,
-        illuminations=args.illuminations,
-    )
+    # flags not given are None (store_true ones too), so they leave the config's value alone
+    cfg = load_config(args.preset, args.config, args.set, **{k: getattr(args, k) for k in FLAG_FIELDS})
     shard = parse_shard(args.shard)
     s = generate(args.out, cfg, shard=shard, workers=args.workers, overwrite=args.overwrite, progress=not args.quiet)
     log.debug("summary: %s", json.dumps(s))
@@ -159,6 +142,27 @@ def cmd_export_blend(args) -> int:
     return 0
 
 
+def _add_backend_flags(parser) -> None:
+    """A flag for each backend's own option (render.backends), typed from its field."""
+    import typing
+
+    from clearstereo.render.backends import option_fields
+
+    for name, (f, tp) in option_fields().items():
+        if "help" not in f.metadata:
+            continue
+        flag = f"--{name.replace('_', '-')}"
+        kinds = [a for a in typing.get_args(tp) or (tp,) if a is not type(None)]
+        if typing.get_origin(tp) is typing.Literal:
+            kinds = [tp]
+        if kinds == [bool]:
+            parser.add_argument(flag, action="store_true", default=None, help=f.metadata["help"])
+        elif typing.get_origin(kinds[0]) is typing.Literal:
+            parser.add_argument(flag, choices=typing.get_args(kinds[0]), help=f.metadata["help"])
+        else:
+            parser.add_argument(flag, type=kinds[0], help=f.metadata["help"])
+
+
 def add_parsers(sub, formatter) -> None:
     from clearstereo.cliargs import add_set_option
     from clearstereo.render.backends import BACKENDS
@@ -174,23 +178,19 @@ def add_parsers(sub, formatter) -> None:
     r.add_argument("--spp", type=int, help="samples per pixel (default: the config's, else the preset's: room 16 denoised, others 64)")
     r.add_argument("--width", type=int, help="image width in pixels (default: the preset's: tiny 64, the others 480)")
     r.add_argument("--height", type=int, help="image height in pixels (default: the preset's: tiny 48, the others 270)")
-    r.add_argument("--variant", help="Mitsuba variant (default: cuda, else llvm, else scalar)")
-    r.add_argument("--rr-depth", type=int, help="Mitsuba: Russian roulette from this path depth (default: the preset's, room 2, else 5)")
-    r.add_argument("--exr", action="store_true", help="also write linear left.exr / right.exr")
+    r.add_argument("--exr", action="store_true", default=None, help="also write linear left.exr / right.exr")
     r.add_argument(
         "--illuminations",
         type=int,
         help="lighting set-ups per scene, sharing one ground truth (illuminations/<k>/left.png ...; default 1)",
     )
-    r.add_argument("--device", choices=["cpu", "cuda", "optix"], help="Blender: Cycles device (default cpu)")
     r.add_argument(
         "--denoise",
         action=argparse.BooleanOptionalAction,
         help="Intel Open Image Denoise on both views, guided by albedo and normals (both backends; default: the preset's, "
         "room on where the denoiser is installed, else off)",
     )
-    r.add_argument("--adaptive", action="store_true", help="Blender: adaptive sampling")
-    r.add_argument("--threads", type=int, help="Blender: fixed CPU thread count (default: all cores)")
+    _add_backend_flags(r)
     r.add_argument("--shard", help="I/N: render every N-th sample starting at I (default: SLURM array, else all)")
     r.add_argument("--workers", type=int, default=1, help="parallel render processes")
     r.add_argument(

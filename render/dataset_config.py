@@ -8,6 +8,7 @@ from pathlib import Path
 from typing import Literal
 
 from clearstereo.errors import UserError
+from clearstereo.render.backends import option_fields
 from clearstereo.scenes.config import MaterialConfig, SceneConfig
 from clearstereo.scenes.presets import DEFAULT_SPP, PRESET_BACKEND_DEFAULTS, PRESETS, preset
 from clearstereo.schema import SchemaError, layered_config, read_mapping, resolve_path
@@ -52,7 +53,8 @@ class DatasetConfig:
             raise ValueError(f"illuminations: expected 1..64, got {self.illuminations}")
 
 
-# Flags of `clearstereo render` and the config field each one sets.
+# Flags of `clearstereo render` and the config field each one sets; a backend's own options
+# (render.backends, with their help) each have a flag of their name.
 FLAG_FIELDS = {
     "num_scenes": "num_scenes",
     "seed": "seed",
@@ -60,14 +62,10 @@ FLAG_FIELDS = {
     "spp": "spp",
     "width": "scene.width",
     "height": "scene.height",
-    "variant": "variant",
-    "rr_depth": "rr_depth",
     "exr": "exr",
-    "device": "device",
     "denoise": "denoise",
-    "adaptive": "adaptive",
-    "threads": "threads",
     "illuminations": "illuminations",
+    **{name: name for name, (f, _) in option_fields().items() if "help" in f.metadata},
 }
 
 
@@ -120,7 +118,7 @@ def _merge(base: dict, over: dict) -> dict:
     return out
 
 
-BACKEND_FIELDS = ("spp", "max_depth", "variant", "rr_depth", "device", "denoise", "adaptive", "threads")
+BACKEND_FIELDS = tuple(option_fields())  # what the config may give a backend (each backend takes its own)
 
 
 def backend_settings(cfg: DatasetConfig) -> dict:

@@ -124,3 +124,27 @@ def test_every_material_kind_has_a_handler_in_each_backend():
 
     assert set(mitsuba.BSDFS) == set(MATERIAL_KINDS)
     assert set(blender.SHADERS) == set(MATERIAL_KINDS)
+
+
+def test_backend_options_are_the_render_flags_and_config_fields():
+    """Each backend's own options (render.backends) are `clearstereo render` flags and dataset config fields of
+    the same name and type: a new option is one field of its backend's options class."""
+    import dataclasses
+    import typing
+
+    from clearstereo.cli import build_parser
+    from clearstereo.render.backends import BACKENDS, option_fields
+    from clearstereo.render.dataset_config import BACKEND_FIELDS, FLAG_FIELDS, DatasetConfig
+
+    sub = next(a for a in build_parser()._actions if a.dest == "command").choices
+    flags = {a.dest: a for a in sub["render"]._actions}
+    config = typing.get_type_hints(DatasetConfig)
+    assert set(BACKEND_FIELDS) == {f.name for cls, _ in BACKENDS.values() for f in dataclasses.fields(cls)}
+    for name, (f, tp) in option_fields().items():
+        assert name in config, f"DatasetConfig has no field {name}"
+        if "help" in f.metadata:
+            assert FLAG_FIELDS[name] == name and name in flags and flags[name].help == f.metadata["help"]
+            if typing.get_origin(tp) is typing.Literal:
+                assert tuple(flags[name].choices) == typing.get_args(tp)
+                assert set(typing.get_args(tp)) <= {a for t in typing.get_args(config[name]) for a in typing.get_args(t)}
+    assert all(k in flags for k in FLAG_FIELDS), "a config flag without its option"

@@ -48,14 +48,20 @@ def mitsuba_refusal(blend_name: str, refused: list[str]) -> str:
     )
 
 
+def _option(default, help: str):
+    """A backend option; `help` becomes its `clearstereo render` flag's help (options every backend shares,
+    spp, max_depth and denoise, have their own flags)."""
+    return dataclasses.field(default=default, metadata={"help": help})
+
+
 @dataclass(frozen=True)
 class MitsubaOptions:
     spp: int = 64
     max_depth: int = DEFAULT_MAX_DEPTH
-    variant: str | None = None  # default: cuda, else llvm, else scalar
+    variant: str | None = _option(None, "Mitsuba variant (default: cuda, else llvm, else scalar)")
     # Path depth from which Russian roulette may end a path (Mitsuba's default 5). Unbiased either way; lower
     # is faster where light bounces long (a closed room: 2 renders it 1.9x faster) at a little more noise.
-    rr_depth: int = 5
+    rr_depth: int = _option(5, "Mitsuba: Russian roulette from this path depth (default: the preset's, room 2, else 5)")
     # Intel Open Image Denoise (pyoidn) on each view, fed with the albedo and shading-normal AOVs, the same
     # settings for both views (as Cycles' --denoise).
     denoise: bool = False
@@ -65,10 +71,10 @@ class MitsubaOptions:
 class BlenderOptions:
     spp: int = 64
     max_depth: int = DEFAULT_MAX_DEPTH
-    device: Literal["cpu", "cuda", "optix"] = "cpu"
+    device: Literal["cpu", "cuda", "optix"] = _option("cpu", "Blender: Cycles device (default cpu)")
     denoise: bool = False  # OIDN
-    adaptive: bool = False
-    threads: int | None = None  # None: Cycles picks
+    adaptive: bool = _option(False, "Blender: adaptive sampling")
+    threads: int | None = _option(None, "Blender: fixed CPU thread count (default: all cores)")
 
 
 # name -> (options class, "module:class"); the module is imported only when the backend is built.
@@ -76,6 +82,18 @@ BACKENDS: dict[str, tuple[type, str]] = {
     "mitsuba": (MitsubaOptions, "clearstereo.render.backends.mitsuba:MitsubaBackend"),
     "blender": (BlenderOptions, "clearstereo.render.backends.blender:BlenderBackend"),
 }
+
+
+def option_fields() -> dict[str, tuple[dataclasses.Field, object]]:
+    """Every option some backend takes, by name: (its field, its type); the first backend's where several share one."""
+    import typing
+
+    out: dict[str, tuple[dataclasses.Field, object]] = {}
+    for cls, _ in BACKENDS.values():
+        hints = typing.get_type_hints(cls)
+        for f in dataclasses.fields(cls):
+            out.setdefault(f.name, (f, hints[f.name]))
+    return out
 
 
 def backend_options(name: str, **options):
