@@ -103,54 +103,12 @@ def compute_ground_truth(scene: Scene, meshes: list[TriangleMesh] | None = None,
     for view in ("left", "right"):
         o, d = rig.pixel_rays(view)
         t, prim = caster.intersect(o, d)
-        z = np.where(prim >= 0, t, 0.0)  # direction has camera-z 1: t is planar depth
-        depth[view] = z
+        depth[view] = np.where(prim >= 0, t, 0.0)  # direction has camera-z 1: t is planar depth
         if view == "left":
             origins, dirs, prim_left = o, d, prim
-
     obj = np.where(prim_left >= 0, caster.owner[np.maximum(prim_left, 0)], -1)
-
-    # Behind: walk through transparent surfaces along the same straight ray; distances stay exact because
-    # each new hit is re-measured from the camera origin, not accumulated.
-    # Every surface crossed is a layer (0 = the first surface), up to and including the first opaque one.
-    behind = depth["left"].copy()
-    layer_depth, layer_obj = [depth["left"].copy()], [obj.copy()]
-    idx = np.nonzero(transparent[obj])[0]
-    t_cur = depth["left"][idx]
-    seen_prim = np.full((len(idx), RECENT), -1, dtype=np.int64)  # the last faces crossed, newest first
-    seen_t = np.zeros((len(idx), RECENT))
-    seen_prim[:, 0], seen_t[:, 0] = prim_left[idx], t_cur
-    for _ in range(MAX_TRANSPARENT_LAYERS):
-        if len(idx) == 0:
-            break
-        p2, t_new = next_hits(caster, origins[idx], dirs[idx], t_cur, seen_prim, seen_t)
-        hit = p2 >= 0
-        behind[idx] = np.where(hit, t_new, 0.0)
-        owner = np.where(hit, caster.owner[np.maximum(p2, 0)], -1)
-        ld, lo = np.zeros(h * w), np.full(h * w, -1, dtype=np.int64)
-        ld[idx], lo[idx] = np.where(hit, t_new, 0.0), owner
-        layer_depth.append(ld)
-        layer_obj.append(lo)
-        keep = hit & transparent[owner]
-        seen_prim = np.concatenate([p2[:, None], seen_prim[:, :-1]], 1)[keep]
-        seen_t = np.concatenate([t_new[:, None], seen_t[:, :-1]], 1)[keep]
-        idx, t_cur = idx[keep], t_new[keep]
-    behind[idx] = 0.0  # more layers than the limit: no valid label
-
-    # Occlusion: is the left first-surface point the first thing the right camera sees in its direction?
-    visible = np.zeros(h * w, dtype=bool)
-    hit_idx = np.nonzero(prim_left >= 0)[0]
-    if len(hit_idx):
-        p = origins[hit_idx] + depth["left"][hit_idx, None] * dirs[hit_idx]
-        right = rig.camera_to_world("right")
-        c = right[:3, 3]
-        cam = (p - c) @ right[:3, :3]  # world -> right camera coordinates
-        with np.errstate(divide="ignore", invalid="ignore"):
-            x = rig.fx * cam[:, 0] / cam[:, 2] + rig.cx
-            y = rig.fy * cam[:, 1] / cam[:, 2] + rig.cy
-        inside = (cam[:, 2] > 0) & (x >= 0) & (x < w) & (y >= 0) & (y < h)
-        blocked = caster.occluded(np.broadcast_to(c, p.shape), p - c, 1.0 - OCCLUSION_MARGIN)
-        visible[hit_idx] = inside & ~blocked
+    behind, layer_depth, layer_obj = _layers(caster, origins, dirs, prim_left, depth["left"], obj, transparent)
+    visible = _visible_in_right(caster, rig, origins, dirs, prim_left, depth["left"])
 
     f32 = lambda a: a.reshape(h, w).astype(np.float32)  # noqa: E731
     return GroundTruth(
@@ -168,3 +126,53 @@ def compute_ground_truth(scene: Scene, meshes: list[TriangleMesh] | None = None,
         layers_class=np.stack([classes[o].reshape(h, w) for o in layer_obj]),
         layers_instance=np.stack([(o + 1).astype(np.uint16).reshape(h, w) for o in layer_obj]),
     )
+
+
+def _layers(caster: RayCaster, origins, dirs, prim_left, depth_left, obj, transparent):
+    """Walk through transparent surfaces along the same straight ray; distances stay exact because each new
+    hit is re-measured from the camera origin, not accumulated. Every surface crossed is a layer (0 = the first
+    surface), up to and including the first opaque one. Returns (behind depth, layer depths, layer objects)."""
+    n = len(depth_left)
+    behind = depth_left.copy()
+    layer_depth, layer_obj = [depth_left.copy()], [obj.copy()]
+    idx = np.nonzero(transparent[obj])[0]
+    t_cur = depth_left[idx]
+    seen_prim = np.full((len(idx), RECENT), -1, dtype=np.int64)  # the last faces crossed, newest first
+    seen_t = np.zeros((len(idx), RECENT))
+    seen_prim[:, 0], seen_t[:, 0] = prim_left[idx], t_cur
+    for _ in range(MAX_TRANSPARENT_LAYERS):
+        if len(idx) == 0:
+            break
+        p2, t_new = next_hits(caster, origins[idx], dirs[idx], t_cur, seen_prim, seen_t)
+        hit = p2 >= 0
+        behind[idx] = np.where(hit, t_new, 0.0)
+        owner = np.where(hit, caster.owner[np.maximum(p2, 0)], -1)
+        ld, lo = np.zeros(n), np.full(n, -1, dtype=np.int64)
+        ld[idx], lo[idx] = np.where(hit, t_new, 0.0), owner
+        layer_depth.append(ld)
+        layer_obj.append(lo)
+        keep = hit & transparent[owner]
+        seen_prim = np.concatenate([p2[:, None], seen_prim[:, :-1]], 1)[keep]
+        seen_t = np.concatenate([t_new[:, None], seen_t[:, :-1]], 1)[keep]
+        idx, t_cur = idx[keep], t_new[keep]
+    behind[idx] = 0.0  # more layers than the limit: no valid label
+    return behind, layer_depth, layer_obj
+
+
+def _visible_in_right(caster: RayCaster, rig, origins, dirs, prim_left, depth_left) -> np.ndarray:
+    """Occlusion: is the left first-surface point the first thing the right camera sees in its direction?"""
+    h, w = rig.height, rig.width
+    visible = np.zeros(h * w, dtype=bool)
+    hit_idx = np.nonzero(prim_left >= 0)[0]
+    if len(hit_idx):
+        p = origins[hit_idx] + depth_left[hit_idx, None] * dirs[hit_idx]
+        right = rig.camera_to_world("right")
+        c = right[:3, 3]
+        cam = (p - c) @ right[:3, :3]  # world -> right camera coordinates
+        with np.errstate(divide="ignore", invalid="ignore"):
+            x = rig.fx * cam[:, 0] / cam[:, 2] + rig.cx
+            y = rig.fy * cam[:, 1] / cam[:, 2] + rig.cy
+        inside = (cam[:, 2] > 0) & (x >= 0) & (x < w) & (y >= 0) & (y < h)
+        blocked = caster.occluded(np.broadcast_to(c, p.shape), p - c, 1.0 - OCCLUSION_MARGIN)
+        visible[hit_idx] = inside & ~blocked
+    return visible

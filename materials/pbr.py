@@ -88,36 +88,8 @@ def _material(g: Gltf, index: int) -> tuple[Material, list[str]]:
         info = ext["KHR_materials_transmission"]["transmissionTexture"]
         transmission *= float(_image(g, _image_index(g, info, where))[..., 0].mean())  # red channel
         notes.append("transmissionTexture: taken at its mean")
-    texture = None
-    if "baseColorTexture" in pbr:
-        info = pbr["baseColorTexture"]
-        image = _image_index(g, info, where)
-        texture = Texture(
-            kind="image", path=str(g.path), image=image, factor=tuple(float(c) for c in base), resolution=_resolution(g, image)
-        )
-        if info.get("texCoord", 0) != 0:
-            notes.append("baseColorTexture: reads TEXCOORD_0, the file asks for another set")
-        if "KHR_texture_transform" in info.get("extensions", {}):
-            notes.append("baseColorTexture: KHR_texture_transform left out")
-    bump = None
-    if "normalTexture" in m:
-        info = m["normalTexture"]
-        image = _image_index(g, info, where)
-        strength = float(info.get("scale", 1.0))
-        if not 0.0 < strength <= 5.0:
-            notes.append(f"normalTexture: scale {strength} taken as {min(max(strength, 1e-3), 5.0)}")
-            strength = min(max(strength, 1e-3), 5.0)
-        bump = BumpMap(kind="image", path=str(g.path), image=image, strength=strength, resolution=_resolution(g, image))
-        if info.get("texCoord", 0) != 0:
-            notes.append("normalTexture: reads TEXCOORD_0, the file asks for another set")
-    if "emissiveTexture" in m:
-        notes.append("emissiveTexture: emission is not rendered")
-    if any(c > 0 for c in m.get("emissiveFactor", (0, 0, 0))) and "emissiveTexture" not in m:
-        notes.append("emissiveFactor: emission is not rendered")
-    if m.get("alphaMode", "OPAQUE") != "OPAQUE":
-        notes.append(f"alphaMode {m['alphaMode']}: rendered and labelled opaque")
-    if "KHR_materials_specular" in ext:
-        notes.append("KHR_materials_specular: left out")
+    texture, bump = _texture(g, pbr, base, where, notes), _normal_map(g, m, where, notes)
+    notes += _left_out(m, ext)
     alpha = float(np.clip(rough, 0.0, 1.0)) ** 2  # glTF roughness is perceptual; ours is the GGX alpha
     mean_base = base * (np.asarray(texture_mean(texture)) if texture is not None else 1.0)
     if transmission >= TRANSMISSIVE:
@@ -143,6 +115,50 @@ def _material(g: Gltf, index: int) -> tuple[Material, list[str]]:
     if rough < GLOSSY:
         return Material(kind="plastic", color=_rgb(base), texture=texture, roughness=alpha, bump_map=bump), notes
     return Material(kind="diffuse", color=_rgb(base), texture=texture, bump_map=bump), notes
+
+
+def _texture(g: Gltf, pbr: dict, base, where: str, notes: list) -> Texture | None:
+    """The base colour texture (times its factor), on the first UV set."""
+    if "baseColorTexture" not in pbr:
+        return None
+    info = pbr["baseColorTexture"]
+    image = _image_index(g, info, where)
+    texture = Texture(kind="image", path=str(g.path), image=image, factor=tuple(float(c) for c in base), resolution=_resolution(g, image))
+    if info.get("texCoord", 0) != 0:
+        notes.append("baseColorTexture: reads TEXCOORD_0, the file asks for another set")
+    if "KHR_texture_transform" in info.get("extensions", {}):
+        notes.append("baseColorTexture: KHR_texture_transform left out")
+    return texture
+
+
+def _normal_map(g: Gltf, m: dict, where: str, notes: list) -> BumpMap | None:
+    """The tangent-space normal texture with its scale (kept within 0-5)."""
+    if "normalTexture" not in m:
+        return None
+    info = m["normalTexture"]
+    image = _image_index(g, info, where)
+    strength = float(info.get("scale", 1.0))
+    if not 0.0 < strength <= 5.0:
+        notes.append(f"normalTexture: scale {strength} taken as {min(max(strength, 1e-3), 5.0)}")
+        strength = min(max(strength, 1e-3), 5.0)
+    bump = BumpMap(kind="image", path=str(g.path), image=image, strength=strength, resolution=_resolution(g, image))
+    if info.get("texCoord", 0) != 0:
+        notes.append("normalTexture: reads TEXCOORD_0, the file asks for another set")
+    return bump
+
+
+def _left_out(m: dict, ext: dict) -> list[str]:
+    """What of the material is not rendered, in the notes scene.info records."""
+    notes = []
+    if "emissiveTexture" in m:
+        notes.append("emissiveTexture: emission is not rendered")
+    if any(c > 0 for c in m.get("emissiveFactor", (0, 0, 0))) and "emissiveTexture" not in m:
+        notes.append("emissiveFactor: emission is not rendered")
+    if m.get("alphaMode", "OPAQUE") != "OPAQUE":
+        notes.append(f"alphaMode {m['alphaMode']}: rendered and labelled opaque")
+    if "KHR_materials_specular" in ext:
+        notes.append("KHR_materials_specular: left out")
+    return notes
 
 
 def texture_mean(texture: Texture) -> tuple[float, float, float]:

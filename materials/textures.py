@@ -4,43 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from clearstereo.materials.spec import PRINT_KINDS, BumpMap, RoughnessMap, Texture
-
-
-def _periodic_value_noise(rng: np.random.Generator, res: int, cells: int, cells_x: int | None = None) -> np.ndarray:
-    """Smooth periodic noise: a random `cells` (rows) x `cells_x` grid, bilinearly interpolated with smoothstep
-    weights (cells_x defaults to cells)."""
-    cells_x = cells if cells_x is None else cells_x
-    grid = rng.random((cells, cells_x))
-
-    def axis(n):
-        x = np.arange(res) * n / res
-        i0 = np.floor(x).astype(int)
-        f = x - i0
-        return i0 % n, (i0 + 1) % n, f * f * (3 - 2 * f)
-
-    (r0, r1, fr), (c0, c1, fc) = axis(cells), axis(cells_x)
-    rows = grid[r0] * (1 - fr)[:, None] + grid[r1] * fr[:, None]
-    return rows[:, c0] * (1 - fc)[None, :] + rows[:, c1] * fc[None, :]
-
-
-def _fbm(rng: np.random.Generator, res: int, cells: int, octaves: int = 5, gain: float = 0.55) -> np.ndarray:
-    """Periodic fractal value noise in [0, 1]."""
-    cells = min(cells, res)  # at least one octave, also on a texture smaller than the noise's first cells
-    w, amp, total = np.zeros((res, res)), 1.0, 0.0
-    for _ in range(octaves):
-        if cells > res:
-            break
-        w += amp * _periodic_value_noise(rng, res, cells)
-        total += amp
-        amp *= gain
-        cells *= 2
-    return w / total
-
-
-def _fibres(rng, res: int, along: int, across: int) -> np.ndarray:
-    """Streaks along u: noise with `across` cells down the rows and `along` cells across the columns."""
-    return _periodic_value_noise(rng, res, min(res, across), min(res, along))
+from clearstereo.materials.noise import fbm, fibres, periodic_value_noise
+from clearstereo.materials.spec import PRINT_KINDS, Texture
 
 
 def _wood(rng, u, v, res, n):
@@ -51,16 +16,16 @@ def _wood(rng, u, v, res, n):
     board = np.floor(y).astype(int) % n
     local = y - np.floor(y)
     # the rings: a board's across-position bent by slow noise stretched along the grain, and a cathedral arch
-    bend = _fibres(rng, res, 2, 2 * n) * 0.7 + _fibres(rng, res, 5, 6 * n) * 0.3
+    bend = fibres(rng, res, 2, 2 * n) * 0.7 + fibres(rng, res, 5, 6 * n) * 0.3
     arch = np.abs(np.sin(np.pi * (u * rng.integers(1, 3, n)[board] + rng.uniform(0, 1, n)[board])))
     rings = (local - 0.5) ** 2 * rng.uniform(8, 20, n)[board] + 1.2 * bend + 0.8 * arch + rng.uniform(0, 10, n)[board]
     f = rings * rng.uniform(1.5, 3.0, n)[board]
     f = f - np.floor(f)
     late = np.clip((f - 0.45) / 0.45, 0, 1) ** 1.5  # early wood light, grading into dark late wood
-    streaks = _fibres(rng, res, 4, res // 16)  # colour streaks along the grain
-    fibres = _fibres(rng, res, 16, res // 2) * 0.6 + _fibres(rng, res, 48, res // 4) * 0.4
-    pores = np.clip((_fibres(rng, res, 96, res // 2) - 0.75) / 0.1, 0, 1)
-    w = 0.85 - 0.5 * late + 0.25 * (streaks - 0.5) + 0.35 * (fibres - 0.5) - 0.15 * pores
+    streaks = fibres(rng, res, 4, res // 16)  # colour streaks along the grain
+    grain = fibres(rng, res, 16, res // 2) * 0.6 + fibres(rng, res, 48, res // 4) * 0.4
+    pores = np.clip((fibres(rng, res, 96, res // 2) - 0.75) / 0.1, 0, 1)
+    w = 0.85 - 0.5 * late + 0.25 * (streaks - 0.5) + 0.35 * (grain - 0.5) - 0.15 * pores
     w *= rng.uniform(0.85, 1.05, n)[board]
     joint = np.minimum(local, 1 - local) < 0.004 * n  # about 1.5 mm at 0.4 m tiles
     ends = rng.uniform(0, 1, n)[board]  # one butt joint per board per tile, at its own place
@@ -71,21 +36,21 @@ def _wood(rng, u, v, res, n):
 def _marble(rng, u, v, res, n):
     """Marble: long wispy veins across the slab (a sine of a gently turbulent phase, the width varying along
     them), fainter fine veins, soft clouds and fine crystals."""
-    turb = _fbm(rng, res, 2, octaves=8, gain=0.6)
-    turb2 = _fbm(rng, res, 4, octaves=7, gain=0.6)
-    width = 0.02 + 0.06 * _fbm(rng, res, 3, octaves=3)
+    turb = fbm(rng, res, 2, octaves=8, gain=0.6)
+    turb2 = fbm(rng, res, 4, octaves=7, gain=0.6)
+    width = 0.02 + 0.06 * fbm(rng, res, 3, octaves=3)
     main = np.abs(np.sin(np.pi * (n * (u + 0.3 * v) + 1.8 * turb)))
     fine = np.abs(np.sin(np.pi * (3 * n * (0.5 * u - v) + 3.0 * turb2)))
     veins = np.exp(-main / width) + 0.35 * np.exp(-fine / 0.02)
-    clouds = _fbm(rng, res, 3, octaves=5)
-    crystals = _periodic_value_noise(rng, res, res // 4)
+    clouds = fbm(rng, res, 3, octaves=5)
+    crystals = periodic_value_noise(rng, res, res // 4)
     return np.clip(0.95 - 0.8 * veins - 0.25 * (clouds - 0.5) + 0.05 * (crystals - 0.5), 0, 1)
 
 
 def _granite(rng, u, v, res, n):
     """Granite and similar stone: a mottled ground with dark and light grains of several sizes."""
-    ground = _fbm(rng, res, max(4, n), octaves=5)
-    grains = _periodic_value_noise(rng, res, res // 6) * 0.6 + _periodic_value_noise(rng, res, res // 3) * 0.4
+    ground = fbm(rng, res, max(4, n), octaves=5)
+    grains = periodic_value_noise(rng, res, res // 6) * 0.6 + periodic_value_noise(rng, res, res // 3) * 0.4
     dark = np.clip((grains - 0.62) / 0.1, 0, 1)
     light = np.clip((0.3 - grains) / 0.1, 0, 1)
     return np.clip(0.6 + 0.35 * (ground - 0.5) - 0.5 * dark + 0.3 * light, 0, 1)
@@ -105,11 +70,11 @@ def _masonry(rng, u, v, n: int, brick: bool, grout: float):
 
 
 def _tiles(rng, u, v, res, n):
-    return np.clip(_masonry(rng, u, v, n, False, 0.03) + 0.08 * (_fbm(rng, res, 32) - 0.5), 0, 1)
+    return np.clip(_masonry(rng, u, v, n, False, 0.03) + 0.08 * (fbm(rng, res, 32) - 0.5), 0, 1)
 
 
 def _brick(rng, u, v, res, n):
-    return np.clip(_masonry(rng, u, v, n, True, 0.04) * (0.8 + 0.2 * _fbm(rng, res, 64)), 0, 1)
+    return np.clip(_masonry(rng, u, v, n, True, 0.04) * (0.8 + 0.2 * fbm(rng, res, 64)), 0, 1)
 
 
 def _fabric(rng, u, v, res, n):
@@ -118,13 +83,13 @@ def _fabric(rng, u, v, res, n):
     over = ((np.floor(u * k) + np.floor(v * k)) % 2).astype(bool)
     across = np.sin(np.pi * (v * k % 1.0)) ** 0.5  # a thread's round profile
     along = np.sin(np.pi * (u * k % 1.0)) ** 0.5
-    return np.clip(np.where(over, across, along) * (0.75 + 0.25 * _fbm(rng, res, 16)), 0, 1)
+    return np.clip(np.where(over, across, along) * (0.75 + 0.25 * fbm(rng, res, 16)), 0, 1)
 
 
 def _plaster(rng, u, v, res, n):
     """Painted plaster: low-contrast blotches and fine grit (enough texture for a matcher, still a wall)."""
-    grit = _fbm(rng, res, 128, octaves=2) * 0.6 + _periodic_value_noise(rng, res, max(2, res // 4)) * 0.4
-    return np.clip(0.55 + 0.5 * (_fbm(rng, res, max(2, n)) - 0.5) + 0.35 * (grit - 0.5), 0, 1)
+    grit = fbm(rng, res, 128, octaves=2) * 0.6 + periodic_value_noise(rng, res, max(2, res // 4)) * 0.4
+    return np.clip(0.55 + 0.5 * (fbm(rng, res, max(2, n)) - 0.5) + 0.35 * (grit - 0.5), 0, 1)
 
 
 def _paper(rng, u, v, res, n):
@@ -140,7 +105,7 @@ def _paper(rng, u, v, res, n):
         text = "".join(rng.choice(letters, int(rng.integers(8, 40))))
         draw.text((int(rng.integers(2, 12)), y), text, fill=int(rng.integers(0, 90)), font=font)
     ink = np.asarray(img, dtype=np.float64) / 255.0
-    return np.clip(ink * (0.85 + 0.15 * _fbm(rng, res, 32)), 0, 1)
+    return np.clip(ink * (0.85 + 0.15 * fbm(rng, res, 32)), 0, 1)
 
 
 # Procedural families beyond two-colour patterns: w in [0, 1] blends colors[0] (w = 0) into colors[1].
@@ -201,7 +166,7 @@ def _texture_image(tex: Texture, base_dir: str | None = None) -> np.ndarray:
         for _ in range(5):  # fractal octaves: fine detail gives stereo matching something to hold on to
             if cells > res:
                 break
-            w += amp * _periodic_value_noise(rng, res, cells)
+            w += amp * periodic_value_noise(rng, res, cells)
             total += amp
             amp *= 0.55
             cells *= 2
@@ -248,86 +213,6 @@ def linear_to_srgb(x: np.ndarray) -> np.ndarray:
     return np.where(x <= 0.0031308, 12.92 * x, 1.055 * np.power(x, 1 / 2.4) - 0.055)
 
 
-def _brushed(rng, res: int, n: int) -> np.ndarray:
-    """Brushing marks: fine streaks running along u (rows of the image vary, columns barely)."""
-    streaks = _periodic_value_noise(rng, res, min(res, 48 * n), 2) * 0.6 + _periodic_value_noise(rng, res, min(res, 12 * n), 4) * 0.4
-    return np.clip((streaks - streaks.mean()) * 3.0 + 0.5, 0, 1)
-
-
-def _scratched(rng, res: int, n: int) -> np.ndarray:
-    """Thin straight scratches at random angles, drawn wrapped so the tile stays seamless."""
-    from PIL import Image, ImageDraw
-
-    img = Image.new("L", (res, res), 0)
-    draw = ImageDraw.Draw(img)
-    for _ in range(12 * n):
-        x, y = rng.uniform(0, res, 2)
-        a, length = rng.uniform(0, np.pi), rng.uniform(0.05, 0.4) * res
-        dx, dy = np.cos(a) * length / 2, np.sin(a) * length / 2
-        shade = int(rng.integers(120, 256))
-        for ox in (-res, 0, res):
-            for oy in (-res, 0, res):
-                draw.line([(x - dx + ox, y - dy + oy), (x + dx + ox, y + dy + oy)], fill=shade, width=1)
-    return np.asarray(img, dtype=np.float64) / 255.0
-
-
-def _smudged(rng, res: int, n: int) -> np.ndarray:
-    """Smudges and fingerprints: soft blotches of a greasy, rougher film over a cleaner surface."""
-    blotch = _fbm(rng, res, max(2, n), octaves=4)
-    t = np.clip((blotch - 0.52) / 0.18, 0, 1)
-    return t * t * (3 - 2 * t)
-
-
-_ROUGHNESS_PATTERNS = {"brushed": _brushed, "scratched": _scratched, "smudged": _smudged}
-
-
-def roughness_image(base: float, rm: RoughnessMap) -> np.ndarray:
-    """(res, res) float32 GGX alpha: `base` where the pattern is 0, rm.high where it is 1 (an image: (high * its
-    green channel)^2, glTF's metallic-roughness texture). Row 0 is v = 1."""
-    if rm.kind == "image":
-        return np.clip((rm.high * gltf_image(rm.path, rm.image, rm.resolution)[..., 1]) ** 2, 1e-3, 1.0).astype(np.float32)
-    w = _ROUGHNESS_PATTERNS[rm.kind](np.random.default_rng(rm.seed), rm.resolution, max(1, int(round(rm.scale))))
-    return np.clip(base + (rm.high - base) * w, 1e-3, 1.0).astype(np.float32)
-
-
-def _ripple(rng, res: int, n: int) -> np.ndarray:
-    """Patterned glass: rounded ridges along u, slightly wavy."""
-    v = (np.arange(res)[::-1, None] + 0.5) / res
-    wobble = _periodic_value_noise(rng, res, max(2, n // 2), max(2, n // 2))
-    return 0.5 + 0.5 * np.sin(2 * np.pi * (n * v + 0.3 * wobble))
-
-
-def _hammered(rng, res: int, n: int) -> np.ndarray:
-    """Hammer dents: round depressions at jittered cell centres (periodic), overlapping."""
-    grid = (np.arange(res) + 0.5) / res
-    u, v = np.meshgrid(grid, grid[::-1])
-    h = np.zeros((res, res))
-    centres = (np.stack(np.meshgrid(np.arange(n), np.arange(n)), -1).reshape(-1, 2) + rng.uniform(0.1, 0.9, (n * n, 2))) / n
-    radius = 0.6 / n
-    k = int(np.ceil(radius * res)) + 2  # a dent reaches this many pixels from its centre
-    for cu, cv in centres:
-        # only the window around the dent (wrapped: the tile stays seamless); the same values as over the whole image
-        if 2 * k + 1 < res:
-            cols = np.arange(int(cu * res) - k, int(cu * res) + k + 1) % res
-            rows = np.arange(res - 1 - int(cv * res) - k, res - 1 - int(cv * res) + k + 1) % res
-            win = np.ix_(rows, cols)
-        else:
-            win = (slice(None), slice(None))
-        du = (u[win] - cu + 0.5) % 1.0 - 0.5
-        dv = (v[win] - cv + 0.5) % 1.0 - 0.5
-        d2 = (du * du + dv * dv) / radius**2
-        h[win] = np.minimum(h[win], np.where(d2 < 1, -((1 - d2) ** 2), 0.0))
-    return h + 1.0
-
-
-def _orange_peel(rng, res: int, n: int) -> np.ndarray:
-    return _fbm(rng, res, max(2, 4 * n), octaves=2)
-
-
-_BUMP_PATTERNS = {"ripple": _ripple, "hammered": _hammered, "orange_peel": _orange_peel}
-BUMP_SLOPE = 0.15  # the steepest slope (rise over run within a feature) at strength 1
-
-
 def gltf_image(path: str, image: int | None, res: int | None = None) -> np.ndarray:
     """(H, W, 3) float64 in [0, 1] of image `image` inside a glTF file (None: the image file at `path`), as
     stored (no sRGB decoding); resampled to (res, res) when `res` is given."""
@@ -343,30 +228,3 @@ def gltf_image(path: str, image: int | None, res: int | None = None) -> np.ndarr
     except (OSError, ValueError) as e:
         raise ValueError(f"{path}: cannot read image{'' if image is None else f' {image}'}: {e}") from None
     return np.asarray(img if res is None else img.resize((res, res), Image.BILINEAR), dtype=np.float64) / 255.0
-
-
-def _normal_map_image(bm: BumpMap) -> np.ndarray:
-    """A glTF normal texture (stored linearly, 0.5 + 0.5 n, +y towards the image's top: our v), its slopes
-    scaled by `strength`, resampled to the map's resolution."""
-    n = gltf_image(bm.path, bm.image, bm.resolution) * 2.0 - 1.0
-    n[..., :2] *= bm.strength
-    n[..., 2] = np.maximum(n[..., 2], 1e-3)  # never below the surface
-    n /= np.linalg.norm(n, axis=-1, keepdims=True)
-    return (0.5 + 0.5 * n).astype(np.float32)
-
-
-def normal_image(bm: BumpMap) -> np.ndarray:
-    """(res, res, 3) float32 tangent-space normal map, OpenGL convention (x along u, y along v, z out), encoded
-    as 0.5 + 0.5 n. Row 0 is v = 1. Normals come from the height field's periodic central differences, scaled
-    so the mean feature slope is BUMP_SLOPE * strength."""
-    if bm.kind == "image":
-        return _normal_map_image(bm)
-    res, n = bm.resolution, max(1, int(round(bm.scale)))
-    h = _BUMP_PATTERNS[bm.kind](np.random.default_rng(bm.seed), res, n)
-    dh_du = (np.roll(h, -1, axis=1) - np.roll(h, 1, axis=1)) / 2
-    dh_dv = -(np.roll(h, -1, axis=0) - np.roll(h, 1, axis=0)) / 2  # rows run down, v runs up
-    mean = np.sqrt(dh_du**2 + dh_dv**2).mean()
-    k = BUMP_SLOPE * bm.strength / max(mean, 1e-12)
-    normal = np.stack([-k * dh_du, -k * dh_dv, np.ones_like(h)], -1)
-    normal /= np.linalg.norm(normal, axis=-1, keepdims=True)
-    return (0.5 + 0.5 * normal).astype(np.float32)

@@ -32,7 +32,7 @@ def fold_batchnorm(model: torch.nn.Module) -> torch.nn.Module:
     """Fold every eval-mode batch norm that follows a convolution into it, in place: the same outputs without a
     normalisation pass per layer (batch norm is slow on CPU). The model is then for inference only: its state
     dict no longer has the norm keys, so do this after loading and never before saving."""
-    from clearstereo.model.layers import ResidualBlock, _Stem
+    from clearstereo.model.layers import ResidualBlock, Stem
 
     for m in model.modules():
         if isinstance(m, ResidualBlock):
@@ -45,7 +45,7 @@ def fold_batchnorm(model: torch.nn.Module) -> torch.nn.Module:
                 _fold(m.downsample[0], m.downsample[1])
                 m.downsample[1] = torch.nn.Identity()
                 m.norm3 = m.downsample[1]
-        elif isinstance(m, _Stem) and isinstance(m.norm1, torch.nn.BatchNorm2d):
+        elif isinstance(m, Stem) and isinstance(m.norm1, torch.nn.BatchNorm2d):
             _fold(m.conv1, m.norm1)
             m.norm1 = torch.nn.Identity()
     return model

@@ -50,11 +50,11 @@ class ResidualBlock(nn.Module):
         return self.relu(x + y)
 
 
-def _layer(in_planes: int, planes: int, norm_fn: str, stride: int) -> nn.Sequential:
+def residual_layer(in_planes: int, planes: int, norm_fn: str, stride: int) -> nn.Sequential:
     return nn.Sequential(ResidualBlock(in_planes, planes, norm_fn, stride), ResidualBlock(planes, planes, norm_fn, 1))
 
 
-class _Stem(nn.Module):
+class Stem(nn.Module):
     """The shared front of both encoders: 7x7 conv and three residual stages to 1/2**downsample, 128 ch."""
 
     def __init__(self, norm_fn: str, downsample: int):
@@ -62,16 +62,16 @@ class _Stem(nn.Module):
         self.norm1 = _norm(norm_fn, 64)
         self.conv1 = nn.Conv2d(3, 64, 7, stride=1 + (downsample > 2), padding=3)
         self.relu1 = nn.ReLU(inplace=True)
-        self.layer1 = _layer(64, 64, norm_fn, 1)
-        self.layer2 = _layer(64, 96, norm_fn, 1 + (downsample > 1))
-        self.layer3 = _layer(96, 128, norm_fn, 1 + (downsample > 0))
+        self.layer1 = residual_layer(64, 64, norm_fn, 1)
+        self.layer2 = residual_layer(64, 96, norm_fn, 1 + (downsample > 1))
+        self.layer3 = residual_layer(96, 128, norm_fn, 1 + (downsample > 0))
 
     def stem(self, x: torch.Tensor) -> torch.Tensor:
         x = self.relu1(self.norm1(self.conv1(x)))
         return self.layer3(self.layer2(self.layer1(x)))
 
 
-class BasicEncoder(_Stem):
+class BasicEncoder(Stem):
     """The feature network: 1/4 resolution (downsample=2), 256 channels, instance norm. Both images run as
     one batch."""
 
@@ -88,19 +88,19 @@ class BasicEncoder(_Stem):
         return list(x.split(images[0].shape[0], dim=0))
 
 
-def _context_heads(dims: list[int], norm_fn: str) -> nn.ModuleList:
+def context_heads(dims: list[int], norm_fn: str) -> nn.ModuleList:
     return nn.ModuleList(nn.Sequential(ResidualBlock(128, 128, norm_fn, 1), nn.Conv2d(128, d, 3, padding=1)) for d in dims)
 
 
-class MultiBasicEncoder(_Stem):
+class MultiBasicEncoder(Stem):
     """RAFT-Stereo's context network: hidden/context features at 1/4, 1/8, 1/16 from the left image."""
 
     def __init__(self, output_dim: list[list[int]], norm_fn: str = "batch", downsample: int = 2):
         super().__init__(norm_fn, downsample)
-        self.layer4 = _layer(128, 128, norm_fn, 2)
-        self.layer5 = _layer(128, 128, norm_fn, 2)
-        self.outputs08 = _context_heads([d[2] for d in output_dim], norm_fn)
-        self.outputs16 = _context_heads([d[1] for d in output_dim], norm_fn)
+        self.layer4 = residual_layer(128, 128, norm_fn, 2)
+        self.layer5 = residual_layer(128, 128, norm_fn, 2)
+        self.outputs08 = context_heads([d[2] for d in output_dim], norm_fn)
+        self.outputs16 = context_heads([d[1] for d in output_dim], norm_fn)
         self.outputs32 = nn.ModuleList(nn.Conv2d(128, d[0], 3, padding=1) for d in output_dim)
 
     def forward(self, x: torch.Tensor) -> list[list[torch.Tensor]]:

@@ -10,7 +10,7 @@ import torch.nn as nn
 import torch.nn.functional as F
 
 from clearstereo.model.dpt import DepthAnythingV2
-from clearstereo.model.layers import _context_heads, _layer
+from clearstereo.model.layers import context_heads, residual_layer
 
 IMAGENET_MEAN = (0.485, 0.456, 0.406)
 IMAGENET_STD = (0.229, 0.224, 0.225)
@@ -30,8 +30,8 @@ class MonoContextEncoder(nn.Module):
         super().__init__()
         dims = [list(hidden_dims), list(hidden_dims)]  # hidden and context widths, per level
         # Registration order gives the official state-dict order.
-        self.outputs08 = _context_heads([d[2] for d in dims], norm_fn)
-        self.outputs16 = _context_heads([d[1] for d in dims], norm_fn)
+        self.outputs08 = context_heads([d[2] for d in dims], norm_fn)
+        self.outputs16 = context_heads([d[1] for d in dims], norm_fn)
         self.outputs32 = nn.ModuleList(nn.Conv2d(128, d[0], 3, padding=1) for d in dims)
         depth_anything = DepthAnythingV2(encoder)
         self.layer1 = nn.Sequential(
@@ -40,8 +40,8 @@ class MonoContextEncoder(nn.Module):
             nn.Conv2d(256, 128, 3, padding=1),
             nn.ReLU(inplace=True),
         )
-        self.layer2 = _layer(128, 128, norm_fn, 2)
-        self.layer3 = _layer(128, 128, norm_fn, 2)
+        self.layer2 = residual_layer(128, 128, norm_fn, 2)
+        self.layer3 = residual_layer(128, 128, norm_fn, 2)
         self.depth_anything = depth_anything
         # Plain attributes in the official code (not in its state dict): non-persistent buffers here.
         self.register_buffer("mean", torch.tensor(IMAGENET_MEAN).view(1, 3, 1, 1), persistent=False)

@@ -163,7 +163,7 @@ def _add_backend_flags(parser) -> None:
             parser.add_argument(flag, type=kinds[0], help=f.metadata["help"])
 
 
-def add_parsers(sub, formatter) -> None:
+def _render_parser(sub, formatter) -> None:
     from clearstereo.cliargs import add_set_option
     from clearstereo.render.backends import BACKENDS
     from clearstereo.scenes.presets import PRESETS
@@ -201,6 +201,10 @@ def add_parsers(sub, formatter) -> None:
     add_set_option(r, "scene.objects.count=[2,4]")
     r.add_argument("--quiet", action="store_true", help="no progress bar")
     r.set_defaults(fn=cmd_render)
+
+
+def add_parsers(sub, formatter) -> None:
+    _render_parser(sub, formatter)
 
     v = sub.add_parser("preview", formatter_class=formatter, help="write a contact sheet PNG of a dataset")
     v.add_argument("dataset", help="dataset folder (holding scenes/)")

@@ -57,7 +57,7 @@ def prepare(out: Path, cfg: DatasetConfig, overwrite: bool = False):
     config refers to, the backend with its variant and device; then an existing dataset's compatibility.
     Returns (material library, backend)."""
     from clearstereo.materials.library import load_library
-    from clearstereo.scenes.layouts import validate
+    from clearstereo.scenes.validate import validate
 
     out = Path(out)
     check_memory(cfg)

@@ -23,6 +23,7 @@ import numpy as np
 
 from clearstereo.bpymodule import bpy_module, quiet_stdout
 from clearstereo.fileio import atomic_write
+from clearstereo.scenes.blenddata import camera_record, light_record, node_tree
 from clearstereo.scenes.mesh import TriangleMesh, concat_meshes
 
 NO_MATERIAL = "(none)"  # triangles without a material: Cycles shades them a plain grey diffuse
@@ -42,7 +43,7 @@ class BlendWorld:
     sha256: str  # of the file's bytes (16 hex digits)
     unit_scale: float  # metres per Blender unit (scene.unit_settings.scale_length)
     groups: dict[str, TriangleMesh]  # material name -> world-space triangles in metres
-    materials: dict[str, dict]  # material name -> its node tree (see _node_tree)
+    materials: dict[str, dict]  # material name -> its node tree (see scenes.blenddata.node_tree)
     world: dict | None  # the world's node tree
     lights: list[dict] = field(default_factory=list)
     cameras: dict[str, dict] = field(default_factory=dict)
@@ -52,133 +53,6 @@ class BlendWorld:
     @property
     def triangles(self) -> int:
         return sum(len(m.faces) for m in self.groups.values())
-
-
-def _value(v):
-    if isinstance(v, (int, float, bool, str)) or v is None:
-        return v
-    try:
-        return [float(x) for x in v]
-    except TypeError:
-        return str(v)
-
-
-PACKED_SUFFIX = {"PNG": ".png", "JPEG": ".jpg", "OPEN_EXR": ".exr", "HDR": ".hdr", "TIFF": ".tif"}
-
-
-@functools.lru_cache(maxsize=1)
-def _packed_dir() -> Path:
-    """Where this process puts the images packed in .blend files (datasets copy them into DIR/assets/)."""
-    import atexit
-    import shutil
-    import tempfile
-
-    d = Path(tempfile.mkdtemp(prefix="clearstereo-packed-"))
-    atexit.register(shutil.rmtree, d, True)
-    return d
-
-
-def _image(img, bpy) -> dict:
-    """What a material needs of an image: its file, whether it is packed, colour space, and its mean."""
-    if img is None:
-        return {"path": None}
-    out = {
-        "name": img.name,
-        "path": str(Path(bpy.path.abspath(img.filepath, library=img.library)).resolve()) if img.filepath else None,
-        "packed": img.packed_file is not None,
-        "colorspace": img.colorspace_settings.name,
-        "source": img.source,
-    }
-    if img.packed_file is not None:  # a file of its own, named by its content, so other renderers can read it
-        data = bytes(img.packed_file.data)
-        suffix = PACKED_SUFFIX.get(img.file_format, Path(img.filepath).suffix or ".img")
-        path = _packed_dir() / f"{hashlib.sha256(data).hexdigest()[:16]}{suffix}"
-        if not path.exists():
-            atomic_write(path, lambda tmp: tmp.write_bytes(data))
-        out["path"] = str(path)
-    w, h = img.size[:]
-    out["size"] = [int(w), int(h)]
-    if w * h > 0:  # reading the size loads the pixels; the mean decides classes of image-driven inputs
-        px = np.empty(w * h * 4, np.float32)
-        img.pixels.foreach_get(px)
-        out["mean"] = [float(c) for c in px.reshape(-1, 4).mean(0)]
-    return out
-
-
-def _node_tree(tree, bpy, output_type: str) -> dict | None:
-    """A node tree as a plain dict: {"output": the active output's name, "nodes": {name: {type, inputs, ...}}},
-    each input {"name", "value"} or {"name", "link": [node, output socket identifier]}; reroutes followed."""
-    if tree is None:
-        return None
-    nodes = {}
-    active = None
-    for n in tree.nodes:
-        rec = {"type": n.bl_idname, "mute": bool(n.mute), "inputs": {}}
-        for s in n.inputs:
-            if not s.enabled:
-                continue
-            links = [lk for lk in s.links if not lk.is_muted] if s.is_linked else []
-            if links:
-                src, out = links[0].from_node, links[0].from_socket
-                while src.bl_idname == "NodeReroute" and src.inputs[0].is_linked:
-                    lk = src.inputs[0].links[0]
-                    src, out = lk.from_node, lk.from_socket
-                rec["inputs"][s.identifier] = {"name": s.name, "link": [src.name, out.identifier]}
-            else:
-                rec["inputs"][s.identifier] = {"name": s.name, "value": _value(getattr(s, "default_value", None))}
-        for prop in ("distribution", "blend_type", "operation", "data_type", "space", "falloff"):
-            if hasattr(n, prop):
-                rec[prop] = str(getattr(n, prop))
-        if n.bl_idname in ("ShaderNodeTexImage", "ShaderNodeTexEnvironment"):
-            rec["image"] = _image(n.image, bpy)
-            rec["projection"] = str(getattr(n, "projection", ""))
-        if n.bl_idname == output_type and getattr(n, "target", "ALL") in ("ALL", "CYCLES"):
-            if active is None or n.is_active_output:
-                active = n.name
-        nodes[n.name] = rec
-    return {"output": active, "nodes": nodes}
-
-
-def _light(ob, matrix, scale: float) -> dict:
-    d = ob.data
-    m = np.asarray(matrix, dtype=np.float64)
-    rec = {
-        "name": ob.name,
-        "type": d.type,
-        "energy": float(d.energy),
-        "color": [float(c) for c in d.color],
-        "position": [float(c) for c in m[:3, 3] * scale],
-        "direction": [float(c) for c in -m[:3, 2] / np.linalg.norm(m[:3, 2])],  # lamps shine along their -z
-        "radius": float(getattr(d, "shadow_soft_size", 0.0)) * scale,
-        "visible_camera": bool(ob.visible_camera),
-    }
-    if d.type == "SPOT":
-        rec["spot_size"], rec["spot_blend"] = float(d.spot_size), float(d.spot_blend)
-    if d.type == "SUN":
-        rec["angle"] = float(d.angle)
-    if d.type == "AREA":
-        sx = float(np.linalg.norm(m[:3, 0])) * scale
-        sy = float(np.linalg.norm(m[:3, 1])) * scale
-        rec["shape"] = str(d.shape)
-        rec["size"] = [float(d.size) * sx, float(d.size_y if d.shape in ("RECTANGLE", "ELLIPSE") else d.size) * sy]
-        rec["axes"] = [[float(c) for c in m[:3, 0] / np.linalg.norm(m[:3, 0])], [float(c) for c in m[:3, 1] / np.linalg.norm(m[:3, 1])]]
-    return rec
-
-
-def _camera(ob, scale: float) -> dict:
-    c = ob.data
-    m = np.asarray(ob.matrix_world, dtype=np.float64)
-    m[:3, 3] *= scale
-    return {
-        "type": str(c.type),
-        "matrix": m.tolist(),  # camera-to-world in Blender's camera axes (looks along -z, +y up)
-        "lens": float(c.lens),
-        "sensor_width": float(c.sensor_width),
-        "sensor_height": float(c.sensor_height),
-        "sensor_fit": str(c.sensor_fit),
-        "shift_x": float(c.shift_x),
-        "shift_y": float(c.shift_y),
-    }
 
 
 def _mesh_triangles(ob, me) -> tuple[np.ndarray, ...]:
@@ -214,7 +88,7 @@ def _collect(bpy, depsgraph, out: dict) -> None:
     for inst in depsgraph.object_instances:
         ob = inst.object
         if ob.type == "LIGHT":
-            lights.append(_light(ob, inst.matrix_world, scale))
+            lights.append(light_record(ob, inst.matrix_world, scale))
             continue
         if ob.type != "MESH" or not inst.show_self:  # curves and text arrive as MESH instances of their own
             continue
@@ -280,9 +154,9 @@ def _read(resolved: str, mtime_ns: int) -> BlendWorld:
         raise BlendError(f"{path}: not a .blend file (it does not start with Blender's header)")
     open_blend(bpy, path)
     bs = bpy.context.scene
-    materials = {m.name: _node_tree(m.node_tree, bpy, "ShaderNodeOutputMaterial") for m in bpy.data.materials}
-    world = _node_tree(bs.world.node_tree, bpy, "ShaderNodeOutputWorld") if bs.world is not None else None
-    cameras = {ob.name: _camera(ob, bs.unit_settings.scale_length) for ob in bs.objects if ob.type == "CAMERA"}
+    materials = {m.name: node_tree(m.node_tree, bpy, "ShaderNodeOutputMaterial") for m in bpy.data.materials}
+    world = node_tree(bs.world.node_tree, bpy, "ShaderNodeOutputWorld") if bs.world is not None else None
+    cameras = {ob.name: camera_record(ob, bs.unit_settings.scale_length) for ob in bs.objects if ob.type == "CAMERA"}
     if bs.camera is None:  # a render needs a camera; a temporary one, unsaved
         cam = bpy.data.objects.new("clearstereo_probe", bpy.data.cameras.new("clearstereo_probe"))
         bs.collection.objects.link(cam)

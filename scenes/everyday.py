@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from clearstereo.scenes.objects import _round, lying_flat, yaw
+from clearstereo.scenes.objects import lying_flat, round_points, yaw
 from clearstereo.scenes.scene import Shape
 from clearstereo.scenes.vessels import CAP_GAP, SEGMENTS, Part, vessel_parts
 
@@ -37,12 +37,12 @@ UPRIGHT = _rotation(lying_flat())  # an outline extruded along z stood in the xz
 
 def _revolve(profile, segments: int = SEGMENTS, outward: str = "right") -> Shape:
     # rounding is idempotent: profiles from vessel_parts (already rounded) keep their exact values
-    return Shape("revolve", {"profile": _round(profile), "segments": segments, "outward": outward})
+    return Shape("revolve", {"profile": round_points(profile), "segments": segments, "outward": outward})
 
 
 def _solid(profile, segments: int = SEGMENTS) -> Shape:
     """A closed solid of revolution (profile from the axis at the bottom to the axis at the top)."""
-    return Shape("revolve", {"profile": _round(profile), "segments": segments})
+    return Shape("revolve", {"profile": round_points(profile), "segments": segments})
 
 
 def _sweep(path, radius, sides: int = 16, aspect: float = 1.0) -> Shape:
@@ -208,7 +208,7 @@ def can_rand(rng: np.random.Generator) -> tuple[str, list[Part]]:
         (r - 0.001, h), (r - 0.003, h), (r - 0.004, h - 0.002), (0.0, h - 0.002),
     ]  # fmt: skip
     z0, z1 = 0.012, h - 0.012
-    band = Shape("revolve", {"profile": _round([(r + CAP_GAP, z0), (r + CAP_GAP, z1)]), "segments": SEGMENTS, "outward": "right"})
+    band = Shape("revolve", {"profile": round_points([(r + CAP_GAP, z0), (r + CAP_GAP, z1)]), "segments": SEGMENTS, "outward": "right"})
     return "can", [
         Part("", "can", _solid(prof), "kitchenware"),
         Part("_label", "label", band, "label", aspect=_r(2 * np.pi * r / (z1 - z0))),

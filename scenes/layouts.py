@@ -8,212 +8,33 @@ sample can be regenerated alone and changing, say, the object count does not cha
 
 from __future__ import annotations
 
-import copy
-
 import numpy as np
 
 from clearstereo import seeds
-from clearstereo.materials import prints
-from clearstereo.materials.library import load_library, material_rand
-from clearstereo.materials.spec import PRINT_KINDS, Material, Texture
+from clearstereo.materials.library import load_library
 from clearstereo.scenes import objects as fam
+from clearstereo.scenes.builder import Builder
 from clearstereo.scenes.config import SceneConfig
 from clearstereo.scenes.families import FAMILIES
 from clearstereo.scenes.lights import add_sun, colour_temperature
-from clearstereo.scenes.placement import bounds, part_rotation, pick, place_objects, rig_rand
+from clearstereo.scenes.placement import bounds, place_objects, rig_rand
 from clearstereo.scenes.room import room_rand
 from clearstereo.scenes.scene import (
     Environment,
-    Light,
     Scene,
-    SceneObject,
     Shape,
     StereoRig,
     look_at,
-    material_key,
-    material_template,
-    to_matrix,
     trs,
 )
 from clearstereo.scenes.texel import fit_resolutions
+from clearstereo.scenes.validate import ENV_SUFFIXES
 
 SAMPLER_VERSION = 1
-TABLE_GAP = fam.TABLE_GAP
-ROLE = fam.FAMILY_ROLES
-
-
-IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg")
-ENV_SUFFIXES = (".exr", ".hdr")
-PHOTO_ROLES = ("floor", "wall", "furniture", "background", "clutter")
-
-
-def validate(cfg: SceneConfig, library: dict[str, dict]) -> None:
-    """Everything a config refers to, checked before any sample is drawn: each weight table names known
-    templates with non-negative weights (one positive), and every user mesh loads."""
-    from clearstereo.schema import SchemaError
-
-    for role in cfg.materials.ROLES:
-        weights = getattr(cfg.materials, role)
-        for name, w in weights.items():
-            if name not in library:
-                raise SchemaError(f"scene.materials.{role}.{name}: no such material template (known: {', '.join(sorted(library))})")
-            if w < 0:
-                raise SchemaError(f"scene.materials.{role}.{name}: weight must be >= 0, got {w}")
-        if not any(w > 0 for w in weights.values()):
-            raise SchemaError(f"scene.materials.{role}: at least one weight must be > 0 (got {weights})")
-    if cfg.materials.texture_dir:
-        from PIL import Image
-
-        for f in fam.user_files(cfg.materials.texture_dir, IMAGE_SUFFIXES, "scene.materials.texture_dir"):
-            try:
-                with Image.open(f) as img:
-                    img.verify()
-            except Exception as e:  # Pillow raises many kinds for junk files
-                raise SchemaError(f"scene.materials.texture_dir: {f}: not a readable image ({e})") from None
-    if cfg.lights.environment_dir:
-        from clearstereo.fileio import hdr_header_ok
-
-        for f in fam.user_files(cfg.lights.environment_dir, ENV_SUFFIXES, "scene.lights.environment_dir"):
-            if not hdr_header_ok(f):
-                raise SchemaError(f"scene.lights.environment_dir: {f}: not an OpenEXR or Radiance .hdr file")
-    if cfg.objects.families.get("asset", 0) > 0:
-        from clearstereo.scenes.assets import check_assets
-
-        try:
-            check_assets(cfg.objects.asset_dir)
-        except ValueError as e:
-            raise SchemaError(f"scene.objects.asset_dir: {str(e).removeprefix('objects.asset_dir: ')}") from None
-    if cfg.layout == "blend":
-        from clearstereo.scenes.blendroom import check_world
-
-        check_world(cfg, library)
-    if cfg.objects.families.get("mesh", 0) > 0:
-        try:
-            files = fam.mesh_files(cfg.objects.mesh_dir)
-            for f in files:
-                from clearstereo.scenes.mesh import load_mesh_file
-
-                load_mesh_file(str(f))
-        except ValueError as e:
-            detail = str(e).removeprefix("objects.mesh_dir: ").removeprefix("path: ")
-            raise SchemaError(f"scene.objects.mesh_dir: {detail}") from None
 
 
 def sample_seed(dataset_seed: int, index: int) -> np.random.SeedSequence:
     return np.random.SeedSequence([int(dataset_seed), int(index)])
-
-
-class _Builder:
-    """Accumulates objects and their per-object materials."""
-
-    def __init__(self, cfg: SceneConfig, library: dict[str, dict], rng_materials: np.random.Generator):
-        self.cfg, self.library, self.rng = cfg, library, rng_materials
-        self.objects: list[SceneObject] = []
-        self.materials: dict = {}
-        self.info: dict = {}  # layout facts recorded in scene.info
-        self.lights: list[Light] = []  # lamps and a sun, where the layout adds them
-        self.environment: Environment | None = None  # a layout's own sky (room: the sun's), else _environment's
-
-    def material(self, role: str, template: str | None = None) -> str:
-        """A new material of `role` (drawn by the role's weights), or of the named template."""
-        m = self.cfg.materials
-        if template is not None:
-            if template not in self.library:
-                raise ValueError(f"material template {template!r}: not in the library (known: {', '.join(sorted(self.library))})")
-            key = material_key(len(self.materials), template)
-            self.materials[key] = material_rand(self.rng, self.library[template], f"material template {template!r}")
-            return key
-        if m.texture_dir and role in PHOTO_ROLES and self.rng.random() < m.photo_share:
-            files = fam.user_files(m.texture_dir, IMAGE_SUFFIXES, "scene.materials.texture_dir")
-            path = files[int(self.rng.integers(len(files)))]
-            key = material_key(len(self.materials), "photo")
-            self.materials[key] = Material(kind="diffuse", texture=Texture(kind="image", path=str(path.resolve())))
-            return key
-        weights = getattr(self.cfg.materials, role)
-        name = pick(self.rng, weights, f"materials.{role}")
-        if name not in self.library:
-            raise ValueError(f"materials.{role}.{name}: no such material template (known: {', '.join(sorted(self.library))})")
-        key = material_key(len(self.materials), name)
-        self.materials[key] = material_rand(self.rng, self.library[name], f"material template {name!r}")
-        return key
-
-    def add(self, name: str, family: str, shape: Shape, transform, material: str | None = None, role: str | None = None) -> None:
-        self.objects.append(
-            SceneObject(
-                name=name,
-                shape=shape,
-                material=material or self.material(role or ROLE[family]),
-                transform=to_matrix(np.asarray(transform)),
-                family=family,
-            )
-        )
-
-    def add_parts(self, name: str, parts: list, transform) -> None:
-        """A compound object: every part in the object's frame. The faces of one liquid share its sampled
-        material (`body`); a face against another dielectric part (`outside_of`: a liquid's glass-side face, the
-        interface under a floating liquid) gets a copy whose outside index is that part's, and every other face
-        sees air."""
-        import dataclasses
-
-        from clearstereo.schema import SchemaError
-
-        base: list[str] = []  # each part's own sampled material
-        for part in parts:
-            if part.body is not None:
-                base.append(base[part.body])
-                continue
-            if part.material is not None:  # the asset file's own material
-                base.append(material_key(len(self.materials), "asset"))
-                self.materials[base[-1]] = copy.deepcopy(part.material)
-                continue
-            key = self.material(part.role, part.template)
-            if part.distinct_from is not None:  # a floating liquid on its own kind is no interface: draw again
-                for _ in range(10):
-                    if material_template(key) != material_template(base[part.distinct_from]):
-                        break
-                    del self.materials[key]
-                    key = self.material(part.role)
-            base.append(key)
-        for k, part in enumerate(parts):
-            key = self._printed(base[k], part)
-            if part.outside_of is not None and self.materials[base[part.outside_of]].kind == "dielectric":
-                outside = self.materials[base[part.outside_of]]
-                if outside.ior == self.materials[key].ior:
-                    role = parts[part.outside_of].role
-                    raise SchemaError(
-                        f"scene.materials.{role} and .{part.role}: a {part.role} with the index of the {role} around it "
-                        f"({outside.ior}) has no visible interface; give the templates different indices"
-                    )
-                if part.outside_of > 0 and outside.medium is not None:
-                    raise SchemaError(f"scene.materials.{parts[part.outside_of].role}: a floating liquid must be clear (no medium)")
-                key = material_key(len(self.materials), f"{material_template(key)}_in_{parts[part.outside_of].role}")
-                self.materials[key] = dataclasses.replace(self.materials[base[k]], ext_ior=outside.ior)
-            m = np.asarray(transform, dtype=np.float64) @ np.asarray(trs(part.offset, part_rotation(part)))
-            self.add(name + part.suffix, part.family, part.shape, m, material=key)
-
-    def _printed(self, key: str, part) -> str:
-        """A printed material fitted to this part's surface. A part's own draw is fitted in place (its aspect,
-        and the words it prints fixed in its texture, so parts sharing it print the same); a part showing
-        another face of a shared print (a book's spine: `layout`) gets a copy under its own key."""
-        import dataclasses
-
-        m = self.materials[key]
-        tex = m.texture
-        if tex is None or tex.kind not in PRINT_KINDS or (part.aspect is None and part.layout is None):
-            return key
-        text = tex.text if tex.text is not None else prints.words(np.random.default_rng(tex.seed), tex.kind)
-        fitted = dataclasses.replace(tex, aspect=part.aspect or tex.aspect, kind=part.layout or tex.kind, text=text)
-        if part.layout is None:
-            self.materials[key] = dataclasses.replace(m, texture=fitted)
-            return key
-        new = material_key(len(self.materials), f"{material_template(key)}_{part.layout}")
-        self.materials[new] = dataclasses.replace(m, texture=fitted)
-        return new
-
-    def emitter(self, name: str, transform, size: float, radiance: float, colour=(1.0, 1.0, 1.0)) -> None:
-        key = material_key(len(self.materials), "light")
-        self.materials[key] = Material(kind="emitter", color=tuple(radiance * c for c in colour))
-        self.add(name, "light", Shape("quad", {"size": [size, size]}), transform, material=key)
 
 
 def _texture_repeats(cfg: SceneConfig) -> float:
@@ -243,7 +64,7 @@ def _environment(rng: np.random.Generator, cfg: SceneConfig) -> Environment:
 
 
 def _area_lights(
-    rng: np.random.Generator, cfg: SceneConfig, b: _Builder, centre: np.ndarray, up_dist: tuple[float, float], spread: float
+    rng: np.random.Generator, cfg: SceneConfig, b: Builder, centre: np.ndarray, up_dist: tuple[float, float], spread: float
 ) -> None:
     for k in range(int(rng.integers(cfg.lights.area_lights[0], cfg.lights.area_lights[1] + 1))):
         pos = centre + np.array([rng.uniform(-spread, spread), rng.uniform(-spread, spread), rng.uniform(*up_dist)])
@@ -252,7 +73,7 @@ def _area_lights(
         b.emitter(f"light{k}", m, size, radiance, colour_temperature(rng, cfg)[0])
 
 
-def tabletop_rand(rng_cam, rng_obj, rng_light, cfg: SceneConfig, b: _Builder) -> StereoRig:
+def tabletop_rand(rng_cam, rng_obj, rng_light, cfg: SceneConfig, b: Builder) -> StereoRig:
     cam = cfg.camera
     target = np.array([0.0, 0.0, 0.05])
     d, e, a = rng_cam.uniform(*cam.distance), np.deg2rad(rng_cam.uniform(*cam.elevation_deg)), np.deg2rad(rng_cam.uniform(*cam.azimuth_deg))
@@ -278,7 +99,7 @@ def tabletop_rand(rng_cam, rng_obj, rng_light, cfg: SceneConfig, b: _Builder) ->
         offset = -(lo + hi) / 2
         # Resting 0.5 mm above the table: a glass bottom coplanar with the table would make both the renderer
         # and the behind-the-glass ground truth pick either surface at random (z-fighting).
-        pos = np.array([xy[0] + offset[0], xy[1] + offset[1], -lo[2] + TABLE_GAP])
+        pos = np.array([xy[0] + offset[0], xy[1] + offset[1], -lo[2] + fam.TABLE_GAP])
         return np.array([xy[0], xy[1], 0.0]), radius, np.asarray(trs(pos, rot, s))
 
     place_objects(rng_obj, cfg, b, propose)
@@ -287,7 +108,7 @@ def tabletop_rand(rng_cam, rng_obj, rng_light, cfg: SceneConfig, b: _Builder) ->
     return rig
 
 
-def flying_rand(rng_cam, rng_obj, rng_light, cfg: SceneConfig, b: _Builder, depth=(1.5, 7.0), backdrop=(9.0, 14.0)) -> StereoRig:
+def flying_rand(rng_cam, rng_obj, rng_light, cfg: SceneConfig, b: Builder, depth=(1.5, 7.0), backdrop=(9.0, 14.0)) -> StereoRig:
     eye = np.array([0.0, 0.0, 1.5])
     target = eye + np.array([rng_cam.uniform(-0.15, 0.15), 1.0, rng_cam.uniform(-0.1, 0.1)])
     rig = rig_rand(rng_cam, cfg, look_at(eye, target))
@@ -320,11 +141,11 @@ def flying_rand(rng_cam, rng_obj, rng_light, cfg: SceneConfig, b: _Builder, dept
     return rig
 
 
-def tiny_rand(rng_cam, rng_obj, rng_light, cfg: SceneConfig, b: _Builder) -> StereoRig:
+def tiny_rand(rng_cam, rng_obj, rng_light, cfg: SceneConfig, b: Builder) -> StereoRig:
     return flying_rand(rng_cam, rng_obj, rng_light, cfg, b, depth=(1.0, 2.5), backdrop=(3.0, 4.0))
 
 
-def blend_rand(rng_cam, rng_obj, rng_light, cfg: SceneConfig, b: _Builder) -> StereoRig:
+def blend_rand(rng_cam, rng_obj, rng_light, cfg: SceneConfig, b: Builder) -> StereoRig:
     from clearstereo.scenes.blendroom import blend_rand as world_rand  # bpy only where a .blend is read
 
     return world_rand(rng_cam, rng_obj, rng_light, cfg, b)
@@ -351,7 +172,7 @@ def scene_rand(seed: np.random.SeedSequence, cfg: SceneConfig, library: dict[str
     """One procedural scene. Deterministic in (seed, cfg, library); `seed` is read, never advanced."""
     library = load_library(cfg.materials.library) if library is None else library
     rng_cam, rng_obj, rng_mat, rng_light = (seeds.rng(seed, k) for k in (seeds.CAMERA, seeds.OBJECTS, seeds.MATERIALS, seeds.LIGHTS))
-    b = _Builder(cfg, library, rng_mat)
+    b = Builder(cfg, library, rng_mat)
     rig = LAYOUTS[cfg.layout](rng_cam, rng_obj, rng_light, cfg, b)
     env = b.environment or _environment(rng_light, cfg)
     camera = _camera_processing(seed, cfg)

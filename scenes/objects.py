@@ -34,7 +34,7 @@ FAMILY_ROLES = {
 }
 
 
-def _catmull_rom(z_ctrl, r_ctrl, n: int) -> tuple[np.ndarray, np.ndarray]:
+def catmull_rom(z_ctrl, r_ctrl, n: int) -> tuple[np.ndarray, np.ndarray]:
     """A smooth curve r(z) through control points (Catmull-Rom, uniform), sampled at n+1 points."""
     z = np.asarray(z_ctrl, float)
     r = np.asarray(r_ctrl, float)
@@ -51,14 +51,14 @@ def _catmull_rom(z_ctrl, r_ctrl, n: int) -> tuple[np.ndarray, np.ndarray]:
     return c[:, 0], c[:, 1]
 
 
-def _round(points) -> list[list[float]]:
+def round_points(points) -> list[list[float]]:
     # Rounded so scene.json stays readable; the rounded values *are* the shape.
     return [[round(float(r), 7), round(float(z), 7)] for r, z in points]
 
 
 def vessel_profile(z_ctrl, r_ctrl, thickness: float, bottom: float, n: int = 24) -> list[list[float]]:
     """Closed (r, z) profile of an open-topped vessel with walls: outer surface up, rim, inner surface down."""
-    z, r = _catmull_rom(z_ctrl, r_ctrl, n)
+    z, r = catmull_rom(z_ctrl, r_ctrl, n)
     r = np.maximum(r, 2.5 * thickness)  # the inner wall must keep a positive radius
     outer = list(zip(r, z))
     keep = z >= bottom
@@ -67,7 +67,7 @@ def vessel_profile(z_ctrl, r_ctrl, thickness: float, bottom: float, n: int = 24)
     inner = list(zip(ri[::-1], zi[::-1]))
     top_r = r[-1]
     prof = [(0.0, z[0]), outer[0], *outer, (top_r, z[-1]), (top_r - thickness, z[-1]), *inner, inner[-1], (0.0, bottom)]
-    return _round(prof)
+    return round_points(prof)
 
 
 def glassware_rand(rng: np.random.Generator, kind: str | None = None) -> tuple[str, Shape]:
@@ -102,7 +102,7 @@ def glassware_rand(rng: np.random.Generator, kind: str | None = None) -> tuple[s
         bowl = vessel_profile([hs, hs + hb * 0.15, hs + hb * 0.5, hs + hb], [rs, rbw * 0.75, rbw, rr], th, hs + rng.uniform(0.003, 0.008))
         # Solid foot and stem below the bowl: replace the bowl's bottom cap with them.
         foot = [[0.0, 0.0], [rf, 0.0], [rf, 0.0], [rf, tf], [rf, tf], [rs * 1.8, tf + 0.004], [rs, tf + 0.012], [rs, hs]]
-        prof = _round([(p[0], p[1]) for p in foot]) + bowl[2:]
+        prof = round_points([(p[0], p[1]) for p in foot]) + bowl[2:]
     else:
         raise ValueError(f"glassware kind {kind!r}")
     return kind, Shape("revolve", {"profile": prof, "segments": 64})

@@ -7,8 +7,8 @@ import numpy as np
 
 from clearstereo.scenes.config import SceneConfig
 from clearstereo.scenes.families import FAMILIES
-from clearstereo.scenes.mesh import build_mesh
 from clearstereo.scenes.scene import StereoRig
+from clearstereo.scenes.shapes import build_mesh
 
 
 def pick(rng: np.random.Generator, weights: dict[str, float], where: str) -> str:

@@ -17,7 +17,8 @@ from typing import Any, Literal
 import numpy as np
 
 from clearstereo.materials.spec import Material
-from clearstereo.scenes.mesh import TriangleMesh, build_mesh
+from clearstereo.scenes.mesh import TriangleMesh
+from clearstereo.scenes.shapes import build_mesh
 from clearstereo.schema import SchemaError, from_dict, to_dict
 
 SCHEMA_VERSION = 1

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from clearstereo.scenes.objects import _catmull_rom, _round
+from clearstereo.scenes.objects import catmull_rom, round_points
 from clearstereo.scenes.scene import Shape
 
 SEGMENTS = 64
@@ -39,7 +39,7 @@ class Part:
 
 
 def _walls(z_ctrl, r_ctrl, thickness: float, bottom: float, n: int):
-    z, r = _catmull_rom(z_ctrl, r_ctrl, n)
+    z, r = catmull_rom(z_ctrl, r_ctrl, n)
     r = np.maximum(r, 2.5 * thickness)
     keep = z > bottom
     zi = np.concatenate([[bottom], z[keep]])
@@ -58,7 +58,7 @@ def vessel_parts(
     outer = [(0.0, z[0]), (r[0], z[0]), *zip(r, z), (r[-1], z[-1]), (r[-1] - thickness, z[-1])]
     inner_down = list(zip(ri[::-1], zi[::-1]))  # rim to bottom
     if fill is None:
-        return [_round([*outer, *inner_down, inner_down[-1], (0.0, bottom)])]
+        return [round_points([*outer, *inner_down, inner_down[-1], (0.0, bottom)])]
     fill = float(np.clip(fill, bottom + 1e-3, zi[-1] - 1e-3))
     top = fill if float_top is None else float(np.clip(float_top, fill + 1e-3, zi[-1] - 1e-3))
     ring, top_ring = (float(np.interp(fill, zi, ri)), fill), (float(np.interp(top, zi, ri)), top)
@@ -70,7 +70,7 @@ def vessel_parts(
     out = [vessel, wetted, surface]
     if float_top is not None:  # the floating liquid's wall band (fill line up to its top) and its free surface
         out += [[ring, *(p for p in inner_down[::-1] if fill < p[1] < top), top_ring], [top_ring, (0.0, top)]]
-    return [_round(p) for p in out]
+    return [round_points(p) for p in out]
 
 
 def _revolve(profile) -> Shape:
@@ -94,6 +94,35 @@ def container_rand(
     with the given probabilities."""
     kind = CONTAINERS[int(rng.integers(len(CONTAINERS)))]
     th = float(rng.uniform(0.0015, 0.003))
+    z, rr, bottom, th, neck = _profile(rng, kind, th)
+    top = float(z[-1])
+    fill = float_top = None
+    if rng.random() < filled:
+        ceiling = (top if neck is None or kind != "bottle" else float(z[2])) - bottom
+        fill = bottom + float(rng.uniform(0.15, 0.85)) * ceiling
+        if layered > 0 and rng.random() < layered:  # a floating layer between the fill line and the liquid ceiling
+            float_top = fill + float(rng.uniform(0.2, 0.5)) * max(bottom + 0.95 * ceiling - fill, 2e-3)
+    profiles = vessel_parts(z, rr, th, bottom, fill, n=32, float_top=float_top)
+    if kind == "wine_glass":  # replace the bowl's bottom cap by a solid foot and stem
+        rf, tf, rs = rng.uniform(0.03, 0.045), rng.uniform(0.003, 0.005), 0.005
+        foot = round_points([(0.0, 0.0), (rf, 0.0), (rf, 0.0), (rf, tf), (rf, tf), (rs * 1.8, tf + 0.004), (rs, tf + 0.012), (rs, z[0])])
+        profiles[0] = foot + profiles[0][2:]
+    parts = [Part("", "glassware", _revolve(profiles[0]), "vessel")]
+    if float_top is not None:  # the floating liquid first: the liquid under it takes its index as outside
+        parts.append(Part("_floating", "liquid", _revolve(profiles[3]), "floating", outside_of=0))
+        parts.append(Part("_floating_surface", "liquid", _revolve(profiles[4]), "floating", body=1))
+        parts.append(Part("_liquid", "liquid", _revolve(profiles[1]), "liquid", outside_of=0, distinct_from=1))
+        parts.append(Part("_liquid_surface", "liquid", _revolve(profiles[2]), "liquid", outside_of=1, body=3))
+    elif fill is not None:
+        parts.append(Part("_liquid", "liquid", _revolve(profiles[1]), "liquid", outside_of=0))
+        parts.append(Part("_liquid_surface", "liquid", _revolve(profiles[2]), "liquid", body=1))
+    parts += _cap_and_label(rng, kind, profiles[0], top, neck, capped, labelled)
+    return kind, parts
+
+
+def _profile(rng: np.random.Generator, kind: str, th: float):
+    """The outer wall's control points of a container kind: (z, r, bottom thickness, wall thickness, neck
+    radius where it takes a cap, else None)."""
     neck = None
     if kind == "tumbler":
         h, rb = rng.uniform(0.08, 0.13), rng.uniform(0.028, 0.04)
@@ -121,29 +150,14 @@ def container_rand(
     else:  # wine glass: the bowl on a solid stem and foot
         hs, hb, rbw = rng.uniform(0.05, 0.09), rng.uniform(0.06, 0.1), rng.uniform(0.035, 0.05)
         z, rr, bottom = [hs, hs + hb * 0.15, hs + hb * 0.5, hs + hb], [0.005, rbw * 0.75, rbw, rbw * rng.uniform(0.72, 0.95)], hs + 0.005
-    top = float(z[-1])
-    fill = float_top = None
-    if rng.random() < filled:
-        ceiling = (top if neck is None or kind != "bottle" else float(z[2])) - bottom
-        fill = bottom + float(rng.uniform(0.15, 0.85)) * ceiling
-        if layered > 0 and rng.random() < layered:  # a floating layer between the fill line and the liquid ceiling
-            float_top = fill + float(rng.uniform(0.2, 0.5)) * max(bottom + 0.95 * ceiling - fill, 2e-3)
-    profiles = vessel_parts(z, rr, th, bottom, fill, n=32, float_top=float_top)
-    if kind == "wine_glass":  # replace the bowl's bottom cap by a solid foot and stem
-        rf, tf, rs = rng.uniform(0.03, 0.045), rng.uniform(0.003, 0.005), 0.005
-        foot = _round([(0.0, 0.0), (rf, 0.0), (rf, 0.0), (rf, tf), (rf, tf), (rs * 1.8, tf + 0.004), (rs, tf + 0.012), (rs, z[0])])
-        profiles[0] = foot + profiles[0][2:]
-    parts = [Part("", "glassware", _revolve(profiles[0]), "vessel")]
-    if float_top is not None:  # the floating liquid first: the liquid under it takes its index as outside
-        parts.append(Part("_floating", "liquid", _revolve(profiles[3]), "floating", outside_of=0))
-        parts.append(Part("_floating_surface", "liquid", _revolve(profiles[4]), "floating", body=1))
-        parts.append(Part("_liquid", "liquid", _revolve(profiles[1]), "liquid", outside_of=0, distinct_from=1))
-        parts.append(Part("_liquid_surface", "liquid", _revolve(profiles[2]), "liquid", outside_of=1, body=3))
-    elif fill is not None:
-        parts.append(Part("_liquid", "liquid", _revolve(profiles[1]), "liquid", outside_of=0))
-        parts.append(Part("_liquid_surface", "liquid", _revolve(profiles[2]), "liquid", body=1))
+    return z, rr, bottom, th, neck
+
+
+def _cap_and_label(rng, kind: str, wall, top: float, neck, capped: float, labelled: float) -> list[Part]:
+    """A screw cap on a necked container, a printed label around a bottle or jar, each with its probability."""
+    parts = []
     if neck is not None and rng.random() < capped:
-        r_out = _outer_radius(profiles[0], top - 0.01, top) + 0.001
+        r_out = _outer_radius(wall, top - 0.01, top) + 0.001
         hc = float(rng.uniform(0.012, 0.025))
         cap = [
             [0.0, top + CAP_GAP],
@@ -153,10 +167,10 @@ def container_rand(
             [r_out, top + CAP_GAP + hc],
             [0.0, top + CAP_GAP + hc],
         ]
-        parts.append(Part("_cap", "cap", Shape("revolve", {"profile": _round(cap), "segments": SEGMENTS}), "cap"))
+        parts.append(Part("_cap", "cap", Shape("revolve", {"profile": round_points(cap), "segments": SEGMENTS}), "cap"))
     if kind in ("bottle", "jar") and rng.random() < labelled:
         z0, z1 = top * 0.15, top * (0.45 if kind == "bottle" else 0.7)
-        rl = _outer_radius(profiles[0], z0, z1) + 0.0005
-        label = Shape("revolve", {"profile": _round([(rl, z0), (rl, z1)]), "segments": SEGMENTS, "outward": "right"})
+        rl = _outer_radius(wall, z0, z1) + 0.0005
+        label = Shape("revolve", {"profile": round_points([(rl, z0), (rl, z1)]), "segments": SEGMENTS, "outward": "right"})
         parts.append(Part("_label", "label", label, "label", aspect=round(2 * np.pi * rl / (z1 - z0), 6)))
-    return kind, parts
+    return parts

@@ -47,6 +47,16 @@ def test_import_directions(package):
         assert not bad, f"{path.relative_to(ROOT)} imports clearstereo.{sorted(bad)}"
 
 
+def test_no_module_takes_another_modules_private_names():
+    """What two modules share is public in the one that defines it (scenes.placement, not layouts._place_objects):
+    an import of another module's _name is a hidden dependency."""
+    for path in python_files(*SOURCE_DIRS):
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.ImportFrom) and (node.module or "").startswith("clearstereo"):
+                private = [a.name for a in node.names if a.name.startswith("_") and not a.name.startswith("__")]
+                assert not private, f"{path.relative_to(ROOT)} imports {private} from {node.module}"
+
+
 def test_shared_core_imports_no_subpackage():
     """clearstereo/*.py (schema, fileio, sample_format, colour, errors) serve everyone; only the dispatcher
     reaches into the subpackages (lazily)."""

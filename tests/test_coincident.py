@@ -135,8 +135,8 @@ def test_a_ray_through_a_shared_edge_crosses_the_face_once():
 def _layered_container():
     """A container with oil floating on water, capped, built by the room's builder from the default templates."""
     from clearstereo.materials.library import load_library
+    from clearstereo.scenes.builder import Builder
     from clearstereo.scenes.config import SceneConfig
-    from clearstereo.scenes.layouts import _Builder
     from clearstereo.scenes.scene import Environment, Scene
     from clearstereo.scenes.vessels import container_rand
 
@@ -145,7 +145,7 @@ def _layered_container():
         kind, parts = container_rand(np.random.default_rng(seed), filled=1.0, layered=1.0, capped=1.0)
         if any(p.role == "cap" for p in parts):
             break
-    b = _Builder(cfg, load_library(cfg.materials.library), np.random.default_rng(1))
+    b = Builder(cfg, load_library(cfg.materials.library), np.random.default_rng(1))
     b.add_parts("c", parts, trs((0, 0, 1.0)))
     scene = Scene(rig=rig(width=16, height=16, f=20.0), objects=b.objects, materials=b.materials, environment=Environment())
     return scene, {o.name: scene.materials[o.material] for o in scene.objects}

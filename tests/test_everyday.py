@@ -11,9 +11,10 @@ from clearstereo.groundtruth import compute_ground_truth
 from clearstereo.materials.spec import Texture
 from clearstereo.materials.textures import texture_image
 from clearstereo.scenes.everyday import EVERYDAY
-from clearstereo.scenes.mesh import build_mesh, extrude, sweep
+from clearstereo.scenes.outline import extrude, sweep
 from clearstereo.scenes.placement import part_rotation, parts_vertices
 from clearstereo.scenes.scene import look_at, trs
+from clearstereo.scenes.shapes import build_mesh
 
 
 def _closed(mesh) -> bool:
@@ -202,7 +203,7 @@ def test_every_template_makes_finite_maps_at_every_fitted_resolution():
     import dataclasses
 
     from clearstereo.materials.library import load_library, material_rand
-    from clearstereo.materials.textures import normal_image, roughness_image
+    from clearstereo.materials.surface_maps import normal_image, roughness_image
     from clearstereo.scenes.texel import SIZES
 
     for name, template in load_library().items():

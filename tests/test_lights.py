@@ -173,7 +173,7 @@ def test_liquid_medium_inside_glass_renders_alike_in_both_backends(density):
 
 def test_roughness_maps_are_exact_patterns_and_render_alike_in_both_backends():
     from clearstereo.materials.spec import RoughnessMap
-    from clearstereo.materials.textures import roughness_image
+    from clearstereo.materials.surface_maps import roughness_image
 
     for kind in ("brushed", "scratched", "smudged"):
         rm = RoughnessMap(kind=kind, high=0.4, scale=4, seed=3)
@@ -226,7 +226,7 @@ def _mitsuba_twice_and_cycles(scene, spp=64):
 
 def test_bump_maps_are_unit_normals_with_the_asked_slope():
     from clearstereo.materials.spec import BumpMap
-    from clearstereo.materials.textures import BUMP_SLOPE, normal_image
+    from clearstereo.materials.surface_maps import BUMP_SLOPE, normal_image
 
     for kind in ("ripple", "hammered", "orange_peel"):
         bm = BumpMap(kind=kind, strength=0.8, scale=4, seed=1)

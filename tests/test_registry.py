@@ -120,10 +120,11 @@ def test_every_material_kind_has_a_handler_in_each_backend():
     """A kind added to materials.spec without its Mitsuba and Blender handlers fails here (and a handler for a
     kind nobody can write is dead code)."""
     from clearstereo.materials.spec import MATERIAL_KINDS
-    from clearstereo.render.backends import blender, mitsuba
+    from clearstereo.render.backends.blender_shaders import SHADERS
+    from clearstereo.render.backends.mitsuba_bsdfs import BSDFS
 
-    assert set(mitsuba.BSDFS) == set(MATERIAL_KINDS)
-    assert set(blender.SHADERS) == set(MATERIAL_KINDS)
+    assert set(BSDFS) == set(MATERIAL_KINDS)
+    assert set(SHADERS) == set(MATERIAL_KINDS)
 
 
 def test_backend_options_are_the_render_flags_and_config_fields():

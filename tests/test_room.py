@@ -9,8 +9,8 @@ from test_groundtruth import TOL_PX, _brute_force_depth, assert_first_surface_ma
 
 from clearstereo.groundtruth import compute_ground_truth
 from clearstereo.materials.spec import Material, Texture
-from clearstereo.scenes.mesh import build_mesh
 from clearstereo.scenes.scene import Shape, look_at, trs
+from clearstereo.scenes.shapes import build_mesh
 from clearstereo.scenes.vessels import container_rand, vessel_parts
 
 WATER = Material(kind="dielectric", ior=1.33)

@@ -9,10 +9,11 @@ from conftest import make_scene
 from clearstereo.groundtruth.raycast import RayCaster
 from clearstereo.scenes import mesh as M
 from clearstereo.scenes.config import SceneConfig
-from clearstereo.scenes.layouts import TABLE_GAP, sample_seed, scene_rand
-from clearstereo.scenes.objects import glassware_rand
+from clearstereo.scenes.layouts import sample_seed, scene_rand
+from clearstereo.scenes.objects import TABLE_GAP, glassware_rand
 from clearstereo.scenes.presets import preset
 from clearstereo.scenes.scene import Shape, load_scene, scene_from_dict, trs
+from clearstereo.scenes.shapes import build_mesh
 from clearstereo.schema import SchemaError, from_dict
 
 
@@ -72,7 +73,7 @@ def test_closed_meshes_are_outward_and_near_analytic_volume(mesh, volume):
 def test_glassware_has_walls(kind):
     """A ray through a vessel's body crosses outer and inner surfaces: 4 hits, and the shell is closed."""
     _, shape = glassware_rand(np.random.default_rng(1), kind)
-    mesh = M.build_mesh(shape.kind, shape.params)
+    mesh = build_mesh(shape.kind, shape.params)
     assert mesh.signed_volume() > 0
     z = mesh.vertices[:, 2]
     h = z.max() - z.min()

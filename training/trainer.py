@@ -213,12 +213,9 @@ def _step(cfg: TrainConfig, env: _Dist, wrapped, batch: dict, state: _State, par
     return {"loss": loss.item(), **stats}, preds[-1]
 
 
-def train(cfg: TrainConfig, out: str | Path, resume: bool = False, progress: bool = True, overwrite: bool = False) -> dict:
-    from tqdm import tqdm
-
-    env = _Dist(cfg.device)
-    out = Path(out)
-    # Everything is checked before anything is written: run folder, data, validation sets, weights.
+def _prepare(cfg: TrainConfig, env: _Dist, out: Path, resume: bool, overwrite: bool):
+    """Everything checked before anything is written (run folder, data, validation sets, weights), then the
+    run folder, the model, optimizer and state (resumed when asked): (stream, validator, params, state, start)."""
     held = check_run_folder(out, resume, overwrite) if env.main else []
     stream = MixtureStream([parse_spec(s) for s in cfg.data], cfg.augment, cfg.seed, cfg.skip_bad)
     val = _Validator(cfg, env.device) if cfg.val and env.main else None
@@ -239,7 +236,16 @@ def train(cfg: TrainConfig, out: str | Path, resume: bool = False, progress: boo
     if env.main:
         write_json(out / "config.json", to_dict(cfg))
         truncate_log(out / "train.jsonl", start)
+    return stream, val, params, state, start
 
+
+def train(cfg: TrainConfig, out: str | Path, resume: bool = False, progress: bool = True, overwrite: bool = False) -> dict:
+    from tqdm import tqdm
+
+    env = _Dist(cfg.device)
+    out = Path(out)
+    stream, val, params, state, start = _prepare(cfg, env, out, resume, overwrite)
+    model, scheduler = state.model, state.scheduler
     wrapped = model
     if env.world > 1:
         wrapped = torch.nn.parallel.DistributedDataParallel(model, device_ids=[env.device.index] if env.device.type == "cuda" else None)

@@ -9,10 +9,13 @@ import time
 import numpy as np
 
 from clearstereo import seeds
-from clearstereo.materials.spec import PLASTIC_IOR, Material, Medium
-from clearstereo.materials.textures import normal_image, roughness_image, texture_image
+from clearstereo.materials.spec import Material, Medium
+from clearstereo.materials.surface_maps import normal_image, roughness_image
+from clearstereo.materials.textures import texture_image
 from clearstereo.render.backends import MEDIUM_MAX_DEPTH, BackendUnavailable, MitsubaOptions, mitsuba_refusal
 from clearstereo.render.backends.environment import MITSUBA_COLUMN_SHIFT, environment_image
+from clearstereo.render.backends.mitsuba_bsdfs import BSDFS, rgb
+from clearstereo.render.backends.oidn import AUX_SPP, denoise, oidn_version, specular_guides
 from clearstereo.scenes.mesh import TriangleMesh
 from clearstereo.scenes.scene import Light, Scene
 from clearstereo.schema import SchemaError
@@ -65,80 +68,9 @@ def choose_variant(preferred: str | None = None) -> str:
     return "scalar_rgb"
 
 
-def _oidn_version() -> str:
-    from importlib import metadata
-
-    return metadata.version("pyoidn")
-
-
-AUX_SPP = 16  # samples per pixel of the albedo/normal guide pass
-
-
-def _denoise(img: np.ndarray, aux: np.ndarray) -> np.ndarray:
-    """OIDN's RT filter: HDR colour (H, W, 3), guided by albedo in [0, 1] and normals in [-1, 1] (H, W, 6)."""
-    import pyoidn
-
-    color = np.ascontiguousarray(np.maximum(img, 0.0))
-    albedo = np.ascontiguousarray(np.clip(aux[..., 0:3], 0.0, 1.0))
-    normal = np.ascontiguousarray(np.clip(np.nan_to_num(aux[..., 3:6]), -1.0, 1.0))
-    return np.asarray(pyoidn.denoise(color, albedo, normal, hdr=True, quality="high"), dtype=np.float32)
-
-
-GUIDE_DEPTH = 8  # specular interfaces a guide ray follows (a glass behind a glass is 4)
-
-
-def specular_guides(mi):
-    """The guides OIDN is trained with: albedo and shading normal of the first non-specular surface along each
-    camera ray, followed through mirrors and smooth glass (refraction taken, reflection where it is total) and
-    weighted by what those surfaces pass; a miss gives the environment's colour (clamped) and a zero normal.
-    First-hit guides show glass as a flat pane, and the denoiser then smooths away what is seen through it."""
-    import drjit as dr
-
-    class SpecularGuides(mi.SamplingIntegrator):
-        def aov_names(self):
-            return ["nx", "ny", "nz"]
-
-        @dr.syntax
-        def sample(self, scene, sampler, ray, medium=None, active=True):
-            import drjit as dr  # dr.syntax recompiles this body, which then sees globals but not closures
-            import mitsuba as mi
-
-            ray = mi.Ray3f(ray)
-            active = mi.Bool(active)
-            weight, albedo, normal = mi.Spectrum(1.0), mi.Spectrum(0.0), mi.Vector3f(0.0)
-            depth = mi.UInt32(0)
-            ctx = mi.BSDFContext()
-            env = scene.environment()
-            while active:
-                si = scene.ray_intersect(ray, active)
-                miss = active & ~si.is_valid()
-                if env is not None:
-                    albedo = dr.select(miss, weight * dr.clip(env.eval(si, miss), 0.0, 1.0), albedo)
-                active &= si.is_valid()
-                bsdf = si.bsdf(ray)
-                delta = mi.has_flag(bsdf.flags(), mi.BSDFFlags.Delta)
-                stop = active & (~delta | (depth + 1 >= GUIDE_DEPTH))
-                albedo = dr.select(stop, weight * bsdf.eval_diffuse_reflectance(si, stop), albedo)
-                normal = dr.select(stop, si.sh_frame.n, normal)
-                active &= ~stop
-                # sample1 = 1: a smooth dielectric refracts unless the reflection is total; mirrors reflect
-                bs, w = bsdf.sample(ctx, si, mi.Float(1.0), mi.Point2f(0.5, 0.5), active)
-                weight = dr.select(active, weight * w, weight)
-                active &= dr.any(w > 0)
-                ray = si.spawn_ray(si.to_world(bs.wo))
-                depth += 1
-            return albedo, mi.Bool(True), [normal.x, normal.y, normal.z]
-
-    return SpecularGuides(mi.Properties())
-
-
 def _mitsuba_columns(img: np.ndarray) -> np.ndarray:
     """Our (Blender-convention) lat-long image in Mitsuba's column convention."""
     return np.ascontiguousarray(np.roll(img, -int(round(MITSUBA_COLUMN_SHIFT * img.shape[1])), axis=1))
-
-
-def _rgb(c) -> dict:
-    return {"type": "rgb", "value": [float(v) for v in c]}
 
 
 class MitsubaBackend:
@@ -190,13 +122,13 @@ class MitsubaBackend:
             "max_depth": self.max_depth,
             "medium_max_depth": MEDIUM_MAX_DEPTH,
             "rr_depth": self.rr_depth,
-            **({"denoise": "oidn", "oidn": _oidn_version()} if self.denoise else {"denoise": False}),
+            **({"denoise": "oidn", "oidn": oidn_version()} if self.denoise else {"denoise": False}),
         }
 
     # -- scene translation -------------------------------------------------------------------------------------
-    def _texture_or_rgb(self, m: Material):
+    def _texture_orrgb(self, m: Material):
         if m.texture is None:
-            return _rgb(m.color)
+            return rgb(m.color)
         return self._bitmap(texture_image(m.texture))
 
     def _bitmap(self, img: np.ndarray) -> dict:
@@ -229,16 +161,16 @@ class MitsubaBackend:
 
     def light(self, light: Light) -> dict:
         if light.kind == "point":
-            return {"type": "point", "position": list(light.position), "intensity": _rgb(light.color)}
+            return {"type": "point", "position": list(light.position), "intensity": rgb(light.color)}
         direction = np.asarray(light.direction, np.float64) / np.linalg.norm(light.direction)
         if light.kind == "sun":
-            return {"type": "directional", "direction": direction.tolist(), "irradiance": _rgb(light.color)}
+            return {"type": "directional", "direction": direction.tolist(), "irradiance": rgb(light.color)}
         pos = np.asarray(light.position, np.float64)
         up = [0.0, 0.0, 1.0] if abs(direction[2]) < 0.9 else [0.0, 1.0, 0.0]
         return {
             "type": "spot",
             "to_world": self.mi.ScalarTransform4f().look_at(origin=pos.tolist(), target=(pos + direction).tolist(), up=up),
-            "intensity": _rgb(light.color),
+            "intensity": rgb(light.color),
             "cutoff_angle": float(light.cone_deg),
             "beam_width": float(light.cone_deg) * (1 - 1e-4),  # a hard edge, as Cycles' spot with blend 0
         }
@@ -248,7 +180,7 @@ class MitsubaBackend:
         # sigma_t = density; scattering = albedo * sigma_t, as the Cycles scatter + absorption pair.
         return {
             "type": "homogeneous",
-            "albedo": _rgb(md.albedo),
+            "albedo": rgb(md.albedo),
             "sigma_t": float(md.density),
             "phase": {"type": "hg", "g": float(md.anisotropy)},
         }
@@ -258,7 +190,7 @@ class MitsubaBackend:
         props = mi.Properties()
         props["bsdf"] = mi.load_dict(self.bsdf(m))
         if m.kind == "emitter":
-            props["emitter"] = mi.load_dict({"type": "area", "radiance": _rgb(m.color)})
+            props["emitter"] = mi.load_dict({"type": "area", "radiance": rgb(m.color)})
         if m.medium is not None:
             props["interior"] = mi.load_dict(self.medium(m.medium))
         has_n, has_uv = mesh.normals is not None, mesh.uvs is not None
@@ -320,7 +252,7 @@ class MitsubaBackend:
         if env.kind == "constant":
             radiance = np.asarray(env.color) * env.intensity
             if radiance.any():  # a black one would only take emitter samples (Mitsuba picks emitters uniformly)
-                d["environment"] = {"type": "constant", "radiance": _rgb(radiance)}
+                d["environment"] = {"type": "constant", "radiance": rgb(radiance)}
         else:
             d["environment"] = {
                 "type": "envmap",
@@ -350,69 +282,7 @@ class MitsubaBackend:
                 aux = self.mi.render(
                     mscene, sensor=index[view], spp=AUX_SPP, seed=seeds.uint32(seed, k, seeds.GUIDES), integrator=self._aux()
                 )
-                img = _denoise(img, np.array(aux, dtype=np.float32))
+                img = denoise(img, np.array(aux, dtype=np.float32))
             out[view] = img
         self.timings = {"scene_build_s": t1 - t0, "render_views_s": time.perf_counter() - t1}
         return out
-
-
-# One BSDF per material kind (materials.spec.MATERIAL_KINDS): (backend, material) -> its plugin dict, before
-# the normal map and the two-sided wrapper.
-BSDFS: dict = {}
-
-
-def _bsdf(*kinds: str):
-    def register(fn):
-        for kind in kinds:
-            BSDFS[kind] = fn
-        return fn
-
-    return register
-
-
-@_bsdf("diffuse")
-def _diffuse(be: MitsubaBackend, m: Material) -> dict:
-    return {"type": "diffuse", "reflectance": be._texture_or_rgb(m)}
-
-
-@_bsdf("emitter")
-def _emitter_surface(be: MitsubaBackend, m: Material) -> dict:
-    return {"type": "diffuse", "reflectance": _rgb((0, 0, 0))}  # the light is the area emitter of its mesh
-
-
-@_bsdf("plastic")
-def _plastic(be: MitsubaBackend, m: Material) -> dict:
-    if m.roughness == 0:  # smooth: equals Cycles' Principled at roughness 0 (within 0.1 %)
-        return {"type": "plastic", "diffuse_reflectance": be._texture_or_rgb(m), "int_ior": PLASTIC_IOR}
-    # Rough: Mitsuba's roughplastic loses energy with roughness (30-90 % darker than Cycles' Principled at alpha
-    # 0.3-0.5); its principled BSDF stays within 2-9 % of Cycles (tests/test_blender.py).
-    return {
-        "type": "principled",
-        "base_color": be._texture_or_rgb(m),
-        "roughness": math.sqrt(m.roughness),
-        "metallic": 0.0,
-        "eta": PLASTIC_IOR,
-    }
-
-
-@_bsdf("conductor")
-def _conductor(be: MitsubaBackend, m: Material) -> dict:
-    rough = m.roughness > 0 or m.roughness_map is not None
-    d = {"type": "roughconductor" if rough else "conductor", "material": "none", "specular_reflectance": _rgb(m.color)}
-    if rough:
-        d.update(alpha=be._alpha(m), distribution="ggx")
-    return d
-
-
-@_bsdf("dielectric")
-def _dielectric(be: MitsubaBackend, m: Material) -> dict:
-    rough = m.roughness > 0 or m.roughness_map is not None
-    d = {
-        "type": "roughdielectric" if rough else "dielectric",
-        "int_ior": m.ior,
-        "ext_ior": m.ext_ior,
-        "specular_transmittance": _rgb(m.tint),
-    }
-    if rough:
-        d.update(alpha=be._alpha(m), distribution="ggx")
-    return d

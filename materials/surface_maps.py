@@ -1,0 +1,117 @@
+"""Roughness and normal maps as float32 images (both backends receive the same pixels): brushed, scratched and
+smudged roughness, ripple, hammered and orange-peel bumps, or a glTF file's own textures. Row 0 is v = 1."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from clearstereo.materials.noise import fbm, periodic_value_noise
+from clearstereo.materials.spec import BumpMap, RoughnessMap
+from clearstereo.materials.textures import gltf_image
+
+
+def _brushed(rng, res: int, n: int) -> np.ndarray:
+    """Brushing marks: fine streaks running along u (rows of the image vary, columns barely)."""
+    streaks = periodic_value_noise(rng, res, min(res, 48 * n), 2) * 0.6 + periodic_value_noise(rng, res, min(res, 12 * n), 4) * 0.4
+    return np.clip((streaks - streaks.mean()) * 3.0 + 0.5, 0, 1)
+
+
+def _scratched(rng, res: int, n: int) -> np.ndarray:
+    """Thin straight scratches at random angles, drawn wrapped so the tile stays seamless."""
+    from PIL import Image, ImageDraw
+
+    img = Image.new("L", (res, res), 0)
+    draw = ImageDraw.Draw(img)
+    for _ in range(12 * n):
+        x, y = rng.uniform(0, res, 2)
+        a, length = rng.uniform(0, np.pi), rng.uniform(0.05, 0.4) * res
+        dx, dy = np.cos(a) * length / 2, np.sin(a) * length / 2
+        shade = int(rng.integers(120, 256))
+        for ox in (-res, 0, res):
+            for oy in (-res, 0, res):
+                draw.line([(x - dx + ox, y - dy + oy), (x + dx + ox, y + dy + oy)], fill=shade, width=1)
+    return np.asarray(img, dtype=np.float64) / 255.0
+
+
+def _smudged(rng, res: int, n: int) -> np.ndarray:
+    """Smudges and fingerprints: soft blotches of a greasy, rougher film over a cleaner surface."""
+    blotch = fbm(rng, res, max(2, n), octaves=4)
+    t = np.clip((blotch - 0.52) / 0.18, 0, 1)
+    return t * t * (3 - 2 * t)
+
+
+_ROUGHNESS_PATTERNS = {"brushed": _brushed, "scratched": _scratched, "smudged": _smudged}
+
+
+def roughness_image(base: float, rm: RoughnessMap) -> np.ndarray:
+    """(res, res) float32 GGX alpha: `base` where the pattern is 0, rm.high where it is 1 (an image: (high * its
+    green channel)^2, glTF's metallic-roughness texture). Row 0 is v = 1."""
+    if rm.kind == "image":
+        return np.clip((rm.high * gltf_image(rm.path, rm.image, rm.resolution)[..., 1]) ** 2, 1e-3, 1.0).astype(np.float32)
+    w = _ROUGHNESS_PATTERNS[rm.kind](np.random.default_rng(rm.seed), rm.resolution, max(1, int(round(rm.scale))))
+    return np.clip(base + (rm.high - base) * w, 1e-3, 1.0).astype(np.float32)
+
+
+def _ripple(rng, res: int, n: int) -> np.ndarray:
+    """Patterned glass: rounded ridges along u, slightly wavy."""
+    v = (np.arange(res)[::-1, None] + 0.5) / res
+    wobble = periodic_value_noise(rng, res, max(2, n // 2), max(2, n // 2))
+    return 0.5 + 0.5 * np.sin(2 * np.pi * (n * v + 0.3 * wobble))
+
+
+def _hammered(rng, res: int, n: int) -> np.ndarray:
+    """Hammer dents: round depressions at jittered cell centres (periodic), overlapping."""
+    grid = (np.arange(res) + 0.5) / res
+    u, v = np.meshgrid(grid, grid[::-1])
+    h = np.zeros((res, res))
+    centres = (np.stack(np.meshgrid(np.arange(n), np.arange(n)), -1).reshape(-1, 2) + rng.uniform(0.1, 0.9, (n * n, 2))) / n
+    radius = 0.6 / n
+    k = int(np.ceil(radius * res)) + 2  # a dent reaches this many pixels from its centre
+    for cu, cv in centres:
+        # only the window around the dent (wrapped: the tile stays seamless); the same values as over the whole image
+        if 2 * k + 1 < res:
+            cols = np.arange(int(cu * res) - k, int(cu * res) + k + 1) % res
+            rows = np.arange(res - 1 - int(cv * res) - k, res - 1 - int(cv * res) + k + 1) % res
+            win = np.ix_(rows, cols)
+        else:
+            win = (slice(None), slice(None))
+        du = (u[win] - cu + 0.5) % 1.0 - 0.5
+        dv = (v[win] - cv + 0.5) % 1.0 - 0.5
+        d2 = (du * du + dv * dv) / radius**2
+        h[win] = np.minimum(h[win], np.where(d2 < 1, -((1 - d2) ** 2), 0.0))
+    return h + 1.0
+
+
+def _orange_peel(rng, res: int, n: int) -> np.ndarray:
+    return fbm(rng, res, max(2, 4 * n), octaves=2)
+
+
+_BUMP_PATTERNS = {"ripple": _ripple, "hammered": _hammered, "orange_peel": _orange_peel}
+BUMP_SLOPE = 0.15  # the steepest slope (rise over run within a feature) at strength 1
+
+
+def _normal_map_image(bm: BumpMap) -> np.ndarray:
+    """A glTF normal texture (stored linearly, 0.5 + 0.5 n, +y towards the image's top: our v), its slopes
+    scaled by `strength`, resampled to the map's resolution."""
+    n = gltf_image(bm.path, bm.image, bm.resolution) * 2.0 - 1.0
+    n[..., :2] *= bm.strength
+    n[..., 2] = np.maximum(n[..., 2], 1e-3)  # never below the surface
+    n /= np.linalg.norm(n, axis=-1, keepdims=True)
+    return (0.5 + 0.5 * n).astype(np.float32)
+
+
+def normal_image(bm: BumpMap) -> np.ndarray:
+    """(res, res, 3) float32 tangent-space normal map, OpenGL convention (x along u, y along v, z out), encoded
+    as 0.5 + 0.5 n. Row 0 is v = 1. Normals come from the height field's periodic central differences, scaled
+    so the mean feature slope is BUMP_SLOPE * strength."""
+    if bm.kind == "image":
+        return _normal_map_image(bm)
+    res, n = bm.resolution, max(1, int(round(bm.scale)))
+    h = _BUMP_PATTERNS[bm.kind](np.random.default_rng(bm.seed), res, n)
+    dh_du = (np.roll(h, -1, axis=1) - np.roll(h, 1, axis=1)) / 2
+    dh_dv = -(np.roll(h, -1, axis=0) - np.roll(h, 1, axis=0)) / 2  # rows run down, v runs up
+    mean = np.sqrt(dh_du**2 + dh_dv**2).mean()
+    k = BUMP_SLOPE * bm.strength / max(mean, 1e-12)
+    normal = np.stack([-k * dh_du, -k * dh_dv, np.ones_like(h)], -1)
+    normal /= np.linalg.norm(normal, axis=-1, keepdims=True)
+    return (0.5 + 0.5 * normal).astype(np.float32)

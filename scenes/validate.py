@@ -1,0 +1,61 @@
+"""A scene config checked against what it refers to, before any sample is drawn."""
+
+from __future__ import annotations
+
+from clearstereo.scenes import objects as fam
+from clearstereo.scenes.builder import IMAGE_SUFFIXES
+from clearstereo.scenes.config import SceneConfig
+
+ENV_SUFFIXES = (".exr", ".hdr")
+
+
+def validate(cfg: SceneConfig, library: dict[str, dict]) -> None:
+    """Everything a config refers to, checked before any sample is drawn: each weight table names known
+    templates with non-negative weights (one positive), and every user mesh loads."""
+    from clearstereo.schema import SchemaError
+
+    for role in cfg.materials.ROLES:
+        weights = getattr(cfg.materials, role)
+        for name, w in weights.items():
+            if name not in library:
+                raise SchemaError(f"scene.materials.{role}.{name}: no such material template (known: {', '.join(sorted(library))})")
+            if w < 0:
+                raise SchemaError(f"scene.materials.{role}.{name}: weight must be >= 0, got {w}")
+        if not any(w > 0 for w in weights.values()):
+            raise SchemaError(f"scene.materials.{role}: at least one weight must be > 0 (got {weights})")
+    if cfg.materials.texture_dir:
+        from PIL import Image
+
+        for f in fam.user_files(cfg.materials.texture_dir, IMAGE_SUFFIXES, "scene.materials.texture_dir"):
+            try:
+                with Image.open(f) as img:
+                    img.verify()
+            except Exception as e:  # Pillow raises many kinds for junk files
+                raise SchemaError(f"scene.materials.texture_dir: {f}: not a readable image ({e})") from None
+    if cfg.lights.environment_dir:
+        from clearstereo.fileio import hdr_header_ok
+
+        for f in fam.user_files(cfg.lights.environment_dir, ENV_SUFFIXES, "scene.lights.environment_dir"):
+            if not hdr_header_ok(f):
+                raise SchemaError(f"scene.lights.environment_dir: {f}: not an OpenEXR or Radiance .hdr file")
+    if cfg.objects.families.get("asset", 0) > 0:
+        from clearstereo.scenes.assets import check_assets
+
+        try:
+            check_assets(cfg.objects.asset_dir)
+        except ValueError as e:
+            raise SchemaError(f"scene.objects.asset_dir: {str(e).removeprefix('objects.asset_dir: ')}") from None
+    if cfg.layout == "blend":
+        from clearstereo.scenes.blendroom import check_world
+
+        check_world(cfg, library)
+    if cfg.objects.families.get("mesh", 0) > 0:
+        try:
+            files = fam.mesh_files(cfg.objects.mesh_dir)
+            for f in files:
+                from clearstereo.scenes.shapes import load_mesh_file
+
+                load_mesh_file(str(f))
+        except ValueError as e:
+            detail = str(e).removeprefix("objects.mesh_dir: ").removeprefix("path: ")
+            raise SchemaError(f"scene.objects.mesh_dir: {detail}") from None
