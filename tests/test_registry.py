@@ -108,6 +108,9 @@ def test_every_choice_comes_from_its_registry():
         assert parts and all(known), (family, [(p.role, p.template) for p in parts])
     assert set(FAMILY_ROLES.values()) <= set(MaterialConfig.ROLES) | {"light"}
     assert set(READERS) <= set(METRICS) | {"clearstereo-behind", "clearstereo-layers"}, "a reader without a protocol"
+    from clearstereo.training.metrics import NAMES
+
+    assert all(set(names) <= set(NAMES) for names in METRICS.values()), "a protocol metric nobody computes"
     sub = next(a for a in build_parser()._actions if a.dest == "command").choices
     render = {a.dest: a for a in sub["render"]._actions}
     assert all(name in render["preset"].help for name in PRESETS) and all(name in render["backend"].help for name in BACKENDS)

@@ -9,8 +9,10 @@ from pathlib import Path
 
 import torch
 
+from clearstereo.training.metrics import TRAIN_THRESHOLDS
+
 log = logging.getLogger("clearstereo.train")
-SCALARS = ("loss", "epe", "bad1", "bad3", "lr", "step_time", "data_time")  # of each step, to TensorBoard
+SCALARS = ("loss", "epe", *(f"bad{t}" for t in TRAIN_THRESHOLDS), "lr", "step_time", "data_time")  # of each step, to TensorBoard
 
 
 def _tb_writer(out: Path):

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import torch
 
+from clearstereo.training.metrics import TRAIN_THRESHOLDS
+
 MAX_FLOW = 700.0
 
 
@@ -31,6 +33,6 @@ def sequence_loss(
     with torch.no_grad():
         epe = (predictions[-1].float() - flow_gt).abs()[mask]
         stats = {"epe": float(epe.mean()) if epe.numel() else float("nan")}
-        for t in (1, 3, 5):
+        for t in TRAIN_THRESHOLDS:
             stats[f"bad{t}"] = float((epe > t).float().mean() * 100) if epe.numel() else float("nan")
     return loss, stats

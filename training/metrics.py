@@ -4,8 +4,13 @@ from __future__ import annotations
 
 import numpy as np
 
+# The metrics every report draws from (evaluation protocols pick theirs, training logs its own few).
+THRESHOLDS = (1, 2, 3, 5, 6, 8)  # bad-x: percent of pixels with an error over x px
+NAMES = ("epe", "rmse", *(f"bad{t}" for t in THRESHOLDS))
+TRAIN_THRESHOLDS = (1, 3, 5)  # what each training step logs beside its EPE
 
-def image_metrics(pred: np.ndarray, gt: np.ndarray, mask: np.ndarray, thresholds=(1, 2, 3, 5, 6, 8)) -> dict | None:
+
+def image_metrics(pred: np.ndarray, gt: np.ndarray, mask: np.ndarray, thresholds=THRESHOLDS) -> dict | None:
     """Metrics of one image over `mask` (None when the mask is empty)."""
     m = mask & np.isfinite(gt) & np.isfinite(pred)
     if not m.any():

@@ -2,7 +2,7 @@
 
 RUN_DIR/
   config.json                 the full TrainConfig of the run
-  train.jsonl                 one JSON object per logged step (step, loss, epe, bad1/3/5, lr, step_time, data_time)
+  train.jsonl                 one JSON object per logged step (step, loss, epe, bad1/3/5 (metrics.TRAIN_THRESHOLDS), lr, step_time, data_time)
   val.jsonl                   one JSON object per validation (step and each set's metrics)
   checkpoints/model_XXXXXXX.pth   model weights in the official layout (module. keys) + our config
   checkpoints/trainer_state.pt    optimizer, scheduler, scaler, step, RNG states, data position
