@@ -2,6 +2,7 @@
 
 Each configuration runs in its own process so its peak RSS is its own. Prints one JSON object.
 Usage: python bench/model_bench.py [--sizes 384x1248 544x960] [--iters 32] [--threads 2] [--device cpu]
+       [--compiles 0 1] [--stages 1]   (torch.compile A/B; seconds per stage: encoders, ViT, correlation, updates, fusion)
 Random weights: speed and memory do not depend on the values.
 """
 
@@ -25,7 +26,7 @@ def run_one(args) -> dict:
     torch.manual_seed(0)
     dev = torch.device(args.device)
     h, w = map(int, args.size.split("x"))
-    cfg, run, fmt = model_config(args, corr_implementation=args.corr)
+    cfg, run, fmt = model_config(args, corr_implementation=args.corr, compile=bool(args.compile))
     model = StereoModel(cfg, run).to(dev).eval()
     if args.fold_bn:
         from clearstereo.model.inference import fold_batchnorm
@@ -51,6 +52,7 @@ def run_one(args) -> dict:
         "model": args.model,
         "corr": args.corr,
         "fold_bn": bool(args.fold_bn),
+        "compile": bool(args.compile),
         "size": args.size,
         "iters": args.iters,
         "amp": args.amp,
@@ -192,13 +194,24 @@ def main() -> None:
     ap.add_argument("--fold-bn", type=int, default=1, help="fold batch norms into convolutions (what predict/evaluate do)")
     ap.add_argument("--flops", type=int, default=1, help="also count GFLOP per pair (two short extra runs)")
     ap.add_argument("--stages", type=int, default=1, help="also time each stage (one more forward pass)")
+    ap.add_argument(
+        "--compiles", nargs="+", type=int, default=[0], help="0/1: torch.compile of the update block and GF (RunOptions.compile)"
+    )
+    ap.add_argument("--compile", type=int, default=0, help=argparse.SUPPRESS)
     ap.add_argument("--corr", default="reg", help=argparse.SUPPRESS)
     ap.add_argument("--size", default="384x1248", help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.one:
         print(json.dumps(run_one(args)))
         return
-    axes = {"size": args.sizes, "model": args.models, "corr": args.corrs, "amp": args.amps, "layout": args.layouts}
+    axes = {
+        "size": args.sizes,
+        "model": args.models,
+        "corr": args.corrs,
+        "amp": args.amps,
+        "layout": args.layouts,
+        "compile": args.compiles,
+    }
     rows = sweep(
         __file__,
         axes,
@@ -226,7 +239,7 @@ def main() -> None:
         base = {
             (r["model"], r["corr"]): r
             for r in rows
-            if r.get("size") == size and "seconds" in r and r["amp"] == "none" and r["layout"] == "encoders"
+            if r.get("size") == size and "seconds" in r and r["amp"] == "none" and r["layout"] == args.layouts[0] and not r.get("compile")
         }
         fused = [m for m in args.models if m != "raftstereo"]
         if fused and ("raftstereo", "reg") in base and (fused[0], "reg") in base:

@@ -50,7 +50,7 @@ def test_cycles_depth_equals_ground_truth(backend, view, hide_glass):
 
 
 def test_camera_intrinsics_mapping():
-    from clearstereo.render.backends.blender import camera_intrinsics
+    from clearstereo.render.backends.blender_world import camera_intrinsics
 
     r = rig(width=200, height=100, f=150.0, cx=90.0, cy=60.0)
     k = camera_intrinsics(r)

@@ -4,7 +4,6 @@ views rendered from one build. Only this module imports bpy."""
 from __future__ import annotations
 
 import dataclasses
-import math
 import os
 import tempfile
 import time
@@ -18,13 +17,9 @@ from clearstereo.materials.spec import Material
 from clearstereo.materials.surface_maps import normal_image
 from clearstereo.render.backends import MEDIUM_MAX_DEPTH, BackendUnavailable, BlenderOptions
 from clearstereo.render.backends.blender_shaders import SHADERS, Tree, volume_shader
-from clearstereo.render.backends.environment import environment_image
+from clearstereo.render.backends.blender_world import add_camera, add_light, add_world
 from clearstereo.scenes.mesh import TriangleMesh
-from clearstereo.scenes.scene import Light, Scene, look_at
-
-SENSOR_WIDTH_MM = 36.0
-# Blender cameras look down -z with +y up; ours use OpenCV axes (x right, y down, z forward).
-_CV_TO_BLENDER = np.diag([1.0, -1.0, -1.0, 1.0])
+from clearstereo.scenes.scene import Scene
 
 
 def import_bpy():
@@ -34,23 +29,7 @@ def import_bpy():
         raise BackendUnavailable(str(e)) from None
 
 
-def camera_intrinsics(rig) -> dict:
-    """Lens, sensor and shift reproducing fx, cx, cy exactly (shifts are in units of the sensor width)."""
-    if abs(rig.fx - rig.fy) > 1e-9 * rig.fx:
-        raise ValueError("rig: the Blender backend needs square pixels (fx == fy)")
-    return {
-        "sensor_fit": "HORIZONTAL",
-        "sensor_width": SENSOR_WIDTH_MM,
-        "lens": rig.fx * SENSOR_WIDTH_MM / rig.width,
-        "shift_x": (rig.width / 2 - rig.cx) / rig.width,
-        "shift_y": (rig.cy - rig.height / 2) / rig.width,
-    }
-
-
 IOR_ATTRIBUTE = "clearstereo_ior"
-# Cycles' point and spot power (W) for a radiant intensity of 1 W/sr: 4 pi (measured against Mitsuba and the
-# closed-form irradiance in tests/test_lights.py).
-POINT_WATTS_PER_W_SR = 4 * math.pi
 
 
 def _volume_key(m: Material) -> str:
@@ -157,61 +136,6 @@ class BlenderBackend:
         obj["clearstereo_transparent"] = m.transparent
         return obj
 
-    def _light(self, name: str, light: Light):
-        """A point, spot or sun lamp of zero size (hard shadows, as Mitsuba's delta lights)."""
-        bpy = self.bpy
-        from mathutils import Matrix
-
-        data = bpy.data.lights.new(name, type=light.kind.upper())
-        peak = max(light.color)
-        data.color = tuple(c / peak for c in light.color) if peak > 0 else (1.0, 1.0, 1.0)
-        if light.kind == "sun":
-            data.energy, data.angle = peak, 0.0  # strength = irradiance in W/m^2
-        else:
-            data.energy = peak * POINT_WATTS_PER_W_SR  # intensity -> Cycles' power
-            data.shadow_soft_size = 0.0
-            data.use_soft_falloff = False
-        if light.kind == "spot":
-            data.spot_size, data.spot_blend = 2 * math.radians(light.cone_deg), 0.0
-        obj = bpy.data.objects.new(name, data)
-        # Posed as a camera looking along the light (OpenCV axes), turned to Blender's: lamps shine along -z.
-        pos, d = np.asarray(light.position, np.float64), np.asarray(light.direction, np.float64)
-        up = (0.0, 0.0, 1.0) if abs(d[2]) < 0.9 * np.linalg.norm(d) else (0.0, 1.0, 0.0)
-        obj.matrix_world = Matrix((np.asarray(look_at(pos, pos + d, up)) @ _CV_TO_BLENDER).tolist())
-        bpy.context.scene.collection.objects.link(obj)
-        return obj
-
-    def _camera(self, scene: Scene, view: str):
-        bpy = self.bpy
-        cam = bpy.data.cameras.new(f"camera_{view}")
-        for k, v in camera_intrinsics(scene.rig).items():
-            setattr(cam, k, v)
-        cam.clip_start, cam.clip_end = 1e-3, 1e5
-        obj = bpy.data.objects.new(f"camera_{view}", cam)
-        from mathutils import Matrix
-
-        obj.matrix_world = Matrix((scene.rig.camera_to_world(view) @ _CV_TO_BLENDER).tolist())
-        bpy.context.scene.collection.objects.link(obj)
-        return obj
-
-    def _world(self, scene: Scene):
-        bpy = self.bpy
-        world = bpy.data.worlds.new("environment")
-        nodes, links = world.node_tree.nodes, world.node_tree.links
-        nodes.clear()
-        out = nodes.new("ShaderNodeOutputWorld")
-        bg = nodes.new("ShaderNodeBackground")
-        env = scene.environment
-        if env.kind == "constant":
-            bg.inputs["Color"].default_value = (*(np.asarray(env.color) * env.intensity), 1.0)
-        else:
-            tex = nodes.new("ShaderNodeTexEnvironment")
-            tex.image = self._image("environment", environment_image(env))  # row 0 = up, as Blender's equirect
-            links.new(tex.outputs["Color"], bg.inputs["Color"])
-        bg.inputs["Strength"].default_value = 1.0
-        links.new(bg.outputs["Background"], out.inputs["Surface"])
-        return world
-
     def build(self, scene: Scene, meshes: list[TriangleMesh]) -> dict:
         """A fresh Blender scene for `scene`; returns the camera objects."""
         bpy = self.bpy
@@ -243,9 +167,9 @@ class BlenderBackend:
             self._volume_object(f"volume{g:03d}", [(mesh, scene.materials[key]) for key, mesh in members])
         if blend is None:  # a .blend world's lights and world are the file's own (scene.lights converts them)
             for k, light in enumerate(scene.lights):
-                self._light(f"lamp{k:03d}", light)
-            bs.world = self._world(scene)
-        cams = {v: self._camera(scene, v) for v in ("left", "right")}
+                add_light(self.bpy, f"lamp{k:03d}", light)
+            bs.world = add_world(self, scene)
+        cams = {v: add_camera(self.bpy, scene, v) for v in ("left", "right")}
         r = bs.render
         r.engine = "CYCLES"
         r.use_compositing = r.use_sequencer = r.use_motion_blur = False
