@@ -30,7 +30,6 @@ TITLE_WORDS = (
 )  # fmt: skip
 NAMES = ("A. Berg", "L. Moreau", "K. Tanaka", "M. Rossi", "J. Okafor", "E. Lind", "S. Varga", "R. Costa", "T. Novak", "H. Weiss")
 SMALL = "ingredients water natural flavour sugar salt acid vitamin store cool dry place best before net vol".split()
-WORDS_BY_KIND = {"label": 3, "carton": 3, "cover": 2, "spine": 2}  # how many entries `words` draws
 
 
 def words(rng: np.random.Generator, kind: str) -> list[str]:

@@ -15,7 +15,6 @@ from clearstereo.scenes.scene import Shape, trs
 # pixel of a 1280x720 camera at its closest (0.3 m, 75 degrees: 0.36 mm; 55 degrees: 0.24 mm).
 TILE = 0.4
 DOOR_TRIES = 40  # spots tried for a glass door before the room records that none was clear
-WALL_T = 0.01  # a window's wall pieces and pane thickness scale
 FACING = {  # rotation taking a quad's +z to face into the room from each wall
     "back": np.array([[1.0, 0, 0], [0, 0, -1], [0, 1, 0]]),  # at +y, faces -y
     "front": np.array([[-1.0, 0, 0], [0, 0, 1], [0, 1, 0]]),  # at -y, faces +y

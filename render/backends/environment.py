@@ -10,7 +10,6 @@ from clearstereo.fileio import read_hdr
 from clearstereo.scenes.scene import Environment
 
 ENVMAP_SIZE = (512, 1024)  # canonical (height, width) the maps are resampled to
-ENVMAP_SUFFIXES = (".exr", ".hdr")
 # Mitsuba's envmap (y up, turned to our z up) shows column u where Blender shows u + 1/4: measured by looking
 # along +x, +y, -x, -y in both (tests/test_environment.py).
 MITSUBA_COLUMN_SHIFT = 0.25
