@@ -21,6 +21,14 @@ class SchemaError(UserError, ValueError):
 
 
 def _type_name(tp: Any) -> str:
+    """How an error names what a field takes: `'a', 'b'` for a Literal, `true/false`, `int`, `A or B` for a Union."""
+    origin = typing.get_origin(tp)
+    if origin is Literal:
+        return ", ".join(map(repr, typing.get_args(tp)))
+    if origin in (Union, types.UnionType):
+        return " or ".join(_type_name(a) for a in typing.get_args(tp) if a is not type(None))
+    if tp is bool:
+        return "true/false"
     return getattr(tp, "__name__", None) or str(tp).replace("typing.", "")
 
 

@@ -151,6 +151,11 @@ CASES = [
     ("train --config TINY --data clearstereo={w}/ds --out {w}/emptyrun --resume", "nothing to resume"),
     ("train --config TINY --data clearstereo={w}/ds --out {w}/run --resume --overwrite", "either --resume or --overwrite"),
     ("train --config TINY --data clearstereo --out {w}/o", "expected KIND=PATH"),
+    (
+        "train --config TINY --data clearstereo={w}/ds --out {w}/o --set checkpoint_updates=some",
+        "expected 'none', 'convolutions', 'all' or true/false",
+    ),
+    ("render --preset room --out {w}/o --set scene.room.wall_mirror_prob=2", "room.wall_mirror_prob: expected a probability"),
     ("train --config TINY --data booster={w}/nothing --out {w}/o", "no such folder"),
     ("train --config TINY --data clearstereo={w}/ds --set stage=warp --out {w}/o", "--set stage=warp: expected one of"),
     ("train --config TINY --data clearstereo={w}/ds --set lr=fast --out {w}/o", "--set lr=fast: expected a number"),
