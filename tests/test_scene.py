@@ -187,8 +187,9 @@ def test_each_object_family_is_built_twice_to_the_same_bytes(family, tmp_path):
         trimesh.creation.icosphere(subdivisions=1).export(tmp_path / "ball.obj")
         trimesh.creation.box().export(tmp_path / "box.ply")
         import clearstereo.scenes.config as config
+        from clearstereo.scenes.presets import preset
 
-        data = config.preset("tabletop")
+        data = preset("tabletop")
         data.setdefault("objects", {}).update(families=families, count=[2, 3], mesh_dir=str(tmp_path))
         from clearstereo.scenes.layouts import sample_seed, scene_rand
         from clearstereo.schema import from_dict
