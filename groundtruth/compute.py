@@ -10,7 +10,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from clearstereo.groundtruth.raycast import RayCaster
-from clearstereo.materials.spec import material_class
+from clearstereo.materials.spec import Material, material_class
+from clearstereo.materials.surface_maps import opacity_at
 from clearstereo.scenes.mesh import TriangleMesh
 from clearstereo.scenes.scene import Scene, material_template  # noqa: F401 (re-exported)
 
@@ -21,6 +22,7 @@ OCCLUSION_MARGIN = 1e-4  # a right-view ray must reach within 0.01% of the point
 RESTART = 1e-5
 SAME_CROSSING = 1e-9  # relative: hits of one object this close are one crossing (a ray through a shared edge)
 RECENT = 16  # faces remembered per ray so that none is counted twice
+MAX_HOLES = 64  # cut-out holes passed along one ray before it counts as a miss (a stack of leaves)
 
 
 @dataclass
@@ -88,12 +90,77 @@ def next_hits(caster: RayCaster, o, d, t_cur, seen_prim, seen_t) -> tuple[np.nda
     return prim, t
 
 
+class Cutouts:
+    """Where the surfaces of cut-out materials are (materials.spec.AlphaMap; alpha 0: nowhere). A hit on a hole
+    is not a surface: the ray goes on to the next face, for every label."""
+
+    def __init__(self, caster: RayCaster, meshes: list[TriangleMesh], mats: list[Material], names: list[str]):
+        self.caster = caster
+        self.maps = {i: (m.alpha_map if m.alpha_map is not None else None) for i, m in enumerate(mats) if m.alpha == 0 or m.alpha_map}
+        self.first = np.cumsum([0] + [len(m.faces) for m in meshes])
+        self.corner_uv = {}
+        for i, am in self.maps.items():
+            if am is not None:
+                if meshes[i].uvs is None:
+                    raise ValueError(f"object {names[i]!r}: its material's alpha map needs UVs, and the mesh has none")
+                self.corner_uv[i] = meshes[i].uvs[meshes[i].faces]
+
+    @staticmethod
+    def of(caster: RayCaster, meshes, mats, names) -> Cutouts | None:
+        return Cutouts(caster, meshes, mats, names) if any(m.alpha == 0 or m.alpha_map for m in mats) else None
+
+    def solid(self, prim: np.ndarray, points: np.ndarray) -> np.ndarray:
+        """Is the hit on face `prim` at `points` on the surface (True), or in a hole?"""
+        out = prim >= 0
+        owner = self.caster.owner[np.maximum(prim, 0)]
+        for i, am in self.maps.items():
+            sel = np.nonzero(out & (owner == i))[0]
+            if am is None or not len(sel):
+                out[sel] = False
+                continue
+            tri = self.caster.tri[prim[sel]]
+            e1, e2, q = tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0], points[sel] - tri[:, 0]
+            d11, d12, d22 = (e1 * e1).sum(1), (e1 * e2).sum(1), (e2 * e2).sum(1)
+            q1, q2 = (q * e1).sum(1), (q * e2).sum(1)
+            det = d11 * d22 - d12 * d12
+            b1, b2 = (d22 * q1 - d12 * q2) / det, (d11 * q2 - d12 * q1) / det
+            uv = self.corner_uv[i][prim[sel] - self.first[i]]
+            at = uv[:, 0] * (1 - b1 - b2)[:, None] + uv[:, 1] * b1[:, None] + uv[:, 2] * b2[:, None]
+            out[sel] = opacity_at(am, at) >= am.threshold
+        return out
+
+
+def past_holes(cut: Cutouts | None, o, d, t, prim, seen_prim=None, seen_t=None):
+    """Hits (prim, t) moved past cut-out holes to the next solid face along each ray (a miss after MAX_HOLES).
+    `seen_prim` / `seen_t` (RECENT faces per ray, newest first) are updated with the holes crossed."""
+    if cut is None:
+        return t, prim, seen_prim, seen_t
+    t, prim = t.copy(), prim.copy()
+    n = len(prim)
+    if seen_prim is None:
+        seen_prim, seen_t = np.full((n, RECENT), -1, dtype=np.int64), np.zeros((n, RECENT))
+    seen_prim, seen_t = seen_prim.copy(), seen_t.copy()
+    idx = np.nonzero((prim >= 0) & ~cut.solid(prim, o + np.where(prim >= 0, t, 0.0)[:, None] * d))[0]
+    for _ in range(MAX_HOLES):
+        if not len(idx):
+            break
+        seen_prim[idx] = np.concatenate([prim[idx, None], seen_prim[idx, :-1]], 1)
+        seen_t[idx] = np.concatenate([t[idx, None], seen_t[idx, :-1]], 1)
+        p2, t2 = next_hits(cut.caster, o[idx], d[idx], t[idx], seen_prim[idx], seen_t[idx])
+        prim[idx], t[idx] = p2, t2
+        hole = (p2 >= 0) & ~cut.solid(p2, o[idx] + np.where(p2 >= 0, t2, 0.0)[:, None] * d[idx])
+        idx = idx[hole]
+    prim[idx], t[idx] = -1, np.inf
+    return t, prim, seen_prim, seen_t
+
+
 def compute_ground_truth(scene: Scene, meshes: list[TriangleMesh] | None = None, caster: RayCaster | None = None) -> GroundTruth:
     rig = scene.rig
     h, w = rig.height, rig.width
     meshes = scene.world_meshes() if meshes is None else meshes
     caster = RayCaster(meshes) if caster is None else caster
     mats = [scene.materials[o.material] for o in scene.objects]
+    cut = Cutouts.of(caster, meshes, mats, [o.name for o in scene.objects])
     ids = {k: i for i, k in enumerate(material_table(scene))}
     material_ids = np.array([ids[o.material] + 1 for o in scene.objects] + [0], dtype=np.uint16)  # index -1 = miss
     transparent = np.array([m.transparent for m in mats] + [False], dtype=bool)  # index -1 = miss
@@ -103,12 +170,13 @@ def compute_ground_truth(scene: Scene, meshes: list[TriangleMesh] | None = None,
     for view in ("left", "right"):
         o, d = rig.pixel_rays(view)
         t, prim = caster.intersect(o, d)
+        t, prim, _, _ = past_holes(cut, o, d, t, prim)
         depth[view] = np.where(prim >= 0, t, 0.0)  # direction has camera-z 1: t is planar depth
         if view == "left":
             origins, dirs, prim_left = o, d, prim
     obj = np.where(prim_left >= 0, caster.owner[np.maximum(prim_left, 0)], -1)
-    behind, layer_depth, layer_obj = _layers(caster, origins, dirs, prim_left, depth["left"], obj, transparent)
-    visible = _visible_in_right(caster, rig, origins, dirs, prim_left, depth["left"])
+    behind, layer_depth, layer_obj = _layers(caster, cut, origins, dirs, prim_left, depth["left"], obj, transparent)
+    visible = _visible_in_right(caster, cut, rig, origins, dirs, prim_left, depth["left"])
 
     f32 = lambda a: a.reshape(h, w).astype(np.float32)  # noqa: E731
     return GroundTruth(
@@ -128,7 +196,7 @@ def compute_ground_truth(scene: Scene, meshes: list[TriangleMesh] | None = None,
     )
 
 
-def _layers(caster: RayCaster, origins, dirs, prim_left, depth_left, obj, transparent):
+def _layers(caster: RayCaster, cut: Cutouts | None, origins, dirs, prim_left, depth_left, obj, transparent):
     """Walk through transparent surfaces along the same straight ray; distances stay exact because each new
     hit is re-measured from the camera origin, not accumulated. Every surface crossed is a layer (0 = the first
     surface), up to and including the first opaque one. Returns (behind depth, layer depths, layer objects)."""
@@ -144,6 +212,7 @@ def _layers(caster: RayCaster, origins, dirs, prim_left, depth_left, obj, transp
         if len(idx) == 0:
             break
         p2, t_new = next_hits(caster, origins[idx], dirs[idx], t_cur, seen_prim, seen_t)
+        t_new, p2, seen_prim, seen_t = past_holes(cut, origins[idx], dirs[idx], t_new, p2, seen_prim, seen_t)
         hit = p2 >= 0
         behind[idx] = np.where(hit, t_new, 0.0)
         owner = np.where(hit, caster.owner[np.maximum(p2, 0)], -1)
@@ -159,7 +228,7 @@ def _layers(caster: RayCaster, origins, dirs, prim_left, depth_left, obj, transp
     return behind, layer_depth, layer_obj
 
 
-def _visible_in_right(caster: RayCaster, rig, origins, dirs, prim_left, depth_left) -> np.ndarray:
+def _visible_in_right(caster: RayCaster, cut: Cutouts | None, rig, origins, dirs, prim_left, depth_left) -> np.ndarray:
     """Occlusion: is the left first-surface point the first thing the right camera sees in its direction?"""
     h, w = rig.height, rig.width
     visible = np.zeros(h * w, dtype=bool)
@@ -173,6 +242,12 @@ def _visible_in_right(caster: RayCaster, rig, origins, dirs, prim_left, depth_le
             x = rig.fx * cam[:, 0] / cam[:, 2] + rig.cx
             y = rig.fy * cam[:, 1] / cam[:, 2] + rig.cy
         inside = (cam[:, 2] > 0) & (x >= 0) & (x < w) & (y >= 0) & (y < h)
-        blocked = caster.occluded(np.broadcast_to(c, p.shape), p - c, 1.0 - OCCLUSION_MARGIN)
+        if cut is None:
+            blocked = caster.occluded(np.broadcast_to(c, p.shape), p - c, 1.0 - OCCLUSION_MARGIN)
+        else:  # the first solid face from the right camera towards the point
+            o = np.ascontiguousarray(np.broadcast_to(c, p.shape))
+            t, prim = caster.intersect(o, p - c)
+            t, prim, _, _ = past_holes(cut, o, p - c, t, prim)
+            blocked = (prim >= 0) & (t < 1.0 - OCCLUSION_MARGIN)
         visible[hit_idx] = inside & ~blocked
     return visible

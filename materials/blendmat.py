@@ -15,9 +15,11 @@ naming the material and node, unless the config's override table (`scene.world.m
 material names -> a material kind or a template of the library) names it.
 
 The Blender backend renders the file's own materials; the material made here is what the Mitsuba backend draws.
-Where it is not what Cycles renders (mixtures, partial metalness or transmission, coats, alpha, emission on a
-surface, textures other than an sRGB base colour image, a normal map image, or a metal's or glass's roughness
-image, all on the UV map), the record says why in `mitsuba` and the Mitsuba backend refuses the scene with that
+The Principled Alpha is kept (a constant: a see-through film, class 3; an image texture's Alpha output: a
+cut-out the labels pass through where it is below 0.5), and its Specular IOR Level scales a plastic's coat.
+Where it is not what Cycles renders (mixtures, partial metalness or transmission, coats, alpha on glass, a
+specular tint, emission on a surface, textures other than an sRGB base colour image, a normal map image, an
+alpha image, or a metal's or glass's roughness image, all on the UV map), the record says why in `mitsuba` and the Mitsuba backend refuses the scene with that
 line; nothing is silently replaced.
 """
 
@@ -27,7 +29,7 @@ import fnmatch
 import math
 
 from clearstereo.materials.pbr import GLOSSY, METALLIC, TRANSMISSIVE  # one dominant-branch rule for glTF and Blender
-from clearstereo.materials.spec import MATERIAL_KINDS, BumpMap, Material, RoughnessMap, Texture, material_class
+from clearstereo.materials.spec import MATERIAL_KINDS, PLASTIC_IOR, AlphaMap, BumpMap, Material, RoughnessMap, Texture, material_class
 
 EXACT = 0.02  # a weight this close to 0 or 1 is taken as exactly that for Mitsuba
 IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg")
@@ -90,7 +92,7 @@ class _Tree:
         raise self.unclassified(src, f"drives {s['name']!r} of {node!r}; only constants and image textures are read")
 
 
-def _image_file(t: _Tree, tex: dict, role: str, colorspace: tuple[str, ...]) -> str | None:
+def _image_file(t: _Tree, tex: dict, role: str, colorspace: tuple[str, ...] | None) -> str | None:
     """The image file Mitsuba can read for an image texture node, or None (refused, with the reason)."""
     img = tex["image"]
     if tex["inputs"].get("Vector", {}).get("link"):
@@ -101,7 +103,7 @@ def _image_file(t: _Tree, tex: dict, role: str, colorspace: tuple[str, ...]) -> 
         t.refuse(f"{role} image {img.get('name')!r} is not a single image file ({img.get('source')})")
     elif not img["path"].lower().endswith(IMAGE_SUFFIXES):
         t.refuse(f"{role} image {img.get('name')!r} is not a PNG or JPEG file")
-    elif img.get("colorspace") not in colorspace:
+    elif colorspace is not None and img.get("colorspace") not in colorspace:
         t.refuse(f"{role} image {img.get('name')!r} in colour space {img.get('colorspace')!r} (expected {' or '.join(colorspace)})")
     else:
         return img["path"]
@@ -115,20 +117,20 @@ def _principled(t: _Tree, node: str) -> Material:
     rough = t.scalar(node, "Roughness", 0.5)
     ior = t.scalar(node, "IOR", 1.5)
     coat = t.scalar(node, "Coat Weight", 0.0)
-    alpha = t.scalar(node, "Alpha", 1.0)
+    cover = _coverage(t, node)
     emission = t.scalar(node, "Emission Strength", 0.0)
     for w, name in ((metallic, "metallic"), (transmission, "transmission")):
         if EXACT < w < 1 - EXACT:
             t.refuse(f"{name} {w:.3g} (a mixture)")
     if coat > EXACT:
         t.refuse(f"coat weight {coat:.3g}")
-    if alpha < 1 - EXACT:
-        t.refuse(f"alpha {alpha:.3g}")
     if emission > 0 and max(t.colour(node, "Emission Color")[0]) > 0:
         t.refuse("emission on a surface")
     alpha_ggx = min(max(rough, 0.0), 1.0) ** 2  # Blender's roughness slider is sqrt(GGX alpha)
     bump = _normal_map(t, node)
     if transmission >= TRANSMISSIVE and metallic < METALLIC:
+        if cover:
+            t.refuse("alpha on glass (drawn and labelled whole)")
         if tex is not None:
             t.refuse("a textured base colour on glass (its tint is taken at the image's mean)")
         return Material(
@@ -138,7 +140,7 @@ def _principled(t: _Tree, node: str) -> Material:
     if metallic >= METALLIC:
         if tex is not None:
             t.refuse("a textured metal colour (taken at the image's mean)")
-        return Material(kind="conductor", color=rgb, roughness=alpha_ggx, roughness_map=_roughness_map(t, node), bump_map=bump)
+        return Material(kind="conductor", color=rgb, roughness=alpha_ggx, roughness_map=_roughness_map(t, node), bump_map=bump, **cover)
     if t.input(node, "Roughness").get("link"):
         t.refuse("roughness image on a non-metal (taken at its mean)")
     texture = None
@@ -146,8 +148,46 @@ def _principled(t: _Tree, node: str) -> Material:
         path = _image_file(t, tex, "base colour", ("sRGB",))
         texture = Texture(kind="image", path=path) if path else None
     if rough < GLOSSY or coat >= 0.5:
-        return Material(kind="plastic", color=rgb, texture=texture, roughness=alpha_ggx, bump_map=bump)
-    return Material(kind="diffuse", color=rgb, texture=texture, bump_map=bump)
+        specular = _specular_level(t, node, ior)
+        return Material(kind="plastic", color=rgb, texture=texture, roughness=alpha_ggx, bump_map=bump, specular=specular, **cover)
+    return Material(kind="diffuse", color=rgb, texture=texture, bump_map=bump, **cover)
+
+
+def _specular_level(t: _Tree, node: str, ior: float) -> float:
+    """Our plastic's coat scale for the Principled IOR and Specular IOR Level: Cycles reflects F0(IOR) x 2 x
+    level at normal incidence, which materials.spec.coat_ior gives back as the coat's index."""
+    level = t.scalar(node, "Specular IOR Level", 0.5)
+    tint = t.colour(node, "Specular Tint")[0] if "Specular Tint" in t.nodes[node]["inputs"] else (1.0, 1.0, 1.0)
+    if max(abs(c - 1.0) for c in tint) > EXACT:
+        t.refuse("a specular tint (the coat is drawn white)")
+    f0 = ((ior - 1) / (ior + 1)) ** 2 * 2 * max(level, 0.0)
+    return round(min(f0 / ((PLASTIC_IOR - 1) / (PLASTIC_IOR + 1)) ** 2, 10.0), 6)
+
+
+ALPHA_FILTERS = {"Closest": "nearest", "Linear": "bilinear"}
+
+
+def _coverage(t: _Tree, node: str) -> dict:
+    """Material fields for the Principled Alpha: {} (1), a constant alpha (0 snapped within EXACT), or an
+    AlphaMap of an image texture's Alpha output (a cut-out where the labels are concerned)."""
+    s = t.input(node, "Alpha")
+    if "link" not in s or s["link"][1] != "Alpha":
+        a = t.scalar(node, "Alpha", 1.0)  # a constant, or an image's colour taken at its mean (refused)
+        return {} if a >= 1 - EXACT else {"alpha": 0.0 if a <= EXACT else round(a, 6)}
+    src = s["link"][0]
+    tex = t._image_node(src)
+    if tex is None:
+        raise t.unclassified(src, "drives the Alpha of a Principled BSDF; only constants and an image's Alpha are read")
+    path = _image_file(t, {**tex, "node": src}, "alpha", None)
+    if tex.get("interpolation") not in ALPHA_FILTERS:
+        t.refuse(
+            f"alpha image {tex['image'].get('name')!r} with {tex.get('interpolation')} interpolation (Closest or Linear are drawn alike)"
+        )
+    if tex.get("extension", "REPEAT") != "REPEAT":
+        t.refuse(f"alpha image {tex['image'].get('name')!r} with extension {tex.get('extension')} (only REPEAT is drawn alike)")
+    if path is None:
+        return {}
+    return {"alpha_map": AlphaMap(path=path, filter=ALPHA_FILTERS.get(tex.get("interpolation"), "bilinear"))}
 
 
 def _roughness_map(t: _Tree, node: str) -> RoughnessMap | None:
@@ -302,6 +342,10 @@ def blend_material(name: str, tree: dict | None, overrides: dict[str, str], libr
     record = {"kind": m.kind, "class": material_class(m), "transparent": m.transparent, **record}
     if m.kind == "dielectric":
         record["ior"] = round(m.ior, 6)
+    if m.alpha < 1.0:
+        record["alpha"] = m.alpha  # a film (class 3), or nothing (0)
+    if m.alpha_map is not None:
+        record["cut_out"] = m.alpha_map.path
     if not math.isfinite(m.roughness):
         raise Unclassified(f"material {name!r}: roughness is not finite")
     return m, record

@@ -10,10 +10,14 @@ ground truth sees through it:
 - else diffuse (class 0) of the base colour or its texture.
 Base colour textures (the image inside the file, times baseColorFactor) and normal maps (normalTexture, with
 its scale) are rendered, and so is the metallic-roughness texture's roughness on metals and transmissive
-surfaces (a RoughnessMap of kind image). What is not rendered as the file says is listed in the notes
-(scene.info.assets): metallic-roughness textures on other surfaces and transmission textures are taken at their
-mean (and metalness always decides the kind as a whole); emission, alpha cut-outs,
-KHR_materials_specular and texture transforms are left out.
+surfaces (a RoughnessMap of kind image). alphaMode MASK is a cut-out (the base colour's alpha times its factor
+against alphaCutoff, texel by texel: materials.spec.AlphaMap) and BLEND a coverage (a see-through film of the
+factor's alpha, class 3, or the texture's alpha blended and labelled at 0.5), in both renderers and the labels.
+KHR_materials_specular's specularFactor scales a plastic's coat reflectance (materials.spec.coat_ior), as
+Blender's importer maps it to the Specular IOR Level. What is not rendered as the file says is listed in the
+notes (scene.info.assets): metallic-roughness textures on other surfaces and transmission and specular textures
+are taken at their mean (and metalness always decides the kind as a whole); emission, a specular colour and
+texture transforms are left out.
 """
 
 from __future__ import annotations
@@ -25,7 +29,7 @@ import io
 import numpy as np
 
 from clearstereo.gltf import NO_MATERIAL, Gltf, GltfError
-from clearstereo.materials.spec import BumpMap, Material, RoughnessMap, Texture, material_class
+from clearstereo.materials.spec import AlphaMap, BumpMap, Material, RoughnessMap, Texture, material_class
 from clearstereo.materials.textures import gltf_image, srgb_to_linear
 
 TRANSMISSIVE, METALLIC, GLOSSY = 0.5, 0.5, 0.5  # the dominant-branch thresholds (factor x texture mean)
@@ -42,6 +46,10 @@ def _image_index(g: Gltf, info: dict, where: str) -> int:
 
 def _image(g: Gltf, index: int) -> np.ndarray:
     return gltf_image(str(g.path), index)
+
+
+def _image_rgba(g: Gltf, index: int) -> np.ndarray:
+    return gltf_image(str(g.path), index, mode="RGBA")
 
 
 def _resolution(g: Gltf, index: int) -> int:
@@ -105,16 +113,67 @@ def _material(g: Gltf, index: int) -> tuple[Material, list[str]]:
             tint = mean_base
         if texture is not None:
             notes.append("baseColorTexture: a transmissive surface takes its mean as tint")
+        if m.get("alphaMode", "OPAQUE") != "OPAQUE":
+            notes.append(f"alphaMode {m['alphaMode']}: a transmissive surface is drawn and labelled whole")
+        if float(ext.get("KHR_materials_specular", {}).get("specularFactor", 1.0)) != 1.0:
+            notes.append("KHR_materials_specular: left out on a transmissive surface (its Fresnel follows the IOR)")
         return Material(kind="dielectric", ior=ior, roughness=alpha, tint=_rgb(tint), bump_map=bump, roughness_map=rough_map), notes
+    cover = _coverage(g, m, pbr, where, notes)
+    specular = _specular(g, ext, where, notes)
     if metallic >= METALLIC:
         if texture is not None:
             notes.append("baseColorTexture: a metal takes its mean colour")
-        return Material(kind="conductor", color=_rgb(mean_base), roughness=alpha, bump_map=bump, roughness_map=rough_map), notes
+        return Material(kind="conductor", color=_rgb(mean_base), roughness=alpha, bump_map=bump, roughness_map=rough_map, **cover), notes
     if rough_map is not None:
         notes.append("metallicRoughnessTexture: a non-metal takes its mean roughness")
     if rough < GLOSSY:
-        return Material(kind="plastic", color=_rgb(base), texture=texture, roughness=alpha, bump_map=bump), notes
-    return Material(kind="diffuse", color=_rgb(base), texture=texture, bump_map=bump), notes
+        return Material(
+            kind="plastic", color=_rgb(base), texture=texture, roughness=alpha, bump_map=bump, specular=specular, **cover
+        ), notes
+    if specular != 1.0:
+        notes.append("KHR_materials_specular: a rough surface is drawn as Lambert diffuse (no coat to scale)")
+    return Material(kind="diffuse", color=_rgb(base), texture=texture, bump_map=bump, **cover), notes
+
+
+def _coverage(g: Gltf, m: dict, pbr: dict, where: str, notes: list) -> dict:
+    """Material fields for glTF's alphaMode: {} (OPAQUE), a constant alpha, or an AlphaMap of the base colour
+    texture's alpha channel."""
+    mode = m.get("alphaMode", "OPAQUE")
+    factor = float(pbr.get("baseColorFactor", (1.0, 1.0, 1.0, 1.0))[3])
+    if mode not in ("MASK", "BLEND"):
+        return {}
+    cutoff = float(m.get("alphaCutoff", 0.5)) if mode == "MASK" else None
+    if "baseColorTexture" in pbr:
+        image = _image_index(g, pbr["baseColorTexture"], where)
+        return {
+            "alpha_map": AlphaMap(
+                path=str(g.path),
+                image=image,
+                factor=min(max(factor, 0.0), 1.0),
+                cutoff=cutoff,
+                filter="nearest" if cutoff is not None else "bilinear",
+            )
+        }
+    if cutoff is not None:  # a constant against the cutoff: all there or nothing
+        return {} if factor >= cutoff else {"alpha": 0.0}
+    if factor >= 1.0:
+        return {}
+    notes.append(f"alphaMode BLEND: a film of alpha {factor:.3g}, labelled transparent (class 3)")
+    return {"alpha": min(max(factor, 0.0), 1.0)}
+
+
+def _specular(g: Gltf, ext: dict, where: str, notes: list) -> float:
+    """KHR_materials_specular's specularFactor (times its texture's mean alpha): the coat's F0 scale."""
+    spec = ext.get("KHR_materials_specular")
+    if spec is None:
+        return 1.0
+    factor = float(spec.get("specularFactor", 1.0))
+    if "specularTexture" in spec:
+        factor *= float(_image_rgba(g, _image_index(g, spec["specularTexture"], where))[..., 3].mean())
+        notes.append("KHR_materials_specular: specularTexture taken at its mean")
+    if "specularColorTexture" in spec or any(abs(c - 1.0) > 1e-6 for c in spec.get("specularColorFactor", (1.0, 1.0, 1.0))):
+        notes.append("KHR_materials_specular: the specular colour is left out (white)")
+    return round(min(max(factor, 0.0), 10.0), 6)
 
 
 def _texture(g: Gltf, pbr: dict, base, where: str, notes: list) -> Texture | None:
@@ -154,10 +213,6 @@ def _left_out(m: dict, ext: dict) -> list[str]:
         notes.append("emissiveTexture: emission is not rendered")
     if any(c > 0 for c in m.get("emissiveFactor", (0, 0, 0))) and "emissiveTexture" not in m:
         notes.append("emissiveFactor: emission is not rendered")
-    if m.get("alphaMode", "OPAQUE") != "OPAQUE":
-        notes.append(f"alphaMode {m['alphaMode']}: rendered and labelled opaque")
-    if "KHR_materials_specular" in ext:
-        notes.append("KHR_materials_specular: left out")
     return notes
 
 

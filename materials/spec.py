@@ -117,6 +117,48 @@ class BumpMap:
             raise ValueError("bump_map: resolution must be >= 8 and scale > 0")
 
 
+ALPHA_FILTERS = ("nearest", "bilinear")
+
+
+@dataclass
+class AlphaMap:
+    """Where a surface is there: opacity = factor x the alpha channel of an image (image `image` of the glTF file
+    at `path`, or the image file `path`), on the UVs, row 0 at v = 1 like every image of ours. With a `cutoff`
+    (glTF's alphaMode MASK) the renderers draw opacity >= cutoff as solid and the rest as nothing; without one
+    (a Blender alpha image, glTF's BLEND) they blend by opacity. The labels see a surface where the opacity,
+    looked up with `filter` (Cycles' Closest or Linear), is at least the cutoff (0.5 without one): elsewhere the
+    ray goes on as if the triangle were not there."""
+
+    path: str
+    image: int | None = field(default=None, metadata=OMIT_DEFAULT)
+    factor: float = 1.0
+    cutoff: float | None = None
+    filter: Literal["nearest", "bilinear"] = "bilinear"
+
+    def __post_init__(self):
+        if not 0.0 <= self.factor <= 1.0:
+            raise ValueError(f"alpha_map.factor: expected 0..1, got {self.factor}")
+        if self.cutoff is not None and not 0.0 <= self.cutoff <= 1.0:
+            raise ValueError(f"alpha_map.cutoff: expected 0..1, got {self.cutoff}")
+        if self.filter not in ALPHA_FILTERS:
+            raise ValueError(f"alpha_map.filter: expected one of {', '.join(ALPHA_FILTERS)}, got {self.filter!r}")
+        if self.image is not None and self.image < 0:
+            raise ValueError(f"alpha_map.image: an index >= 0 into a glTF file's images (got {self.image})")
+
+    @property
+    def threshold(self) -> float:
+        return 0.5 if self.cutoff is None else self.cutoff
+
+
+def coat_ior(specular: float) -> float:
+    """The index of a plastic's coat whose reflectance at normal incidence is `specular` times PLASTIC_IOR's:
+    how Cycles' Principled BSDF applies its Specular IOR Level (and glTF's KHR_materials_specular, a scale of F0)."""
+    if specular == 1.0:
+        return PLASTIC_IOR
+    f0 = min(((PLASTIC_IOR - 1) / (PLASTIC_IOR + 1)) ** 2 * specular, 0.99)
+    return min(max((1 + math.sqrt(f0)) / (1 - math.sqrt(f0)), 1.0001), 3.99)
+
+
 @dataclass
 class Medium:
     """A homogeneous participating medium filling a dielectric's inside: milk, cloudy water, a frosted plastic's
@@ -167,6 +209,12 @@ class Material:
     roughness_map: RoughnessMap | None = None  # conductor and dielectric: roughness varying over the surface
     bump_map: BumpMap | None = None  # relief on the surface (shading only: the geometry and its labels stay)
     booster_class: int | None = None
+    # Plastic only: its coat's reflectance at normal incidence relative to PLASTIC_IOR's (see coat_ior).
+    specular: float = field(default=1.0, metadata=OMIT_DEFAULT)
+    # How much of the surface is there: a constant coverage (0 < alpha < 1: a see-through film, class 3 and seen
+    # through by the labels; 0: nothing the labels or the camera see), or a cut-out image (AlphaMap).
+    alpha: float = field(default=1.0, metadata=OMIT_DEFAULT)
+    alpha_map: AlphaMap | None = field(default=None, metadata=OMIT_DEFAULT)
 
     def __post_init__(self):
         if self.kind not in MATERIAL_KINDS:
@@ -185,11 +233,19 @@ class Material:
             raise ValueError(f"medium: only a dielectric holds a medium, not a {self.kind}")
         if self.booster_class is not None and self.booster_class not in BOOSTER_CLASSES:
             raise ValueError(f"booster_class: expected 0..3, got {self.booster_class}")
+        if not 0.0 <= self.specular <= 10.0 or (self.specular != 1.0 and self.kind != "plastic"):
+            raise ValueError(f"specular: a plastic's coat reflectance scale, 0..10 (got {self.specular} on a {self.kind})")
+        if not 0.0 <= self.alpha <= 1.0:
+            raise ValueError(f"alpha: expected 0..1, got {self.alpha}")
+        if self.alpha_map is not None and (self.alpha != 1.0 or self.kind in ("dielectric", "emitter")):
+            raise ValueError("alpha_map: takes alpha 1 (its factor holds a constant) and a diffuse, plastic or conductor surface")
+        if self.alpha < 1.0 and self.kind in ("dielectric", "emitter"):
+            raise ValueError(f"alpha: a {self.kind} is drawn whole (alpha 1), got {self.alpha}")
 
     @property
     def transparent(self) -> bool:
-        """Seen through by the 'behind' and 'layers' ground truth: a class-3 dielectric."""
-        return self.kind == "dielectric" and material_class(self) == 3
+        """Seen through by the 'behind' and 'layers' ground truth: a class-3 dielectric or film (alpha < 1)."""
+        return (self.kind == "dielectric" or self.alpha < 1.0) and material_class(self) == 3
 
 
 def material_class(m: Material) -> int:
@@ -197,4 +253,6 @@ def material_class(m: Material) -> int:
         return m.booster_class
     if m.medium is not None and m.medium.opaque:
         return 1  # a specular interface over a body one cannot see into
+    if m.alpha < 1.0:
+        return 3  # a film one sees through (Booster labels such surfaces transparent)
     return _DEFAULT_CLASS[m.kind]

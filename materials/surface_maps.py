@@ -1,12 +1,13 @@
-"""Roughness and normal maps as float32 images (both backends receive the same pixels): brushed, scratched and
-smudged roughness, ripple, hammered and orange-peel bumps, or a glTF file's own textures. Row 0 is v = 1."""
+"""Roughness, normal and alpha maps as float32 images (both backends receive the same pixels): brushed, scratched
+and smudged roughness, ripple, hammered and orange-peel bumps, or a glTF file's own textures; and the opacity
+of a cut-out at a surface point, as the labels look it up. Row 0 is v = 1."""
 
 from __future__ import annotations
 
 import numpy as np
 
 from clearstereo.materials.noise import fbm, periodic_value_noise
-from clearstereo.materials.spec import BumpMap, RoughnessMap
+from clearstereo.materials.spec import AlphaMap, BumpMap, RoughnessMap
 from clearstereo.materials.textures import gltf_image
 
 
@@ -115,3 +116,45 @@ def normal_image(bm: BumpMap) -> np.ndarray:
     normal = np.stack([-k * dh_du, -k * dh_dv, np.ones_like(h)], -1)
     normal /= np.linalg.norm(normal, axis=-1, keepdims=True)
     return (0.5 + 0.5 * normal).astype(np.float32)
+
+
+def alpha_image(am: AlphaMap) -> np.ndarray:
+    """(H, W) float32 opacity at the image's own resolution: factor x its alpha channel; with a cutoff, already
+    0 or 1 (what the renderers draw and the labels see are then the same texels)."""
+    key = repr(am)
+    if key not in _ALPHA:
+        while len(_ALPHA) >= 8:  # a few are kept: the labels look each up once per view and layer
+            del _ALPHA[next(iter(_ALPHA))]
+        _ALPHA[key] = _alpha_image(am)
+    return _ALPHA[key]
+
+
+_ALPHA: dict[str, np.ndarray] = {}
+
+
+def _alpha_image(am: AlphaMap) -> np.ndarray:
+    a = am.factor * gltf_image(am.path, am.image, mode="RGBA")[..., 3]
+    if am.cutoff is not None:
+        a = (a >= am.cutoff).astype(np.float64)
+    out = a.astype(np.float32)
+    out.setflags(write=False)
+    return out
+
+
+def opacity_at(am: AlphaMap, uv: np.ndarray) -> np.ndarray:
+    """The opacity at texture coordinates `uv` (N, 2), repeating, looked up as Cycles and Mitsuba do: the texel
+    under the point (nearest), or the bilinear blend of the four texel centres around it."""
+    img = alpha_image(am).astype(np.float64)
+    h, w = img.shape
+    u = uv[:, 0] - np.floor(uv[:, 0])
+    v = uv[:, 1] - np.floor(uv[:, 1])
+    x, y = u * w, (1.0 - v) * h  # row 0 is v = 1
+    if am.filter == "nearest":
+        return img[np.minimum(y.astype(np.int64), h - 1), np.minimum(x.astype(np.int64), w - 1)]
+    x0, y0 = np.floor(x - 0.5), np.floor(y - 0.5)
+    fx, fy = x - 0.5 - x0, y - 0.5 - y0
+    x0, y0 = x0.astype(np.int64), y0.astype(np.int64)
+    xi, yi = (x0 % w, (x0 + 1) % w), (y0 % h, (y0 + 1) % h)
+    top = img[yi[0], xi[0]] * (1 - fx) + img[yi[0], xi[1]] * fx
+    bottom = img[yi[1], xi[0]] * (1 - fx) + img[yi[1], xi[1]] * fx
+    return top * (1 - fy) + bottom * fy

@@ -213,9 +213,10 @@ def linear_to_srgb(x: np.ndarray) -> np.ndarray:
     return np.where(x <= 0.0031308, 12.92 * x, 1.055 * np.power(x, 1 / 2.4) - 0.055)
 
 
-def gltf_image(path: str, image: int | None, res: int | None = None) -> np.ndarray:
+def gltf_image(path: str, image: int | None, res: int | None = None, mode: str = "RGB") -> np.ndarray:
     """(H, W, 3) float64 in [0, 1] of image `image` inside a glTF file (None: the image file at `path`), as
-    stored (no sRGB decoding); resampled to (res, res) when `res` is given."""
+    stored (no sRGB decoding); resampled to (res, res) when `res` is given; (H, W, 4) for mode "RGBA" (an
+    image without alpha reads alpha 1)."""
     import io
 
     from PIL import Image
@@ -224,7 +225,7 @@ def gltf_image(path: str, image: int | None, res: int | None = None) -> np.ndarr
 
     try:
         src = path if image is None else io.BytesIO(read_gltf(path).image_bytes(image)[0])
-        img = Image.open(src).convert("RGB")
+        img = Image.open(src).convert(mode)
     except (OSError, ValueError) as e:
         raise ValueError(f"{path}: cannot read image{'' if image is None else f' {image}'}: {e}") from None
     return np.asarray(img if res is None else img.resize((res, res), Image.BILINEAR), dtype=np.float64) / 255.0

@@ -91,6 +91,7 @@ def node_tree(tree, bpy, output_type: str) -> dict | None:
         if n.bl_idname in ("ShaderNodeTexImage", "ShaderNodeTexEnvironment"):
             rec["image"] = image_record(n.image, bpy)
             rec["projection"] = str(getattr(n, "projection", ""))
+            rec["interpolation"], rec["extension"] = str(getattr(n, "interpolation", "")), str(getattr(n, "extension", ""))
         if n.bl_idname == output_type and getattr(n, "target", "ALL") in ("ALL", "CYCLES"):
             if active is None or n.is_active_output:
                 active = n.name

@@ -9,7 +9,9 @@ matrix, then to metres by the scene's unit scale. The triangles are grouped by m
 ground truth's geometry and what the Mitsuba backend draws, while the Blender backend renders the file itself.
 
 Also read: each material's node tree and the world's (plain dicts for `materials.blendmat`), lights, cameras,
-and what the camera cannot see (objects not visible to camera rays, holdouts). Read once per process and file.
+and what the camera cannot see: objects not visible to camera rays or in an Indirect Only collection of the
+view layer (left out of the labels), holdouts, by the object's flag or its view-layer collection's (kept in the
+labels; Mitsuba refuses them). Read once per process and file.
 """
 
 from __future__ import annotations
@@ -85,6 +87,7 @@ def _collect(bpy, depsgraph, out: dict) -> None:
     scale = float(depsgraph.scene.unit_settings.scale_length)
     parts: dict[str, list[TriangleMesh]] = {}
     lights, invisible, holdout = [], set(), set()
+    layer = depsgraph.view_layer
     for inst in depsgraph.object_instances:
         ob = inst.object
         if ob.type == "LIGHT":
@@ -92,10 +95,12 @@ def _collect(bpy, depsgraph, out: dict) -> None:
             continue
         if ob.type != "MESH" or not inst.show_self:  # curves and text arrive as MESH instances of their own
             continue
-        if not ob.visible_camera:
+        # the view layer's collection flags, of the instancer for instances (as Cycles reads them)
+        owner = (inst.parent if inst.is_instance and inst.parent is not None else ob).original
+        if not ob.visible_camera or owner.indirect_only_get(view_layer=layer):
             invisible.add(ob.original.name)
             continue
-        if ob.is_holdout:
+        if ob.is_holdout or owner.holdout_get(view_layer=layer):
             holdout.add(ob.original.name)
         me = ob.to_mesh()
         try:
@@ -216,12 +221,17 @@ def load_blend_part(path: str, material: str) -> TriangleMesh:
 
 
 def packed_copy(src: str | Path, dst: str | Path) -> Path:
-    """Write a self-contained copy of the .blend `src` to `dst`: every image it reads from a file packed into it
-    (the bytes of the image file, so the images it yields hash as before). A moved dataset then renders in
-    both backends without the user's folders."""
+    """Write a self-contained copy of the .blend `src` to `dst`: everything it links from other .blend files
+    (libraries) made local, and every image it reads from a file packed into it (the bytes of the image file, so
+    the images it yields hash as before). A moved dataset then renders in both backends without the user's
+    folders or libraries."""
     bpy = bpy_module()
     open_blend(bpy, Path(src))
     with quiet_stdout(stderr=True):
+        for block in [i for i in bpy.data.user_map() if getattr(i, "library", None) is not None]:
+            block.make_local()
+        for lib in list(bpy.data.libraries):
+            bpy.data.libraries.remove(lib)
         for img in bpy.data.images:
             if img.source == "FILE" and img.packed_file is None and img.filepath and Path(bpy.path.abspath(img.filepath)).is_file():
                 img.pack()
@@ -230,4 +240,5 @@ def packed_copy(src: str | Path, dst: str | Path) -> Path:
         with quiet_stdout(stderr=True):
             bpy.ops.wm.save_as_mainfile(filepath=str(tmp), copy=True, compress=True, relative_remap=False)
 
+    Path(dst).parent.mkdir(parents=True, exist_ok=True)
     return atomic_write(Path(dst), save)

@@ -213,6 +213,8 @@ class Scene:
                 out.append((m.roughness_map.path, lambda v, r=m.roughness_map: setattr(r, "path", v)))
             if m.bump_map is not None and m.bump_map.kind == "image":
                 out.append((m.bump_map.path, lambda v, b=m.bump_map: setattr(b, "path", v)))
+            if m.alpha_map is not None:
+                out.append((m.alpha_map.path, lambda v, a=m.alpha_map: setattr(a, "path", v)))
         if self.environment.kind == "envmap":
             out.append((self.environment.path, lambda v, e=self.environment: setattr(e, "path", v)))
         return out

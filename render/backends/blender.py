@@ -95,7 +95,7 @@ class BlenderBackend:
             nmap.space, nmap.uv_map = "TANGENT", "UVMap"
             tree.image_into(nmap.inputs["Color"], "normal", normal_image(m.bump_map), colorspace="Non-Color")
             tree.link(nmap.outputs["Normal"], bsdf.inputs["Normal"])
-        tree.link(bsdf.outputs[0], out.inputs["Surface"])
+        tree.link(tree.covered(bsdf.outputs[0], m), out.inputs["Surface"])
         if m.medium is not None:
             tree.link(volume_shader(tree, m.medium), out.inputs["Volume"])
         return mat

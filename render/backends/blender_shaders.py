@@ -7,8 +7,8 @@ import math
 
 import numpy as np
 
-from clearstereo.materials.spec import PLASTIC_IOR, Material
-from clearstereo.materials.surface_maps import roughness_image
+from clearstereo.materials.spec import Material, coat_ior
+from clearstereo.materials.surface_maps import alpha_image, roughness_image
 from clearstereo.materials.textures import texture_image
 
 
@@ -25,11 +25,11 @@ class Tree:
     def link(self, src, dst) -> None:
         self.links.new(src, dst)
 
-    def image_into(self, socket, name: str, pixels: np.ndarray, colorspace: str = "Linear Rec.709") -> None:
+    def image_into(self, socket, name: str, pixels: np.ndarray, colorspace: str = "Linear Rec.709", interpolation: str = "Linear") -> None:
         """A repeating image texture on the mesh's UVs, linked into `socket`."""
         tex = self.new("ShaderNodeTexImage")
         tex.image = self.backend._image(f"{self.key}_{name}", pixels, colorspace)
-        tex.interpolation, tex.extension = "Linear", "REPEAT"
+        tex.interpolation, tex.extension = interpolation, "REPEAT"
         self.link(self.new("ShaderNodeTexCoord").outputs["UV"], tex.inputs["Vector"])
         self.link(tex.outputs["Color"], socket)
 
@@ -45,6 +45,22 @@ class Tree:
         else:  # per texel
             alpha = roughness_image(m.roughness, m.roughness_map)
             self.image_into(socket, "roughness", np.repeat(np.sqrt(alpha)[..., None], 3, axis=2))
+
+    def covered(self, surface, m: Material):
+        """The surface output where the material is there (alpha, or its cut-out image), else a Transparent BSDF:
+        Cycles' Principled alpha, and what Mitsuba's mask draws."""
+        if m.alpha_map is None and m.alpha == 1.0:
+            return surface
+        mix = self.new("ShaderNodeMixShader")
+        self.link(self.new("ShaderNodeBsdfTransparent").outputs[0], mix.inputs[1])
+        self.link(surface, mix.inputs[2])
+        if m.alpha_map is None:
+            mix.inputs["Fac"].default_value = m.alpha
+        else:
+            a = alpha_image(m.alpha_map)
+            closest = m.alpha_map.filter == "nearest"
+            self.image_into(mix.inputs["Fac"], "alpha", np.repeat(a[..., None], 3, axis=2), "Non-Color", "Closest" if closest else "Linear")
+        return mix.outputs[0]
 
 
 # One surface shader per material kind (materials.spec.MATERIAL_KINDS): (tree, material, per-face IOR attribute
@@ -72,7 +88,7 @@ def _plastic(tree: Tree, m: Material, ior_attribute):
     bsdf = tree.new("ShaderNodeBsdfPrincipled")
     tree.colour(bsdf.inputs["Base Color"], m)
     bsdf.inputs["Roughness"].default_value = math.sqrt(m.roughness)
-    bsdf.inputs["IOR"].default_value = PLASTIC_IOR
+    bsdf.inputs["IOR"].default_value = coat_ior(m.specular)
     bsdf.inputs["Metallic"].default_value = 0.0
     return bsdf
 

@@ -10,7 +10,7 @@ import numpy as np
 
 from clearstereo import seeds
 from clearstereo.materials.spec import Material, Medium
-from clearstereo.materials.surface_maps import normal_image, roughness_image
+from clearstereo.materials.surface_maps import alpha_image, normal_image, roughness_image
 from clearstereo.materials.textures import texture_image
 from clearstereo.render.backends import MEDIUM_MAX_DEPTH, BackendUnavailable, MitsubaOptions, mitsuba_refusal
 from clearstereo.render.backends.environment import MITSUBA_COLUMN_SHIFT, environment_image
@@ -151,7 +151,14 @@ class MitsubaBackend:
         inner = BSDFS[m.kind](self, m)
         if m.kind == "dielectric":
             return self._bumped(m, inner)  # never two-sided: refraction needs to know inside from outside
-        return {"type": "twosided", "bsdf": self._bumped(m, inner)}  # quads and open meshes are seen from both sides
+        sided = {"type": "twosided", "bsdf": self._bumped(m, inner)}  # quads and open meshes are seen from both sides
+        if m.alpha_map is not None:  # a cut-out: texel by texel as Cycles' Closest or Linear image lookup
+            opacity = self._bitmap(alpha_image(m.alpha_map)[..., None])
+            opacity["filter_type"] = "nearest" if m.alpha_map.filter == "nearest" else "bilinear"
+            return {"type": "mask", "opacity": opacity, "bsdf": sided}
+        if m.alpha < 1.0:  # Cycles' Principled alpha: a share of the rays pass straight through
+            return {"type": "mask", "opacity": float(m.alpha), "bsdf": sided}
+        return sided
 
     def _bumped(self, m: Material, bsdf: dict) -> dict:
         """The BSDF under the material's normal map (tangent space from the UVs, as Cycles' Normal Map node)."""

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import math
 
-from clearstereo.materials.spec import PLASTIC_IOR, Material
+from clearstereo.materials.spec import Material, coat_ior
 
 
 def rgb(c) -> dict:
@@ -39,7 +39,7 @@ def _emitter_surface(be, m: Material) -> dict:
 @_bsdf("plastic")
 def _plastic(be, m: Material) -> dict:
     if m.roughness == 0:  # smooth: equals Cycles' Principled at roughness 0 (within 0.1 %)
-        return {"type": "plastic", "diffuse_reflectance": be._texture_orrgb(m), "int_ior": PLASTIC_IOR}
+        return {"type": "plastic", "diffuse_reflectance": be._texture_orrgb(m), "int_ior": coat_ior(m.specular)}
     # Rough: Mitsuba's roughplastic loses energy with roughness (30-90 % darker than Cycles' Principled at alpha
     # 0.3-0.5); its principled BSDF stays within 2-9 % of Cycles (tests/test_blender.py).
     return {
@@ -47,7 +47,7 @@ def _plastic(be, m: Material) -> dict:
         "base_color": be._texture_orrgb(m),
         "roughness": math.sqrt(m.roughness),
         "metallic": 0.0,
-        "eta": PLASTIC_IOR,
+        "eta": coat_ior(m.specular),
     }
 
 
