@@ -147,7 +147,7 @@ def material_rand(rng: np.random.Generator, template: dict, where: str = "materi
     data: dict[str, Any] = {"kind": t.pop("kind", None)}
     if data["kind"] is None:
         raise SchemaError(f"{where}.kind: missing required field")
-    for key in ("roughness", "ior"):
+    for key in ("roughness", "ior", "alpha", "specular"):  # alpha: a see-through film; specular: a plastic's coat scale
         if key in t:
             data[key] = _number(rng, t.pop(key), f"{where}.{key}")
     for key in ("color", "tint"):

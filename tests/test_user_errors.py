@@ -50,6 +50,7 @@ def world(tiny_dataset, tmp_path_factory):
     (w / "badlib.yaml").write_text("shiny: {kind: unobtainium}\n")
     (w / "milkylib.yaml").write_text("chalk: {kind: diffuse, medium: {density: 500}}\nfoggy: {kind: dielectric, medium: {density: -1}}\n")
     (w / "roughlib.yaml").write_text("felt: {kind: diffuse, roughness_map: {kinds: [smudged]}}\n")
+    (w / "filmlib.yaml").write_text("pane: {kind: dielectric, alpha: [0.2, 0.4]}\n")
     (w / "notasample").mkdir()
     (w / "badscene").mkdir()
     (w / "badscene" / "scene.json").write_text("{ not json")
@@ -106,6 +107,7 @@ CASES = [
     ),
     ("render --preset tiny --out {w}/o --set scene.materials.library=[{w}/badlib.yaml]", "badlib.yaml: shiny"),
     ("render --preset tiny --out {w}/o --set scene.materials.library=[{w}/milkylib.yaml]", "chalk: medium: only a dielectric"),
+    ("render --preset tiny --out {w}/o --set scene.materials.library=[{w}/filmlib.yaml]", "pane: alpha: a dielectric is drawn whole"),
     (
         "render --preset tiny --out {w}/o --set scene.materials.library=[{w}/roughlib.yaml]",
         "felt: roughness_map: only metals and dielectrics",
