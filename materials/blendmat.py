@@ -17,10 +17,12 @@ material names -> a material kind or a template of the library) names it.
 The Blender backend renders the file's own materials; the material made here is what the Mitsuba backend draws.
 The Principled Alpha is kept (a constant: a see-through film, class 3; an image texture's Alpha output: a
 cut-out the labels pass through where it is below 0.5), and its Specular IOR Level scales a plastic's coat.
-Where it is not what Cycles renders (mixtures, partial metalness or transmission, coats, alpha on glass, a
-specular tint, emission on a surface, textures other than an sRGB base colour image, a normal map image, an
-alpha image, or a metal's or glass's roughness image, all on the UV map), the record says why in `mitsuba` and the Mitsuba backend refuses the scene with that
-line; nothing is silently replaced.
+Images may be read through a Mapping node of the UV map (one per material: the record's `uv_transform`
+moves the part's UVs, `materials.blendtree`). Where it is not what Cycles renders (mixtures, partial
+metalness or transmission, coats, alpha on glass, a specular tint, emission on a surface, textures other than
+an sRGB base colour image, a normal map image, an alpha image, or a metal's or glass's roughness image), the
+record says why in `mitsuba` and the Mitsuba backend refuses the scene with that line; nothing is silently
+replaced.
 """
 
 from __future__ import annotations
@@ -28,89 +30,16 @@ from __future__ import annotations
 import fnmatch
 import math
 
+from clearstereo.materials.blendtree import EXACT, Tree, Unclassified, image_file, uv_transform
 from clearstereo.materials.pbr import GLOSSY, METALLIC, TRANSMISSIVE  # one dominant-branch rule for glTF and Blender
 from clearstereo.materials.spec import MATERIAL_KINDS, PLASTIC_IOR, AlphaMap, BumpMap, Material, RoughnessMap, Texture, material_class
 
-EXACT = 0.02  # a weight this close to 0 or 1 is taken as exactly that for Mitsuba
-IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg")
+__all__ = ["EXACT", "Unclassified", "blend_material", "override_for"]
+
 SPECULARITY = {"dielectric": 3, "conductor": 2, "plastic": 1, "diffuse": 0, "emitter": -1}
 
 
-class Unclassified(ValueError):
-    pass
-
-
-class _Tree:
-    def __init__(self, name: str, tree: dict):
-        self.name, self.nodes = name, tree["nodes"]
-        self.refusals: list[str] = []  # why Mitsuba's material would not be what Cycles renders
-
-    def refuse(self, why: str) -> None:
-        if why not in self.refusals:
-            self.refusals.append(why)
-
-    def unclassified(self, node: str, why: str) -> Unclassified:
-        t = self.nodes[node]["type"] if node in self.nodes else "?"
-        return Unclassified(f"material {self.name!r}: node {node!r} ({t}): {why}")
-
-    def input(self, node: str, ident: str) -> dict:
-        return self.nodes[node]["inputs"].get(ident, {"name": ident, "value": None})
-
-    def _image_node(self, name: str) -> dict | None:
-        """The image texture node `name`, or None if it is another node; an image without pixels is an error."""
-        n = self.nodes[name]
-        if n["type"] != "ShaderNodeTexImage":
-            return None
-        if not n["image"].get("mean"):
-            raise self.unclassified(name, f"its image {n['image'].get('name')!r} cannot be read ({n['image'].get('path')})")
-        return n
-
-    def scalar(self, node: str, ident: str, default: float) -> float:
-        """The input's value: its own, or the mean of an image texture's (Mitsuba then refused)."""
-        s = self.input(node, ident)
-        if "link" not in s:
-            v = s["value"]
-            return default if v is None else float(v if not isinstance(v, list) else v[0])
-        src, _out = s["link"]
-        n = self._image_node(src)
-        if n is not None:
-            self.refuse(f"{s['name']} from image {n['image'].get('name')!r} (taken at its mean)")
-            return float(sum(n["image"]["mean"][:3]) / 3)
-        raise self.unclassified(src, f"drives {s['name']!r} of {node!r}; only constants and image textures are read")
-
-    def colour(self, node: str, ident: str) -> tuple[tuple[float, float, float], dict | None]:
-        """(constant or mean colour, the image texture node it comes from or None)."""
-        s = self.input(node, ident)
-        if "link" not in s:
-            v = s["value"] or [0.8, 0.8, 0.8]
-            return (float(v[0]), float(v[1]), float(v[2])), None
-        src, _out = s["link"]
-        n = self._image_node(src)
-        if n is not None:
-            mean = n["image"]["mean"]
-            return (mean[0], mean[1], mean[2]), {**n, "node": src}
-        raise self.unclassified(src, f"drives {s['name']!r} of {node!r}; only constants and image textures are read")
-
-
-def _image_file(t: _Tree, tex: dict, role: str, colorspace: tuple[str, ...] | None) -> str | None:
-    """The image file Mitsuba can read for an image texture node, or None (refused, with the reason)."""
-    img = tex["image"]
-    if tex["inputs"].get("Vector", {}).get("link"):
-        t.refuse(f"{role} image {img.get('name')!r} through a mapping or coordinate node (only the UV map is read)")
-    elif not img.get("path"):
-        t.refuse(f"{role} image {img.get('name')!r} has no file")
-    elif img.get("source") != "FILE":
-        t.refuse(f"{role} image {img.get('name')!r} is not a single image file ({img.get('source')})")
-    elif not img["path"].lower().endswith(IMAGE_SUFFIXES):
-        t.refuse(f"{role} image {img.get('name')!r} is not a PNG or JPEG file")
-    elif colorspace is not None and img.get("colorspace") not in colorspace:
-        t.refuse(f"{role} image {img.get('name')!r} in colour space {img.get('colorspace')!r} (expected {' or '.join(colorspace)})")
-    else:
-        return img["path"]
-    return None
-
-
-def _principled(t: _Tree, node: str) -> Material:
+def _principled(t: Tree, node: str) -> Material:
     rgb, tex = t.colour(node, "Base Color")
     metallic = t.scalar(node, "Metallic", 0.0)
     transmission = t.scalar(node, "Transmission Weight", 0.0)
@@ -145,7 +74,7 @@ def _principled(t: _Tree, node: str) -> Material:
         t.refuse("roughness image on a non-metal (taken at its mean)")
     texture = None
     if tex is not None:
-        path = _image_file(t, tex, "base colour", ("sRGB",))
+        path = image_file(t, tex, "base colour", ("sRGB",))
         texture = Texture(kind="image", path=path) if path else None
     if rough < GLOSSY or coat >= 0.5:
         specular = _specular_level(t, node, ior)
@@ -153,7 +82,7 @@ def _principled(t: _Tree, node: str) -> Material:
     return Material(kind="diffuse", color=rgb, texture=texture, bump_map=bump, **cover)
 
 
-def _specular_level(t: _Tree, node: str, ior: float) -> float:
+def _specular_level(t: Tree, node: str, ior: float) -> float:
     """Our plastic's coat scale for the Principled IOR and Specular IOR Level: Cycles reflects F0(IOR) x 2 x
     level at normal incidence, which materials.spec.coat_ior gives back as the coat's index."""
     level = t.scalar(node, "Specular IOR Level", 0.5)
@@ -167,7 +96,7 @@ def _specular_level(t: _Tree, node: str, ior: float) -> float:
 ALPHA_FILTERS = {"Closest": "nearest", "Linear": "bilinear"}
 
 
-def _coverage(t: _Tree, node: str) -> dict:
+def _coverage(t: Tree, node: str) -> dict:
     """Material fields for the Principled Alpha: {} (1), a constant alpha (0 snapped within EXACT), or an
     AlphaMap of an image texture's Alpha output (a cut-out where the labels are concerned)."""
     s = t.input(node, "Alpha")
@@ -175,10 +104,10 @@ def _coverage(t: _Tree, node: str) -> dict:
         a = t.scalar(node, "Alpha", 1.0)  # a constant, or an image's colour taken at its mean (refused)
         return {} if a >= 1 - EXACT else {"alpha": 0.0 if a <= EXACT else round(a, 6)}
     src = s["link"][0]
-    tex = t._image_node(src)
+    tex = t.image_node(src)
     if tex is None:
         raise t.unclassified(src, "drives the Alpha of a Principled BSDF; only constants and an image's Alpha are read")
-    path = _image_file(t, {**tex, "node": src}, "alpha", None)
+    path = image_file(t, {**tex, "node": src}, "alpha", None)
     if tex.get("interpolation") not in ALPHA_FILTERS:
         t.refuse(
             f"alpha image {tex['image'].get('name')!r} with {tex.get('interpolation')} interpolation (Closest or Linear are drawn alike)"
@@ -190,7 +119,7 @@ def _coverage(t: _Tree, node: str) -> dict:
     return {"alpha_map": AlphaMap(path=path, filter=ALPHA_FILTERS.get(tex.get("interpolation"), "bilinear"))}
 
 
-def _roughness_map(t: _Tree, node: str) -> RoughnessMap | None:
+def _roughness_map(t: Tree, node: str) -> RoughnessMap | None:
     s = t.input(node, "Roughness")
     if "link" not in s:
         return None
@@ -198,11 +127,11 @@ def _roughness_map(t: _Tree, node: str) -> RoughnessMap | None:
     if s["link"][1] != "Color":
         t.refuse(f"roughness from the {s['link'][1]!r} output of an image (only its colour is read)")
         return None
-    path = _image_file(t, tex, "roughness", ("Non-Color", "Linear Rec.709"))
+    path = image_file(t, tex, "roughness", ("Non-Color", "Linear Rec.709"))
     return RoughnessMap(kind="image", path=path, high=1.0) if path else None
 
 
-def _normal_map(t: _Tree, node: str) -> BumpMap | None:
+def _normal_map(t: Tree, node: str) -> BumpMap | None:
     s = t.input(node, "Normal")
     if "link" not in s:
         return None
@@ -216,7 +145,7 @@ def _normal_map(t: _Tree, node: str) -> BumpMap | None:
     if "link" not in colour or t.nodes[colour["link"][0]]["type"] != "ShaderNodeTexImage":
         t.refuse(f"normal map {src!r} without an image texture")
         return None
-    path = _image_file(t, t.nodes[colour["link"][0]], "normal map", ("Non-Color",))
+    path = image_file(t, t.nodes[colour["link"][0]], "normal map", ("Non-Color",))
     if path is None or not 0 < float(strength) <= 5:
         if path is not None:
             t.refuse(f"normal map strength {strength}")
@@ -224,7 +153,7 @@ def _normal_map(t: _Tree, node: str) -> BumpMap | None:
     return BumpMap(kind="image", path=path, strength=float(strength))
 
 
-def _simple(t: _Tree, node: str, kind: str) -> Material:
+def _simple(t: Tree, node: str, kind: str) -> Material:
     rgb, tex = t.colour(node, "Color")
     rough = t.scalar(node, "Roughness", 0.0) if "Roughness" in t.nodes[node]["inputs"] else 0.0
     if tex is not None and kind != "diffuse":
@@ -232,7 +161,7 @@ def _simple(t: _Tree, node: str, kind: str) -> Material:
     if kind == "diffuse":
         if rough > EXACT:
             t.refuse(f"diffuse roughness {rough:.3g} (Oren-Nayar; Mitsuba's is Lambert)")
-        path = _image_file(t, tex, "diffuse colour", ("sRGB",)) if tex is not None else None
+        path = image_file(t, tex, "diffuse colour", ("sRGB",)) if tex is not None else None
         return Material(kind="diffuse", color=rgb, texture=Texture(kind="image", path=path) if path else None)
     if kind == "emitter":
         strength = t.scalar(node, "Strength", 1.0)
@@ -260,7 +189,7 @@ SHADERS = {
 FRESNEL_FACTORS = ("ShaderNodeFresnel", "ShaderNodeLayerWeight")
 
 
-def _shader(t: _Tree, node: str, where: str) -> Material:
+def _shader(t: Tree, node: str, where: str) -> Material:
     n = t.nodes[node]
     if n["mute"]:
         raise t.unclassified(node, "muted")
@@ -289,30 +218,32 @@ def _shader(t: _Tree, node: str, where: str) -> Material:
     raise t.unclassified(node, "not a shader whose class can be told (Principled, Glass, Refraction, Glossy, Diffuse, Emission, Mix, Add)")
 
 
-def _branch(t: _Tree, node: str, ident: str, where: str) -> Material:
+def _branch(t: Tree, node: str, ident: str, where: str) -> Material:
     s = t.nodes[node]["inputs"][ident]
     if "link" not in s:  # an unlinked shader input renders black
         return Material(kind="diffuse", color=(0.0, 0.0, 0.0))
     return _shader(t, s["link"][0], where)
 
 
-def _surface(name: str, tree: dict | None) -> tuple[Material, list[str], str]:
+def _surface(name: str, tree: dict | None) -> tuple[Material, list[str], str, list | None]:
+    """(our material, Mitsuba's refusals, where it came from, the UV transform its images are read through)."""
     if tree is None:  # a material without nodes, or triangles without a material: Cycles' default grey
-        return Material(kind="diffuse", color=(0.8, 0.8, 0.8)), [], "no node tree: Blender's default grey"
-    t = _Tree(name, tree)
+        return Material(kind="diffuse", color=(0.8, 0.8, 0.8)), [], "no node tree: Blender's default grey", None
+    t = Tree(name, tree)
     out = tree["output"]
     if out is None:
         raise Unclassified(f"material {name!r}: no active Material Output node")
     surface = t.nodes[out]["inputs"].get("Surface", {})
     if "link" not in surface:
-        return Material(kind="diffuse", color=(0.0, 0.0, 0.0)), [], "Surface not linked: black"
+        return Material(kind="diffuse", color=(0.0, 0.0, 0.0)), [], "Surface not linked: black", None
     if t.nodes[out]["inputs"].get("Volume", {}).get("link"):
         t.refuse("a volume shader")
     if t.nodes[out]["inputs"].get("Displacement", {}).get("link"):
         t.refuse("displacement")
     src = surface["link"][0]
     m = _shader(t, src, name)
-    return m, t.refusals, f"node tree: {t.nodes[src]['type']} {src!r}"
+    mapping = uv_transform(t)
+    return m, t.refusals, f"node tree: {t.nodes[src]['type']} {src!r}", mapping
 
 
 def override_for(name: str, overrides: dict[str, str]) -> tuple[str, str] | None:
@@ -337,8 +268,10 @@ def blend_material(name: str, tree: dict | None, overrides: dict[str, str], libr
             m = material_rand(rng, library[value], f"scene.world.materials.{pattern}")
         record = {"from": f"override {pattern!r} -> {value}", "mitsuba": f"renders the override {value!r}"}
     else:
-        m, refusals, source = _surface(name, tree)
+        m, refusals, source, mapping = _surface(name, tree)
         record = {"from": source, "mitsuba": "as Cycles" if not refusals else "refused: " + "; ".join(refusals)}
+        if mapping is not None:  # the 2x3 affine map of the UVs the images are read through (a Mapping node)
+            record["uv_transform"] = mapping
     record = {"kind": m.kind, "class": material_class(m), "transparent": m.transparent, **record}
     if m.kind == "dielectric":
         record["ior"] = round(m.ior, 6)

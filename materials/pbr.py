@@ -14,10 +14,11 @@ surfaces (a RoughnessMap of kind image). alphaMode MASK is a cut-out (the base c
 against alphaCutoff, texel by texel: materials.spec.AlphaMap) and BLEND a coverage (a see-through film of the
 factor's alpha, class 3, or the texture's alpha blended and labelled at 0.5), in both renderers and the labels.
 KHR_materials_specular's specularFactor scales a plastic's coat reflectance (materials.spec.coat_ior), as
-Blender's importer maps it to the Specular IOR Level. What is not rendered as the file says is listed in the
-notes (scene.info.assets): metallic-roughness textures on other surfaces and transmission and specular textures
-are taken at their mean (and metalness always decides the kind as a whole); emission, a specular colour and
-texture transforms are left out.
+Blender's importer maps it to the Specular IOR Level. KHR_texture_transform moves the material's UVs (see
+uv_transform). What is not rendered as the file says is listed in the notes (scene.info.assets):
+metallic-roughness textures on other surfaces and transmission and specular textures are taken at their mean
+(and metalness always decides the kind as a whole), textures whose transform differs from the first's take
+the first's; emission and a specular colour are left out.
 """
 
 from __future__ import annotations
@@ -185,8 +186,6 @@ def _texture(g: Gltf, pbr: dict, base, where: str, notes: list) -> Texture | Non
     texture = Texture(kind="image", path=str(g.path), image=image, factor=tuple(float(c) for c in base), resolution=_resolution(g, image))
     if info.get("texCoord", 0) != 0:
         notes.append("baseColorTexture: reads TEXCOORD_0, the file asks for another set")
-    if "KHR_texture_transform" in info.get("extensions", {}):
-        notes.append("baseColorTexture: KHR_texture_transform left out")
     return texture
 
 
@@ -206,9 +205,45 @@ def _normal_map(g: Gltf, m: dict, where: str, notes: list) -> BumpMap | None:
     return bump
 
 
+TEXTURE_SLOTS = ("baseColorTexture", "normalTexture", "metallicRoughnessTexture")  # the ones drawn, first decides
+
+
+def _texture_infos(m: dict) -> dict[str, dict]:
+    pbr = m.get("pbrMetallicRoughness", {})
+    infos = {"baseColorTexture": pbr.get("baseColorTexture"), "normalTexture": m.get("normalTexture")}
+    infos["metallicRoughnessTexture"] = pbr.get("metallicRoughnessTexture")
+    return {k: v for k, v in infos.items() if v is not None}
+
+
+def _transform(info: dict) -> np.ndarray:
+    """KHR_texture_transform's matrix (translation x rotation x scale, in glTF's UV frame); identity without one."""
+    t = info.get("extensions", {}).get("KHR_texture_transform", {})
+    (ox, oy), r, (sx, sy) = t.get("offset", (0.0, 0.0)), float(t.get("rotation", 0.0)), t.get("scale", (1.0, 1.0))
+    c, s = np.cos(r), np.sin(r)  # the spec's GLSL mat3 is column-major: rows (c, -s), (s, c)
+    return np.array([[1, 0, ox], [0, 1, oy], [0, 0, 1]]) @ np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]]) @ np.diag([sx, sy, 1.0])
+
+
+def uv_transform(g: Gltf, index: int) -> np.ndarray | None:
+    """The KHR_texture_transform applied to the UVs of material `index`'s triangles (3x3, glTF's UV frame), or
+    None: the transform of its first drawn texture (base colour, normal, metallic-roughness), so that every
+    renderer and the labels read the texture where the file puts it."""
+    if index == NO_MATERIAL:
+        return None
+    infos = _texture_infos(g.doc["materials"][index])
+    first = next((infos[k] for k in TEXTURE_SLOTS if k in infos), None)
+    if first is None or "KHR_texture_transform" not in first.get("extensions", {}):
+        return None
+    return _transform(first)
+
+
 def _left_out(m: dict, ext: dict) -> list[str]:
     """What of the material is not rendered, in the notes scene.info records."""
     notes = []
+    infos = _texture_infos(m)
+    first = next((infos[k] for k in TEXTURE_SLOTS if k in infos), None)
+    for slot, info in infos.items():
+        if not np.allclose(_transform(info), _transform(first)):
+            notes.append(f"{slot}: its KHR_texture_transform differs from the first texture's, whose transform it takes")
     if "emissiveTexture" in m:
         notes.append("emissiveTexture: emission is not rendered")
     if any(c > 0 for c in m.get("emissiveFactor", (0, 0, 0))) and "emissiveTexture" not in m:

@@ -2,7 +2,7 @@
 gives it (materials.pbr), placed like any other object.
 
 glTF is Y-up in metres; our world is Z-up: (x, y, z) -> (x, -z, y), and v -> 1 - v (glTF's UV origin is the
-image's top-left corner, ours the bottom-left). An asset whose size is not that of a thing on a table (a
+image's top-left corner, ours the bottom-left), after the material's KHR_texture_transform. An asset whose size is not that of a thing on a table (a
 bounding-box diagonal outside 2 cm - 1.5 m: another unit, or a whole scene) is scaled to a drawn size; the
 scale used is in the shape's parameters and `scene.info.assets`.
 """
@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from clearstereo.gltf import GLTF_SUFFIXES, GltfError, read_gltf, triangle_primitives
-from clearstereo.materials.pbr import gltf_material
+from clearstereo.materials.pbr import gltf_material, uv_transform
 from clearstereo.scenes.mesh import TriangleMesh, concat_meshes
 from clearstereo.scenes.objects import user_files
 from clearstereo.scenes.scene import Shape
@@ -38,6 +38,9 @@ def _groups(resolved: str, mtime_ns: int) -> dict[int, TriangleMesh]:
     for material, v, f, n, uv, m in triangle_primitives(g):
         mesh = TriangleMesh(v, f, uv, n).transformed(to_z_up @ m)
         if mesh.uvs is not None:
+            t = uv_transform(g, material)
+            if t is not None:  # KHR_texture_transform, in glTF's frame, before v is turned
+                mesh.uvs = mesh.uvs @ t[:2, :2].T + t[:2, 2]
             mesh.uvs = np.stack([mesh.uvs[:, 0], 1.0 - mesh.uvs[:, 1]], 1)
         parts.setdefault(material, []).append(mesh)
     if not parts:

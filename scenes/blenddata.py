@@ -37,10 +37,41 @@ def _packed_dir() -> Path:
     return d
 
 
-def image_record(img, bpy) -> dict:
-    """What a material needs of an image: its file, whether it is packed, colour space, and its mean."""
+def sequence_frame(user, scene_frame: int) -> int:
+    """The frame of an image sequence an image user shows at `scene_frame`, as Blender computes it for a render
+    (start, duration, offset, cyclic)."""
+    n = int(user.frame_duration)
+    if n == 0:
+        return 0
+    f = scene_frame - int(user.frame_start) + 1
+    if user.use_cyclic:
+        f %= n
+        f = n if f == 0 else f
+    f = min(max(f, 0), n)
+    return f + int(user.frame_offset)
+
+
+def sequence_image(img, user, bpy):
+    """The single image file of the frame a sequence shows at the scene's frame, loaded as an image of its own
+    (what Cycles renders, and what other renderers can read), in the sequence's colour space."""
+    user.frame_current = sequence_frame(user, bpy.context.scene.frame_current)
+    path = img.filepath_from_user(image_user=user)
+    frame = bpy.data.images.load(path, check_existing=True)
+    frame.colorspace_settings.name = img.colorspace_settings.name
+    frame.alpha_mode = img.alpha_mode
+    return frame
+
+
+def image_record(img, bpy, user=None) -> dict:
+    """What a material needs of an image: its file, whether it is packed, colour space, and its mean. An image
+    sequence is the file of the frame it shows (`user`: the node's image user)."""
     if img is None:
         return {"path": None}
+    if img.source == "SEQUENCE" and user is not None:
+        try:
+            return {**image_record(sequence_image(img, user, bpy), bpy), "sequence": img.name}
+        except RuntimeError:  # the frame's file is missing: recorded as unreadable below
+            pass
     out = {
         "name": img.name,
         "path": str(Path(bpy.path.abspath(img.filepath, library=img.library)).resolve()) if img.filepath else None,
@@ -85,11 +116,11 @@ def node_tree(tree, bpy, output_type: str) -> dict | None:
                 rec["inputs"][s.identifier] = {"name": s.name, "link": [src.name, out.identifier]}
             else:
                 rec["inputs"][s.identifier] = {"name": s.name, "value": _value(getattr(s, "default_value", None))}
-        for prop in ("distribution", "blend_type", "operation", "data_type", "space", "falloff"):
+        for prop in ("distribution", "blend_type", "operation", "data_type", "space", "falloff", "vector_type", "uv_map"):
             if hasattr(n, prop):
                 rec[prop] = str(getattr(n, prop))
         if n.bl_idname in ("ShaderNodeTexImage", "ShaderNodeTexEnvironment"):
-            rec["image"] = image_record(n.image, bpy)
+            rec["image"] = image_record(n.image, bpy, n.image_user)
             rec["projection"] = str(getattr(n, "projection", ""))
             rec["interpolation"], rec["extension"] = str(getattr(n, "interpolation", "")), str(getattr(n, "extension", ""))
         if n.bl_idname == output_type and getattr(n, "target", "ALL") in ("ALL", "CYCLES"):

@@ -25,7 +25,7 @@ import numpy as np
 
 from clearstereo.bpymodule import bpy_module, quiet_stdout
 from clearstereo.fileio import atomic_write
-from clearstereo.scenes.blenddata import camera_record, light_record, node_tree
+from clearstereo.scenes.blenddata import camera_record, light_record, node_tree, sequence_image
 from clearstereo.scenes.mesh import TriangleMesh, concat_meshes
 
 NO_MATERIAL = "(none)"  # triangles without a material: Cycles shades them a plain grey diffuse
@@ -211,19 +211,26 @@ def read_blend(path: str | Path) -> BlendWorld:
         raise BlendError(f"{path}: cannot read it ({e.strerror})") from None
 
 
-def load_blend_part(path: str, material: str) -> TriangleMesh:
-    """The shape builder of a world part: the file's triangles of one material, in world space (metres)."""
+def load_blend_part(path: str, material: str, uv_transform: list | None = None) -> TriangleMesh:
+    """The shape builder of a world part: the file's triangles of one material, in world space (metres), with
+    its UVs moved by `uv_transform` (2x3 affine: the Mapping node its images are read through)."""
     w = read_blend(path)
     if material not in w.groups:
         raise ValueError(f"material: {path} has no rendered triangles with material {material!r}")
     m = w.groups[material]
-    return TriangleMesh(m.vertices, m.faces, m.uvs, m.normals)
+    uvs = m.uvs
+    if uv_transform is not None and uvs is not None:
+        a = np.asarray(uv_transform, dtype=np.float64)
+        if a.shape != (2, 3):
+            raise ValueError(f"uv_transform: expected a 2x3 affine matrix, got shape {a.shape}")
+        uvs = uvs @ a[:, :2].T + a[:, 2]
+    return TriangleMesh(m.vertices, m.faces, uvs, m.normals)
 
 
 def packed_copy(src: str | Path, dst: str | Path) -> Path:
     """Write a self-contained copy of the .blend `src` to `dst`: everything it links from other .blend files
-    (libraries) made local, and every image it reads from a file packed into it (the bytes of the image file, so
-    the images it yields hash as before). A moved dataset then renders in both backends without the user's
+    (libraries) made local, image sequences replaced by the frame they show, and every image it reads from a
+    file packed into it (the bytes of the image file, so the images it yields hash as before). A moved dataset then renders in both backends without the user's
     folders or libraries."""
     bpy = bpy_module()
     open_blend(bpy, Path(src))
@@ -232,6 +239,13 @@ def packed_copy(src: str | Path, dst: str | Path) -> Path:
             block.make_local()
         for lib in list(bpy.data.libraries):
             bpy.data.libraries.remove(lib)
+        for tree in [m.node_tree for m in bpy.data.materials if m.node_tree] + [w.node_tree for w in bpy.data.worlds if w.node_tree]:
+            for node in tree.nodes:  # a sequence cannot be packed: the frame it shows (Cycles' at this frame) instead
+                if node.bl_idname in ("ShaderNodeTexImage", "ShaderNodeTexEnvironment") and node.image and node.image.source == "SEQUENCE":
+                    try:
+                        node.image = sequence_image(node.image, node.image_user, bpy)
+                    except RuntimeError:
+                        pass  # its frame's file is missing: the copy keeps the sequence as the file has it
         for img in bpy.data.images:
             if img.source == "FILE" and img.packed_file is None and img.filepath and Path(bpy.path.abspath(img.filepath)).is_file():
                 img.pack()

@@ -33,7 +33,8 @@ def _materials(b, cfg, world: BlendWorld) -> tuple[dict, list[str]]:
             raise SchemaError(f"{_where(cfg)}: {e}; name it in scene.world.materials (a pattern -> a material kind or template)") from None
         key = f"world_{len(b.materials):03d}"
         b.materials[key] = m
-        b.add(f"world_{name}", "world", Shape("blend", {"path": str(world.path), "material": name}), trs(), material=key)
+        params = {"path": str(world.path), "material": name, **({"uv_transform": rec["uv_transform"]} if "uv_transform" in rec else {})}
+        b.add(f"world_{name}", "world", Shape("blend", params), trs(), material=key)
         records[name] = {"key": key, "triangles": len(world.groups[name].faces), **rec}
         if rec["mitsuba"].startswith("refused"):
             refusals.append(f"material {name!r}: {rec['mitsuba'][len('refused: ') :]}")

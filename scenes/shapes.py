@@ -42,11 +42,11 @@ def _gltf_part(path: str, material: int, scale: float = 1.0) -> TriangleMesh:
     return load_gltf_part(path, material, scale)
 
 
-def _blend_part(path: str, material: str) -> TriangleMesh:
+def _blend_part(path: str, material: str, uv_transform: list | None = None) -> TriangleMesh:
     """The triangles of one material of a .blend world (scenes.blendfile), in world space."""
     from clearstereo.scenes.blendfile import load_blend_part
 
-    return load_blend_part(path, material)
+    return load_blend_part(path, material, uv_transform)
 
 
 BUILDERS = {

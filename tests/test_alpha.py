@@ -38,14 +38,17 @@ def _scene(front: Material, back: bool = True, r=None):
     )
 
 
-def _front_solid(x, y):
+def _front_solid(x, y, mapping=None):
     """Closed form: is the camera-frame point (x, y) of the front plane (z = 1) on a solid texel? The quad's
-    local frame is the camera's with y and z flipped, its UVs 0..1 across it."""
+    local frame is the camera's with y and z flipped, its UVs 0..1 across it (then moved by `mapping`, 2x3,
+    the image repeating)."""
     sx, sy = FRONT[0] / 2, FRONT[1] / 2
     u, v = (x + sx) / FRONT[0], (-y + sy) / FRONT[1]
+    if mapping is not None:
+        u, v = (np.asarray(mapping) @ np.stack([u, v, np.ones_like(u)]))[:2]
     inside = (np.abs(x) <= sx) & (np.abs(y) <= sy)
-    col = np.clip(np.floor(u * 4), 0, 3).astype(int)
-    row = np.clip(np.floor((1 - v) * 4), 0, 3).astype(int)
+    col = np.floor((u % 1.0) * 4).astype(int) % 4
+    row = np.floor((1 - v % 1.0) * 4).astype(int) % 4
     return inside & CHECKER[row, col]
 
 
@@ -213,8 +216,9 @@ def test_gltf_alpha_modes_and_specular(tmp_path):
     assert BSDFS["plastic"](_Be(), Material(kind="plastic", roughness=0.0, specular=0.5))["int_ior"] == coat_ior(0.5)
 
 
-def _build_leaf_blend(path, png):
-    """A .blend: a plane whose Principled Alpha is an image's alpha (Closest), before a wall; a box in a
+def _build_leaf_blend(path, png, mapped=False):
+    """A .blend: a plane whose Principled Alpha is an image's alpha (Closest; optionally read through a Mapping
+    node of the UV map: turned 90 degrees, scaled 2 along u, moved by 0.25), before a wall; a box in a
     collection the view layer holds out, and one in an Indirect Only collection."""
     import bpy
 
@@ -238,6 +242,13 @@ def _build_leaf_blend(path, png):
     tex = nt.nodes.new("ShaderNodeTexImage")
     tex.image, tex.interpolation = bpy.data.images.load(str(png)), "Closest"
     nt.links.new(tex.outputs["Alpha"], bsdf.inputs["Alpha"])
+    if mapped:
+        mapping, coords = nt.nodes.new("ShaderNodeMapping"), nt.nodes.new("ShaderNodeTexCoord")
+        mapping.inputs["Location"].default_value = (0.25, 0.0, 0.0)
+        mapping.inputs["Rotation"].default_value = (0.0, 0.0, np.pi / 2)
+        mapping.inputs["Scale"].default_value = (2.0, 1.0, 1.0)
+        nt.links.new(coords.outputs["UV"], mapping.inputs["Vector"])
+        nt.links.new(mapping.outputs["Vector"], tex.inputs["Vector"])
     wall = bpy.data.materials.new("wall")
     wall.node_tree.nodes["Principled BSDF"].inputs["Roughness"].default_value = 0.9
     sx, sy = FRONT[0] / 2, FRONT[1] / 2
@@ -259,29 +270,37 @@ def _build_leaf_blend(path, png):
     return path
 
 
-def test_a_blend_worlds_alpha_image_and_view_layer_flags(tmp_path):
-    """A .blend world's alpha-image cut-out is passed through by the labels texel by texel and drawn so by
-    Cycles; the view layer's holdout and Indirect Only collections are read as Cycles reads them."""
+@pytest.mark.parametrize("mapped", [False, True])
+def test_a_blend_worlds_alpha_image_and_view_layer_flags(tmp_path, mapped):
+    """A .blend world's alpha-image cut-out (on the UV map, or through a Mapping node) is passed through by the
+    labels texel by texel and drawn so by Cycles; the view layer's holdout and Indirect Only collections are
+    read as Cycles reads them."""
     pytest.importorskip("bpy", reason="Blender's Python module (pip install bpy==5.0.1) is not installed")
     from clearstereo.render.backends import make_backend
     from clearstereo.scenes.blendfile import read_blend
     from clearstereo.scenes.scene import trs
 
-    path = _build_leaf_blend(tmp_path / "leaf.blend", _alpha_png(tmp_path / "leaf.png"))
+    path = _build_leaf_blend(tmp_path / "leaf.blend", _alpha_png(tmp_path / "leaf.png"), mapped)
     world = read_blend(path)
     assert world.holdout == ["held_box"] and world.camera_invisible == ["indirect_box"]
     rng = np.random.default_rng(0)
-    mats, objects = {}, []
+    mats, objects, records = {}, [], {}
     for name in ("leaf", "wall"):
-        mats[name], rec = blend_material(name, world.materials[name], {}, {}, rng)
-        objects.append((Shape("blend", {"path": str(path), "material": name}), name, trs()))
-    assert mats["leaf"].alpha_map.filter == "nearest" and rec["mitsuba"] == "as Cycles"
+        mats[name], records[name] = blend_material(name, world.materials[name], {}, {}, rng)
+        params = {"path": str(path), "material": name}
+        if "uv_transform" in records[name]:  # as the blend preset passes it on (scenes.blendroom)
+            params["uv_transform"] = records[name]["uv_transform"]
+        objects.append((Shape("blend", params), name, trs()))
+    leaf = records["leaf"]
+    assert mats["leaf"].alpha_map.filter == "nearest" and leaf["mitsuba"] == "as Cycles"
+    mapping = [[0.0, -1.0, 0.25], [2.0, 0.0, 0.0]] if mapped else None  # location + turn (scale x uv)
+    assert np.allclose(leaf.get("uv_transform", np.eye(3)[:2]), mapping if mapped else np.eye(3)[:2], atol=1e-6)  # Blender stores float32
     scene = make_scene(objects, materials=mats, r=rig(width=64, height=48, f=50.0, baseline=0.12))
     for o in scene.objects:
         o.family = "world"
     gt = compute_ground_truth(scene)
     _, d = scene.rig.pixel_rays("left")
-    solid = _front_solid(d[:, 0], d[:, 1]).reshape(48, 64)
+    solid = _front_solid(d[:, 0], d[:, 1], mapping).reshape(48, 64)
     assert np.array_equal(gt.instance_left, np.where(solid, 1, 2))
     assert np.abs(gt.disp_left - 50.0 * 0.12 / np.where(solid, 1.0, 2.0)).max() <= 1e-4
     img = make_backend("blender", spp=8).render(scene, scene.world_meshes(), seed=0)["left"].mean(-1)
@@ -290,3 +309,62 @@ def test_a_blend_worlds_alpha_image_and_view_layer_flags(tmp_path):
     inner[1:-1, 1:-1] = np.all([lab[1 + i : 47 + i, 1 + j : 63 + j] == lab[1:-1, 1:-1] for i in (-1, 0, 1) for j in (-1, 0, 1)], 0)
     assert img[inner & (lab == 1)].max() < 0.1  # the black leaf where the labels see it (its coat reflects the sky)
     assert img[inner & (lab == 2)].mean() > 5 * max(img[inner & (lab == 1)].mean(), 1e-3)  # the lit wall through its holes
+
+
+def test_gltf_texture_transform_moves_the_uvs(tmp_path):
+    """KHR_texture_transform (offset, rotation, scale, in glTF's UV frame, as the spec's matrix) is applied to the
+    material's UVs before v is turned: the renderers and the labels read the texture where the file puts it."""
+    import json
+
+    from test_assets import write_glb
+
+    from clearstereo.gltf import read_gltf
+    from clearstereo.materials.pbr import gltf_material
+    from clearstereo.scenes.assets import material_groups
+
+    g = read_gltf(write_glb(tmp_path / "a.glb"))
+    plain = material_groups(tmp_path / "a.glb")[0].uvs
+    r = 0.3
+    g.doc["materials"][0]["pbrMetallicRoughness"]["baseColorTexture"]["extensions"] = {
+        "KHR_texture_transform": {"offset": [0.25, -0.5], "rotation": r, "scale": [2.0, 3.0]}
+    }
+    g.doc["materials"][2]["normalTexture"]["extensions"] = {"KHR_texture_transform": {"scale": [4.0, 4.0]}}
+    (tmp_path / "b.gltf").write_text(json.dumps({**g.doc, "buffers": [{"byteLength": len(g.buffers[0]), "uri": "b.bin"}]}))
+    (tmp_path / "b.bin").write_bytes(g.buffers[0])
+    moved = material_groups(tmp_path / "b.gltf")
+    u, v = plain[:, 0], 1.0 - plain[:, 1]  # back to glTF's frame
+    su, sv = 2.0 * u, 3.0 * v
+    want_u = np.cos(r) * su - np.sin(r) * sv + 0.25
+    want_v = np.sin(r) * su + np.cos(r) * sv - 0.5
+    assert np.allclose(moved[0].uvs, np.stack([want_u, 1.0 - want_v], 1), atol=1e-9)
+    assert np.allclose(moved[2].uvs[:, 0], 4.0 * material_groups(tmp_path / "a.glb")[2].uvs[:, 0], atol=1e-9)
+    assert gltf_material(read_gltf(tmp_path / "b.gltf"), 0)[1] == []  # nothing left out
+
+
+def test_mappings_mitsuba_cannot_draw_alike_are_refused(tmp_path):
+    png = _alpha_png(tmp_path / "leaf.png")
+    image = {"name": "leaf", "path": png, "packed": False, "colorspace": "sRGB", "source": "FILE", "mean": [0.3, 0.3, 0.3, 0.5]}
+
+    def tex(vector):
+        return {
+            "type": "ShaderNodeTexImage", "mute": False, "inputs": {"Vector": {"name": "Vector", "link": vector}},
+            "image": image, "interpolation": "Closest", "extension": "REPEAT",
+        }  # fmt: skip
+
+    def mapping(rotation=(0.0, 0.0, 0.0), scale=(1.0, 1.0, 1.0)):
+        ins = {"Vector": {"name": "Vector", "link": ["UV", "UV"]}, "Location": {"name": "Location", "value": [0.0, 0.0, 0.0]}}
+        ins |= {"Rotation": {"name": "Rotation", "value": list(rotation)}, "Scale": {"name": "Scale", "value": list(scale)}}
+        return {"type": "ShaderNodeMapping", "mute": False, "inputs": ins, "vector_type": "POINT"}
+
+    uv = {"type": "ShaderNodeTexCoord", "mute": False, "inputs": {}}
+    rng = np.random.default_rng(0)
+    bsdf = _principled(**{"Base Color": {"link": ["T1", "Color"]}, "Alpha": {"link": ["T2", "Alpha"]}})
+    same = _tree(bsdf, T1=tex(["M1", "Vector"]), T2=tex(["M1", "Vector"]), M1=mapping(scale=(3, 3, 1)), UV=uv)
+    _, rec = blend_material("tiles", same, {}, {}, rng)
+    assert rec["mitsuba"] == "as Cycles" and np.allclose(rec["uv_transform"], [[3, 0, 0], [0, 3, 0]])
+    differ = _tree(bsdf, T1=tex(["M1", "Vector"]), T2=tex(["M2", "Vector"]), M1=mapping(scale=(3, 3, 1)), M2=mapping(), UV=uv)
+    _, rec = blend_material("tiles", differ, {}, {}, rng)
+    assert "different Mappings" in rec["mitsuba"] and "uv_transform" not in rec
+    tilted = _tree(bsdf, T1=tex(["M1", "Vector"]), T2=tex(["M1", "Vector"]), M1=mapping(rotation=(0.3, 0, 0)), UV=uv)
+    _, rec = blend_material("tiles", tilted, {}, {}, rng)
+    assert "base colour image 'leaf' read through Mapping 'M1' turned about X or Y (0.3, 0 rad)" in rec["mitsuba"]
