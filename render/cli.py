@@ -152,15 +152,14 @@ def _add_backend_flags(parser) -> None:
         if "help" not in f.metadata:
             continue
         flag = f"--{name.replace('_', '-')}"
-        kinds = [a for a in typing.get_args(tp) or (tp,) if a is not type(None)]
-        if typing.get_origin(tp) is typing.Literal:
-            kinds = [tp]
-        if kinds == [bool]:
+        if typing.get_origin(tp) is not typing.Literal:  # Optional[X] -> X
+            tp = next((a for a in typing.get_args(tp) if a is not type(None)), tp)
+        if tp is bool:
             parser.add_argument(flag, action="store_true", default=None, help=f.metadata["help"])
-        elif typing.get_origin(kinds[0]) is typing.Literal:
-            parser.add_argument(flag, choices=typing.get_args(kinds[0]), help=f.metadata["help"])
+        elif typing.get_origin(tp) is typing.Literal:
+            parser.add_argument(flag, choices=typing.get_args(tp), help=f.metadata["help"])
         else:
-            parser.add_argument(flag, type=kinds[0], help=f.metadata["help"])
+            parser.add_argument(flag, type=tp, help=f.metadata["help"])
 
 
 def _render_parser(sub, formatter) -> None:

@@ -205,8 +205,9 @@ def blend_rand(rng_cam, rng_obj, rng_light, cfg, b) -> StereoRig:
     geo = world_geometry(world)
     supports = _supports(cfg, geo)
     families = cfg.objects.families
-    glass = {f: w for f, w in families.items() if f in glass_families() and w > 0}
-    others = {f: w for f, w in families.items() if f not in glass_families()}
+    glassy = glass_families()
+    glass = {f: w for f, w in families.items() if f in glassy and w > 0}
+    others = {f: w for f, w in families.items() if f not in glassy}
     camera_name = None
     if cfg.world.cameras:
         rig, camera_name = _user_rig(rng_cam, cfg, world)

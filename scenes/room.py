@@ -158,7 +158,8 @@ def _fill(rng, cfg, b, main: Support, shell: Shell, seen, placed: list) -> None:
     rest = (max(lo - len(placed), 0), max(hi - len(placed), 0))
     families = cfg.objects.families
     if families.get("asset", 0) > 0:  # the user's own assets next, before clutter fills the view: their share of the rest
-        share = families["asset"] / sum(w for f, w in families.items() if f not in glass_families() and w > 0)
+        glassy = glass_families()
+        share = families["asset"] / sum(w for f, w in families.items() if f not in glassy and w > 0)
         n = max(1, int(round(share * sum(rest) / 2)))
         before = len(placed)
         place_objects(rng, cfg, b, seen, count=(n, n), families={"asset": families["asset"]}, placed=placed)
