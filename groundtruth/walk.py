@@ -52,13 +52,17 @@ def next_hits(caster: RayCaster, o, d, t_cur, seen_prim, seen_t) -> tuple[np.nda
     return prim, t
 
 
+def _has_holes(m: Material) -> bool:
+    return m.alpha == 0 or m.alpha_map is not None
+
+
 class Cutouts:
     """Where the surfaces of cut-out materials are (materials.spec.AlphaMap; alpha 0: nowhere). A hit on a hole
     is not a surface: the ray goes on to the next face, for every label."""
 
     def __init__(self, caster: RayCaster, meshes: list[TriangleMesh], mats: list[Material], names: list[str]):
         self.caster = caster
-        self.maps = {i: (m.alpha_map if m.alpha_map is not None else None) for i, m in enumerate(mats) if m.alpha == 0 or m.alpha_map}
+        self.maps = {i: m.alpha_map for i, m in enumerate(mats) if _has_holes(m)}  # None: nowhere (alpha 0)
         self.first = np.cumsum([0] + [len(m.faces) for m in meshes])
         self.corner_uv = {}
         for i, am in self.maps.items():
@@ -69,7 +73,7 @@ class Cutouts:
 
     @staticmethod
     def of(caster: RayCaster, meshes, mats, names) -> Cutouts | None:
-        return Cutouts(caster, meshes, mats, names) if any(m.alpha == 0 or m.alpha_map for m in mats) else None
+        return Cutouts(caster, meshes, mats, names) if any(_has_holes(m) for m in mats) else None
 
     def solid(self, prim: np.ndarray, points: np.ndarray) -> np.ndarray:
         """Is the hit on face `prim` at `points` on the surface (True), or in a hole?"""
