@@ -107,7 +107,7 @@ def _coverage(t: Tree, node: str) -> dict:
     tex = t.image_node(src)
     if tex is None:
         raise t.unclassified(src, "drives the Alpha of a Principled BSDF; only constants and an image's Alpha are read")
-    path = image_file(t, {**tex, "node": src}, "alpha", None)
+    path = image_file(t, tex, "alpha", None)
     if tex.get("interpolation") not in ALPHA_FILTERS:
         t.refuse(
             f"alpha image {tex['image'].get('name')!r} with {tex.get('interpolation')} interpolation (Closest or Linear are drawn alike)"

@@ -45,12 +45,8 @@ def _image_index(g: Gltf, info: dict, where: str) -> int:
     return int(t["source"])
 
 
-def _image(g: Gltf, index: int) -> np.ndarray:
-    return gltf_image(str(g.path), index)
-
-
-def _image_rgba(g: Gltf, index: int) -> np.ndarray:
-    return gltf_image(str(g.path), index, mode="RGBA")
+def _image(g: Gltf, index: int, mode: str = "RGB") -> np.ndarray:
+    return gltf_image(str(g.path), index, mode=mode)
 
 
 def _resolution(g: Gltf, index: int) -> int:
@@ -170,7 +166,7 @@ def _specular(g: Gltf, ext: dict, where: str, notes: list) -> float:
         return 1.0
     factor = float(spec.get("specularFactor", 1.0))
     if "specularTexture" in spec:
-        factor *= float(_image_rgba(g, _image_index(g, spec["specularTexture"], where))[..., 3].mean())
+        factor *= float(_image(g, _image_index(g, spec["specularTexture"], where), "RGBA")[..., 3].mean())
         notes.append("KHR_materials_specular: specularTexture taken at its mean")
     if "specularColorTexture" in spec or any(abs(c - 1.0) > 1e-6 for c in spec.get("specularColorFactor", (1.0, 1.0, 1.0))):
         notes.append("KHR_materials_specular: the specular colour is left out (white)")
@@ -209,10 +205,10 @@ TEXTURE_SLOTS = ("baseColorTexture", "normalTexture", "metallicRoughnessTexture"
 
 
 def _texture_infos(m: dict) -> dict[str, dict]:
+    """The material's drawn textureInfos, in TEXTURE_SLOTS order (the first is the one whose transform is used)."""
     pbr = m.get("pbrMetallicRoughness", {})
-    infos = {"baseColorTexture": pbr.get("baseColorTexture"), "normalTexture": m.get("normalTexture")}
-    infos["metallicRoughnessTexture"] = pbr.get("metallicRoughnessTexture")
-    return {k: v for k, v in infos.items() if v is not None}
+    holder = {"baseColorTexture": pbr, "normalTexture": m, "metallicRoughnessTexture": pbr}
+    return {k: holder[k][k] for k in TEXTURE_SLOTS if k in holder[k]}
 
 
 def _transform(info: dict) -> np.ndarray:
@@ -229,8 +225,7 @@ def uv_transform(g: Gltf, index: int) -> np.ndarray | None:
     renderer and the labels read the texture where the file puts it."""
     if index == NO_MATERIAL:
         return None
-    infos = _texture_infos(g.doc["materials"][index])
-    first = next((infos[k] for k in TEXTURE_SLOTS if k in infos), None)
+    first = next(iter(_texture_infos(g.doc["materials"][index]).values()), None)
     if first is None or "KHR_texture_transform" not in first.get("extensions", {}):
         return None
     return _transform(first)
@@ -240,7 +235,7 @@ def _left_out(m: dict, ext: dict) -> list[str]:
     """What of the material is not rendered, in the notes scene.info records."""
     notes = []
     infos = _texture_infos(m)
-    first = next((infos[k] for k in TEXTURE_SLOTS if k in infos), None)
+    first = next(iter(infos.values()), None)
     for slot, info in infos.items():
         if not np.allclose(_transform(info), _transform(first)):
             notes.append(f"{slot}: its KHR_texture_transform differs from the first texture's, whose transform it takes")

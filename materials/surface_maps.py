@@ -8,7 +8,7 @@ import numpy as np
 
 from clearstereo.materials.noise import fbm, periodic_value_noise
 from clearstereo.materials.spec import AlphaMap, BumpMap, RoughnessMap
-from clearstereo.materials.textures import gltf_image
+from clearstereo.materials.textures import cached_image, gltf_image
 
 
 def _brushed(rng, res: int, n: int) -> np.ndarray:
@@ -121,40 +121,31 @@ def normal_image(bm: BumpMap) -> np.ndarray:
 def alpha_image(am: AlphaMap) -> np.ndarray:
     """(H, W) float32 opacity at the image's own resolution: factor x its alpha channel; with a cutoff, already
     0 or 1 (what the renderers draw and the labels see are then the same texels)."""
-    key = repr(am)
-    if key not in _ALPHA:
-        while len(_ALPHA) >= 8:  # a few are kept: the labels look each up once per view and layer
-            del _ALPHA[next(iter(_ALPHA))]
-        _ALPHA[key] = _alpha_image(am)
-    return _ALPHA[key]
-
-
-_ALPHA: dict[str, np.ndarray] = {}
+    return cached_image(("alpha", repr(am)), lambda: _alpha_image(am))  # the labels ask once per view and layer
 
 
 def _alpha_image(am: AlphaMap) -> np.ndarray:
     a = am.factor * gltf_image(am.path, am.image, mode="RGBA")[..., 3]
     if am.cutoff is not None:
         a = (a >= am.cutoff).astype(np.float64)
-    out = a.astype(np.float32)
-    out.setflags(write=False)
-    return out
+    return a.astype(np.float32)
 
 
 def opacity_at(am: AlphaMap, uv: np.ndarray) -> np.ndarray:
     """The opacity at texture coordinates `uv` (N, 2), repeating, looked up as Cycles and Mitsuba do: the texel
     under the point (nearest), or the bilinear blend of the four texel centres around it."""
-    img = alpha_image(am).astype(np.float64)
+    img = alpha_image(am)
     h, w = img.shape
     u = uv[:, 0] - np.floor(uv[:, 0])
     v = uv[:, 1] - np.floor(uv[:, 1])
     x, y = u * w, (1.0 - v) * h  # row 0 is v = 1
     if am.filter == "nearest":
-        return img[np.minimum(y.astype(np.int64), h - 1), np.minimum(x.astype(np.int64), w - 1)]
+        return img[np.minimum(y.astype(np.int64), h - 1), np.minimum(x.astype(np.int64), w - 1)].astype(np.float64)
     x0, y0 = np.floor(x - 0.5), np.floor(y - 0.5)
     fx, fy = x - 0.5 - x0, y - 0.5 - y0
     x0, y0 = x0.astype(np.int64), y0.astype(np.int64)
     xi, yi = (x0 % w, (x0 + 1) % w), (y0 % h, (y0 + 1) % h)
-    top = img[yi[0], xi[0]] * (1 - fx) + img[yi[0], xi[1]] * fx
-    bottom = img[yi[1], xi[0]] * (1 - fx) + img[yi[1], xi[1]] * fx
+    texel = lambda r, c: img[r, c].astype(np.float64)  # noqa: E731 - only the texels looked at, in float64
+    top = texel(yi[0], xi[0]) * (1 - fx) + texel(yi[0], xi[1]) * fx
+    bottom = texel(yi[1], xi[0]) * (1 - fx) + texel(yi[1], xi[1]) * fx
     return top * (1 - fy) + bottom * fy

@@ -125,21 +125,21 @@ def texture_image(tex: Texture, base_dir: str | None = None) -> np.ndarray:
     """(res, res, 3) float32 linear RGB. Row 0 is the top of the image (v = 1). Read-only: the last few are
     kept, since a scene's walls, or a table's top and legs, share one texture and each backend asks per
     object."""
-    return _cached_texture(repr(tex), tex, base_dir)
+    return cached_image(("texture", repr(tex), base_dir), lambda: _texture_image(tex, base_dir))
 
 
 _CACHE: dict[tuple, np.ndarray] = {}
 CACHE_SIZE = 12
 
 
-def _cached_texture(key: str, tex: Texture, base_dir: str | None) -> np.ndarray:
-    k = (key, base_dir)
-    if k in _CACHE:
-        _CACHE[k] = _CACHE.pop(k)  # most recently used last
-        return _CACHE[k]
-    img = _texture_image(tex, base_dir)
+def cached_image(key: tuple, make) -> np.ndarray:
+    """The image `make()` gives for `key`, read-only; the last CACHE_SIZE asked for are kept."""
+    if key in _CACHE:
+        _CACHE[key] = _CACHE.pop(key)  # most recently used last
+        return _CACHE[key]
+    img = make()
     img.setflags(write=False)
-    _CACHE[k] = img
+    _CACHE[key] = img
     while len(_CACHE) > CACHE_SIZE:
         del _CACHE[next(iter(_CACHE))]
     return img
