@@ -140,6 +140,8 @@ def _coverage(g: Gltf, m: dict, pbr: dict, where: str, notes: list) -> dict:
     if mode not in ("MASK", "BLEND"):
         return {}
     cutoff = float(m.get("alphaCutoff", 0.5)) if mode == "MASK" else None
+    if cutoff is not None and not 0.0 <= cutoff <= 1.0:
+        raise GltfError(f"{g.path}: {where}: alphaCutoff {cutoff}; expected 0..1")
     if "baseColorTexture" in pbr:
         image = _image_index(g, pbr["baseColorTexture"], where)
         return {

@@ -368,3 +368,24 @@ def test_mappings_mitsuba_cannot_draw_alike_are_refused(tmp_path):
     tilted = _tree(bsdf, T1=tex(["M1", "Vector"]), T2=tex(["M1", "Vector"]), M1=mapping(rotation=(0.3, 0, 0)), UV=uv)
     _, rec = blend_material("tiles", tilted, {}, {}, rng)
     assert "base colour image 'leaf' read through Mapping 'M1' turned about X or Y (0.3, 0 rad)" in rec["mitsuba"]
+
+
+def test_a_bad_alpha_cutoff_is_one_line(tmp_path):
+    import json
+
+    from conftest import run_cli
+    from test_assets import write_glb
+
+    from clearstereo.gltf import read_gltf
+
+    g = read_gltf(write_glb(tmp_path / "a.glb"))
+    g.doc["materials"][0] |= {"alphaMode": "MASK", "alphaCutoff": 2.0}
+    (tmp_path / "assets").mkdir()
+    (tmp_path / "assets" / "b.gltf").write_text(json.dumps({**g.doc, "buffers": [{"byteLength": len(g.buffers[0]), "uri": "b.bin"}]}))
+    (tmp_path / "assets" / "b.bin").write_bytes(g.buffers[0])
+    res = run_cli(
+        "render", "--preset", "tiny", "--num-scenes", "1", "--out", tmp_path / "ds",
+        "--set", f"scene.objects.asset_dir={tmp_path / 'assets'}", "--set", "scene.objects.families={asset: 1}",
+    )  # fmt: skip
+    assert res.returncode == 2 and "Traceback" not in res.stderr and len(res.stderr.strip().splitlines()) == 1
+    assert "b.gltf: materials[0] (painted): alphaCutoff 2.0; expected 0..1" in res.stderr and not (tmp_path / "ds").exists()
