@@ -1,5 +1,5 @@
 """The `clearstereo` console script: one thin dispatcher. Each package registers its own subcommands
-(`render.cli`, `model.cli`, `training.cli`) and imports its heavy libraries only when one of them runs, so
+(`render.cli`, `model.cli`, `training.cli`, `study.cli`) and imports its heavy libraries only when one of them runs, so
 `preview` never loads torch and `train` never loads a renderer."""
 
 from __future__ import annotations
@@ -33,27 +33,47 @@ class _Parser(argparse.ArgumentParser):
     def parse_args(self, args=None, namespace=None):
         ns, extra = self.parse_known_args(args, namespace)
         if extra:
-            self.error(f"unrecognized arguments: {' '.join(extra)}")
+            reporter = _chosen_subcommand(self, sys.argv[1:] if args is None else list(args)) or self
+            reporter.error(f"unrecognized arguments: {' '.join(extra)}")
         return ns
 
     def parse_known_args(self, args=None, namespace=None):
         try:
             return super().parse_known_args(args, namespace)
         except _MissingRequired as e:
-            unknown = _unknown_flags(self, sys.argv[1:] if args is None else list(args))
-            self._reporting = True
-            self.error(f"unrecognized arguments: {' '.join(unknown)}" if unknown else str(e))
+            argv = sys.argv[1:] if args is None else list(args)
+            unknown = _unknown_flags(self, argv)
+            reporter = _chosen_subcommand(self, argv) or self  # its prog and its flags for the help and the hint
+            reporter._reporting = True
+            reporter.error(f"unrecognized arguments: {' '.join(unknown)}" if unknown else str(e))
 
     def error(self, message):
         if message.startswith("the following arguments are required") and not getattr(self, "_reporting", False):
             raise _MissingRequired(message)
         # one line, as every other user error (the usage is one --help away)
+        if message.startswith("unrecognized arguments: "):
+            import difflib
+
+            flags = [f for f in self._option_string_actions if f.startswith("--")]
+            close = [
+                (word, difflib.get_close_matches(word.split("=", 1)[0], flags, 1))
+                for word in message.removeprefix("unrecognized arguments: ").split()
+                if word.startswith("--")
+            ]
+            message += "".join(f"; did you mean {m[0]} for {w}?" for w, m in close if m)
         command = self.prog.removeprefix("clearstereo").strip()
         self.exit(EXIT_USER_ERROR, f"clearstereo: error: {command + ': ' if command else ''}{message} (see {self.prog} --help)\n")
 
 
 class _MissingRequired(Exception):
     pass
+
+
+def _chosen_subcommand(parser: argparse.ArgumentParser, argv: list[str]) -> argparse.ArgumentParser | None:
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            return next((action.choices[w] for w in argv if w in action.choices), None)
+    return None
 
 
 def _unknown_flags(parser: argparse.ArgumentParser, argv: list[str]) -> list[str]:
@@ -71,6 +91,7 @@ def build_parser() -> argparse.ArgumentParser:
     from clearstereo import __version__
     from clearstereo.model import cli as model_cli
     from clearstereo.render import cli as render_cli
+    from clearstereo.study import cli as study_cli
     from clearstereo.training import cli as training_cli
 
     p = _Parser(
@@ -81,7 +102,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--version", action="version", version=f"clearstereo {__version__}")
     p.add_argument("-v", "--verbose", action="store_true", help="debug logging")
     sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND", parser_class=_Parser)
-    for module in (render_cli, model_cli, training_cli):
+    for module in (render_cli, model_cli, training_cli, study_cli):
         module.add_parsers(sub, _HelpFormatter)
     return p
 

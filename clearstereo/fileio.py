@@ -40,8 +40,10 @@ def check_writable_dir(path, what: str) -> None:
 
 def atomic_write(path, write) -> Path:
     """`write(tmp)` to a temporary name beside `path` (this process's own), then renamed over `path`: readers
-    see the old file or the whole new one, never a part; the temporary is removed if `write` fails."""
+    see the old file or the whole new one, never a part; the temporary is removed if `write` fails. Missing
+    parent folders are created (a results file may name a folder that does not exist yet)."""
     path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
     try:
         write(tmp)

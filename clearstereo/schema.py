@@ -7,7 +7,9 @@ reported the same way: ``scene.json: objects[2].material: expected str, got int`
 from __future__ import annotations
 
 import dataclasses
+import difflib
 import json
+import re
 import types
 import typing
 from pathlib import Path
@@ -106,12 +108,14 @@ def from_dict(cls: type, data: Any, where: str = "config:") -> Any:
     """Build dataclass `cls` from `data`, checking names and types; `where` prefixes error messages (a file or
     other source ends in ':', as in 'config.yaml:', and its fields follow it: 'config.yaml: scene.width')."""
     if not isinstance(data, dict):
-        raise SchemaError(f"{where}: expected a mapping, got {type(data).__name__}")
+        raise SchemaError(f"{where.removesuffix(':')}: expected a mapping, got {type(data).__name__}")
     hints = typing.get_type_hints(cls)
     fields = {f.name: f for f in dataclasses.fields(cls) if f.init}
     unknown = sorted(set(data) - set(fields))
     if unknown:
-        raise SchemaError(f"{where}: unknown field {unknown[0]!r} (expected one of: {', '.join(fields)})")
+        close = difflib.get_close_matches(str(unknown[0]), fields, 1)
+        hint = f"did you mean {close[0]!r}? " if close else ""
+        raise SchemaError(f"{where.removesuffix(':')}: unknown field {unknown[0]!r} ({hint}expected one of: {', '.join(fields)})")
     kwargs = {}
     for name, f in fields.items():
         if name in data:
@@ -228,8 +232,11 @@ def layered_config(cls: type, data: dict, source: str, sets: list[str], flags: d
 
 def _name_override(message: str, sets: list[str]) -> str:
     """'lr: expected a number' -> '--set lr=fast: expected a number' for the override that set that field."""
+    unknown = re.match(r"(?:(\S+): )?unknown field '([^']+)'", message)
     for item in sorted(sets, key=len, reverse=True):
         key = item.partition("=")[0]
+        if unknown and key == ".".join(p for p in (unknown.group(1), unknown.group(2)) if p):
+            return f"--set {item}: {message[unknown.start(2) - len('unknown field ') - 1 :]}"
         if message.startswith((f"{key}:", f"{key}[", f"{key}.")):
             rest = message[len(key) :]
             return f"--set {item}" + (rest if rest.startswith(":") else f": {rest.lstrip('.')}")
@@ -248,6 +255,13 @@ def override_keys(overrides: list[str]) -> dict[str, Any]:
         except yaml.YAMLError:
             out[key] = raw
     return out
+
+
+def differences(old: Any, new: Any, prefix: str = "") -> list[str]:
+    """The dotted names of the fields in which two nested mappings differ (a changed config names its field)."""
+    if isinstance(old, dict) and isinstance(new, dict):
+        return [d for k in sorted(set(old) | set(new)) for d in differences(old.get(k), new.get(k), f"{prefix}{k}.")]
+    return [] if old == new else [prefix.rstrip(".")]
 
 
 def resolve_path(value: str | None, base: Path | None) -> str | None:

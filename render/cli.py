@@ -63,6 +63,8 @@ def cmd_preview(args) -> int:
         raise UserError(f"--max-samples: expected >= 1, got {args.max_samples}")
     out = Path(args.out) if args.out else root / "preview.png"
     check_writable_file(out, "--out")
+    if out.suffix.lower() not in (".png", ".jpg", ".jpeg"):
+        raise UserError(f"--out {out}: expected a .png or .jpg file name")
     try:
         written = contact_sheet(root, out, args.max_samples, tuple(args.tiles))
     except ValueError as e:

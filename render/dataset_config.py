@@ -69,13 +69,24 @@ FLAG_FIELDS = {
 }
 
 
-def load_config(preset_name: str | None = None, config_file: str | None = None, sets: list[str] = (), **flags) -> DatasetConfig:
-    """Preset < config file < --set KEY=VALUE < explicit flags (None flags are ignored). A flag and a --set that
-    give one field different values are refused. Paths in the file resolve against the file's folder.
-    Each layer is checked on its own, so an error names where the bad value came from."""
-    data: dict = read_mapping(config_file) if config_file else {}
-    if config_file:
-        _resolve_file_paths(data, Path(config_file).resolve().parent)
+def load_config(
+    preset_name: str | None = None,
+    config_file: str | None = None,
+    sets: list[str] = (),
+    mapping: dict | None = None,
+    where: str | None = None,
+    base: Path | None = None,
+    **flags,
+) -> DatasetConfig:
+    """Preset < config file (or, without one, `mapping`: named `where` in errors, its paths relative to `base`) <
+    --set KEY=VALUE < explicit flags (None flags are ignored). A flag and a --set that give one field different
+    values are refused. Paths in the file resolve against the file's folder. Each layer is checked on its own,
+    so an error names where the bad value came from."""
+    import copy
+
+    data: dict = read_mapping(config_file) if config_file else copy.deepcopy(mapping or {})
+    if config_file or base is not None:
+        _resolve_file_paths(data, Path(config_file).resolve().parent if config_file else Path(base))
     name = preset_name or data.get("preset", "tabletop")
     try:
         base = preset(name)
@@ -85,7 +96,8 @@ def load_config(preset_name: str | None = None, config_file: str | None = None, 
         raise SchemaError(f"{config_file}: scene: expected a mapping")
     data = {**data, "preset": name, "scene": _merge(base, data.get("scene", {}))}
     fields = {FLAG_FIELDS[k]: (f"--{k.replace('_', '-')}", v) for k, v in flags.items()}
-    return layered_config(DatasetConfig, data, config_file or f"--preset {name}", list(sets), fields, "scene.camera.baseline=[0.05,0.1]")
+    source = config_file or where or f"--preset {name}"
+    return layered_config(DatasetConfig, data, source, list(sets), fields, "scene.camera.baseline=[0.05,0.1]")
 
 
 def _resolve_file_paths(data: dict, base: Path) -> None:

@@ -45,7 +45,8 @@ def check_memory(cfg: DatasetConfig) -> None:
         )
 
 
-DATASET_ENTRIES = {"manifest.json", ".manifest.lock", "scenes", ASSETS}  # what a dataset folder holds at its top
+# What a dataset folder holds at its top: its own files, and what `preview` and `stats` write there by default.
+DATASET_ENTRIES = {"manifest.json", ".manifest.lock", "scenes", ASSETS, "preview.png", "stats.json", "stats.png"}
 
 
 def _disk_full(e: OSError) -> bool:

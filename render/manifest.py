@@ -15,7 +15,7 @@ from clearstereo.fileio import read_json, write_json
 from clearstereo.render.dataset_config import DatasetConfig, DatasetError
 from clearstereo.sample_format import sample_folders
 from clearstereo.scenes.presets import DEFAULT_SPP, PRESET_BACKEND_DEFAULTS
-from clearstereo.schema import from_dict, to_dict
+from clearstereo.schema import differences, from_dict, to_dict
 
 MANIFEST_VERSION = 1
 
@@ -73,16 +73,10 @@ def _as_now(config: dict) -> dict:
         return config  # not loadable any more: compared as written, and the difference is named
 
 
-def _differences(old, new, prefix: str = "") -> list[str]:
-    if isinstance(old, dict) and isinstance(new, dict):
-        return [d for k in sorted(set(old) | set(new)) for d in _differences(old.get(k), new.get(k), f"{prefix}{k}.")]
-    return [] if old == new else [prefix.rstrip(".")]
-
-
 def check_compatible(manifest: dict, cfg: DatasetConfig, renderer: dict, out: Path) -> None:
     old, new = _comparable(_as_now(manifest["config"])), _comparable(to_dict(cfg))
     if old != new:
-        diff = _differences(old, new)
+        diff = differences(old, new)
         raise DatasetError(
             f"{out / 'manifest.json'}: this folder holds a dataset made with another config (differs in: "
             f"{', '.join(diff)}); use the same options to resume or grow it, --overwrite to replace it, or another --out"
@@ -91,9 +85,14 @@ def check_compatible(manifest: dict, cfg: DatasetConfig, renderer: dict, out: Pa
     keys = ("backend", "variant", "device")
     if old and any(old.get(k) != renderer.get(k) for k in keys):
         fmt = lambda r: " ".join(str(r.get(k)) for k in keys if r.get(k) is not None)  # noqa: E731
+        same_backend = old.get("backend") == renderer.get("backend")
+        pin = f"pass --variant {old['variant']} to go on with it, " if same_backend and old.get("variant") else ""
+        pin += (
+            f"pass --device {old['device']}, " if same_backend and old.get("device") and old.get("device") != renderer.get("device") else ""
+        )
         raise DatasetError(
             f"{out}: its samples were rendered with {fmt(old)}, this run would use {fmt(renderer)}: images would "
-            "mix; make the same renderer available (e.g. apt-get install libllvm19 for llvm_ad_rgb) or use another --out"
+            f"mix; {pin}make the same renderer available (e.g. apt-get install libllvm19 for llvm_ad_rgb) or use another --out"
         )
 
 

@@ -105,4 +105,7 @@ def contact_sheet(root: Path, out: Path, max_samples: int = 16, tiles=TILES) -> 
     canvas.paste(legend, (0, y))
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
-    return atomic_write(out, lambda tmp: canvas.save(tmp, format="PNG"))
+    fmt = {".jpg": "JPEG", ".jpeg": "JPEG"}.get(out.suffix.lower(), "PNG")  # the bytes the file name promises
+    return atomic_write(
+        out, lambda tmp: canvas.convert("RGB").save(tmp, format=fmt, quality=92) if fmt == "JPEG" else canvas.save(tmp, format=fmt)
+    )

@@ -68,7 +68,9 @@ def _occluder(rng, cfg, b, sup: Support, eye, target, pose, placed) -> dict:
     """A bottle, mug, printed carton or can standing on the support's edge nearer the camera than the cluster, towards an
     image edge: partly hides the objects as a real foreground object does. Records why when none fits."""
 
-    families = occluder_families()
+    families = tuple(f for f in occluder_families() if cfg.objects.families.get(f, 0.0) > 0)  # a family left out stays out
+    if not families:
+        return {"placed": False, "why": "no occluder family (container, mug, carton, can) has a weight in objects.families"}
     family = families[int(rng.integers(len(families)))]
     kind, parts = object_rand(rng, family, cfg)
     vertices = parts_vertices(parts)

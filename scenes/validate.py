@@ -14,6 +14,14 @@ def validate(cfg: SceneConfig, library: dict[str, dict]) -> None:
     templates with non-negative weights (one positive), and every user mesh loads."""
     from clearstereo.schema import SchemaError
 
+    # a setting nothing reads is a mistake the user would not see (the image just lacks what they asked for)
+    if cfg.world.blend and cfg.layout != "blend":
+        raise SchemaError(
+            f"scene.world.blend: only the blend layout reads a .blend world (this config's layout is {cfg.layout!r}; use --preset blend)"
+        )
+    for key, family in (("mesh_dir", "mesh"), ("asset_dir", "asset")):
+        if getattr(cfg.objects, key) and cfg.objects.families.get(family, 0) <= 0:
+            raise SchemaError(f"scene.objects.{key}: no family reads it (give scene.objects.families.{family} a weight > 0)")
     for role in cfg.materials.ROLES:
         weights = getattr(cfg.materials, role)
         for name, w in weights.items():

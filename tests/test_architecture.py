@@ -9,16 +9,17 @@ import zipfile
 import pytest
 from conftest import ROOT, train_cli
 
-SUBPACKAGES = ("scenes", "materials", "groundtruth", "render", "training", "model")
+SUBPACKAGES = ("scenes", "materials", "groundtruth", "render", "training", "model", "study")
 # clearstereo.<key> must not import clearstereo.<value>: data flows scenes -> materials -> groundtruth/render
-# -> files -> training <-> model.
+# -> files -> training <-> model; a study drives them all from above, and nothing imports it.
 FORBIDDEN = {
-    "scenes": {"groundtruth", "render", "model", "training"},
-    "materials": {"groundtruth", "render", "model", "training"},
-    "groundtruth": {"render", "model", "training"},
-    "render": {"training", "model"},
-    "model": {"training", "render", "scenes", "materials", "groundtruth"},
-    "training": {"render", "groundtruth"},
+    "scenes": {"groundtruth", "render", "model", "training", "study"},
+    "materials": {"groundtruth", "render", "model", "training", "study"},
+    "groundtruth": {"render", "model", "training", "study"},
+    "render": {"training", "model", "study"},
+    "model": {"training", "render", "scenes", "materials", "groundtruth", "study"},
+    "training": {"render", "groundtruth", "study"},
+    "study": set(),
 }
 SOURCE_DIRS = ("clearstereo", *SUBPACKAGES)
 OWN_TOP_LEVEL = {*SUBPACKAGES, "cli", "confschema"}  # the names of 0.1's top-level packages

@@ -1,5 +1,6 @@
 """Dataset readers on fixture trees written in each dataset's published layout, metrics, augmentation."""
 
+import layouts
 import numpy as np
 import pytest
 from PIL import Image
@@ -22,13 +23,7 @@ def img(path, h=H, w=W):
 
 def test_pfm_disparity_is_read_bottom_to_top(tmp_path):
     d = np.arange(H * W, dtype=np.float32).reshape(H, W)
-    scene = tmp_path / "MiddEval3" / "trainingH" / "Adiron"
-    img(scene / "im0.png")
-    img(scene / "im1.png")
-    write_pfm(scene / "disp0GT.pfm", np.where(d > 900, np.inf, d))
-    mask = np.full((H, W), 255, np.uint8)
-    mask[:, :5] = 128
-    Image.fromarray(mask).save(scene / "mask0nocc.png")
+    layouts.middlebury(tmp_path / "MiddEval3" / "trainingH", np.where(d > 900, np.inf, d), RNG, occluded_columns=5)
     ds = open_dataset("middlebury", tmp_path / "MiddEval3" / "trainingH")
     s = ds[0]
     assert s["disp"][0, 0] == 0 and s["disp"][1, 0] == W  # row 0 is the top row
@@ -57,16 +52,11 @@ def test_kitti_divides_by_256(tmp_path):
 
 
 def test_booster_layout_and_class_regions(tmp_path):
-    scene = tmp_path / "train" / "balanced" / "Bathroom"
-    img(scene / "camera_00" / "im0.png", 32, 48)
-    img(scene / "camera_02" / "im0.png", 32, 48)
     disp = np.full((32, 48), 40.0, np.float32)
     disp[:4] = 0
-    np.save(scene / "disp_00.npy", disp)
     cat = np.zeros((32, 48), np.uint8)
     cat[:, 24:] = 3
-    Image.fromarray(cat).save(scene / "mask_cat.png")
-    Image.fromarray(np.full((32, 48), 255, np.uint8)).save(scene / "mask_00.png")
+    layouts.booster(tmp_path / "train" / "balanced", disp, cat, RNG)
     ds = open_dataset("booster", tmp_path / "train" / "balanced")
     q = _resize_sample(ds[0], 0.25)  # the paper's quarter resolution: values x 0.25 too
     assert q["disp"].shape == (8, 12) and q["disp"][-1, 0] == pytest.approx(10.0)
@@ -77,12 +67,7 @@ def test_booster_layout_and_class_regions(tmp_path):
 
 
 def test_sceneflow_and_eth3d_and_transcene_layouts(tmp_path):
-    sf = tmp_path / "sf"
-    for split in ("TRAIN", "TEST"):
-        for side in ("left", "right"):
-            img(sf / "flying3d" / "frames_cleanpass" / split / "A" / "0000" / side / "0006.png")
-        (sf / "flying3d" / "disparity" / split / "A" / "0000" / "left").mkdir(parents=True)
-        write_pfm(sf / "flying3d" / "disparity" / split / "A" / "0000" / "left" / "0006.pfm", np.full((H, W), 7.0, np.float32))
+    sf = layouts.sceneflow(tmp_path / "sf", np.full((H, W), 7.0, np.float32), RNG)
     assert len(open_dataset("sceneflow", sf)) == 1 and len(open_dataset("sceneflow-test", sf)) == 1
     assert open_dataset("sceneflow-test", sf)[0]["disp"].mean() == 7.0
     eth = tmp_path / "two_view_training" / "delivery_area_1l"

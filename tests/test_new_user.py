@@ -269,3 +269,52 @@ def test_stats_and_compare_figures_have_no_colliding_or_cut_text(tiny_dataset):
     fig = compare_plot(rows, "epe", list(runs), "clearstereo")
     assert len(fig.axes) == 2 * (1 + 3)  # first surface / behind glass: classes, then 30 materials over 3 panels
     assert figures.text_overlaps(fig) == []
+
+
+def test_a_dataset_keeps_its_own_preview_and_stats_and_still_grows_and_repairs(tmp_path):
+    """Issue 30: `preview` and `stats` write into the dataset by default; growing it and `check --repair` go on."""
+    ds = tmp_path / "ds"
+    assert run_cli("render", *TINY, "--num-scenes", 1, "--out", ds, "--quiet").returncode == 0
+    assert run_cli("preview", ds).returncode == 0 and run_cli("stats", ds).returncode == 0
+    res = run_cli("render", *TINY, "--num-scenes", 2, "--out", ds, "--quiet")
+    assert res.returncode == 0 and "2 of 2 present" in res.stderr, res.stderr
+    shutil.rmtree(ds / "scenes" / "000001")
+    res = run_cli("check", ds, "--repair", "--quiet")
+    assert res.returncode == 0 and "repaired 1 samples: 000001" in res.stdout, res.stdout + res.stderr
+    assert {"preview.png", "stats.json", "stats.png"} <= {p.name for p in ds.iterdir()}
+    res = run_cli("preview", ds, "--out", tmp_path / "sheet.jpg")  # the bytes the name promises
+    assert res.returncode == 0 and (tmp_path / "sheet.jpg").read_bytes()[:3] == b"\xff\xd8\xff"
+
+    # a dataset made with one Mitsuba variant says which flag continues it
+    manifest = json.loads((ds / "manifest.json").read_text())
+    manifest["renderer"]["variant"] = "scalar_spectral"
+    (ds / "manifest.json").write_text(json.dumps(manifest))
+    res = run_cli("render", *TINY, "--num-scenes", 3, "--out", ds, "--quiet")
+    assert res.returncode == 2 and "pass --variant scalar_spectral to go on with it" in res.stderr, res.stderr
+
+
+def test_evaluate_writes_its_results_into_a_folder_that_does_not_exist(tiny_dataset, tmp_path):
+    ckpt = _model(tmp_path / "m.pth")
+    out = tmp_path / "res" / "deeper" / "a.json"
+    res = run_cli(
+        "evaluate", "--checkpoint", ckpt, "--dataset", f"clearstereo={tiny_dataset}", "--iters", 1, "--limit", 1, "--out", out, "--quiet"
+    )
+    assert res.returncode == 0, res.stderr
+    assert json.loads(out.read_text())["results"][0]["dataset"] == "clearstereo"
+
+
+def test_a_wheel_llvm_is_handed_to_drjit_unless_the_user_chose_one(tmp_path):
+    """Issue 30: without a system LLVM >= 16, the llvm-nanobind wheel's libLLVM (the `llvm` extra) gives llvm_ad_rgb."""
+    import os
+    import subprocess
+    import sys
+
+    libs = tmp_path / "site" / "llvm_nanobind.libs"
+    libs.mkdir(parents=True)
+    (libs / "libLLVM-a6b1.so.21.1").write_bytes(b"")
+    code = "import os; from clearstereo.render.backends.llvm import use_bundled_llvm; use_bundled_llvm(); print(os.environ.get('DRJIT_LIBLLVM_PATH'))"
+    env = {k: v for k, v in os.environ.items() if k != "DRJIT_LIBLLVM_PATH"} | {"PYTHONPATH": str(tmp_path / "site")}
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
+    assert out.stdout.strip() == str(libs / "libLLVM-a6b1.so.21.1"), out.stderr
+    out = subprocess.run([sys.executable, "-c", code], env=env | {"DRJIT_LIBLLVM_PATH": "/opt/mine.so"}, capture_output=True, text=True)
+    assert out.stdout.strip() == "/opt/mine.so"

@@ -454,3 +454,15 @@ def test_the_room_shell_is_shaped_by_its_config_fields():
         from_dict(SceneConfig, {**base, "room": {"wall_mirror_prob": 1.5}}, "scene")
     with pytest.raises(SchemaError, match="room.width"):
         from_dict(SceneConfig, {**base, "room": {"width": [1.0, 2.0]}}, "scene")
+
+
+def test_an_opaque_room_stays_opaque_with_its_occluder():
+    """Families left out are left out of the foreground occluder too (an opaque room, SceneFlow-like: no bottle
+    standing in front); with none of the occluder families weighted there is no occluder, and the reason is kept."""
+    families = {"mug": 1.0, "fruit": 1.0, "book": 0.5}
+    rooms = _rooms(12, occluder_prob=1.0, glass_count=[0, 0], glass_door_prob=0.0, families=families)
+    placed = [s.info["room"]["occluder"] for s in rooms if s.info["room"]["occluder"]["placed"]]
+    assert placed and {o["family"] for o in placed} == {"mug"}
+    assert all(o.family in (*families, None) or not o.name.startswith("occluder_") for s in rooms for o in s.objects)
+    none = _rooms(2, occluder_prob=1.0, glass_count=[0, 0], families={"fruit": 1.0})
+    assert all(not s.info["room"]["occluder"]["placed"] and "no occluder family" in s.info["room"]["occluder"]["why"] for s in none)

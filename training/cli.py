@@ -59,7 +59,7 @@ def cmd_evaluate(args) -> int:
 
     if args.limit is not None and args.limit < 1:
         raise UserError(f"--limit: expected >= 1, got {args.limit}")
-    specs = [parse_spec(text, "--dataset") for text in args.dataset]
+    specs = [parse_spec(text, "--dataset", weighted=False) for text in args.dataset]
     # Outputs are checked before the (long) evaluation, so its results cannot be lost at the end.
     if args.out:
         check_writable_file(args.out, "--out")

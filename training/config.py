@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -68,11 +69,12 @@ class TrainConfig:
             raise ValueError(f"device: expected auto, cpu or cuda, got {self.device!r}")
 
 
-def load_train_config(path: str | None, sets: list[str] = (), **flags) -> TrainConfig:
-    """Config file < --set KEY=VALUE < explicit flags; a flag and a --set that disagree are refused. Paths in
-    the file (init, mono_weights, data and val roots) resolve against the file's folder. Each layer is checked
-    on its own, so an error names where the bad value came from."""
-    data = read_mapping(path) if path else {}
+def load_train_config(path: str | None, sets: list[str] = (), mapping: dict | None = None, where: str = "defaults", **flags) -> TrainConfig:
+    """Config file (or, without one, `mapping`, named `where` in errors) < --set KEY=VALUE < explicit flags; a
+    flag and a --set that disagree are refused. Paths in the file (init, mono_weights, data and val roots)
+    resolve against the file's folder. Each layer is checked on its own, so an error names where the bad value
+    came from."""
+    data = read_mapping(path) if path else copy.deepcopy(mapping or {})
     if path:
         base = Path(path).resolve().parent
         for key in ("init", "mono_weights"):
@@ -82,7 +84,7 @@ def load_train_config(path: str | None, sets: list[str] = (), **flags) -> TrainC
             if isinstance(data.get(key), list):
                 data[key] = [_resolve_spec(v, base) if isinstance(v, str) else v for v in data[key]]
     fields = {k: (f"--{k.replace('_', '-')}", v) for k, v in flags.items()}
-    return layered_config(TrainConfig, data, path or "defaults", list(sets), fields, "lr=1e-4")
+    return layered_config(TrainConfig, data, path or where, list(sets), fields, "lr=1e-4")
 
 
 _WEIGHT = re.compile(r"(.*):([0-9]*\.?[0-9]+(?:[eE][-+]?\d+)?)")

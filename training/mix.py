@@ -27,12 +27,16 @@ class DataSpec:
     weight: float = 1.0
 
 
-def parse_spec(text: str, where: str = "--data") -> DataSpec:
-    """'kind=/path[:weight]' (e.g. sceneflow=/data/sf:1.0, clearstereo-behind=out/glass:0.5)."""
+def parse_spec(text: str, where: str = "--data", weighted: bool = True) -> DataSpec:
+    """'kind=/path[:weight]' (e.g. sceneflow=/data/sf:1.0, clearstereo-behind=out/glass:0.5); a held-out set
+    (`weighted` False: --val, evaluate --dataset) takes no weight, which would otherwise be dropped in silence."""
     parts = split_spec(text)
     if parts is None or not parts[0] or not parts[1]:
-        raise LayoutError(f"{where} {text!r}: expected KIND=PATH[:WEIGHT], e.g. clearstereo=out/demo:0.5")
+        example = "clearstereo=out/demo:0.5" if weighted else "clearstereo=out/demo"
+        raise LayoutError(f"{where} {text!r}: expected KIND=PATH{'[:WEIGHT]' if weighted else ''}, e.g. {example}")
     kind, root, weight_text = parts
+    if weight_text is not None and not weighted:
+        raise LayoutError(f"{where} {text!r}: a held-out set takes no weight (give KIND=PATH; weights mix training data)")
     weight = 1.0 if weight_text is None else float(weight_text)
     if weight <= 0:
         raise LayoutError(f"{where} {text!r}: the weight must be > 0")

@@ -298,7 +298,7 @@ class _Validator:
     def __init__(self, cfg: TrainConfig, device: torch.device):
         from clearstereo.training.evaluate import EvalSet
 
-        self.sets = [EvalSet(parse_spec(s, "--val"), iters=cfg.valid_iters, limit=cfg.val_samples) for s in cfg.val]
+        self.sets = [EvalSet(parse_spec(s, "--val", weighted=False), iters=cfg.valid_iters, limit=cfg.val_samples) for s in cfg.val]
         self.device = device
 
     @torch.no_grad()

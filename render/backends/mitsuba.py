@@ -14,6 +14,7 @@ from clearstereo.materials.surface_maps import alpha_image, normal_image, roughn
 from clearstereo.materials.textures import texture_image
 from clearstereo.render.backends import MEDIUM_MAX_DEPTH, BackendUnavailable, MitsubaOptions, mitsuba_refusal
 from clearstereo.render.backends.environment import MITSUBA_COLUMN_SHIFT, environment_image
+from clearstereo.render.backends.llvm import use_bundled_llvm
 from clearstereo.render.backends.mitsuba_bsdfs import BSDFS, rgb
 from clearstereo.render.backends.oidn import AUX_SPP, denoise, oidn_version, specular_guides
 from clearstereo.scenes.mesh import TriangleMesh
@@ -42,6 +43,7 @@ def _llvm_usable(dr) -> tuple[bool, str]:
 def choose_variant(preferred: str | None = None) -> str:
     """The variant asked for, checked against what this machine runs; else cuda when a GPU is there, llvm when
     a usable LLVM (>= 16) is found, else scalar, with one warning line saying why and how to get llvm."""
+    use_bundled_llvm()
     try:
         import drjit as dr
         import mitsuba as mi
@@ -62,7 +64,7 @@ def choose_variant(preferred: str | None = None) -> str:
         return "llvm_ad_rgb"
     log.warning(
         "Mitsuba falls back to scalar_rgb because %s: about 3x slower than llvm_ad_rgb, and its images differ "
-        "(not its ground truth); install LLVM >= 16 (apt-get install libllvm19) for llvm_ad_rgb",
+        "(not its ground truth); install LLVM >= 16 (apt-get install libllvm19, or on Python >= 3.12 pip install -e '.[llvm]') for llvm_ad_rgb",
         why,
     )
     return "scalar_rgb"
@@ -77,6 +79,7 @@ class MitsubaBackend:
     name = "mitsuba"
 
     def __init__(self, options: MitsubaOptions | None = None):
+        use_bundled_llvm()
         import mitsuba as mi
 
         options = options or MitsubaOptions()

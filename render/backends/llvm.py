@@ -1,0 +1,34 @@
+"""Where Dr.Jit finds LLVM: a system library (libllvm19 from apt), else the one a wheel ships.
+
+Mitsuba's llvm variants need LLVM >= 16 and Dr.Jit loads it once, when it is first imported. The PyPI wheel
+`llvm-nanobind` (the `llvm` extra, Python >= 3.12) carries libLLVM 21: when DRJIT_LIBLLVM_PATH is not set
+and such a wheel is installed, Dr.Jit is pointed at its library, so a fresh venv renders with llvm_ad_rgb
+without a system LLVM. Called before the first `import drjit` / `import mitsuba`.
+"""
+
+from __future__ import annotations
+
+import os
+import site
+import sys
+from pathlib import Path
+
+
+def bundled_llvm() -> Path | None:
+    """The libLLVM that an installed llvm-nanobind wheel ships, if any."""
+    dirs = [*site.getsitepackages(), site.getusersitepackages(), *sys.path]
+    for d in dict.fromkeys(dirs):
+        libs = Path(d) / "llvm_nanobind.libs"
+        if libs.is_dir():
+            found = sorted(libs.glob("libLLVM*.so*"))
+            if found:
+                return found[-1]
+    return None
+
+
+def use_bundled_llvm() -> None:
+    if "DRJIT_LIBLLVM_PATH" in os.environ or "drjit" in sys.modules:
+        return  # the user's choice, or too late: Dr.Jit has looked already
+    lib = bundled_llvm()
+    if lib is not None:
+        os.environ["DRJIT_LIBLLVM_PATH"] = str(lib)

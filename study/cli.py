@@ -1,0 +1,33 @@
+"""`clearstereo study STUDY.yaml --out DIR`."""
+
+from __future__ import annotations
+
+import logging
+
+log = logging.getLogger("clearstereo")
+
+
+def cmd_study(args) -> int:
+    from clearstereo.model.runtime import require_torch
+
+    require_torch()
+    from clearstereo.render.sharding import parse_shard
+    from clearstereo.study.run import run_study
+
+    s = run_study(args.study, args.out, shard=parse_shard(args.shard), progress=not args.quiet)
+    if s["report"]:
+        log.info("done in %.1f min: %s", s["seconds"] / 60, ", ".join(s["report"]["files"][:2]))
+    return 0
+
+
+def add_parsers(sub, formatter) -> None:
+    p = sub.add_parser(
+        "study",
+        formatter_class=formatter,
+        help="a fine-tuning experiment: arms x seeds trained, evaluated on held-out sets, compared with a control",
+    )
+    p.add_argument("study", help="study file (configs/study_*.yaml)")
+    p.add_argument("--out", required=True, help="study folder (data, runs, evaluations, study.md, study.json, plots/); rerun to resume")
+    p.add_argument("--shard", help="I/N: every N-th sample of each data set and every N-th run (default: SLURM array, else all)")
+    p.add_argument("--quiet", action="store_true", help="no progress bars")
+    p.set_defaults(fn=cmd_study)

@@ -1,0 +1,166 @@
+"""What a study is: arms (an init, a data mix, a training config) sharing one budget, run over seeds, and the
+held-out sets every final checkpoint is evaluated on. Typed, read from YAML/TOML, checked before anything runs.
+
+A data set is named once under `data:` and referred to by name: a folder (`path:`) or a render config that the
+study renders once into DIR/data/NAME (`render:` as `clearstereo render --config` reads it, `set:` as `--set`,
+`world: kitchen` for the demo kitchen .blend built into DIR/worlds). Arms and evaluations give datasets as the
+readers do, KIND=NAME[:WEIGHT], where NAME is such a name or a folder.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Literal
+
+from clearstereo.schema import SchemaError, from_dict, read_mapping, resolve_path
+from clearstereo.training.config import split_spec
+
+ARM_PREFIX = "arm:"  # init: arm:NAME starts from that arm's final checkpoint (the run of the same seed)
+BUDGET_FIELDS = ("steps", "batch_size", "train_iters", "valid_iters")  # + augment.crop
+
+
+@dataclass
+class DataEntry:
+    path: str | None = None  # an existing dataset folder, in its reader's published layout
+    render: dict[str, Any] | None = None  # a dataset config (render --config's fields), rendered once into DIR/data/NAME
+    set: list[str] = field(default_factory=list)  # render --set overrides of that config
+    world: Literal["kitchen"] | None = None  # the demo kitchen .blend, built into DIR/worlds, as scene.world.blend
+
+    def __post_init__(self):
+        if (self.path is None) == (self.render is None):
+            raise ValueError("give either path (a folder) or render (a dataset config)")
+        if self.path is not None and (self.set or self.world):
+            raise ValueError("set and world go with render, not with path")
+
+
+@dataclass
+class Arm:
+    name: str
+    data: list[str]  # KIND=NAME[:WEIGHT]: NAME a data entry or a folder
+    init: str | None = None  # a checkpoint file, or arm:NAME (that arm's final checkpoint of the same seed)
+    seeds: list[int] | None = None  # default: the study's seeds
+    steps: int | None = None  # default: the budget's (the arms compared share it; a pre-training arm may differ)
+    set: list[str] = field(default_factory=list)  # this arm's training overrides (train --set), budget fields excepted
+
+
+@dataclass
+class Budget:
+    """What every arm shares (only an arm's `steps` may differ, and the report says so)."""
+
+    steps: int
+    crop: tuple[int, int] | None = None  # augment.crop (H, W)
+    batch_size: int | None = None
+    train_iters: int | None = None
+    valid_iters: int | None = None
+
+
+@dataclass
+class StudyConfig:
+    arms: list[Arm]
+    evaluate: list[str]  # KIND=NAME: every final checkpoint is evaluated on each
+    control: str  # the arm every other is compared with
+    budget: Budget
+    train: str | dict[str, Any] | None = None  # the training config every arm starts from: a file or a mapping
+    data: dict[str, DataEntry] = field(default_factory=dict)
+    seeds: list[int] = field(default_factory=lambda: [0, 1, 2])
+    limit: int | None = None  # evaluate only the first N images of each set
+    resolution: Literal["full", "half", "quarter"] | None = None  # default: each reader's protocol
+    metrics: list[str] = field(default_factory=lambda: ["epe", "bad2"])  # the report's metrics
+    regions: list[str] = field(
+        default_factory=lambda: ["All", "Trans", "NonTrans", "class*", "first/All", "first/Trans", "first/NonTrans", "behind/Trans"]
+    )  # the report's regions (fnmatch patterns), in this order where a set has them
+    workers: int = 1  # render processes for the data the study renders
+
+    def __post_init__(self):
+        names = [a.name for a in self.arms]
+        if not names:
+            raise ValueError("arms: give at least two arms (a control and one to compare)")
+        dup = sorted({n for n in names if names.count(n) > 1})
+        if dup:
+            raise ValueError(f"arms: the name {dup[0]!r} is used twice")
+        if self.control not in names:
+            raise ValueError(f"control: {self.control!r} is not an arm (arms: {', '.join(names)})")
+        if len(names) < 2:
+            raise ValueError("arms: give at least two arms (a control and one to compare)")
+        if not self.seeds or len(set(self.seeds)) != len(self.seeds) or min(self.seeds) < 0:
+            raise ValueError(f"seeds: expected distinct integers >= 0, got {self.seeds}")
+        if not self.evaluate:
+            raise ValueError("evaluate: give at least one held-out set (KIND=NAME)")
+        if self.workers < 1 or (self.limit is not None and self.limit < 1) or self.budget.steps < 1:
+            raise ValueError("workers, limit and budget.steps: expected >= 1")
+
+
+def arm_seeds(cfg: StudyConfig, arm: Arm) -> list[int]:
+    return list(arm.seeds if arm.seeds is not None else cfg.seeds)
+
+
+def init_arm(arm: Arm) -> str | None:
+    return arm.init[len(ARM_PREFIX) :] if arm.init and arm.init.startswith(ARM_PREFIX) else None
+
+
+def load_study(path: str | Path) -> tuple[StudyConfig, Path]:
+    """The study file, checked: fields and types, arm references (no cycles; an init arm runs the seed it is
+    asked for, or a single seed that serves all), data names, budget fields arms may not change. Paths in it
+    resolve against its folder. Returns (config, that folder)."""
+    path = Path(path)
+    where = f"{path}:"
+    data = read_mapping(path)
+    cfg = from_dict(StudyConfig, data, where)
+    base = path.resolve().parent
+    arms = {a.name: a for a in cfg.arms}
+    for i, arm in enumerate(cfg.arms):
+        at = f"{path}: arms[{i}] ({arm.name})"
+        if not arm.data:
+            raise SchemaError(f"{at}: data: give at least one dataset (KIND=NAME[:WEIGHT])")
+        for spec in arm.data:
+            _check_spec(spec, f"{at}: data")
+        for item in arm.set:
+            key = item.partition("=")[0]
+            if key in BUDGET_FIELDS or key in ("augment.crop", "augment", "init", "data", "seed"):
+                raise SchemaError(f"{at}: set {item!r}: {key} is the study's to set (budget, init, data, seeds), not an arm's")
+        if arm.steps is not None and arm.steps < 1:
+            raise SchemaError(f"{at}: steps: expected >= 1, got {arm.steps}")
+        if arm.seeds is not None and (not arm.seeds or len(set(arm.seeds)) != len(arm.seeds)):
+            raise SchemaError(f"{at}: seeds: expected distinct integers, got {arm.seeds}")
+        parent = init_arm(arm)
+        if parent is not None:
+            if parent not in arms:
+                raise SchemaError(f"{at}: init {arm.init!r}: no such arm (arms: {', '.join(arms)})")
+            have = arm_seeds(cfg, arms[parent])
+            missing = [s for s in arm_seeds(cfg, arm) if s not in have]
+            if missing and len(have) != 1:
+                raise SchemaError(
+                    f"{at}: init {arm.init!r}: that arm runs seeds {have}, not {missing}: give it these seeds or a single one"
+                )
+        elif arm.init is not None:
+            arm.init = resolve_path(arm.init, base)
+    for name in arms:  # arm:NAME chains end
+        seen, node = [], name
+        while node is not None:
+            if node in seen:
+                raise SchemaError(f"{path}: arms: init chain {' -> '.join([*seen, node])} is a cycle")
+            seen.append(node)
+            node = init_arm(arms[node])
+    for spec in cfg.evaluate:
+        _check_spec(spec, f"{path}: evaluate")
+        if split_spec(spec)[2] is not None:
+            raise SchemaError(f"{path}: evaluate {spec!r}: a held-out set takes no weight")
+    for name, entry in cfg.data.items():
+        if entry.path is not None:
+            entry.path = resolve_path(entry.path, base)
+        if "/" in name or name.startswith("."):
+            raise SchemaError(f"{path}: data.{name}: a data name is a plain word (it names DIR/data/{name})")
+    if isinstance(cfg.train, str):
+        cfg.train = resolve_path(cfg.train, base)
+    used = {split_spec(s)[1] for a in cfg.arms for s in a.data} | {split_spec(s)[1] for s in cfg.evaluate}
+    for name in cfg.data:
+        if name not in used:
+            raise SchemaError(f"{path}: data.{name}: no arm or evaluation uses it")
+    return cfg, base
+
+
+def _check_spec(spec: str, where: str) -> None:
+    parts = split_spec(spec)
+    if parts is None or not parts[0] or not parts[1]:
+        raise SchemaError(f"{where} {spec!r}: expected KIND=NAME[:WEIGHT] (NAME a data entry or a folder)")

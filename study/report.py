@@ -1,0 +1,219 @@
+"""A study's report: every number (study.json), each arm's mean and spread across seeds by region beside its
+difference to the control (study.md), error bars by region and every run's learning curve (plots/).
+
+The seed rule: an arm's spread is the sample standard deviation (ddof 1) of its per-seed means; a difference
+to the control is beyond the spread between seeds when |mean(arm) - mean(control)| exceeds the larger of the two
+spreads. With seeds shared by both arms the paired difference (per seed, arm - control) is given too. An arm run
+with a single seed has no spread: its differences are reported, never called beyond the noise.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from fnmatch import fnmatch
+
+import numpy as np
+
+from clearstereo.fileio import atomic_write_text, read_json, write_json
+from clearstereo.training.evaluate import region_order
+
+
+def spread(values: list[float]) -> float | None:
+    return float(np.std(values, ddof=1)) if len(values) >= 2 else None
+
+
+def compare(arm: dict[int, float], control: dict[int, float]) -> dict:
+    """{seed: value} of an arm and the control -> the difference, the seed spread and whether it exceeds it."""
+    a, c = list(arm.values()), list(control.values())
+    delta = float(np.mean(a) - np.mean(c))
+    spreads = [s for s in (spread(a), spread(c)) if s is not None]
+    limit = max(spreads) if len(spreads) == 2 else None
+    out = {"delta": delta, "spread": limit, "beyond_spread": bool(limit is not None and abs(delta) > limit)}
+    shared = sorted(set(arm) & set(control))
+    if len(shared) >= 2:
+        d = [arm[s] - control[s] for s in shared]
+        out["paired"] = {"mean": float(np.mean(d)), "sd": spread(d), "seeds": shared}
+    return out
+
+
+def region_list(present: list[str], patterns: list[str]) -> list[str]:
+    """The report's regions: those present that match a pattern, in the patterns' order, then the documented order."""
+    out = []
+    for pat in patterns:
+        out += sorted((r for r in present if fnmatch(r, pat) and r not in out), key=region_order)
+    return out
+
+
+def summarise(study) -> dict:
+    """{set: {region: {metric: {"arms": {arm: {mean, sd, n, values}}, "vs_control": {arm: compare(...)}}}}}."""
+    cfg = study.cfg
+    values: dict = {}  # set -> region -> metric -> arm -> {seed: value}
+    for run in study.runs:
+        for r in read_json(study.eval_file(run))["results"]:
+            for region, m in r["summary"].items():
+                if not m.get("images"):
+                    continue
+                for metric in cfg.metrics:
+                    if metric in m and not math.isnan(m[metric]):
+                        values.setdefault(r["set"], {}).setdefault(region, {}).setdefault(metric, {}).setdefault(run.arm.name, {})[
+                            run.seed
+                        ] = m[metric]
+    out = {}
+    for set_name, regions in values.items():
+        for region in region_list(list(regions), cfg.regions):
+            for metric, arms in regions[region].items():
+                entry = {
+                    "arms": {
+                        a: {"mean": float(np.mean(list(v.values()))), "sd": spread(list(v.values())), "n": len(v), "values": v}
+                        for a, v in arms.items()
+                    }
+                }
+                if cfg.control in arms:
+                    entry["vs_control"] = {a: compare(v, arms[cfg.control]) for a, v in arms.items() if a != cfg.control}
+                out.setdefault(set_name, {}).setdefault(region, {})[metric] = entry
+    return out
+
+
+def _fmt(mean: float, sd: float | None) -> str:
+    return f"{mean:.3f}" if sd is None else f"{mean:.3f} ± {sd:.3f}"
+
+
+def markdown(study, summary: dict, timings: dict) -> str:
+    cfg = study.cfg
+    arms = [a.name for a in cfg.arms]
+    others = [a for a in arms if a != cfg.control]
+    b = cfg.budget
+    lines = [
+        "# Study",
+        "",
+        f"Seeds {cfg.seeds}; budget: {b.steps} steps"
+        + "".join(f", {k.replace('_', ' ')} {getattr(b, k)}" for k in ("crop", "batch_size", "train_iters", "valid_iters") if getattr(b, k))
+        + f"; control arm: **{cfg.control}**. Each cell: mean ± sample sd across seeds (n seeds); Δ: arm − control, "
+        "'beyond' where |Δ| exceeds the larger seed spread of the two arms, 'within' where not.",
+        "",
+        "| arm | init | data | steps | seeds | train time |",
+        "|---|---|---|---|---|---|",
+    ]
+    for a in cfg.arms:
+        t = timings.get(a.name, [])
+        lines.append(
+            f"| {a.name} | {a.init or 'random'} | {', '.join(a.data)} | {a.steps or b.steps} | "
+            f"{', '.join(map(str, a.seeds if a.seeds is not None else cfg.seeds))} | {sum(t) / 60:.1f} min |"
+        )
+    lines.append("")
+    for set_name, regions in summary.items():
+        for metric in cfg.metrics:
+            rows = [(r, m[metric]) for r, m in regions.items() if metric in m]
+            if not rows:
+                continue
+            lines += [f"## {set_name}: {metric}", ""]
+            head = ["region", *arms, *(f"Δ {a} (spread)" for a in others)]
+            lines += ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+            for region, e in rows:
+                cells = [region]
+                for a in arms:
+                    s = e["arms"].get(a)
+                    cells.append("-" if s is None else f"{_fmt(s['mean'], s['sd'])} (n={s['n']})")
+                for a in others:
+                    c = e.get("vs_control", {}).get(a)
+                    if c is None:
+                        cells.append("-")
+                        continue
+                    verdict = "no spread" if c["spread"] is None else ("**beyond**" if c["beyond_spread"] else "within")
+                    spread_text = "" if c["spread"] is None else f" ({c['spread']:.3f})"
+                    cells.append(f"{c['delta']:+.3f}{spread_text} {verdict}")
+                lines.append("| " + " | ".join(cells) + " |")
+            lines.append("")
+    return "\n".join(lines)
+
+
+def error_plot(summary_set: dict, metric: str, arms: list[str], title: str):
+    """Grouped bars: a group per region, a bar per arm at its mean over seeds, error bars of its seed sd."""
+    from clearstereo import figures
+
+    regions = [r for r, m in summary_set.items() if metric in m]
+    fig, ax = figures.pyplot().subplots(figsize=(max(6.0, 1.1 * len(regions) * max(1, len(arms)) * 0.5 + 3), 4.2))
+    width = 0.8 / max(1, len(arms))
+    for k, arm in enumerate(arms):
+        xs, ys, es = [], [], []
+        for i, r in enumerate(regions):
+            s = summary_set[r][metric]["arms"].get(arm)
+            if s is not None:
+                xs.append(i + k * width)
+                ys.append(s["mean"])
+                es.append(s["sd"] or 0.0)
+        ax.bar(xs, ys, width, yerr=es, capsize=3, label=arm)
+    ax.set_xticks([i + 0.4 - width / 2 for i in range(len(regions))], regions, rotation=25, ha="right", fontsize=8)
+    ax.set(title=title, ylabel=f"{metric} (mean ± sd over seeds)")
+    ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.0, 1.0))
+    fig.tight_layout()
+    return fig
+
+
+def learning_curves(study):
+    """Training EPE of every run against its step, a colour per arm, a run from an arm's checkpoint drawn on
+    from its parent's last step (a running mean over 1/20 of the steps)."""
+    from clearstereo import figures
+
+    plt = figures.pyplot()
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4))
+    colours = {a.name: f"C{i}" for i, a in enumerate(study.cfg.arms)}
+    for run in study.runs:
+        log = run.folder / "train.jsonl"
+        if not log.is_file():
+            continue
+        rows = [json.loads(line) for line in log.read_text().splitlines() if line.strip()]
+        offset, p = 0, run.parent
+        while p is not None:
+            offset, p = offset + p.steps, p.parent
+        steps = np.array([r["step"] for r in rows]) + offset
+        for ax, key in zip(axes, ("loss", "epe")):
+            v = np.array([r[key] for r in rows], dtype=float)
+            w = max(1, len(v) // 20)
+            smooth = np.convolve(v, np.ones(w) / w, mode="valid")
+            label = run.arm.name if run.seed == min(s.seed for s in study.runs if s.arm is run.arm) else None
+            ax.plot(steps[w - 1 :], smooth, color=colours[run.arm.name], alpha=0.8, lw=1.2, label=label)
+    for ax, key in zip(axes, ("training loss", "training EPE (px)")):
+        ax.set(xlabel="step (a fine-tuning arm continues its init arm's steps)", ylabel=key, yscale="log")
+        ax.legend(fontsize=8)
+    fig.suptitle("learning curves: every run, a line per seed")
+    fig.tight_layout()
+    return fig
+
+
+def write_report(study) -> dict:
+    from clearstereo import figures
+
+    cfg, out = study.cfg, study.out
+    summary = summarise(study)
+    timings: dict[str, list[float]] = {}
+    runs = []
+    for run in study.runs:
+        done = read_json(run.done_file)
+        timings.setdefault(run.arm.name, []).append(done["seconds"])
+        runs.append(
+            {
+                "arm": run.arm.name,
+                "seed": run.seed,
+                "folder": str(run.folder),
+                "checkpoint": str(run.checkpoint()),
+                "init": str(run.parent.checkpoint()) if run.parent else run.arm.init,
+                "steps": run.steps,
+                "train_seconds": done["seconds"],
+                "results": read_json(study.eval_file(run))["results"],  # every number, per image too
+            }
+        )
+    write_json(out / "study.json", {"control": cfg.control, "seeds": cfg.seeds, "summary": summary, "runs": runs})
+    atomic_write_text(out / "study.md", markdown(study, summary, timings))
+    plots = out / "plots"
+    plots.mkdir(exist_ok=True)
+    written = [out / "study.json", out / "study.md"]
+    arms = [a.name for a in cfg.arms]
+    for k, (set_name, regions) in enumerate(summary.items()):
+        for metric in cfg.metrics:
+            if any(metric in m for m in regions.values()):
+                name = f"errors_{k}_{set_name.partition('=')[2].replace('/', '_')[-40:]}_{metric}.png"
+                written.append(figures.save(error_plot(regions, metric, arms, f"{set_name}: {metric}"), plots / name))
+    written.append(figures.save(learning_curves(study), plots / "learning_curves.png"))
+    return {"files": [str(p) for p in written]}
