@@ -16,7 +16,7 @@ train:
   threads: 2
   image_every: 1000
   checkpoint_every: 50
-budget: {steps: 150, crop: [64, 112], batch_size: 4, train_iters: 6, valid_iters: 12}
+budget: {steps: 300, crop: [64, 112], batch_size: 4, train_iters: 6, valid_iters: 12}
 data:
   opaque:
     render:
@@ -41,6 +41,6 @@ data:
 arms:
   - {name: opaque_pretrain, data: [clearstereo=opaque], seeds: [0], steps: 400}
   - {name: control, init: "arm:opaque_pretrain", data: [clearstereo=opaque], set: [lr=0.0002]}
-  - {name: treatment, init: "arm:opaque_pretrain", data: ["clearstereo=opaque:0.5", "clearstereo=glass:0.5"], set: [lr=0.0002]}
+  - {name: treatment, init: "arm:opaque_pretrain", data: ["clearstereo=opaque:0.25", "clearstereo=glass:0.75"], set: [lr=0.0002]}
 control: control
 evaluate: [clearstereo=heldout_cycles, clearstereo=kitchen]

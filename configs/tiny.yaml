@@ -1,4 +1,4 @@
-# A small fused model that trains on the CPU in seconds: used by the tests and the README.
+# A small fused model that trains on the CPU in a minute or two (40 steps): used by the tests and the README.
 model:
   mono_encoder: vits       # DepthAnything V2 small (random weights unless --mono-weights is given)
   hidden_dims: [64, 64, 64]

@@ -152,8 +152,8 @@ def error_plot(summary_set: dict, metric: str, arms: list[str], title: str):
 
 
 def learning_curves(study):
-    """Training EPE of every run against its step, a colour per arm, a run from an arm's checkpoint drawn on
-    from its parent's last step (a running mean over 1/20 of the steps)."""
+    """Training loss and EPE of every run against its step, a colour per arm, a run from an arm's checkpoint
+    drawn on from its parent's last step (a running mean over 1/8 of the run's steps)."""
     from clearstereo import figures
 
     plt = figures.pyplot()
@@ -170,7 +170,7 @@ def learning_curves(study):
         steps = np.array([r["step"] for r in rows]) + offset
         for ax, key in zip(axes, ("loss", "epe")):
             v = np.array([r[key] for r in rows], dtype=float)
-            w = max(1, len(v) // 20)
+            w = max(1, len(v) // 8)  # batches of a few crops swing by 10x: a wide window shows the trend
             smooth = np.convolve(v, np.ones(w) / w, mode="valid")
             label = run.arm.name if run.seed == min(s.seed for s in study.runs if s.arm is run.arm) else None
             ax.plot(steps[w - 1 :], smooth, color=colours[run.arm.name], alpha=0.8, lw=1.2, label=label)

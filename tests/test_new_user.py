@@ -318,3 +318,12 @@ def test_a_wheel_llvm_is_handed_to_drjit_unless_the_user_chose_one(tmp_path):
     assert out.stdout.strip() == str(libs / "libLLVM-a6b1.so.21.1"), out.stderr
     out = subprocess.run([sys.executable, "-c", code], env=env | {"DRJIT_LIBLLVM_PATH": "/opt/mine.so"}, capture_output=True, text=True)
     assert out.stdout.strip() == "/opt/mine.so"
+
+
+def test_the_readme_shows_the_folder_each_reader_expects():
+    """Issue 30: the Booster layout was only in an error message."""
+    from clearstereo.training.readers import READERS
+
+    readme = (ROOT / "README.md").read_text()
+    for kind, reader in READERS.items():
+        assert f"| `{kind}` | `{reader.layout}` |" in readme, kind

@@ -53,7 +53,7 @@ class MixtureStream(torch.utils.data.Dataset):
         w = np.array([s.weight for s in specs], dtype=np.float64)
         self.p = w / w.sum()
         self.aug, self.seed, self.skip_bad = augment_cfg, int(seed), skip_bad
-        self.summary = [f"data: {s.kind} {s.root} ({len(d)} samples, weight {s.weight:.3g})" for s, d in zip(specs, self.datasets)]
+        self.summary = [f"data: {s.kind} {s.root} ({_count(d)}, weight {s.weight:.3g})" for s, d in zip(specs, self.datasets)]
 
     def __len__(self) -> int:  # a stream: the sampler decides how far it goes
         return 2**62
@@ -86,6 +86,12 @@ class MixtureStream(torch.utils.data.Dataset):
             "valid": torch.from_numpy(np.ascontiguousarray(sample["valid"]))[None],
             "skipped": skipped,
         }
+
+
+def _count(d: StereoDataset) -> str:
+    """'8 samples', or '8 samples: 4 scenes x 2 lighting set-ups' where each set-up is its own item."""
+    scenes = len({item.name.split("/")[0] for item in d.items}) if getattr(d, "illuminations", None) == "all" else len(d)
+    return f"{len(d)} samples" + (f": {scenes} scenes x {len(d) // scenes} lighting set-ups" if scenes != len(d) else "")
 
 
 class PositionSampler(torch.utils.data.Sampler):

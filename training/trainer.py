@@ -285,7 +285,7 @@ def train(cfg: TrainConfig, out: str | Path, resume: bool = False, progress: boo
     bar.close()
     logger.close()
     if skipped:
-        log.warning("skipped %d bad samples (skip_bad: true)", skipped)
+        log.warning("%d draws landed on unreadable samples and were drawn again (skip_bad: true; the warnings above name them)", skipped)
     if env.world > 1:
         dist.barrier()
         dist.destroy_process_group()
