@@ -1,10 +1,11 @@
-# Does generated glass teach? A fine-tuning experiment that runs on a 2-core CPU in about an hour:
+# Does generated glass teach? A fine-tuning experiment that runs on a 2-core CPU in about 70 minutes:
 #   clearstereo study configs/study_glass_cpu.yaml --out out/study_glass
 # A small RAFT-Stereo (no monocular prior: DepthAnything's released weights are what make the prior worth having,
 # and they are not at hand here) is first trained on opaque rooms only (SceneFlow-like: every transparent family,
 # window pane and glass door left out). From that one checkpoint, for the same steps and seeds, the control goes
-# on with opaque rooms and the treatment fine-tunes on opaque rooms mixed half and half with the room preset as it
-# is (glassware, bottles, liquids, panes). Held out: rooms of another seed rendered by the other backend (Cycles),
+# on with opaque rooms and the treatment fine-tunes on 1/4 opaque rooms and 3/4 rooms of the room preset as it is
+# (glassware, bottles, liquids, panes). (150 steps with half glass moved class-3 EPE the same way but within the
+# spread between seeds; README, "Does the data help?") Held out: rooms of another seed rendered by the other backend (Cycles),
 # and the demo kitchen .blend world with our objects in it. Point an arm-free `evaluate:` entry at a real opaque
 # set (middlebury=/data/MiddEval3/trainingQ, eth3d=/data/ETH3D) to see what the fine-tuning costs there.
 seeds: [0, 1, 2]

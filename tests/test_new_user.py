@@ -311,6 +311,8 @@ def test_a_wheel_llvm_is_handed_to_drjit_unless_the_user_chose_one(tmp_path):
 
     libs = tmp_path / "site" / "llvm_nanobind.libs"
     libs.mkdir(parents=True)
+    (tmp_path / "site" / "llvm").mkdir()  # the wheel's package (its extension module stands in as a plain file)
+    (tmp_path / "site" / "llvm" / "__init__.py").write_text("")
     (libs / "libLLVM-a6b1.so.21.1").write_bytes(b"")
     code = "import os; from clearstereo.render.backends.llvm import use_bundled_llvm; use_bundled_llvm(); print(os.environ.get('DRJIT_LIBLLVM_PATH'))"
     env = {k: v for k, v in os.environ.items() if k != "DRJIT_LIBLLVM_PATH"} | {"PYTHONPATH": str(tmp_path / "site")}

@@ -8,22 +8,24 @@ without a system LLVM. Called before the first `import drjit` / `import mitsuba`
 
 from __future__ import annotations
 
+import importlib.util
 import os
-import site
 import sys
 from pathlib import Path
 
 
 def bundled_llvm() -> Path | None:
-    """The libLLVM that an installed llvm-nanobind wheel ships, if any."""
-    dirs = [*site.getsitepackages(), site.getusersitepackages(), *sys.path]
-    for d in dict.fromkeys(dirs):
-        libs = Path(d) / "llvm_nanobind.libs"
-        if libs.is_dir():
-            found = sorted(libs.glob("libLLVM*.so*"))
-            if found:
-                return found[-1]
-    return None
+    """The libLLVM that an installed llvm-nanobind wheel ships beside its `llvm` package, if any (found, not
+    imported: the package itself is for Python >= 3.12)."""
+    try:
+        spec = importlib.util.find_spec("llvm")
+    except (ImportError, ValueError):
+        return None
+    if spec is None or not spec.submodule_search_locations:
+        return None
+    libs = Path(next(iter(spec.submodule_search_locations))).parent / "llvm_nanobind.libs"
+    found = sorted(libs.glob("libLLVM*.so*")) if libs.is_dir() else []
+    return found[-1] if found else None
 
 
 def use_bundled_llvm() -> None:
