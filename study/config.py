@@ -74,15 +74,13 @@ class StudyConfig:
 
     def __post_init__(self):
         names = [a.name for a in self.arms]
-        if not names:
+        if len(names) < 2:
             raise ValueError("arms: give at least two arms (a control and one to compare)")
         dup = sorted({n for n in names if names.count(n) > 1})
         if dup:
             raise ValueError(f"arms: the name {dup[0]!r} is used twice")
         if self.control not in names:
             raise ValueError(f"control: {self.control!r} is not an arm (arms: {', '.join(names)})")
-        if len(names) < 2:
-            raise ValueError("arms: give at least two arms (a control and one to compare)")
         if not self.seeds or len(set(self.seeds)) != len(self.seeds) or min(self.seeds) < 0:
             raise ValueError(f"seeds: expected distinct integers >= 0, got {self.seeds}")
         if not self.evaluate:

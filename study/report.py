@@ -45,12 +45,13 @@ def region_list(present: list[str], patterns: list[str]) -> list[str]:
     return out
 
 
-def summarise(study) -> dict:
-    """{set: {region: {metric: {"arms": {arm: {mean, sd, n, values}}, "vs_control": {arm: compare(...)}}}}}."""
+def summarise(study, results: dict) -> dict:
+    """{set: {region: {metric: {"arms": {arm: {mean, sd, n, values}}, "vs_control": {arm: compare(...)}}}}} from
+    each run's evaluation results ({run name: results})."""
     cfg = study.cfg
     values: dict = {}  # set -> region -> metric -> arm -> {seed: value}
     for run in study.runs:
-        for r in read_json(study.eval_file(run))["results"]:
+        for r in results[run.name]:
             for region, m in r["summary"].items():
                 if not m.get("images"):
                     continue
@@ -186,7 +187,8 @@ def write_report(study) -> dict:
     from clearstereo import figures
 
     cfg, out = study.cfg, study.out
-    summary = summarise(study)
+    results = {run.name: read_json(study.eval_file(run))["results"] for run in study.runs}  # every number, per image too
+    summary = summarise(study, results)
     timings: dict[str, list[float]] = {}
     runs = []
     for run in study.runs:
@@ -201,7 +203,7 @@ def write_report(study) -> dict:
                 "init": str(run.parent.checkpoint()) if run.parent else run.arm.init,
                 "steps": run.steps,
                 "train_seconds": done["seconds"],
-                "results": read_json(study.eval_file(run))["results"],  # every number, per image too
+                "results": results[run.name],
             }
         )
     write_json(out / "study.json", {"control": cfg.control, "seeds": cfg.seeds, "summary": summary, "runs": runs})
