@@ -4,10 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 
-# Anchor colours of a perceptually ordered map (dark blue -> cyan -> yellow -> red); invalid pixels black.
+# Anchor colours of a perceptually ordered map (violet -> blue -> cyan -> yellow -> red); invalid pixels black,
+# so the low end is a clear violet, never near black (which would read as "no surface").
 _ANCHORS = np.array(
     [
-        [48, 18, 59],
+        [96, 48, 168],
         [70, 107, 227],
         [40, 188, 235],
         [50, 241, 152],
@@ -23,11 +24,13 @@ CLASS_COLOURS = np.array([[140, 140, 140], [70, 130, 230], [240, 200, 40], [40, 
 
 
 def colourise(disp: np.ndarray, lo: float, hi: float) -> np.ndarray:
-    t = np.clip((disp - lo) / max(hi - lo, 1e-6), 0, 1) * (len(_ANCHORS) - 1)
+    """Colours from lo to hi; black where the value is <= 0 or not finite (no value)."""
+    none = ~(np.isfinite(disp) & (disp > 0))
+    t = np.clip((np.where(none, lo, disp) - lo) / max(hi - lo, 1e-6), 0, 1) * (len(_ANCHORS) - 1)
     i = np.minimum(t.astype(int), len(_ANCHORS) - 2)
     f = (t - i)[..., None]
     rgb = _ANCHORS[i] * (1 - f) + _ANCHORS[i + 1] * f
-    rgb[disp <= 0] = 0
+    rgb[none] = 0
     return rgb.astype(np.uint8)
 
 

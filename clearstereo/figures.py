@@ -26,13 +26,26 @@ def save(fig, out: Path, dpi: int = 90) -> Path:
         pyplot().close(fig)
 
 
+def _undrawn_tick_labels(fig) -> set[int]:
+    """ids of the tick labels matplotlib keeps but does not draw: those of ticks beyond the axis' view limits."""
+    out = set()
+    for ax in fig.axes:
+        for axis in (ax.xaxis, ax.yaxis):
+            lo, hi = sorted(axis.get_view_interval())
+            eps = 1e-9 * max(abs(lo), abs(hi), 1.0)
+            for tick in axis.get_major_ticks() + axis.get_minor_ticks():
+                if not lo - eps <= tick.get_loc() <= hi + eps:
+                    out |= {id(tick.label1), id(tick.label2)}
+    return out
+
+
 def text_overlaps(fig) -> list[tuple[str, str]]:
     """Pairs of visible texts (titles, axis and tick labels, legends) whose boxes overlap, or that leave the
     figure: what a reader would see as a collision or a cut-off."""
     fig.canvas.draw()
     renderer = fig.canvas.get_renderer()
     frame = fig.bbox
-    boxes, seen = [], set()
+    boxes, seen = [], _undrawn_tick_labels(fig)
     from matplotlib.text import Text
 
     for t in fig.findobj(Text):  # (a legend's TextArea wraps one of these: counted once)

@@ -6,6 +6,8 @@ class (frosted glass, coloured liquid, brushed metal) is a YAML entry plus a wei
 
 from __future__ import annotations
 
+import copy
+import functools
 from pathlib import Path
 from typing import Any
 
@@ -176,14 +178,24 @@ def load_library(paths: list[str] = ()) -> dict[str, dict]:
     for path in [BUILTIN, *map(Path, paths)]:
         if not path.is_file():
             raise SchemaError(f"scene.materials.library: {str(path)!r} is not a file")
-        data = read_mapping(path)
-        for name, template in data.items():
-            if not isinstance(template, dict):
-                raise SchemaError(f"{path}: {name}: expected a mapping of material fields")
-            template = _resolve_texture_paths(template, path.parent, f"{path}: {name}")
-            material_rand(np.random.default_rng(0), template, f"{path}: {name}")  # fail early, name the file
-            library[name] = template
+        st = path.stat()
+        library.update(copy.deepcopy(_templates(str(path), st.st_mtime_ns, st.st_size)))
     return library
+
+
+@functools.lru_cache(maxsize=16)
+def _templates(path: str, mtime_ns: int, size: int) -> dict[str, dict]:
+    """One file's templates, read and test-sampled once per process while the file is unchanged (a scene drawn
+    without a library at hand would otherwise parse the YAML each time: a third of a room's sampling)."""
+    path = Path(path)
+    out = {}
+    for name, template in read_mapping(path).items():
+        if not isinstance(template, dict):
+            raise SchemaError(f"{path}: {name}: expected a mapping of material fields")
+        template = _resolve_texture_paths(template, path.parent, f"{path}: {name}")
+        material_rand(np.random.default_rng(0), template, f"{path}: {name}")  # fail early, name the file
+        out[name] = template
+    return out
 
 
 def _resolve_texture_paths(template: dict, folder: Path, where: str) -> dict:

@@ -35,6 +35,7 @@ from clearstereo.materials.textures import gltf_image, srgb_to_linear
 
 TRANSMISSIVE, METALLIC, GLOSSY = 0.5, 0.5, 0.5  # the dominant-branch thresholds (factor x texture mean)
 MAX_TEXTURE = 4096
+NO_MATERIAL_NOTE = "no material in the file: glTF's default (white, metallic 1, roughness 1), a rough metal (class 2)"
 
 
 def _image_index(g: Gltf, info: dict, where: str) -> int:
@@ -77,7 +78,7 @@ def _material(g: Gltf, index: int) -> tuple[Material, list[str]]:
     where = "the default material" if index == NO_MATERIAL else f"materials[{index}] ({m.get('name', 'unnamed')})"
     pbr = m.get("pbrMetallicRoughness", {})
     ext = m.get("extensions", {})
-    notes = []
+    notes = [NO_MATERIAL_NOTE] if index == NO_MATERIAL else []
     base = np.asarray(pbr.get("baseColorFactor", (1.0, 1.0, 1.0, 1.0))[:3], dtype=np.float64)
     metallic, rough = float(pbr.get("metallicFactor", 1.0)), float(pbr.get("roughnessFactor", 1.0))
     rough_map = None

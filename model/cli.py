@@ -23,7 +23,7 @@ def expand_images(spec: str, what: str) -> list[Path]:
     elif p.is_file():
         paths = [p]
     else:
-        paths = sorted(Path(q) for q in glob.glob(spec))
+        paths = sorted(Path(q) for q in glob.glob(spec, recursive=True))  # '**' descends into subfolders
     if not paths:
         raise UserError(f"{what} {spec!r}: no such file, folder or matching images")
     return paths

@@ -215,10 +215,11 @@ def check_dataset(root: Path) -> dict[str, list[str]]:
             manifest = None
     folders = sample_format.sample_folders(root)
     complete = 0
+    worlds = _worlds(manifest)
     for folder in folders:
         problems, s = _read_checked(folder)
         complete += not problems
-        problems = problems or consistency_problems(s)
+        problems = problems or consistency_problems(s) + _world_problems(s, worlds)
         if problems:
             bad[folder.name] = problems
     if manifest is not None:
@@ -234,6 +235,24 @@ def check_dataset(root: Path) -> dict[str, list[str]]:
         if problems:
             bad["manifest.json"] = problems
     return bad
+
+
+def _worlds(manifest: dict | None) -> dict[str, set[str]]:
+    """{file name: the hashes its samples may have}: the user's .blend when the dataset was started and the
+    dataset's own copy of it (which a moved dataset renders from)."""
+    rec = ((manifest or {}).get("user_files") or {}).get("world.blend")
+    return {rec["file"]: {rec["sha256"], rec.get("copy_sha256")}} if isinstance(rec, dict) and "sha256" in rec else {}
+
+
+def _world_problems(s: dict, worlds: dict[str, set[str]]) -> list[str]:
+    world = s["scene"].get("info", {}).get("world")
+    if not worlds or not isinstance(world, dict):
+        return []
+    ((name, hashes),) = worlds.items()
+    if world.get("sha256") in hashes:
+        return []
+    started = sorted(h for h in hashes if h)[0]
+    return [f"scene.json: made from another version of {name} (sha256 {world.get('sha256')}; the dataset was started with {started})"]
 
 
 def renderer_mix(root: Path) -> dict[str, int]:

@@ -139,9 +139,24 @@ def cmd_export_blend(args) -> int:
         raise UserError(f"{out}: expected a .blend file name")
     scene = load_scene(scene_file)
     out.parent.mkdir(parents=True, exist_ok=True)
-    make_backend("blender").export_blend(scene, scene.world_meshes(), out)
-    print(out)
+    settings = rendered_with(Path(args.sample))
+    make_backend("blender", **settings).export_blend(scene, scene.world_meshes(), out)
+    print(f"{out} (Cycles: " + ", ".join(f"{k} {v}" for k, v in settings.items()) + ", as the sample was rendered)" if settings else out)
     return 0
+
+
+def rendered_with(sample: Path) -> dict:
+    """The sample's sample count, path depth and denoising (meta.json's renderer record), for Cycles to match."""
+    from clearstereo.fileio import read_json
+
+    try:
+        r = read_json(sample / "meta.json").get("renderer") or {}
+    except (OSError, ValueError, AttributeError):
+        return {}
+    out = {k: r[k] for k in ("spp", "max_depth") if isinstance(r.get(k), int) and r[k] > 0}
+    if "denoise" in r:
+        out["denoise"] = bool(r["denoise"])
+    return out
 
 
 def _add_backend_flags(parser) -> None:

@@ -10,6 +10,7 @@ import time
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
+from clearstereo.errors import UserError
 from clearstereo.fileio import check_writable_dir, write_json
 from clearstereo.render.backends import mitsuba_refusal
 from clearstereo.render.dataset_config import DatasetConfig, DatasetError
@@ -23,7 +24,7 @@ from clearstereo.render.manifest import (
     update_manifest,
 )
 from clearstereo.render.sample import ASSETS
-from clearstereo.render.user_files import mirror_user_folders, with_dataset_folders
+from clearstereo.render.user_files import check_user_files, mirror_user_folders, with_dataset_folders
 from clearstereo.render.workers import die_with_parent, render_index, worker_backend, worker_render
 from clearstereo.sample_format import sample_dir, sample_folders
 from clearstereo.schema import SchemaError, from_dict
@@ -87,6 +88,7 @@ def prepare(out: Path, cfg: DatasetConfig, overwrite: bool = False):
     manifest = None if overwrite else read_manifest(out)
     if manifest is not None:
         check_compatible(manifest, cfg, backend.info(), out)
+        check_user_files(cfg, manifest.get("user_files", {}), out)
     return library, backend, manifest, effective
 
 
@@ -99,19 +101,22 @@ def generate(
     out = Path(out)
     t_start = time.perf_counter()
     library, backend, manifest, effective = prepare(out, cfg, overwrite)
+    before = set(os.listdir(out)) if out.is_dir() else None  # what to leave if the first sample fails on bad input
     try:
         (out / "scenes").mkdir(parents=True, exist_ok=True)
+        records = mirror_user_folders(out, cfg, None if manifest is None else manifest.get("user_files"))
         with manifest_lock(out):
             current = None if overwrite else read_manifest(out)
-            write_json(out / "manifest.json", new_manifest(cfg, backend.info(), current))
-        mirror_user_folders(out, cfg)
+            write_json(
+                out / "manifest.json", {**new_manifest(cfg, backend.info(), current), **({"user_files": records} if records else {})}
+            )
     except OSError as e:
         raise DatasetError(f"--out {str(out)!r}: cannot write there ({e.strerror})") from None
     mine = list(range(shard[0], cfg.num_scenes, shard[1]))
     clean_temp(out, mine)
     todo = [i for i in mine if overwrite or not is_complete(sample_dir(out, i))]
     log.info("%d samples in shard %d/%d, %d already done, %d to render", len(mine), *shard, len(mine) - len(todo), len(todo))
-    timings = []
+    timings, undo = [], False
     bar = tqdm(total=len(todo), desc=f"render {out.name}", unit="pair", disable=not progress or not todo)
     try:
         if workers <= 1:
@@ -126,6 +131,9 @@ def generate(
                 for _, t in pool.map(worker_render, [(str(out), effective, i) for i in todo]):
                     timings.append(t)
                     bar.update()
+    except UserError:
+        undo = manifest is None and shard[1] == 1 and not sample_folders(out)  # a new dataset's first sample failed
+        raise
     except OSError as e:
         if not _disk_full(e):
             raise
@@ -135,11 +143,14 @@ def generate(
         ) from None
     finally:
         bar.close()
-        try:
-            counts = update_manifest(out)
-        except OSError as e:
-            log.warning("manifest.json not updated (%s); `clearstereo check` recounts the samples", e.strerror)
-            counts = {"present": None, "expected": cfg.num_scenes}
+        if undo:
+            _leave_as_it_was(out, before)
+        else:
+            try:
+                counts = update_manifest(out)
+            except OSError as e:
+                log.warning("manifest.json not updated (%s); `clearstereo check` recounts the samples", e.strerror)
+                counts = {"present": None, "expected": cfg.num_scenes}
     seconds = time.perf_counter() - t_start
     summary = {
         "rendered": len(todo),
@@ -151,6 +162,19 @@ def generate(
     if timings:
         summary["mean_timings_s"] = {k: round(sum(t.get(k, 0.0) for t in timings) / len(timings), 4) for k in timings[0]}
     return summary
+
+
+def _leave_as_it_was(out: Path, before: set[str] | None) -> None:
+    """Remove what this run created in `out` (the manifest, its lock, the copies of the user's files, the
+    empty scenes/), or `out` itself if it did not exist: the folder as it was before the command."""
+    import shutil
+
+    if before is None:
+        shutil.rmtree(out, ignore_errors=True)
+        return
+    for name in set(os.listdir(out)) - before:
+        p = out / name
+        shutil.rmtree(p, ignore_errors=True) if p.is_dir() else p.unlink(missing_ok=True)
 
 
 def repair(out: str | Path, progress: bool = True) -> dict:

@@ -18,6 +18,14 @@ from clearstereo.scenes.presets import DEFAULT_SPP, PRESET_BACKEND_DEFAULTS
 from clearstereo.schema import differences, from_dict, to_dict
 
 MANIFEST_VERSION = 1
+# Preset defaults that changed, with the value datasets made before were drawn with: named when resuming one.
+CHANGED_DEFAULTS = {"scene.materials.texel_width": 1280}  # "auto" since textures follow the render width
+
+
+def _field(config: dict, dotted: str):
+    for key in dotted.split("."):
+        config = config.get(key) if isinstance(config, dict) else None
+    return config
 
 
 def is_complete(folder: Path) -> bool:
@@ -77,9 +85,15 @@ def check_compatible(manifest: dict, cfg: DatasetConfig, renderer: dict, out: Pa
     old, new = _comparable(_as_now(manifest["config"])), _comparable(to_dict(cfg))
     if old != new:
         diff = differences(old, new)
+        hints = [
+            f"{field} was {value} by default when it was made: pass --set {field}={value} to go on with it"
+            for field, value in CHANGED_DEFAULTS.items()
+            if field in diff and _field(old, field) == value
+        ]
         raise DatasetError(
             f"{out / 'manifest.json'}: this folder holds a dataset made with another config (differs in: "
-            f"{', '.join(diff)}); use the same options to resume or grow it, --overwrite to replace it, or another --out"
+            f"{', '.join(diff)}); " + "".join(f"{h}; " for h in hints) + "use the same options to resume or grow it, "
+            "--overwrite to replace it, or another --out"
         )
     old = manifest.get("renderer")
     keys = ("backend", "variant", "device")

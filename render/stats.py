@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from clearstereo import figures, sample_format
+from clearstereo.colour import CLASS_COLOURS
 from clearstereo.groundtruth.compute import material_template
 from clearstereo.materials.spec import BOOSTER_CLASSES
 from clearstereo.render.check import placements
@@ -23,7 +24,7 @@ def dataset_stats(root: Path) -> dict:
     if not folders:
         raise ValueError(f"{root}: no samples under scenes/")
     class_px, material_px = collections.Counter(), collections.Counter()
-    families, templates = collections.Counter(), collections.Counter()
+    families, placed, templates = collections.Counter(), collections.Counter(), collections.Counter()
     disps = {(label, c): [] for label in ("first", "behind") for c in BOOSTER_CLASSES}
     layers_hist, brightness, clipped, black, total = collections.Counter(), [], 0, 0, 0
     for folder in folders:
@@ -46,6 +47,7 @@ def dataset_stats(root: Path) -> dict:
         for obj in s["scene"]["objects"]:
             families[obj["family"]] += 1
             templates[material_template(obj["material"])] += 1
+        placed.update(placed_objects(s["scene"]["objects"]))
         img = s["left"].astype(np.float64)
         lum = img @ np.array([0.2126, 0.7152, 0.0722])
         brightness.append(float(lum.mean() / 255.0))
@@ -68,8 +70,10 @@ def dataset_stats(root: Path) -> dict:
         "disparity_bin_edges": edges.tolist(),
         "disparity_histograms": hist,
         "layers_per_pixel": {str(k): n for k, n in sorted(layers_hist.items())},
-        "object_families": dict(sorted(families.items())),
+        "object_families": dict(sorted(families.items())),  # every object of scene.json: walls, lights and parts too
         "objects_per_sample": sum(families.values()) / len(folders),
+        "placed_families": dict(sorted(placed.items())),  # the things placed: one per compound object of a sampled family
+        "placed_per_sample": sum(placed.values()) / len(folders),
         "material_templates": dict(sorted(templates.items())),
         "brightness_mean": float(np.mean(brightness)),
         "brightness_per_image": brightness,
@@ -77,6 +81,16 @@ def dataset_stats(root: Path) -> dict:
         "near_black_share": black / total,
         "placements": placements(root),  # features asked for and how often they fitted (a room's glass door)
     }
+
+
+def placed_objects(objects: list[dict]) -> list[str]:
+    """The family of each thing a layout placed (a glass with its liquid and label is one; walls, furniture, lights
+    and a .blend world's own triangles are not things placed)."""
+    from clearstereo.groundtruth.intersect import compound_of
+    from clearstereo.scenes.families import FAMILIES
+
+    names = {o["name"] for o in objects}
+    return [o["family"] for o in objects if o["family"] in FAMILIES and compound_of(o["name"], names) == o["name"]]
 
 
 def stats_figure(stats: dict, out: Path) -> Path:
@@ -95,18 +109,24 @@ def stats_plot(stats: dict):
     ax[0, 1].set(title="pixels per material template\n(top 12)", xlabel="% of pixels")
     edges = np.asarray(stats["disparity_bin_edges"])
     centres = (edges[:-1] + edges[1:]) / 2
-    for key, counts in stats["disparity_histograms"].items():
-        if sum(counts):
-            ax[0, 2].plot(centres, counts, label=key, linestyle="-" if key.startswith("first") else "--")
-    ax[0, 2].set(title="disparity per class and label", xlabel="disparity (px)", ylabel="pixels", yscale="log")
-    ax[0, 2].legend(fontsize=7)
+    hists = stats["disparity_histograms"]
+    for key, counts in hists.items():
+        label, c = key.split("/")
+        # behind glass differs from the first surface only where a class's pixels are seen through: drawn only then
+        if sum(counts) and (label == "first" or counts != hists.get(f"first/{c}")):
+            colour = CLASS_COLOURS[int(c[-1])] / 255
+            ax[0, 2].plot(centres, counts, label=f"{label} {c}", color=colour, linestyle="-" if label == "first" else "--")
+    ax[0, 2].set(title="disparity per class and label\n(dashed: behind glass, where it differs)", xlabel="disparity (px)")
+    ax[0, 2].set(ylabel="pixels", yscale="log")
+    ax[0, 2].legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.0, 1.0), frameon=False)
     layers = stats["layers_per_pixel"]
     ax[1, 0].bar([int(k) for k in layers], list(layers.values()), color="#8172b2")
     ax[1, 0].set(title="surfaces crossed per pixel (layers)", xlabel="layers", ylabel="pixels", yscale="log")
     ax[1, 0].xaxis.get_major_locator().set_params(integer=True)
-    fams = stats["object_families"]
+    fams = stats.get("placed_families", stats["object_families"])
     ax[1, 1].barh(list(fams)[::-1], list(fams.values())[::-1], color="#c44e52")
-    ax[1, 1].set(title=f"objects per family\n({stats['objects_per_sample']:.1f} per sample)", xlabel="objects")
+    per = stats.get("placed_per_sample", stats["objects_per_sample"])
+    ax[1, 1].set(title=f"things placed per family\n({per:.1f} per sample; room, lights and parts not counted)", xlabel="objects")
     ax[1, 2].hist(stats["brightness_per_image"], bins=20, color="#dd8452")
     ax[1, 2].set(
         title=f"image brightness\n(clipped {100 * stats['clipped_share']:.1f} %, near black {100 * stats['near_black_share']:.1f} %)",

@@ -9,7 +9,7 @@ import shutil
 from pathlib import Path
 
 from clearstereo.fileio import atomic_write
-from clearstereo.render.dataset_config import DatasetConfig
+from clearstereo.render.dataset_config import DatasetConfig, DatasetError
 from clearstereo.render.sample import ASSETS
 
 log = logging.getLogger("clearstereo.render")
@@ -29,25 +29,59 @@ def _file_fields(cfg: DatasetConfig):
     return _folder_fields(cfg, USER_FILES)
 
 
-def mirror_user_folders(out: Path, cfg: DatasetConfig) -> None:
+def file_sha256(path) -> str:
+    """The 16 hex digits a world is known by (as `scene.json`'s info.world.sha256 records it)."""
+    import hashlib
+
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()[:16]
+
+
+def _mirrored_file(out: Path, field_name: str, src) -> Path:
+    return out / ASSETS / "folders" / field_name / Path(src).name
+
+
+def mirror_user_folders(out: Path, cfg: DatasetConfig, recorded: dict | None = None) -> dict:
     """Copies (hard links where the disk allows) of every file in the config's user folders, and of its user
-    files (a .blend world), under DIR/assets/folders/<field>/, same relative paths: a moved dataset still draws new samples and re-renders
-    broken ones with the same picks when the original folders are gone."""
+    files (a .blend world), under DIR/assets/folders/<field>/, same relative paths: a moved dataset still draws new
+    samples and re-renders broken ones with the same picks when the original folders are gone.
+
+    `recorded`: the manifest's `user_files` of a dataset being continued (None for a new one, whose stale copies
+    are replaced). Returns the records to keep in the manifest: for each user file, the hash of the user's file
+    and of the dataset's copy, the two worlds its samples may come from."""
     for field_name, group, name in _folder_fields(cfg):
         src = getattr(group, name)
         if not src or not Path(src).is_dir() or Path(src).resolve() == (out / ASSETS / "folders" / field_name).resolve():
             continue
         for f in sorted(q for q in Path(src).rglob("*") if q.is_file()):
             _mirror(f, out / ASSETS / "folders" / field_name / f.relative_to(src))
+    records = dict(recorded or {})
     for field_name, group, name in _file_fields(cfg):
         src = getattr(group, name)
-        if src and Path(src).is_file() and Path(src).resolve().parent != (out / ASSETS / "folders" / field_name).resolve():
-            dst = out / ASSETS / "folders" / field_name / Path(src).name
-            if not dst.exists():  # a .blend with its images packed in: it renders without the user's folders
-                from clearstereo.scenes.blendfile import packed_copy
+        if not src or not Path(src).is_file() or field_name in records:
+            continue
+        dst = _mirrored_file(out, field_name, src)
+        if Path(src).resolve() != dst.resolve():  # a .blend with its images packed in: it renders without the user's folders
+            from clearstereo.scenes.blendfile import packed_copy
 
-                dst.parent.mkdir(parents=True, exist_ok=True)
-                packed_copy(src, dst)
+            packed_copy(src, dst)
+        records[field_name] = {"file": Path(src).name, "sha256": file_sha256(src), "copy_sha256": file_sha256(dst)}
+    return records
+
+
+def check_user_files(cfg: DatasetConfig, recorded: dict, where: Path) -> None:
+    """A dataset's samples come from one world: a user file edited since the dataset was started is refused
+    (growing it would mix two worlds that `check` could not tell apart by their labels)."""
+    for field_name, group, name in _file_fields(cfg):
+        src, rec = getattr(group, name), recorded.get(field_name)
+        if not src or not rec or not Path(src).is_file():
+            continue
+        now = file_sha256(src)
+        if now not in (rec["sha256"], rec.get("copy_sha256")):
+            raise DatasetError(
+                f"scene.{field_name}: {src} has changed since the dataset in {where} was started (sha256 {rec['sha256']} "
+                f"then, {now} now): its samples would come from two worlds; render into another --out, or --overwrite "
+                f"(the dataset's copy of the old file is {_mirrored_file(where, field_name, src)})"
+            )
 
 
 def _mirror(f: Path, dst: Path) -> None:

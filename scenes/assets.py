@@ -10,15 +10,18 @@ scale used is in the shape's parameters and `scene.info.assets`.
 from __future__ import annotations
 
 import functools
+import logging
 from pathlib import Path
 
 import numpy as np
 
-from clearstereo.gltf import GLTF_SUFFIXES, GltfError, read_gltf, triangle_primitives
+from clearstereo.gltf import GLTF_SUFFIXES, NO_MATERIAL, GltfError, read_gltf, triangle_primitives
 from clearstereo.materials.pbr import gltf_material, uv_transform
 from clearstereo.scenes.mesh import TriangleMesh, concat_meshes
 from clearstereo.scenes.objects import user_files
 from clearstereo.scenes.scene import Shape
+
+log = logging.getLogger("clearstereo.scenes")
 
 Y_UP_TO_Z_UP = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])
 METRIC_SIZE = (0.02, 1.5)  # metres: bounding-box diagonals taken as the file's own size
@@ -114,5 +117,13 @@ def check_assets(asset_dir: str) -> None:
     """Every file in `asset_dir` reads, has triangles and materials we can use (ValueError naming the file)."""
     for f in asset_files(asset_dir):
         g = read_gltf(f)
-        for k in material_groups(f):
+        groups = material_groups(f)
+        for k in groups:
             gltf_material(g, k)
+        if NO_MATERIAL in groups:  # legal glTF, but rarely what the author meant: say so before rendering
+            log.warning(
+                "scene.objects.asset_dir: %s: %d triangles have no material; glTF's default (white, metallic 1, roughness 1) "
+                "draws them as a rough metal, Booster class 2: give them a material in the file to change that",
+                f.name,
+                len(groups[NO_MATERIAL].faces),
+            )

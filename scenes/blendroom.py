@@ -193,7 +193,11 @@ def _cluster_and_rig(rng_cam, rng_obj, cfg, geo, supports):
         rig = table_side_rig(rng_cam, cfg, geo, sup, centre, radius)
         if rig is not None:
             return sup, centre, radius, rig
-    raise SchemaError(f"{_where(cfg)}: no clear spot for the stereo rig beside any support (tried 20 clusters)")
+    raise SchemaError(
+        f"{_where(cfg)}: no clear spot for the stereo rig beside any support (tried 20 clusters): a spot is clear when "
+        "every face seen from it shows its front, so walls, floor and ceiling must face into the room (in Blender: the "
+        "Face Orientation overlay shows fronts blue; Mesh > Normals > Recalculate Inside on a closed room)"
+    )
 
 
 def blend_rand(rng_cam, rng_obj, rng_light, cfg, b) -> StereoRig:

@@ -181,14 +181,15 @@ class MaterialConfig:
     texture_dir: str | None = None
     photo_share: float = 0.5
     # Texture resolutions fitted to the view (scenes.texel): no texel larger than a pixel of the scene's camera
-    # at this image width, at the nearest distance (from 0.3 m) a surface comes to the camera. None keeps the
-    # templates' resolutions.
-    texel_width: int | None = None
+    # at this image width, at the nearest distance (from 0.3 m) a surface comes to the camera. "auto": 4/3 of
+    # the render width (a texel at most 3/4 of a rendered pixel), so small renders get small textures. None
+    # keeps the templates' resolutions.
+    texel_width: int | Literal["auto"] | None = None
 
     def __post_init__(self):
         if not 0.0 <= self.photo_share <= 1.0:
             raise ValueError(f"materials.photo_share: expected 0..1, got {self.photo_share}")
-        if self.texel_width is not None and not 8 <= self.texel_width <= 16384:
+        if isinstance(self.texel_width, int) and not 8 <= self.texel_width <= 16384:
             raise ValueError(f"materials.texel_width: expected 8..16384 pixels, got {self.texel_width}")
 
     ROLES = (

@@ -27,7 +27,7 @@ from clearstereo.scenes.scene import (
     look_at,
     trs,
 )
-from clearstereo.scenes.texel import fit_resolutions
+from clearstereo.scenes.texel import fit_resolutions, texel_width
 from clearstereo.scenes.validate import ENV_SUFFIXES
 
 SAMPLER_VERSION = 1
@@ -182,5 +182,5 @@ def scene_rand(seed: np.random.SeedSequence, cfg: SceneConfig, library: dict[str
     info = {"layout": cfg.layout, "sampler_version": SAMPLER_VERSION, "seed_entropy": entropy, **b.info}
     scene = Scene(rig=rig, objects=b.objects, materials=b.materials, environment=env, lights=b.lights, info=info)
     if cfg.materials.texel_width is not None:
-        fit_resolutions(scene, cfg.materials.texel_width)
+        fit_resolutions(scene, texel_width(cfg.materials.texel_width, cfg.width))
     return scene

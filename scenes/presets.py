@@ -53,7 +53,7 @@ PRESETS: dict[str, dict] = {
             "layered_prob": 0.15,
         },
         "materials": {
-            "texel_width": 1280,
+            "texel_width": "auto",  # (1280 before clearstereo 0.3, whatever the render width)
             "clutter": {
                 "matte_textured": 1.0,
                 "glossy_plastic": 1.0,

@@ -2,7 +2,8 @@
 
 A surface's texel is (metres per unit of UV) / resolution; a pixel at distance d spans d / f metres (f the
 focal length in pixels). Each textured material is given the smallest power-of-two resolution at which its
-texels are no larger than a pixel of the scene's camera at a reference width (1280 px: a 720p camera) at the
+texels are no larger than a pixel of the scene's camera at a reference width (`texel_width`: "auto", 4/3 of the
+render width, so that a texel is at most 3/4 of a rendered pixel; or a fixed width, 1280 px for a 720p camera) at the
 nearest depth either camera can see any of its surfaces at, taken no nearer than NEAREST (the closest the
 rigs stand). Far walls get small textures, the table top under the lens a large one: detail where it is seen,
 and no time spent on pixels that are never looked at.
@@ -17,6 +18,12 @@ import numpy as np
 NEAREST = 0.3  # metres: the closest camera distance the detail is made for
 SIZES = (128, 4096)  # the resolutions allowed (powers of two in between)
 PRINT_MIN = 512  # printed text stays legible on small labels
+OVERSAMPLE = 4 / 3  # "auto": texels at most 3/4 of a rendered pixel (the renderer's bilinear lookup then loses no detail)
+
+
+def texel_width(setting: int | str, render_width: int) -> int:
+    """The image width the textures are fitted to: the setting, or for "auto" 4/3 of the render width."""
+    return int(round(render_width * OVERSAMPLE)) if setting == "auto" else int(setting)
 
 
 def metres_per_uv(vertices: np.ndarray, faces: np.ndarray, uvs: np.ndarray) -> float:

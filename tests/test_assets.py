@@ -62,8 +62,9 @@ NODES = [
 ]
 
 
-def write_glb(path, extensions_required=(), mode=4):
-    """A GLB: a textured plinth, a steel post instanced twice, a glass block, in a node tree."""
+def write_glb(path, extensions_required=(), mode=4, post_material=1):
+    """A GLB: a textured plinth, a steel post instanced twice, a glass block, in a node tree (post_material None:
+    the post has no material, glTF's default)."""
     blobs, views, accessors = [], [], []
 
     def add(data: bytes, **accessor):
@@ -77,14 +78,23 @@ def write_glb(path, extensions_required=(), mode=4):
         return len(views) - 1
 
     meshes = []
-    for size, material in (((0.2, 0.04, 0.12), 0), ((0.02, 0.05, 0.02), 1), ((0.06, 0.05, 0.03), 2)):
+    for size, material in (((0.2, 0.04, 0.12), 0), ((0.02, 0.05, 0.02), post_material), ((0.06, 0.05, 0.03), 2)):
         v = _box(size)
         uv = np.stack([(v[:, 0] / size[0]) + 0.5, (v[:, 2] / size[2]) + 0.5], 1).astype(np.float32)
         pos = add(v.tobytes(), componentType=5126, count=len(v), type="VEC3", min=v.min(0).tolist(), max=v.max(0).tolist())
         tex = add(uv.tobytes(), componentType=5126, count=len(uv), type="VEC2")
         idx = add(_FACES.tobytes(), componentType=5123, count=_FACES.size, type="SCALAR")
         meshes.append(
-            {"primitives": [{"attributes": {"POSITION": pos, "TEXCOORD_0": tex}, "indices": idx, "material": material, "mode": mode}]}
+            {
+                "primitives": [
+                    {
+                        "attributes": {"POSITION": pos, "TEXCOORD_0": tex},
+                        "indices": idx,
+                        "mode": mode,
+                        **({} if material is None else {"material": material}),
+                    }
+                ]
+            }
         )
     image_view, mr_view = add(_png()), add(_png(MR))
     doc = {
@@ -184,13 +194,33 @@ def test_materials_by_their_dominant_branch(tmp_path):
     assert (glass.bump_map.kind, glass.bump_map.image, glass.bump_map.strength) == ("image", 0, 1.0)
     n = np.array(BLUE) / 255 * 2 - 1
     assert np.allclose(normal_image(glass.bump_map)[0, 0], 0.5 + 0.5 * n / np.linalg.norm(n), atol=1e-6)
-    default, _ = gltf_material(g, NO_MATERIAL)  # glTF's default material: metallic 1, roughness 1
-    assert (default.kind, default.roughness) == ("conductor", 1.0)
+    default, notes = gltf_material(g, NO_MATERIAL)  # glTF's default material: metallic 1, roughness 1
+    assert (default.kind, default.roughness) == ("conductor", 1.0) and "glTF's default" in notes[0] and "a rough metal" in notes[0]
     # the base colour image is read from inside the file, sRGB decoded; its top-left quarter is blue
     img = texture_image(painted.texture)
     assert img.shape == (8, 8, 3)
     assert np.allclose(img[0, 0], srgb_to_linear(np.array(BLUE) / 255), atol=1e-6)
     assert np.allclose(img[-1, -1], srgb_to_linear(np.array(RED) / 255), atol=1e-6)
+
+
+def test_triangles_without_a_material_are_named_before_rendering(tmp_path, caplog):
+    """A primitive without a material is glTF's default, a rough metal: said once when the assets are checked,
+    and in what scene.info.assets records of it; an asset whose parts all have materials says nothing."""
+    import logging
+
+    from clearstereo.scenes.assets import check_assets
+
+    (tmp_path / "ok").mkdir()
+    (tmp_path / "bare").mkdir()
+    write_glb(tmp_path / "ok" / "a.glb")
+    write_glb(tmp_path / "bare" / "post.glb", post_material=None)
+    with caplog.at_level(logging.WARNING, logger="clearstereo"):
+        check_assets(str(tmp_path / "ok"))
+        assert caplog.records == []
+        check_assets(str(tmp_path / "bare"))
+    (record,) = caplog.records
+    assert "post.glb: 24 triangles have no material" in record.getMessage() and "rough metal, Booster class 2" in record.getMessage()
+    assert NO_MATERIAL in material_groups(tmp_path / "bare" / "post.glb")
 
 
 def _asset_cfg(asset_dir, w=64, h=48):

@@ -22,10 +22,11 @@ CYLINDER_TRIS = 4 * 32 - 4  # Blender's default 32-sided cylinder: 32 side quads
 SPHERE_TRIS = 2 * 32 * 15  # primitive_uv_sphere_add: 32 segments, 16 rings
 
 
-def build_room(path, *, mixture=False, toon=False, invisible=False, scale_length=1.0, soft_light=False):
+def build_room(path, *, mixture=False, toon=False, invisible=False, scale_length=1.0, soft_light=False, walls=None):
     """A room with a table, a glass row (array modifier), an instanced collection (a metal ball), a Principled
     glass, an image-textured floor, a subdivided bowl (render levels differ from the viewport's), a text, a
-    hidden box; optionally a metallic-0.5 mixture, a Toon shader, an object only the camera cannot see."""
+    hidden box; optionally a metallic-0.5 mixture, a Toon shader, an object only the camera cannot see, and
+    walls and a ceiling (a box) facing "inward" or "outward" (Blender's cube as it is added)."""
     import bpy
     from PIL import Image
 
@@ -80,6 +81,11 @@ def build_room(path, *, mixture=False, toon=False, invisible=False, scale_length
     add(bpy.ops.object.text_add, wood, location=(1.2, 1.2, 0.0))
     hidden = add(bpy.ops.mesh.primitive_cube_add, metal, size=0.2 * s, location=(0, -0.1, 0.9))
     hidden.hide_render = True
+    if walls:
+        box = add(bpy.ops.mesh.primitive_cube_add, wood, size=s, location=(0, 0, 1.25))
+        box.scale = (4.2, 4.2, 2.6)
+        if walls == "inward":
+            box.data.flip_normals()
     if mixture:
         add(bpy.ops.mesh.primitive_cube_add, principled("half_metal", Metallic=0.5), size=0.3 * s, location=(1.5, 1.5, 0.15))
     if toon:
@@ -316,20 +322,58 @@ def test_a_dataset_of_a_blend_world_in_both_backends(room, tmp_path):
     assert (moved / "scenes" / "000002" / "left.png").is_file()
 
 
+def test_a_failed_first_sample_leaves_the_folder_and_the_dataset_keeps_its_world(tmp_path):
+    """Walls facing out of the room: no clear spot, the message says why and the folder is left as it was; the
+    fixed file renders (its copy is the fixed one); the file edited in place is refused when growing, and a
+    sample made from another version is flagged by check."""
+    src = tmp_path / "src"
+    src.mkdir()
+    build_room(src / "room.blend", walls="outward")
+    args = ["render", "--preset", "blend", "--num-scenes", 2, "--width", 32, "--height", 24, "--spp", 1, "--quiet"]
+    args += ["--set", f"scene.world.blend={src / 'room.blend'}", "--out"]
+    (tmp_path / "empty").mkdir()
+    for out in (tmp_path / "ds", tmp_path / "empty"):
+        res = run_cli(*args, out)
+        assert res.returncode == 2 and "Traceback" not in res.stderr and res.stderr.count("error:") == 1, res.stderr
+        assert "no clear spot for the stereo rig" in res.stderr and "must face into the room" in res.stderr
+    assert not (tmp_path / "ds").exists() and list((tmp_path / "empty").iterdir()) == []
+    build_room(src / "room.blend", walls="inward")
+    res = run_cli(*args, tmp_path / "ds")
+    assert res.returncode == 0, res.stderr
+    manifest = json.loads((tmp_path / "ds" / "manifest.json").read_text())
+    rec = manifest["user_files"]["world.blend"]
+    from clearstereo.render.user_files import file_sha256
+
+    copy = tmp_path / "ds" / "assets" / "folders" / "world.blend" / "room.blend"
+    assert rec["sha256"] == file_sha256(src / "room.blend") and rec["copy_sha256"] == file_sha256(copy)
+    scene = json.loads((tmp_path / "ds" / "scenes" / "000000" / "scene.json").read_text())
+    assert scene["info"]["world"]["sha256"] == rec["sha256"]
+    build_room(src / "room.blend")  # edited in place: the walls taken out
+    res = run_cli(*[a if a != 2 else 3 for a in args], tmp_path / "ds")
+    assert res.returncode == 2 and "room.blend has changed since the dataset" in res.stderr and "--overwrite" in res.stderr, res.stderr
+    assert not (tmp_path / "ds" / "scenes" / "000002").exists()
+    scene["info"]["world"]["sha256"] = "0123456789abcdef"  # what growing it before this check made: a sample of another world
+    (tmp_path / "ds" / "scenes" / "000000" / "scene.json").write_text(json.dumps(scene))
+    res = run_cli("check", tmp_path / "ds")
+    assert res.returncode == 1 and "BAD 000000: scene.json: made from another version of room.blend" in res.stdout, res.stdout
+
+
 @pytest.mark.parametrize(
-    "kind, message",
+    "kind, message, remedy",
     [
-        ("mixture", "material 'half_metal': metallic 0.5 (a mixture)"),
-        ("invisible", "object 'ghost': invisible to the camera only"),
-        ("soft_light", "light 'lamp': radius 0.2 m"),
+        ("mixture", "material 'half_metal': metallic 0.5 (a mixture)", "or name the material in scene.world.materials"),
+        ("invisible", "object 'ghost': invisible to the camera only", "or make the object visible to camera rays"),
+        ("soft_light", "light 'lamp': radius 0.2 m", "or give the light hard edges in Blender (point and spot radius 0"),
     ],
 )
-def test_mitsuba_refuses_what_it_would_not_draw_as_cycles(tmp_path, kind, message):
+def test_mitsuba_refuses_what_it_would_not_draw_as_cycles(tmp_path, kind, message, remedy):
+    """One line naming what is refused, with the remedy for that kind of thing (a light is not a material)."""
     path = build_room(tmp_path / "r.blend", **{kind: True})
     args = ["render", "--preset", "blend", "--num-scenes", 1, "--width", 48, "--height", 32, "--spp", 2, "--quiet"]
     res = run_cli(*args, "--set", f"scene.world.blend={path}", "--out", tmp_path / "ds")
     assert res.returncode == 2 and "Traceback" not in res.stderr, res.stderr
     assert message in res.stderr and "--backend blender" in res.stderr and len(res.stderr.strip().splitlines()) == 1
+    assert remedy in res.stderr and (kind == "mixture") == ("scene.world.materials" in res.stderr), res.stderr
     assert not (tmp_path / "ds").exists()
 
 

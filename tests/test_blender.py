@@ -116,13 +116,14 @@ def test_export_blend_opens_with_both_cameras(tiny_dataset, tmp_path):
     code = (
         "import bpy, sys; bpy.ops.wm.open_mainfile(filepath=sys.argv[1]);"
         "print(sorted(o.name for o in bpy.data.objects if o.type == 'CAMERA'), len(bpy.data.materials) > 0,"
-        " all(i.packed_file is not None for i in bpy.data.images))"
+        " all(i.packed_file is not None for i in bpy.data.images), bpy.context.scene.cycles.samples)"
     )
     import subprocess
     import sys
 
     probe = subprocess.run([sys.executable, "-c", code, str(out)], capture_output=True, text=True)
-    assert "['camera_left', 'camera_right'] True True" in probe.stdout, probe.stdout + probe.stderr
+    assert "['camera_left', 'camera_right'] True True 8" in probe.stdout, probe.stdout + probe.stderr  # the sample's 8 spp
+    assert "(Cycles: spp 8, max_depth 32, denoise False, as the sample was rendered)" in res.stdout, res.stdout
     bad = run_cli("export-blend", tmp_path, tmp_path / "x.blend")
     assert bad.returncode == 2 and "no scene.json" in bad.stderr
 

@@ -171,21 +171,27 @@ def _stretch(mesh) -> float:
     return worst
 
 
-def test_no_texel_is_larger_than_a_pixel_of_a_720p_camera_where_a_surface_is_seen():
-    """Room scenes: for every textured surface in view, its largest texel (stretch / resolution) is no wider
-    than a pixel of the scene's camera at 1280 px across, at the nearest depth the surface is seen at (from
-    0.3 m: the closest camera distance)."""
+def test_no_texel_is_larger_than_three_quarters_of_a_rendered_pixel_where_a_surface_is_seen():
+    """Room scenes ("auto"): for every textured surface in view, its largest texel (stretch / resolution) is no
+    wider than 3/4 of a pixel of the scene's camera at the render width, at the nearest depth the surface is seen
+    at (from 0.3 m: the closest camera distance). The textures of a small render are smaller than those fitted
+    to 1280 px (the old rule), and the ground truth is the same either way."""
     from clearstereo.scenes.config import SceneConfig
     from clearstereo.scenes.layouts import sample_seed, scene_rand
     from clearstereo.scenes.presets import preset
     from clearstereo.schema import from_dict
 
     cfg = from_dict(SceneConfig, {**preset("room"), "width": 128, "height": 72})
-    checked = 0
+    assert cfg.materials.texel_width == "auto"
+    fixed = from_dict(
+        SceneConfig, {**preset("room"), "width": 128, "height": 72, "materials": {**preset("room")["materials"], "texel_width": 1280}}
+    )
+    checked, smaller = 0, 0
     for i in range(4):
-        scene = scene_rand(sample_seed(8, i), cfg)
+        scene, old = scene_rand(sample_seed(8, i), cfg), scene_rand(sample_seed(8, i), fixed)
         gt = compute_ground_truth(scene)
-        f1280 = scene.rig.fx * 1280 / scene.rig.width
+        assert np.array_equal(gt.disp_left, compute_ground_truth(old).disp_left)
+        f_texel = scene.rig.fx * 4 / 3
         for k, (obj, mesh) in enumerate(zip(scene.objects, scene.world_meshes())):
             m = scene.materials[obj.material]
             seen = gt.instance_left == k + 1
@@ -193,9 +199,11 @@ def test_no_texel_is_larger_than_a_pixel_of_a_720p_camera_where_a_surface_is_see
                 continue
             z = float(gt.depth_left[seen].min())
             texel = _stretch(mesh) / m.texture.resolution
-            assert texel <= max(z, 0.3) / f1280 * 1.0001, (i, obj.name, texel, z)
+            assert texel <= max(z, 0.3) / f_texel * 1.0001, (i, obj.name, texel, z)
+            assert m.texture.resolution <= old.materials[obj.material].texture.resolution
+            smaller += m.texture.resolution < old.materials[obj.material].texture.resolution
             checked += 1
-    assert checked >= 12
+    assert checked >= 12 and smaller >= checked // 2, (checked, smaller)
 
 
 def test_every_template_makes_finite_maps_at_every_fitted_resolution():

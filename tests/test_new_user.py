@@ -46,6 +46,25 @@ def test_predict_over_many_folders_keeps_every_result(tmp_path):
         tmp_path / "trainingH/Jadeplant/im1.png", "--out", tmp_path / "one.pfm", "--png", tmp_path / "one.png", "--iters", 1,
     )  # fmt: skip
     assert one.returncode == 0 and (tmp_path / "one.pfm").is_file() and (tmp_path / "one.png").is_file(), one.stderr
+    deep = run_cli(
+        "predict", "--checkpoint", ckpt, "--left", f"{tmp_path}/**/trainingH/*/im0.png", "--right", f"{tmp_path}/**/trainingH/*/im1.png",
+        "--out", tmp_path / "deep", "--iters", 1, "--quiet",
+    )  # fmt: skip
+    assert deep.returncode == 0 and "3 disparities" in deep.stdout, deep.stdout + deep.stderr  # '**' descends
+
+
+def test_saved_predictions_keep_the_folders_of_their_images(tmp_path):
+    """evaluate --save-predictions names each file as predict does: Booster's Bathroom/im0.png -> Bathroom/im0.pfm."""
+    import layouts
+
+    ckpt = _model(tmp_path / "m.pth")
+    disp, cat = np.full((128, 192), 8.0, np.float32), np.full((128, 192), 3, np.uint8)  # 32x48 at quarter size
+    layouts.booster(tmp_path / "balanced", disp, cat, np.random.default_rng(0), scenes=("Bathroom", "Kitchen"))
+    res = run_cli("evaluate", "--checkpoint", ckpt, "--dataset", f"booster={tmp_path / 'balanced'}", "--iters", 1,
+                  "--out", tmp_path / "r.json", "--save-predictions", tmp_path / "pred", "--quiet")  # fmt: skip
+    assert res.returncode == 0, res.stderr
+    written = sorted(str(p.relative_to(tmp_path / "pred")) for p in (tmp_path / "pred").rglob("*.*"))
+    assert written == [f"booster/{s}/im0{e}" for s in ("Bathroom", "Kitchen") for e in (".pfm", "_disp.png", "_error.png")], written
 
 
 def test_a_moved_dataset_repairs_and_grows_without_its_asset_folders(tmp_path):
@@ -254,7 +273,7 @@ def test_stats_and_compare_figures_have_no_colliding_or_cut_text(tiny_dataset):
     from clearstereo.training.evaluate import compare_plot, compare_table
 
     stats = dataset_stats(tiny_dataset)
-    stats["object_families"] = {f"family_with_a_long_name_{k}": k for k in range(14)}  # a room's many families
+    stats["placed_families"] = {f"family_with_a_long_name_{k}": k for k in range(14)}  # a room's many families
     assert figures.text_overlaps(stats_plot(stats)) == []
     regions = ["All", "Trans", "NonTrans", "class0", "class1", "class2", "class3"] + [f"material:template_{k}" for k in range(30)]
     summary = {
@@ -269,6 +288,62 @@ def test_stats_and_compare_figures_have_no_colliding_or_cut_text(tiny_dataset):
     fig = compare_plot(rows, "epe", list(runs), "clearstereo")
     assert len(fig.axes) == 2 * (1 + 3)  # first surface / behind glass: classes, then 30 materials over 3 panels
     assert figures.text_overlaps(fig) == []
+    # one legend above the panels (none over the bars), and a panel of one region keeps the bars' width
+    assert len(fig.legends) == 1 and all(a.get_legend() is None for a in fig.axes)
+    assert len({a.get_xlim() for a in fig.axes}) == 1
+    one = compare_plot({"first/material:glass": {"base": 1.0, "tuned": 2.0}}, "epe", list(runs), "clearstereo")
+    bar = one.axes[0].patches[0]
+    assert bar.get_width() / np.diff(one.axes[0].get_xlim())[0] < 0.15
+
+
+@pytest.fixture(scope="module")
+def small_room(tmp_path_factory):
+    """One room pair at 48x27, 1 spp, for tests that read a room dataset and do not change it."""
+    ds = tmp_path_factory.mktemp("room") / "room"
+    res = run_cli("render", "--preset", "room", "--num-scenes", 1, "--width", 48, "--height", 27, "--spp", 1, "--out", ds, "--quiet")
+    assert res.returncode == 0, res.stderr
+    return ds
+
+
+def test_a_room_dataset_of_the_old_texture_rule_names_the_setting_to_go_on(small_room, tmp_path):
+    """Textures now follow the render width ("auto"); a dataset made when 1280 was the default says what to pass."""
+    ds = tmp_path / "old"
+    shutil.copytree(small_room, ds)
+    manifest = json.loads((ds / "manifest.json").read_text())
+    manifest["config"]["scene"]["materials"]["texel_width"] = 1280
+    (ds / "manifest.json").write_text(json.dumps(manifest))
+    grow = ["render", "--preset", "room", "--num-scenes", 2, "--width", 48, "--height", 27, "--spp", 1, "--out", ds, "--quiet"]
+    res = run_cli(*grow)
+    assert res.returncode == 2 and "pass --set scene.materials.texel_width=1280 to go on with it" in res.stderr, res.stderr
+    assert not (ds / "scenes" / "000001").exists()
+
+
+def test_stats_count_things_placed_and_draw_behind_only_where_it_differs(small_room):
+    """Issue 30: 'objects per family' counted walls, lights and parts; 8 disparity curves overlapped, first and
+    behind identical for opaque classes. Now: things placed (one per compound), behind drawn where it differs;
+    evaluate's table leaves out materials with no pixels; the colour map's low end is no near-black."""
+    from clearstereo.colour import colourise
+    from clearstereo.render.stats import dataset_stats, stats_plot
+    from clearstereo.training.evaluate import markdown_table
+
+    ds = small_room
+    stats = dataset_stats(ds)
+    scene = json.loads((ds / "scenes" / "000000" / "scene.json").read_text())
+    heads = [o for o in scene["objects"] if not any(o["name"].startswith(q["name"] + "_") for q in scene["objects"])]
+    assert not {"wall", "floor", "furniture", "light"} & set(stats["placed_families"])
+    assert {"wall", "floor", "furniture"} <= set(stats["object_families"])
+    assert 0 < stats["placed_per_sample"] < len(heads) < stats["objects_per_sample"]
+    fig = stats_plot(stats)
+    curves = [line.get_label() for line in fig.axes[2].get_lines()]
+    hists = stats["disparity_histograms"]
+    for c in range(3):
+        same = hists[f"behind/class{c}"] == hists[f"first/class{c}"]
+        assert (f"behind class{c}" in curves) == (not same and sum(hists[f"behind/class{c}"]) > 0)
+    summary = {"All": {"images": 1, "epe": 1.0}, "material:glass_a": {"images": 1, "epe": 2.0}, "material:steel": {"images": 0}}
+    table = markdown_table([{"dataset": "clearstereo", "resolution": "full", "iters": 2, "summary": summary}])
+    assert "| material:glass_a | 1 |" in table and "material:steel" not in table and "1 material regions with no pixels" in table
+    low = colourise(np.array([[1.0]]), 1.0, 2.0)[0, 0].astype(float)
+    assert low @ [0.2126, 0.7152, 0.0722] > 60 and low.max() > 150  # a clear violet, not the black of "no value"
 
 
 def test_a_dataset_keeps_its_own_preview_and_stats_and_still_grows_and_repairs(tmp_path):
@@ -329,3 +404,11 @@ def test_the_readme_shows_the_folder_each_reader_expects():
     readme = (ROOT / "README.md").read_text()
     for kind, reader in READERS.items():
         assert f"| `{kind}` | `{reader.layout}` |" in readme, kind
+
+
+def test_colour_maps_draw_missing_values_black():
+    """A prediction with NaN (an untrained model on an image too small for it) is drawn, not a crash: black there."""
+    from clearstereo.colour import colourise
+
+    img = colourise(np.array([[np.nan, np.inf, -1.0, 0.0, 2.0, 9.0]]), 1.0, 8.0)
+    assert (img[0, :4] == 0).all() and img[0, 4].any() and img[0, 5].any() and img.dtype == np.uint8

@@ -151,7 +151,10 @@ def add_parsers(sub, formatter) -> None:
     )
     e.add_argument("--resolution", choices=["full", "half", "quarter"], help="default: quarter for booster, else full")
     e.add_argument("--limit", type=int, help="only the first N images of each dataset (default: all)")
-    e.add_argument("--save-predictions", help="folder for positive-disparity PFM files named after each image (default: none written)")
+    e.add_argument(
+        "--save-predictions",
+        help="folder for positive-disparity PFM files, DIR/KIND/ plus each image's name and folders (Bathroom/im0.pfm), as predict writes them (default: none written)",
+    )
     e.add_argument("--out", help="results JSON (every number and the per-image values; default: none written)")
     e.add_argument("--quiet", action="store_true", help="no progress bar")
     add_run_options(e)

@@ -123,6 +123,13 @@ def region_group(name: str) -> str:
     return f"{ {'first': 'first surface', 'behind': 'behind glass'}.get(label, label) }, {kind}" if label else kind
 
 
+def prediction_stem(name: str) -> str:
+    """An item's name as the path of its prediction files: 'Bathroom/im0.png' -> 'Bathroom/im0', '000000/1' stays."""
+    head, _, last = name.rpartition("/")
+    stem = last.rsplit(".", 1)[0] if last.lower().endswith((".png", ".jpg", ".jpeg", ".pfm", ".npy")) else last
+    return f"{head}/{stem}" if head else stem
+
+
 @dataclass
 class EvalSet:
     spec: DataSpec
@@ -153,11 +160,10 @@ class EvalSet:
             s = _resize_sample(ds[i], SCALES[res])
             pred = predict_disparity(model, s["left"], s["right"], self.iters, device)
             if self.save_dir:
-                d = Path(self.save_dir) / self.spec.kind
-                d.mkdir(parents=True, exist_ok=True)
-                stem = s["name"].replace("/", "_").rsplit(".", 1)[0]
-                write_pfm(d / f"{stem}.pfm", pred)
-                save_maps(d / stem, pred, s["disp"], s["valid"])
+                stem = Path(self.save_dir) / self.spec.kind / prediction_stem(s["name"])  # its folders kept, as predict does
+                stem.parent.mkdir(parents=True, exist_ok=True)
+                write_pfm(stem.with_name(stem.name + ".pfm"), pred)
+                save_maps(stem, pred, s["disp"], s["valid"])
             row = {"name": s["name"]}
             for region, (gt, mask) in regions(self.spec.kind, s).items():
                 m = image_metrics(pred, gt, mask)
@@ -265,12 +271,16 @@ def compare_plot(rows: dict, metric: str, runs: list[str], dataset: str):
         for k, run in enumerate(runs):
             vals = [rows[r].get(run) for r in regions]
             xs = [i + k * width for i, v in enumerate(vals) if v is not None]
-            ax.bar(xs, [v for v in vals if v is not None], width, label=run)
+            ax.bar(xs, [v for v in vals if v is not None], width, label=run, color=f"C{k}")
         labels = [r.rpartition("/")[2].removeprefix("material:") for r in regions]
         ax.set_xticks([i + 0.4 - width / 2 for i in range(len(regions))], labels, rotation=30, ha="right", fontsize=8)
+        ax.set_xlim(-0.5, max(widest, 4) - 0.5 + 0.8 - width)  # every panel's bars as wide as the fullest panel's
         ax.set(title=f"{dataset}: {metric}, {group}", ylabel=metric)
-        ax.legend(fontsize=8)
-    fig.tight_layout()
+    # one legend for the figure, above the panels: never over a bar
+    handles, names = axes[0, 0].get_legend_handles_labels()
+    height = fig.get_figheight()
+    fig.legend(handles, names, loc="upper center", ncol=max(1, len(runs)), fontsize=8, frameon=False)
+    fig.tight_layout(rect=(0, 0, 1, 1 - 0.3 / height))
     return fig
 
 
@@ -283,9 +293,15 @@ def markdown_table(results: list[dict]) -> str:
         lines.append(f"### {r['dataset']} ({r['resolution']} resolution, {r['iters']} iterations)\n")
         lines.append("| region | images | " + " | ".join(c.upper() if c in ("epe", "rmse") else c for c in cols) + " |")
         lines.append("|---|---|" + "---|" * len(cols))
+        empty = []
         for region, m in r["summary"].items():
+            if "material:" in region and not m.get("images"):
+                empty.append(region)  # a material of the library that this set's images do not show
+                continue
             vals = " | ".join(f"{m[c]:.2f}" if c in m else "-" for c in cols)
             lines.append(f"| {region} | {m.get('images', 0)} | {vals} |")
+        if empty:
+            lines.append(f"\n({len(empty)} material regions with no pixels in these images left out; the JSON has every region)")
         lines.append("")
     return "\n".join(lines)
 

@@ -39,13 +39,21 @@ class BackendUnavailable(UserError, RuntimeError):
     """A renderer is not installed or cannot run here; the message says how to get it."""
 
 
+REMEDIES = {  # what the user can change in the file or the config, by the kind of thing refused
+    "material": "name the material in scene.world.materials",
+    "light": "give the light hard edges in Blender (point and spot radius 0, spot blend 0, sun angle 0; area lights "
+    "square or rectangular and visible to the camera)",
+    "object": "make the object visible to camera rays and not a holdout in Blender",
+    "world": "give the world a Background of a constant colour or an equirectangular image",
+}
+
+
 def mitsuba_refusal(blend_name: str, refused: list[str]) -> str:
-    """The one line refusing a .blend world Mitsuba would not draw as Cycles renders it (scenes.blendroom)."""
+    """The one line refusing a .blend world Mitsuba would not draw as Cycles renders it (scenes.blendroom),
+    with the remedy for the kind of thing refused first (a material, a light, an object, the world)."""
     more = f" (and {len(refused) - 1} more)" if len(refused) > 1 else ""
-    return (
-        f"{blend_name}: the Mitsuba backend cannot draw {refused[0]}{more} as Cycles renders it; "
-        "render it with --backend blender, or name the material in scene.world.materials"
-    )
+    remedy = REMEDIES.get(refused[0].split(" ", 1)[0].rstrip(":"), REMEDIES["material"])
+    return f"{blend_name}: the Mitsuba backend cannot draw {refused[0]}{more} as Cycles renders it; render it with --backend blender, or {remedy}"
 
 
 def _option(default, help: str):
