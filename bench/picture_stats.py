@@ -1,16 +1,21 @@
 """What a preset's pictures hold and how they look, over many samples: Booster class shares, the share of pixels
 whose first surface is a transparent object (vessels, liquids, panes; not windows, doors or screens), how many
 transparent objects are in view, clipped and near-black shares, and image statistics (RMS contrast, mean
-luminance gradient, Hasler-Suesstrunk colourfulness).
+luminance gradient, Hasler-Suesstrunk colourfulness), brightness as a camera shows it (the mean sRGB luma of
+each image, the metered exposure and its EV offset, the sensor's gain) and, with --illuminations K, how much the
+lighting set-ups of one scene differ (mean |set-up k - set-up 0| of the 8-bit images, over 255). With --shadows N,
+the shadows the objects cast on their support, in N scenes rendered twice (with their objects and without them,
+same lights): over the support pixels seen in both, the share darkened by 25 % or more and their median darkening.
 
 Renders N samples of a preset into a temporary dataset (Mitsuba, as `clearstereo render` does) and reads them
 back. Prints one JSON object.
-Usage: python bench/picture_stats.py [--preset room] [--num 100] [--size 160x90] [--spp 16]
+Usage: python bench/picture_stats.py [--preset room] [--num 100] [--size 160x90] [--spp 16] [--illuminations K] [--set F=V ...]
 """
 
 from __future__ import annotations
 
 import argparse
+import copy
 import json
 import subprocess
 import sys
@@ -21,6 +26,7 @@ import numpy as np
 
 CLIPPED = 254  # an 8-bit sRGB channel at or above this is saturated
 BLACK = 10  # an 8-bit sRGB luminance below this is near black
+LUMA = np.array([0.2126, 0.7152, 0.0722])
 
 
 def main() -> None:
@@ -31,7 +37,13 @@ def main() -> None:
     ap.add_argument("--spp", type=int, default=16)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--workers", type=int, default=1)
+    ap.add_argument("--illuminations", type=int, default=1)
+    ap.add_argument("--set", action="append", default=[], help="a dataset config override, as render --set takes it")
+    ap.add_argument("--shadows", type=int, default=0, help="measure the shadows on the support in this many scenes (and no more)")
     args = ap.parse_args()
+    if args.shadows:
+        print(json.dumps(shadow_stats(args), indent=1))
+        return
     from clearstereo import sample_format
 
     w, h = args.size.split("x")
@@ -58,10 +70,14 @@ def main() -> None:
             str(out),
             "--workers",
             str(args.workers),
+            "--illuminations",
+            str(args.illuminations),
             "--quiet",
+            *(a for kv in args.set for a in ("--set", kv)),
         ]
         subprocess.run(cmd, check=True)
         clipped, black, exposures, per_image, looks, coverage, in_view, objects = 0, 0, [], [], [], [], [], []
+        lumas, evs, gains, setups = [], [], [], []
         total, classes = 0, np.zeros(5)
         for folder in sample_format.sample_folders(out):
             img = sample_format.read(folder, "left").astype(np.float64)
@@ -69,7 +85,16 @@ def main() -> None:
             c, b = int((img >= CLIPPED).any(axis=2).sum()), int((lum < BLACK).sum())
             clipped, black, total = clipped + c, black + b, total + lum.size
             per_image.append((c / lum.size, b / lum.size))
-            exposures.append(json.loads((folder / "meta.json").read_text()).get("exposure", 1.0))
+            meta = json.loads((folder / "meta.json").read_text())
+            exposures.append(meta.get("exposure", 1.0))
+            lumas.append(float(lum.mean() / 255.0))
+            if "exposure_ev" in meta:
+                evs.append(meta["exposure_ev"])
+            if (meta.get("sensor") or {}).get("gain") is not None:
+                gains.append(meta["sensor"]["gain"])
+            for k in range(1, args.illuminations):
+                other = sample_format.read(sample_format.illumination_dir(folder, k), "left").astype(np.float64)
+                setups.append(float(np.abs(other - img).mean() / 255.0))
             looks.append(_looks(img, lum))
             cls = sample_format.read(folder, "class_left")
             classes += np.bincount(np.minimum(cls.ravel(), 4), minlength=5)
@@ -103,11 +128,64 @@ def main() -> None:
                 "exposure_min": float(np.min(exposures)),
                 "exposure_median": float(np.median(exposures)),
                 "exposure_max": float(np.max(exposures)),
+                "luma_mean_median": float(np.median(lumas)),
+                "luma_mean_p10_p90": [float(np.percentile(lumas, 10)), float(np.percentile(lumas, 90))],
+                "exposure_ev_median": float(np.median(evs)) if evs else None,
+                "sensor_gain_median": float(np.median(gains)) if gains else None,
+                "sensor_gain_p10_p90": [float(np.percentile(gains, 10)), float(np.percentile(gains, 90))] if gains else None,
+                "setup_difference_median": float(np.median(setups)) if setups else None,
                 "definitions": f"clipped: any sRGB channel >= {CLIPPED}; near black: sRGB luminance < {BLACK}",
             },
             indent=1,
         )
     )
+
+
+def shadow_stats(args) -> dict:
+    """Objects' shadows on their support: each scene rendered (Mitsuba, denoised, linear) with and without the
+    things placed, the same lights; darkening = 1 - with / without, over the support pixels both first see."""
+    from clearstereo.groundtruth import compute_ground_truth
+    from clearstereo.render.backends import make_backend
+    from clearstereo.render.dataset_config import load_config
+    from clearstereo.render.stats import placed_objects
+    from clearstereo.scenes.layouts import sample_seed, scene_rand
+
+    w, h = (int(v) for v in args.size.split("x"))
+    cfg = load_config(args.preset, sets=[f"scene.width={w}", f"scene.height={h}", *args.set])
+    backend = make_backend("mitsuba", spp=args.spp, denoise=True, rr_depth=2)
+    shares, darkening, keys = [], [], 0
+    for i in range(args.shadows):
+        scene = scene_rand(sample_seed(args.seed, i), cfg.scene)
+        keys += bool((scene.info.get("key_light") or {}).get("placed"))
+        things = {o["name"] for o in placed_objects([{"name": o.name, "family": o.family} for o in scene.objects])}
+        bare = copy.deepcopy(scene)
+        bare.objects = [o for o in scene.objects if not any(o.name == t or o.name.startswith(t + "_") for t in things)]
+        lum = {}
+        for name, sc in (("with", scene), ("without", bare)):
+            meshes = sc.world_meshes()
+            lum[name] = backend.render(sc, meshes, seed=i)["left"][..., :3] @ LUMA
+            gt = compute_ground_truth(sc, meshes)
+            lum[name + "_support"] = np.array([o.name.endswith("_top") or o.name in ("counter_top", "shelf") for o in sc.objects] + [False])[
+                gt.instance_left.astype(np.int64) - 1
+            ]
+        both = lum["with_support"] & lum["without_support"] & (lum["without"] > 1e-4)
+        if both.sum() < 20:
+            continue
+        d = 1.0 - lum["with"][both] / lum["without"][both]
+        shares.append(float((d >= 0.25).mean()))
+        darkening.append(float(np.median(d[d >= 0.25])) if (d >= 0.25).any() else 0.0)
+    return {
+        "preset": args.preset,
+        "set": args.set,
+        "scenes": len(shares),
+        "size": args.size,
+        "spp": args.spp,
+        "scenes_with_a_key_light": keys,
+        "support_share_in_shadow_median": float(np.median(shares)),
+        "support_share_in_shadow_p25_p75": [float(np.percentile(shares, 25)), float(np.percentile(shares, 75))],
+        "shadow_darkening_median": float(np.median(darkening)),
+        "definitions": "in shadow: a support pixel at least 25 % darker (linear luminance) with the objects than without",
+    }
 
 
 def _looks(img: np.ndarray, lum: np.ndarray) -> tuple[float, float, float]:

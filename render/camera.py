@@ -19,6 +19,8 @@ AUTO_EXPOSURE_PERCENTILE, AUTO_EXPOSURE_RANGE = 99.0, (0.02, 16.0)
 # Where auto exposure puts the 99th percentile of the brightest channel: 0.9 of white for a plain sRGB
 # encoding; for the filmic curve the input the shoulder takes to 0.86 (white tables and walls stay off white).
 AUTO_EXPOSURE_TARGET = {"srgb": 0.9, "filmic": 1.6}
+MID_GREY, CENTRE_SIGMA = 0.18, 0.5  # metered exposure: the mean brought to 18 % grey; the centre weight's width
+LUMA = np.array([0.2126, 0.7152, 0.0722])
 
 
 def settings(scene: Scene) -> dict:
@@ -65,11 +67,25 @@ def white_balance_gains(scene: Scene, left: np.ndarray, mode: str) -> np.ndarray
 def exposure_of(scene: Scene, left: np.ndarray, tone: str = "srgb") -> float:
     """The scale applied to both (white-balanced) linear views (scene.info['exposure'], default 1)."""
     setting = scene.info.get("exposure", 1.0)
+    if setting == "metered":
+        ev = float((scene.info.get("camera") or {}).get("exposure_ev", 0.0))
+        return float(np.clip(MID_GREY * 2.0**ev / max(metered_luminance(left), 1e-9), *AUTO_EXPOSURE_RANGE))
     if setting != "auto":
         return float(setting)
     # the brightest channel, not luminance: warm lamps and sunlit patches clip in red long before luminance does
     p = float(np.percentile(left[..., :3].max(axis=-1), AUTO_EXPOSURE_PERCENTILE))
     return float(np.clip(AUTO_EXPOSURE_TARGET[tone] / max(p, 1e-6), *AUTO_EXPOSURE_RANGE))
+
+
+def metered_luminance(linear: np.ndarray) -> float:
+    """What a camera's centre-weighted meter reads: the mean linear luminance (Rec. 709) under a Gaussian
+    weight that falls to exp(-2) at the corners (the centre counts about three times a corner's neighbourhood)."""
+    h, w = linear.shape[:2]
+    y, x = np.mgrid[0:h, 0:w]
+    r2 = (((x + 0.5) - w / 2) ** 2 + ((y + 0.5) - h / 2) ** 2) / ((w / 2) ** 2 + (h / 2) ** 2)  # 1 at a corner
+    weight = np.exp(-r2 / (2 * CENTRE_SIGMA**2))
+    lum = linear[..., :3] @ LUMA
+    return float((weight * lum).sum() / weight.sum())
 
 
 def filmic(x: np.ndarray) -> np.ndarray:
@@ -102,20 +118,38 @@ def apply_sensor(img: np.ndarray, sensor: dict, rng: np.random.Generator) -> np.
     return out + sd * rng.standard_normal(out.shape)
 
 
-def develop(scene: Scene, images: dict[str, np.ndarray], render_seed: int) -> tuple[dict[str, np.ndarray], dict]:
-    """The 8-bit sRGB views of a scene's linear renders, and what was done (for meta.json)."""
+def develop(scene: Scene, images: dict[str, np.ndarray], render_seed: int, metered: dict | None = None) -> tuple[dict[str, np.ndarray], dict]:
+    """The 8-bit sRGB views of a scene's linear renders, and what was done (for meta.json). `metered`: the
+    record of another set-up of the same scene whose exposure and white balance to keep (one metering for the
+    scene, `camera.meter: scene`) instead of metering these images anew."""
     s = settings(scene)
-    gains = white_balance_gains(scene, images["left"], s["white_balance"])
-    exposure = exposure_of(scene, images["left"][..., :3] * gains, s["tone"])
+    if metered is not None:
+        gains, exposure = np.asarray(metered["white_balance"]["gains"], float), float(metered["exposure"])
+    else:
+        gains = white_balance_gains(scene, images["left"], s["white_balance"])
+        exposure = exposure_of(scene, images["left"][..., :3] * gains, s["tone"])
+    sensor = sensor_at(s["sensor"], exposure)
     out = {}
     for k, view in enumerate(("left", "right")):
         lin = images[view][..., :3] * (gains * exposure)
-        if s["sensor"] is not None:  # each view its own noise, from the render seed and the view
+        if sensor is not None:  # each view its own noise, from the render seed and the view
             rng = seeds.rng(render_seed, k, seeds.SENSOR_NOISE)
-            lin = apply_sensor(lin, s["sensor"], rng)
+            lin = apply_sensor(lin, sensor, rng)
         display = filmic(lin) if s["tone"] == "filmic" else np.clip(lin, 0.0, 1.0)
         out[view] = np.floor(linear_to_srgb(display) * 255.0 + 0.5).astype(np.uint8)
     record = {"exposure": exposure, "white_balance": {"mode": s["white_balance"], "gains": [round(float(g), 6) for g in gains]}}
+    ev = (scene.info.get("camera") or {}).get("exposure_ev")
+    if ev is not None:
+        record["exposure_ev"] = ev
     record["tone"] = s["tone"]
-    record["sensor"] = s["sensor"]
+    record["sensor"] = sensor
     return out, record
+
+
+def sensor_at(sensor: dict | None, exposure: float) -> dict | None:
+    """The sensor's noise at this exposure: above its base exposure the gain rises with it (fewer photons per
+    output level), multiplying the shot-noise variance and the read-noise deviation by the same factor."""
+    if sensor is None or sensor.get("base_exposure") is None:
+        return sensor
+    gain = max(exposure / float(sensor["base_exposure"]), 1.0)
+    return {**sensor, "gain": round(gain, 6), "shot": sensor["shot"] * gain, "read": sensor["read"] * gain}

@@ -19,7 +19,18 @@ from clearstereo.schema import differences, from_dict, to_dict
 
 MANIFEST_VERSION = 1
 # Preset defaults that changed, with the value datasets made before were drawn with: named when resuming one.
-CHANGED_DEFAULTS = {"scene.materials.texel_width": 1280}  # "auto" since textures follow the render width
+CHANGED_DEFAULTS = {
+    "scene.materials.texel_width": 1280,  # "auto" since textures follow the render width
+    "scene.camera.exposure": "auto",  # the room's: "metered" since images are exposed as a camera meters them
+    "scene.camera.meter": "each_setup",
+    "scene.camera.sensor.enabled": False,  # the room's sensor is on since
+    "scene.camera.sensor.base_exposure": None,
+}
+
+
+def _as_set(value) -> str:
+    """A value as --set reads it (YAML): null, false, 1280, auto."""
+    return "null" if value is None else str(value).lower() if isinstance(value, bool) else str(value)
 
 
 def _field(config: dict, dotted: str):
@@ -85,15 +96,11 @@ def check_compatible(manifest: dict, cfg: DatasetConfig, renderer: dict, out: Pa
     old, new = _comparable(_as_now(manifest["config"])), _comparable(to_dict(cfg))
     if old != new:
         diff = differences(old, new)
-        hints = [
-            f"{field} was {value} by default when it was made: pass --set {field}={value} to go on with it"
-            for field, value in CHANGED_DEFAULTS.items()
-            if field in diff and _field(old, field) == value
-        ]
+        was = [f"--set {f}={_as_set(v)}" for f, v in CHANGED_DEFAULTS.items() if f in diff and _field(old, f) == v]
+        hint = f"it was made with defaults that have changed since: pass {' '.join(was)} to go on with it; " if was else ""
         raise DatasetError(
             f"{out / 'manifest.json'}: this folder holds a dataset made with another config (differs in: "
-            f"{', '.join(diff)}); " + "".join(f"{h}; " for h in hints) + "use the same options to resume or grow it, "
-            "--overwrite to replace it, or another --out"
+            f"{', '.join(diff)}); {hint}use the same options to resume or grow it, --overwrite to replace it, or another --out"
         )
     old = manifest.get("renderer")
     keys = ("backend", "variant", "device")

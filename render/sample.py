@@ -151,7 +151,8 @@ def render_sample(final: Path, scene: Scene, backend, render_seed: int, meta: di
         for k, variant in enumerate(relit, start=1):  # same meshes, same ground truth, other lights
             seed_k = (int(render_seed) + 7919 * k) % 2**31
             more = backend.render(variant, meshes, seed=seed_k)
-            views_k, developed_k = develop(variant, more, seed_k)
+            one_metering = (variant.info.get("camera") or {}).get("meter") == "scene"
+            views_k, developed_k = develop(variant, more, seed_k, metered=developed if one_metering else None)
             _write_views(sample_format.illumination_dir(tmp, k), views_k, more if exr else None)
             lighting.append({"illumination": k, "render_seed": seed_k, **developed_k, **_lighting(variant)})
         if relit:

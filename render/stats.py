@@ -47,7 +47,7 @@ def dataset_stats(root: Path) -> dict:
         for obj in s["scene"]["objects"]:
             families[obj["family"]] += 1
             templates[material_template(obj["material"])] += 1
-        placed.update(placed_objects(s["scene"]["objects"]))
+        placed.update(o["family"] for o in placed_objects(s["scene"]["objects"]))
         img = s["left"].astype(np.float64)
         lum = img @ np.array([0.2126, 0.7152, 0.0722])
         brightness.append(float(lum.mean() / 255.0))
@@ -83,14 +83,14 @@ def dataset_stats(root: Path) -> dict:
     }
 
 
-def placed_objects(objects: list[dict]) -> list[str]:
-    """The family of each thing a layout placed (a glass with its liquid and label is one; walls, furniture, lights
-    and a .blend world's own triangles are not things placed)."""
+def placed_objects(objects: list[dict]) -> list[dict]:
+    """The things a layout placed, one object each (a glass with its liquid and label is one, named by the glass;
+    walls, furniture, lights and a .blend world's own triangles are not things placed)."""
     from clearstereo.groundtruth.intersect import compound_of
     from clearstereo.scenes.families import FAMILIES
 
     names = {o["name"] for o in objects}
-    return [o["family"] for o in objects if o["family"] in FAMILIES and compound_of(o["name"], names) == o["name"]]
+    return [o for o in objects if o["family"] in FAMILIES and compound_of(o["name"], names) == o["name"]]
 
 
 def stats_figure(stats: dict, out: Path) -> Path:

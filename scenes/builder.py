@@ -29,6 +29,7 @@ class Builder:
         self.info: dict = {}  # layout facts recorded in scene.info
         self.lights: list[Light] = []  # lamps and a sun, where the layout adds them
         self.environment: Environment | None = None  # a layout's own sky (room: the sun's), else _environment's
+        self.aim: dict | None = None  # where a key light is aimed from (room: target, eye, size, ceiling)
 
     def material(self, role: str, template: str | None = None) -> str:
         """A new material of `role` (drawn by the role's weights), or of the named template."""

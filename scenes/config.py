@@ -30,6 +30,10 @@ class SensorConfig:
     read: Range = (0.001, 0.004)
     blur_px: Range = (0.3, 0.7)
     vignetting: Range = (0.1, 0.3)
+    # The exposure factor the sensor reaches at its base gain (ISO). A scene that meters to k times more
+    # raises the gain k times: fewer photons for the same output, shot-noise variance x k and read noise x k
+    # (a dim room is noisier than a sunlit one). None: `shot` and `read` as drawn, whatever the exposure.
+    base_exposure: float | None = None
 
     def __post_init__(self):
         for name in ("shot", "read", "blur_px", "vignetting"):
@@ -39,6 +43,8 @@ class SensorConfig:
                 raise ValueError(f"camera.sensor.{name}: expected values >= 0, got {list(r)}")
         if self.vignetting[1] >= 1:
             raise ValueError(f"camera.sensor.vignetting: expected < 1, got {list(self.vignetting)}")
+        if self.base_exposure is not None and not self.base_exposure > 0:
+            raise ValueError(f"camera.sensor.base_exposure: expected a positive exposure factor, got {self.base_exposure}")
 
 
 @dataclass
@@ -56,10 +62,16 @@ class CameraConfig:
     height: Range = (0.1, 0.6)  # room table_side: eye above the support top, metres
     pitch_deg: Range = (5.0, 40.0)  # room table_side: looking down by this much
     fill: Range = (0.5, 0.9)  # room table_side: share of the image width the objects' cluster spans
-    # Image scale before the sRGB encoding: a number, or "auto" (per scene, from the left view: the 99th
-    # percentile of its brightest channel maps to 0.9, so images are neither dark nor clipped; both views get
-    # the same factor).
-    exposure: float | Literal["auto"] = 1.0
+    # Image scale before the sRGB encoding: a number; "auto" (per scene, from the left view: the 99th
+    # percentile of its brightest channel maps to 0.9, exposed for the highlights); or "metered" (what a
+    # camera's automatic metering chooses: the centre-weighted mean of the left view's linear luminance brought
+    # to mid-grey, 0.18, then shifted by an offset in EV drawn per scene from `exposure_ev`). Both views get the
+    # same factor.
+    exposure: float | Literal["auto", "metered"] = 1.0
+    exposure_ev: Range = (-1.5, 0.5)
+    # Further illuminations (--illuminations): "scene" develops them with set-up 0's exposure and white
+    # balance (one metering, so a dimmer set-up looks dimmer), "each_setup" meters each anew (as before).
+    meter: Literal["scene", "each_setup"] = "each_setup"
     # What the camera does to the light it records (render.camera): white balance ("grey_world": the left
     # view's mean is made neutral; "lights": the scene's lights' mean colour is), the tone curve ("srgb": clip
     # and encode; "filmic": a camera-like shoulder that rolls highlights off instead of clipping), and an
@@ -77,6 +89,7 @@ class CameraConfig:
         _check_range("camera.height", self.height, positive=True)
         _check_range("camera.pitch_deg", self.pitch_deg)
         _check_range("camera.fill", self.fill, positive=True)
+        _check_range("camera.exposure_ev", self.exposure_ev)
         if not (-89 < self.pitch_deg[0] and self.pitch_deg[1] < 89):
             raise ValueError(f"camera.pitch_deg: expected -89..89 degrees, got {list(self.pitch_deg)}")
         if self.fill[1] > 1.0:
@@ -238,6 +251,13 @@ class LightConfig:
     # environment_intensity). Any layout takes it; the room preset sets 0.6.
     sun: float = 0.0
     sun_irradiance: Range = (4.0, 12.0)
+    # A dominant light (the room): with probability `key`, a lamp or spot beside the table, from the side,
+    # `key_ratio` times the other lights' irradiance at the objects (scenes.lights.key_light), so that they
+    # cast shadows on their support; `key_distance` (horizontal) and `key_height` (above the support) in metres.
+    key: float = 0.0
+    key_ratio: Range = (3.0, 8.0)
+    key_distance: Range = (0.8, 1.8)
+    key_height: Range = (0.5, 1.4)
 
     def __post_init__(self):
         if self.lamps[0] < 0 or self.lamps[1] < self.lamps[0]:
@@ -248,7 +268,9 @@ class LightConfig:
             _check_range("lights.temperature_k", self.temperature_k, positive=True)
             if not (1000 <= self.temperature_k[0] and self.temperature_k[1] <= 40000):
                 raise ValueError("lights.temperature_k: expected kelvin in 1000..40000")
-        for name in ("spot_share", "sun"):
+        for name in ("key_ratio", "key_distance", "key_height"):
+            _check_range(f"lights.{name}", getattr(self, name), positive=True)
+        for name in ("spot_share", "sun", "key"):
             if not 0.0 <= getattr(self, name) <= 1.0:
                 raise ValueError(f"lights.{name}: expected a probability in 0..1, got {getattr(self, name)}")
 

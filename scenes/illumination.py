@@ -29,7 +29,11 @@ def relight(scene: Scene, seed: np.random.SeedSequence, k: int, cfg) -> Scene:
     out = copy.deepcopy(scene)
     room = np.asarray(scene.info.get("room", {}).get("size", [np.inf, np.inf, np.inf]), float)
     lights = []
-    for light in out.lights:
+    key = scene.info.get("key_light") or {}
+    for i, light in enumerate(out.lights):
+        if key.get("placed") and i == key["light"]:  # the dominant light from another side, brighter or dimmer
+            lights.append(_key_moved(light, np.asarray(key["target"], float), rng, room))
+            continue
         if light.kind == "sun":
             if rng.random() < 0.4:  # the window light off: cloud, or a blind down
                 continue
@@ -69,8 +73,23 @@ def relight(scene: Scene, seed: np.random.SeedSequence, k: int, cfg) -> Scene:
     return out
 
 
-def _scaled(colour, rng) -> tuple[float, float, float]:
-    f = float(rng.uniform(0.4, 1.6))
+def _key_moved(light, target: np.ndarray, rng, room: np.ndarray):
+    """The key light turned 60-180 degrees about the vertical through the objects, its power x0.5-1.5."""
+    a = np.deg2rad(rng.choice([-1.0, 1.0]) * rng.uniform(60.0, 180.0))
+    c, s = np.cos(a), np.sin(a)
+    v = np.asarray(light.position, float) - target
+    pos = target + np.array([c * v[0] - s * v[1], s * v[0] + c * v[1], v[2]])
+    if np.isfinite(room).all():
+        pos = np.clip(pos, [-room[0] / 2 + 0.15, -room[1] / 2 + 0.15, 0.2], [room[0] / 2 - 0.15, room[1] / 2 - 0.15, room[2] - 0.1])
+    aim = (target - pos) / np.linalg.norm(target - pos)
+    moved = {"position": tuple(float(x) for x in pos), "color": _scaled(light.color, rng, (0.5, 1.5))}
+    if light.kind == "spot":
+        moved["direction"] = tuple(float(x) for x in aim)
+    return dataclasses.replace(light, **moved)
+
+
+def _scaled(colour, rng, factor=(0.4, 1.6)) -> tuple[float, float, float]:
+    f = float(rng.uniform(*factor))
     return tuple(float(c) * f for c in colour)
 
 

@@ -27,6 +27,7 @@ from clearstereo.scenes.scene import (
     look_at,
     trs,
 )
+from clearstereo.scenes.lights import key_light
 from clearstereo.scenes.texel import fit_resolutions, texel_width
 from clearstereo.scenes.validate import ENV_SUFFIXES
 
@@ -159,13 +160,21 @@ def _camera_processing(seed: np.random.SeedSequence, cfg: SceneConfig) -> dict |
     The sensor's draws come from their own stream (seeds.SENSOR), so turning it on changes nothing else
     in the scene."""
     cam = cfg.camera
-    if (cam.white_balance, cam.tone, cam.sensor.enabled) == ("none", "srgb", False):
+    plain = (cam.white_balance, cam.tone, cam.sensor.enabled, cam.meter) == ("none", "srgb", False, "each_setup")
+    if plain and cam.exposure != "metered":
         return None
     sensor = None
     if cam.sensor.enabled:
         rng = seeds.rng(seed, seeds.SENSOR)
         sensor = {k: round(float(rng.uniform(*getattr(cam.sensor, k))), 6) for k in ("shot", "read", "blur_px", "vignetting")}
-    return {"white_balance": cam.white_balance, "tone": cam.tone, "sensor": sensor}
+        if cam.sensor.base_exposure is not None:
+            sensor["base_exposure"] = cam.sensor.base_exposure
+    out = {"white_balance": cam.white_balance, "tone": cam.tone, "sensor": sensor}
+    if cam.exposure == "metered":  # its own stream: metering changes no other draw
+        out["exposure_ev"] = round(float(seeds.rng(seed, seeds.EXPOSURE).uniform(*cam.exposure_ev)), 6)
+    if cam.meter != "each_setup":
+        out["meter"] = cam.meter
+    return out
 
 
 def scene_rand(seed: np.random.SeedSequence, cfg: SceneConfig, library: dict[str, dict] | None = None) -> Scene:
@@ -181,6 +190,8 @@ def scene_rand(seed: np.random.SeedSequence, cfg: SceneConfig, library: dict[str
     entropy = seed.entropy if isinstance(seed.entropy, int) else [int(v) for v in seed.entropy]
     info = {"layout": cfg.layout, "sampler_version": SAMPLER_VERSION, "seed_entropy": entropy, **b.info}
     scene = Scene(rig=rig, objects=b.objects, materials=b.materials, environment=env, lights=b.lights, info=info)
+    if b.aim is not None and cfg.lights.key > 0:  # its own stream, after everything else: no other draw moves
+        scene.info["key_light"] = key_light(seeds.rng(seed, seeds.KEY_LIGHT), cfg, scene, **b.aim)
     if cfg.materials.texel_width is not None:
         fit_resolutions(scene, texel_width(cfg.materials.texel_width, cfg.width))
     return scene

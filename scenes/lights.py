@@ -96,3 +96,79 @@ def add_sun(rng: np.random.Generator, cfg, builder, towards: np.ndarray | None =
     if cfg.lights.sun > 0 and not cfg.lights.environment_dir and rng.random() < cfg.lights.sun:
         sun, builder.environment = sun_and_sky(rng, cfg, towards)
         builder.lights.append(sun)
+
+
+LUMA = np.array([0.2126, 0.7152, 0.0722])
+
+
+def fill_irradiance(scene, target: np.ndarray, ceiling: bool) -> float:
+    """The luminance of the irradiance on an upward surface at `target` from the scene's lights (lamps, spots
+    within their cone, the sun, ceiling panels and, without a ceiling, the sky), shadows ignored: the fill a
+    key light is made stronger than."""
+    e = 0.0
+    for light in scene.lights:
+        lum = float(np.asarray(light.color) @ LUMA)
+        if light.kind == "sun":
+            e += lum * max(0.0, -light.direction[2])
+            continue
+        v = target - np.asarray(light.position)
+        r = float(np.linalg.norm(v))
+        if light.kind == "spot" and np.dot(v / r, light.direction) < np.cos(np.deg2rad(light.cone_deg)):
+            continue
+        e += lum * max(0.0, -v[2] / r) / r**2
+    emitters = [k for k, o in enumerate(scene.objects) if scene.materials[o.material].kind == "emitter"]
+    for k, mesh in zip(emitters, scene.world_meshes(only=emitters)):
+        radiance = float(np.asarray(scene.materials[scene.objects[k].material].color) @ LUMA)
+        t = mesh.triangles
+        n = np.cross(t[:, 1] - t[:, 0], t[:, 2] - t[:, 0])  # length: twice the area
+        v = target - t.mean(1)
+        r = np.linalg.norm(v, axis=1)
+        cos_e, cos_r = np.maximum((n * v).sum(1) / (np.linalg.norm(n, axis=1) * r), 0), np.maximum(-v[:, 2] / r, 0)
+        e += radiance * float((0.5 * np.linalg.norm(n, axis=1) * cos_e * cos_r / r**2).sum())
+    env = scene.environment
+    if not ceiling and env is not None and env.kind in ("sky", "gradient", "constant"):
+        e += np.pi * env.intensity * 0.5  # an open sky of about half its intensity's radiance over the hemisphere
+    return e
+
+
+def key_light(rng: np.random.Generator, cfg, scene, target, eye, size, ceiling: bool) -> dict:
+    """With probability cfg.lights.key, a dominant lamp or spot beside the table (a desk lamp, a spot, a bright
+    window's light), from the side: 40-140 degrees of azimuth from the camera, `key_height` metres above the
+    support, `key_distance` away, `key_ratio` times the fill's irradiance at the objects, so they cast visible
+    shadows on their support and the other lights become fill. Appended to scene.lights; returns its record."""
+    lc = cfg.lights
+    if not rng.random() < lc.key:
+        return {"placed": False}
+    target, eye = np.asarray(target, float), np.asarray(eye, float)
+    view = np.arctan2(*(eye[:2] - target[:2])[::-1])
+    side = float(rng.choice([-1.0, 1.0]) * rng.uniform(40.0, 140.0))
+    az = view + np.deg2rad(side)
+    dist, height = float(rng.uniform(*lc.key_distance)), float(rng.uniform(*lc.key_height))
+    w, d, h = size
+    pos = target + np.array([np.cos(az) * dist, np.sin(az) * dist, height])
+    pos = np.clip(pos, [-w / 2 + 0.15, -d / 2 + 0.15, 0.2], [w / 2 - 0.15, d / 2 - 0.15, h - 0.1])
+    fill = fill_irradiance(scene, target, ceiling)
+    ratio = float(rng.uniform(*lc.key_ratio))
+    v = target - pos
+    r = float(np.linalg.norm(v))
+    intensity = ratio * max(fill, 1e-3) * r**2 / max(-v[2] / r, 0.1)  # I cos / r^2 = ratio x fill
+    rgb, kelvin = colour_temperature(rng, cfg)
+    common = {
+        "color": tuple(round(intensity * c, 6) for c in rgb),
+        "position": tuple(round(float(c), 6) for c in pos),
+        "temperature_k": None if kelvin is None else round(kelvin, 2),
+    }
+    if rng.random() < lc.spot_share:
+        light = Light(kind="spot", direction=tuple(float(c) for c in v / r), cone_deg=round(float(rng.uniform(30.0, 50.0)), 4), **common)
+    else:
+        light = Light(kind="point", **common)
+    scene.lights.append(light)
+    return {
+        "placed": True,
+        "light": len(scene.lights) - 1,
+        "kind": light.kind,
+        "ratio": round(ratio, 6),
+        "fill_irradiance": round(fill, 6),
+        "azimuth_from_camera_deg": round(side, 4),
+        "target": [round(float(c), 6) for c in target],
+    }

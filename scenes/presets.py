@@ -4,6 +4,10 @@ from __future__ import annotations
 
 import copy
 
+# The exposure factor at which the room camera's sensor is at its base gain: about the metered exposure of a
+# sunlit room (bench/picture_stats.py: the 10th percentile of 100 rooms' metered exposures).
+ROOM_BASE_EXPOSURE = 1.0
+
 PRESETS: dict[str, dict] = {
     "tabletop": {"layout": "tabletop", "width": 480, "height": 270},
     "flying": {
@@ -27,9 +31,12 @@ PRESETS: dict[str, dict] = {
             "elevation_deg": [8.0, 50.0],  # the far rig's
             "azimuth_deg": [-50.0, 50.0],
             "hfov_deg": [55.0, 75.0],
-            "exposure": "auto",
+            "exposure": "metered",  # as a camera meters a room: mid-grey, then -1.5..+0.5 EV
+            "meter": "scene",  # lighting set-ups keep set-up 0's exposure: a dimmer one looks dimmer
             "white_balance": "grey_world",
             "tone": "filmic",
+            # a phone or machine-vision sensor: its base gain at BASE_EXPOSURE, noisier in dimmer rooms
+            "sensor": {"enabled": True, "base_exposure": ROOM_BASE_EXPOSURE},
         },
         "objects": {
             "count": [12, 22],
@@ -82,6 +89,7 @@ PRESETS: dict[str, dict] = {
             "lamps": [0, 2],
             "temperature_k": [2700.0, 6500.0],
             "sun": 0.6,
+            "key": 0.85,  # most rooms: a lamp or spot from the side, 3-8x the fill
         },
     },
     "tiny": {

@@ -207,6 +207,7 @@ def room_rand(rng_cam, rng_obj, rng_light, cfg, b) -> StereoRig:
     w, d, _ = shell.size
     door = glass_door(rng_obj, b, eye, target, supports, w, d, avoid) if rng_obj.random() < cfg.objects.glass_door_prob else None
     _light(rng_light, cfg, b, main, shell)
+    b.aim = {"target": target, "eye": eye, "size": shell.size, "ceiling": shell.ceiling}  # for the key light
     b.info["exposure"] = cfg.camera.exposure
     b.info["room"] = {
         "size": [round(float(v), 6) for v in shell.size],

@@ -183,11 +183,14 @@ class Scene:
         """Whether an object's material holds a scattering medium (renderers then trace volumes, longer)."""
         return any(self.materials[o.material].medium is not None for o in self.objects)
 
-    def world_meshes(self) -> list[TriangleMesh]:
-        """Every object's mesh in world space with vertices rounded to float32: the exact triangles the
-        renderers receive, so the ground truth is computed on the same geometry that is drawn."""
+    def world_meshes(self, only: list[int] | None = None) -> list[TriangleMesh]:
+        """Every object's mesh (or those of the objects `only` lists) in world space with vertices rounded to
+        float32: the exact triangles the renderers receive, so the ground truth is computed on the same geometry
+        that is drawn."""
         out = []
         for k, obj in enumerate(self.objects):
+            if only is not None and k not in only:
+                continue
             try:
                 mesh = build_mesh(obj.shape.kind, obj.shape.params, f"objects[{k}].shape")
             except ValueError as e:

@@ -5,9 +5,10 @@ import json
 
 import numpy as np
 import pytest
-from conftest import make_scene, run_cli
+from conftest import facing_camera, make_scene, rig, run_cli
 
 from clearstereo.render.camera import AUTO_EXPOSURE_TARGET, apply_sensor, develop, filmic, white_balance_gains
+from clearstereo.materials.spec import Material
 from clearstereo.scenes.scene import Light
 
 
@@ -78,3 +79,73 @@ def test_a_sensor_changes_the_images_but_not_one_byte_of_ground_truth(tmp_path):
     meta = json.loads((b / "meta.json").read_text())
     assert set(meta["sensor"]) == {"shot", "read", "blur_px", "vignetting"} and meta["white_balance"]["mode"] == "grey_world"
     assert json.loads((a / "meta.json").read_text())["sensor"] is None
+
+
+def test_metered_exposure_brings_a_grey_card_to_mid_grey_with_its_ev_offset():
+    """A matte card of albedo 0.5 filling the view under a uniform sky of radiance 1 reflects 0.5 (closed form:
+    albedo x radiance); metering brings it to 0.18 x 2^EV. The centre counts more than the corners."""
+    from clearstereo.render.backends import make_backend
+    from clearstereo.render.camera import MID_GREY, metered_luminance
+    from clearstereo.scenes.scene import Environment, Shape
+
+    card = {"card": Material(kind="diffuse", color=(0.5, 0.5, 0.5))}
+    scene = make_scene([(Shape("quad", {"size": [40.0, 40.0]}), "card", facing_camera(2.0))], materials=card, r=rig(32, 24),
+                       env=Environment(kind="constant", color=(1.0, 1.0, 1.0), intensity=1.0))  # fmt: skip
+    meshes = scene.world_meshes()
+    images = make_backend("mitsuba", spp=64).render(scene, meshes, seed=0)
+    assert metered_luminance(images["left"]) == pytest.approx(0.5, rel=0.02)
+    scene.info.update(exposure="metered", camera={"white_balance": "none", "tone": "srgb", "sensor": None, "exposure_ev": 0.3})
+    _, record = develop(scene, images, render_seed=0)
+    assert record["exposure"] == pytest.approx(MID_GREY * 2**0.3 / 0.5, rel=0.02) and record["exposure_ev"] == 0.3
+    centre = np.zeros((48, 64, 3))
+    centre[16:32, 21:43] = 1.0  # a bright patch a ninth of the frame: more than a ninth of the reading
+    corner = np.zeros((48, 64, 3))
+    corner[:16, :22] = 1.0
+    assert metered_luminance(centre) > 1.5 / 9 and metered_luminance(corner) < 0.5 / 9
+
+
+def test_the_ev_offset_is_drawn_per_scene_from_its_own_stream_and_recorded():
+    from clearstereo.scenes.config import SceneConfig
+    from clearstereo.scenes.layouts import sample_seed, scene_rand
+    from clearstereo.scenes.presets import preset
+    from clearstereo.schema import from_dict
+
+    cfg = from_dict(SceneConfig, {**preset("room"), "width": 48, "height": 27})
+    evs = [scene_rand(sample_seed(0, i), cfg).info["camera"]["exposure_ev"] for i in range(6)]
+    assert evs == [scene_rand(sample_seed(0, i), cfg).info["camera"]["exposure_ev"] for i in range(6)]  # by seed
+    assert len(set(evs)) == 6 and all(-1.5 <= e <= 0.5 for e in evs)
+    other = from_dict(SceneConfig, {**preset("room"), "width": 48, "height": 27, "camera": {**preset("room")["camera"], "exposure": "auto"}})
+    a, b = scene_rand(sample_seed(0, 0), cfg), scene_rand(sample_seed(0, 0), other)
+    assert [o.transform for o in a.objects] == [o.transform for o in b.objects] and a.lights == b.lights  # nothing else moved
+
+
+def test_the_sensor_gain_follows_the_exposure_above_its_base():
+    from clearstereo.render.camera import sensor_at
+
+    sensor = {"shot": 0.002, "read": 0.003, "blur_px": 0.0, "vignetting": 0.0, "base_exposure": 2.0}
+    assert sensor_at(sensor, 1.0) == {**sensor, "gain": 1.0}  # brighter than the base: the base gain
+    dim = sensor_at(sensor, 8.0)
+    assert dim["gain"] == 4.0 and dim["shot"] == pytest.approx(0.008) and dim["read"] == pytest.approx(0.012)
+    flat = np.full((200, 300, 3), 0.18)
+    noisy = apply_sensor(flat, dim, np.random.default_rng(0))
+    assert noisy[50:150, 100:200].std() == pytest.approx(np.sqrt(0.008 * 0.18 + 0.012**2), rel=0.05)
+
+
+def test_room_rooms_are_metered_noisy_and_one_metering_serves_every_lighting_setup(tmp_path):
+    """The room defaults: metered, the sensor on, set-ups developed with set-up 0's exposure; the ground truth is
+    byte-identical to the old defaults' (auto exposure, no sensor, each set-up metered anew)."""
+    from clearstereo.sample_format import GT_FILES
+
+    common = ["render", "--preset", "room", "--num-scenes", 1, "--width", 48, "--height", 27, "--spp", 2, "--quiet"]
+    assert run_cli(*common, "--illuminations", 2, "--out", tmp_path / "new").returncode == 0
+    old = ["--set", "scene.camera.exposure=auto", "--set", "scene.camera.sensor.enabled=false", "--set", "scene.camera.meter=each_setup"]
+    res = run_cli(*common, *old, "--out", tmp_path / "old")
+    assert res.returncode == 0, res.stderr
+    a, b = tmp_path / "new" / "scenes" / "000000", tmp_path / "old" / "scenes" / "000000"
+    for name in GT_FILES:
+        assert (a / name).read_bytes() == (b / name).read_bytes(), name
+    meta = json.loads((a / "meta.json").read_text())
+    scene = json.loads((a / "scene.json").read_text())
+    assert meta["exposure_ev"] == scene["info"]["camera"]["exposure_ev"] and meta["sensor"]["gain"] >= 1.0
+    setups = json.loads((a / "illuminations.json").read_text())
+    assert setups[0]["exposure"] == setups[1]["exposure"] and setups[0]["white_balance"] == setups[1]["white_balance"]

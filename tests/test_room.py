@@ -466,3 +466,43 @@ def test_an_opaque_room_stays_opaque_with_its_occluder():
     assert all(o.family in (*families, None) or not o.name.startswith("occluder_") for s in rooms for o in s.objects)
     none = _rooms(2, occluder_prob=1.0, glass_count=[0, 0], families={"fruit": 1.0})
     assert all(not s.info["room"]["occluder"]["placed"] and "no occluder family" in s.info["room"]["occluder"]["why"] for s in none)
+
+
+def test_most_rooms_have_a_key_light_from_the_side_several_times_the_fill():
+    """The room's dominant light: placed in most rooms, from 40-140 degrees of azimuth off the camera, its
+    irradiance at the objects key_ratio times the others' (recomputed here), moved to another side by each
+    further lighting set-up; drawn from its own stream, so the objects and the other lights stay where they were."""
+    from clearstereo.scenes.config import SceneConfig
+    from clearstereo.scenes.illumination import relight
+    from clearstereo.scenes.layouts import sample_seed, scene_rand
+    from clearstereo.scenes.lights import fill_irradiance
+    from clearstereo.scenes.presets import preset
+    from clearstereo.schema import from_dict
+
+    data = {**preset("room"), "width": 48, "height": 27}
+    cfg = from_dict(SceneConfig, data)
+    off = from_dict(SceneConfig, {**data, "lights": {**data["lights"], "key": 0.0}})
+    placed = 0
+    for i in range(16):
+        seed = sample_seed(2, i)
+        scene, plain = scene_rand(seed, cfg), scene_rand(seed, off)
+        assert [o.transform for o in scene.objects] == [o.transform for o in plain.objects]
+        rec = scene.info["key_light"]
+        if not rec["placed"]:
+            assert scene.lights == plain.lights
+            continue
+        placed += 1
+        assert scene.lights[:-1] == plain.lights and rec["light"] == len(scene.lights) - 1
+        key, target = scene.lights[-1], np.asarray(rec["target"])
+        v = target - np.asarray(key.position)
+        r = np.linalg.norm(v)
+        e_key = float(np.asarray(key.color) @ [0.2126, 0.7152, 0.0722]) * max(-v[2] / r, 0.1) / r**2
+        assert e_key == pytest.approx(rec["ratio"] * fill_irradiance(plain, target, "ceiling" in {o.name for o in scene.objects}), rel=1e-4)
+        assert 3.0 <= rec["ratio"] <= 8.0 and 40.0 <= abs(rec["azimuth_from_camera_deg"]) <= 140.0
+        if key.kind == "spot":
+            assert np.allclose(key.direction, v / r, atol=1e-6)
+        moved = relight(scene, seed, 1, cfg).lights[-1]
+        a, b = (np.asarray(p)[:2] - target[:2] for p in (key.position, moved.position))
+        turn = np.degrees(np.arccos(np.clip(a @ b / np.linalg.norm(a) / np.linalg.norm(b), -1, 1)))
+        assert turn > 20.0, turn  # another side (60-180 degrees, less where a wall stops it)
+    assert placed >= 10, placed
