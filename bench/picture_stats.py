@@ -128,6 +128,7 @@ def main() -> None:
                 "exposure_min": float(np.min(exposures)),
                 "exposure_median": float(np.median(exposures)),
                 "exposure_max": float(np.max(exposures)),
+                "exposure_p10_p90": [float(np.percentile(exposures, 10)), float(np.percentile(exposures, 90))],
                 "luma_mean_median": float(np.median(lumas)),
                 "luma_mean_p10_p90": [float(np.percentile(lumas, 10)), float(np.percentile(lumas, 90))],
                 "exposure_ev_median": float(np.median(evs)) if evs else None,
@@ -165,9 +166,9 @@ def shadow_stats(args) -> dict:
             meshes = sc.world_meshes()
             lum[name] = backend.render(sc, meshes, seed=i)["left"][..., :3] @ LUMA
             gt = compute_ground_truth(sc, meshes)
-            lum[name + "_support"] = np.array([o.name.endswith("_top") or o.name in ("counter_top", "shelf") for o in sc.objects] + [False])[
-                gt.instance_left.astype(np.int64) - 1
-            ]
+            lum[name + "_support"] = np.array(
+                [o.name.endswith("_top") or o.name in ("counter_top", "shelf") for o in sc.objects] + [False]
+            )[gt.instance_left.astype(np.int64) - 1]
         both = lum["with_support"] & lum["without_support"] & (lum["without"] > 1e-4)
         if both.sum() < 20:
             continue

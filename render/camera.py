@@ -20,6 +20,8 @@ AUTO_EXPOSURE_PERCENTILE, AUTO_EXPOSURE_RANGE = 99.0, (0.02, 16.0)
 # encoding; for the filmic curve the input the shoulder takes to 0.86 (white tables and walls stay off white).
 AUTO_EXPOSURE_TARGET = {"srgb": 0.9, "filmic": 1.6}
 MID_GREY, CENTRE_SIGMA = 0.18, 0.5  # metered exposure: the mean brought to 18 % grey; the centre weight's width
+METERED_RANGE = (1e-4, 1e4)  # the renderers' radiance has no fixed scale: only a black image is out of range
+MAX_GAIN = 16.0  # a sensor's gain range above its base (ISO 100 to 1600): a darker scene stays darker
 LUMA = np.array([0.2126, 0.7152, 0.0722])
 
 
@@ -69,7 +71,7 @@ def exposure_of(scene: Scene, left: np.ndarray, tone: str = "srgb") -> float:
     setting = scene.info.get("exposure", 1.0)
     if setting == "metered":
         ev = float((scene.info.get("camera") or {}).get("exposure_ev", 0.0))
-        return float(np.clip(MID_GREY * 2.0**ev / max(metered_luminance(left), 1e-9), *AUTO_EXPOSURE_RANGE))
+        return float(np.clip(MID_GREY * 2.0**ev / max(metered_luminance(left), 1e-9), *METERED_RANGE))
     if setting != "auto":
         return float(setting)
     # the brightest channel, not luminance: warm lamps and sunlit patches clip in red long before luminance does
@@ -79,7 +81,8 @@ def exposure_of(scene: Scene, left: np.ndarray, tone: str = "srgb") -> float:
 
 def metered_luminance(linear: np.ndarray) -> float:
     """What a camera's centre-weighted meter reads: the mean linear luminance (Rec. 709) under a Gaussian
-    weight that falls to exp(-2) at the corners (the centre counts about three times a corner's neighbourhood)."""
+    weight that falls to exp(-2) at the corners (a patch at the centre reads more than twice what the same patch
+    in a corner does)."""
     h, w = linear.shape[:2]
     y, x = np.mgrid[0:h, 0:w]
     r2 = (((x + 0.5) - w / 2) ** 2 + ((y + 0.5) - h / 2) ** 2) / ((w / 2) ** 2 + (h / 2) ** 2)  # 1 at a corner
@@ -118,7 +121,9 @@ def apply_sensor(img: np.ndarray, sensor: dict, rng: np.random.Generator) -> np.
     return out + sd * rng.standard_normal(out.shape)
 
 
-def develop(scene: Scene, images: dict[str, np.ndarray], render_seed: int, metered: dict | None = None) -> tuple[dict[str, np.ndarray], dict]:
+def develop(
+    scene: Scene, images: dict[str, np.ndarray], render_seed: int, metered: dict | None = None
+) -> tuple[dict[str, np.ndarray], dict]:
     """The 8-bit sRGB views of a scene's linear renders, and what was done (for meta.json). `metered`: the
     record of another set-up of the same scene whose exposure and white balance to keep (one metering for the
     scene, `camera.meter: scene`) instead of metering these images anew."""
@@ -151,5 +156,5 @@ def sensor_at(sensor: dict | None, exposure: float) -> dict | None:
     output level), multiplying the shot-noise variance and the read-noise deviation by the same factor."""
     if sensor is None or sensor.get("base_exposure") is None:
         return sensor
-    gain = max(exposure / float(sensor["base_exposure"]), 1.0)
+    gain = float(np.clip(exposure / float(sensor["base_exposure"]), 1.0, MAX_GAIN))
     return {**sensor, "gain": round(gain, 6), "shot": sensor["shot"] * gain, "read": sensor["read"] * gain}

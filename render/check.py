@@ -56,6 +56,13 @@ def photometric_error(left: np.ndarray, right: np.ndarray, disp: np.ndarray, mas
     return med(disp), min(med(disp + o) for o in PHOTO_SHIFTS)
 
 
+def _box3(img: np.ndarray) -> np.ndarray:
+    """The 3x3 mean of an image (edges repeated), in float."""
+    a = np.pad(img.astype(np.float64), ((1, 1), (1, 1), (0, 0)), mode="edge")
+    h, w = img.shape[:2]
+    return sum(a[i : i + h, j : j + w] for i in range(3) for j in range(3)) / 9.0
+
+
 def _textured(img: np.ndarray) -> np.ndarray:
     """Pixels with horizontal detail (|d lum / dx| over PHOTO_MIN_GRADIENT): only there does a shifted warp
     differ from the true one. A white wall or a melamine top aligns as well 1 px off as at the truth."""
@@ -189,9 +196,12 @@ def consistency_problems(s: dict) -> list[str]:
             agree = (np.abs(dr_at - dl) < LR_TOLERANCE_PX)[inner].mean()
             if agree < LR_MIN_AGREEMENT:
                 problems.append(f"left-right disparity consistency: {agree:.1%} of visible pixels agree within {LR_TOLERANCE_PX} px")
-        matte = core & (s["class_left"] == 0) & _textured(s["left"])
+        left, right = s["left"], s["right"]
+        if s["meta"].get("sensor"):  # a camera's noise, each view its own: compare 3x3 means (noise / 3, texture kept)
+            left, right = _box3(left), _box3(right)
+        matte = core & (s["class_left"] == 0) & _textured(left)
         if matte.sum() >= PHOTO_MIN_PIXELS:
-            err, off = photometric_error(s["left"], s["right"], dl, matte)
+            err, off = photometric_error(left, right, dl, matte)
             if err > off + max(PHOTO_SLACK, PHOTO_REL_SLACK * err):
                 problems.append(
                     f"photometric: median |left - warped right| = {err:.3f} on textured matte pixels, but {off:.3f} with the "

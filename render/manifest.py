@@ -25,6 +25,7 @@ CHANGED_DEFAULTS = {
     "scene.camera.meter": "each_setup",
     "scene.camera.sensor.enabled": False,  # the room's sensor is on since
     "scene.camera.sensor.base_exposure": None,
+    "scene.lights.key": 0.0,  # the room's dominant light since
 }
 
 

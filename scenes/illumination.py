@@ -1,9 +1,9 @@
 """Several illuminations of one scene, as Booster records each of its scenes under several lighting set-ups:
 the same geometry, materials and cameras (so the same ground truth, computed once), other lights.
 
-An illumination changes only what emits or lights: lamps moved, dimmed, re-coloured or switched off; ceiling
-panels dimmed, re-coloured or off (a panel that is off is a dark panel, still there); the sun turned about the
-vertical or gone (window light off); the sky or environment map turned and made brighter or darker. Each
+An illumination changes only what emits or lights: the key light brought from another side; lamps moved,
+dimmed, re-coloured or switched off; ceiling panels dimmed, re-coloured or off (a panel that is off is a dark
+panel, still there); the sun turned about the vertical or gone (window light off); the sky or environment map turned and made brighter or darker. Each
 illumination k >= 1 draws from its own stream, (seeds.ILLUMINATION, k) of the sample's seed, so illumination k
 is the same whatever K is.
 """
@@ -16,7 +16,7 @@ import dataclasses
 import numpy as np
 
 from clearstereo import seeds
-from clearstereo.scenes.lights import colour_temperature
+from clearstereo.scenes.lights import beside_any, colour_temperature
 from clearstereo.scenes.scene import Scene
 
 
@@ -74,17 +74,16 @@ def relight(scene: Scene, seed: np.random.SeedSequence, k: int, cfg) -> Scene:
 
 
 def _key_moved(light, target: np.ndarray, rng, room: np.ndarray):
-    """The key light turned 60-180 degrees about the vertical through the objects, its power x0.5-1.5."""
-    a = np.deg2rad(rng.choice([-1.0, 1.0]) * rng.uniform(60.0, 180.0))
-    c, s = np.cos(a), np.sin(a)
+    """The key light turned 60-180 degrees about the vertical through the objects (the other way where a wall
+    stands that way), at the same distance where the walls allow, its power x0.5-1.5."""
     v = np.asarray(light.position, float) - target
-    pos = target + np.array([c * v[0] - s * v[1], s * v[0] + c * v[1], v[2]])
-    if np.isfinite(room).all():
-        pos = np.clip(pos, [-room[0] / 2 + 0.15, -room[1] / 2 + 0.15, 0.2], [room[0] / 2 - 0.15, room[1] / 2 - 0.15, room[2] - 0.1])
-    aim = (target - pos) / np.linalg.norm(target - pos)
+    turn = float(rng.choice([-1.0, 1.0]) * rng.uniform(60.0, 180.0))
+    dist, az = float(np.hypot(v[0], v[1])), float(np.arctan2(v[1], v[0]))
+    turns = [turn, -turn, *(sign * a for a in range(60, 181, 20) for sign in (1.0, -1.0))]
+    _, pos = beside_any(target, az, turns, dist, v[2], room)
     moved = {"position": tuple(float(x) for x in pos), "color": _scaled(light.color, rng, (0.5, 1.5))}
     if light.kind == "spot":
-        moved["direction"] = tuple(float(x) for x in aim)
+        moved["direction"] = tuple(float(x) for x in (target - pos) / np.linalg.norm(target - pos))
     return dataclasses.replace(light, **moved)
 
 

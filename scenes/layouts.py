@@ -16,7 +16,7 @@ from clearstereo.scenes import objects as fam
 from clearstereo.scenes.builder import Builder
 from clearstereo.scenes.config import SceneConfig
 from clearstereo.scenes.families import FAMILIES
-from clearstereo.scenes.lights import add_sun, colour_temperature
+from clearstereo.scenes.lights import add_sun, colour_temperature, key_light
 from clearstereo.scenes.placement import bounds, place_objects, rig_rand
 from clearstereo.scenes.room import room_rand
 from clearstereo.scenes.scene import (
@@ -27,7 +27,6 @@ from clearstereo.scenes.scene import (
     look_at,
     trs,
 )
-from clearstereo.scenes.lights import key_light
 from clearstereo.scenes.texel import fit_resolutions, texel_width
 from clearstereo.scenes.validate import ENV_SUFFIXES
 

@@ -131,6 +131,38 @@ def fill_irradiance(scene, target: np.ndarray, ceiling: bool) -> float:
     return e
 
 
+MIN_KEY_DISTANCE = 0.3  # metres: nearer, the lamp would stand over the objects, not beside them
+
+
+def beside(target: np.ndarray, azimuth: float, dist: float, height: float, size) -> np.ndarray:
+    """The point `height` above `target` and `dist` from it horizontally at `azimuth`, the distance shortened
+    (never the direction) to stay 0.15 m inside the walls, and 0.1 m under the ceiling."""
+    w, d, h = size
+    u = np.array([np.cos(azimuth), np.sin(azimuth)])
+    lim = np.array([w / 2 - 0.15, d / 2 - 0.15])
+    t = dist
+    for i in range(2):
+        if abs(u[i]) > 1e-9:
+            t = min(t, max((np.sign(u[i]) * lim[i] - target[i]) / u[i], 0.0))
+    return np.array([target[0] + t * u[0], target[1] + t * u[1], min(target[2] + height, h - 0.1)])
+
+
+SIDES = [sign * a for a in range(40, 141, 20) for sign in (1.0, -1.0)]  # azimuths a key may take instead
+
+
+def beside_any(target, view: float, offsets: list[float], dist: float, height: float, size) -> tuple[float, np.ndarray]:
+    """(offset, point): the first azimuth offset (degrees from `view`) whose point `beside` the target is at
+    least MIN_KEY_DISTANCE away (the walls allowing), else the one that gets farthest."""
+    best = None
+    for off in offsets:
+        pos = beside(target, view + np.deg2rad(off), dist, height, size)
+        reach = float(np.linalg.norm(pos[:2] - target[:2]))
+        if reach >= min(MIN_KEY_DISTANCE, dist):
+            return float(off), pos
+        best = max(best or (reach, off, pos), (reach, off, pos), key=lambda b: b[0])
+    return float(best[1]), best[2]
+
+
 def key_light(rng: np.random.Generator, cfg, scene, target, eye, size, ceiling: bool) -> dict:
     """With probability cfg.lights.key, a dominant lamp or spot beside the table (a desk lamp, a spot, a bright
     window's light), from the side: 40-140 degrees of azimuth from the camera, `key_height` metres above the
@@ -142,11 +174,8 @@ def key_light(rng: np.random.Generator, cfg, scene, target, eye, size, ceiling: 
     target, eye = np.asarray(target, float), np.asarray(eye, float)
     view = np.arctan2(*(eye[:2] - target[:2])[::-1])
     side = float(rng.choice([-1.0, 1.0]) * rng.uniform(40.0, 140.0))
-    az = view + np.deg2rad(side)
     dist, height = float(rng.uniform(*lc.key_distance)), float(rng.uniform(*lc.key_height))
-    w, d, h = size
-    pos = target + np.array([np.cos(az) * dist, np.sin(az) * dist, height])
-    pos = np.clip(pos, [-w / 2 + 0.15, -d / 2 + 0.15, 0.2], [w / 2 - 0.15, d / 2 - 0.15, h - 0.1])
+    side, pos = beside_any(target, view, [side, -side, *SIDES], dist, height, size)  # a wall that side: another
     fill = fill_irradiance(scene, target, ceiling)
     ratio = float(rng.uniform(*lc.key_ratio))
     v = target - pos

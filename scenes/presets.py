@@ -5,8 +5,8 @@ from __future__ import annotations
 import copy
 
 # The exposure factor at which the room camera's sensor is at its base gain: about the metered exposure of a
-# sunlit room (bench/picture_stats.py: the 10th percentile of 100 rooms' metered exposures).
-ROOM_BASE_EXPOSURE = 1.0
+# sunlit room (bench/picture_stats.py: the 10th percentile of the rooms' metered exposures, 0.013).
+ROOM_BASE_EXPOSURE = 0.013
 
 PRESETS: dict[str, dict] = {
     "tabletop": {"layout": "tabletop", "width": 480, "height": 270},
@@ -35,8 +35,9 @@ PRESETS: dict[str, dict] = {
             "meter": "scene",  # lighting set-ups keep set-up 0's exposure: a dimmer one looks dimmer
             "white_balance": "grey_world",
             "tone": "filmic",
-            # a phone or machine-vision sensor: its base gain at BASE_EXPOSURE, noisier in dimmer rooms
-            "sensor": {"enabled": True, "base_exposure": ROOM_BASE_EXPOSURE},
+            # a phone or machine-vision sensor at its base gain (about 2500-10000 electrons at white, 3-5 read):
+            # at ROOM_BASE_EXPOSURE, noisier in dimmer rooms as the gain follows the exposure
+            "sensor": {"enabled": True, "base_exposure": ROOM_BASE_EXPOSURE, "shot": [0.0001, 0.0004], "read": [0.0003, 0.001]},
         },
         "objects": {
             "count": [12, 22],

@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 from conftest import facing_camera, make_scene, rig, run_cli
 
-from clearstereo.render.camera import AUTO_EXPOSURE_TARGET, apply_sensor, develop, filmic, white_balance_gains
 from clearstereo.materials.spec import Material
+from clearstereo.render.camera import AUTO_EXPOSURE_TARGET, apply_sensor, develop, filmic, white_balance_gains
 from clearstereo.scenes.scene import Light
 
 
@@ -101,7 +101,8 @@ def test_metered_exposure_brings_a_grey_card_to_mid_grey_with_its_ev_offset():
     centre[16:32, 21:43] = 1.0  # a bright patch a ninth of the frame: more than a ninth of the reading
     corner = np.zeros((48, 64, 3))
     corner[:16, :22] = 1.0
-    assert metered_luminance(centre) > 1.5 / 9 and metered_luminance(corner) < 0.5 / 9
+    assert metered_luminance(centre) > 1.5 / 9 and metered_luminance(corner) < 0.8 / 9  # a plain mean reads 1/9 for both
+    assert metered_luminance(centre) > 2 * metered_luminance(corner)
 
 
 def test_the_ev_offset_is_drawn_per_scene_from_its_own_stream_and_recorded():
@@ -114,7 +115,9 @@ def test_the_ev_offset_is_drawn_per_scene_from_its_own_stream_and_recorded():
     evs = [scene_rand(sample_seed(0, i), cfg).info["camera"]["exposure_ev"] for i in range(6)]
     assert evs == [scene_rand(sample_seed(0, i), cfg).info["camera"]["exposure_ev"] for i in range(6)]  # by seed
     assert len(set(evs)) == 6 and all(-1.5 <= e <= 0.5 for e in evs)
-    other = from_dict(SceneConfig, {**preset("room"), "width": 48, "height": 27, "camera": {**preset("room")["camera"], "exposure": "auto"}})
+    other = from_dict(
+        SceneConfig, {**preset("room"), "width": 48, "height": 27, "camera": {**preset("room")["camera"], "exposure": "auto"}}
+    )
     a, b = scene_rand(sample_seed(0, 0), cfg), scene_rand(sample_seed(0, 0), other)
     assert [o.transform for o in a.objects] == [o.transform for o in b.objects] and a.lights == b.lights  # nothing else moved
 

@@ -1,6 +1,7 @@
 """The room preset and what it puts in a room: liquids inside glass, compound objects, indoor materials."""
 
 import json
+import shutil
 
 import numpy as np
 import pytest
@@ -136,14 +137,23 @@ def test_room_preset_renders_rooms_that_pass_check(tmp_path):
         "render", "--preset", "room", "--num-scenes", 3, "--width", 160, "--height", 96, "--spp", 8, "--seed", 1, "--out", out, "--quiet"
     )
     assert res.returncode == 0, res.stderr
-    assert run_cli("check", out).returncode == 0
+    assert run_cli("check", out).returncode == 0  # the sensor's noise on: the photometric test still passes ...
+    from PIL import Image
+
+    shifted = tmp_path / "shifted"
+    shutil.copytree(out, shifted)
+    for folder in (shifted / "scenes").iterdir():  # ... and still finds a right view 2 px off
+        right = np.asarray(Image.open(folder / "right.png"))
+        Image.fromarray(np.roll(right, 2, axis=1)).save(folder / "right.png")
+    res = run_cli("check", shifted)
+    assert res.returncode == 1 and "photometric:" in res.stdout, res.stdout
     families = set()
     for folder in sorted((out / "scenes").iterdir()):
         scene = json.loads((folder / "scene.json").read_text())
         families |= {o["family"] for o in scene["objects"]}
-        assert scene["info"]["layout"] == "room" and scene["info"]["exposure"] == "auto"
+        assert scene["info"]["layout"] == "room" and scene["info"]["exposure"] == "metered"
         meta = json.loads((folder / "meta.json").read_text())
-        assert 0.02 <= meta["exposure"] <= 16
+        assert 1e-4 <= meta["exposure"] <= 1e4 and meta["exposure_ev"] == scene["info"]["camera"]["exposure_ev"]
     assert {"floor", "wall", "furniture"} <= families
     # the same seed again: the same scene files and byte-identical ground truth
     again = tmp_path / "again"
@@ -267,10 +277,10 @@ def test_lamps_without_a_colour_temperature_are_white():
     from clearstereo.schema import from_dict
 
     data = preset("room")
-    data["lights"].update(temperature_k=None, lamps=[2, 2])
+    data["lights"].update(temperature_k=None, lamps=[2, 2], key=1.0)
     scene = scene_rand(sample_seed(0, 0), from_dict(SceneConfig, data))
-    lamps = [light for light in scene.lights if light.kind != "sun"]
-    assert len(lamps) == 2 and all(light.temperature_k is None and len(set(light.color)) == 1 for light in lamps)
+    lamps = [light for light in scene.lights if light.kind != "sun"]  # two lamps and the key light
+    assert len(lamps) == 3 and all(light.temperature_k is None and len(set(light.color)) == 1 for light in lamps)
 
 
 def _rooms(n: int, **objects):
@@ -416,9 +426,12 @@ def _photometric_margin(root) -> float:
 
 def test_rooms_are_clean_by_default_and_their_images_tell_the_true_disparity(tmp_path):
     """The README's first command, smaller: denoised by default (the denoise extra is installed here), and the
-    photometric error at the true disparity is at least 10 % below that at +-1 px; --no-denoise turns it off."""
+    photometric error at the true disparity is at least 10 % below that at +-1 px; --no-denoise turns it off.
+    (The renderer's noise, so without the camera's sensor noise, which the denoiser never sees; with it the room
+    preset's samples still pass check's photometric test, test_room_preset_renders_rooms_that_pass_check.)"""
     pytest.importorskip("pyoidn", reason="the denoise extra is not installed")
     common = ["render", "--preset", "room", "--num-scenes", 3, "--spp", 16, "--width", 160, "--height", 90, "--quiet"]
+    common += ["--set", "scene.camera.sensor.enabled=false"]
     assert run_cli(*common, "--out", tmp_path / "clean").returncode == 0
     assert run_cli(*common, "--out", tmp_path / "raw", "--no-denoise").returncode == 0
     meta = json.loads((tmp_path / "clean" / "scenes" / "000000" / "meta.json").read_text())
@@ -504,5 +517,5 @@ def test_most_rooms_have_a_key_light_from_the_side_several_times_the_fill():
         moved = relight(scene, seed, 1, cfg).lights[-1]
         a, b = (np.asarray(p)[:2] - target[:2] for p in (key.position, moved.position))
         turn = np.degrees(np.arccos(np.clip(a @ b / np.linalg.norm(a) / np.linalg.norm(b), -1, 1)))
-        assert turn > 20.0, turn  # another side (60-180 degrees, less where a wall stops it)
+        assert turn >= 60.0 - 1e-6, turn  # another side
     assert placed >= 10, placed
