@@ -24,9 +24,10 @@ from pathlib import Path
 
 import numpy as np
 
+from clearstereo.colour import LUMA
+
 CLIPPED = 254  # an 8-bit sRGB channel at or above this is saturated
 BLACK = 10  # an 8-bit sRGB luminance below this is near black
-LUMA = np.array([0.2126, 0.7152, 0.0722])
 
 
 def main() -> None:
@@ -81,7 +82,7 @@ def main() -> None:
         total, classes = 0, np.zeros(5)
         for folder in sample_format.sample_folders(out):
             img = sample_format.read(folder, "left").astype(np.float64)
-            lum = img @ np.array([0.2126, 0.7152, 0.0722])
+            lum = img @ LUMA
             c, b = int((img >= CLIPPED).any(axis=2).sum()), int((lum < BLACK).sum())
             clipped, black, total = clipped + c, black + b, total + lum.size
             per_image.append((c / lum.size, b / lum.size))

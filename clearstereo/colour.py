@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
+LUMA = np.array([0.2126, 0.7152, 0.0722])  # Rec. 709 luminance of linear RGB (and of 8-bit sRGB, as stats and benches take it)
+
 # Anchor colours of a perceptually ordered map (violet -> blue -> cyan -> yellow -> red); invalid pixels black,
 # so the low end is a clear violet, never near black (which would read as "no surface").
 _ANCHORS = np.array(

@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from clearstereo import seeds
+from clearstereo.colour import LUMA
 from clearstereo.materials.textures import linear_to_srgb
 from clearstereo.scenes.scene import Scene
 
@@ -22,7 +23,6 @@ AUTO_EXPOSURE_TARGET = {"srgb": 0.9, "filmic": 1.6}
 MID_GREY, CENTRE_SIGMA = 0.18, 0.5  # metered exposure: the mean brought to 18 % grey; the centre weight's width
 METERED_RANGE = (1e-4, 1e4)  # the renderers' radiance has no fixed scale: only a black image is out of range
 MAX_GAIN = 16.0  # a sensor's gain range above its base (ISO 100 to 1600): a darker scene stays darker
-LUMA = np.array([0.2126, 0.7152, 0.0722])
 
 
 def settings(scene: Scene) -> dict:

@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from clearstereo import figures, sample_format
-from clearstereo.colour import CLASS_COLOURS
+from clearstereo.colour import CLASS_COLOURS, LUMA
 from clearstereo.groundtruth.compute import material_template
 from clearstereo.materials.spec import BOOSTER_CLASSES
 from clearstereo.render.check import placements
@@ -49,7 +49,7 @@ def dataset_stats(root: Path) -> dict:
             templates[material_template(obj["material"])] += 1
         placed.update(o["family"] for o in placed_objects(s["scene"]["objects"]))
         img = s["left"].astype(np.float64)
-        lum = img @ np.array([0.2126, 0.7152, 0.0722])
+        lum = img @ LUMA
         brightness.append(float(lum.mean() / 255.0))
         clipped += int((img >= CLIPPED).any(axis=2).sum())
         black += int((lum < BLACK).sum())

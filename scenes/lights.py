@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from clearstereo.colour import LUMA
 from clearstereo.scenes.scene import Environment, Light
 
 # CIE 1931 2-degree colour matching functions as the multi-lobe Gaussian fit of Wyman, Sloan and Shirley
@@ -96,9 +97,6 @@ def add_sun(rng: np.random.Generator, cfg, builder, towards: np.ndarray | None =
     if cfg.lights.sun > 0 and not cfg.lights.environment_dir and rng.random() < cfg.lights.sun:
         sun, builder.environment = sun_and_sky(rng, cfg, towards)
         builder.lights.append(sun)
-
-
-LUMA = np.array([0.2126, 0.7152, 0.0722])
 
 
 def fill_irradiance(scene, target: np.ndarray, ceiling: bool) -> float:
