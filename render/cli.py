@@ -206,6 +206,12 @@ def _render_parser(sub, formatter) -> None:
         help="Intel Open Image Denoise on both views, guided by albedo and normals (both backends; default: the preset's, "
         "room on where the denoiser is installed, else off)",
     )
+    r.add_argument(
+        "--sensor",
+        action=argparse.BooleanOptionalAction,
+        help="the camera's sensor: shot and read noise, blur, vignetting, each view its own (default: the preset's, room on, "
+        "its gain following the metered exposure; others off); the ground truth is the same either way",
+    )
     _add_backend_flags(r)
     r.add_argument("--shard", help="I/N: render every N-th sample starting at I (default: SLURM array, else all)")
     r.add_argument("--workers", type=int, default=1, help="parallel render processes")

@@ -64,6 +64,7 @@ FLAG_FIELDS = {
     "height": "scene.height",
     "exr": "exr",
     "denoise": "denoise",
+    "sensor": "scene.camera.sensor.enabled",
     "illuminations": "illuminations",
     **{name: name for name, (f, _) in option_fields().items() if "help" in f.metadata},
 }

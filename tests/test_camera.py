@@ -136,12 +136,12 @@ def test_the_sensor_gain_follows_the_exposure_above_its_base():
 
 def test_room_rooms_are_metered_noisy_and_one_metering_serves_every_lighting_setup(tmp_path):
     """The room defaults: metered, the sensor on, set-ups developed with set-up 0's exposure; the ground truth is
-    byte-identical to the old defaults' (auto exposure, no sensor, each set-up metered anew)."""
+    byte-identical to the old defaults' (auto exposure, no sensor, each set-up metered anew, no key light)."""
     from clearstereo.sample_format import GT_FILES
 
     common = ["render", "--preset", "room", "--num-scenes", 1, "--width", 48, "--height", 27, "--spp", 2, "--quiet"]
     assert run_cli(*common, "--illuminations", 2, "--out", tmp_path / "new").returncode == 0
-    old = ["--set", "scene.camera.exposure=auto", "--set", "scene.camera.sensor.enabled=false", "--set", "scene.camera.meter=each_setup"]
+    old = ["--set", "scene.camera.exposure=auto", "--no-sensor", "--set", "scene.camera.meter=each_setup", "--set", "scene.lights.key=0"]
     res = run_cli(*common, *old, "--out", tmp_path / "old")
     assert res.returncode == 0, res.stderr
     a, b = tmp_path / "new" / "scenes" / "000000", tmp_path / "old" / "scenes" / "000000"
@@ -152,3 +152,4 @@ def test_room_rooms_are_metered_noisy_and_one_metering_serves_every_lighting_set
     assert meta["exposure_ev"] == scene["info"]["camera"]["exposure_ev"] and meta["sensor"]["gain"] >= 1.0
     setups = json.loads((a / "illuminations.json").read_text())
     assert setups[0]["exposure"] == setups[1]["exposure"] and setups[0]["white_balance"] == setups[1]["white_balance"]
+    assert json.loads((b / "meta.json").read_text())["sensor"] is None  # --no-sensor

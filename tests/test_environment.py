@@ -66,7 +66,10 @@ def _folders(tmp_path):
 
 def test_folders_are_used_recorded_and_travel_with_the_dataset(tmp_path):
     envs, tex = _folders(tmp_path)
+    # without the camera's sensor: white-noise photos at 64x48 and 4 spp under a sensor at 12x gain leave too little
+    # for check's photometric test to align (the room preset with its sensor is checked in test_room.py)
     base = ["render", "--preset", "room", "--num-scenes", 3, "--width", 64, "--height", 48, "--spp", 4, "--seed", 3, "--quiet"]
+    base += ["--no-sensor"]
     plain = tmp_path / "plain"
     assert run_cli(*base, "--out", plain).returncode == 0
     out = tmp_path / "ds"
