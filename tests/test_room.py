@@ -155,7 +155,7 @@ def test_room_preset_renders_rooms_that_pass_check(tmp_path):
         meta = json.loads((folder / "meta.json").read_text())
         assert 1e-4 <= meta["exposure"] <= 1e4 and meta["exposure_ev"] == scene["info"]["camera"]["exposure_ev"]
     assert {"floor", "wall", "furniture"} <= families
-    # the same seed again: the same scene files and byte-identical ground truth
+    # the same seed again: the same scene files, the same images and byte-identical ground truth
     again = tmp_path / "again"
     res = run_cli(
         "render", "--preset", "room", "--num-scenes", 3, "--width", 160, "--height", 96, "--spp", 8, "--seed", 1, "--out", again, "--quiet"
@@ -164,7 +164,7 @@ def test_room_preset_renders_rooms_that_pass_check(tmp_path):
     from clearstereo.sample_format import GT_FILES
 
     for folder in sorted((out / "scenes").iterdir()):
-        for name in ("scene.json", *GT_FILES):
+        for name in ("scene.json", "left.png", "right.png", *GT_FILES):  # images too: the sensor noise is seeded
             assert (folder / name).read_bytes() == (again / "scenes" / folder.name / name).read_bytes(), name
 
 
