@@ -160,6 +160,13 @@ def read_rgb(path) -> np.ndarray:
         raise ValueError(f"{path}: cannot read image ({e})") from None
 
 
+def file_sha256(path) -> str:
+    """The 16 hex digits of a file's SHA-256 that scene.json records for its worlds and assets."""
+    import hashlib
+
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()[:16]
+
+
 def atomic_write_text(path, text: str) -> None:
     atomic_write(path, lambda tmp: Path(tmp).write_text(text))
 

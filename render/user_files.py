@@ -8,7 +8,7 @@ import os
 import shutil
 from pathlib import Path
 
-from clearstereo.fileio import atomic_write
+from clearstereo.fileio import atomic_write, file_sha256
 from clearstereo.render.dataset_config import DatasetConfig, DatasetError
 from clearstereo.render.sample import ASSETS
 
@@ -27,13 +27,6 @@ def _folder_fields(cfg: DatasetConfig, fields=USER_FOLDERS):
 
 def _file_fields(cfg: DatasetConfig):
     return _folder_fields(cfg, USER_FILES)
-
-
-def file_sha256(path) -> str:
-    """The 16 hex digits a world is known by (as `scene.json`'s info.world.sha256 records it)."""
-    import hashlib
-
-    return hashlib.sha256(Path(path).read_bytes()).hexdigest()[:16]
 
 
 def _mirrored_file(out: Path, field_name: str, src) -> Path:

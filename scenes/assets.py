@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
+from clearstereo.fileio import file_sha256
 from clearstereo.gltf import GLTF_SUFFIXES, NO_MATERIAL, GltfError, read_gltf, triangle_primitives
 from clearstereo.materials.pbr import gltf_material, uv_transform
 from clearstereo.scenes.mesh import TriangleMesh, concat_meshes
@@ -98,15 +99,13 @@ def asset_rand(rng: np.random.Generator, asset_dir: str) -> tuple[str, list]:
 def asset_record(parts: list) -> dict:
     """What scene.info.assets says of a placed asset: its file (and content hash), the scale used and what each
     glTF material became (kind, Booster class, what is not rendered as the file says)."""
-    import hashlib
-
     from clearstereo.materials.pbr import describe
 
     params = parts[0].shape.params
     g = read_gltf(params["path"])
     return {
         "file": Path(params["path"]).name,
-        "sha256": hashlib.sha256(g.path.read_bytes()).hexdigest()[:16],
+        "sha256": file_sha256(g.path),
         "scale": params["scale"],
         "up": "+y (glTF's), turned to +z",
         "materials": [describe(g, p.shape.params["material"]) for p in parts],

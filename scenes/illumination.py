@@ -16,7 +16,7 @@ import dataclasses
 import numpy as np
 
 from clearstereo import seeds
-from clearstereo.scenes.lights import beside_any, colour_temperature
+from clearstereo.scenes.lights import beside_any, colour_temperature, fan
 from clearstereo.scenes.scene import Scene
 
 
@@ -79,8 +79,7 @@ def _key_moved(light, target: np.ndarray, rng, room: np.ndarray):
     v = np.asarray(light.position, float) - target
     turn = float(rng.choice([-1.0, 1.0]) * rng.uniform(60.0, 180.0))
     dist, az = float(np.hypot(v[0], v[1])), float(np.arctan2(v[1], v[0]))
-    turns = [turn, -turn, *(sign * a for a in range(60, 181, 20) for sign in (1.0, -1.0))]
-    _, pos = beside_any(target, az, turns, dist, v[2], room)
+    _, pos = beside_any(target, az, fan(turn, 60, 180), dist, v[2], room)
     moved = {"position": tuple(float(x) for x in pos), "color": _scaled(light.color, rng, (0.5, 1.5))}
     if light.kind == "spot":
         moved["direction"] = tuple(float(x) for x in (target - pos) / np.linalg.norm(target - pos))

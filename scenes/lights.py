@@ -145,7 +145,9 @@ def beside(target: np.ndarray, azimuth: float, dist: float, height: float, size)
     return np.array([target[0] + t * u[0], target[1] + t * u[1], min(target[2] + height, h - 0.1)])
 
 
-SIDES = [sign * a for a in range(40, 141, 20) for sign in (1.0, -1.0)]  # azimuths a key may take instead
+def fan(first: float, lo: int, hi: int) -> list[float]:
+    """Azimuth offsets to try, in degrees: the one drawn, its mirror, then lo..hi every 20 degrees either way."""
+    return [first, -first, *(sign * a for a in range(lo, hi + 1, 20) for sign in (1.0, -1.0))]
 
 
 def beside_any(target, view: float, offsets: list[float], dist: float, height: float, size) -> tuple[float, np.ndarray]:
@@ -173,7 +175,7 @@ def key_light(rng: np.random.Generator, cfg, scene, target, eye, size, ceiling: 
     view = np.arctan2(*(eye[:2] - target[:2])[::-1])
     side = float(rng.choice([-1.0, 1.0]) * rng.uniform(40.0, 140.0))
     dist, height = float(rng.uniform(*lc.key_distance)), float(rng.uniform(*lc.key_height))
-    side, pos = beside_any(target, view, [side, -side, *SIDES], dist, height, size)  # a wall that side: another
+    side, pos = beside_any(target, view, fan(side, 40, 140), dist, height, size)  # a wall that side: another
     fill = fill_irradiance(scene, target, ceiling)
     ratio = float(rng.uniform(*lc.key_ratio))
     v = target - pos

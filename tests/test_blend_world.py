@@ -342,7 +342,7 @@ def test_a_failed_first_sample_leaves_the_folder_and_the_dataset_keeps_its_world
     assert res.returncode == 0, res.stderr
     manifest = json.loads((tmp_path / "ds" / "manifest.json").read_text())
     rec = manifest["user_files"]["world.blend"]
-    from clearstereo.render.user_files import file_sha256
+    from clearstereo.fileio import file_sha256
 
     copy = tmp_path / "ds" / "assets" / "folders" / "world.blend" / "room.blend"
     assert rec["sha256"] == file_sha256(src / "room.blend") and rec["copy_sha256"] == file_sha256(copy)
