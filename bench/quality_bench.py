@@ -1,22 +1,36 @@
-"""Image quality against time: PSNR and SSIM of the left view against a high-spp reference, on glass,
-metal and matte pixels separately, at several spp with and without denoising, for each backend; plus the
-left-right photometric warp error (denoising must keep the views consistent). Prints one JSON object.
+"""Image quality against time: PSNR and SSIM of the left view against a high-spp reference, on glass, metal and
+matte pixels separately, and the left-right photometric warp error (denoising must keep the views consistent),
+for render configurations side by side. Prints one JSON object.
 
-Usage: python bench/quality_bench.py [--preset tabletop] [--scenes 2] [--size 240x135] [--spp 16 32 64 256]
-       [--reference-spp 1024] [--backends mitsuba blender]
+Each configuration is a backend's options: `--config NAME:key=value,key=value` (repeatable), e.g. today's
+room default against a candidate. Without --config: each --spp with and without denoising, per --backend.
+Images are compared as the dataset writes them: white-balanced and exposed as the camera meters the first
+configuration's view (one scale per scene for every configuration and the reference), then sRGB.
+
+The reference (Mitsuba) is rendered over a window of the frame (`--reference-window`, where the scene's glass
+and metal are densest), in passes of 128 spp, so that 1024 spp at 960x540 fit in minutes; the configurations
+render the whole frame (the denoiser sees all of it) and are scored inside the window.
+
+Usage: python bench/quality_bench.py --preset room --scenes 4 --size 960x540 --reference-window 320x180
+       --config main:spp=16,denoise=true,rr_depth=2,media=volpath,light_sampling=uniform,guide_spp=16
+       --config new:spp=16,denoise=true,rr_depth=2
 """
 
 from __future__ import annotations
 
 import argparse
+import hashlib
 import json
 import os
 import time
+from pathlib import Path
 
 import numpy as np
+import yaml
 
+from clearstereo.colour import linear_to_srgb
 from clearstereo.groundtruth import compute_ground_truth
-from clearstereo.materials.textures import linear_to_srgb
+from clearstereo.render.camera import exposure_of, settings, white_balance_gains
 from clearstereo.render.check import _interior, sample_right_at
 from clearstereo.scenes.config import SceneConfig
 from clearstereo.scenes.layouts import sample_seed, scene_rand
@@ -24,6 +38,7 @@ from clearstereo.scenes.presets import preset
 from clearstereo.schema import from_dict
 
 REGIONS = {"glass": (3,), "metal": (2,), "matte": (0,)}
+PASS_SPP = 128  # reference samples per pass (memory stays that of a 128-spp render)
 
 
 def psnr(a: np.ndarray, b: np.ndarray, mask: np.ndarray) -> float:
@@ -57,14 +72,59 @@ def warp_error(left: np.ndarray, right: np.ndarray, gt) -> float:
     return float(np.median(np.abs(warped - left).mean(axis=2)[m])) if m.any() else float("nan")
 
 
+def window(classes: np.ndarray, size: tuple[int, int]) -> tuple[int, int, int, int]:
+    """(x, y, w, h): the window of `size` (the frame if it is smaller) with the most glass and metal, a metal
+    pixel counting as ten glass ones (rooms hold 10-30x more glass than metal; each region needs pixels)."""
+    h, w = classes.shape
+    cw, ch = min(size[0], w), min(size[1], h)
+    dense = (classes == 3) + 10.0 * (classes == 2)
+    c = np.pad(dense.cumsum(0).cumsum(1), ((1, 0), (1, 0)))
+    counts = c[ch:, cw:] - c[:-ch, cw:] - c[ch:, :-cw] + c[:-ch, :-cw]
+    y, x = np.unravel_index(int(np.argmax(counts)), counts.shape)
+    return int(x), int(y), cw, ch
+
+
+def reference_mitsuba(scene, meshes, spp: int, win, cache: Path | None = None) -> np.ndarray:
+    """Left view over the window, `spp` samples in passes, with Mitsuba's own integrators (volpath where a
+    medium is), uniform light picks and independent samples: an estimator independent of the ones under test.
+    `cache`: a folder keeping references between runs (by scene, window and spp)."""
+    from clearstereo.render.backends import make_backend
+
+    key = hashlib.sha256(f"{scene.to_json()}{win}{spp}".encode()).hexdigest()[:16]
+    if cache is not None and (cache / f"{key}.npy").exists():
+        return np.load(cache / f"{key}.npy")
+    be = make_backend("mitsuba", spp=PASS_SPP, media="volpath", light_sampling="uniform", sampler="independent")
+    d = be.scene_dict(scene, meshes)
+    x, y, w, h = win
+    d["left"]["film"].update({"crop_offset_x": x, "crop_offset_y": y, "crop_width": w, "crop_height": h})
+    d.pop("right")
+    mscene = be.mi.load_dict(d)
+    passes = max(1, spp // PASS_SPP)
+    acc = sum(np.array(be.mi.render(mscene, spp=PASS_SPP, seed=1000 + k), dtype=np.float64)[..., :3] for k in range(passes))
+    if cache is not None:
+        cache.mkdir(parents=True, exist_ok=True)
+        np.save(cache / f"{key}.npy", acc / passes)
+    return acc / passes
+
+
+def parse_config(text: str) -> tuple[str, str, dict]:
+    """NAME:key=value,... -> (name, backend, options); backend=... picks the backend (default mitsuba)."""
+    name, _, body = text.partition(":")
+    options = {k: yaml.safe_load(v) for k, v in (kv.split("=", 1) for kv in body.split(",") if kv)}
+    return name, options.pop("backend", "mitsuba"), options
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--preset", default="tabletop")
     ap.add_argument("--scenes", type=int, default=2)
     ap.add_argument("--size", default="240x135")
-    ap.add_argument("--spp", nargs="+", type=int, default=[16, 32, 64, 256])
+    ap.add_argument("--config", action="append", default=[], help="NAME:key=value,... backend options (repeatable)")
+    ap.add_argument("--spp", nargs="+", type=int, default=[16, 32, 64, 256], help="without --config: these spp")
     ap.add_argument("--reference-spp", type=int, default=1024)
-    ap.add_argument("--backends", nargs="+", default=["mitsuba", "blender"])
+    ap.add_argument("--reference-window", default=None, help="WxH window the reference covers (default: the frame)")
+    ap.add_argument("--reference-cache", type=Path, default=None, help="folder keeping references between runs")
+    ap.add_argument("--backends", nargs="+", default=["mitsuba", "blender"], help="without --config: these backends")
     args = ap.parse_args()
     from clearstereo.render.backends import make_backend
 
@@ -73,52 +133,70 @@ def main() -> None:
     scenes = [scene_rand(sample_seed(0, i), cfg) for i in range(args.scenes)]
     meshes = [s.world_meshes() for s in scenes]
     gts = [compute_ground_truth(s, m) for s, m in zip(scenes, meshes)]
-    srgb = lambda x: linear_to_srgb(x).astype(np.float64)  # noqa: E731
+    size = tuple(map(int, args.reference_window.split("x"))) if args.reference_window else (w, h)
+    wins = [window(g.class_left, size) for g in gts]
+    configs = [parse_config(c) for c in args.config] or [
+        (f"{b}@{spp}spp{'+denoise' if dn else ''}", b, {"spp": spp, "denoise": dn})
+        for b in args.backends
+        for spp in args.spp
+        for dn in (False, True)
+    ]
     report = {
         "preset": args.preset,
         "size": args.size,
         "scenes": args.scenes,
         "reference_spp": args.reference_spp,
+        "reference_windows": wins,
         "cpu_count": os.cpu_count(),
         "results": {},
     }
-    for backend in args.backends:
-        ref_be = make_backend(backend, spp=args.reference_spp)
-        refs = [ref_be.render(s, m, seed=99) for s, m in zip(scenes, meshes)]
-        rows = {}
-        for spp in args.spp:
-            for denoise in (False, True):
-                be = make_backend(backend, spp=spp, denoise=denoise)
-                be.render(scenes[0], meshes[0], seed=0)  # kernels compiled, Cycles loaded
-                t0 = time.perf_counter()
-                imgs = [be.render(s, m, seed=k) for k, (s, m) in enumerate(zip(scenes, meshes))]
-                seconds = (time.perf_counter() - t0) / len(scenes)
-                row = {"seconds_per_pair": round(seconds, 3)}
-                for region, classes in REGIONS.items():
-                    vals = [
-                        (
-                            psnr(srgb(i["left"]), srgb(r["left"]), np.isin(g.class_left, classes)),
-                            ssim(srgb(i["left"]), srgb(r["left"]), np.isin(g.class_left, classes)),
-                        )
-                        for i, r, g in zip(imgs, refs, gts)
-                        if np.isin(g.class_left, classes).sum() >= 20
-                    ]
-                    row[region] = (
-                        {
-                            "psnr": round(float(np.mean([v[0] for v in vals])), 3),
-                            "ssim": round(float(np.mean([v[1] for v in vals])), 4),
-                            "images": len(vals),
-                        }
-                        if vals
-                        else {"images": 0}
-                    )
-                row["lr_warp_error"] = round(
-                    float(np.nanmean([warp_error(srgb(i["left"]), srgb(i["right"]), g) for i, g in zip(imgs, gts)])), 5
-                )
-                rows[f"{spp}spp{'+denoise' if denoise else ''}"] = row
-                print(json.dumps({backend: {f"{spp}spp{'+denoise' if denoise else ''}": row}}), flush=True)
-        ref_warp = float(np.nanmean([warp_error(srgb(r["left"]), srgb(r["right"]), g) for r, g in zip(refs, gts)]))
-        report["results"][backend] = {"reference_lr_warp_error": round(ref_warp, 5), **rows}
+    t0 = time.perf_counter()
+    refs = [reference_mitsuba(s, m, args.reference_spp, win, args.reference_cache) for s, m, win in zip(scenes, meshes, wins)]
+    report["reference_s"] = round(time.perf_counter() - t0, 1)
+    scale = None  # per scene: white balance x exposure, metered on the first configuration's left view
+
+    def srgb(lin, k):
+        return linear_to_srgb(lin * scale[k]).astype(np.float64)
+
+    def crop(img, k):
+        x, y, cw, ch = wins[k]
+        return img[y : y + ch, x : x + cw]
+
+    for name, backend, options in configs:
+        options.pop("sequential", None)  # render_bench's: where the ground truth runs, not how images look
+        be = make_backend(backend, **options)
+        be.render(scenes[0], meshes[0], seed=0)  # kernels compiled, Cycles loaded
+        t = time.perf_counter()
+        imgs = [be.render(s, m, seed=k) for k, (s, m) in enumerate(zip(scenes, meshes))]
+        seconds = (time.perf_counter() - t) / len(scenes)
+        if scale is None:
+            scale = []
+            for s, i in zip(scenes, imgs):
+                gains = white_balance_gains(s, i["left"], settings(s)["white_balance"])
+                scale.append(gains * exposure_of(s, i["left"][..., :3] * gains, settings(s)["tone"]))
+        row = {"options": options, "backend": backend, "seconds_per_pair": round(seconds, 3)}
+        for region, classes in REGIONS.items():
+            vals = []
+            for k, (i, r, g) in enumerate(zip(imgs, refs, gts)):
+                mask = crop(np.isin(g.class_left, classes), k)
+                if mask.sum() >= 20:
+                    a, b = srgb(crop(i["left"][..., :3], k), k), srgb(r, k)
+                    vals.append((psnr(a, b, mask), ssim(a, b, mask)))
+            row[region] = (
+                {
+                    "psnr": round(float(np.mean([v[0] for v in vals])), 3),
+                    "ssim": round(float(np.mean([v[1] for v in vals])), 4),
+                    "images": len(vals),
+                }
+                if vals
+                else {"images": 0}
+            )
+            row[region]["psnr_per_scene"] = [round(v[0], 3) for v in vals]
+        warps = [warp_error(srgb(i["left"][..., :3], k), srgb(i["right"][..., :3], k), g) for k, (i, g) in enumerate(zip(imgs, gts))]
+        row["lr_warp_error"] = round(float(np.nanmean(warps)), 5)
+        row["lr_warp_error_per_scene"] = [round(float(x), 5) for x in warps]
+        report["results"][name] = row
+        print(json.dumps({name: row}), flush=True)
     print(json.dumps(report, indent=1))
 
 

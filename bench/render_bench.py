@@ -3,7 +3,14 @@
 Per resolution: ground-truth time for both views (first hit + behind + masks); per backend configuration the
 time per pair (pairs per minute), the share of a sample's time spent outside the renderer (scene build, GT,
 file writing) and, for Blender, the gain from building the scene once for both views.
+Per configuration also where a pair's time goes, stage by stage (seconds, mean over the scenes): meshes, ground
+truth, the scene's translation (textures), Mitsuba's light probe, tracing, the denoiser's guides, denoising,
+writing the files. Configurations: the grid of --variants x --spp x --rr-depth (x --denoise), or named option
+sets, `--config NAME:key=value,...` (repeatable, as bench/quality_bench.py), e.g. today's room default against
+a candidate in one run; `sequential=true` in one computes the ground truth before the renderer instead of beside
+it (as it used to run).
 Prints one JSON object. Usage: python bench/render_bench.py [--preset room] [--scenes 2] [--sizes 480x270 960x540] [--denoise]
+       [--config main:sequential=true,spp=16,denoise=true,rr_depth=2,media=volpath,light_sampling=uniform,guide_spp=16 ...]
 """
 
 from __future__ import annotations
@@ -25,8 +32,27 @@ from clearstereo.scenes.layouts import sample_seed, scene_rand
 from clearstereo.scenes.presets import preset
 from clearstereo.schema import from_dict
 
+STAGES = (
+    "meshes_s",
+    "ground_truth_s",
+    "ground_truth_wait_s",
+    "scene_build_s",
+    "light_probe_s",
+    "trace_s",
+    "guides_s",
+    "denoise_s",
+    "write_s",
+)
+
 
 def configs(args):
+    if args.config:
+        from quality_bench import parse_config  # one syntax for both benches (its neighbour in bench/)
+
+        for text in args.config:
+            name, backend, options = parse_config(text)
+            yield name, backend, options, (1 if str(options.get("variant", "")).startswith("scalar") else None)
+        return
     for variant in args.variants:
         for spp in args.spp:
             for rr in args.rr_depth:
@@ -50,6 +76,7 @@ def main() -> None:
     ap.add_argument("--backends", nargs="+", default=["mitsuba", "blender"])
     ap.add_argument("--rr-depth", nargs="+", type=int, default=[5], help="Mitsuba Russian-roulette depths to compare")
     ap.add_argument("--denoise", action="store_true", help="Mitsuba also with --denoise (OIDN)")
+    ap.add_argument("--config", action="append", default=[], help="NAME:key=value,... backend options (repeatable)")
     args = ap.parse_args()
     from clearstereo.render.backends import make_backend
 
@@ -72,24 +99,31 @@ def main() -> None:
             "render": {},
         }
         for name, backend, options, limit in configs(args):
-            if backend not in args.backends:
+            if backend not in args.backends and not args.config:
                 continue
+            options = dict(options)
+            beside = not options.pop("sequential", False)  # sequential=true: the ground truth before the renderer
             be = make_backend(backend, **options)
             make_backend(backend, **{**options, "spp": 1}).render(scenes[0], meshes[0], seed=0)  # compiles kernels / loads Cycles
-            totals, outside = [], []
+            totals, outside, stages = [], [], []
             with tempfile.TemporaryDirectory() as tmp:
                 for k, s in enumerate(scenes[:limit]):
                     t0 = time.perf_counter()
-                    tm = render_sample(Path(tmp) / f"{k:06d}", s, be, k, {"bench": True})
+                    tm = render_sample(Path(tmp) / f"{k:06d}", s, be, k, {"bench": True}, beside=beside)
                     total = time.perf_counter() - t0
                     totals.append(total)
                     outside.append(total - tm["render_views_s"])  # scene build, GT and writing
+                    stages.append([tm.get(k, 0.0) for k in STAGES])
             entry = {
                 "pair_s": float(np.mean(totals)),
                 "pairs_per_min": 60.0 / float(np.mean(totals)),
                 "pairs_per_hour": 3600.0 / float(np.mean(totals)),
                 "outside_render_share": float(np.sum(outside) / np.sum(totals)),
                 "gt_share_of_total": float(np.mean(gt)) / float(np.mean(totals)),
+                # the ground truth's own time, and what it adds to a pair's (it runs beside the renderer)
+                "gt_share_in_pair": float(np.mean([x[1] for x in stages])) / float(np.mean(totals)),
+                "gt_added_share": float(np.mean([x[2] for x in stages])) / float(np.mean(totals)),
+                "stages_s": {k: round(float(v), 3) for k, v in zip(STAGES, np.mean(stages, axis=0))},
             }
             if backend == "blender" and options["spp"] == min(args.spp) and not options["denoise"]:
                 s, m = scenes[0], meshes[0]

@@ -1,10 +1,21 @@
-"""Colour maps shared by preview sheets, `predict --png` and evaluation maps."""
+"""Colour shared across the package: sRGB transfer, luminance, and the colour maps of preview sheets,
+`predict --png` and evaluation maps."""
 
 from __future__ import annotations
 
 import numpy as np
 
 LUMA = np.array([0.2126, 0.7152, 0.0722])  # Rec. 709 luminance of linear RGB (and of 8-bit sRGB, as stats and benches take it)
+
+
+def srgb_to_linear(x: np.ndarray) -> np.ndarray:
+    return np.where(x <= 0.04045, x / 12.92, ((x + 0.055) / 1.055) ** 2.4)
+
+
+def linear_to_srgb(x: np.ndarray) -> np.ndarray:
+    x = np.clip(x, 0.0, 1.0)
+    return np.where(x <= 0.0031308, 12.92 * x, 1.055 * np.power(x, 1 / 2.4) - 0.055)
+
 
 # Anchor colours of a perceptually ordered map (violet -> blue -> cyan -> yellow -> red); invalid pixels black,
 # so the low end is a clear violet, never near black (which would read as "no surface").

@@ -74,7 +74,9 @@ class RayCaster:
         half = 0.5 * (t_hi - t_lo) * np.linalg.norm(dirs, axis=1)
         reach = float(half.max()) * 1.01 + 1e-12
         if self._grid is None or self._grid.margin < reach:
-            self._grid = _TriangleGrid(self.tri, margin=max(reach, 2 * (self._grid.margin if self._grid else 0.0)))
+            # a margin well above this one: windows grow with distance as a walk goes on, and a build costs more
+            # than most queries
+            self._grid = _TriangleGrid(self.tri, margin=max(8 * reach, 2 * (self._grid.margin if self._grid else 0.0)))
         mid = origins + (0.5 * (t_lo + t_hi))[:, None] * dirs
         ray, prim = self._grid.candidates(mid)
         # the plane's distance from the window's midpoint first: cheap, and most candidates fail it

@@ -29,9 +29,10 @@ import io
 
 import numpy as np
 
+from clearstereo.colour import srgb_to_linear
 from clearstereo.gltf import NO_MATERIAL, Gltf, GltfError
 from clearstereo.materials.spec import AlphaMap, BumpMap, Material, RoughnessMap, Texture, material_class
-from clearstereo.materials.textures import gltf_image, srgb_to_linear
+from clearstereo.materials.textures import gltf_image
 
 TRANSMISSIVE, METALLIC, GLOSSY = 0.5, 0.5, 0.5  # the dominant-branch thresholds (factor x texture mean)
 MAX_TEXTURE = 4096

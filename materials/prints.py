@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from clearstereo.colour import linear_to_srgb, srgb_to_linear
 from clearstereo.materials.spec import Texture
 
 # Words for brands, products and titles: invented or generic, so nothing printed is anyone's trademark.
@@ -52,8 +53,6 @@ def _font(size: int):
 
 
 def _rgb8(c) -> tuple[int, int, int]:
-    from clearstereo.materials.textures import linear_to_srgb
-
     return tuple(int(v) for v in np.round(linear_to_srgb(np.asarray(c, float)) * 255))
 
 
@@ -118,8 +117,6 @@ def _small_print(rng, draw, x0: float, y0: float, x1: float, y1: float, ink, lin
 def print_image(tex: Texture) -> np.ndarray:
     """(res, res, 3) float32 linear RGB of a printed texture (Texture.kind in PRINT_KINDS). Row 0 is v = 1."""
     from PIL import Image, ImageDraw
-
-    from clearstereo.materials.textures import srgb_to_linear
 
     rng = np.random.default_rng(tex.seed)
     res = tex.resolution

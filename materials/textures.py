@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from clearstereo.colour import srgb_to_linear
 from clearstereo.materials.noise import fbm, fibres, periodic_value_noise
+from clearstereo.materials.prints import print_image
 from clearstereo.materials.spec import PRINT_KINDS, Texture
 
 
@@ -173,8 +175,6 @@ def _texture_image(tex: Texture, base_dir: str | None = None) -> np.ndarray:
         w /= total
         w = np.clip((w - w.mean()) * 2.5 + 0.5, 0, 1)
     elif tex.kind in PRINT_KINDS:
-        from clearstereo.materials.prints import print_image
-
         return print_image(tex)
     elif tex.kind in _PATTERNS:
         w = _PATTERNS[tex.kind](np.random.default_rng(tex.seed), u, v, res, max(1, int(round(tex.scale))))
@@ -202,15 +202,6 @@ def _texture_image(tex: Texture, base_dir: str | None = None) -> np.ndarray:
     else:  # pragma: no cover - Literal-checked on load
         raise ValueError(f"texture.kind: unknown {tex.kind!r}")
     return (c0 * (1 - w[..., None]) + c1 * w[..., None]).astype(np.float32)
-
-
-def srgb_to_linear(x: np.ndarray) -> np.ndarray:
-    return np.where(x <= 0.04045, x / 12.92, ((x + 0.055) / 1.055) ** 2.4)
-
-
-def linear_to_srgb(x: np.ndarray) -> np.ndarray:
-    x = np.clip(x, 0.0, 1.0)
-    return np.where(x <= 0.0031308, 12.92 * x, 1.055 * np.power(x, 1 / 2.4) - 0.055)
 
 
 def gltf_image(path: str, image: int | None, res: int | None = None, mode: str = "RGB") -> np.ndarray:

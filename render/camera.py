@@ -11,8 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from clearstereo import seeds
-from clearstereo.colour import LUMA
-from clearstereo.materials.textures import linear_to_srgb
+from clearstereo.colour import LUMA, linear_to_srgb
 from clearstereo.scenes.scene import Scene
 
 GAIN_RANGE = (0.4, 2.5)  # white-balance gains beyond these are a scene with no neutral in it, not a colour cast

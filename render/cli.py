@@ -191,7 +191,11 @@ def _render_parser(sub, formatter) -> None:
     r.add_argument("--num-scenes", type=int, help="number of samples (default: the config's)")
     r.add_argument("--seed", type=int, help="dataset seed (default: the config's)")
     r.add_argument("--backend", help=f"{' | '.join(BACKENDS)} (default: the config's, else mitsuba)")
-    r.add_argument("--spp", type=int, help="samples per pixel (default: the config's, else the preset's: room 16 denoised, others 64)")
+    r.add_argument(
+        "--spp",
+        type=int,
+        help="samples per pixel (default: the config's, else the preset's: room 9 denoised with Mitsuba, 16 with Cycles, others 64)",
+    )
     r.add_argument("--width", type=int, help="image width in pixels (default: the preset's: tiny 64, the others 480)")
     r.add_argument("--height", type=int, help="image height in pixels (default: the preset's: tiny 48, the others 270)")
     r.add_argument("--exr", action="store_true", default=None, help="also write linear left.exr / right.exr")

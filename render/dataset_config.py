@@ -24,7 +24,7 @@ class DatasetConfig:
     num_scenes: int = 8
     seed: int = 0
     backend: Literal["mitsuba", "blender"] = "mitsuba"
-    spp: int | None = None  # samples per pixel; None: the preset's (room: 16, denoised), else DEFAULT_SPP
+    spp: int | None = None  # samples per pixel; None: the preset's (room: 12 denoised with Mitsuba), else DEFAULT_SPP
     max_depth: int = 32  # light-path bounces; glass needs many
     exr: bool = False  # also write linear left.exr/right.exr
     # Backend-specific options; None = not given (the backend's default). Giving one the backend does not take
@@ -33,6 +33,10 @@ class DatasetConfig:
     rr_depth: int | None = None  # Mitsuba: Russian roulette from this path depth (default 5)
     device: Literal["cpu", "cuda", "optix"] | None = None  # Blender: Cycles device (Mitsuba picks cuda by variant)
     denoise: bool | None = None  # OIDN on both views (both backends); None: the preset's default (room: on)
+    guide_spp: int | None = None  # Mitsuba: samples per pixel of the denoiser's guides (default 4)
+    light_sampling: Literal["contribution", "uniform"] | None = None  # Mitsuba: how light samples pick a light
+    media: Literal["enclosed", "volpath"] | None = None  # Mitsuba: the integrator of scenes with media
+    sampler: Literal["multijitter", "independent"] | None = None  # Mitsuba: stratified samples where spp is a square
     adaptive: bool | None = None  # Blender: adaptive sampling
     threads: int | None = None  # Blender: fixed CPU thread count
     # Lighting set-ups per scene (scenes.illumination): the same geometry and cameras, ground truth computed once
@@ -44,7 +48,7 @@ class DatasetConfig:
             raise ValueError("num_scenes: expected >= 0")
         if self.seed < 0:
             raise ValueError(f"seed: expected an integer >= 0, got {self.seed}")
-        for name in ("rr_depth", "threads"):
+        for name in ("rr_depth", "threads", "guide_spp"):
             if getattr(self, name) is not None and getattr(self, name) < 1:
                 raise ValueError(f"{name}: expected >= 1, got {getattr(self, name)}")
         if (self.spp is not None and self.spp < 1) or self.max_depth < 1:

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import collections
 import contextlib
+import os
 import shutil
 from pathlib import Path
 
@@ -26,7 +27,14 @@ CHANGED_DEFAULTS = {
     "scene.camera.sensor.enabled": False,  # the room's sensor is on since
     "scene.camera.sensor.base_exposure": None,
     "scene.lights.key": 0.0,  # the room's dominant light since
+    # Mitsuba's: the guides' spp, lights picked by contribution, our integrator for media, stratified samples since
+    "guide_spp": 16,
+    "light_sampling": "uniform",
+    "media": "volpath",
+    "sampler": "independent",
 }
+# Mitsuba options added since a manifest could be written: absent from one, they were rendered as here.
+MITSUBA_BEFORE = {"guide_spp": 16, "light_sampling": "uniform", "media": "volpath", "sampler": "independent"}
 
 
 def _as_set(value) -> str:
@@ -87,6 +95,8 @@ def read_manifest(out: Path) -> dict | None:
 def _as_now(config: dict) -> dict:
     """A manifest's config with the fields added since it was written at their defaults (which reproduce what
     the older version drew), so a dataset made before a new option still resumes."""
+    if config.get("backend", "mitsuba") == "mitsuba":
+        config = {**MITSUBA_BEFORE, **config}
     try:
         return to_dict(from_dict(DatasetConfig, config, "manifest config"))
     except (ValueError, TypeError):
@@ -94,10 +104,17 @@ def _as_now(config: dict) -> dict:
 
 
 def check_compatible(manifest: dict, cfg: DatasetConfig, renderer: dict, out: Path) -> None:
-    old, new = _comparable(_as_now(manifest["config"])), _comparable(to_dict(cfg))
+    old, new = _as_now(manifest["config"]), to_dict(cfg)
+    # spp as applied (a preset's default may change): the first sample's, and this run's
+    if old.get("spp") is None and (manifest.get("renderer") or {}).get("spp"):
+        old["spp"] = manifest["renderer"]["spp"]
+    if new.get("spp") is None and renderer.get("spp"):
+        new["spp"] = renderer["spp"]
+    old, new = _comparable(old), _comparable(new)
     if old != new:
         diff = differences(old, new)
         was = [f"--set {f}={_as_set(v)}" for f, v in CHANGED_DEFAULTS.items() if f in diff and _field(old, f) == v]
+        was += [f"--spp {old['spp']}"] if "spp" in diff and old.get("spp") else []
         hint = f"it was made with defaults that have changed since: pass {' '.join(was)} to go on with it; " if was else ""
         raise DatasetError(
             f"{out / 'manifest.json'}: this folder holds a dataset made with another config (differs in: "
@@ -137,10 +154,19 @@ def new_manifest(cfg: DatasetConfig, renderer: dict, old: dict | None) -> dict:
 
 
 def clean_temp(out: Path, indices: list[int]) -> None:
-    """Leftovers of a killed run, for this shard's indices only (other shards may be writing theirs)."""
+    """Leftovers of a killed run, for this shard's indices only (other shards may be writing theirs): half-written
+    samples are removed; a sample swapped out by --overwrite is removed where its new one is in place, and put
+    back where the run was killed between the two renames (it is the last complete one)."""
+    from clearstereo.render.sample import OLD, leftover
+
     mine = {f"{i:06d}" for i in indices}
-    for p in (out / "scenes").glob(".tmp-*"):
-        if p.name.split("-")[1] in mine:
+    for p in sorted((out / "scenes").glob(".*")):
+        kind, name = leftover(p) or (None, None)
+        if name not in mine:
+            continue
+        if kind == OLD and not (p.parent / name).exists():
+            os.rename(p, p.parent / name)
+        else:
             shutil.rmtree(p, ignore_errors=True)
 
 

@@ -7,15 +7,16 @@ import platform
 import shutil
 import socket
 import time
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import numpy as np
 
 from clearstereo import sample_format
+from clearstereo.colour import linear_to_srgb
 from clearstereo.fileio import atomic_write, atomic_write_text, write_exr, write_json
 from clearstereo.groundtruth import GroundTruth, compute_ground_truth
 from clearstereo.groundtruth.compute import material_table, material_template
-from clearstereo.materials.textures import linear_to_srgb
 from clearstereo.render.camera import develop
 from clearstereo.scenes.scene import Scene
 
@@ -126,12 +127,37 @@ def write_ground_truth(folder: Path, gt: GroundTruth) -> None:
             sample_format.write(folder, f.key, getattr(gt, f.key))
 
 
-def render_sample(final: Path, scene: Scene, backend, render_seed: int, meta: dict, exr: bool = False, relit: list[Scene] = ()) -> dict:
+# A sample is written into a temp folder beside its final one and renamed; an --overwrite swaps the old one
+# out under a second name first. Leftovers of a killed run carry these names (render.manifest.clean_temp).
+TEMP, OLD = ".tmp-", ".old-"
+
+
+def leftover(path: Path) -> tuple[str, str] | None:
+    """(TEMP or OLD, the sample's folder name) for a leftover's folder, else None."""
+    for kind in (TEMP, OLD):
+        if path.name.startswith(kind):
+            return kind, path.name[len(kind) :].split("-")[0]
+    return None
+
+
+def _ground_truth_files(folder: Path, scene: Scene, meshes) -> tuple[GroundTruth, float]:
+    """The ground truth of `scene`, written into `folder`; returns it and the time its computation took."""
+    t = time.perf_counter()
+    gt = compute_ground_truth(scene, meshes)
+    seconds = time.perf_counter() - t
+    write_ground_truth(folder, gt)
+    return gt, seconds
+
+
+def render_sample(
+    final: Path, scene: Scene, backend, render_seed: int, meta: dict, exr: bool = False, relit: list[Scene] = (), beside: bool = True
+) -> dict:
     """Render `scene` into the folder `final` atomically (temp folder, then rename). Returns the timings.
     `relit`: the same scene under further illuminations (scenes.illumination), rendered into
-    illuminations/<k>/ with the ground truth of `scene`, which they share."""
+    illuminations/<k>/ with the ground truth of `scene`, which they share. `beside`: the ground truth in a
+    thread beside the renderer (False: before it, as it used to run; the files are the same)."""
     final = Path(final)
-    tmp = final.with_name(f".tmp-{final.name}-{socket.gethostname()}-{os.getpid()}")
+    tmp = final.with_name(f"{TEMP}{final.name}-{socket.gethostname()}-{os.getpid()}")
     if tmp.exists():
         shutil.rmtree(tmp)
     tmp.mkdir(parents=True)
@@ -139,9 +165,15 @@ def render_sample(final: Path, scene: Scene, backend, render_seed: int, meta: di
         t0 = time.perf_counter()
         meshes = scene.world_meshes()
         t1 = time.perf_counter()
-        gt = compute_ground_truth(scene, meshes)
-        t2 = time.perf_counter()
-        images = backend.render(scene, meshes, seed=render_seed)
+        # The ground truth (computed and written) in a thread beside the renderer: both are numpy and C++ that
+        # let the other run, and the renderer's single-threaded scene translation (textures) leaves a core free.
+        with ThreadPoolExecutor(1, thread_name_prefix="ground-truth") as pool:
+            gt_future = pool.submit(_ground_truth_files, tmp, scene, meshes) if beside else None
+            gt, gt_s = (None, 0.0) if beside else _ground_truth_files(tmp, scene, meshes)
+            t_render = time.perf_counter()
+            images = backend.render(scene, meshes, seed=render_seed)
+            t2 = time.perf_counter()
+            gt, gt_s = gt_future.result() if beside else (gt, gt_s)
         t3 = time.perf_counter()
         backend_timings = dict(backend.timings)
         views, developed = develop(scene, images, render_seed)
@@ -158,10 +190,10 @@ def render_sample(final: Path, scene: Scene, backend, render_seed: int, meta: di
         if relit:
             lighting.insert(0, {"illumination": 0, "render_seed": int(render_seed), **developed, **_lighting(scene)})
             write_json(tmp / sample_format.ILLUMINATIONS_JSON, lighting)
-        write_ground_truth(tmp, gt)
         sample_format.write(tmp, "calib", scene.rig.calib())
         atomic_write_text(tmp / sample_format.BY_KEY["scene"].name, portable_scene_json(scene, final) + "\n")
-        timings = {"meshes_s": t1 - t0, "ground_truth_s": t2 - t1, "backend_s": t3 - t2, **backend_timings}
+        wait = t3 - t2 if beside else t_render - t1  # what the ground truth (and its files) added to the sample
+        timings = {"meshes_s": t1 - t0, "ground_truth_s": gt_s, "ground_truth_wait_s": wait, "backend_s": t2 - t_render, **backend_timings}
         if relit:
             timings["illuminations_s"] = time.perf_counter() - t_relit
         timings["write_s"] = time.perf_counter() - t3 - timings.get("illuminations_s", 0.0)
@@ -180,7 +212,7 @@ def render_sample(final: Path, scene: Scene, backend, render_seed: int, meta: di
             },
         )
         if final.exists():  # --overwrite: swap in the new folder, then drop the old one
-            old = final.with_name(f".old-{final.name}-{os.getpid()}")
+            old = final.with_name(f"{OLD}{final.name}-{socket.gethostname()}-{os.getpid()}")
             os.rename(final, old)
             os.rename(tmp, final)
             shutil.rmtree(old)

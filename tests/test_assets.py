@@ -11,11 +11,12 @@ import pytest
 from conftest import run_cli
 from test_groundtruth import assert_first_surface_matches_brute_force
 
+from clearstereo.colour import srgb_to_linear
 from clearstereo.gltf import NO_MATERIAL, GltfError, read_gltf
 from clearstereo.materials.pbr import gltf_material
 from clearstereo.materials.spec import material_class
 from clearstereo.materials.surface_maps import normal_image, roughness_image
-from clearstereo.materials.textures import srgb_to_linear, texture_image
+from clearstereo.materials.textures import texture_image
 from clearstereo.scenes.assets import Y_UP_TO_Z_UP, material_groups
 from clearstereo.scenes.config import SceneConfig
 from clearstereo.scenes.layouts import sample_seed, scene_rand

@@ -265,3 +265,28 @@ def test_bump_maps_render_alike_in_both_backends(kind):
     scene.materials["m"] = Material(**{**mat.__dict__, "bump_map": None})
     flat = make_backend("mitsuba", spp=64).render(scene, scene.world_meshes(), seed=0)["left"]
     assert np.abs(flat - a).mean() > 3 * noise  # the relief shows
+
+
+def test_the_enclosed_media_integrator_gives_volpaths_image_where_milk_is():
+    """Milk in a glass under an area light and a sky: our integrator (render.backends.mitsuba_media, the default)
+    and Mitsuba's volpath agree within their noise on the liquid and on the whole view, where the same liquid
+    without its medium (what `path` would draw) is far off; scenes without media keep Mitsuba's `path`."""
+    scene, _ = _milk_glass(2000.0, look_at((0.0, -0.12, 0.3), (0.0, 0.0, 0.04)))
+    meshes = scene.world_meshes()
+    liquid = np.isin(compute_ground_truth(scene, meshes).instance_left, [3, 4])
+    assert liquid.sum() > 40
+    ours = make_backend("mitsuba", spp=256)
+    vol = make_backend("mitsuba", spp=256, media="volpath")
+    assert ours.scene_dict(scene, meshes)["integrator"]["type"] == "clearstereo_enclosed_media"
+    assert vol.scene_dict(scene, meshes)["integrator"]["type"] == "volpath"
+    a, b = (ours.render(scene, meshes, seed=s)["left"] for s in (0, 1))
+    v = vol.render(scene, meshes, seed=0)["left"]
+    noise = np.abs(a[liquid].mean(0) - b[liquid].mean(0)).max()
+    assert np.abs(a[liquid].mean(0) - v[liquid].mean(0)).max() < 3 * noise + 0.01 * v[liquid].mean()
+    assert abs(a.mean() - v.mean()) < 3 * abs(a.mean() - b.mean()) + 0.005 * v.mean()
+    for key in ("milk", "milk_in_glass"):  # the same liquid, clear
+        m = scene.materials[key]
+        scene.materials[key] = Material(kind=m.kind, ior=m.ior, ext_ior=m.ext_ior)
+    assert not scene.has_media and ours.scene_dict(scene, meshes)["integrator"]["type"] == "path"
+    clear = ours.render(scene, meshes, seed=0)["left"]
+    assert np.abs(clear[liquid].mean(0) - v[liquid].mean(0)).max() > 10 * noise + 0.05 * v[liquid].mean()

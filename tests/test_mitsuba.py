@@ -213,3 +213,45 @@ def test_denoising_guides_follow_glass_to_the_surface_seen():
     assert np.allclose(normal[glass], [0.0, 0.0, -1.0], atol=1e-3)
     first_hit = np.array(mi.render(mscene, sensor=0, spp=8, integrator=mi.load_dict({"type": "aov", "aovs": "nn:sh_normal"})))
     assert np.abs(first_hit[glass][:, 2]).mean() < 0.95  # what the guides replace: the pane's tilted normal
+
+
+def test_lights_are_picked_by_what_they_give_the_view_and_the_image_stays_the_same():
+    """A wall lit by a lamp in front of it, and a lamp behind it: light samples go mostly to the first
+    (render.backends.mitsuba_lights), the floor keeps the second sampled, the image converges to the same
+    values and is less noisy than with Mitsuba's uniform picks."""
+    from clearstereo.render.backends.mitsuba_lights import FLOOR, weights_from
+    from clearstereo.scenes.scene import Light
+
+    assert np.allclose(weights_from(np.array([3.0, 0.0])), [1 - FLOOR / 2, FLOOR / 2])
+    assert np.allclose(weights_from(np.zeros(3)), 1 / 3)
+    r = rig(width=32, height=24, f=30.0)
+    scene = make_scene([(Shape("quad", {"size": [8.0, 8.0]}), "matte", facing_camera(3.0))], r=r, env=Environment(intensity=0.0))
+    scene.lights = [
+        Light("point", color=(4.0, 4.0, 4.0), position=(0.5, 0.0, 1.0)),
+        Light("point", color=(4.0, 4.0, 4.0), position=(0, 0, 4.0)),
+    ]
+    meshes = scene.world_meshes()
+    # independent samples: stratified ones would split 4 spp evenly between two lights, which no weighting beats
+    ours = make_backend("mitsuba", spp=4, sampler="independent")
+    uniform = make_backend("mitsuba", spp=4, light_sampling="uniform", sampler="independent")
+    assert [e.sampling_weight() for e in ours.load(scene, meshes).emitters()] == pytest.approx([1 - FLOOR / 2, FLOOR / 2])
+    assert [e.sampling_weight() for e in uniform.load(scene, meshes).emitters()] == [1.0, 1.0]
+    ref = make_backend("mitsuba", spp=1024, light_sampling="uniform", sampler="independent").render(scene, meshes, seed=9)["left"]
+    a, u = ours.render(scene, meshes, seed=0)["left"], uniform.render(scene, meshes, seed=0)["left"]
+    assert abs(a.mean() - ref.mean()) < 0.02 * ref.mean()
+    assert ((a - ref) ** 2).mean() < 0.5 * ((u - ref) ** 2).mean()
+    assert ours.info()["light_sampling"] == "contribution" and uniform.info()["light_sampling"] == "uniform"
+
+
+def test_samples_are_stratified_where_the_count_is_a_square_and_say_so():
+    """Mitsuba's multijitter sampler where spp (and the guides' spp) are squares, as meta.json records; a count it
+    would round up gets independent samples instead, so the spp recorded is the spp rendered."""
+    assert make_backend("mitsuba", spp=9).info()["sampler"] == "multijitter"
+    assert make_backend("mitsuba", spp=12).info()["sampler"] == "independent"
+    assert make_backend("mitsuba", spp=9, denoise=True, guide_spp=2).info()["sampler"] == "independent"
+    assert make_backend("mitsuba", spp=16, sampler="independent").info()["sampler"] == "independent"
+    r = rig(width=32, height=24, f=30.0)
+    scene = make_scene([(Shape("quad", {"size": [8.0, 8.0]}), "matte", facing_camera(3.0))], r=r, env=Environment(intensity=1.0))
+    be = make_backend("mitsuba", spp=9)
+    assert be.scene_dict(scene, scene.world_meshes())["left"]["sampler"] == {"type": "multijitter", "sample_count": 9}
+    assert "sampler" not in make_backend("mitsuba", spp=12).scene_dict(scene, scene.world_meshes())["left"]

@@ -318,6 +318,38 @@ def test_a_room_dataset_of_the_old_texture_rule_names_the_setting_to_go_on(small
     assert not (ds / "scenes" / "000001").exists()
 
 
+def test_a_mitsuba_dataset_of_the_old_estimators_is_not_mixed_with_the_new(small_room, tmp_path):
+    """Issue 32: guides at 4 spp, lights picked by contribution, our integrator for media and stratified samples
+    are Mitsuba's defaults now; a dataset whose manifest predates them (16, uniform, volpath, independent) is not
+    grown with the new ones, and the refusal says what to pass; passing it grows the dataset as it was rendered.
+    The room's default spp went down too: a dataset rendered at the preset's 16 goes on at 16."""
+    ds = tmp_path / "old"
+    shutil.copytree(small_room, ds)
+    manifest = json.loads((ds / "manifest.json").read_text())
+    for key in ("guide_spp", "light_sampling", "media", "sampler"):
+        del manifest["config"][key]
+    (ds / "manifest.json").write_text(json.dumps(manifest))
+    grow = ["render", "--preset", "room", "--num-scenes", 2, "--width", 48, "--height", 27, "--out", ds, "--quiet"]
+    res = run_cli(*grow, "--spp", 1)
+    old = ["--set", "guide_spp=16", "--set", "light_sampling=uniform", "--set", "media=volpath", "--set", "sampler=independent"]
+    assert res.returncode == 2 and f"pass {' '.join(old)} to go on with it" in res.stderr, res.stderr
+    assert not (ds / "scenes" / "000001").exists()
+    res = run_cli(*grow, "--spp", 1, *old)
+    assert res.returncode == 0, res.stderr
+    renderer = json.loads((ds / "scenes" / "000001" / "meta.json").read_text())["renderer"]
+    assert (renderer["light_sampling"], renderer["media"], renderer["sampler"], renderer["guide_spp"]) == (
+        "uniform",
+        "volpath",
+        "independent",
+        16,
+    )
+    manifest = json.loads((ds / "manifest.json").read_text())
+    manifest["config"]["spp"], manifest["renderer"]["spp"] = None, 16
+    (ds / "manifest.json").write_text(json.dumps(manifest))
+    res = run_cli(*grow, *old, "--num-scenes", 3)
+    assert res.returncode == 2 and "pass --spp 16 to go on with it" in res.stderr, res.stderr
+
+
 def test_stats_count_things_placed_and_draw_behind_only_where_it_differs(small_room):
     """Issue 30: 'objects per family' counted walls, lights and parts; 8 disparity curves overlapped, first and
     behind identical for opaque classes. Now: things placed (one per compound), behind drawn where it differs;

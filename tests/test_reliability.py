@@ -264,3 +264,39 @@ def test_full_disk_is_one_line_and_keeps_what_was_complete(tmp_path):
         assert good and all(not quick_problems(p) for p in good)
     finally:
         subprocess.run(["umount", str(mnt)], capture_output=True)
+
+
+def test_the_ground_truth_beside_the_renderer_writes_the_same_sample(tmp_path):
+    """render.sample computes and writes the ground truth in a thread beside the renderer: the files are those
+    of the ground truth computed before it, and the timings say what it cost and what it added."""
+    from clearstereo.render.backends import make_backend
+    from clearstereo.render.sample import render_sample
+    from clearstereo.scenes.config import SceneConfig
+    from clearstereo.scenes.layouts import sample_seed, scene_rand
+    from clearstereo.scenes.presets import preset
+    from clearstereo.schema import from_dict
+
+    scene = scene_rand(sample_seed(0, 1), from_dict(SceneConfig, {**preset("room"), "width": 48, "height": 27}))
+    be = make_backend("mitsuba", spp=2)
+    beside = render_sample(tmp_path / "a" / "000000", scene, be, 3, {})
+    before = render_sample(tmp_path / "b" / "000000", scene, be, 3, {}, beside=False)
+    a, b = (files_of(tmp_path / k / "000000", skip=("meta.json",)) for k in "ab")
+    assert {k: v[0] for k, v in a.items()} == {k: v[0] for k, v in b.items()} and "disp_left_layers.exr" in a
+    assert beside["ground_truth_s"] > 0 and before["ground_truth_wait_s"] >= before["ground_truth_s"]
+
+
+def test_a_run_killed_inside_an_overwrite_keeps_the_sample_it_was_replacing(tmp_path):
+    """--overwrite swaps a sample out (.old-) before the new one goes in: killed between the two renames, the
+    next run puts the old one back instead of rendering it again; swapped-out and half-written leftovers of
+    samples in place are removed (they were never cleaned)."""
+    out = tmp_path / "ds"
+    assert run_cli("render", *TINY, "--out", out, "--num-scenes", 3).returncode == 0
+    scenes = out / "scenes"
+    before = files_of(scenes / "000000")
+    os.rename(scenes / "000000", scenes / ".old-000000-host-123")  # killed after the first rename
+    shutil.copytree(scenes / "000001", scenes / ".old-000001-host-124")  # killed before removing the old one
+    shutil.copytree(scenes / "000002", scenes / ".tmp-000002-host-125")
+    res = run_cli("render", *TINY, "--out", out, "--num-scenes", 3)
+    assert res.returncode == 0 and "0 to render" in res.stderr, res.stderr
+    assert files_of(scenes / "000000") == before
+    assert sorted(p.name for p in scenes.iterdir()) == ["000000", "000001", "000002"]

@@ -73,6 +73,24 @@ class MitsubaOptions:
     # Intel Open Image Denoise (pyoidn) on each view, fed with the albedo and shading-normal AOVs, the same
     # settings for both views (as Cycles' --denoise).
     denoise: bool = False
+    # Samples per pixel of the denoiser's guide pass (albedo and normals): 4, a quarter of the 16 it was; with
+    # it, the room's defaults denoise as cleanly as before (README, "Speed").
+    guide_spp: int = _option(4, "Mitsuba: samples per pixel of the denoiser's albedo/normal guides (default 4)")
+    # Which light a light sample goes to: in proportion to what each contributes where the camera looks
+    # (render.backends.mitsuba_lights; the same expected image, less noise where one light dominates), or
+    # uniformly over the lights (Mitsuba's default).
+    light_sampling: Literal["contribution", "uniform"] = _option(
+        "contribution", "Mitsuba: lights sampled by their contribution to the view, or uniformly (default contribution)"
+    )
+    # Scenes with a medium: our path tracer with media where they are (render.backends.mitsuba_media, the
+    # same expected image for media inside closed surfaces, 1.4x faster) or Mitsuba's volpath.
+    media: Literal["enclosed", "volpath"] = _option("enclosed", "Mitsuba: integrator for scenes with media (default enclosed)")
+    # Mitsuba's multijitter sampler (samples stratified over each pixel and each light, as cleanly at 9 spp as
+    # independent samples at about 12) where spp and the guides' spp are squares (4, 9, 16, 64, ...): it rounds
+    # other counts up. Else, or asked for, independent samples (Mitsuba's default).
+    sampler: Literal["multijitter", "independent"] = _option(
+        "multijitter", "Mitsuba: multijitter (stratified) where spp is a square, else independent (default multijitter)"
+    )
 
 
 @dataclass(frozen=True)

@@ -16,7 +16,9 @@ from clearstereo.render.backends import MEDIUM_MAX_DEPTH, BackendUnavailable, Mi
 from clearstereo.render.backends.environment import MITSUBA_COLUMN_SHIFT, environment_image
 from clearstereo.render.backends.llvm import use_bundled_llvm
 from clearstereo.render.backends.mitsuba_bsdfs import BSDFS, rgb
-from clearstereo.render.backends.oidn import AUX_SPP, denoise, oidn_version, specular_guides
+from clearstereo.render.backends.mitsuba_lights import set_light_weights
+from clearstereo.render.backends.mitsuba_media import enclosed_media_path
+from clearstereo.render.backends.oidn import denoise, oidn_version, specular_guides
 from clearstereo.scenes.mesh import TriangleMesh
 from clearstereo.scenes.scene import Light, Scene
 from clearstereo.schema import SchemaError
@@ -70,6 +72,9 @@ def choose_variant(preferred: str | None = None) -> str:
     return "scalar_rgb"
 
 
+_REGISTERED: set[str] = set()  # variants our integrator is registered with (Mitsuba's registry is per variant)
+
+
 def _mitsuba_columns(img: np.ndarray) -> np.ndarray:
     """Our (Blender-convention) lat-long image in Mitsuba's column convention."""
     return np.ascontiguousarray(np.roll(img, -int(round(MITSUBA_COLUMN_SHIFT * img.shape[1])), axis=1))
@@ -90,6 +95,12 @@ class MitsubaBackend:
         self.max_depth = int(options.max_depth)
         self.rr_depth = int(options.rr_depth)
         self.denoise = bool(options.denoise)
+        self.guide_spp = int(options.guide_spp)
+        self.light_sampling = options.light_sampling
+        self.media = options.media
+        square = lambda n: int(round(math.sqrt(n))) ** 2 == n  # noqa: E731
+        stratified = square(self.spp) and (square(self.guide_spp) or not self.denoise)
+        self.sampler = options.sampler if stratified else "independent"  # the one applied, as info() records
         if self.denoise:
             try:
                 import pyoidn  # noqa: F401
@@ -125,7 +136,10 @@ class MitsubaBackend:
             "max_depth": self.max_depth,
             "medium_max_depth": MEDIUM_MAX_DEPTH,
             "rr_depth": self.rr_depth,
-            **({"denoise": "oidn", "oidn": oidn_version()} if self.denoise else {"denoise": False}),
+            "media": self.media,
+            "light_sampling": self.light_sampling,
+            "sampler": self.sampler,
+            **({"denoise": "oidn", "oidn": oidn_version(), "guide_spp": self.guide_spp} if self.denoise else {"denoise": False}),
         }
 
     # -- scene translation -------------------------------------------------------------------------------------
@@ -232,6 +246,7 @@ class MitsubaBackend:
             "near_clip": 1e-3,
             "far_clip": 1e5,
             "to_world": self.mi.ScalarTransform4f(m.tolist()),
+            **({"sampler": {"type": "multijitter", "sample_count": self.spp}} if self.sampler == "multijitter" else {}),
             "film": {
                 "type": "hdrfilm",
                 "width": rig.width,
@@ -247,9 +262,10 @@ class MitsubaBackend:
         if refused:  # a .blend world (scenes.blendroom) holding what Mitsuba would not draw as Cycles renders it
             raise SchemaError(mitsuba_refusal(scene.info["world"]["file"], refused))
         self._activate()
-        # volpath only where a medium is: it costs more per bounce than path, and path's images stay as they were.
+        # Media cost only where they are: path without them, else volpath or our path tracer with enclosed media.
         depth = max(self.max_depth, MEDIUM_MAX_DEPTH) if scene.has_media else self.max_depth
-        integrator = {"type": "volpath" if scene.has_media else "path", "max_depth": depth, "rr_depth": self.rr_depth}
+        kind = "path" if not scene.has_media else "volpath" if self.media == "volpath" else self._enclosed_media()
+        integrator = {"type": kind, "max_depth": depth, "rr_depth": self.rr_depth}
         d: dict = {"type": "scene", "integrator": integrator}
         for view in ("left", "right"):
             d[view] = self._sensor(scene, view)
@@ -272,27 +288,51 @@ class MitsubaBackend:
             }
         return d
 
+    def _enclosed_media(self) -> str:
+        """The plugin name of render.backends.mitsuba_media's integrator, registered once per variant."""
+        name = "clearstereo_enclosed_media"
+        if self.variant not in _REGISTERED:
+            cls = enclosed_media_path(self.mi)
+            self.mi.register_integrator(name, lambda props: cls(props))
+            _REGISTERED.add(self.variant)
+        return name
+
     def load(self, scene: Scene, meshes: list[TriangleMesh]):
-        return self.mi.load_dict(self.scene_dict(scene, meshes))
+        t0 = time.perf_counter()
+        mscene = self.mi.load_dict(self.scene_dict(scene, meshes))
+        t1 = time.perf_counter()
+        if self.light_sampling == "contribution":
+            set_light_weights(self.mi, mscene, {s.id(): s for s in mscene.sensors()}["left"])
+        self.timings = {"scene_build_s": t1 - t0, "light_probe_s": time.perf_counter() - t1}
+        return mscene
 
     def render(self, scene: Scene, meshes: list[TriangleMesh], seed: int = 0) -> dict[str, np.ndarray]:
         t0 = time.perf_counter()
         mscene = self.load(scene, meshes)  # loaded once, rendered from both sensors
         t1 = time.perf_counter()
+        stages = {**self.timings, "trace_s": 0.0, "guides_s": 0.0, "denoise_s": 0.0}
         self._activate()
         index = {s.id(): i for i, s in enumerate(mscene.sensors())}
         out = {}
         for k, view in enumerate(("left", "right")):
+            t = time.perf_counter()
             img = self.mi.render(mscene, sensor=index[view], spp=self.spp, seed=(int(seed) * 2 + k) % 2**32)
             img = np.array(img, dtype=np.float32)[..., :3]
+            stages["trace_s"] += time.perf_counter() - t
             if self.denoise:
-                # The guides (first-hit albedo and shading normal, what OIDN is trained with) in their own cheap
-                # pass at a fixed spp, so denoising costs the same at any spp.
+                # The guides (albedo and shading normal, what OIDN is trained with) in their own cheap pass at
+                # their own spp, so denoising costs the same at any spp.
                 # its own seed stream: the right view's render seed would correlate the guides with that image
+                t = time.perf_counter()
                 aux = self.mi.render(
-                    mscene, sensor=index[view], spp=AUX_SPP, seed=seeds.uint32(seed, k, seeds.GUIDES), integrator=self._aux()
+                    mscene, sensor=index[view], spp=self.guide_spp, seed=seeds.uint32(seed, k, seeds.GUIDES), integrator=self._aux()
                 )
-                img = denoise(img, np.array(aux, dtype=np.float32))
+                aux = np.array(aux, dtype=np.float32)
+                stages["guides_s"] += time.perf_counter() - t
+                t = time.perf_counter()
+                img = denoise(img, aux)
+                stages["denoise_s"] += time.perf_counter() - t
             out[view] = img
-        self.timings = {"scene_build_s": t1 - t0, "render_views_s": time.perf_counter() - t1}
+        # render_views_s: everything after the scene is loaded (what the renderer itself costs)
+        self.timings = {**stages, "load_s": t1 - t0, "render_views_s": time.perf_counter() - t1}
         return out

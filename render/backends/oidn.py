@@ -12,9 +12,6 @@ def oidn_version() -> str:
     return metadata.version("pyoidn")
 
 
-AUX_SPP = 16  # samples per pixel of the albedo/normal guide pass
-
-
 def denoise(img: np.ndarray, aux: np.ndarray) -> np.ndarray:
     """OIDN's RT filter: HDR colour (H, W, 3), guided by albedo in [0, 1] and normals in [-1, 1] (H, W, 6)."""
     import pyoidn
