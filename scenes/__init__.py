@@ -1,1 +1,2 @@
-"""Renderer-independent scene description and seeded procedural samplers (no renderer imports here)."""
+"""Renderer-independent scene description and seeded procedural samplers. No renderer is imported here;
+the .blend reader (blendfile) and the demo kitchen (kitchen) load bpy when called (clearstereo.bpymodule)."""

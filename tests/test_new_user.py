@@ -79,7 +79,7 @@ def test_a_moved_dataset_repairs_and_grows_without_its_asset_folders(tmp_path):
         Image.fromarray(rng.integers(0, 255, (16, 16, 3), dtype=np.uint8)).save(photos / f"p{k}.png")
     cfg = tmp_path / "cfg.yaml"
     cfg.write_text("preset: tabletop\nscene:\n  width: 48\n  height: 32\n  materials:\n    texture_dir: photos\n    photo_share: 1.0\n")
-    common = ["--config", cfg, "--spp", 2, "--seed", 4, "--quiet"]
+    common = ["--config", cfg, "--spp", 4, "--seed", 4, "--quiet"]
     out = tmp_path / "ds"
     assert run_cli("render", *common, "--num-scenes", 2, "--out", out).returncode == 0
     reference = tmp_path / "reference"  # the same dataset grown in place, for comparison

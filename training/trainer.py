@@ -293,7 +293,8 @@ def train(cfg: TrainConfig, out: str | Path, resume: bool = False, progress: boo
 
 
 class _Validator:
-    """EPE and bad-x on the first `val_samples` of each held-out dataset, at full resolution."""
+    """EPE and bad-x on the first `val_samples` of each held-out dataset, at its reader's evaluation resolution
+    (training.evaluate.DEFAULT_RESOLUTION: Booster at quarter, as its protocol; the others full)."""
 
     def __init__(self, cfg: TrainConfig, device: torch.device):
         from clearstereo.training.evaluate import EvalSet

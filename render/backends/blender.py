@@ -1,5 +1,6 @@
 """Blender Cycles backend: the same scene description built with the Python API (factory-empty start), both
-views rendered from one build. Only this module imports bpy."""
+views rendered from one build. bpy is loaded only where Blender is used: here, in its shader and world builders
+(blender_shaders, blender_world), and when the .blend reader runs (scenes.blendfile, scenes.kitchen)."""
 
 from __future__ import annotations
 
