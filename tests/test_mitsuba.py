@@ -150,6 +150,8 @@ def test_scalar_variant_renders_the_same_scene():
     llvm = make_backend("mitsuba", spp=64).render(scene, scene.world_meshes(), seed=0)["left"]
     assert abs(scalar.mean() - llvm.mean()) < 0.02
     assert np.abs(scalar[:4].mean((0, 1)) - llvm[:4].mean((0, 1))).max() < 0.01  # matte rows above the sphere
+    # a Python integrator would run once per sample in Python there: scalar keeps Mitsuba's volpath for media
+    assert make_backend("mitsuba", variant="scalar_rgb").info()["media"] == "volpath"
 
 
 def test_denoised_views_are_closer_to_the_reference_and_stay_consistent():

@@ -97,7 +97,8 @@ class MitsubaBackend:
         self.denoise = bool(options.denoise)
         self.guide_spp = int(options.guide_spp)
         self.light_sampling = options.light_sampling
-        self.media = options.media
+        # scalar variants would run a Python integrator once per sample in Python: Mitsuba's own volpath there
+        self.media = "volpath" if self.variant.startswith("scalar") else options.media
         square = lambda n: int(round(math.sqrt(n))) ** 2 == n  # noqa: E731
         stratified = square(self.spp) and (square(self.guide_spp) or not self.denoise)
         self.sampler = options.sampler if stratified else "independent"  # the one applied, as info() records
