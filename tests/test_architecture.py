@@ -193,3 +193,23 @@ def test_subcommands_import_helpers_not_each_other():
                     assert module != "clearstereo.cli", f"{rel} imports the dispatcher"
                 if module.endswith(".cli") and module != "clearstereo.cli" and rel != "clearstereo/cli.py":
                     assert module == own, f"{rel} imports {module}"
+
+
+def test_the_readme_layout_table_lists_every_module_and_no_other():
+    """The README's layout table names, per folder, exactly the modules it holds (sub-packages as `backends/x`):
+    a module added, removed or renamed without the table fails here."""
+    import re
+
+    text = (ROOT / "README.md").read_text()
+    table = text[text.index("| folder | package | modules |") : text.index("Plus `configs/`")]
+    rows = [r for r in table.splitlines() if r.startswith("| `")]
+    assert [re.match(r"\| `([^`]+)/`", r).group(1) for r in rows] == list(SOURCE_DIRS)
+    for row in rows:
+        cells = [c.strip() for c in row.strip("|").split("|")]
+        folder = ROOT / cells[0].strip("`/")
+        listed = re.findall(r"`([^`]+)`", cells[2])
+        on_disk = [p.relative_to(folder).with_suffix("").as_posix() for p in sorted(folder.rglob("*.py"))]
+        on_disk = [m for m in on_disk if m.split("/")[-1] not in ("__init__", "__main__") and "__pycache__" not in m]
+        assert sorted(listed) == sorted(on_disk), (
+            f"README layout, {cells[0]}: missing {sorted(set(on_disk) - set(listed))}, not there {sorted(set(listed) - set(on_disk))}"
+        )
