@@ -33,8 +33,8 @@ CHANGED_DEFAULTS = {
     "media": "volpath",
     "sampler": "independent",
 }
-# Mitsuba options added since a manifest could be written: absent from one, they were rendered as here.
-MITSUBA_BEFORE = {"guide_spp": 16, "light_sampling": "uniform", "media": "volpath", "sampler": "independent"}
+# Mitsuba options added since a manifest could be written: absent from one, they were rendered as above.
+MITSUBA_BEFORE = {k: CHANGED_DEFAULTS[k] for k in ("guide_spp", "light_sampling", "media", "sampler")}
 
 
 def _as_set(value) -> str:
