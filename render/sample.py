@@ -140,13 +140,13 @@ def leftover(path: Path) -> tuple[str, str] | None:
     return None
 
 
-def _ground_truth_files(folder: Path, scene: Scene, meshes) -> tuple[GroundTruth, float]:
-    """The ground truth of `scene`, written into `folder`; returns it and the time its computation took."""
+def _ground_truth_files(folder: Path, scene: Scene, meshes) -> float:
+    """Write the ground truth of `scene` into `folder`; returns the time its computation took."""
     t = time.perf_counter()
     gt = compute_ground_truth(scene, meshes)
     seconds = time.perf_counter() - t
     write_ground_truth(folder, gt)
-    return gt, seconds
+    return seconds
 
 
 def render_sample(
@@ -168,12 +168,12 @@ def render_sample(
         # The ground truth (computed and written) in a thread beside the renderer: both are numpy and C++ that
         # let the other run, and the renderer's single-threaded scene translation (textures) leaves a core free.
         with ThreadPoolExecutor(1, thread_name_prefix="ground-truth") as pool:
-            gt_future = pool.submit(_ground_truth_files, tmp, scene, meshes) if beside else None
-            gt, gt_s = (None, 0.0) if beside else _ground_truth_files(tmp, scene, meshes)
+            pending = pool.submit(_ground_truth_files, tmp, scene, meshes) if beside else None
+            gt_s = None if beside else _ground_truth_files(tmp, scene, meshes)
             t_render = time.perf_counter()
             images = backend.render(scene, meshes, seed=render_seed)
             t2 = time.perf_counter()
-            gt, gt_s = gt_future.result() if beside else (gt, gt_s)
+            gt_s = pending.result() if beside else gt_s
         t3 = time.perf_counter()
         backend_timings = dict(backend.timings)
         views, developed = develop(scene, images, render_seed)

@@ -308,7 +308,6 @@ class MitsubaBackend:
         return mscene
 
     def render(self, scene: Scene, meshes: list[TriangleMesh], seed: int = 0) -> dict[str, np.ndarray]:
-        t0 = time.perf_counter()
         mscene = self.load(scene, meshes)  # loaded once, rendered from both sensors
         t1 = time.perf_counter()
         stages = {**self.timings, "trace_s": 0.0, "guides_s": 0.0, "denoise_s": 0.0}
@@ -335,5 +334,5 @@ class MitsubaBackend:
                 stages["denoise_s"] += time.perf_counter() - t
             out[view] = img
         # render_views_s: everything after the scene is loaded (what the renderer itself costs)
-        self.timings = {**stages, "load_s": t1 - t0, "render_views_s": time.perf_counter() - t1}
+        self.timings = {**stages, "render_views_s": time.perf_counter() - t1}
         return out
