@@ -26,6 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from clearstereo.groundtruth.compute import compute_ground_truth
+from clearstereo.materials.textures import clear_image_cache
 from clearstereo.render.sample import render_sample
 from clearstereo.scenes.config import SceneConfig
 from clearstereo.scenes.layouts import sample_seed, scene_rand
@@ -98,6 +99,7 @@ def main() -> None:
             "gt_both_views_s": float(np.mean(gt)),
             "render": {},
         }
+        runs = []
         for name, backend, options, limit in configs(args):
             if backend not in args.backends and not args.config:
                 continue
@@ -105,15 +107,26 @@ def main() -> None:
             beside = not options.pop("sequential", False)  # sequential=true: the ground truth before the renderer
             be = make_backend(backend, **options)
             make_backend(backend, **{**options, "spp": 1}).render(scenes[0], meshes[0], seed=0)  # compiles kernels / loads Cycles
-            totals, outside, stages = [], [], []
-            with tempfile.TemporaryDirectory() as tmp:
-                for k, s in enumerate(scenes[:limit]):
+            runs.append((name, backend, options, limit, be, beside))
+        # Scenes outer, configurations inner: a drift of the machine's speed over the run (shared hosts drift by
+        # tens of %) falls on every configuration alike. Each sample starts with no texture cached, as a
+        # worker's next scene does.
+        timed = {run[0]: ([], [], []) for run in runs}
+        with tempfile.TemporaryDirectory() as tmp:
+            for k, s in enumerate(scenes):
+                for name, _, _, limit, be, beside in runs:
+                    if limit is not None and k >= limit:
+                        continue
+                    clear_image_cache()
                     t0 = time.perf_counter()
-                    tm = render_sample(Path(tmp) / f"{k:06d}", s, be, k, {"bench": True}, beside=beside)
+                    tm = render_sample(Path(tmp) / name / f"{k:06d}", s, be, k, {"bench": True}, beside=beside)
                     total = time.perf_counter() - t0
+                    totals, outside, stages = timed[name]
                     totals.append(total)
                     outside.append(total - tm["render_views_s"])  # scene build, GT and writing
                     stages.append([tm.get(k, 0.0) for k in STAGES])
+        for name, backend, options, _, be, _ in runs:
+            totals, outside, stages = timed[name]
             entry = {
                 "pair_s": float(np.mean(totals)),
                 "pairs_per_min": 60.0 / float(np.mean(totals)),

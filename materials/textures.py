@@ -14,6 +14,9 @@ def _wood(rng, u, v, res, n):
     """Boards along u (n per tile, each with its own figure and shade): flat-sawn growth rings as broad
     wavering bands along the board (light early wood grading into darker late wood), colour streaks and fine
     fibres along the grain, pores, and dark joints between boards and where boards butt end to end."""
+    # boards run along u, so what depends on the board alone is one value per row (v is constant along rows),
+    # broadcast against the columns: the same numbers as over the whole image, at a fraction of the work
+    u, v = u[:1], v[:, :1]
     y = v * n
     board = np.floor(y).astype(int) % n
     local = y - np.floor(y)
@@ -145,6 +148,11 @@ def cached_image(key: tuple, make) -> np.ndarray:
     while len(_CACHE) > CACHE_SIZE:
         del _CACHE[next(iter(_CACHE))]
     return img
+
+
+def clear_image_cache() -> None:
+    """Forget the images kept (benches time each scene as a worker's first sight of its textures)."""
+    _CACHE.clear()
 
 
 def _texture_image(tex: Texture, base_dir: str | None = None) -> np.ndarray:

@@ -245,15 +245,25 @@ def test_lights_are_picked_by_what_they_give_the_view_and_the_image_stays_the_sa
     assert ours.info()["light_sampling"] == "contribution" and uniform.info()["light_sampling"] == "uniform"
 
 
-def test_samples_are_stratified_where_the_count_is_a_square_and_say_so():
-    """Mitsuba's multijitter sampler where spp (and the guides' spp) are squares, as meta.json records; a count it
-    would round up gets independent samples instead, so the spp recorded is the spp rendered."""
+def test_samples_are_stratified_where_multijitter_keeps_the_count_and_say_so():
+    """Mitsuba's multijitter sampler where its grid (isqrt(spp) columns of whole rows) holds spp and the guides'
+    spp, as meta.json records; a count it would round up gets independent samples instead, so the spp recorded
+    is the spp rendered. The rule is Mitsuba's own: the sampler keeps exactly the counts it admits."""
+    from clearstereo.render.backends.mitsuba import multijitter_keeps
+
+    be = make_backend("mitsuba")
+    mi = be.mi
+    mi.set_variant(be.variant)
+    for n in range(1, 40):
+        kept = mi.load_dict({"type": "multijitter", "sample_count": n}).sample_count() == n
+        assert multijitter_keeps(n) == kept, n
     assert make_backend("mitsuba", spp=9).info()["sampler"] == "multijitter"
-    assert make_backend("mitsuba", spp=12).info()["sampler"] == "independent"
-    assert make_backend("mitsuba", spp=9, denoise=True, guide_spp=2).info()["sampler"] == "independent"
+    assert make_backend("mitsuba", spp=8).info()["sampler"] == "multijitter"  # a 2 x 4 grid
+    assert make_backend("mitsuba", spp=10).info()["sampler"] == "independent"  # multijitter would render 12
+    assert make_backend("mitsuba", spp=9, denoise=True, guide_spp=5).info()["sampler"] == "independent"
     assert make_backend("mitsuba", spp=16, sampler="independent").info()["sampler"] == "independent"
     r = rig(width=32, height=24, f=30.0)
     scene = make_scene([(Shape("quad", {"size": [8.0, 8.0]}), "matte", facing_camera(3.0))], r=r, env=Environment(intensity=1.0))
     be = make_backend("mitsuba", spp=9)
     assert be.scene_dict(scene, scene.world_meshes())["left"]["sampler"] == {"type": "multijitter", "sample_count": 9}
-    assert "sampler" not in make_backend("mitsuba", spp=12).scene_dict(scene, scene.world_meshes())["left"]
+    assert "sampler" not in make_backend("mitsuba", spp=10).scene_dict(scene, scene.world_meshes())["left"]

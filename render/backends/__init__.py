@@ -86,10 +86,11 @@ class MitsubaOptions:
     # same expected image for media inside closed surfaces, 1.4x faster) or Mitsuba's volpath.
     media: Literal["enclosed", "volpath"] = _option("enclosed", "Mitsuba: integrator for scenes with media (default enclosed)")
     # Mitsuba's multijitter sampler (samples stratified over each pixel and each light, as cleanly at 9 spp as
-    # independent samples at about 12) where spp and the guides' spp are squares (4, 9, 16, 64, ...): it rounds
-    # other counts up. Else, or asked for, independent samples (Mitsuba's default).
+    # independent samples at about 12) where its grid of isqrt(spp) columns holds spp and the guides' spp
+    # (4, 8, 9, 12, 16, ...): it rounds other counts up (10 to 12). Else, or asked for, independent samples
+    # (Mitsuba's default).
     sampler: Literal["multijitter", "independent"] = _option(
-        "multijitter", "Mitsuba: multijitter (stratified) where spp is a square, else independent (default multijitter)"
+        "multijitter", "Mitsuba: multijitter (stratified) where it keeps spp (8, 9, 12, 16, ...), else independent (default multijitter)"
     )
 
 

@@ -80,6 +80,11 @@ def _mitsuba_columns(img: np.ndarray) -> np.ndarray:
     return np.ascontiguousarray(np.roll(img, -int(round(MITSUBA_COLUMN_SHIFT * img.shape[1])), axis=1))
 
 
+def multijitter_keeps(spp: int) -> bool:
+    """Mitsuba's multijitter grid is isqrt(spp) columns of whole rows: other counts it rounds up (and warns)."""
+    return spp % math.isqrt(spp) == 0
+
+
 class MitsubaBackend:
     name = "mitsuba"
 
@@ -99,8 +104,7 @@ class MitsubaBackend:
         self.light_sampling = options.light_sampling
         # scalar variants would run a Python integrator once per sample in Python: Mitsuba's own volpath there
         self.media = "volpath" if self.variant.startswith("scalar") else options.media
-        square = lambda n: int(round(math.sqrt(n))) ** 2 == n  # noqa: E731
-        stratified = square(self.spp) and (square(self.guide_spp) or not self.denoise)
+        stratified = multijitter_keeps(self.spp) and (multijitter_keeps(self.guide_spp) or not self.denoise)
         self.sampler = options.sampler if stratified else "independent"  # the one applied, as info() records
         if self.denoise:
             try:
