@@ -33,8 +33,8 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=0)
     args = ap.parse_args()
     brute_force_layers = _reference_walk().brute_force_layers
+    from clearstereo.dataset.config import load_config
     from clearstereo.groundtruth import compute_ground_truth
-    from clearstereo.render.dataset_config import load_config
     from clearstereo.scenes.layouts import sample_seed, scene_rand
 
     w, h = (int(v) for v in args.size.split("x"))

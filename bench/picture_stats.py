@@ -146,10 +146,10 @@ def main() -> None:
 def shadow_stats(args) -> dict:
     """Objects' shadows on their support: each scene rendered (Mitsuba, denoised, linear) with and without the
     things placed, the same lights; darkening = 1 - with / without, over the support pixels both first see."""
+    from clearstereo.dataset.config import load_config
+    from clearstereo.dataset.stats import placed_objects
     from clearstereo.groundtruth import compute_ground_truth
     from clearstereo.render.backends import make_backend
-    from clearstereo.render.dataset_config import load_config
-    from clearstereo.render.stats import placed_objects
     from clearstereo.scenes.layouts import sample_seed, scene_rand
 
     w, h = (int(v) for v in args.size.split("x"))

@@ -29,9 +29,9 @@ import numpy as np
 import yaml
 
 from clearstereo.colour import linear_to_srgb
+from clearstereo.dataset.check import _interior, sample_right_at
 from clearstereo.groundtruth import compute_ground_truth
 from clearstereo.render.camera import exposure_of, settings, white_balance_gains
-from clearstereo.render.check import _interior, sample_right_at
 from clearstereo.scenes.config import SceneConfig
 from clearstereo.scenes.layouts import sample_seed, scene_rand
 from clearstereo.scenes.presets import preset

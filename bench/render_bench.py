@@ -25,9 +25,9 @@ from pathlib import Path
 
 import numpy as np
 
+from clearstereo.dataset.sample import render_sample
 from clearstereo.groundtruth.compute import compute_ground_truth
 from clearstereo.materials.textures import clear_image_cache
-from clearstereo.render.sample import render_sample
 from clearstereo.scenes.config import SceneConfig
 from clearstereo.scenes.layouts import sample_seed, scene_rand
 from clearstereo.scenes.presets import preset

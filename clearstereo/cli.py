@@ -1,5 +1,5 @@
 """The `clearstereo` console script: one thin dispatcher. Each package registers its own subcommands
-(`render.cli`, `model.cli`, `training.cli`, `study.cli`) and imports its heavy libraries only when one of them runs, so
+(`dataset.cli`, `model.cli`, `training.cli`, `study.cli`) and imports its heavy libraries only when one of them runs, so
 `preview` never loads torch and `train` never loads a renderer."""
 
 from __future__ import annotations
@@ -89,8 +89,8 @@ def _unknown_flags(parser: argparse.ArgumentParser, argv: list[str]) -> list[str
 
 def build_parser() -> argparse.ArgumentParser:
     from clearstereo import __version__
+    from clearstereo.dataset import cli as dataset_cli
     from clearstereo.model import cli as model_cli
-    from clearstereo.render import cli as render_cli
     from clearstereo.study import cli as study_cli
     from clearstereo.training import cli as training_cli
 
@@ -102,7 +102,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--version", action="version", version=f"clearstereo {__version__}")
     p.add_argument("-v", "--verbose", action="store_true", help="debug logging")
     sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND", parser_class=_Parser)
-    for module in (render_cli, model_cli, training_cli, study_cli):
+    for module in (dataset_cli, model_cli, training_cli, study_cli):
         module.add_parsers(sub, _HelpFormatter)
     return p
 

@@ -1,2 +1,2 @@
-"""Image backends (Mitsuba, Blender) behind one interface, the camera (white balance, tone, sensor), the sample
-writer, the dataset layout, and the subcommands that make and inspect datasets. Ground truth is groundtruth's."""
+"""The renderer: image backends (Mitsuba, Blender) behind one interface, and the camera (white balance, tone,
+sensor). Ground truth is groundtruth's; the dataset pipeline that writes both is dataset's."""

@@ -11,7 +11,7 @@ def cmd_study(args) -> int:
     from clearstereo.model.runtime import require_torch
 
     require_torch()
-    from clearstereo.render.sharding import parse_shard
+    from clearstereo.dataset.sharding import parse_shard
     from clearstereo.study.run import run_study
 
     s = run_study(args.study, args.out, shard=parse_shard(args.shard), progress=not args.quiet)

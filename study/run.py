@@ -103,7 +103,7 @@ class Study:
         return f"{kind}={self.data_root(name)}" + ("" if weight is None else f":{weight}")
 
     def render_config(self, name: str):
-        from clearstereo.render.dataset_config import load_config
+        from clearstereo.dataset.config import load_config
 
         entry = self.cfg.data[name]
         mapping = dict(entry.render)
@@ -165,7 +165,7 @@ class Study:
 
     # --- the work -------------------------------------------------------------------------------------------
     def render_data(self, shard: tuple[int, int]) -> None:
-        from clearstereo.render.generate import generate
+        from clearstereo.dataset.generate import generate
 
         if any(e.world == "kitchen" for e in self.cfg.data.values()):
             self._build_kitchen()
@@ -245,7 +245,7 @@ class Study:
 
 
 def _dataset_complete(root: Path, n: int) -> bool:
-    from clearstereo.render.manifest import is_complete
+    from clearstereo.dataset.manifest import is_complete
     from clearstereo.sample_format import sample_dir
 
     return all(is_complete(sample_dir(root, i)) for i in range(n))

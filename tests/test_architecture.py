@@ -9,16 +9,19 @@ import zipfile
 import pytest
 from conftest import ROOT, train_cli
 
-SUBPACKAGES = ("scenes", "materials", "groundtruth", "render", "training", "model", "study")
-# clearstereo.<key> must not import clearstereo.<value>: data flows scenes -> materials -> groundtruth/render
-# -> files -> training <-> model; a study drives them all from above, and nothing imports it.
+SUBPACKAGES = ("scenes", "materials", "groundtruth", "render", "dataset", "training", "model", "study")
+# clearstereo.<key> must not import clearstereo.<value>. The layers, bottom up: scenes -> materials -> groundtruth
+# (labels from geometry) and render (the renderer: backends, camera) -> dataset (the pipeline that writes the
+# files: config, shards, manifest, workers, sample writer, check, preview, stats) -> files on disk -> training
+# <-> model; a study drives them all from above, and nothing imports it.
 FORBIDDEN = {
-    "scenes": {"groundtruth", "render", "model", "training", "study"},
-    "materials": {"groundtruth", "render", "model", "training", "study"},
-    "groundtruth": {"render", "model", "training", "study"},
-    "render": {"training", "model", "study"},
-    "model": {"training", "render", "scenes", "materials", "groundtruth", "study"},
-    "training": {"render", "groundtruth", "study"},
+    "scenes": {"groundtruth", "render", "dataset", "model", "training", "study"},
+    "materials": {"groundtruth", "render", "dataset", "model", "training", "study"},
+    "groundtruth": {"render", "dataset", "model", "training", "study"},
+    "render": {"groundtruth", "dataset", "training", "model", "study"},
+    "dataset": {"training", "model", "study"},
+    "model": {"training", "render", "dataset", "scenes", "materials", "groundtruth", "study"},
+    "training": {"render", "dataset", "groundtruth", "study"},
     "study": set(),
 }
 SOURCE_DIRS = ("clearstereo", *SUBPACKAGES)
@@ -79,14 +82,14 @@ def test_everything_imports_through_the_namespace():
 
 
 def test_installed_names_and_entry_points_work_beside_a_users_own_packages(tmp_path):
-    """From a folder holding a user's model.py, training/ and render/, the CLI still finds its own modules."""
+    """From a folder holding a user's model.py, training/, render/ and dataset/, the CLI still finds its own modules."""
     (tmp_path / "model.py").write_text("raise SystemExit('the user model.py was imported')\n")
-    for name in ("training", "render"):
+    for name in ("training", "render", "dataset"):
         (tmp_path / name).mkdir()
         (tmp_path / name / "__init__.py").write_text(f"raise SystemExit('the user {name}/ was imported')\n")
     code = (
         "import importlib.util, sys; import clearstereo, clearstereo.cli, clearstereo.model.checkpoint, "
-        "clearstereo.training.trainer, clearstereo.render.generate; "
+        "clearstereo.training.trainer, clearstereo.dataset.generate; "
         "print([n for n in ('scenes', 'materials', 'groundtruth', 'cli', 'confschema') if importlib.util.find_spec(n)])"
     )
     res = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True)
@@ -140,7 +143,7 @@ def test_predict_and_train_run_from_a_folder_with_the_users_own_packages(tmp_pat
     from clearstereo.model.stereo import StereoModel
 
     (tmp_path / "model.py").write_text("raise SystemExit('the user model.py was imported')\n")
-    for name in ("training", "render"):
+    for name in ("training", "render", "dataset"):
         (tmp_path / name).mkdir()
         (tmp_path / name / "__init__.py").write_text(f"raise SystemExit('the user {name}/ was imported')\n")
     torch.manual_seed(0)

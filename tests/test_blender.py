@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 from conftest import facing_camera, make_scene, rig, run_cli
 
+from clearstereo.dataset.check import _interior
 from clearstereo.groundtruth.compute import compute_ground_truth
 from clearstereo.materials.spec import Material, Texture
-from clearstereo.render.check import _interior
 from clearstereo.sample_format import GT_FILES
 from clearstereo.scenes.scene import Environment, Shape, look_at, trs
 

@@ -12,8 +12,8 @@ import numpy as np
 import pytest
 from conftest import ROOT, run_cli
 
+from clearstereo.dataset.check import check_sample
 from clearstereo.fileio import read_pfm, write_pfm
-from clearstereo.render.check import check_sample
 from clearstereo.sample_format import GT_FILES, SAMPLE_FILES
 
 TINY = ["--preset", "tiny", "--spp", "4", "--quiet"]
@@ -152,8 +152,8 @@ def test_shards_cover_the_dataset_exactly_once(tiny_dataset, tmp_path):
 
 
 def test_slurm_arrays_with_any_step_and_offset_map_to_distinct_shards():
-    from clearstereo.render.dataset_config import DatasetError
-    from clearstereo.render.sharding import parse_shard
+    from clearstereo.dataset.config import DatasetError
+    from clearstereo.dataset.sharding import parse_shard
 
     def env(task, lo, hi, step, count):
         return {

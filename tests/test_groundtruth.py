@@ -199,7 +199,7 @@ def test_left_right_consistency_on_visible_pixels():
     r = rig(width=64, height=48, f=50.0, baseline=0.15)
     scene = make_scene([big_quad(4.0), (Shape("sphere", {"radius": 0.5}), "matte", trs((0, 0, 2.5)))], r=r)
     gt = compute_ground_truth(scene)
-    from clearstereo.render.check import _interior, sample_right_at
+    from clearstereo.dataset.check import _interior, sample_right_at
 
     vis = _interior(gt.occ_left == 255, gt.disp_left)
     at, ok = sample_right_at(gt.disp_right, gt.disp_left)

@@ -56,7 +56,7 @@ def test_layers_file_round_trips_and_check_catches_a_wrong_layer(tiny_dataset, t
     d = lay["disp"].copy()
     d[0] *= 1.01
     sample_format.write(bad, "disp_left_layers", (d, lay["class"], lay["instance"]))
-    from clearstereo.render.check import check_sample
+    from clearstereo.dataset.check import check_sample
 
     assert any("layer 0" in p for p in check_sample(bad))
 

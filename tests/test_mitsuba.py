@@ -4,11 +4,11 @@ import numpy as np
 import pytest
 from conftest import facing_camera, make_scene, rig
 
+from clearstereo.dataset.check import _interior, photometric_error
+from clearstereo.dataset.sample import to_srgb8
 from clearstereo.groundtruth.compute import compute_ground_truth
 from clearstereo.materials.spec import Material
 from clearstereo.render.backends import make_backend
-from clearstereo.render.check import _interior, photometric_error
-from clearstereo.render.sample import to_srgb8
 from clearstereo.scenes.scene import Environment, Shape, trs
 
 
@@ -158,7 +158,7 @@ def test_denoised_views_are_closer_to_the_reference_and_stay_consistent():
     """OIDN with albedo and normal guides: at 16 spp the denoised left view is nearer a 512-spp reference than
     the raw one, and both views are denoised alike (the left-right warp error does not grow)."""
     pytest.importorskip("pyoidn", reason="pip install pyoidn")
-    from clearstereo.render.check import _interior, sample_right_at
+    from clearstereo.dataset.check import _interior, sample_right_at
     from clearstereo.scenes.config import SceneConfig
     from clearstereo.scenes.layouts import sample_seed, scene_rand
     from clearstereo.scenes.presets import preset

@@ -216,7 +216,7 @@ def _message_strings(path):
 
 
 def test_a_plain_number_where_a_range_is_expected_is_that_constant():
-    from clearstereo.render.dataset_config import load_config
+    from clearstereo.dataset.config import load_config
 
     cfg = load_config("room", sets=["scene.camera.baseline=0.1", "scene.lights.environment_intensity=1.0"])
     assert cfg.scene.camera.baseline == (0.1, 0.1) and cfg.scene.lights.environment_intensity == (1.0, 1.0)
@@ -254,7 +254,7 @@ def test_evaluate_tables_have_the_documented_order():
 
 @pytest.mark.parametrize("tiles", [["left", "disparity"], ["left", "right", "disparity", "behind", "class", "occlusion"]])
 def test_preview_legend_names_only_what_is_shown(tiny_dataset, tmp_path, tiles):
-    from clearstereo.render.preview import _legend
+    from clearstereo.dataset.preview import _legend
 
     legend = np.asarray(_legend(640, tuple(tiles)))
     rows = (legend < 200).any(axis=(1, 2))  # lines that hold ink
@@ -269,7 +269,7 @@ def test_stats_and_compare_figures_have_no_colliding_or_cut_text(tiny_dataset):
     """stats.png and a compare chart of a clearstereo evaluation with many material regions: no two texts overlap
     and none leaves the figure; compare groups regions into panels and leaves empty regions out."""
     from clearstereo import figures
-    from clearstereo.render.stats import dataset_stats, stats_plot
+    from clearstereo.dataset.stats import dataset_stats, stats_plot
     from clearstereo.training.evaluate import compare_plot, compare_table
 
     stats = dataset_stats(tiny_dataset)
@@ -355,7 +355,7 @@ def test_stats_count_things_placed_and_draw_behind_only_where_it_differs(small_r
     behind identical for opaque classes. Now: things placed (one per compound), behind drawn where it differs;
     evaluate's table leaves out materials with no pixels; the colour map's low end is no near-black."""
     from clearstereo.colour import colourise
-    from clearstereo.render.stats import dataset_stats, stats_plot
+    from clearstereo.dataset.stats import dataset_stats, stats_plot
     from clearstereo.training.evaluate import markdown_table
 
     ds = small_room

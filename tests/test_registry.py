@@ -80,9 +80,9 @@ def test_every_choice_comes_from_its_registry():
     """Each kind is registered once; the config Literals, the CLI's choices and help, the presets and the
     evaluation protocols all name exactly what the registries hold."""
     from clearstereo.cli import build_parser
+    from clearstereo.dataset.config import DatasetConfig
     from clearstereo.materials import spec
     from clearstereo.render.backends import BACKENDS
-    from clearstereo.render.dataset_config import DatasetConfig
     from clearstereo.scenes.config import MaterialConfig, SceneConfig
     from clearstereo.scenes.families import FAMILIES, glass_families, occluder_families
     from clearstereo.scenes.layouts import LAYOUTS
@@ -137,8 +137,8 @@ def test_backend_options_are_the_render_flags_and_config_fields():
     import typing
 
     from clearstereo.cli import build_parser
+    from clearstereo.dataset.config import BACKEND_FIELDS, FLAG_FIELDS, DatasetConfig
     from clearstereo.render.backends import BACKENDS, option_fields
-    from clearstereo.render.dataset_config import BACKEND_FIELDS, FLAG_FIELDS, DatasetConfig
 
     sub = next(a for a in build_parser()._actions if a.dest == "command").choices
     flags = {a.dest: a for a in sub["render"]._actions}

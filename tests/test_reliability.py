@@ -99,7 +99,7 @@ def test_check_repair_restores_a_damaged_sample_byte_identically(tiny_dataset, t
     res = run_cli("check", out)
     assert res.returncode == 1 and ("BAD 000002" in res.stdout or "missing (first: 000002)" in res.stdout), res.stdout
     # a damaged sample is never counted as done: a plain resume renders it again too
-    from clearstereo.render.manifest import is_complete
+    from clearstereo.dataset.manifest import is_complete
 
     assert not is_complete(folder)
     res = run_cli("check", out, "--repair", "--quiet")
@@ -259,7 +259,7 @@ def test_full_disk_is_one_line_and_keeps_what_was_complete(tmp_path):
         lines = res.stderr.strip().splitlines()  # progress logs may precede it; the error is one line, the last
         assert [ln for ln in lines if ln.startswith("clearstereo: error:")] == lines[-1:], res.stderr
         good = [p for p in (mnt / "ds" / "scenes").glob("0*")]
-        from clearstereo.render.check import quick_problems
+        from clearstereo.dataset.check import quick_problems
 
         assert good and all(not quick_problems(p) for p in good)
     finally:
@@ -267,10 +267,10 @@ def test_full_disk_is_one_line_and_keeps_what_was_complete(tmp_path):
 
 
 def test_the_ground_truth_beside_the_renderer_writes_the_same_sample(tmp_path):
-    """render.sample computes and writes the ground truth in a thread beside the renderer: the files are those
+    """dataset.sample computes and writes the ground truth in a thread beside the renderer: the files are those
     of the ground truth computed before it, and the timings say what it cost and what it added."""
+    from clearstereo.dataset.sample import render_sample
     from clearstereo.render.backends import make_backend
-    from clearstereo.render.sample import render_sample
     from clearstereo.scenes.config import SceneConfig
     from clearstereo.scenes.layouts import sample_seed, scene_rand
     from clearstereo.scenes.presets import preset

@@ -410,7 +410,7 @@ def _photometric_margin(root) -> float:
     """1 - (mean |left - right warped by the true disparity|) / (the same at +-1 px), on matte pixels the right
     camera sees: how much the images themselves tell the true disparity from a wrong one."""
     from clearstereo import sample_format
-    from clearstereo.render.check import sample_right_at
+    from clearstereo.dataset.check import sample_right_at
 
     at, off = [], []  # every such pixel of every sample (a sample may have none)
     for folder in sample_format.sample_folders(root):

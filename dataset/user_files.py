@@ -8,9 +8,9 @@ import os
 import shutil
 from pathlib import Path
 
+from clearstereo.dataset.config import DatasetConfig, DatasetError
+from clearstereo.dataset.sample import ASSETS
 from clearstereo.fileio import atomic_write, file_sha256
-from clearstereo.render.dataset_config import DatasetConfig, DatasetError
-from clearstereo.render.sample import ASSETS
 
 log = logging.getLogger("clearstereo.render")
 

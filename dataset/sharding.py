@@ -5,7 +5,7 @@ from __future__ import annotations
 import os
 import re
 
-from clearstereo.render.dataset_config import DatasetError
+from clearstereo.dataset.config import DatasetError
 
 
 def parse_shard(spec: str | None, env=os.environ) -> tuple[int, int]:

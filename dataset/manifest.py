@@ -12,8 +12,8 @@ import os
 import shutil
 from pathlib import Path
 
+from clearstereo.dataset.config import DatasetConfig, DatasetError
 from clearstereo.fileio import read_json, write_json
-from clearstereo.render.dataset_config import DatasetConfig, DatasetError
 from clearstereo.sample_format import sample_folders
 from clearstereo.scenes.presets import DEFAULT_SPP, PRESET_BACKEND_DEFAULTS
 from clearstereo.schema import differences, from_dict, to_dict
@@ -50,7 +50,7 @@ def _field(config: dict, dotted: str):
 
 def is_complete(folder: Path) -> bool:
     """Done means readable and whole, not merely present: a corrupt sample is rendered again."""
-    from clearstereo.render.check import quick_problems
+    from clearstereo.dataset.check import quick_problems
 
     return not quick_problems(folder)
 
@@ -136,7 +136,7 @@ def check_compatible(manifest: dict, cfg: DatasetConfig, renderer: dict, out: Pa
 
 
 def new_manifest(cfg: DatasetConfig, renderer: dict, old: dict | None) -> dict:
-    from clearstereo.render.sample import versions
+    from clearstereo.dataset.sample import versions
 
     num = max(cfg.num_scenes, int(old.get("num_scenes", 0)) if old else 0)
     manifest = dict(old or {})
@@ -157,7 +157,7 @@ def clean_temp(out: Path, indices: list[int]) -> None:
     """Leftovers of a killed run, for this shard's indices only (other shards may be writing theirs): half-written
     samples are removed; a sample swapped out by --overwrite is removed where its new one is in place, and put
     back where the run was killed between the two renames (it is the last complete one)."""
-    from clearstereo.render.sample import OLD, leftover
+    from clearstereo.dataset.sample import OLD, leftover
 
     mine = {f"{i:06d}" for i in indices}
     for p in sorted((out / "scenes").glob(".*")):

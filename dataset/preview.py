@@ -8,8 +8,8 @@ import numpy as np
 
 from clearstereo import sample_format
 from clearstereo.colour import CLASS_COLOURS, colourise
+from clearstereo.dataset.check import load_sample
 from clearstereo.fileio import atomic_write
-from clearstereo.render.check import load_sample
 
 TILES = ("left", "right", "disparity", "behind", "class", "occlusion")
 

@@ -11,9 +11,9 @@ import numpy as np
 
 from clearstereo import figures, sample_format
 from clearstereo.colour import CLASS_COLOURS, LUMA
+from clearstereo.dataset.check import placements
 from clearstereo.groundtruth.compute import material_template
 from clearstereo.materials.spec import BOOSTER_CLASSES
-from clearstereo.render.check import placements
 
 CLIPPED, BLACK = 254, 10  # 8-bit sRGB: a channel at or above CLIPPED is saturated; luminance below BLACK is black
 DISP_BINS = 32

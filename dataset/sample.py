@@ -128,7 +128,7 @@ def write_ground_truth(folder: Path, gt: GroundTruth) -> None:
 
 
 # A sample is written into a temp folder beside its final one and renamed; an --overwrite swaps the old one
-# out under a second name first. Leftovers of a killed run carry these names (render.manifest.clean_temp).
+# out under a second name first. Leftovers of a killed run carry these names (dataset.manifest.clean_temp).
 TEMP, OLD = ".tmp-", ".old-"
 
 

@@ -10,11 +10,8 @@ import time
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
-from clearstereo.errors import UserError
-from clearstereo.fileio import check_writable_dir, write_json
-from clearstereo.render.backends import mitsuba_refusal
-from clearstereo.render.dataset_config import DatasetConfig, DatasetError
-from clearstereo.render.manifest import (
+from clearstereo.dataset.config import DatasetConfig, DatasetError
+from clearstereo.dataset.manifest import (
     check_compatible,
     clean_temp,
     is_complete,
@@ -23,9 +20,12 @@ from clearstereo.render.manifest import (
     read_manifest,
     update_manifest,
 )
-from clearstereo.render.sample import ASSETS
-from clearstereo.render.user_files import check_user_files, mirror_user_folders, with_dataset_folders
-from clearstereo.render.workers import die_with_parent, render_index, worker_backend, worker_render
+from clearstereo.dataset.sample import ASSETS
+from clearstereo.dataset.user_files import check_user_files, mirror_user_folders, with_dataset_folders
+from clearstereo.dataset.workers import die_with_parent, render_index, worker_backend, worker_render
+from clearstereo.errors import UserError
+from clearstereo.fileio import check_writable_dir, write_json
+from clearstereo.render.backends import mitsuba_refusal
 from clearstereo.sample_format import sample_dir, sample_folders
 from clearstereo.schema import SchemaError, from_dict
 
@@ -181,7 +181,7 @@ def repair(out: str | Path, progress: bool = True) -> dict:
     """Re-render exactly the samples that fail `check` (and the missing ones), from the manifest's config."""
     from tqdm import tqdm
 
-    from clearstereo.render.check import check_dataset
+    from clearstereo.dataset.check import check_dataset
 
     out = Path(out)
     manifest = read_manifest(out)

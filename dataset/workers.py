@@ -7,8 +7,8 @@ import logging
 import os
 from pathlib import Path
 
-from clearstereo.render.dataset_config import DatasetConfig, backend_settings
-from clearstereo.render.sample import render_sample
+from clearstereo.dataset.config import DatasetConfig, backend_settings
+from clearstereo.dataset.sample import render_sample
 from clearstereo.sample_format import sample_dir
 from clearstereo.scenes.illumination import relight
 from clearstereo.scenes.layouts import sample_seed, scene_rand

@@ -29,9 +29,9 @@ def require_dataset(path: str) -> Path:
 
 
 def cmd_render(args) -> int:
-    from clearstereo.render.dataset_config import FLAG_FIELDS, load_config
-    from clearstereo.render.generate import generate
-    from clearstereo.render.sharding import parse_shard
+    from clearstereo.dataset.config import FLAG_FIELDS, load_config
+    from clearstereo.dataset.generate import generate
+    from clearstereo.dataset.sharding import parse_shard
 
     if args.preset and args.config:
         raise UserError("give either --preset or --config (a config file may name its preset)")
@@ -56,7 +56,7 @@ def cmd_render(args) -> int:
 
 
 def cmd_preview(args) -> int:
-    from clearstereo.render.preview import contact_sheet
+    from clearstereo.dataset.preview import contact_sheet
 
     root = require_dataset(args.dataset)
     if args.max_samples < 1:
@@ -74,14 +74,14 @@ def cmd_preview(args) -> int:
 
 
 def cmd_check(args) -> int:
-    from clearstereo.render.check import check_dataset, placements, renderer_mix
+    from clearstereo.dataset.check import check_dataset, placements, renderer_mix
     from clearstereo.sample_format import sample_folders
 
     root = Path(args.dataset)
     if not (args.repair and (root / "manifest.json").is_file()):  # --repair rebuilds a dataset whose scenes/ went
         root = require_dataset(args.dataset)
     if args.repair:
-        from clearstereo.render.generate import repair
+        from clearstereo.dataset.generate import repair
 
         fixed = repair(root, progress=not args.quiet)
         print(
@@ -109,8 +109,8 @@ def cmd_check(args) -> int:
 
 
 def cmd_stats(args) -> int:
+    from clearstereo.dataset.stats import dataset_stats, stats_figure
     from clearstereo.fileio import write_json
-    from clearstereo.render.stats import dataset_stats, stats_figure
 
     root = require_dataset(args.dataset)
     out = Path(args.out) if args.out else root
