@@ -8,6 +8,7 @@ import numpy as np
 
 from clearstereo import sample_format
 from clearstereo.fileio import read_json
+from clearstereo.render.backends import pinned_options
 from clearstereo.sample_format import NO_CLASS, SAMPLE_FILES, VISIBLE
 
 LR_TOLERANCE_PX = 1.0  # left/right disparity agreement at corresponding points
@@ -266,14 +267,15 @@ def _world_problems(s: dict, worlds: dict[str, set[str]]) -> list[str]:
 
 
 def renderer_mix(root: Path) -> dict[str, int]:
-    """{backend and variant/device: sample count}: more than one entry means the images were made differently."""
+    """{backend and the options it pins (Mitsuba's variant, Cycles' device): sample count}: more than one entry
+    means the images were made differently."""
     counts: dict[str, int] = {}
     for folder in sample_format.sample_folders(root):
         try:
             r = read_json(folder / "meta.json").get("renderer", {})
         except (ValueError, AttributeError):
             continue
-        key = " ".join(str(r.get(k)) for k in ("backend", "variant", "device") if r.get(k) is not None)
+        key = " ".join(str(r.get(k)) for k in ("backend", *pinned_options(r.get("backend"))) if r.get(k) is not None)
         counts[key] = counts.get(key, 0) + 1
     return counts
 

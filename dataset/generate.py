@@ -57,7 +57,8 @@ def _disk_full(e: OSError) -> bool:
 def prepare(out: Path, cfg: DatasetConfig, overwrite: bool = False):
     """Validate everything before anything is written: the output folder, the templates and the files the
     config refers to, the backend with its variant and device; then an existing dataset's compatibility.
-    Returns (material library, backend)."""
+    Returns (material library, backend, the dataset's manifest or None, the config with the dataset's own
+    copies of the user's folders)."""
     from clearstereo.materials.library import load_library
     from clearstereo.scenes.validate import validate
 

@@ -14,6 +14,7 @@ from pathlib import Path
 
 from clearstereo.dataset.config import DatasetConfig, DatasetError
 from clearstereo.fileio import read_json, write_json
+from clearstereo.render.backends import pinned_options
 from clearstereo.sample_format import sample_folders
 from clearstereo.scenes.presets import DEFAULT_SPP, PRESET_BACKEND_DEFAULTS
 from clearstereo.schema import differences, from_dict, to_dict
@@ -57,10 +58,11 @@ def is_complete(folder: Path) -> bool:
 
 def _comparable(config: dict) -> dict:
     """A dataset may grow: sample i depends only on (config, seed, i), so the count is not part of its identity.
-    The variant and device are compared as used (the renderer record), not as written: pinning the variant
-    that the automatic choice took continues the dataset. spp is compared as applied (a preset's default or
-    the one given: a dataset written when 64 was every preset's default resumes at 64)."""
-    out = {k: v for k, v in config.items() if k not in ("num_scenes", "variant", "device")}
+    The options each backend pins (render.backends.pinned_options: Mitsuba's variant, Cycles' device) are
+    compared as used (the renderer record), not as written: pinning the variant that the automatic choice took
+    continues the dataset. spp is compared as applied (a preset's default or the one given: a dataset written
+    when 64 was every preset's default resumes at 64)."""
+    out = {k: v for k, v in config.items() if k not in ("num_scenes", *pinned_options())}
     if out.get("spp") is None:
         out["spp"] = PRESET_BACKEND_DEFAULTS.get((config.get("preset"), config.get("backend")), {}).get("spp", DEFAULT_SPP)
     return out
@@ -121,14 +123,13 @@ def check_compatible(manifest: dict, cfg: DatasetConfig, renderer: dict, out: Pa
             f"{', '.join(diff)}); {hint}use the same options to resume or grow it, --overwrite to replace it, or another --out"
         )
     old = manifest.get("renderer")
-    keys = ("backend", "variant", "device")
+    keys = ("backend", *pinned_options(old.get("backend") if old else None), *pinned_options(renderer.get("backend")))
+    keys = tuple(dict.fromkeys(keys))
     if old and any(old.get(k) != renderer.get(k) for k in keys):
         fmt = lambda r: " ".join(str(r.get(k)) for k in keys if r.get(k) is not None)  # noqa: E731
         same_backend = old.get("backend") == renderer.get("backend")
-        pin = f"pass --variant {old['variant']} to go on with it, " if same_backend and old.get("variant") else ""
-        pin += (
-            f"pass --device {old['device']}, " if same_backend and old.get("device") and old.get("device") != renderer.get("device") else ""
-        )
+        differ = [k for k in keys[1:] if same_backend and old.get(k) is not None and old.get(k) != renderer.get(k)]
+        pin = f"pass {' '.join(f'--{k} {old[k]}' for k in differ)} to go on with it, " if differ else ""
         raise DatasetError(
             f"{out}: its samples were rendered with {fmt(old)}, this run would use {fmt(renderer)}: images would "
             f"mix; {pin}make the same renderer available (e.g. apt-get install libllvm19 for llvm_ad_rgb) or use another --out"

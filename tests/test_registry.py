@@ -152,3 +152,25 @@ def test_backend_options_are_the_render_flags_and_config_fields():
                 assert tuple(flags[name].choices) == typing.get_args(tp)
                 assert set(typing.get_args(tp)) <= {a for t in typing.get_args(config[name]) for a in typing.get_args(t)}
     assert all(k in flags for k in FLAG_FIELDS), "a config flag without its option"
+
+
+def test_every_backend_states_what_it_pins_and_what_each_preset_brings_it():
+    """A backend's options class names the options a dataset is pinned to as used (PINNED, fields of its own),
+    which the manifest compares and `check` groups samples by; and a preset that brings render defaults (room,
+    blend) brings them to every registered backend: a new backend without them is refused here, not silently
+    given 64 spp without denoising."""
+    import dataclasses
+
+    from clearstereo.render.backends import BACKENDS, pinned_options
+    from clearstereo.scenes.presets import PRESET_BACKEND_DEFAULTS
+
+    for name, (cls, _) in BACKENDS.items():
+        assert cls.PINNED and set(cls.PINNED) <= {f.name for f in dataclasses.fields(cls)}, name
+        assert pinned_options(name) == cls.PINNED
+    assert set(pinned_options()) == {o for cls, _ in BACKENDS.values() for o in cls.PINNED}
+    presets = {p for p, _ in PRESET_BACKEND_DEFAULTS}
+    for p in presets:
+        missing = set(BACKENDS) - {b for q, b in PRESET_BACKEND_DEFAULTS if q == p}
+        assert not missing, f"preset {p!r} brings no render defaults to backend(s) {sorted(missing)}"
+        for b in BACKENDS:
+            assert PRESET_BACKEND_DEFAULTS[(p, b)].get("spp"), (p, b)

@@ -9,7 +9,7 @@ from __future__ import annotations
 import dataclasses
 import importlib
 from dataclasses import dataclass
-from typing import Literal, Protocol
+from typing import ClassVar, Literal, Protocol
 
 import numpy as np
 
@@ -64,6 +64,9 @@ def _option(default, help: str):
 
 @dataclass(frozen=True)
 class MitsubaOptions:
+    # What a dataset is pinned to as used, not as written (the renderer record): the automatic choice of
+    # variant must stay the one its first samples took.
+    PINNED: ClassVar[tuple[str, ...]] = ("variant",)
     spp: int = 64
     max_depth: int = DEFAULT_MAX_DEPTH
     variant: str | None = _option(None, "Mitsuba variant (default: cuda, else llvm, else scalar)")
@@ -96,6 +99,7 @@ class MitsubaOptions:
 
 @dataclass(frozen=True)
 class BlenderOptions:
+    PINNED: ClassVar[tuple[str, ...]] = ("device",)
     spp: int = 64
     max_depth: int = DEFAULT_MAX_DEPTH
     device: Literal["cpu", "cuda", "optix"] = _option("cpu", "Blender: Cycles device (default cpu)")
@@ -121,6 +125,13 @@ def option_fields() -> dict[str, tuple[dataclasses.Field, object]]:
         for f in dataclasses.fields(cls):
             out.setdefault(f.name, (f, hints[f.name]))
     return out
+
+
+def pinned_options(name: str | None = None) -> tuple[str, ...]:
+    """The options backend `name` pins a dataset to as used (its options class's PINNED); without a name, those
+    of every backend, in registry order."""
+    classes = [BACKENDS[name][0]] if name in BACKENDS else [] if name else [cls for cls, _ in BACKENDS.values()]
+    return tuple(dict.fromkeys(o for cls in classes for o in cls.PINNED))
 
 
 def backend_options(name: str, **options):
