@@ -207,13 +207,9 @@ def test_gltf_alpha_modes_and_specular(tmp_path):
     assert (spec.kind, spec.specular) == ("plastic", 0.5) and any("specular colour" in n for n in notes)
     f0 = lambda n: ((n - 1) / (n + 1)) ** 2  # noqa: E731
     assert f0(coat_ior(spec.specular)) == pytest.approx(f0(PLASTIC_IOR) * 0.5, rel=1e-6)
-    from clearstereo.render.backends.mitsuba_bsdfs import BSDFS
+    from clearstereo.render.backends.mitsuba_bsdfs import BSDFS, Inputs
 
-    class _Be:
-        def _texture_orrgb(self, m):
-            return {"type": "rgb", "value": list(m.color)}
-
-    assert BSDFS["plastic"](_Be(), Material(kind="plastic", roughness=0.0, specular=0.5))["int_ior"] == coat_ior(0.5)
+    assert BSDFS["plastic"](Inputs(None), Material(kind="plastic", roughness=0.0, specular=0.5))["int_ior"] == coat_ior(0.5)
 
 
 def _build_leaf_blend(path, png, mapped=False):

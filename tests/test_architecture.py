@@ -61,6 +61,33 @@ def test_no_module_takes_another_modules_private_names():
                 assert not private, f"{path.relative_to(ROOT)} imports {private} from {node.module}"
 
 
+def test_no_module_reaches_into_another_modules_objects():
+    """A handler or a helper asks the object it is given through public names (mitsuba_bsdfs.Inputs, the Blender
+    backend's `image`): `obj._name` where `_name` is a private attribute or method of another module's class
+    is a hidden dependency, as a private import is. Third-party privates (argparse's) are not ours to judge."""
+    modules = {p: ast.parse(p.read_text()) for p in python_files(*SOURCE_DIRS)}
+    defined: dict[str, set] = {}
+    for path, tree in modules.items():
+        for node in ast.walk(tree):
+            if isinstance(node, ast.ClassDef):
+                for item in node.body:
+                    if isinstance(item, (ast.FunctionDef, ast.AsyncFunctionDef)) and item.name.startswith("_"):
+                        defined.setdefault(item.name, set()).add(path)
+            if isinstance(node, ast.Attribute) and isinstance(node.ctx, ast.Store) and isinstance(node.value, ast.Name):
+                if node.value.id == "self" and node.attr.startswith("_"):
+                    defined.setdefault(node.attr, set()).add(path)
+    for path, tree in modules.items():
+        for node in ast.walk(tree):
+            if not (isinstance(node, ast.Attribute) and node.attr.startswith("_") and not node.attr.startswith("__")):
+                continue
+            if isinstance(node.value, ast.Name) and node.value.id in ("self", "cls"):
+                continue
+            owners = defined.get(node.attr, set())
+            assert not owners or path in owners, (
+                f"{path.relative_to(ROOT)}:{node.lineno} takes .{node.attr}, private to {sorted(str(o.relative_to(ROOT)) for o in owners)}"
+            )
+
+
 def test_shared_core_imports_no_subpackage():
     """clearstereo/*.py (schema, fileio, sample_format, colour, errors) serve everyone; only the dispatcher
     reaches into the subpackages (lazily)."""

@@ -74,7 +74,8 @@ class BlenderBackend:
         }
 
     # -- scene build -------------------------------------------------------------------------------------------
-    def _image(self, name: str, rgb: np.ndarray, colorspace: str = "Linear Rec.709"):
+    def image(self, name: str, rgb: np.ndarray, colorspace: str = "Linear Rec.709"):
+        """A packed float image datablock of our pixels (row 0 at v = 1), as shader trees and the world use."""
         bpy = self.bpy
         h, w = rgb.shape[:2]
         img = bpy.data.images.new(name, w, h, alpha=True, float_buffer=True)

@@ -28,7 +28,7 @@ class Tree:
     def image_into(self, socket, name: str, pixels: np.ndarray, colorspace: str = "Linear Rec.709", interpolation: str = "Linear") -> None:
         """A repeating image texture on the mesh's UVs, linked into `socket`."""
         tex = self.new("ShaderNodeTexImage")
-        tex.image = self.backend._image(f"{self.key}_{name}", pixels, colorspace)
+        tex.image = self.backend.image(f"{self.key}_{name}", pixels, colorspace)
         tex.interpolation, tex.extension = interpolation, "REPEAT"
         self.link(self.new("ShaderNodeTexCoord").outputs["UV"], tex.inputs["Vector"])
         self.link(tex.outputs["Color"], socket)

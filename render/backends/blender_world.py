@@ -84,7 +84,7 @@ def add_world(backend, scene: Scene):
         bg.inputs["Color"].default_value = (*(np.asarray(env.color) * env.intensity), 1.0)
     else:
         tex = nodes.new("ShaderNodeTexEnvironment")
-        tex.image = backend._image("environment", environment_image(env))  # row 0 = up, as Blender's equirect
+        tex.image = backend.image("environment", environment_image(env))  # row 0 = up, as Blender's equirect
         links.new(tex.outputs["Color"], bg.inputs["Color"])
     bg.inputs["Strength"].default_value = 1.0
     links.new(bg.outputs["Background"], out.inputs["Surface"])

@@ -10,12 +10,11 @@ import numpy as np
 
 from clearstereo import seeds
 from clearstereo.materials.spec import Material, Medium
-from clearstereo.materials.surface_maps import alpha_image, normal_image, roughness_image
-from clearstereo.materials.textures import texture_image
+from clearstereo.materials.surface_maps import alpha_image, normal_image
 from clearstereo.render.backends import MEDIUM_MAX_DEPTH, BackendUnavailable, MitsubaOptions, mitsuba_refusal
 from clearstereo.render.backends.environment import MITSUBA_COLUMN_SHIFT, environment_image
 from clearstereo.render.backends.llvm import use_bundled_llvm
-from clearstereo.render.backends.mitsuba_bsdfs import BSDFS, rgb
+from clearstereo.render.backends.mitsuba_bsdfs import BSDFS, Inputs, rgb
 from clearstereo.render.backends.mitsuba_lights import set_light_weights
 from clearstereo.render.backends.mitsuba_media import enclosed_media_path
 from clearstereo.render.backends.oidn import denoise, oidn_version, specular_guides
@@ -95,6 +94,7 @@ class MitsubaBackend:
         options = options or MitsubaOptions()
         self.variant = choose_variant(options.variant)
         self.mi = mi
+        self.inputs = Inputs(mi)  # what the BSDF handlers ask for: colours and roughness as Mitsuba values
         self._aux_integrator = None  # the guide pass of --denoise, made on first use
         self.spp = int(options.spp)
         self.max_depth = int(options.max_depth)
@@ -148,34 +148,13 @@ class MitsubaBackend:
         }
 
     # -- scene translation -------------------------------------------------------------------------------------
-    def _texture_orrgb(self, m: Material):
-        if m.texture is None:
-            return rgb(m.color)
-        return self._bitmap(texture_image(m.texture))
-
-    def _bitmap(self, img: np.ndarray) -> dict:
-        """A repeating texture of our image pixels (colour, roughness or normals, taken as they are). Our images
-        store row 0 at v = 1 (OpenGL/Blender); Mitsuba looks rows up from v = 0 downward, so flip."""
-        return {
-            "type": "bitmap",
-            "bitmap": self.mi.Bitmap(np.ascontiguousarray(img[::-1])),
-            "filter_type": "bilinear",
-            "wrap_mode": "repeat",
-            "raw": True,
-        }
-
-    def _alpha(self, m: Material):
-        if m.roughness_map is None:
-            return m.roughness
-        return self._bitmap(roughness_image(m.roughness, m.roughness_map)[..., None])
-
     def bsdf(self, m: Material) -> dict:
-        inner = BSDFS[m.kind](self, m)
+        inner = BSDFS[m.kind](self.inputs, m)
         if m.kind == "dielectric":
             return self._bumped(m, inner)  # never two-sided: refraction needs to know inside from outside
         sided = {"type": "twosided", "bsdf": self._bumped(m, inner)}  # quads and open meshes are seen from both sides
         if m.alpha_map is not None:  # a cut-out: texel by texel as Cycles' Closest or Linear image lookup
-            opacity = self._bitmap(alpha_image(m.alpha_map)[..., None])
+            opacity = self.inputs.bitmap(alpha_image(m.alpha_map)[..., None])
             opacity["filter_type"] = "nearest" if m.alpha_map.filter == "nearest" else "bilinear"
             return {"type": "mask", "opacity": opacity, "bsdf": sided}
         if m.alpha < 1.0:  # Cycles' Principled alpha: a share of the rays pass straight through
@@ -186,7 +165,7 @@ class MitsubaBackend:
         """The BSDF under the material's normal map (tangent space from the UVs, as Cycles' Normal Map node)."""
         if m.bump_map is None:
             return bsdf
-        return {"type": "normalmap", "normalmap": self._bitmap(normal_image(m.bump_map)), "bsdf": bsdf}
+        return {"type": "normalmap", "normalmap": self.inputs.bitmap(normal_image(m.bump_map)), "bsdf": bsdf}
 
     def light(self, light: Light) -> dict:
         if light.kind == "point":
