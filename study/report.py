@@ -16,7 +16,7 @@ from fnmatch import fnmatch
 import numpy as np
 
 from clearstereo.fileio import atomic_write_text, read_json, write_json
-from clearstereo.training.evaluate import region_order
+from clearstereo.training.evaluation.regions import region_order
 
 
 def spread(values: list[float]) -> float | None:

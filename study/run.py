@@ -206,7 +206,8 @@ class Study:
 
         from clearstereo.model.checkpoint import load_model
         from clearstereo.model.runtime import pick_device
-        from clearstereo.training.evaluate import EvalSet, write_results
+        from clearstereo.training.evaluation.evalset import EvalSet
+        from clearstereo.training.evaluation.tables import write_results
         from clearstereo.training.mix import parse_spec
 
         path = self.eval_file(run)

@@ -7,7 +7,8 @@ from PIL import Image
 
 from clearstereo.fileio import write_pfm
 from clearstereo.training.augment import AugmentConfig, augment
-from clearstereo.training.evaluate import _resize_sample, regions
+from clearstereo.training.evaluation.evalset import resize_sample
+from clearstereo.training.evaluation.regions import regions
 from clearstereo.training.metrics import average, image_metrics
 from clearstereo.training.mix import MixtureStream, PositionSampler, parse_spec
 from clearstereo.training.readers import LayoutError, SampleError, open_dataset
@@ -58,7 +59,7 @@ def test_booster_layout_and_class_regions(tmp_path):
     cat[:, 24:] = 3
     layouts.booster(tmp_path / "train" / "balanced", disp, cat, RNG)
     ds = open_dataset("booster", tmp_path / "train" / "balanced")
-    q = _resize_sample(ds[0], 0.25)  # the paper's quarter resolution: values x 0.25 too
+    q = resize_sample(ds[0], 0.25)  # the paper's quarter resolution: values x 0.25 too
     assert q["disp"].shape == (8, 12) and q["disp"][-1, 0] == pytest.approx(10.0)
     r = regions("booster", q)
     assert r["Trans"][1].sum() == r["class3"][1].sum() and r["Trans"][1][:, :6].sum() == 0

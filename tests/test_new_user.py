@@ -238,7 +238,7 @@ def test_verbose_logs_are_ours_and_torchrun_ranks_beyond_0_are_quiet(tiny_datase
 
 
 def test_evaluate_tables_have_the_documented_order():
-    from clearstereo.training.evaluate import region_order
+    from clearstereo.training.evaluation.regions import region_order
 
     names = ["behind/material:water", "first/class2", "behind/All", "first/material:clear_glass", "first/All", "first/Trans", "All"]
     assert sorted(names, key=region_order) == [
@@ -270,7 +270,8 @@ def test_stats_and_compare_figures_have_no_colliding_or_cut_text(tiny_dataset):
     and none leaves the figure; compare groups regions into panels and leaves empty regions out."""
     from clearstereo import figures
     from clearstereo.dataset.stats import dataset_stats, stats_plot
-    from clearstereo.training.evaluate import compare_plot, compare_table
+    from clearstereo.training.evaluation.charts import compare_plot
+    from clearstereo.training.evaluation.tables import compare_table
 
     stats = dataset_stats(tiny_dataset)
     stats["placed_families"] = {f"family_with_a_long_name_{k}": k for k in range(14)}  # a room's many families
@@ -356,7 +357,7 @@ def test_stats_count_things_placed_and_draw_behind_only_where_it_differs(small_r
     evaluate's table leaves out materials with no pixels; the colour map's low end is no near-black."""
     from clearstereo.colour import colourise
     from clearstereo.dataset.stats import dataset_stats, stats_plot
-    from clearstereo.training.evaluate import markdown_table
+    from clearstereo.training.evaluation.tables import markdown_table
 
     ds = small_room
     stats = dataset_stats(ds)

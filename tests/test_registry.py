@@ -31,7 +31,7 @@ def test_unknown_family_material_and_texture_kinds_are_errors():
 
 
 def test_unknown_dataset_kind_and_protocol_are_errors(tmp_path):
-    from clearstereo.training.evaluate import regions
+    from clearstereo.training.evaluation.regions import regions
     from clearstereo.training.readers import LayoutError, open_dataset
 
     with pytest.raises(LayoutError, match="unknown .*available: .*booster"):
@@ -39,7 +39,7 @@ def test_unknown_dataset_kind_and_protocol_are_errors(tmp_path):
     with pytest.raises(LayoutError, match="unknown variant"):
         open_dataset("clearstereo-sideways", str(tmp_path))
     s = {"disp": np.ones((2, 2), np.float32), "valid": np.ones((2, 2), bool)}
-    with pytest.raises(ValueError, match="no evaluation protocol for dataset kind 'flickr'"):
+    with pytest.raises(LayoutError, match="dataset 'flickr': unknown .*booster"):
         regions("flickr", s)
 
 
@@ -88,7 +88,7 @@ def test_every_choice_comes_from_its_registry():
     from clearstereo.scenes.layouts import LAYOUTS
     from clearstereo.scenes.objects import FAMILY_ROLES
     from clearstereo.scenes.presets import PRESETS
-    from clearstereo.training.evaluate import METRICS
+    from clearstereo.training.evaluation.evalset import SCALES
     from clearstereo.training.readers import READERS
 
     assert _literal(DatasetConfig, "backend") == set(BACKENDS)
@@ -107,10 +107,11 @@ def test_every_choice_comes_from_its_registry():
         known = [p.body is not None or (p.template in library if p.template else p.role in MaterialConfig.ROLES) for p in parts]
         assert parts and all(known), (family, [(p.role, p.template) for p in parts])
     assert set(FAMILY_ROLES.values()) <= set(MaterialConfig.ROLES) | {"light"}
-    assert set(READERS) <= set(METRICS) | {"clearstereo-behind", "clearstereo-layers"}, "a reader without a protocol"
     from clearstereo.training.metrics import NAMES
 
-    assert all(set(names) <= set(NAMES) for names in METRICS.values()), "a protocol metric nobody computes"
+    for kind, cls in READERS.items():  # each reader declares its own protocol (its regions: All unless it says)
+        assert cls.metrics and set(cls.metrics) <= set(NAMES), f"reader {kind}: metrics {cls.metrics} (computed: {NAMES})"
+        assert cls.resolution in SCALES, (kind, cls.resolution)
     sub = next(a for a in build_parser()._actions if a.dest == "command").choices
     render = {a.dest: a for a in sub["render"]._actions}
     assert all(name in render["preset"].help for name in PRESETS) and all(name in render["backend"].help for name in BACKENDS)

@@ -54,7 +54,8 @@ def cmd_evaluate(args) -> int:
     require_torch()
     from clearstereo.fileio import check_writable_dir, check_writable_file
     from clearstereo.model.runtime import load_for_inference
-    from clearstereo.training.evaluate import EvalSet, markdown_table, write_results
+    from clearstereo.training.evaluation.evalset import EvalSet
+    from clearstereo.training.evaluation.tables import markdown_table, write_results
     from clearstereo.training.mix import parse_spec
 
     if args.limit is not None and args.limit < 1:
@@ -83,7 +84,8 @@ def cmd_compare(args) -> int:
     from pathlib import Path
 
     from clearstereo.fileio import check_writable_dir, read_json
-    from clearstereo.training.evaluate import compare_charts, compare_table
+    from clearstereo.training.evaluation.charts import compare_charts
+    from clearstereo.training.evaluation.tables import compare_table
 
     names = args.names or [Path(f).stem for f in args.results]
     if len(names) != len(args.results) or len(set(names)) != len(names):

@@ -69,10 +69,18 @@ class Item:
 
 
 class StereoDataset:
-    """Base: a list of items, each read on demand by `load`."""
+    """Base: a list of items, each read on demand by `load`, and the paper's evaluation protocol for its kind of
+    data (training.evaluation): the metrics its tables report, the resolution it is evaluated at, its regions."""
 
     sparse = False
     layout = ""
+    metrics: tuple[str, ...] = ()  # every reader names its own (the registry test holds it)
+    resolution = "full"
+
+    @classmethod
+    def regions(cls, s: dict) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+        """{region name: (ground truth, mask)} of one (resized) sample; All: every valid pixel."""
+        return {"All": (s["disp"], s["valid"])}
 
     def __init__(self, root: str | Path):
         self.root = Path(root)
@@ -108,6 +116,25 @@ class ClearStereo(StereoDataset):
     # first: the first surface (glass included); behind: what glass hides; layers: the first surface as `disp`
     # plus every layer up to the first opaque surface as `layers` (L, H, W).
     LABELS = {"first": "disp_left", "behind": "disp_left_behind", "layers": "disp_left"}
+    metrics = ("epe", "rmse", "bad1", "bad2", "bad3")
+
+    @classmethod
+    def regions(cls, s):
+        """Both labels (first surface, behind glass), each All / Trans / NonTrans / class 0-3 by the material
+        class of the first surface, and by its material template (new material classes told apart by name)."""
+        out = {}
+        for label, key in (("first", "disp_first"), ("behind", "disp_behind")):
+            g = s[key]
+            v = g > 0
+            out[f"{label}/All"] = (g, v)
+            out[f"{label}/Trans"] = (g, v & (s["cls"] == 3))
+            out[f"{label}/NonTrans"] = (g, v & (s["cls"] != 3))
+            for c in range(4):
+                out[f"{label}/class{c}"] = (g, v & (s["cls"] == c))
+            for name in sorted(set(s.get("material_names", {}).values())):
+                ids = [i for i, n in s["material_names"].items() if n == name]
+                out[f"{label}/material:{name}"] = (g, v & np.isin(s["material"], ids))
+        return out
 
     # illuminations: "all" makes each lighting set-up of a sample (render --illuminations K) its own item, with
     # the sample's ground truth (named <index> for the first, <index>/<k> for the others); "first" keeps one.
@@ -165,6 +192,7 @@ class SceneFlow(StereoDataset):
     split: 'train' (Things TRAIN + Monkaa + Driving) or 'test' (Things TEST)."""
 
     layout = "<root>/**/frames_{cleanpass,finalpass}/.../left/NNNN.png with disparity/.../left/NNNN.pfm"
+    metrics = ("epe", "bad1", "bad3")  # All: finite, |d| < 512
 
     def __init__(self, root, split: str = "train", passes=("cleanpass", "finalpass")):
         self.split, self.passes = split, passes
@@ -199,6 +227,20 @@ class Booster(StereoDataset):
 
     layout = "<root>/<Scene>/{camera_00/im*.png, camera_02/im*.png, disp_00.npy, mask_00.png, mask_cat.png}"
     sparse = True
+    metrics = ("epe", "rmse", "bad2", "bad3", "bad5", "bad6", "bad8")
+    resolution = "quarter"  # as its benchmark; valid where GT > 1 after scaling
+
+    @classmethod
+    def regions(cls, s):
+        """All / Trans / NonTrans / class 0-3 (mask_cat.png)."""
+        gt, valid = s["disp"], s["valid"] & (s["disp"] > 1.0)
+        out = {"All": (gt, valid)}
+        if "cls" in s:
+            out["Trans"] = (gt, valid & (s["cls"] == 3))
+            out["NonTrans"] = (gt, valid & (s["cls"] != 3))
+            for c in range(4):
+                out[f"class{c}"] = (gt, valid & (s["cls"] == c))
+        return out
 
     def scan(self):
         items = []
@@ -227,6 +269,16 @@ class Middlebury(StereoDataset):
 
     layout = "<root>/<Scene>/{im0.png, im1.png, disp0GT.pfm (or disp0.pfm), mask0nocc.png}"
     sparse = True
+    metrics = ("epe", "bad2")
+
+    @classmethod
+    def regions(cls, s):
+        """All (finite GT) / NonOcc (mask0nocc == 255) / Occ."""
+        out = {"All": (s["disp"], s["valid"])}
+        if "occ" in s:
+            out["NonOcc"] = (s["disp"], s["valid"] & s["occ"])
+            out["Occ"] = (s["disp"], s["valid"] & ~s["occ"])
+        return out
 
     def scan(self):
         items = []
@@ -253,6 +305,11 @@ class Middlebury(StereoDataset):
 
 class ETH3D(Middlebury):
     layout = "<root>/<scene>/{im0.png, im1.png, disp0GT.pfm, mask0nocc.png} (two_view_training)"
+    metrics = ("epe", "bad1")
+
+    @classmethod
+    def regions(cls, s):
+        return {"All": (s["disp"], s["valid"])}  # All (finite GT), as its benchmark reports
 
 
 class KITTI(StereoDataset):
@@ -260,6 +317,11 @@ class KITTI(StereoDataset):
 
     layout = "<root>/{image_2, image_3, disp_occ_0}/NNNNNN_10.png (2015) or {colored_0, colored_1, disp_occ} (2012)"
     sparse = True
+    metrics = ("epe", "bad3")
+
+    @classmethod
+    def regions(cls, s):
+        return {"All": (s["disp"], s["valid"] & (s["disp"] > 0))}  # All (GT > 0)
 
     def scan(self):
         for left_dir, right_dir, disp_dir in (("image_2", "image_3", "disp_occ_0"), ("colored_0", "colored_1", "disp_occ")):
@@ -283,6 +345,7 @@ class TranScene(StereoDataset):
     label 'foreground'/'background', from those folders (PFM)."""
 
     layout = "<root>/{TRAIN,TEST}/<a>/<b>/{left,right}/img/*.jpg with left/disparity/*.pfm"
+    metrics = ("epe", "rmse", "bad1", "bad2", "bad3")
 
     def __init__(self, root, split: str = "TRAIN", label: str = "disparity"):
         self.split, self.label = split, label
@@ -308,6 +371,16 @@ READERS = {
     "kitti": KITTI,
     "transcene": TranScene,
 }
+
+
+def reader(kind: str) -> type[StereoDataset]:
+    """The reader class of a dataset kind, variants included ('clearstereo-behind' -> ClearStereo)."""
+    base = kind.partition("-")[0]
+    if base not in READERS:
+        raise LayoutError(
+            f"dataset {kind!r}: unknown (available: {', '.join(READERS)}, sceneflow-test, clearstereo-behind, clearstereo-layers)"
+        )
+    return READERS[base]
 
 
 def open_dataset(kind: str, root: str, **options) -> StereoDataset:

@@ -294,10 +294,10 @@ def train(cfg: TrainConfig, out: str | Path, resume: bool = False, progress: boo
 
 class _Validator:
     """EPE and bad-x on the first `val_samples` of each held-out dataset, at its reader's evaluation resolution
-    (training.evaluate.DEFAULT_RESOLUTION: Booster at quarter, as its protocol; the others full)."""
+    (its reader's `resolution`: Booster at quarter, as its protocol; the others full)."""
 
     def __init__(self, cfg: TrainConfig, device: torch.device):
-        from clearstereo.training.evaluate import EvalSet
+        from clearstereo.training.evaluation.evalset import EvalSet
 
         self.sets = [EvalSet(parse_spec(s, "--val", weighted=False), iters=cfg.valid_iters, limit=cfg.val_samples) for s in cfg.val]
         self.device = device
