@@ -24,6 +24,34 @@ DEFAULT_MAX_DEPTH = 32
 MEDIUM_MAX_DEPTH = 128
 
 
+# -- rules every backend follows, written once ---------------------------------------------------------------
+# Both cameras clip here (metres): nearer than any surface a rig frames, farther than any room or sky.
+CLIP_NEAR, CLIP_FAR = 1e-3, 1e5
+
+
+def path_depth(max_depth: int, has_media: bool) -> int:
+    """The bounce limit a scene renders with: `max_depth`, raised to MEDIUM_MAX_DEPTH where a medium is."""
+    return max(max_depth, MEDIUM_MAX_DEPTH) if has_media else max_depth
+
+
+def require_square_pixels(rig, backend: str) -> None:
+    """Both renderers' cameras take one focal length (fx == fy)."""
+    if abs(rig.fx - rig.fy) > 1e-9 * rig.fx:
+        raise ValueError(f"rig: the {backend} backend needs square pixels (fx == fy)")
+
+
+def spot_up(direction) -> tuple[float, float, float]:
+    """The up vector that poses a lamp shining along `direction`: world z, or y for a lamp looking (nearly)
+    straight up or down."""
+    d = np.asarray(direction, np.float64)
+    return (0.0, 0.0, 1.0) if abs(d[2]) < 0.9 * np.linalg.norm(d) else (0.0, 1.0, 0.0)
+
+
+def view_seed(seed: int, view: int) -> int:
+    """The sampler seed of view 0 (left) or 1 (right) of sample `seed`: the two views never share noise."""
+    return int(seed) * 2 + view
+
+
 class Backend(Protocol):
     name: str
     timings: dict[str, float]  # of the last render(): at least scene_build_s and render_views_s

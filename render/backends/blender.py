@@ -16,7 +16,7 @@ from clearstereo.bpymodule import BlenderMissing, bpy_module, quiet_stdout
 from clearstereo.fileio import read_exr
 from clearstereo.materials.spec import Material
 from clearstereo.materials.surface_maps import normal_image
-from clearstereo.render.backends import MEDIUM_MAX_DEPTH, BackendUnavailable, BlenderOptions
+from clearstereo.render.backends import MEDIUM_MAX_DEPTH, BackendUnavailable, BlenderOptions, path_depth, view_seed
 from clearstereo.render.backends.blender_shaders import SHADERS, Tree, volume_shader
 from clearstereo.render.backends.blender_world import add_camera, add_light, add_world
 from clearstereo.scenes.mesh import TriangleMesh
@@ -187,7 +187,7 @@ class BlenderBackend:
             c.denoiser, c.denoising_input_passes = "OPENIMAGEDENOISE", "RGB_ALBEDO_NORMAL"
         # Blender's defaults (and many pipelines) cut transmission paths too short for nested glass.
         # Scattering media need volume bounces, many (MEDIUM_MAX_DEPTH); other scenes keep 0 and their images.
-        depth = max(self.max_depth, MEDIUM_MAX_DEPTH) if scene.has_media else self.max_depth
+        depth = path_depth(self.max_depth, scene.has_media)
         c.max_bounces = c.diffuse_bounces = c.glossy_bounces = c.transmission_bounces = depth
         c.transparent_max_bounces = depth
         c.volume_bounces = depth if scene.has_media else 0
@@ -244,7 +244,7 @@ class BlenderBackend:
         out = {}
         with tempfile.TemporaryDirectory(prefix="clearstereo-blender-") as tmp:
             for k, view in enumerate(("left", "right")):
-                self.bpy.context.scene.cycles.seed = (int(seed) * 2 + k) % 2**31
+                self.bpy.context.scene.cycles.seed = view_seed(seed, k) % 2**31
                 out[view] = self._render_view(cams[view], Path(tmp) / f"{view}.exr")
         self.timings = {"scene_build_s": t1 - t0, "render_views_s": time.perf_counter() - t1}
         return out

@@ -7,6 +7,7 @@ import math
 
 import numpy as np
 
+from clearstereo.render.backends import CLIP_FAR, CLIP_NEAR, require_square_pixels, spot_up
 from clearstereo.render.backends.environment import environment_image
 from clearstereo.scenes.scene import Light, Scene, look_at
 
@@ -17,8 +18,7 @@ _CV_TO_BLENDER = np.diag([1.0, -1.0, -1.0, 1.0])
 
 def camera_intrinsics(rig) -> dict:
     """Lens, sensor and shift reproducing fx, cx, cy exactly (shifts are in units of the sensor width)."""
-    if abs(rig.fx - rig.fy) > 1e-9 * rig.fx:
-        raise ValueError("rig: the Blender backend needs square pixels (fx == fy)")
+    require_square_pixels(rig, "Blender")
     return {
         "sensor_fit": "HORIZONTAL",
         "sensor_width": SENSOR_WIDTH_MM,
@@ -51,8 +51,7 @@ def add_light(bpy, name: str, light: Light):
     obj = bpy.data.objects.new(name, data)
     # Posed as a camera looking along the light (OpenCV axes), turned to Blender's: lamps shine along -z.
     pos, d = np.asarray(light.position, np.float64), np.asarray(light.direction, np.float64)
-    up = (0.0, 0.0, 1.0) if abs(d[2]) < 0.9 * np.linalg.norm(d) else (0.0, 1.0, 0.0)
-    obj.matrix_world = Matrix((np.asarray(look_at(pos, pos + d, up)) @ _CV_TO_BLENDER).tolist())
+    obj.matrix_world = Matrix((np.asarray(look_at(pos, pos + d, spot_up(d))) @ _CV_TO_BLENDER).tolist())
     bpy.context.scene.collection.objects.link(obj)
     return obj
 
@@ -62,7 +61,7 @@ def add_camera(bpy, scene: Scene, view: str):
     cam = bpy.data.cameras.new(f"camera_{view}")
     for k, v in camera_intrinsics(scene.rig).items():
         setattr(cam, k, v)
-    cam.clip_start, cam.clip_end = 1e-3, 1e5
+    cam.clip_start, cam.clip_end = CLIP_NEAR, CLIP_FAR
     obj = bpy.data.objects.new(f"camera_{view}", cam)
     from mathutils import Matrix
 

@@ -11,7 +11,18 @@ import numpy as np
 from clearstereo import seeds
 from clearstereo.materials.spec import Material, Medium
 from clearstereo.materials.surface_maps import alpha_image, normal_image
-from clearstereo.render.backends import MEDIUM_MAX_DEPTH, BackendUnavailable, MitsubaOptions, mitsuba_refusal
+from clearstereo.render.backends import (
+    CLIP_FAR,
+    CLIP_NEAR,
+    MEDIUM_MAX_DEPTH,
+    BackendUnavailable,
+    MitsubaOptions,
+    mitsuba_refusal,
+    path_depth,
+    require_square_pixels,
+    spot_up,
+    view_seed,
+)
 from clearstereo.render.backends.environment import MITSUBA_COLUMN_SHIFT, environment_image
 from clearstereo.render.backends.llvm import use_bundled_llvm
 from clearstereo.render.backends.mitsuba_bsdfs import BSDFS, Inputs, rgb
@@ -174,7 +185,7 @@ class MitsubaBackend:
         if light.kind == "sun":
             return {"type": "directional", "direction": direction.tolist(), "irradiance": rgb(light.color)}
         pos = np.asarray(light.position, np.float64)
-        up = [0.0, 0.0, 1.0] if abs(direction[2]) < 0.9 else [0.0, 1.0, 0.0]
+        up = list(spot_up(direction))
         return {
             "type": "spot",
             "to_world": self.mi.ScalarTransform4f().look_at(origin=pos.tolist(), target=(pos + direction).tolist(), up=up),
@@ -217,8 +228,7 @@ class MitsubaBackend:
 
     def _sensor(self, scene: Scene, view: str) -> dict:
         rig = scene.rig
-        if abs(rig.fx - rig.fy) > 1e-9 * rig.fx:
-            raise ValueError("rig: the Mitsuba backend needs square pixels (fx == fy)")
+        require_square_pixels(rig, "Mitsuba")
         m = rig.camera_to_world(view) @ _CV_TO_MITSUBA
         return {
             "type": "perspective",
@@ -227,8 +237,8 @@ class MitsubaBackend:
             # Offsets are fractions of the film size from its centre to the principal point.
             "principal_point_offset_x": 0.5 - rig.cx / rig.width,
             "principal_point_offset_y": 0.5 - rig.cy / rig.height,
-            "near_clip": 1e-3,
-            "far_clip": 1e5,
+            "near_clip": CLIP_NEAR,
+            "far_clip": CLIP_FAR,
             "to_world": self.mi.ScalarTransform4f(m.tolist()),
             **({"sampler": {"type": "multijitter", "sample_count": self.spp}} if self.sampler == "multijitter" else {}),
             "film": {
@@ -247,7 +257,7 @@ class MitsubaBackend:
             raise SchemaError(mitsuba_refusal(scene.info["world"]["file"], refused))
         self._activate()
         # Media cost only where they are: path without them, else volpath or our path tracer with enclosed media.
-        depth = max(self.max_depth, MEDIUM_MAX_DEPTH) if scene.has_media else self.max_depth
+        depth = path_depth(self.max_depth, scene.has_media)
         kind = "path" if not scene.has_media else "volpath" if self.media == "volpath" else self._enclosed_media()
         integrator = {"type": kind, "max_depth": depth, "rr_depth": self.rr_depth}
         d: dict = {"type": "scene", "integrator": integrator}
@@ -299,7 +309,7 @@ class MitsubaBackend:
         out = {}
         for k, view in enumerate(("left", "right")):
             t = time.perf_counter()
-            img = self.mi.render(mscene, sensor=index[view], spp=self.spp, seed=(int(seed) * 2 + k) % 2**32)
+            img = self.mi.render(mscene, sensor=index[view], spp=self.spp, seed=view_seed(seed, k) % 2**32)
             img = np.array(img, dtype=np.float32)[..., :3]
             stages["trace_s"] += time.perf_counter() - t
             if self.denoise:
