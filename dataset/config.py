@@ -8,7 +8,7 @@ from pathlib import Path
 from typing import Literal
 
 from clearstereo.errors import UserError
-from clearstereo.render.backends import option_fields
+from clearstereo.render.backends import BACKENDS, option_fields, option_type
 from clearstereo.scenes.config import MaterialConfig, SceneConfig
 from clearstereo.scenes.presets import DEFAULT_SPP, PRESET_BACKEND_DEFAULTS, PRESETS, preset
 from clearstereo.schema import SchemaError, layered_config, read_mapping, resolve_path
@@ -23,20 +23,21 @@ class DatasetConfig:
     preset: str = "tabletop"
     num_scenes: int = 8
     seed: int = 0
-    backend: Literal["mitsuba", "blender"] = "mitsuba"
-    spp: int | None = None  # samples per pixel; None: the preset's (room: 12 denoised with Mitsuba), else DEFAULT_SPP
+    backend: Literal[tuple(BACKENDS)] = "mitsuba"  # the registry's names (render.backends.BACKENDS)
+    spp: int | None = None  # samples per pixel; None: the preset's (room: 8 denoised with Mitsuba), else DEFAULT_SPP
     max_depth: int = 32  # light-path bounces; glass needs many
     exr: bool = False  # also write linear left.exr/right.exr
     # Backend-specific options; None = not given (the backend's default). Giving one the backend does not take
-    # is an error (see render.backends), so what the manifest records is what was applied.
+    # is an error (see render.backends), so what the manifest records is what was applied. Choices are the
+    # options class's own (option_type).
     variant: str | None = None  # Mitsuba variant; default: best available
     rr_depth: int | None = None  # Mitsuba: Russian roulette from this path depth (default 5)
-    device: Literal["cpu", "cuda", "optix"] | None = None  # Blender: Cycles device (Mitsuba picks cuda by variant)
+    device: option_type("device") | None = None  # Blender: Cycles device (Mitsuba picks cuda by variant)
     denoise: bool | None = None  # OIDN on both views (both backends); None: the preset's default (room: on)
     guide_spp: int | None = None  # Mitsuba: samples per pixel of the denoiser's guides (default 4)
-    light_sampling: Literal["contribution", "uniform"] | None = None  # Mitsuba: how light samples pick a light
-    media: Literal["enclosed", "volpath"] | None = None  # Mitsuba: the integrator of scenes with media
-    sampler: Literal["multijitter", "independent"] | None = None  # Mitsuba: stratified samples where spp is a square
+    light_sampling: option_type("light_sampling") | None = None  # Mitsuba: how light samples pick a light
+    media: option_type("media") | None = None  # Mitsuba: the integrator of scenes with media
+    sampler: option_type("sampler") | None = None  # Mitsuba: stratified samples where multijitter keeps spp
     adaptive: bool | None = None  # Blender: adaptive sampling
     threads: int | None = None  # Blender: fixed CPU thread count
     # Lighting set-ups per scene (scenes.illumination): the same geometry and cameras, ground truth computed once

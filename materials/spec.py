@@ -26,10 +26,7 @@ PRINT_KINDS = ("label", "cover", "spine", "carton")  # printed graphics: text in
 class Texture:
     """A procedural or image texture, regenerated bit-identically from these fields by `texture_image`."""
 
-    kind: Literal[
-        "checker", "stripes", "noise", "image", "wood", "marble", "tiles", "brick", "fabric", "plaster", "paper",
-        "granite", "label", "cover", "spine", "carton",
-    ]  # fmt: skip
+    kind: Literal[TEXTURE_KINDS]  # the choices, from the one list of kinds above
     colors: tuple[RGB, RGB] = ((0.05, 0.05, 0.05), (0.8, 0.8, 0.8))  # linear RGB; the pattern blends the two
     scale: float = 8.0  # pattern periods across the texture image
     seed: int = 0  # noise and the procedural families (wood, marble, tiles, ...)
@@ -69,7 +66,7 @@ class RoughnessMap:
     (`path`, no `image`: a Blender roughness image), whose green channel times `high` (roughnessFactor) is the
     perceptual roughness: alpha = (high * G)^2."""
 
-    kind: Literal["brushed", "scratched", "smudged", "image"]
+    kind: Literal[ROUGHNESS_KINDS]
     high: float = 0.3
     scale: float = 4.0  # streaks, scratches or smudges per texture tile
     seed: int = 0
@@ -98,7 +95,7 @@ class BumpMap:
     OpenGL convention (glTF's and Blender's), image `image` of the glTF file at `path`, or the image file `path`. `strength` scales the slopes (an
     image's x and y, as glTF's normalTexture.scale)."""
 
-    kind: Literal["ripple", "hammered", "orange_peel", "image"]
+    kind: Literal[BUMP_KINDS]
     strength: float = 1.0
     scale: float = 6.0  # features per texture tile
     seed: int = 0
@@ -196,7 +193,7 @@ class Material:
     behind and layers labels see through a dielectric only while its class is 3.
     """
 
-    kind: Literal["diffuse", "plastic", "conductor", "dielectric", "emitter"]
+    kind: Literal[MATERIAL_KINDS]
     color: RGB = (0.8, 0.8, 0.8)  # albedo / metal reflectance / emitted radiance
     texture: Texture | None = None  # replaces `color` for diffuse and plastic
     roughness: float = 0.0

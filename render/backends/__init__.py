@@ -143,6 +143,11 @@ BACKENDS: dict[str, tuple[type, str]] = {
 }
 
 
+def option_type(name: str):
+    """The type of backend option `name` (its Literal of choices), for the dataset config's field of that name."""
+    return option_fields()[name][1]
+
+
 def option_fields() -> dict[str, tuple[dataclasses.Field, object]]:
     """Every option some backend takes, by name: (its field, its type); the first backend's where several share one."""
     import typing
