@@ -132,10 +132,9 @@ class ObjectConfig:
                 raise ValueError(f"objects.families.{k}: weight must be >= 0")
         if not any(w > 0 for w in self.families.values()) and self.count[1] > 0:
             raise ValueError("objects.families: at least one weight must be > 0")
-        if self.families.get("mesh", 0) > 0 and not self.mesh_dir:
-            raise ValueError("objects.mesh_dir: required when the 'mesh' family has a weight")
-        if self.families.get("asset", 0) > 0 and not self.asset_dir:
-            raise ValueError("objects.asset_dir: required when the 'asset' family has a weight")
+        for name, family in FAMILIES.items():
+            if family.folder and self.families.get(name, 0) > 0 and not getattr(self, family.folder):
+                raise ValueError(f"objects.{family.folder}: required when the {name!r} family has a weight")
 
 
 @dataclass

@@ -21,6 +21,10 @@ class Family:
     glass: bool = False  # rooms place it first, in the cluster the rig frames (objects.glass_count of them)
     occluder: bool = False  # may stand between the room's camera and the objects (objects.occluder_prob)
     lying_prob: float = 0.0  # tabletop: chance that a cylinder of this family lies on its side
+    # The user's folder it draws from (a field of scenes.config.ObjectConfig): required while the family has a
+    # weight, refused while it has none, and its files checked by `check` (raises ValueError) before any sample.
+    folder: str | None = None
+    check: Callable[[str], None] | None = None
 
 
 FAMILIES: dict[str, Family] = {}
@@ -54,14 +58,28 @@ def _asset(rng, cfg):
     return asset_rand(rng, cfg.objects.asset_dir)
 
 
+def _check_assets(folder: str) -> None:
+    from clearstereo.scenes.assets import check_assets
+
+    check_assets(folder)
+
+
+def _check_meshes(folder: str) -> None:
+    from clearstereo.scenes.shapes import load_mesh_file
+
+    for f in objects.mesh_files(folder):
+        load_mesh_file(str(f))
+
+
 register("glassware", _single_part("glassware"), glass=True)
 register("primitive", _single_part("primitive"), lying_prob=0.3)
-for _name in ("pane", "mirror", "mesh"):
+for _name in ("pane", "mirror"):
     register(_name, _single_part(_name))
+register("mesh", _single_part("mesh"), folder="mesh_dir", check=_check_meshes)
 register("container", _container, glass=True, occluder=True)
 for _name, _sampler in everyday.EVERYDAY.items():
     register(_name, lambda rng, cfg, s=_sampler: s(rng), occluder=_name in ("mug", "carton", "can"))
-register("asset", _asset)
+register("asset", _asset, folder="asset_dir", check=_check_assets)
 
 
 def glass_families() -> frozenset[str]:

@@ -5,6 +5,7 @@ from __future__ import annotations
 from clearstereo.scenes import objects as fam
 from clearstereo.scenes.builder import IMAGE_SUFFIXES
 from clearstereo.scenes.config import SceneConfig
+from clearstereo.scenes.families import FAMILIES
 
 ENV_SUFFIXES = (".exr", ".hdr")
 
@@ -19,9 +20,9 @@ def validate(cfg: SceneConfig, library: dict[str, dict]) -> None:
         raise SchemaError(
             f"scene.world.blend: only the blend layout reads a .blend world (this config's layout is {cfg.layout!r}; use --preset blend)"
         )
-    for key, family in (("mesh_dir", "mesh"), ("asset_dir", "asset")):
-        if getattr(cfg.objects, key) and cfg.objects.families.get(family, 0) <= 0:
-            raise SchemaError(f"scene.objects.{key}: no family reads it (give scene.objects.families.{family} a weight > 0)")
+    for name, family in FAMILIES.items():
+        if family.folder and getattr(cfg.objects, family.folder) and cfg.objects.families.get(name, 0) <= 0:
+            raise SchemaError(f"scene.objects.{family.folder}: no family reads it (give scene.objects.families.{name} a weight > 0)")
     for role in cfg.materials.ROLES:
         weights = getattr(cfg.materials, role)
         for name, w in weights.items():
@@ -46,24 +47,15 @@ def validate(cfg: SceneConfig, library: dict[str, dict]) -> None:
         for f in fam.user_files(cfg.lights.environment_dir, ENV_SUFFIXES, "scene.lights.environment_dir"):
             if not hdr_header_ok(f):
                 raise SchemaError(f"scene.lights.environment_dir: {f}: not an OpenEXR or Radiance .hdr file")
-    if cfg.objects.families.get("asset", 0) > 0:
-        from clearstereo.scenes.assets import check_assets
-
-        try:
-            check_assets(cfg.objects.asset_dir)
-        except ValueError as e:
-            raise SchemaError(f"scene.objects.asset_dir: {str(e).removeprefix('objects.asset_dir: ')}") from None
+    for name, family in FAMILIES.items():  # the user's folders a weighted family draws from, file by file
+        if family.check and cfg.objects.families.get(name, 0) > 0:
+            folder = family.folder
+            try:
+                family.check(getattr(cfg.objects, folder))
+            except ValueError as e:
+                detail = str(e).removeprefix(f"objects.{folder}: ").removeprefix("path: ")
+                raise SchemaError(f"scene.objects.{folder}: {detail}") from None
     if cfg.layout == "blend":
         from clearstereo.scenes.blendroom import check_world
 
         check_world(cfg, library)
-    if cfg.objects.families.get("mesh", 0) > 0:
-        try:
-            files = fam.mesh_files(cfg.objects.mesh_dir)
-            for f in files:
-                from clearstereo.scenes.shapes import load_mesh_file
-
-                load_mesh_file(str(f))
-        except ValueError as e:
-            detail = str(e).removeprefix("objects.mesh_dir: ").removeprefix("path: ")
-            raise SchemaError(f"scene.objects.mesh_dir: {detail}") from None

@@ -102,7 +102,7 @@ def test_every_choice_comes_from_its_registry():
 
     cfg, library = SceneConfig(), load_library([])
     assert glass_families() <= set(FAMILIES) and set(occluder_families()) <= set(FAMILIES)
-    for family in set(FAMILIES) - {"mesh", "asset"}:  # those two read the user's folders
+    for family in {f for f, registered in FAMILIES.items() if not registered.folder}:  # the others read the user's folders
         kind, parts = object_rand(np.random.default_rng(0), family, cfg)
         known = [p.body is not None or (p.template in library if p.template else p.role in MaterialConfig.ROLES) for p in parts]
         assert parts and all(known), (family, [(p.role, p.template) for p in parts])
