@@ -176,7 +176,7 @@ def render_sample(
             gt_s = pending.result() if beside else gt_s
         t3 = time.perf_counter()
         backend_timings = dict(backend.timings)
-        views, developed = develop(scene, images, render_seed)
+        views, developed = develop(scene, images, render_seed, meshes=meshes)
         _write_views(tmp, views, images if exr else None)
         t_relit = time.perf_counter()
         lighting = []
@@ -184,7 +184,7 @@ def render_sample(
             seed_k = (int(render_seed) + 7919 * k) % 2**31
             more = backend.render(variant, meshes, seed=seed_k)
             one_metering = (variant.info.get("camera") or {}).get("meter") == "scene"
-            views_k, developed_k = develop(variant, more, seed_k, metered=developed if one_metering else None)
+            views_k, developed_k = develop(variant, more, seed_k, metered=developed if one_metering else None, meshes=meshes)
             _write_views(sample_format.illumination_dir(tmp, k), views_k, more if exr else None)
             lighting.append({"illumination": k, "render_seed": seed_k, **developed_k, **_lighting(variant)})
         if relit:

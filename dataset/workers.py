@@ -31,15 +31,16 @@ def render_index(out: Path, cfg: DatasetConfig, index: int, library: dict | None
     seed = sample_seed(cfg.seed, index)
     scene = scene_rand(seed, cfg.scene, library)
     render_seed = int(seed.generate_state(1)[0])
+    backend = worker_backend(cfg)
     meta = {
         "index": index,
         "dataset_seed": cfg.seed,
         "seed_entropy": [cfg.seed, index],
         "preset": cfg.preset,
-        "spp": backend_settings(cfg)["spp"],
+        "spp": backend.spp,  # as applied (a preset's default or the one given)
     }
     relit = [relight(scene, seed, k, cfg.scene) for k in range(1, cfg.illuminations)]
-    return render_sample(sample_dir(out, index), scene, worker_backend(cfg), render_seed, meta, exr=cfg.exr, relit=relit)
+    return render_sample(sample_dir(out, index), scene, backend, render_seed, meta, exr=cfg.exr, relit=relit)
 
 
 def worker_render(args) -> tuple[int, dict]:

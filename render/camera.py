@@ -29,13 +29,13 @@ def settings(scene: Scene) -> dict:
     return {"white_balance": cam.get("white_balance", "none"), "tone": cam.get("tone", "srgb"), "sensor": cam.get("sensor")}
 
 
-def _illuminant(scene: Scene) -> np.ndarray:
+def _illuminant(scene: Scene, meshes: list | None = None) -> np.ndarray:
     """The scene lights' mean colour, each weighted by its power on the order of what reaches the objects:
-    lamps by intensity, area emitters by radiance x area, the sun by irradiance, the sky by its intensity."""
+    lamps by intensity, area emitters by radiance x area, the sun by irradiance, the sky by its intensity.
+    `meshes`: the scene's world meshes where the caller has them (else built here, if an emitter needs them)."""
     total = np.zeros(3)
     for light in scene.lights:
         total += np.asarray(light.color, float) * (4 * np.pi if light.kind != "sun" else 1.0)
-    meshes = None
     for k, obj in enumerate(scene.objects):
         m = scene.materials[obj.material]
         if m.kind == "emitter":
@@ -49,13 +49,13 @@ def _illuminant(scene: Scene) -> np.ndarray:
     return total if total.max() > 0 else np.ones(3)
 
 
-def white_balance_gains(scene: Scene, left: np.ndarray, mode: str) -> np.ndarray:
+def white_balance_gains(scene: Scene, left: np.ndarray, mode: str, meshes: list | None = None) -> np.ndarray:
     """Per-channel gains (green fixed at 1) that make the estimated illuminant neutral: grey world (the mean
     of the left view's well-exposed pixels, the top 1 % and the black ones left out) or the scene's lights."""
     if mode == "none":
         return np.ones(3)
     if mode == "lights":
-        est = _illuminant(scene)
+        est = _illuminant(scene, meshes)
     else:
         rgb = left[..., :3].reshape(-1, 3).astype(np.float64)
         peak = rgb.max(axis=1)
@@ -121,16 +121,17 @@ def apply_sensor(img: np.ndarray, sensor: dict, rng: np.random.Generator) -> np.
 
 
 def develop(
-    scene: Scene, images: dict[str, np.ndarray], render_seed: int, metered: dict | None = None
+    scene: Scene, images: dict[str, np.ndarray], render_seed: int, metered: dict | None = None, meshes: list | None = None
 ) -> tuple[dict[str, np.ndarray], dict]:
     """The 8-bit sRGB views of a scene's linear renders, and what was done (for meta.json). `metered`: the
     record of another set-up of the same scene whose exposure and white balance to keep (one metering for the
-    scene, `camera.meter: scene`) instead of metering these images anew."""
+    scene, `camera.meter: scene`) instead of metering these images anew. `meshes`: the scene's world meshes,
+    where the caller built them (the lights' white balance weighs emitters by their area)."""
     s = settings(scene)
     if metered is not None:
         gains, exposure = np.asarray(metered["white_balance"]["gains"], float), float(metered["exposure"])
     else:
-        gains = white_balance_gains(scene, images["left"], s["white_balance"])
+        gains = white_balance_gains(scene, images["left"], s["white_balance"], meshes)
         exposure = exposure_of(scene, images["left"][..., :3] * gains, s["tone"])
     sensor = sensor_at(s["sensor"], exposure)
     out = {}

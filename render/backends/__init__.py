@@ -54,6 +54,7 @@ def view_seed(seed: int, view: int) -> int:
 
 class Backend(Protocol):
     name: str
+    spp: int  # samples per pixel as applied (a preset's default or the one given)
     timings: dict[str, float]  # of the last render(): at least scene_build_s and render_views_s
 
     def render(self, scene: Scene, meshes: list[TriangleMesh], seed: int) -> dict[str, np.ndarray]:
