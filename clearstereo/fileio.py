@@ -2,7 +2,8 @@
 channels: depth 'Z', linear 'R', 'G', 'B'), 8/16-bit PNG, JSON, Radiance RGBE (.hdr) environment maps.
 
 Writers go through a temporary name and `os.replace`, so a killed process never leaves a half-written file.
-Readers raise ValueError naming the file.
+Readers raise ValueError naming the file. And the files of a user's folder (meshes, assets, textures,
+environments), listed in a fixed order.
 """
 
 from __future__ import annotations
@@ -283,3 +284,16 @@ def write_rgbe(path, rgb: np.ndarray) -> None:
     out = np.concatenate([np.clip(mant, 0, 255), np.where(m > 1e-32, e + 128, 0)[..., None]], 2).astype(np.uint8)
     header = f"#?RADIANCE\nFORMAT=32-bit_rle_rgbe\n\n-Y {rgb.shape[0]} +X {rgb.shape[1]}\n".encode()
     Path(path).write_bytes(header + out.tobytes())
+
+
+def user_folder_files(folder: str, suffixes: tuple[str, ...], where: str) -> list[Path]:
+    """The files of a user folder with these suffixes, sorted (the pick is seeded, so the order must be fixed)."""
+    from clearstereo.schema import SchemaError
+
+    d = Path(folder)
+    if not d.is_dir():
+        raise SchemaError(f"{where}: {folder!r} is not a folder")
+    files = sorted(p for p in d.rglob("*") if p.suffix.lower() in suffixes and p.is_file())
+    if not files:
+        raise SchemaError(f"{where}: no {'/'.join(suffixes)} files in {folder!r}")
+    return files

@@ -15,11 +15,10 @@ from pathlib import Path
 
 import numpy as np
 
-from clearstereo.fileio import file_sha256
+from clearstereo.fileio import file_sha256, user_folder_files
 from clearstereo.gltf import GLTF_SUFFIXES, NO_MATERIAL, GltfError, read_gltf, triangle_primitives
 from clearstereo.materials.pbr import gltf_material, uv_transform
 from clearstereo.scenes.mesh import TriangleMesh, concat_meshes
-from clearstereo.scenes.objects import user_files
 from clearstereo.scenes.scene import Shape
 
 log = logging.getLogger("clearstereo.scenes")
@@ -30,7 +29,7 @@ DRAWN_SIZE = (0.08, 0.3)  # metres: the diagonal given to an asset outside METRI
 
 
 def asset_files(asset_dir: str) -> list[Path]:
-    return user_files(asset_dir, GLTF_SUFFIXES, "objects.asset_dir")
+    return user_folder_files(asset_dir, GLTF_SUFFIXES, "objects.asset_dir")
 
 
 @functools.lru_cache(maxsize=8)

@@ -7,6 +7,7 @@ import copy
 
 import numpy as np
 
+from clearstereo.fileio import user_folder_files
 from clearstereo.materials import prints
 from clearstereo.materials.library import material_rand
 from clearstereo.materials.spec import PRINT_KINDS, Material, Texture
@@ -41,7 +42,7 @@ class Builder:
             self.materials[key] = material_rand(self.rng, self.library[template], f"material template {template!r}")
             return key
         if m.texture_dir and role in PHOTO_ROLES and self.rng.random() < m.photo_share:
-            files = fam.user_files(m.texture_dir, IMAGE_SUFFIXES, "scene.materials.texture_dir")
+            files = user_folder_files(m.texture_dir, IMAGE_SUFFIXES, "scene.materials.texture_dir")
             path = files[int(self.rng.integers(len(files)))]
             key = material_key(len(self.materials), "photo")
             self.materials[key] = Material(kind="diffuse", texture=Texture(kind="image", path=str(path.resolve())))

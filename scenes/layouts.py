@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from clearstereo import seeds
+from clearstereo.fileio import user_folder_files
 from clearstereo.materials.library import load_library
 from clearstereo.scenes import objects as fam
 from clearstereo.scenes.builder import Builder
@@ -45,7 +46,7 @@ def _texture_repeats(cfg: SceneConfig) -> float:
 
 def _environment(rng: np.random.Generator, cfg: SceneConfig) -> Environment:
     if cfg.lights.environment_dir:
-        files = fam.user_files(cfg.lights.environment_dir, ENV_SUFFIXES, "scene.lights.environment_dir")
+        files = user_folder_files(cfg.lights.environment_dir, ENV_SUFFIXES, "scene.lights.environment_dir")
         path = files[int(rng.integers(len(files)))]
         return Environment(
             kind="envmap",

@@ -10,6 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
+from clearstereo.fileio import user_folder_files
 from clearstereo.scenes.scene import Shape
 
 TABLE_GAP = 5e-4  # metres: objects rest this far above their support (coplanar faces would z-fight in renderer and labels)
@@ -138,21 +139,8 @@ def mirror_rand(rng: np.random.Generator) -> tuple[str, Shape]:
     return "mirror", Shape("box", {"size": [round(float(w), 6), 0.005, round(float(h), 6)]})
 
 
-def user_files(folder: str, suffixes: tuple[str, ...], where: str) -> list[Path]:
-    """The files of a user folder with these suffixes, sorted (the pick is seeded, so the order must be fixed)."""
-    from clearstereo.schema import SchemaError
-
-    d = Path(folder)
-    if not d.is_dir():
-        raise SchemaError(f"{where}: {folder!r} is not a folder")
-    files = sorted(p for p in d.rglob("*") if p.suffix.lower() in suffixes and p.is_file())
-    if not files:
-        raise SchemaError(f"{where}: no {'/'.join(suffixes)} files in {folder!r}")
-    return files
-
-
 def mesh_files(mesh_dir: str) -> list[Path]:
-    return user_files(mesh_dir, MESH_SUFFIXES, "objects.mesh_dir")
+    return user_folder_files(mesh_dir, MESH_SUFFIXES, "objects.mesh_dir")
 
 
 def mesh_rand(rng: np.random.Generator, mesh_dir: str) -> tuple[str, Shape]:

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from clearstereo.scenes import objects as fam
+from clearstereo.fileio import user_folder_files
 from clearstereo.scenes.builder import IMAGE_SUFFIXES
 from clearstereo.scenes.config import SceneConfig
 from clearstereo.scenes.families import FAMILIES
@@ -35,7 +35,7 @@ def validate(cfg: SceneConfig, library: dict[str, dict]) -> None:
     if cfg.materials.texture_dir:
         from PIL import Image
 
-        for f in fam.user_files(cfg.materials.texture_dir, IMAGE_SUFFIXES, "scene.materials.texture_dir"):
+        for f in user_folder_files(cfg.materials.texture_dir, IMAGE_SUFFIXES, "scene.materials.texture_dir"):
             try:
                 with Image.open(f) as img:
                     img.verify()
@@ -44,7 +44,7 @@ def validate(cfg: SceneConfig, library: dict[str, dict]) -> None:
     if cfg.lights.environment_dir:
         from clearstereo.fileio import hdr_header_ok
 
-        for f in fam.user_files(cfg.lights.environment_dir, ENV_SUFFIXES, "scene.lights.environment_dir"):
+        for f in user_folder_files(cfg.lights.environment_dir, ENV_SUFFIXES, "scene.lights.environment_dir"):
             if not hdr_header_ok(f):
                 raise SchemaError(f"scene.lights.environment_dir: {f}: not an OpenEXR or Radiance .hdr file")
     for name, family in FAMILIES.items():  # the user's folders a weighted family draws from, file by file
