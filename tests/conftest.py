@@ -108,3 +108,10 @@ def tiny_dataset(tmp_path_factory):
     res = run_cli("render", "--preset", "tiny", "--out", out, "--num-scenes", 4, "--seed", 7, "--spp", 8, "--quiet")
     assert res.returncode == 0, res.stderr
     return out
+
+
+def tumbler(fill):
+    """The profiles of a straight glass 10 cm tall, 3 cm in radius, filled to `fill` metres (None: empty)."""
+    from clearstereo.scenes.vessels import vessel_parts
+
+    return vessel_parts([0.0, 0.05, 0.1], [0.03, 0.03, 0.03], 0.003, 0.01, fill)

@@ -108,6 +108,20 @@ def test_everything_imports_through_the_namespace():
             assert "sys.path" not in path.read_text(), f"{path.relative_to(ROOT)} patches sys.path"
 
 
+def test_tests_are_grouped_by_contribution_and_share_only_helper_modules():
+    """Tests live in a folder per kind of contribution (tests/README.md names them; only the architecture and
+    registry tests, which hold everyone, at the top), and share code through the helper modules at the top,
+    never by importing another test module (which would work or not by collection order)."""
+    tests = ROOT / "tests"
+    assert sorted(p.name for p in tests.glob("test_*.py")) == ["test_architecture.py", "test_registry.py"]
+    groups = sorted({p.parent.name for p in tests.glob("*/test_*.py")})
+    readme = (tests / "README.md").read_text()
+    assert all(f"`{g}/`" in readme for g in groups), groups
+    for path in python_files("tests"):
+        for module, _ in imports(path):
+            assert not module.startswith("test_"), f"{path.relative_to(ROOT)} imports the test module {module}"
+
+
 def test_installed_names_and_entry_points_work_beside_a_users_own_packages(tmp_path):
     """From a folder holding a user's model.py, training/, render/ and dataset/, the CLI still finds its own modules."""
     (tmp_path / "model.py").write_text("raise SystemExit('the user model.py was imported')\n")

@@ -29,7 +29,7 @@ def camera_intrinsics(rig) -> dict:
 
 
 # Cycles' point and spot power (W) for a radiant intensity of 1 W/sr: 4 pi (measured against Mitsuba and the
-# closed-form irradiance in tests/test_lights.py).
+# closed-form irradiance in tests/backends/test_lights.py).
 POINT_WATTS_PER_W_SR = 4 * math.pi
 
 

@@ -11,7 +11,7 @@ from clearstereo.scenes.scene import Environment
 
 ENVMAP_SIZE = (512, 1024)  # canonical (height, width) the maps are resampled to
 # Mitsuba's envmap (y up, turned to our z up) shows column u where Blender shows u + 1/4: measured by looking
-# along +x, +y, -x, -y in both (tests/test_environment.py).
+# along +x, +y, -x, -y in both (tests/scenes/test_environment.py).
 MITSUBA_COLUMN_SHIFT = 0.25
 
 

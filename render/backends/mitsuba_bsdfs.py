@@ -72,7 +72,7 @@ def _plastic(inputs: Inputs, m: Material) -> dict:
     if m.roughness == 0:  # smooth: equals Cycles' Principled at roughness 0 (within 0.1 %)
         return {"type": "plastic", "diffuse_reflectance": inputs.colour(m), "int_ior": coat_ior(m.specular)}
     # Rough: Mitsuba's roughplastic loses energy with roughness (30-90 % darker than Cycles' Principled at alpha
-    # 0.3-0.5); its principled BSDF stays within 2-9 % of Cycles (tests/test_blender.py).
+    # 0.3-0.5); its principled BSDF stays within 2-9 % of Cycles (tests/backends/test_blender.py).
     return {
         "type": "principled",
         "base_color": inputs.colour(m),

@@ -3,9 +3,9 @@ one, and none is counted twice. Each case against a closed form or a float64 bru
 triangle (tests/reference_walk.py)."""
 
 import numpy as np
+from brute_force import TOL_PX
 from conftest import GLASS, MATTE, make_scene, rig
 from reference_walk import brute_force_layers, compare_layers
-from test_groundtruth import TOL_PX
 
 from clearstereo.groundtruth import compute_ground_truth
 from clearstereo.materials.spec import Material

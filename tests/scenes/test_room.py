@@ -5,26 +5,22 @@ import shutil
 
 import numpy as np
 import pytest
-from conftest import MATTE, make_scene, rig, run_cli
-from test_groundtruth import TOL_PX, _brute_force_depth, assert_first_surface_matches_brute_force
+from brute_force import TOL_PX, assert_first_surface_matches_brute_force, brute_force_depth
+from conftest import MATTE, make_scene, rig, run_cli, tumbler
 
 from clearstereo.groundtruth import compute_ground_truth
 from clearstereo.materials.spec import Material, Texture
 from clearstereo.scenes.scene import Shape, look_at, trs
 from clearstereo.scenes.shapes import build_mesh
-from clearstereo.scenes.vessels import container_rand, vessel_parts
+from clearstereo.scenes.vessels import container_rand
 
 WATER = Material(kind="dielectric", ior=1.33)
 GLASS = Material(kind="dielectric", ior=1.5)
 
 
-def _tumbler(fill):
-    return vessel_parts([0.0, 0.05, 0.1], [0.03, 0.03, 0.03], 0.003, 0.01, fill)
-
-
 def test_liquid_profiles_share_the_glass_wall_and_close_the_liquid():
-    empty = _tumbler(None)[0]
-    vessel, wetted, surface = _tumbler(0.06)
+    empty = tumbler(None)[0]
+    vessel, wetted, surface = tumbler(0.06)
     # The glass above the fill line plus the liquid's glass-side face are exactly the empty glass's boundary.
     assert vessel[-1] == wetted[-1] == surface[0]  # one ring joins all three: no gap, nothing doubled
     ring = tuple(vessel[-1])
@@ -45,7 +41,7 @@ def test_liquid_profiles_share_the_glass_wall_and_close_the_liquid():
 def _filled_scene():
     """A tumbler filled to 6 cm on a table, seen from straight above its axis."""
     r = rig(width=48, height=48, f=60.0, baseline=0.05, pose=look_at((0.0, 0.0, 0.6), (0.0, 0.0, 0.0), up=(0.0, 1.0, 0.0)))
-    vessel, wetted, surface = _tumbler(0.06)
+    vessel, wetted, surface = tumbler(0.06)
     mats = {"matte": MATTE, "glass": GLASS, "water": WATER, "water_in_glass": Material(kind="dielectric", ior=1.33, ext_ior=1.5)}
     scene = make_scene(
         [
@@ -74,7 +70,7 @@ def test_liquid_ground_truth_first_surface_and_behind_closed_form():
     # every first-surface depth equals a brute-force ray-triangle reference on the same triangles
     o, d = r.pixel_rays("left")
     tris = np.concatenate([m.triangles for m in scene.world_meshes()])
-    ref = _brute_force_depth(tris, o, d).reshape(r.height, r.width)
+    ref = brute_force_depth(tris, o, d).reshape(r.height, r.width)
     hit = np.isfinite(ref)
     assert np.abs(gt.disp_left[hit] - r.fx * r.baseline / ref[hit]).max() <= TOL_PX
 
@@ -96,7 +92,7 @@ def test_liquid_interface_uses_the_relative_index_in_both_backends():
 @pytest.mark.parametrize("sampler", [container_rand])
 def test_compound_objects_are_exact_against_brute_force(sampler):
     """Every part of a sampled container: ray-cast depth equals brute force (the everyday families:
-    tests/test_everyday.py)."""
+    tests/scenes/test_everyday.py)."""
     rng = np.random.default_rng(4)
     r = rig(width=40, height=40, f=45.0, baseline=0.05, pose=look_at((0.0, -0.35, 0.25), (0.0, 0.0, 0.06)))
     objects, mats = [], {"matte": MATTE}
@@ -233,7 +229,7 @@ def test_glass_doors_stand_on_the_floor_clear_of_furniture_and_their_ground_trut
         r = scene.rig
         o, d = r.pixel_rays("left")
         tris = np.concatenate([m.triangles for m in scene.world_meshes()])
-        ref = _brute_force_depth(tris, o, d).reshape(r.height, r.width)
+        ref = brute_force_depth(tris, o, d).reshape(r.height, r.width)
         gt = compute_ground_truth(scene)
         hit = np.isfinite(ref)
         assert np.abs(gt.disp_left[hit] - r.fx * r.baseline / ref[hit]).max() <= TOL_PX

@@ -3,8 +3,7 @@ closed forms and each other."""
 
 import numpy as np
 import pytest
-from conftest import facing_camera, make_scene, rig
-from test_room import _tumbler
+from conftest import facing_camera, make_scene, rig, tumbler
 
 from clearstereo.groundtruth.compute import compute_ground_truth
 from clearstereo.materials.spec import Material, Medium, Texture, material_class
@@ -128,7 +127,7 @@ def test_scattering_media_take_the_booster_rule_and_stop_the_behind_label():
 def _milk_glass(density, pose):
     md = Medium(albedo=(0.99, 0.97, 0.9), density=density, anisotropy=0.2)
     r = rig(width=48, height=48, f=60.0, baseline=0.05, pose=pose)
-    vessel, wetted, surface = _tumbler(0.06)
+    vessel, wetted, surface = tumbler(0.06)
     tex = Material(kind="diffuse", texture=Texture(kind="checker", scale=8, colors=((0.1, 0.1, 0.1), (0.8, 0.7, 0.5))))
     mats = {
         "table": tex,

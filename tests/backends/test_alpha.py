@@ -173,7 +173,7 @@ def test_blender_alpha_and_specular_level_are_kept(tmp_path):
 def test_gltf_alpha_modes_and_specular(tmp_path):
     import json
 
-    from test_assets import write_glb
+    from glb import write_glb
 
     from clearstereo.gltf import read_gltf
     from clearstereo.materials.pbr import gltf_material
@@ -312,7 +312,7 @@ def test_gltf_texture_transform_moves_the_uvs(tmp_path):
     material's UVs before v is turned: the renderers and the labels read the texture where the file puts it."""
     import json
 
-    from test_assets import write_glb
+    from glb import write_glb
 
     from clearstereo.gltf import read_gltf
     from clearstereo.materials.pbr import gltf_material
@@ -370,7 +370,7 @@ def test_a_bad_alpha_cutoff_is_one_line(tmp_path):
     import json
 
     from conftest import run_cli
-    from test_assets import write_glb
+    from glb import write_glb
 
     from clearstereo.gltf import read_gltf
 

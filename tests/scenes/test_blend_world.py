@@ -6,8 +6,8 @@ import shutil
 
 import numpy as np
 import pytest
+from brute_force import assert_first_surface_matches_brute_force
 from conftest import run_cli
-from test_groundtruth import assert_first_surface_matches_brute_force
 
 pytest.importorskip("bpy", reason="Blender's Python module (pip install bpy==5.0.1) is not installed")
 
@@ -145,8 +145,7 @@ def test_the_world_is_the_triangles_cycles_renders(room, tmp_path):
 
 def test_cycles_depth_is_the_ground_truth(room):
     """Cycles renders the file itself (and our objects): its depth at pixel centres is our ground truth."""
-    from test_blender import _interior
-
+    from clearstereo.dataset.check import _interior
     from clearstereo.groundtruth import compute_ground_truth
     from clearstereo.render.backends import make_backend
 
@@ -399,7 +398,7 @@ def test_bad_worlds_are_one_line_and_write_nothing(tmp_path, make, message):
 def test_the_demo_kitchen_holds_supports_rigs_and_a_users_asset(tmp_path):
     """The README's example: the kitchen's supports and rigs, with a glTF asset among our objects; one pair
     renders from the command line and passes check."""
-    from test_assets import write_glb
+    from glb import write_glb
 
     from clearstereo.scenes.kitchen import build_kitchen
 

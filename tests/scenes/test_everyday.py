@@ -4,8 +4,8 @@ legible and shared between the faces of one object, no texel larger than a pixel
 
 import numpy as np
 import pytest
+from brute_force import assert_first_surface_matches_brute_force
 from conftest import MATTE, make_scene, rig
-from test_groundtruth import assert_first_surface_matches_brute_force
 
 from clearstereo.groundtruth import compute_ground_truth
 from clearstereo.materials.spec import Texture

@@ -5,8 +5,8 @@ import json
 
 import numpy as np
 import pytest
+from brute_force import TOL_PX
 from conftest import MATTE, evaluate_cli, make_scene, rig, run_cli
-from test_groundtruth import TOL_PX
 
 from clearstereo import sample_format
 from clearstereo.groundtruth import compute_ground_truth
