@@ -1,4 +1,5 @@
 import os
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -115,3 +116,15 @@ def tumbler(fill):
     from clearstereo.scenes.vessels import vessel_parts
 
     return vessel_parts([0.0, 0.05, 0.1], [0.03, 0.03, 0.03], 0.003, 0.01, fill)
+
+
+def moved_and_repaired(out, tmp_path, source):
+    """Dataset `out` moved to another folder, the user's folder it was made from (`source`) deleted, one
+    sample's disparity corrupted, and `check --repair` run on it (which must repair that one): the new folder."""
+    moved = tmp_path / "elsewhere" / "ds"
+    shutil.move(out, moved)
+    shutil.rmtree(source)
+    (moved / "scenes" / "000001" / "disp_left.pfm").write_bytes(b"junk")
+    res = run_cli("check", moved, "--repair")
+    assert res.returncode == 0 and "repaired 1 samples" in res.stdout, res.stdout + res.stderr
+    return moved

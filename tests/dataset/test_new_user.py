@@ -7,7 +7,7 @@ import shutil
 
 import numpy as np
 import pytest
-from conftest import ROOT, run_cli, train_args
+from conftest import ROOT, moved_and_repaired, run_cli, train_args
 from PIL import Image
 
 TINY = ["--preset", "tiny", "--spp", "2"]
@@ -84,12 +84,7 @@ def test_a_moved_dataset_repairs_and_grows_without_its_asset_folders(tmp_path):
     assert run_cli("render", *common, "--num-scenes", 2, "--out", out).returncode == 0
     reference = tmp_path / "reference"  # the same dataset grown in place, for comparison
     assert run_cli("render", *common, "--num-scenes", 3, "--out", reference).returncode == 0
-    moved = tmp_path / "elsewhere" / "ds"
-    shutil.move(out, moved)
-    shutil.rmtree(photos)
-    (moved / "scenes" / "000001" / "disp_left.pfm").write_bytes(b"junk")
-    res = run_cli("check", moved, "--repair")
-    assert res.returncode == 0 and "repaired 1 samples" in res.stdout, res.stdout + res.stderr
+    moved = moved_and_repaired(out, tmp_path, photos)
     grown = run_cli("render", *common, "--num-scenes", 3, "--out", moved)
     assert grown.returncode == 0, grown.stderr
     for i in range(3):

@@ -7,7 +7,7 @@ import shutil
 import numpy as np
 import pytest
 from brute_force import assert_first_surface_matches_brute_force
-from conftest import run_cli
+from conftest import moved_and_repaired, run_cli
 
 pytest.importorskip("bpy", reason="Blender's Python module (pip install bpy==5.0.1) is not installed")
 
@@ -309,12 +309,7 @@ def test_a_dataset_of_a_blend_world_in_both_backends(room, tmp_path):
     cls = sample_format.read(folder, "class_left")
     assert (cls == 3).sum() > 20
     assert run_cli("check", out).returncode == 0
-    moved = tmp_path / "elsewhere" / "ds"
-    shutil.move(out, moved)
-    shutil.rmtree(src)
-    (moved / "scenes" / "000001" / "disp_left.pfm").write_bytes(b"junk")
-    res = run_cli("check", moved, "--repair")
-    assert res.returncode == 0 and "repaired 1 samples" in res.stdout, res.stdout + res.stderr
+    moved = moved_and_repaired(out, tmp_path, src)
     res = run_cli("render", "--preset", "blend", "--num-scenes", 3, "--seed", 5, "--width", 64, "--height", 48, "--spp", 32,
                   "--set", f"scene.world.blend={src / 'room.blend'}", "--out", moved, "--quiet")  # fmt: skip
     assert res.returncode == 0, res.stderr
