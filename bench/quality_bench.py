@@ -163,7 +163,8 @@ def main() -> None:
         return img[y : y + ch, x : x + cw]
 
     for name, backend, options in configs:
-        options.pop("sequential", None)  # render_bench's: where the ground truth runs, not how images look
+        for key in ("sequential", "ground_truth"):  # render_bench's: where the ground truth runs, not how images look
+            options.pop(key, None)
         be = make_backend(backend, **options)
         be.render(scenes[0], meshes[0], seed=0)  # kernels compiled, Cycles loaded
         t = time.perf_counter()

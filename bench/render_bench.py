@@ -7,8 +7,9 @@ Per configuration also where a pair's time goes, stage by stage (seconds, mean o
 truth, the scene's translation (textures), Mitsuba's light probe, tracing, the denoiser's guides, denoising,
 writing the files. Configurations: the grid of --variants x --spp x --rr-depth (x --denoise), or named option
 sets, `--config NAME:key=value,...` (repeatable, as bench/quality_bench.py), e.g. today's room default against
-a candidate in one run; `sequential=true` in one computes the ground truth before the renderer instead of beside
-it (as it used to run).
+a candidate in one run; `ground_truth=before` in one computes the ground truth before the renderer instead of
+beside it (as it used to run; `sequential=true` says the same), `ground_truth=skip` leaves it out: the same
+configuration with and without it says what the ground truth adds to a pair.
 Prints one JSON object. Usage: python bench/render_bench.py [--preset room] [--scenes 2] [--sizes 480x270 960x540] [--denoise]
        [--config main:sequential=true,spp=16,denoise=true,rr_depth=2,media=volpath,light_sampling=uniform,guide_spp=16 ...]
 """
@@ -87,16 +88,18 @@ def main() -> None:
         cfg = from_dict(SceneConfig, {**preset(args.preset), "width": w, "height": h})
         scenes = [scene_rand(sample_seed(0, i), cfg) for i in range(args.scenes)]
         meshes = [s.world_meshes() for s in scenes]
-        compute_ground_truth(scenes[0], meshes[0])  # warm-up
-        gt = []
+        compute_ground_truth(scenes[0], meshes[0])  # warm-up (and the kernels' compilation on a fresh install)
+        gt, gt_cpu = [], []
         for s, m in zip(scenes, meshes):
-            t = time.perf_counter()
+            t, c = time.perf_counter(), time.process_time()
             compute_ground_truth(s, m)
             gt.append(time.perf_counter() - t)
+            gt_cpu.append(time.process_time() - c)
         row = {
             "size": size,
             "triangles_mean": float(np.mean([sum(len(x.faces) for x in m) for m in meshes])),
             "gt_both_views_s": float(np.mean(gt)),
+            "gt_both_views_cpu_s": float(np.mean(gt_cpu)),  # all its threads (Embree's among them)
             "render": {},
         }
         runs = []
@@ -104,31 +107,32 @@ def main() -> None:
             if backend not in args.backends and not args.config:
                 continue
             options = dict(options)
-            beside = not options.pop("sequential", False)  # sequential=true: the ground truth before the renderer
+            ground_truth = "before" if options.pop("sequential", False) else options.pop("ground_truth", "beside")
             be = make_backend(backend, **options)
             make_backend(backend, **{**options, "spp": 1}).render(scenes[0], meshes[0], seed=0)  # compiles kernels / loads Cycles
-            runs.append((name, backend, options, limit, be, beside))
+            runs.append((name, backend, options, limit, be, ground_truth))
         # Scenes outer, configurations inner: a drift of the machine's speed over the run (shared hosts drift by
         # tens of %) falls on every configuration alike. Each sample starts with no texture cached, as a
         # worker's next scene does.
         timed = {run[0]: ([], [], []) for run in runs}
         with tempfile.TemporaryDirectory() as tmp:
             for k, s in enumerate(scenes):
-                for name, _, _, limit, be, beside in runs:
+                for name, _, _, limit, be, ground_truth in runs:
                     if limit is not None and k >= limit:
                         continue
                     clear_image_cache()
                     t0 = time.perf_counter()
-                    tm = render_sample(Path(tmp) / name / f"{k:06d}", s, be, k, {"bench": True}, beside=beside)
+                    tm = render_sample(Path(tmp) / name / f"{k:06d}", s, be, k, {"bench": True}, ground_truth=ground_truth)
                     total = time.perf_counter() - t0
                     totals, outside, stages = timed[name]
                     totals.append(total)
                     outside.append(total - tm["render_views_s"])  # scene build, GT and writing
-                    stages.append([tm.get(k, 0.0) for k in STAGES])
+                    stages.append([tm.get(k) or 0.0 for k in STAGES])
         for name, backend, options, _, be, _ in runs:
             totals, outside, stages = timed[name]
             entry = {
                 "pair_s": float(np.mean(totals)),
+                "pair_s_each": [round(x, 3) for x in totals],  # per scene: pair two configurations scene by scene
                 "pairs_per_min": 60.0 / float(np.mean(totals)),
                 "pairs_per_hour": 3600.0 / float(np.mean(totals)),
                 "outside_render_share": float(np.sum(outside) / np.sum(totals)),

@@ -3,7 +3,7 @@ and the backend options it applies."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields, make_dataclass
 from pathlib import Path
 from typing import Literal
 
@@ -19,27 +19,15 @@ class DatasetError(UserError, ValueError):
 
 
 @dataclass
-class DatasetConfig:
+class _DatasetFields:
     preset: str = "tabletop"
     num_scenes: int = 8
     seed: int = 0
     backend: Literal[tuple(BACKENDS)] = "mitsuba"  # the registry's names (render.backends.BACKENDS)
     spp: int | None = None  # samples per pixel; None: the preset's (room: 8 denoised with Mitsuba), else DEFAULT_SPP
     max_depth: int = 32  # light-path bounces; glass needs many
-    exr: bool = False  # also write linear left.exr/right.exr
-    # Backend-specific options; None = not given (the backend's default). Giving one the backend does not take
-    # is an error (see render.backends), so what the manifest records is what was applied. Choices are the
-    # options class's own (option_type).
-    variant: str | None = None  # Mitsuba variant; default: best available
-    rr_depth: int | None = None  # Mitsuba: Russian roulette from this path depth (default 5)
-    device: option_type("device") | None = None  # Blender: Cycles device (Mitsuba picks cuda by variant)
     denoise: bool | None = None  # OIDN on both views (both backends); None: the preset's default (room: on)
-    guide_spp: int | None = None  # Mitsuba: samples per pixel of the denoiser's guides (default 4)
-    light_sampling: option_type("light_sampling") | None = None  # Mitsuba: how light samples pick a light
-    media: option_type("media") | None = None  # Mitsuba: the integrator of scenes with media
-    sampler: option_type("sampler") | None = None  # Mitsuba: stratified samples where multijitter keeps spp
-    adaptive: bool | None = None  # Blender: adaptive sampling
-    threads: int | None = None  # Blender: fixed CPU thread count
+    exr: bool = False  # also write linear left.exr/right.exr
     # Lighting set-ups per scene (scenes.illumination): the same geometry and cameras, ground truth computed once
     illuminations: int = 1
     scene: SceneConfig = field(default_factory=SceneConfig)
@@ -49,13 +37,27 @@ class DatasetConfig:
             raise ValueError("num_scenes: expected >= 0")
         if self.seed < 0:
             raise ValueError(f"seed: expected an integer >= 0, got {self.seed}")
-        for name in ("rr_depth", "threads", "guide_spp"):
-            if getattr(self, name) is not None and getattr(self, name) < 1:
+        for name in BACKEND_OPTIONS:  # every integer option of a backend counts something (depths, samples, threads)
+            if isinstance(getattr(self, name), int) and not isinstance(getattr(self, name), bool) and getattr(self, name) < 1:
                 raise ValueError(f"{name}: expected >= 1, got {getattr(self, name)}")
         if (self.spp is not None and self.spp < 1) or self.max_depth < 1:
             raise ValueError("spp/max_depth: expected >= 1")
         if not 1 <= self.illuminations <= 64:
             raise ValueError(f"illuminations: expected 1..64, got {self.illuminations}")
+
+
+# Each backend's own options, declared once on its options class (render.backends, with their types, choices and
+# help), are fields of the dataset config: None = not given, the backend's (or the preset's) default. Giving one
+# the backend does not take is an error (render.backends.backend_options), so what the manifest records is what
+# was applied.
+BACKEND_OPTIONS = [name for name in option_fields() if name not in {f.name for f in fields(_DatasetFields)}]
+DatasetConfig = make_dataclass(
+    "DatasetConfig",
+    [(name, option_type(name) | None, field(default=None)) for name in BACKEND_OPTIONS],
+    bases=(_DatasetFields,),
+)
+DatasetConfig.__module__ = __name__  # where pickle (the workers) finds it
+DatasetConfig.__doc__ = "What `clearstereo render` is asked for (a preset, a file, --set and flags, layered)."
 
 
 # Flags of `clearstereo render` and the config field each one sets; a backend's own options

@@ -25,7 +25,7 @@ from clearstereo.dataset.user_files import check_user_files, mirror_user_folders
 from clearstereo.dataset.workers import die_with_parent, render_index, worker_backend, worker_render
 from clearstereo.errors import UserError
 from clearstereo.fileio import check_writable_dir, write_json
-from clearstereo.render.backends import mitsuba_refusal
+from clearstereo.render.backends import BACKENDS, world_refusal
 from clearstereo.sample_format import sample_dir, sample_folders
 from clearstereo.schema import SchemaError, from_dict
 
@@ -79,12 +79,12 @@ def prepare(out: Path, cfg: DatasetConfig, overwrite: bool = False):
     library = load_library(cfg.scene.materials.library)
     effective = with_dataset_folders(out, cfg)
     validate(effective.scene, library)
-    if effective.scene.layout == "blend" and cfg.backend == "mitsuba":
-        from clearstereo.scenes.blendroom import mitsuba_refusals
+    if effective.scene.layout == "blend" and not BACKENDS[cfg.backend][0].DRAWS_BLEND_ITSELF:
+        from clearstereo.scenes.blendroom import translation_refused
 
-        refused = mitsuba_refusals(effective.scene, library)
-        if refused:
-            raise SchemaError(mitsuba_refusal(Path(effective.scene.world.blend).name, refused))
+        refusal = world_refusal(cfg.backend, Path(effective.scene.world.blend).name, translation_refused(effective.scene, library))
+        if refusal:
+            raise SchemaError(refusal)
     backend = worker_backend(cfg)  # builds it: a missing renderer, variant or GPU fails here
     manifest = None if overwrite else read_manifest(out)
     if manifest is not None:

@@ -9,6 +9,7 @@ import socket
 import time
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
+from typing import Literal
 
 import numpy as np
 
@@ -150,12 +151,21 @@ def _ground_truth_files(folder: Path, scene: Scene, meshes) -> float:
 
 
 def render_sample(
-    final: Path, scene: Scene, backend, render_seed: int, meta: dict, exr: bool = False, relit: list[Scene] = (), beside: bool = True
+    final: Path,
+    scene: Scene,
+    backend,
+    render_seed: int,
+    meta: dict,
+    exr: bool = False,
+    relit: list[Scene] = (),
+    ground_truth: Literal["beside", "before", "skip"] = "beside",
 ) -> dict:
     """Render `scene` into the folder `final` atomically (temp folder, then rename). Returns the timings.
     `relit`: the same scene under further illuminations (scenes.illumination), rendered into
-    illuminations/<k>/ with the ground truth of `scene`, which they share. `beside`: the ground truth in a
-    thread beside the renderer (False: before it, as it used to run; the files are the same)."""
+    illuminations/<k>/ with the ground truth of `scene`, which they share. `ground_truth`: computed in a
+    thread beside the renderer, or before it (as it used to run; the files are the same), or skipped (a
+    bench's measure of what the ground truth costs a pair: the folder then has no labels)."""
+    beside = ground_truth == "beside"
     final = Path(final)
     tmp = final.with_name(f"{TEMP}{final.name}-{socket.gethostname()}-{os.getpid()}")
     if tmp.exists():
@@ -169,7 +179,7 @@ def render_sample(
         # let the other run, and the renderer's single-threaded scene translation (textures) leaves a core free.
         with ThreadPoolExecutor(1, thread_name_prefix="ground-truth") as pool:
             pending = pool.submit(_ground_truth_files, tmp, scene, meshes) if beside else None
-            gt_s = None if beside else _ground_truth_files(tmp, scene, meshes)
+            gt_s = _ground_truth_files(tmp, scene, meshes) if ground_truth == "before" else None
             t_render = time.perf_counter()
             images = backend.render(scene, meshes, seed=render_seed)
             t2 = time.perf_counter()

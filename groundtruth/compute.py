@@ -72,10 +72,11 @@ def compute_ground_truth(scene: Scene, meshes: list[TriangleMesh] | None = None,
         if view == "left":
             origins, dirs, prim_left = o, d, prim
     obj = np.where(prim_left >= 0, caster.owner[np.maximum(prim_left, 0)], -1)
-    behind, layer_depth, layer_obj = _layers(caster, cut, origins, dirs, prim_left, depth["left"], obj, transparent)
+    behind, steps = _layers(caster, cut, origins, dirs, prim_left, depth["left"], obj, transparent)
     visible = _visible_in_right(caster, cut, rig, origins, dirs, prim_left, depth["left"])
 
     f32 = lambda a: a.reshape(h, w).astype(np.float32)  # noqa: E731
+    layers_disp, layers_class, layers_instance = _layer_maps(depth["left"], obj, steps, rig, classes)
     return GroundTruth(
         depth_left=f32(depth["left"]),
         depth_right=f32(depth["right"]),
@@ -87,19 +88,19 @@ def compute_ground_truth(scene: Scene, meshes: list[TriangleMesh] | None = None,
         class_left=classes[obj].reshape(h, w),
         instance_left=(obj + 1).astype(np.uint16).reshape(h, w),
         material_left=material_ids[obj].reshape(h, w),
-        layers_disp=np.stack([f32(_disparity(d, rig.fx, rig.baseline)) for d in layer_depth]),
-        layers_class=np.stack([classes[o].reshape(h, w) for o in layer_obj]),
-        layers_instance=np.stack([(o + 1).astype(np.uint16).reshape(h, w) for o in layer_obj]),
+        layers_disp=layers_disp,
+        layers_class=layers_class,
+        layers_instance=layers_instance,
     )
 
 
 def _layers(caster: RayCaster, cut: Cutouts | None, origins, dirs, prim_left, depth_left, obj, transparent):
     """Walk through transparent surfaces along the same straight ray; distances stay exact because each new
     hit is re-measured from the camera origin, not accumulated. Every surface crossed is a layer (0 = the first
-    surface), up to and including the first opaque one. Returns (behind depth, layer depths, layer objects)."""
-    n = len(depth_left)
+    surface), up to and including the first opaque one. Returns (behind depth, the layers after the first:
+    per step, the rays still walking, their depth there (0: nothing more) and object (-1))."""
     behind = depth_left.copy()
-    layer_depth, layer_obj = [depth_left.copy()], [obj.copy()]
+    steps = []
     idx = np.nonzero(transparent[obj])[0]
     t_cur = depth_left[idx]
     seen_prim = np.full((len(idx), RECENT), -1, dtype=np.int64)  # the last faces crossed, newest first
@@ -113,16 +114,23 @@ def _layers(caster: RayCaster, cut: Cutouts | None, origins, dirs, prim_left, de
         hit = p2 >= 0
         behind[idx] = np.where(hit, t_new, 0.0)
         owner = np.where(hit, caster.owner[np.maximum(p2, 0)], -1)
-        ld, lo = np.zeros(n), np.full(n, -1, dtype=np.int64)
-        ld[idx], lo[idx] = np.where(hit, t_new, 0.0), owner
-        layer_depth.append(ld)
-        layer_obj.append(lo)
+        steps.append((idx, np.where(hit, t_new, 0.0), owner))
         keep = hit & transparent[owner]
         seen_prim = np.concatenate([p2[:, None], seen_prim[:, :-1]], 1)[keep]
         seen_t = np.concatenate([t_new[:, None], seen_t[:, :-1]], 1)[keep]
         idx, t_cur = idx[keep], t_new[keep]
     behind[idx] = 0.0  # more layers than the limit: no valid label
-    return behind, layer_depth, layer_obj
+    return behind, steps
+
+
+def _layer_maps(depth_left, obj, steps, rig, classes):
+    """(L, H, W) disparity (0 = no such layer), Booster class (255) and object index + 1 (0) of every layer."""
+    shape = (1 + len(steps), rig.height * rig.width)
+    disp, cls, inst = np.zeros(shape, np.float32), np.full(shape, 255, np.uint8), np.zeros(shape, np.uint16)
+    disp[0], cls[0], inst[0] = _disparity(depth_left, rig.fx, rig.baseline), classes[obj], obj + 1
+    for k, (idx, depth, owner) in enumerate(steps, start=1):
+        disp[k, idx], cls[k, idx], inst[k, idx] = _disparity(depth, rig.fx, rig.baseline), classes[owner], owner + 1
+    return (a.reshape(-1, rig.height, rig.width) for a in (disp, cls, inst))
 
 
 def _visible_in_right(caster: RayCaster, cut: Cutouts | None, rig, origins, dirs, prim_left, depth_left) -> np.ndarray:

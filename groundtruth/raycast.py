@@ -11,9 +11,15 @@ candidates from a multi-level grid of triangle bounding boxes.
 
 from __future__ import annotations
 
+import os
+from concurrent.futures import ThreadPoolExecutor
+
 import numpy as np
 
+from clearstereo.groundtruth.kernels import cells_near, plane_t, window_crossings
 from clearstereo.scenes.mesh import TriangleMesh
+
+PER_THREAD = 65536  # rays: a batch is split among threads only where each gets at least this many
 
 
 class RayCaster:
@@ -34,35 +40,36 @@ class RayCaster:
             EmbreeMesh(self._scene, np.ascontiguousarray(self.tri, dtype=np.float32))
 
     def exact_t(self, prim: np.ndarray, origins: np.ndarray, dirs: np.ndarray) -> np.ndarray:
-        """Float64 distance along `dirs` from `origins` to the plane of triangle `prim` (prim >= 0)."""
-        n = self.normal[prim]
-        return np.einsum("ij,ij->i", n, self.v0[prim] - origins) / np.einsum("ij,ij->i", n, dirs)
+        """Float64 distance along `dirs` from `origins` to the plane of triangle `prim` (inf where prim < 0)."""
+        return plane_t(prim, self.normal, self.v0, origins, dirs)
 
     def intersect(self, origins: np.ndarray, dirs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """First hit of each ray: (t float64, primitive index int64, -1 where nothing is hit)."""
-        n = len(origins)
-        t = np.full(n, np.inf)
-        if self._scene is None or n == 0:
-            return t, np.full(n, -1, dtype=np.int64)
-        prim = np.asarray(
-            self._scene.run(np.ascontiguousarray(origins, np.float32), np.ascontiguousarray(dirs, np.float32)),
-            dtype=np.int64,
-        )
-        hit = prim >= 0
-        t[hit] = self.exact_t(prim[hit], origins[hit], dirs[hit])
-        return t, prim
+        if self._scene is None or len(origins) == 0:
+            return np.full(len(origins), np.inf), np.full(len(origins), -1, dtype=np.int64)
+        prim = self._run(origins, dirs).astype(np.int64)
+        return self.exact_t(prim, origins, dirs), prim
 
     def occluded(self, origins: np.ndarray, dirs: np.ndarray, tfar: float) -> np.ndarray:
         """True where something is hit with 0 < t < tfar."""
         if self._scene is None or len(origins) == 0:
             return np.zeros(len(origins), dtype=bool)
-        res = self._scene.run(
-            np.ascontiguousarray(origins, np.float32),
-            np.ascontiguousarray(dirs, np.float32),
-            dists=np.full(len(origins), tfar, np.float32),
-            query="OCCLUDED",
-        )
-        return np.asarray(res) != -1
+        return self._run(origins, dirs, dists=np.full(len(origins), tfar, np.float32), query="OCCLUDED") != -1
+
+    def _run(self, origins: np.ndarray, dirs: np.ndarray, dists=None, query: str = "INTERSECT") -> np.ndarray:
+        """Embree's answer per ray (primitive index, -1 = none), large batches in threads: Embree lets go of
+        the interpreter's lock, and each ray's answer is its own, so the split changes no result."""
+        o, d = np.ascontiguousarray(origins, np.float32), np.ascontiguousarray(dirs, np.float32)
+        parts = min(os.cpu_count() or 1, len(o) // PER_THREAD)
+        if parts < 2:
+            return np.asarray(self._scene.run(o, d, dists=dists, query=query))
+        bounds = np.linspace(0, len(o), parts + 1).astype(int)
+        chunks = [slice(a, b) for a, b in zip(bounds[:-1], bounds[1:])]
+        with ThreadPoolExecutor(parts, thread_name_prefix="embree") as pool:
+            out = pool.map(
+                lambda c: np.asarray(self._scene.run(o[c], d[c], dists=None if dists is None else dists[c], query=query)), chunks
+            )
+            return np.concatenate(list(out))
 
     def near_hits(self, origins: np.ndarray, dirs: np.ndarray, t_lo: np.ndarray, t_hi: np.ndarray):
         """Every (ray, triangle) crossing with t_lo <= t <= t_hi, by float64 Moller-Trumbore (edges included).
@@ -78,43 +85,20 @@ class RayCaster:
             # than most queries
             self._grid = _TriangleGrid(self.tri, margin=max(8 * reach, 2 * (self._grid.margin if self._grid else 0.0)))
         mid = origins + (0.5 * (t_lo + t_hi))[:, None] * dirs
-        ray, prim = self._grid.candidates(mid)
-        # the plane's distance from the window's midpoint first: cheap, and most candidates fail it
-        off = np.einsum("ij,ij->i", self._grid.unit_normal[prim], mid[ray]) - self._grid.plane[prim]
-        near = np.abs(off) <= half[ray] * 1.01 + 1e-12
-        ray, prim = ray[near], prim[near]
-        t = _moller_trumbore(self.tri[prim], origins[ray], dirs[ray])
-        ok = (t >= t_lo[ray]) & (t <= t_hi[ray])
-        return ray[ok], prim[ok], t[ok]
+        grid = self._grid
+        return window_crossings(grid.packed, grid.unit_normal, grid.plane, self.tri, origins, dirs, mid, half, t_lo, t_hi)
 
 
-def _moller_trumbore(tri: np.ndarray, o: np.ndarray, d: np.ndarray) -> np.ndarray:
-    """Float64 ray-triangle distance per row (inf where the ray misses; edges and vertices count as hits)."""
-    e1, e2 = tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]
-    p = np.cross(d, e2)
-    det = np.einsum("ij,ij->i", p, e1)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        inv = 1.0 / det
-        s = o - tri[:, 0]
-        u = np.einsum("ij,ij->i", s, p) * inv
-        q = np.cross(s, e1)
-        v = np.einsum("ij,ij->i", d, q) * inv
-        t = np.einsum("ij,ij->i", e2, q) * inv
-    ok = (det != 0) & (u >= 0) & (v >= 0) & (u + v <= 1)
-    return np.where(ok, t, np.inf)
-
-
-def _near_triangle(p: np.ndarray, tri: np.ndarray, n: np.ndarray, r: float) -> np.ndarray:
-    """Conservative: False only where point p is farther than r from triangle tri (unit normal n): off its
-    plane by more than r, or more than r outside one of its edges within the plane."""
-    ok = np.abs(np.einsum("ij,ij->i", n, p - tri[:, 0])) <= r
+def _edge_normals(tri: np.ndarray, n: np.ndarray) -> np.ndarray:
+    """(N, 3, 3): per triangle, the unit in-plane normal of each edge (vertex e to e+1), pointing away from
+    the third vertex whatever the winding."""
+    out = np.empty_like(tri)
     for a, b in ((0, 1), (1, 2), (2, 0)):
-        edge = tri[:, b] - tri[:, a]
-        out = np.cross(edge, n)  # in the plane, pointing away from the third vertex for either winding below
-        out *= np.sign(np.einsum("ij,ij->i", out, tri[:, a] - tri[:, 3 - a - b]))[:, None]
-        out /= np.maximum(np.linalg.norm(out, axis=1, keepdims=True), 1e-300)
-        ok &= np.einsum("ij,ij->i", out, p - tri[:, a]) <= r
-    return ok
+        o = np.cross(tri[:, b] - tri[:, a], n)
+        o *= np.sign(np.einsum("ij,ij->i", o, tri[:, a] - tri[:, 3 - a - b]))[:, None]
+        o /= np.maximum(np.linalg.norm(o, axis=1, keepdims=True), 1e-300)
+        out[:, a] = o
+    return out
 
 
 class _TriangleGrid:
@@ -136,35 +120,30 @@ class _TriangleGrid:
         extent = float(np.abs(np.concatenate([lo, hi])).max())
         self.base = max(float(np.median(size)), extent / (self.OFFSET >> 1), 1e-9)  # keys stay within 21 bits
         level = np.maximum(np.ceil(np.log(size / (self.base * (self.PER_AXIS - 1))) / np.log(4.0)), 0).astype(np.int64)
-        self.levels = []
+        # Packed for the compiled lookup (kernels.window_crossings), the levels one after another: cell sizes,
+        # where each level's rows start, each row's cell key (sorted within a level) and where its triangles
+        # start in the triangle ids.
+        cells, level_first, keys, first, tri_ids, listed = [], [0], [], [], [], 0
         for lev in np.unique(level):
             ids = np.nonzero(level == lev)[0]
             cell = self.base * 4.0**lev
             a, b = np.floor(lo[ids] / cell).astype(np.int64), np.floor(hi[ids] / cell).astype(np.int64)
-            count = b - a + 1
-            total = count.prod(1)
-            owner = np.repeat(np.arange(len(ids)), total)
-            k = np.arange(len(owner)) - np.repeat(np.cumsum(total) - total, total)  # index within each box
-            cx, rest = k % count[owner, 0], k // count[owner, 0]
-            cy, cz = rest % count[owner, 1], rest // count[owner, 1]
-            ijk = a[owner] + np.stack([cx, cy, cz], 1)
-            near = _near_triangle((ijk + 0.5) * cell, tri[ids[owner]], normal[ids[owner]], cell * 0.8661 + margin)
-            owner, keys = owner[near], self._key(ijk[near])
-            order = np.argsort(keys, kind="stable")
-            self.levels.append((cell, keys[order], ids[owner[order]]))
+            sel, n = tri[ids], normal[ids]
+            owner, ijk = cells_near(a, b - a + 1, sel, n, _edge_normals(sel, n), cell, cell * 0.8661 + margin)
+            k = self._key(ijk)
+            order = np.argsort(k, kind="stable")
+            k = k[order]
+            row_first = np.flatnonzero(np.r_[True, k[1:] != k[:-1]])  # a row per cell: where its triangles start
+            row_keys = k[row_first]
+            cells.append(cell)
+            level_first.append(level_first[-1] + len(row_keys))
+            keys.append(row_keys)
+            first.append(listed + row_first)
+            tri_ids.append(ids[owner[order]])
+            listed += len(order)
+        first.append([listed])
+        self.packed = (np.array(cells), np.array(level_first), *map(np.concatenate, (keys, first, tri_ids)), self.OFFSET)
 
     def _key(self, ijk: np.ndarray) -> np.ndarray:
         ijk = ijk + self.OFFSET
         return (ijk[:, 0] << 42) | (ijk[:, 1] << 21) | ijk[:, 2]
-
-    def candidates(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        rays, prims = [], []
-        for cell, keys, tri_ids in self.levels:
-            q = self._key(np.floor(points / cell).astype(np.int64))
-            start, stop = np.searchsorted(keys, q, "left"), np.searchsorted(keys, q, "right")
-            count = stop - start
-            ray = np.repeat(np.arange(len(points)), count)
-            k = np.arange(len(ray)) - np.repeat(np.cumsum(count) - count, count)
-            rays.append(ray)
-            prims.append(tri_ids[start[ray] + k])
-        return np.concatenate(rays), np.concatenate(prims)

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from clearstereo.groundtruth.kernels import nearest_fresh
 from clearstereo.groundtruth.raycast import RayCaster
 from clearstereo.materials.spec import Material
 from clearstereo.materials.surface_maps import opacity_at
@@ -19,14 +20,6 @@ RECENT = 16  # faces remembered per ray so that none is counted twice
 MAX_HOLES = 64  # cut-out holes passed along one ray before it counts as a miss (a stack of leaves)
 
 
-def _nearest_per_ray(ray: np.ndarray, prim: np.ndarray, t: np.ndarray, owner: np.ndarray):
-    """The nearest candidate of each ray; exact ties go to the lower object index, then the lower triangle."""
-    order = np.lexsort((prim, owner, t, ray))
-    ray, prim = ray[order], prim[order]
-    first = np.r_[True, ray[1:] != ray[:-1]] if len(ray) else np.zeros(0, bool)
-    return ray[first], prim[first]
-
-
 def next_hits(caster: RayCaster, o, d, t_cur, seen_prim, seen_t) -> tuple[np.ndarray, np.ndarray]:
     """The next face along each ray after the one at `t_cur`: the nearest not yet crossed within the restart
     gap (float64), else Embree's first hit beyond it. A face is crossed once: faces in `seen_prim`, and faces
@@ -35,21 +28,10 @@ def next_hits(caster: RayCaster, o, d, t_cur, seen_prim, seen_t) -> tuple[np.nda
     scale = np.maximum(t_cur, 1.0)
     eps, same = RESTART * scale, SAME_CROSSING * scale
     ray, p, tt = caster.near_hits(o, d, t_cur - same, t_cur + eps)
-    owner = caster.owner[p]
-    sp = seen_prim[ray]
-    repeat = (sp == p[:, None]) | (
-        (sp >= 0) & (caster.owner[np.maximum(sp, 0)] == owner[:, None]) & (np.abs(seen_t[ray] - tt[:, None]) <= same[ray, None])
-    )
-    fresh = ~repeat.any(1)
-    ray, p = _nearest_per_ray(ray[fresh], p[fresh], tt[fresh], owner[fresh])
-    prim = np.full(len(o), -1, dtype=np.int64)
-    prim[ray] = p
+    prim = nearest_fresh(len(o), ray, p, tt, caster.owner, seen_prim, seen_t, same)
     rest = np.nonzero(prim < 0)[0]
     _, prim[rest] = caster.intersect(o[rest] + (t_cur[rest] + eps[rest])[:, None] * d[rest], d[rest])
-    t = np.full(len(o), np.inf)
-    hit = prim >= 0
-    t[hit] = caster.exact_t(prim[hit], o[hit], d[hit])
-    return prim, t
+    return prim, caster.exact_t(prim, o, d)
 
 
 def _has_holes(m: Material) -> bool:

@@ -21,8 +21,8 @@ Images may be read through a Mapping node of the UV map (one per material: the r
 moves the part's UVs, `materials.blendtree`). Where it is not what Cycles renders (mixtures, partial
 metalness or transmission, coats, alpha on glass, a specular tint, emission on a surface, textures other than
 an sRGB base colour image, a normal map image, an alpha image, or a metal's or glass's roughness image), the
-record says why in `mitsuba` and the Mitsuba backend refuses the scene with that line; nothing is silently
-replaced.
+record says why in `mitsuba` and backends that draw our material rather than the file's (Mitsuba) refuse the
+scene with that line (render.backends.world_refusal); nothing is silently replaced.
 """
 
 from __future__ import annotations
@@ -254,9 +254,13 @@ def override_for(name: str, overrides: dict[str, str]) -> tuple[str, str] | None
     return None
 
 
-def blend_material(name: str, tree: dict | None, overrides: dict[str, str], library: dict[str, dict], rng) -> tuple[Material, dict]:
-    """Our material for Blender material `name` and its record (class, kind, where it came from, and whether
-    Mitsuba draws it as Cycles renders it). Unclassifiable trees raise Unclassified unless overridden."""
+def blend_material(
+    name: str, tree: dict | None, overrides: dict[str, str], library: dict[str, dict], rng
+) -> tuple[Material, dict, list[str]]:
+    """Our material for Blender material `name`, its record (class, kind, where it came from, and whether a
+    backend drawing our material, not the file's, draws it as Cycles renders it: `mitsuba`) and what our
+    material does not hold of the file's (empty: nothing). Unclassifiable trees raise Unclassified unless
+    overridden."""
     hit = override_for(name, overrides)
     if hit is not None:
         pattern, value = hit
@@ -266,7 +270,7 @@ def blend_material(name: str, tree: dict | None, overrides: dict[str, str], libr
             from clearstereo.materials.library import material_rand
 
             m = material_rand(rng, library[value], f"scene.world.materials.{pattern}")
-        record = {"from": f"override {pattern!r} -> {value}", "mitsuba": f"renders the override {value!r}"}
+        record, refusals = {"from": f"override {pattern!r} -> {value}", "mitsuba": f"renders the override {value!r}"}, []
     else:
         m, refusals, source, mapping = _surface(name, tree)
         record = {"from": source, "mitsuba": "as Cycles" if not refusals else "refused: " + "; ".join(refusals)}
@@ -281,4 +285,4 @@ def blend_material(name: str, tree: dict | None, overrides: dict[str, str], libr
         record["cut_out"] = m.alpha_map.path
     if not math.isfinite(m.roughness):
         raise Unclassified(f"material {name!r}: roughness is not finite")
-    return m, record
+    return m, record, refusals

@@ -2,7 +2,8 @@
 
 The file's triangles become one object per material (shape kind `blend`, family `world`), classed by
 `materials.blendmat`; its lights and world are converted for renderers other than Blender, which renders the
-file itself, and what Mitsuba would not draw as Cycles renders it is listed (`mitsuba_refusals`). Supports,
+file itself, and what the translation does not hold as Cycles renders it is listed (`translation_refused`;
+`scene.info.world.mitsuba_refusals`, what a backend drawing the translation, Mitsuba, refuses). Supports,
 placement and the rig come from the geometry (`scenes.worldgeometry`); or the rig is one of the file's cameras
 (`world.cameras`), the objects standing where it sees a support.
 """
@@ -28,7 +29,7 @@ def _materials(b, cfg, world: BlendWorld) -> tuple[dict, list[str]]:
     records, refusals = {}, []
     for name in world.groups:
         try:
-            m, rec = blend_material(name, world.materials.get(name), cfg.world.materials, b.library, b.rng)
+            m, rec, refused = blend_material(name, world.materials.get(name), cfg.world.materials, b.library, b.rng)
         except Unclassified as e:
             raise SchemaError(f"{_where(cfg)}: {e}; name it in scene.world.materials (a pattern -> a material kind or template)") from None
         key = f"world_{len(b.materials):03d}"
@@ -36,8 +37,8 @@ def _materials(b, cfg, world: BlendWorld) -> tuple[dict, list[str]]:
         params = {"path": str(world.path), "material": name, **({"uv_transform": rec["uv_transform"]} if "uv_transform" in rec else {})}
         b.add(f"world_{name}", "world", Shape("blend", params), trs(), material=key)
         records[name] = {"key": key, "triangles": len(world.groups[name].faces), **rec}
-        if rec["mitsuba"].startswith("refused"):
-            refusals.append(f"material {name!r}: {rec['mitsuba'][len('refused: ') :]}")
+        if refused:
+            refusals.append(f"material {name!r}: {'; '.join(refused)}")
     return records, refusals
 
 
@@ -165,9 +166,9 @@ class _Discard:
         pass
 
 
-def mitsuba_refusals(cfg, library: dict) -> list[str]:
-    """What of the config's .blend world the Mitsuba backend would not draw as Cycles renders it (the same for
-    every sample): checked before anything is written."""
+def translation_refused(cfg, library: dict) -> list[str]:
+    """What of the config's .blend world its translation into our scene does not hold as Cycles renders it (the
+    same for every sample), for backends that draw the translation: checked before anything is written."""
     return _convert(_Discard(library), cfg, read_blend(cfg.world.blend))[1]
 
 
@@ -236,7 +237,7 @@ def blend_rand(rng_cam, rng_obj, rng_light, cfg, b) -> StereoRig:
         "camera": camera_name,
         "objects_placed": len(placed),
         "materials": records,
-        "mitsuba_refusals": refusals,
+        "mitsuba_refusals": refusals,  # the name Mitsuba's refusal reads (render.backends.world_refusal)
     }
     return rig
 

@@ -25,6 +25,11 @@ class Family:
     # weight, refused while it has none, and its files checked by `check` (raises ValueError) before any sample.
     folder: str | None = None
     check: Callable[[str], None] | None = None
+    # (section, parts -> dict): what scene.info[section] records of each kind of it a scene places
+    record: tuple[str, Callable[[list], dict]] | None = None
+    # rooms place their share of it right after the glass, where the camera sees the main support, before
+    # the clutter fills the view
+    early: bool = False
 
 
 FAMILIES: dict[str, Family] = {}
@@ -58,6 +63,12 @@ def _asset(rng, cfg):
     return asset_rand(rng, cfg.objects.asset_dir)
 
 
+def _asset_record(parts: list) -> dict:
+    from clearstereo.scenes.assets import asset_record
+
+    return asset_record(parts)
+
+
 def _check_assets(folder: str) -> None:
     from clearstereo.scenes.assets import check_assets
 
@@ -79,11 +90,15 @@ register("mesh", _single_part("mesh"), folder="mesh_dir", check=_check_meshes)
 register("container", _container, glass=True, occluder=True)
 for _name, _sampler in everyday.EVERYDAY.items():
     register(_name, lambda rng, cfg, s=_sampler: s(rng), occluder=_name in ("mug", "carton", "can"))
-register("asset", _asset, folder="asset_dir", check=_check_assets)
+register("asset", _asset, folder="asset_dir", check=_check_assets, record=("assets", _asset_record), early=True)
 
 
 def glass_families() -> frozenset[str]:
     return frozenset(f for f, family in FAMILIES.items() if family.glass)
+
+
+def early_families() -> tuple[str, ...]:
+    return tuple(f for f, family in FAMILIES.items() if family.early)
 
 
 def occluder_families() -> tuple[str, ...]:

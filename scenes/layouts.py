@@ -18,7 +18,7 @@ from clearstereo.scenes.builder import Builder
 from clearstereo.scenes.config import SceneConfig
 from clearstereo.scenes.families import FAMILIES
 from clearstereo.scenes.lights import add_sun, colour_temperature, key_light
-from clearstereo.scenes.placement import bounds, place_objects, rig_rand
+from clearstereo.scenes.placement import Resting, bounds, place_objects, rig_rand
 from clearstereo.scenes.room import room_rand
 from clearstereo.scenes.scene import (
     Environment,
@@ -86,22 +86,10 @@ def tabletop_rand(rng_cam, rng_obj, rng_light, cfg: SceneConfig, b: Builder) -> 
     wall_y = rng_obj.uniform(0.35, 0.9)
     rx = np.array([[1.0, 0, 0], [0, 0, -1], [0, 1, 0]])  # quad +z -> -y: the wall faces the camera
     b.add("wall", "background", Shape("quad", {"size": [4.0, 2.5], "uv_scale": 4.0 * tex}), trs((0, wall_y, 1.25), rx))
-    scale_lo, scale_hi = cfg.objects.scale
 
     def propose(rng, family, shape, vertices):
-        s = float(rng.uniform(scale_lo, scale_hi))
-        rot = fam.yaw(rng.uniform(0, 2 * np.pi))
-        lying = FAMILIES[family].lying_prob
-        if lying > 0 and shape.kind == "cylinder" and rng.random() < lying:
-            rot = rot @ fam.lying_flat()
-        lo, hi = bounds(vertices, rot, s)
-        radius = float(np.linalg.norm((hi - lo)[:2]) / 2)
-        xy = np.array([rng.uniform(-0.3, 0.3), rng.uniform(-0.25, wall_y - radius - 0.01)])
-        offset = -(lo + hi) / 2
-        # Resting 0.5 mm above the table: a glass bottom coplanar with the table would make both the renderer
-        # and the behind-the-glass ground truth pick either surface at random (z-fighting).
-        pos = np.array([xy[0] + offset[0], xy[1] + offset[1], -lo[2] + fam.TABLE_GAP])
-        return np.array([xy[0], xy[1], 0.0]), radius, np.asarray(trs(pos, rot, s))
+        obj = Resting.draw(rng, cfg, vertices, FAMILIES[family].lying_prob if shape.kind == "cylinder" else 0.0)
+        return obj.at(np.array([rng.uniform(-0.3, 0.3), rng.uniform(-0.25, wall_y - obj.radius - 0.01)]), 0.0)
 
     place_objects(rng_obj, cfg, b, propose)
     _area_lights(rng_light, cfg, b, target, (1.2, 1.8), 0.8)

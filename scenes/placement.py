@@ -1,13 +1,17 @@
 """What the layouts (tabletop, flying, room, a .blend world) share to fill a scene: one object of a family,
-its extent, rejection-sampled placement without overlap, and the stereo rig at a pose."""
+its extent, an object resting on a support, rejection-sampled placement without overlap, the stereo rig at a
+pose and a rig standing beside a table."""
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
+from clearstereo.scenes import objects as fam
 from clearstereo.scenes.config import SceneConfig
 from clearstereo.scenes.families import FAMILIES
-from clearstereo.scenes.scene import StereoRig
+from clearstereo.scenes.scene import StereoRig, trs
 from clearstereo.scenes.shapes import build_mesh
 
 
@@ -22,6 +26,51 @@ def pick(rng: np.random.Generator, weights: dict[str, float], where: str) -> str
 def bounds(vertices: np.ndarray, rotation: np.ndarray, scale: float) -> tuple[np.ndarray, np.ndarray]:
     v = vertices @ (rotation * scale).T
     return v.min(0), v.max(0)
+
+
+@dataclass
+class Resting:
+    """An object drawn to rest on a support: its scale and turn (cfg.objects.scale, a yaw; laid on its side
+    with probability `lying`), its box so turned, and the radius of its footprint."""
+
+    scale: float
+    rotation: np.ndarray
+    lo: np.ndarray
+    hi: np.ndarray
+    radius: float
+
+    @staticmethod
+    def draw(rng: np.random.Generator, cfg: SceneConfig, vertices: np.ndarray, lying: float = 0.0) -> Resting:
+        s = float(rng.uniform(*cfg.objects.scale))
+        rot = fam.yaw(rng.uniform(0, 2 * np.pi))
+        if lying > 0 and rng.random() < lying:
+            rot = rot @ fam.lying_flat()
+        lo, hi = bounds(vertices, rot, s)
+        return Resting(s, rot, lo, hi, float(np.linalg.norm((hi - lo)[:2]) / 2))
+
+    def at(self, xy: np.ndarray, top: float) -> tuple[np.ndarray, float, np.ndarray]:
+        """The proposal (for `place_objects`) standing at xy on a support whose top is at z = top: resting
+        objects.TABLE_GAP above it (a bottom coplanar with the support would z-fight, in the renderer and in
+        the behind-the-glass labels)."""
+        offset = -(self.lo + self.hi) / 2
+        pos = np.array([xy[0] + offset[0], xy[1] + offset[1], top - self.lo[2] + fam.TABLE_GAP])
+        return np.array([xy[0], xy[1], top]), self.radius, np.asarray(trs(pos, self.rotation, self.scale))
+
+
+def eye_beside(
+    rng: np.random.Generator, cfg: SceneConfig, centre: np.ndarray, radius: float, top: float, azimuth
+) -> tuple[np.ndarray, np.ndarray]:
+    """One draw of a rig standing beside a table, as Booster's stood: the disc (centre, radius) on its top fills
+    camera.fill of the image width from camera.distance, camera.height above the top, pitched down by
+    camera.pitch_deg, from the direction `azimuth(rng)` (radians). Returns (eye, target: the objects' mid height)."""
+    cam = cfg.camera
+    target = np.array([*centre, top + 0.06])
+    tan_half = np.tan(np.deg2rad(np.mean(cam.hfov_deg)) / 2)
+    dist = float(np.clip(radius / (rng.uniform(*cam.fill) * tan_half), *cam.distance))
+    pitch = np.deg2rad(rng.uniform(*cam.pitch_deg))
+    rise = float(np.clip(0.06 + dist * np.tan(pitch), *cam.height))
+    az = azimuth(rng)
+    return np.array([*(centre + dist * np.array([np.cos(az), np.sin(az)])), top + rise]), target
 
 
 def rig_rand(rng: np.random.Generator, cfg: SceneConfig, pose) -> StereoRig:
@@ -94,9 +143,8 @@ def place_objects(
                     b.add(f"{prefix}{family}{k}_{kind}", parts[0].family, parts[0].shape, transform, role=parts[0].role)
                 else:
                     b.add_parts(f"{prefix}{family}{k}_{kind}", parts, transform)
-                if family == "asset" and kind not in b.info.get("assets", {}):
-                    from clearstereo.scenes.assets import asset_record
-
-                    b.info.setdefault("assets", {})[kind] = asset_record(parts)
+                record = FAMILIES[family].record
+                if record is not None and kind not in b.info.get(record[0], {}):
+                    b.info.setdefault(record[0], {})[kind] = record[1](parts)
                 break
     return placed

@@ -8,12 +8,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from clearstereo.scenes import objects as fam
-from clearstereo.scenes.families import glass_families, occluder_families
+from clearstereo.scenes.families import early_families, glass_families, occluder_families
 from clearstereo.scenes.lights import add_sun, lamp_rand
-from clearstereo.scenes.placement import bounds, object_rand, parts_vertices, place_objects, rig_rand
+from clearstereo.scenes.placement import Resting, eye_beside, object_rand, parts_vertices, place_objects, rig_rand
 from clearstereo.scenes.room_shell import Shell, Support, ceiling_lights, glass_door, shell_rand
-from clearstereo.scenes.scene import StereoRig, look_at, to_matrix, trs
+from clearstereo.scenes.scene import StereoRig, look_at, to_matrix
 
 
 def _cluster(rng, cfg, sup: Support) -> tuple[np.ndarray, float]:
@@ -48,16 +47,11 @@ def _table_side_eye(rng, cfg, sup: Support, cluster, supports: list[Support], w:
     """A rig standing at the support: the cluster fills `fill` of the image width from 0.3-1.2 m (camera.distance),
     `height` above the support top, pitched down by `pitch_deg`, from the approached side within `azimuth_deg`;
     never inside furniture or a wall (tries again, then keeps the nearest clear spot in the room)."""
-    cam = cfg.camera
-    centre = sup.to_world(cluster[0])
-    target = np.array([*centre, sup.top + 0.06])  # about the objects' mid height
-    tan_half = np.tan(np.deg2rad(np.mean(cam.hfov_deg)) / 2)
+    front = np.arctan2(sup.front[1], sup.front[0])
     for _ in range(20):
-        dist = float(np.clip(cluster[1] / (rng.uniform(*cam.fill) * tan_half), *cam.distance))
-        pitch = np.deg2rad(rng.uniform(*cam.pitch_deg))
-        rise = float(np.clip(0.06 + dist * np.tan(pitch), *cam.height))
-        az = np.arctan2(sup.front[1], sup.front[0]) + np.deg2rad(rng.uniform(*cam.azimuth_deg))
-        eye = np.array([*(centre + dist * np.array([np.cos(az), np.sin(az)])), sup.top + rise])
+        eye, target = eye_beside(
+            rng, cfg, sup.to_world(cluster[0]), cluster[1], sup.top, lambda r: front + np.deg2rad(r.uniform(*cfg.camera.azimuth_deg))
+        )
         inside = (np.abs(eye[:2]) < [w / 2 - 0.15, d / 2 - 0.15]).all() and 0.2 < eye[2] < h - 0.15
         if inside and not any(s.contains(eye[:2], 0.05) and eye[2] < s.top + 0.05 for s in supports):
             return eye, target
@@ -100,14 +94,10 @@ def _resting(
     """Proposals (for `place_objects`) resting on `support`, inside its rectangle: anywhere, inside `disc`
     ((local centre, radius)), at the world point `spot`, or where a random ray of the left camera `view` meets
     its top."""
-    scale_lo, scale_hi = cfg.objects.scale
 
     def propose(rng, family, shape, vertices):
-        s = float(rng.uniform(scale_lo, scale_hi))
-        rot = fam.yaw(rng.uniform(0, 2 * np.pi))
-        lo, hi = bounds(vertices, rot, s)
-        radius = float(np.linalg.norm((hi - lo)[:2]) / 2)
-        room = support.half - radius - 0.01
+        obj = Resting.draw(rng, cfg, vertices)
+        room = support.half - obj.radius - 0.01
         if (room <= 0).any():
             return None
         at = _seen_on(rng, view, support.top) if view is not None else spot
@@ -124,10 +114,7 @@ def _resting(
             local = disc[0] + r * np.array([np.cos(a), np.sin(a)])
             if (np.abs(local) > room).any():
                 return None
-        xy = support.to_world(local)
-        offset = -(lo + hi) / 2
-        pos = np.array([xy[0] + offset[0], xy[1] + offset[1], support.top - lo[2] + fam.TABLE_GAP])
-        return np.array([xy[0], xy[1], support.top]), radius, np.asarray(trs(pos, rot, s))
+        return obj.at(support.to_world(local), support.top)
 
     return propose
 
@@ -154,19 +141,19 @@ def _rig_at(rng, cfg, main: Support, cluster, shell: Shell) -> tuple[StereoRig, 
 
 
 def _fill(rng, cfg, b, main: Support, shell: Shell, seen, placed: list) -> None:
-    """After the glass: the user's assets, then the everyday things where the camera sees the main support,
-    and a few objects on each other support."""
+    """After the glass: the families placed early (the user's assets), then the everyday things where the camera
+    sees the main support, and a few objects on each other support."""
     lo, hi = cfg.objects.count
     rest = (max(lo - len(placed), 0), max(hi - len(placed), 0))
     families = cfg.objects.families
-    if families.get("asset", 0) > 0:  # the user's own assets next, before clutter fills the view: their share of the rest
+    for early in (f for f in early_families() if families.get(f, 0) > 0):  # their share of the rest, in view
         glassy = glass_families()
-        share = families["asset"] / sum(w for f, w in families.items() if f not in glassy and w > 0)
+        share = families[early] / sum(w for f, w in families.items() if f not in glassy and w > 0)
         n = max(1, int(round(share * sum(rest) / 2)))
         before = len(placed)
-        place_objects(rng, cfg, b, seen, count=(n, n), families={"asset": families["asset"]}, placed=placed)
+        place_objects(rng, cfg, b, seen, count=(n, n), families={early: families[early]}, placed=placed)
         rest = (max(rest[0] - (len(placed) - before), 0), max(rest[1] - (len(placed) - before), 0))
-        families = {f: w for f, w in families.items() if f != "asset"}
+        families = {f: w for f, w in families.items() if f != early}
     if any(w > 0 for f, w in families.items()):  # the far view: anywhere on the support
         place_objects(rng, cfg, b, seen, count=rest, placed=placed, families=families)
     for k, sup in enumerate(s for s in shell.supports if s is not main):

@@ -92,7 +92,7 @@ class StereoRig:
 
 @dataclass
 class Shape:
-    kind: str  # a builder in scenes.mesh.BUILDERS
+    kind: str  # a builder in scenes.shapes.BUILDERS
     params: dict[str, Any] = field(default_factory=dict)
 
 

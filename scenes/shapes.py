@@ -3,6 +3,7 @@ material's part of a glTF asset or a .blend world. The ground truth and both ren
 
 from __future__ import annotations
 
+import importlib
 from pathlib import Path
 
 import numpy as np
@@ -35,20 +36,8 @@ def load_mesh_file(path: str, size: float = 1.0) -> TriangleMesh:
     return drop_degenerate(mesh)
 
 
-def _gltf_part(path: str, material: int, scale: float = 1.0) -> TriangleMesh:
-    """One part of a glTF asset (scenes.assets): the file's triangles of one material."""
-    from clearstereo.scenes.assets import load_gltf_part
-
-    return load_gltf_part(path, material, scale)
-
-
-def _blend_part(path: str, material: str, uv_transform: list | None = None) -> TriangleMesh:
-    """The triangles of one material of a .blend world (scenes.blendfile), in world space."""
-    from clearstereo.scenes.blendfile import load_blend_part
-
-    return load_blend_part(path, material, uv_transform)
-
-
+# A kind read from the user's files is built by the module that reads those files, named here and imported
+# when a scene has such a shape: the description of a scene does not import the worlds it may describe.
 BUILDERS = {
     "revolve": revolve,
     "sphere": sphere,
@@ -59,9 +48,17 @@ BUILDERS = {
     "extrude": extrude,
     "sweep": sweep,
     "file": load_mesh_file,
-    "gltf": _gltf_part,
-    "blend": _blend_part,
+    "gltf": "clearstereo.scenes.assets:load_gltf_part",  # one material's part of a glTF asset
+    "blend": "clearstereo.scenes.blendfile:load_blend_part",  # one material's triangles of a .blend world
 }
+
+
+def _builder(kind: str):
+    fn = BUILDERS[kind]
+    if isinstance(fn, str):
+        module, name = fn.split(":")
+        fn = getattr(importlib.import_module(module), name)
+    return fn
 
 
 def build_mesh(kind: str, params: dict, where: str = "shape") -> TriangleMesh:
@@ -70,7 +67,7 @@ def build_mesh(kind: str, params: dict, where: str = "shape") -> TriangleMesh:
 
     if kind not in BUILDERS:
         raise ValueError(f"{where}.kind: unknown shape {kind!r} (expected one of: {', '.join(BUILDERS)})")
-    fn = BUILDERS[kind]
+    fn = _builder(kind)
     allowed = inspect.signature(fn).parameters
     for name in params:
         if name not in allowed:

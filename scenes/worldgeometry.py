@@ -17,8 +17,8 @@ import numpy as np
 
 from clearstereo.scenes import objects as fam
 from clearstereo.scenes.blendfile import BlendWorld
-from clearstereo.scenes.placement import bounds, rig_rand
-from clearstereo.scenes.scene import StereoRig, look_at, to_matrix, trs
+from clearstereo.scenes.placement import Resting, eye_beside, rig_rand
+from clearstereo.scenes.scene import StereoRig, look_at, to_matrix
 
 UP_COS = np.cos(np.deg2rad(10.0))
 HEIGHT_BIN = 0.005  # metres: upward faces this close in height are one surface (if they touch)
@@ -200,20 +200,14 @@ def _clear_eye(geo: WorldGeometry, eye: np.ndarray, target: np.ndarray, top: flo
 
 
 def table_side_rig(rng, cfg, geo: WorldGeometry, sup: GeoSupport, centre: np.ndarray, radius: float) -> StereoRig | None:
-    cam = cfg.camera
-    target = np.array([*centre, sup.top + 0.06])
-    tan_half = np.tan(np.deg2rad(np.mean(cam.hfov_deg)) / 2)
+    """A rig beside `sup` framing the disc (centre, radius) on it, from any side with a clear view (60 tries)."""
     for _ in range(60):
-        dist = float(np.clip(radius / (rng.uniform(*cam.fill) * tan_half), *cam.distance))
-        pitch = np.deg2rad(rng.uniform(*cam.pitch_deg))
-        rise = float(np.clip(0.06 + dist * np.tan(pitch), *cam.height))
-        az = rng.uniform(0, 2 * np.pi)
-        eye = np.array([*(centre + dist * np.array([np.cos(az), np.sin(az)])), sup.top + rise])
+        eye, target = eye_beside(rng, cfg, centre, radius, sup.top, lambda r: r.uniform(0, 2 * np.pi))
         if not _clear_eye(geo, eye, target, sup.top):
             continue
 
         pose = np.asarray(look_at(eye, target))
-        roll = np.deg2rad(rng.uniform(*cam.roll_deg))
+        roll = np.deg2rad(rng.uniform(*cfg.camera.roll_deg))
         c, s = np.cos(roll), np.sin(roll)
         pose[:3, :3] = pose[:3, :3] @ np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])
         return rig_rand(rng, cfg, to_matrix(pose))
@@ -224,13 +218,9 @@ def support_proposer(cfg, geo: WorldGeometry, supports: list[GeoSupport], sup: G
     """Proposals resting on a support: `sup` (inside `disc` (centre, radius) if given), or where a random ray of
     the left camera `view` meets any support."""
 
-    scale_lo, scale_hi = cfg.objects.scale
-
     def propose(rng, family, shape, vertices):
-        s = float(rng.uniform(scale_lo, scale_hi))
-        rot = fam.yaw(rng.uniform(0, 2 * np.pi))
-        lo, hi = bounds(vertices, rot, s)
-        radius = float(np.linalg.norm((hi - lo)[:2]) / 2)
+        obj = Resting.draw(rng, cfg, vertices)
+        radius = obj.radius
         on = sup
         if view is not None:
             m = 0.06
@@ -252,12 +242,10 @@ def support_proposer(cfg, geo: WorldGeometry, supports: list[GeoSupport], sup: G
             xy = on.sample(rng)
         if not geo.rests(disc_points(xy, radius + 0.005), on.top).all():
             return None
-        offset = -(lo + hi) / 2
-        pos = np.array([xy[0] + offset[0], xy[1] + offset[1], on.top - lo[2] + fam.TABLE_GAP])
         box_lo = np.array([xy[0] - radius, xy[1] - radius, on.top + fam.TABLE_GAP / 2])
-        box_hi = np.array([xy[0] + radius, xy[1] + radius, on.top + fam.TABLE_GAP + (hi - lo)[2] + 0.003])
+        box_hi = np.array([xy[0] + radius, xy[1] + radius, on.top + fam.TABLE_GAP + (obj.hi - obj.lo)[2] + 0.003])
         if not geo.box_free(box_lo, box_hi):
             return None
-        return np.array([xy[0], xy[1], on.top]), radius, np.asarray(trs(pos, rot, s))
+        return obj.at(xy, on.top)
 
     return propose

@@ -88,6 +88,43 @@ def test_no_module_reaches_into_another_modules_objects():
             )
 
 
+def _module_name(path) -> str:
+    """clearstereo.<...> of a source file (the root folders are the namespace's subpackages)."""
+    parts = list(path.relative_to(ROOT).with_suffix("").parts)
+    parts = parts[:-1] if parts[-1] == "__init__" else parts
+    return ".".join(parts if parts[0] == "clearstereo" else ["clearstereo", *parts])
+
+
+def test_no_import_cycles_not_even_inside_functions():
+    """Modules import one way, with no loop through an import tucked inside a function (which only hides it:
+    scenes.scene -> shapes -> assets -> scene was one). A module that needs one of its users' names takes them
+    from a registry naming "module:function" (scenes.shapes.BUILDERS, render.backends.BACKENDS)."""
+    files = {_module_name(p): p for p in python_files(*SOURCE_DIRS)}
+    graph = {}
+    for name, path in files.items():
+        used = set()
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.ImportFrom) and (node.module or "").startswith("clearstereo"):
+                used |= {f"{node.module}.{a.name}" if f"{node.module}.{a.name}" in files else node.module for a in node.names}
+            elif isinstance(node, ast.Import):
+                used |= {a.name for a in node.names if a.name in files}
+        graph[name] = sorted(used & files.keys() - {name})
+
+    state = {}  # 1: on the current path, 2: done
+
+    def visit(m, path):
+        state[m] = 1
+        for n in graph[m]:
+            assert state.get(n) != 1, "import cycle: " + " -> ".join([*path[path.index(n) :], n])
+            if n not in state:
+                visit(n, [*path, n])
+        state[m] = 2
+
+    for m in sorted(graph):
+        if m not in state:
+            visit(m, [m])
+
+
 def test_shared_core_imports_no_subpackage():
     """clearstereo/*.py (schema, fileio, sample_format, colour, errors) serve everyone; only the dispatcher
     reaches into the subpackages (lazily)."""

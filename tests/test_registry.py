@@ -175,3 +175,21 @@ def test_every_backend_states_what_it_pins_and_what_each_preset_brings_it():
         assert not missing, f"preset {p!r} brings no render defaults to backend(s) {sorted(missing)}"
         for b in BACKENDS:
             assert PRESET_BACKEND_DEFAULTS[(p, b)].get("spp"), (p, b)
+
+
+def test_every_backend_states_whether_it_draws_a_blend_world_itself():
+    """What a backend refuses of a .blend world is its own to say (DRAWS_BLEND_ITSELF on its options class):
+    one that draws the world's translation refuses what the translation does not hold, naming a backend that
+    draws the file itself; one that draws the file refuses nothing."""
+    from clearstereo.render.backends import BACKENDS, world_refusal
+
+    refused = ["light 'lamp': radius 0.1 m (soft shadows)"]
+    assert any(cls.DRAWS_BLEND_ITSELF for cls, _ in BACKENDS.values())  # somewhere to send the user
+    for name, (cls, _) in BACKENDS.items():
+        assert isinstance(cls.DRAWS_BLEND_ITSELF, bool), name
+        line = world_refusal(name, "room.blend", refused)
+        assert world_refusal(name, "room.blend", []) is None
+        if cls.DRAWS_BLEND_ITSELF:
+            assert line is None, name
+        else:
+            assert line.startswith("room.blend: ") and refused[0] in line and "--backend blender" in line and "hard edges" in line, line

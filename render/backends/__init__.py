@@ -77,12 +77,17 @@ REMEDIES = {  # what the user can change in the file or the config, by the kind 
 }
 
 
-def mitsuba_refusal(blend_name: str, refused: list[str]) -> str:
-    """The one line refusing a .blend world Mitsuba would not draw as Cycles renders it (scenes.blendroom),
-    with the remedy for the kind of thing refused first (a material, a light, an object, the world)."""
+def world_refusal(backend: str, blend_name: str, refused: list[str]) -> str | None:
+    """The one line refusing a .blend world a backend would not draw as Cycles renders it: `refused` is what
+    the world's translation does not hold (scenes.blendroom); None where the backend draws the file itself or
+    nothing is refused. The remedy is that of the kind of thing refused first (a material, a light, an object,
+    the world)."""
+    if BACKENDS[backend][0].DRAWS_BLEND_ITSELF or not refused:
+        return None
     more = f" (and {len(refused) - 1} more)" if len(refused) > 1 else ""
     remedy = REMEDIES.get(refused[0].split(" ", 1)[0].rstrip(":"), REMEDIES["material"])
-    return f"{blend_name}: the Mitsuba backend cannot draw {refused[0]}{more} as Cycles renders it; render it with --backend blender, or {remedy}"
+    others = next(n for n, (cls, _) in BACKENDS.items() if cls.DRAWS_BLEND_ITSELF)
+    return f"{blend_name}: the {backend.capitalize()} backend cannot draw {refused[0]}{more} as Cycles renders it; render it with --backend {others}, or {remedy}"
 
 
 def _option(default, help: str):
@@ -96,6 +101,9 @@ class MitsubaOptions:
     # What a dataset is pinned to as used, not as written (the renderer record): the automatic choice of
     # variant must stay the one its first samples took.
     PINNED: ClassVar[tuple[str, ...]] = ("variant",)
+    # A .blend world is drawn from its translation into our scene description (scenes.blendroom): what that
+    # does not hold as Cycles renders it is refused, before any sample (`world_refusal`).
+    DRAWS_BLEND_ITSELF: ClassVar[bool] = False
     spp: int = 64
     max_depth: int = DEFAULT_MAX_DEPTH
     variant: str | None = _option(None, "Mitsuba variant (default: cuda, else llvm, else scalar)")
@@ -129,6 +137,7 @@ class MitsubaOptions:
 @dataclass(frozen=True)
 class BlenderOptions:
     PINNED: ClassVar[tuple[str, ...]] = ("device",)
+    DRAWS_BLEND_ITSELF: ClassVar[bool] = True  # Cycles renders the file's own materials, lights and world
     spp: int = 64
     max_depth: int = DEFAULT_MAX_DEPTH
     device: Literal["cpu", "cuda", "optix"] = _option("cpu", "Blender: Cycles device (default cpu)")

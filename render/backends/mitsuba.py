@@ -17,11 +17,11 @@ from clearstereo.render.backends import (
     MEDIUM_MAX_DEPTH,
     BackendUnavailable,
     MitsubaOptions,
-    mitsuba_refusal,
     path_depth,
     require_square_pixels,
     spot_up,
     view_seed,
+    world_refusal,
 )
 from clearstereo.render.backends.environment import MITSUBA_COLUMN_SHIFT, environment_image
 from clearstereo.render.backends.llvm import use_bundled_llvm
@@ -252,9 +252,10 @@ class MitsubaBackend:
         }
 
     def scene_dict(self, scene: Scene, meshes: list[TriangleMesh]) -> dict:
-        refused = scene.info.get("world", {}).get("mitsuba_refusals")
-        if refused:  # a .blend world (scenes.blendroom) holding what Mitsuba would not draw as Cycles renders it
-            raise SchemaError(mitsuba_refusal(scene.info["world"]["file"], refused))
+        world = scene.info.get("world", {})
+        refusal = world_refusal("mitsuba", world.get("file", ""), world.get("mitsuba_refusals", []))
+        if refusal:  # a .blend world (scenes.blendroom) holding what its translation does not as Cycles renders it
+            raise SchemaError(refusal)
         self._activate()
         # Media cost only where they are: path without them, else volpath or our path tracer with enclosed media.
         depth = path_depth(self.max_depth, scene.has_media)

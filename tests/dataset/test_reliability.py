@@ -280,10 +280,14 @@ def test_the_ground_truth_beside_the_renderer_writes_the_same_sample(tmp_path):
     scene = scene_rand(sample_seed(0, 1), from_dict(SceneConfig, {**preset("room"), "width": 48, "height": 27}))
     be = make_backend("mitsuba", spp=2)
     beside = render_sample(tmp_path / "a" / "000000", scene, be, 3, {})
-    before = render_sample(tmp_path / "b" / "000000", scene, be, 3, {}, beside=False)
+    before = render_sample(tmp_path / "b" / "000000", scene, be, 3, {}, ground_truth="before")
     a, b = (files_of(tmp_path / k / "000000", skip=("meta.json",)) for k in "ab")
     assert {k: v[0] for k, v in a.items()} == {k: v[0] for k, v in b.items()} and "disp_left_layers.exr" in a
     assert beside["ground_truth_s"] > 0 and before["ground_truth_wait_s"] >= before["ground_truth_s"]
+    # a bench's measure of what the ground truth costs: the same images, no labels
+    render_sample(tmp_path / "c" / "000000", scene, be, 3, {}, ground_truth="skip")
+    c = files_of(tmp_path / "c" / "000000", skip=("meta.json",))
+    assert "disp_left.pfm" not in c and "left.png" in c and all(a[k][0] == v[0] for k, v in c.items())
 
 
 def test_a_run_killed_inside_an_overwrite_keeps_the_sample_it_was_replacing(tmp_path):

@@ -243,8 +243,9 @@ def test_node_trees_by_their_dominant_branch():
         },
         ["mix", "Shader"],
     )
-    m, rec = blend_material("water", tree, {}, {}, rng)
-    assert (m.kind, rec["class"], m.ior) == ("dielectric", 3, 1.33) and rec["mitsuba"].startswith("refused: Mix Shader")
+    m, rec, refused = blend_material("water", tree, {}, {}, rng)
+    assert (m.kind, rec["class"], m.ior) == ("dielectric", 3, 1.33) and rec["mitsuba"] == "refused: " + "; ".join(refused)
+    assert refused[0].startswith("Mix Shader")
     # an emission added to a diffuse surface: the surface
     tree = _tree(
         {
@@ -254,7 +255,7 @@ def test_node_trees_by_their_dominant_branch():
         },
         ["add", "Shader"],
     )
-    m, rec = blend_material("lamp_shade", tree, {}, {}, rng)
+    m, rec, _ = blend_material("lamp_shade", tree, {}, {}, rng)
     assert (m.kind, rec["class"]) == ("diffuse", 0) and "Add Shader" in rec["mitsuba"]
     # a constant mix factor picks its branch exactly
     tree = _tree(
@@ -265,13 +266,13 @@ def test_node_trees_by_their_dominant_branch():
         },
         ["mix", "Shader"],
     )
-    m, rec = blend_material("chrome", tree, {}, {}, rng)
+    m, rec, _ = blend_material("chrome", tree, {}, {}, rng)
     assert (m.kind, rec["class"], rec["mitsuba"]) == ("conductor", 2, "as Cycles") and m.roughness == pytest.approx(0.01)
     # a shader we cannot tell: one line naming material and node, unless the override table names it
     tree = _tree({"t": _node("ShaderNodeBsdfToon", Color=[1, 1, 1, 1])}, ["t", "BSDF"])
     with pytest.raises(Unclassified, match=r"material 'cel': node 't' \(ShaderNodeBsdfToon\)"):
         blend_material("cel", tree, {}, {}, rng)
-    m, rec = blend_material("cel", tree, {"ce*": "conductor"}, {}, rng)
+    m, rec, _ = blend_material("cel", tree, {"ce*": "conductor"}, {}, rng)
     assert (m.kind, rec["class"]) == ("conductor", 2) and rec["from"] == "override 'ce*' -> conductor"
 
 
