@@ -16,7 +16,6 @@ from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
-from clearstereo.groundtruth.kernels import cells_near, plane_t, window_crossings
 from clearstereo.scenes.mesh import TriangleMesh
 
 PER_THREAD = 65536  # rays: a batch is split among threads only where each gets at least this many
@@ -41,6 +40,8 @@ class RayCaster:
 
     def exact_t(self, prim: np.ndarray, origins: np.ndarray, dirs: np.ndarray) -> np.ndarray:
         """Float64 distance along `dirs` from `origins` to the plane of triangle `prim` (inf where prim < 0)."""
+        from clearstereo.groundtruth.kernels import plane_t  # numba: loaded by the first ground truth, not by every import
+
         return plane_t(prim, self.normal, self.v0, origins, dirs)
 
     def intersect(self, origins: np.ndarray, dirs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -85,6 +86,8 @@ class RayCaster:
             # than most queries
             self._grid = _TriangleGrid(self.tri, margin=max(8 * reach, 2 * (self._grid.margin if self._grid else 0.0)))
         mid = origins + (0.5 * (t_lo + t_hi))[:, None] * dirs
+        from clearstereo.groundtruth.kernels import window_crossings
+
         grid = self._grid
         return window_crossings(grid.packed, grid.unit_normal, grid.plane, self.tri, origins, dirs, mid, half, t_lo, t_hi)
 
@@ -111,6 +114,8 @@ class _TriangleGrid:
     OFFSET = 1 << 20  # cell indices are shifted to be non-negative and packed into one int64 key
 
     def __init__(self, tri: np.ndarray, margin: float):
+        from clearstereo.groundtruth.kernels import cells_near
+
         self.margin = margin
         lo, hi = tri.min(1) - margin, tri.max(1) + margin
         normal = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])

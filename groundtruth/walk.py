@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from clearstereo.groundtruth.kernels import nearest_fresh
 from clearstereo.groundtruth.raycast import RayCaster
 from clearstereo.materials.spec import Material
 from clearstereo.materials.surface_maps import opacity_at
@@ -25,6 +24,8 @@ def next_hits(caster: RayCaster, o, d, t_cur, seen_prim, seen_t) -> tuple[np.nda
     gap (float64), else Embree's first hit beyond it. A face is crossed once: faces in `seen_prim`, and faces
     of the same object at the same distance as a seen one (the neighbour across a shared edge), are skipped.
     Returns (primitive, exact t), -1 / inf where nothing is hit."""
+    from clearstereo.groundtruth.kernels import nearest_fresh
+
     scale = np.maximum(t_cur, 1.0)
     eps, same = RESTART * scale, SAME_CROSSING * scale
     ray, p, tt = caster.near_hits(o, d, t_cur - same, t_cur + eps)

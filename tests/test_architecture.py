@@ -202,11 +202,11 @@ def test_the_wheel_installs_only_the_clearstereo_namespace(tmp_path):
 def test_no_heavy_imports_at_cli_start(tiny_dataset, tmp_path):
     code = (
         "import sys; from clearstereo.cli import main; rc = main(['preview', sys.argv[1], '--out', sys.argv[2]]);"
-        "heavy = [m for m in ('torch', 'mitsuba', 'bpy') if m in sys.modules]; print(heavy); sys.exit(rc or bool(heavy))"
+        "heavy = [m for m in ('torch', 'mitsuba', 'bpy', 'numba') if m in sys.modules]; print(heavy); sys.exit(rc or bool(heavy))"
     )
     res = subprocess.run([sys.executable, "-c", code, str(tiny_dataset), str(tmp_path / "p.png")], cwd=ROOT, capture_output=True, text=True)
     assert res.returncode == 0, res.stdout + res.stderr
-    code = "import sys; from clearstereo.cli import build_parser; build_parser(); print([m for m in ('torch', 'mitsuba', 'bpy') if m in sys.modules])"
+    code = "import sys; from clearstereo.cli import build_parser; build_parser(); print([m for m in ('torch', 'mitsuba', 'bpy', 'numba') if m in sys.modules])"
     res = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True)
     assert res.stdout.strip() == "[]", res.stdout + res.stderr
 
