@@ -15,9 +15,9 @@ import numpy as np
 
 from clearstereo.groundtruth import compute_ground_truth
 from clearstereo.render.backends import make_backend
-from clearstereo.scenes.config import SceneConfig
-from clearstereo.scenes.layouts import sample_seed, scene_rand
-from clearstereo.scenes.presets import preset
+from clearstereo.scenes.description.config import SceneConfig
+from clearstereo.scenes.description.presets import preset
+from clearstereo.scenes.samplers.layouts import sample_seed, scene_rand
 from clearstereo.schema import from_dict
 
 

@@ -35,7 +35,7 @@ def main() -> None:
     brute_force_layers = _reference_walk().brute_force_layers
     from clearstereo.dataset.config import load_config
     from clearstereo.groundtruth import compute_ground_truth
-    from clearstereo.scenes.layouts import sample_seed, scene_rand
+    from clearstereo.scenes.samplers.layouts import sample_seed, scene_rand
 
     w, h = (int(v) for v in args.size.split("x"))
     sets = ["scene.objects.glass_door_prob=1.0", "scene.objects.layered_prob=0.5"]

@@ -150,7 +150,7 @@ def shadow_stats(args) -> dict:
     from clearstereo.dataset.stats import placed_objects
     from clearstereo.groundtruth import compute_ground_truth
     from clearstereo.render.backends import make_backend
-    from clearstereo.scenes.layouts import sample_seed, scene_rand
+    from clearstereo.scenes.samplers.layouts import sample_seed, scene_rand
 
     w, h = (int(v) for v in args.size.split("x"))
     cfg = load_config(args.preset, sets=[f"scene.width={w}", f"scene.height={h}", *args.set])
@@ -208,7 +208,7 @@ def _objects_in_view(folder, sample_format) -> tuple[float, int, int]:
     such objects (a container and its liquid count once) are in view, and how many objects of any kind (the
     room's structure aside) are."""
     from clearstereo.groundtruth.intersect import compound_of
-    from clearstereo.scenes.scene import load_scene
+    from clearstereo.scenes.description.scene import load_scene
 
     scene = load_scene(folder / "scene.json")
     transparent = [scene.materials[o.material].transparent and o.family not in ("window", "glass_door") for o in scene.objects]

@@ -32,9 +32,9 @@ from clearstereo.colour import linear_to_srgb
 from clearstereo.dataset.check import _interior, sample_right_at
 from clearstereo.groundtruth import compute_ground_truth
 from clearstereo.render.camera import exposure_of, settings, white_balance_gains
-from clearstereo.scenes.config import SceneConfig
-from clearstereo.scenes.layouts import sample_seed, scene_rand
-from clearstereo.scenes.presets import preset
+from clearstereo.scenes.description.config import SceneConfig
+from clearstereo.scenes.description.presets import preset
+from clearstereo.scenes.samplers.layouts import sample_seed, scene_rand
 from clearstereo.schema import from_dict
 
 REGIONS = {"glass": (3,), "metal": (2,), "matte": (0,)}

@@ -29,9 +29,9 @@ import numpy as np
 from clearstereo.dataset.sample import render_sample
 from clearstereo.groundtruth.compute import compute_ground_truth
 from clearstereo.materials.textures import clear_image_cache
-from clearstereo.scenes.config import SceneConfig
-from clearstereo.scenes.layouts import sample_seed, scene_rand
-from clearstereo.scenes.presets import preset
+from clearstereo.scenes.description.config import SceneConfig
+from clearstereo.scenes.description.presets import preset
+from clearstereo.scenes.samplers.layouts import sample_seed, scene_rand
 from clearstereo.schema import from_dict
 
 STAGES = (

@@ -23,7 +23,7 @@ def dense_kitchen(path: Path, triangles: int) -> Path:
     import math
 
     from clearstereo.bpymodule import bpy_module, quiet_stdout
-    from clearstereo.scenes.kitchen import build_kitchen
+    from clearstereo.scenes.worlds.kitchen import build_kitchen
 
     build_kitchen(path)
     bpy = bpy_module()
@@ -61,10 +61,10 @@ def main() -> None:
 
     from clearstereo.groundtruth import compute_ground_truth
     from clearstereo.materials.library import load_library
-    from clearstereo.scenes import blendfile
-    from clearstereo.scenes.config import SceneConfig
-    from clearstereo.scenes.layouts import sample_seed, scene_rand
-    from clearstereo.scenes.presets import preset
+    from clearstereo.scenes.description.config import SceneConfig
+    from clearstereo.scenes.description.presets import preset
+    from clearstereo.scenes.samplers.layouts import sample_seed, scene_rand
+    from clearstereo.scenes.worlds import blendfile
     from clearstereo.schema import from_dict
 
     with tempfile.TemporaryDirectory(prefix="world-bench-") as tmp:

@@ -86,7 +86,7 @@ def _interior(mask: np.ndarray, disp: np.ndarray, max_step: float = 0.5) -> np.n
 
 def _read_checked(folder: Path) -> tuple[list[str], dict | None]:
     """(problems that make the sample incomplete or unreadable, its loaded files when there are none)."""
-    from clearstereo.scenes.scene import scene_from_dict
+    from clearstereo.scenes.description.scene import scene_from_dict
 
     folder = Path(folder)
     missing = [f for f in SAMPLE_FILES if not (folder / f).is_file()]

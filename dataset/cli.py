@@ -129,7 +129,7 @@ def cmd_stats(args) -> int:
 
 def cmd_export_blend(args) -> int:
     from clearstereo.render.backends import make_backend
-    from clearstereo.scenes.scene import load_scene
+    from clearstereo.scenes.description.scene import load_scene
 
     scene_file = Path(args.sample) / "scene.json"
     if not scene_file.is_file():
@@ -182,7 +182,7 @@ def _add_backend_flags(parser) -> None:
 def _render_parser(sub, formatter) -> None:
     from clearstereo.cliargs import add_set_option
     from clearstereo.render.backends import BACKENDS
-    from clearstereo.scenes.presets import DEFAULT_SPP, PRESET_BACKEND_DEFAULTS, PRESETS
+    from clearstereo.scenes.description.presets import DEFAULT_SPP, PRESET_BACKEND_DEFAULTS, PRESETS
 
     r = sub.add_parser("render", formatter_class=formatter, help="generate a dataset of rendered stereo pairs with exact ground truth")
     r.add_argument("--preset", help=f"{' | '.join(PRESETS)} (default: the config's, else tabletop)")

@@ -9,8 +9,8 @@ from typing import Literal
 
 from clearstereo.errors import UserError
 from clearstereo.render.backends import BACKENDS, option_fields, option_type
-from clearstereo.scenes.config import MaterialConfig, SceneConfig
-from clearstereo.scenes.presets import DEFAULT_SPP, PRESET_BACKEND_DEFAULTS, PRESETS, preset
+from clearstereo.scenes.description.config import MaterialConfig, SceneConfig
+from clearstereo.scenes.description.presets import DEFAULT_SPP, PRESET_BACKEND_DEFAULTS, PRESETS, preset
 from clearstereo.schema import SchemaError, layered_config, read_mapping, resolve_path
 
 
@@ -28,7 +28,7 @@ class _DatasetFields:
     max_depth: int = 32  # light-path bounces; glass needs many
     denoise: bool | None = None  # OIDN on both views (both backends); None: the preset's default (room: on)
     exr: bool = False  # also write linear left.exr/right.exr
-    # Lighting set-ups per scene (scenes.illumination): the same geometry and cameras, ground truth computed once
+    # Lighting set-ups per scene (scenes.samplers.illumination): the same geometry and cameras, ground truth computed once
     illuminations: int = 1
     scene: SceneConfig = field(default_factory=SceneConfig)
 

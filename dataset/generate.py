@@ -60,7 +60,7 @@ def prepare(out: Path, cfg: DatasetConfig, overwrite: bool = False):
     Returns (material library, backend, the dataset's manifest or None, the config with the dataset's own
     copies of the user's folders)."""
     from clearstereo.materials.library import load_library
-    from clearstereo.scenes.validate import validate
+    from clearstereo.scenes.samplers.validate import validate
 
     out = Path(out)
     check_memory(cfg)
@@ -80,7 +80,7 @@ def prepare(out: Path, cfg: DatasetConfig, overwrite: bool = False):
     effective = with_dataset_folders(out, cfg)
     validate(effective.scene, library)
     if effective.scene.layout == "blend" and not BACKENDS[cfg.backend][0].DRAWS_BLEND_ITSELF:
-        from clearstereo.scenes.blendroom import translation_refused
+        from clearstereo.scenes.worlds.blendroom import translation_refused
 
         refusal = world_refusal(cfg.backend, Path(effective.scene.world.blend).name, translation_refused(effective.scene, library))
         if refusal:

@@ -16,7 +16,7 @@ from clearstereo.dataset.config import DatasetConfig, DatasetError
 from clearstereo.fileio import read_json, write_json
 from clearstereo.render.backends import pinned_options
 from clearstereo.sample_format import sample_folders
-from clearstereo.scenes.presets import DEFAULT_SPP, PRESET_BACKEND_DEFAULTS
+from clearstereo.scenes.description.presets import DEFAULT_SPP, PRESET_BACKEND_DEFAULTS
 from clearstereo.schema import differences, from_dict, to_dict
 
 MANIFEST_VERSION = 1
@@ -183,7 +183,7 @@ def _recount(out: Path) -> dict:
     families, templates, classes = collections.Counter(), collections.Counter(), collections.Counter()
     present = []
     from clearstereo.materials.spec import Material, material_class
-    from clearstereo.scenes.scene import material_template
+    from clearstereo.scenes.description.scene import material_template
 
     for folder in sample_folders(out):
         if not is_complete(folder):

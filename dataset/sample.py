@@ -19,7 +19,7 @@ from clearstereo.fileio import atomic_write, atomic_write_text, write_exr, write
 from clearstereo.groundtruth import GroundTruth, compute_ground_truth
 from clearstereo.groundtruth.compute import material_table, material_template
 from clearstereo.render.camera import develop
-from clearstereo.scenes.scene import Scene
+from clearstereo.scenes.description.scene import Scene
 
 
 def versions() -> dict:
@@ -82,7 +82,7 @@ def _asset(src: Path, root: Path) -> Path:
     if not dst.exists():  # content-addressed: shards writing the same file at once write the same bytes
         dst.parent.mkdir(parents=True, exist_ok=True)
         if src.suffix.lower() == ".blend":  # with the images it reads packed in (named by the user's file)
-            from clearstereo.scenes.blendfile import packed_copy
+            from clearstereo.scenes.worlds.blendfile import packed_copy
 
             packed_copy(src, dst)
         else:
@@ -161,7 +161,7 @@ def render_sample(
     ground_truth: Literal["beside", "before", "skip"] = "beside",
 ) -> dict:
     """Render `scene` into the folder `final` atomically (temp folder, then rename). Returns the timings.
-    `relit`: the same scene under further illuminations (scenes.illumination), rendered into
+    `relit`: the same scene under further illuminations (scenes.samplers.illumination), rendered into
     illuminations/<k>/ with the ground truth of `scene`, which they share. `ground_truth`: computed in a
     thread beside the renderer, or before it (as it used to run; the files are the same), or skipped (a
     bench's measure of what the ground truth costs a pair: the folder then has no labels)."""

@@ -87,7 +87,7 @@ def placed_objects(objects: list[dict]) -> list[dict]:
     """The things a layout placed, one object each (a glass with its liquid and label is one, named by the glass;
     walls, furniture, lights and a .blend world's own triangles are not things placed)."""
     from clearstereo.groundtruth.intersect import compound_of
-    from clearstereo.scenes.families import FAMILIES
+    from clearstereo.scenes.description.families import FAMILIES
 
     names = {o["name"] for o in objects}
     return [o for o in objects if o["family"] in FAMILIES and compound_of(o["name"], names) == o["name"]]

@@ -54,7 +54,7 @@ def mirror_user_folders(out: Path, cfg: DatasetConfig, recorded: dict | None = N
             continue
         dst = _mirrored_file(out, field_name, src)
         if Path(src).resolve() != dst.resolve():  # a .blend with its images packed in: it renders without the user's folders
-            from clearstereo.scenes.blendfile import packed_copy
+            from clearstereo.scenes.worlds.blendfile import packed_copy
 
             packed_copy(src, dst)
         records[field_name] = {"file": Path(src).name, "sha256": file_sha256(src), "copy_sha256": file_sha256(dst)}

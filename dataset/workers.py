@@ -10,8 +10,8 @@ from pathlib import Path
 from clearstereo.dataset.config import DatasetConfig, backend_settings
 from clearstereo.dataset.sample import render_sample
 from clearstereo.sample_format import sample_dir
-from clearstereo.scenes.illumination import relight
-from clearstereo.scenes.layouts import sample_seed, scene_rand
+from clearstereo.scenes.samplers.illumination import relight
+from clearstereo.scenes.samplers.layouts import sample_seed, scene_rand
 
 _WORKER: dict = {}  # this process's backend and material library, built once
 

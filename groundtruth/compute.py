@@ -12,8 +12,8 @@ import numpy as np
 from clearstereo.groundtruth.raycast import RayCaster
 from clearstereo.groundtruth.walk import RECENT, Cutouts, next_hits, past_holes
 from clearstereo.materials.spec import material_class
-from clearstereo.scenes.mesh import TriangleMesh
-from clearstereo.scenes.scene import Scene, material_template  # noqa: F401 (re-exported)
+from clearstereo.scenes.description.scene import Scene, material_template  # noqa: F401 (re-exported)
+from clearstereo.scenes.geometry.mesh import TriangleMesh
 
 MAX_TRANSPARENT_LAYERS = 64  # nested glass: a cup behind a cup is 8 interfaces
 OCCLUSION_MARGIN = 1e-4  # a right-view ray must reach within 0.01% of the point's distance to see it

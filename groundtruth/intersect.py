@@ -9,8 +9,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from clearstereo.scenes.mesh import TriangleMesh
-from clearstereo.scenes.scene import Scene
+from clearstereo.scenes.description.scene import Scene
+from clearstereo.scenes.geometry.mesh import TriangleMesh
 
 
 @dataclass

@@ -16,7 +16,7 @@ from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
-from clearstereo.scenes.mesh import TriangleMesh
+from clearstereo.scenes.geometry.mesh import TriangleMesh
 
 PER_THREAD = 65536  # rays: a batch is split among threads only where each gets at least this many
 

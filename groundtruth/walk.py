@@ -9,7 +9,7 @@ import numpy as np
 from clearstereo.groundtruth.raycast import RayCaster
 from clearstereo.materials.spec import Material
 from clearstereo.materials.surface_maps import opacity_at
-from clearstereo.scenes.mesh import TriangleMesh
+from clearstereo.scenes.geometry.mesh import TriangleMesh
 
 # Walking along a ray, Embree resumes RESTART * max(t, 1) past each hit (its float32 cannot order closer faces);
 # every face inside that gap is found in float64 by `RayCaster.near_hits` instead, so none is skipped.

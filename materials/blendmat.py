@@ -1,4 +1,4 @@
-"""A Blender material's Booster class and our material for it, from its node tree (as `scenes.blendfile` reads it).
+"""A Blender material's Booster class and our material for it, from its node tree (as `scenes.worlds.blendfile` reads it).
 
 The surface shader linked to the active Material Output decides, by its dominant branch:
 - Principled BSDF: transmission >= 0.5 -> dielectric (class 3, seen through by the labels) with its IOR and

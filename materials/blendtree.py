@@ -1,4 +1,4 @@
-"""Reading a Blender material's node tree (as `scenes.blenddata` records it): its nodes' inputs as constants or
+"""Reading a Blender material's node tree (as `scenes.worlds.blenddata` records it): its nodes' inputs as constants or
 the images that drive them, the image files other renderers can read, and the UV mapping they are read
 through. `materials.blendmat` classifies the tree with these."""
 

@@ -46,7 +46,7 @@ frosted_glass:
 
 # --- Indoor materials (the room preset): procedural families with real-world palettes -----------------------
 # Palettes are linear RGB of real-world surfaces; {palette, contrast} draws a light colour and darkens it for the
-# pattern's dark parts. 2048-pixel textures on 0.4 m tiles (scenes.room.TILE): 0.2 mm texels.
+# pattern's dark parts. 2048-pixel textures on 0.4 m tiles (scenes.samplers.room.TILE): 0.2 mm texels.
 wood_floor:
   kind: plastic  # varnished boards
   texture: {kinds: [wood], scale: [3, 3], resolution: 2048, colors: {palette: &woods [[0.57, 0.32, 0.13], [0.17, 0.07, 0.03], [0.69, 0.42, 0.21], [0.45, 0.15, 0.06], [0.75, 0.52, 0.26], [0.6, 0.45, 0.26]], contrast: [0.35, 0.55]}}
@@ -121,7 +121,7 @@ pet_plastic:  # PET bottles: a thin clear plastic
 window_glass:
   kind: dielectric
   ior: 1.52
-# Liquids (inside containers: their glass-side surface takes the glass's IOR as its outside, see scenes.vessels)
+# Liquids (inside containers: their glass-side surface takes the glass's IOR as its outside, see scenes.samplers.vessels)
 juice:
   kind: dielectric
   ior: [1.34, 1.36]
@@ -178,7 +178,7 @@ hammered_metal:
   color: {choices: [[0.91, 0.92, 0.92], [0.95, 0.64, 0.54], [1.0, 0.78, 0.34]]}
   roughness: [0.02, 0.1]
   bump_map: {kinds: [hammered], strength: [0.5, 1.0], scale: [3, 8]}
-# --- Everyday things (scenes.everyday): printed graphics (Pillow's font; colours: ink, paper), food, plants --
+# --- Everyday things (scenes.samplers.everyday): printed graphics (Pillow's font; colours: ink, paper), food, plants --
 black_plastic:
   kind: plastic
   color: {min: [0.015, 0.015, 0.015], max: [0.04, 0.04, 0.04]}

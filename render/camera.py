@@ -12,7 +12,7 @@ import numpy as np
 
 from clearstereo import seeds
 from clearstereo.colour import LUMA, linear_to_srgb
-from clearstereo.scenes.scene import Scene
+from clearstereo.scenes.description.scene import Scene
 
 GAIN_RANGE = (0.4, 2.5)  # white-balance gains beyond these are a scene with no neutral in it, not a colour cast
 AUTO_EXPOSURE_PERCENTILE, AUTO_EXPOSURE_RANGE = 99.0, (0.02, 16.0)

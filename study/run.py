@@ -180,7 +180,7 @@ class Study:
         path = self.out / "worlds" / "kitchen.blend"
         if path.is_file():
             return
-        from clearstereo.scenes.kitchen import build_kitchen
+        from clearstereo.scenes.worlds.kitchen import build_kitchen
 
         path.parent.mkdir(parents=True, exist_ok=True)
         tmp = path.with_name(".kitchen.tmp.blend")  # renamed when whole: a killed build is built again

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from clearstereo.materials.spec import Material
-from clearstereo.scenes.scene import Environment, Scene, SceneObject, StereoRig, trs
+from clearstereo.scenes.description.scene import Environment, Scene, SceneObject, StereoRig, trs
 
 ROOT = Path(__file__).resolve().parents[1]
 REF = ROOT / "tests" / "reference" / "fused-model"  # official outputs, copied from shared/ (see its README)
@@ -113,7 +113,7 @@ def tiny_dataset(tmp_path_factory):
 
 def tumbler(fill):
     """The profiles of a straight glass 10 cm tall, 3 cm in radius, filled to `fill` metres (None: empty)."""
-    from clearstereo.scenes.vessels import vessel_parts
+    from clearstereo.scenes.samplers.vessels import vessel_parts
 
     return vessel_parts([0.0, 0.05, 0.1], [0.03, 0.03, 0.03], 0.003, 0.01, fill)
 

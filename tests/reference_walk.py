@@ -4,7 +4,7 @@ including the first opaque surface. Independent of Embree and of the grid the gr
 
 import numpy as np
 
-from clearstereo.scenes.scene import Scene
+from clearstereo.scenes.description.scene import Scene
 
 SAME = 1e-9  # relative distance under which two hits of one object are one crossing
 

@@ -52,7 +52,7 @@ def test_import_directions(package):
 
 
 def test_no_module_takes_another_modules_private_names():
-    """What two modules share is public in the one that defines it (scenes.placement, not layouts._place_objects):
+    """What two modules share is public in the one that defines it (scenes.samplers.placement, not layouts._place_objects):
     an import of another module's _name is a hidden dependency."""
     for path in python_files(*SOURCE_DIRS):
         for node in ast.walk(ast.parse(path.read_text())):
@@ -97,8 +97,8 @@ def _module_name(path) -> str:
 
 def test_no_import_cycles_not_even_inside_functions():
     """Modules import one way, with no loop through an import tucked inside a function (which only hides it:
-    scenes.scene -> shapes -> assets -> scene was one). A module that needs one of its users' names takes them
-    from a registry naming "module:function" (scenes.shapes.BUILDERS, render.backends.BACKENDS)."""
+    scenes.description.scene -> shapes -> assets -> scene was one). A module that needs one of its users' names takes them
+    from a registry naming "module:function" (scenes.geometry.shapes.BUILDERS, render.backends.BACKENDS)."""
     files = {_module_name(p): p for p in python_files(*SOURCE_DIRS)}
     graph = {}
     for name, path in files.items():
@@ -123,6 +123,24 @@ def test_no_import_cycles_not_even_inside_functions():
     for m in sorted(graph):
         if m not in state:
             visit(m, [m])
+
+
+# scenes/ in four layers, bottom up: what a shape is, what a scene is, what draws one, the user's own worlds.
+SCENE_LAYERS = ("geometry", "description", "samplers", "worlds")
+
+
+def test_scene_layers_import_only_those_below():
+    """A module of scenes/<layer>/ imports nothing from a layer above its own, not even inside a function; what
+    a lower layer lists of the layers above (a family's sampler, the blend layout, a shape read from a world
+    file) it names as "module:function" (clearstereo.registry)."""
+    assert sorted(p.name for p in (ROOT / "scenes").iterdir() if p.is_dir() and p.name != "__pycache__") == sorted(SCENE_LAYERS)
+    assert [p.name for p in (ROOT / "scenes").glob("*.py")] == ["__init__.py"]  # every module in its layer
+    for rank, layer in enumerate(SCENE_LAYERS):
+        for path in python_files(f"scenes/{layer}"):
+            for module, _ in imports(path):
+                parts = module.split(".")
+                above = parts[:2] == ["clearstereo", "scenes"] and len(parts) > 2 and parts[2] in SCENE_LAYERS[rank + 1 :]
+                assert not above, f"{path.relative_to(ROOT)} ({layer}) imports {module}, a layer above"
 
 
 def test_shared_core_imports_no_subpackage():

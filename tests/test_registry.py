@@ -7,7 +7,7 @@ import pytest
 from clearstereo.errors import UserError
 from clearstereo.materials.spec import Material, Texture
 from clearstereo.render.backends import BlenderOptions, MitsubaOptions, backend_options, make_backend
-from clearstereo.scenes.objects import family_rand
+from clearstereo.scenes.samplers.objects import family_rand
 
 
 def test_unknown_backend_and_unknown_option_are_errors():
@@ -56,7 +56,7 @@ def test_mitsuba_variant_is_scoped_to_its_backend():
     import mitsuba as mi
     from conftest import facing_camera, make_scene
 
-    from clearstereo.scenes.scene import Shape
+    from clearstereo.scenes.description.scene import Shape
 
     if "llvm_ad_rgb" not in mi.variants():
         pytest.skip("no llvm variant in this Mitsuba build")
@@ -83,11 +83,11 @@ def test_every_choice_comes_from_its_registry():
     from clearstereo.dataset.config import DatasetConfig
     from clearstereo.materials import spec
     from clearstereo.render.backends import BACKENDS
-    from clearstereo.scenes.config import MaterialConfig, SceneConfig
-    from clearstereo.scenes.families import FAMILIES, glass_families, occluder_families
-    from clearstereo.scenes.layouts import LAYOUTS
-    from clearstereo.scenes.objects import FAMILY_ROLES
-    from clearstereo.scenes.presets import PRESETS
+    from clearstereo.scenes.description.config import MaterialConfig, SceneConfig
+    from clearstereo.scenes.description.families import FAMILIES, glass_families, occluder_families
+    from clearstereo.scenes.description.presets import PRESETS
+    from clearstereo.scenes.samplers.layouts import LAYOUTS
+    from clearstereo.scenes.samplers.objects import FAMILY_ROLES
     from clearstereo.training.evaluation.evalset import SCALES
     from clearstereo.training.readers import READERS
 
@@ -98,7 +98,7 @@ def test_every_choice_comes_from_its_registry():
     assert _literal(spec.RoughnessMap, "kind") == set(spec.ROUGHNESS_KINDS)
     assert _literal(spec.BumpMap, "kind") == set(spec.BUMP_KINDS)
     from clearstereo.materials.library import load_library
-    from clearstereo.scenes.placement import object_rand
+    from clearstereo.scenes.samplers.placement import object_rand
 
     cfg, library = SceneConfig(), load_library([])
     assert glass_families() <= set(FAMILIES) and set(occluder_families()) <= set(FAMILIES)
@@ -107,6 +107,10 @@ def test_every_choice_comes_from_its_registry():
         known = [p.body is not None or (p.template in library if p.template else p.role in MaterialConfig.ROLES) for p in parts]
         assert parts and all(known), (family, [(p.role, p.template) for p in parts])
     assert set(FAMILY_ROLES.values()) <= set(MaterialConfig.ROLES) | {"light"}
+    from clearstereo.scenes.description import families
+    from clearstereo.scenes.samplers.everyday import EVERYDAY
+
+    assert families.EVERYDAY == tuple(EVERYDAY) and set(families.EVERYDAY_OCCLUDERS) <= set(EVERYDAY)  # named once each side
     from clearstereo.training.metrics import NAMES
 
     for kind, cls in READERS.items():  # each reader declares its own protocol (its regions: All unless it says)
@@ -163,7 +167,7 @@ def test_every_backend_states_what_it_pins_and_what_each_preset_brings_it():
     import dataclasses
 
     from clearstereo.render.backends import BACKENDS, pinned_options
-    from clearstereo.scenes.presets import PRESET_BACKEND_DEFAULTS
+    from clearstereo.scenes.description.presets import PRESET_BACKEND_DEFAULTS
 
     for name, (cls, _) in BACKENDS.items():
         assert cls.PINNED and set(cls.PINNED) <= {f.name for f in dataclasses.fields(cls)}, name

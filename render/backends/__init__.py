@@ -7,15 +7,15 @@ the options it does take, never silently dropped (a recorded option must be an a
 from __future__ import annotations
 
 import dataclasses
-import importlib
 from dataclasses import dataclass
 from typing import ClassVar, Literal, Protocol
 
 import numpy as np
 
 from clearstereo.errors import UserError
-from clearstereo.scenes.mesh import TriangleMesh
-from clearstereo.scenes.scene import Scene
+from clearstereo.registry import resolve
+from clearstereo.scenes.description.scene import Scene
+from clearstereo.scenes.geometry.mesh import TriangleMesh
 
 # Enough bounces for nested glass seen in a mirror: a glass behind a glass is 8 interfaces, x2 for a mirror.
 DEFAULT_MAX_DEPTH = 32
@@ -79,7 +79,7 @@ REMEDIES = {  # what the user can change in the file or the config, by the kind 
 
 def world_refusal(backend: str, blend_name: str, refused: list[str]) -> str | None:
     """The one line refusing a .blend world a backend would not draw as Cycles renders it: `refused` is what
-    the world's translation does not hold (scenes.blendroom); None where the backend draws the file itself or
+    the world's translation does not hold (scenes.worlds.blendroom); None where the backend draws the file itself or
     nothing is refused. The remedy is that of the kind of thing refused first (a material, a light, an object,
     the world)."""
     if BACKENDS[backend][0].DRAWS_BLEND_ITSELF or not refused:
@@ -101,7 +101,7 @@ class MitsubaOptions:
     # What a dataset is pinned to as used, not as written (the renderer record): the automatic choice of
     # variant must stay the one its first samples took.
     PINNED: ClassVar[tuple[str, ...]] = ("variant",)
-    # A .blend world is drawn from its translation into our scene description (scenes.blendroom): what that
+    # A .blend world is drawn from its translation into our scene description (scenes.worlds.blendroom): what that
     # does not hold as Cycles renders it is refused, before any sample (`world_refusal`).
     DRAWS_BLEND_ITSELF: ClassVar[bool] = False
     spp: int = 64
@@ -190,6 +190,5 @@ def backend_options(name: str, **options):
 
 
 def make_backend(name: str, **options) -> Backend:
-    opts = backend_options(name, **options)
-    module, cls = BACKENDS[name][1].split(":")
-    return getattr(importlib.import_module(module), cls)(opts)
+    opts = backend_options(name, **options)  # an unknown name or option is the user's error, said first
+    return resolve(BACKENDS[name][1])(opts)

@@ -1,6 +1,6 @@
 """Blender Cycles backend: the same scene description built with the Python API (factory-empty start), both
 views rendered from one build. bpy is loaded only where Blender is used: here, in its shader and world builders
-(blender_shaders, blender_world), and when the .blend reader runs (scenes.blendfile, scenes.kitchen)."""
+(blender_shaders, blender_world), and when the .blend reader runs (scenes.worlds.blendfile, scenes.worlds.kitchen)."""
 
 from __future__ import annotations
 
@@ -19,8 +19,8 @@ from clearstereo.materials.surface_maps import normal_image
 from clearstereo.render.backends import MEDIUM_MAX_DEPTH, BackendUnavailable, BlenderOptions, path_depth, view_seed
 from clearstereo.render.backends.blender_shaders import SHADERS, Tree, volume_shader
 from clearstereo.render.backends.blender_world import add_camera, add_light, add_world
-from clearstereo.scenes.mesh import TriangleMesh
-from clearstereo.scenes.scene import Scene
+from clearstereo.scenes.description.scene import Scene
+from clearstereo.scenes.geometry.mesh import TriangleMesh
 
 
 def import_bpy():
@@ -141,7 +141,7 @@ class BlenderBackend:
     def build(self, scene: Scene, meshes: list[TriangleMesh]) -> dict:
         """A fresh Blender scene for `scene`; returns the camera objects."""
         bpy = self.bpy
-        from clearstereo.scenes.blendfile import WORLD_FAMILIES, open_blend, world_file
+        from clearstereo.scenes.worlds.blendfile import WORLD_FAMILIES, open_blend, world_file
 
         blend = world_file(scene)
         if blend is not None:  # the user's .blend as it is (its materials, lights and world), ours added to it

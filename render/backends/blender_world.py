@@ -9,7 +9,7 @@ import numpy as np
 
 from clearstereo.render.backends import CLIP_FAR, CLIP_NEAR, require_square_pixels, spot_up
 from clearstereo.render.backends.environment import environment_image
-from clearstereo.scenes.scene import Light, Scene, look_at
+from clearstereo.scenes.description.scene import Light, Scene, look_at
 
 SENSOR_WIDTH_MM = 36.0
 # Blender cameras look down -z with +y up; ours use OpenCV axes (x right, y down, z forward).

@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 
 from clearstereo.fileio import read_hdr
-from clearstereo.scenes.scene import Environment
+from clearstereo.scenes.description.scene import Environment
 
 ENVMAP_SIZE = (512, 1024)  # canonical (height, width) the maps are resampled to
 # Mitsuba's envmap (y up, turned to our z up) shows column u where Blender shows u + 1/4: measured by looking

@@ -29,8 +29,8 @@ from clearstereo.render.backends.mitsuba_bsdfs import BSDFS, Inputs, rgb
 from clearstereo.render.backends.mitsuba_lights import set_light_weights
 from clearstereo.render.backends.mitsuba_media import enclosed_media_path
 from clearstereo.render.backends.oidn import denoise, oidn_version, specular_guides
-from clearstereo.scenes.mesh import TriangleMesh
-from clearstereo.scenes.scene import Light, Scene
+from clearstereo.scenes.description.scene import Light, Scene
+from clearstereo.scenes.geometry.mesh import TriangleMesh
 from clearstereo.schema import SchemaError
 
 log = logging.getLogger("clearstereo.render")
@@ -254,7 +254,7 @@ class MitsubaBackend:
     def scene_dict(self, scene: Scene, meshes: list[TriangleMesh]) -> dict:
         world = scene.info.get("world", {})
         refusal = world_refusal("mitsuba", world.get("file", ""), world.get("mitsuba_refusals", []))
-        if refusal:  # a .blend world (scenes.blendroom) holding what its translation does not as Cycles renders it
+        if refusal:  # a .blend world (scenes.worlds.blendroom) holding what its translation does not as Cycles renders it
             raise SchemaError(refusal)
         self._activate()
         # Media cost only where they are: path without them, else volpath or our path tracer with enclosed media.

@@ -9,7 +9,7 @@ from clearstereo.groundtruth import compute_ground_truth
 from clearstereo.materials.blendmat import blend_material
 from clearstereo.materials.spec import PLASTIC_IOR, AlphaMap, Material, coat_ior, material_class
 from clearstereo.materials.surface_maps import alpha_image, opacity_at
-from clearstereo.scenes.scene import Environment, Shape
+from clearstereo.scenes.description.scene import Environment, Shape
 
 # a 4x4 alpha checker (row 0 at the top, v = 1): where it is 0 the front plane has a hole
 CHECKER = np.indices((4, 4)).sum(0) % 2 == 0
@@ -273,8 +273,8 @@ def test_a_blend_worlds_alpha_image_and_view_layer_flags(tmp_path, mapped):
     read as Cycles reads them."""
     pytest.importorskip("bpy", reason="Blender's Python module (pip install bpy==5.0.1) is not installed")
     from clearstereo.render.backends import make_backend
-    from clearstereo.scenes.blendfile import read_blend
-    from clearstereo.scenes.scene import trs
+    from clearstereo.scenes.description.scene import trs
+    from clearstereo.scenes.worlds.blendfile import read_blend
 
     path = _build_leaf_blend(tmp_path / "leaf.blend", _alpha_png(tmp_path / "leaf.png"), mapped)
     world = read_blend(path)
@@ -284,7 +284,7 @@ def test_a_blend_worlds_alpha_image_and_view_layer_flags(tmp_path, mapped):
     for name in ("leaf", "wall"):
         mats[name], records[name], _ = blend_material(name, world.materials[name], {}, {}, rng)
         params = {"path": str(path), "material": name}
-        if "uv_transform" in records[name]:  # as the blend preset passes it on (scenes.blendroom)
+        if "uv_transform" in records[name]:  # as the blend preset passes it on (scenes.worlds.blendroom)
             params["uv_transform"] = records[name]["uv_transform"]
         objects.append((Shape("blend", params), name, trs()))
     leaf = records["leaf"]
@@ -316,7 +316,7 @@ def test_gltf_texture_transform_moves_the_uvs(tmp_path):
 
     from clearstereo.gltf import read_gltf
     from clearstereo.materials.pbr import gltf_material
-    from clearstereo.scenes.assets import material_groups
+    from clearstereo.scenes.worlds.assets import material_groups
 
     g = read_gltf(write_glb(tmp_path / "a.glb"))
     plain = material_groups(tmp_path / "a.glb")[0].uvs

@@ -10,7 +10,7 @@ from clearstereo.dataset.check import _interior
 from clearstereo.groundtruth.compute import compute_ground_truth
 from clearstereo.materials.spec import Material, Texture
 from clearstereo.sample_format import GT_FILES
-from clearstereo.scenes.scene import Environment, Shape, look_at, trs
+from clearstereo.scenes.description.scene import Environment, Shape, look_at, trs
 
 bpy = pytest.importorskip("bpy", reason="Blender's Python module (pip install bpy==5.0.1) is not installed")
 

@@ -9,7 +9,7 @@ from conftest import facing_camera, make_scene, rig, run_cli
 
 from clearstereo.materials.spec import Material
 from clearstereo.render.camera import AUTO_EXPOSURE_TARGET, apply_sensor, develop, filmic, white_balance_gains
-from clearstereo.scenes.scene import Light
+from clearstereo.scenes.description.scene import Light
 
 
 def _scene(**camera):
@@ -86,7 +86,7 @@ def test_metered_exposure_brings_a_grey_card_to_mid_grey_with_its_ev_offset():
     albedo x radiance); metering brings it to 0.18 x 2^EV. The centre counts more than the corners."""
     from clearstereo.render.backends import make_backend
     from clearstereo.render.camera import MID_GREY, metered_luminance
-    from clearstereo.scenes.scene import Environment, Shape
+    from clearstereo.scenes.description.scene import Environment, Shape
 
     card = {"card": Material(kind="diffuse", color=(0.5, 0.5, 0.5))}
     scene = make_scene([(Shape("quad", {"size": [40.0, 40.0]}), "card", facing_camera(2.0))], materials=card, r=rig(32, 24),
@@ -106,9 +106,9 @@ def test_metered_exposure_brings_a_grey_card_to_mid_grey_with_its_ev_offset():
 
 
 def test_the_ev_offset_is_drawn_per_scene_from_its_own_stream_and_recorded():
-    from clearstereo.scenes.config import SceneConfig
-    from clearstereo.scenes.layouts import sample_seed, scene_rand
-    from clearstereo.scenes.presets import preset
+    from clearstereo.scenes.description.config import SceneConfig
+    from clearstereo.scenes.description.presets import preset
+    from clearstereo.scenes.samplers.layouts import sample_seed, scene_rand
     from clearstereo.schema import from_dict
 
     cfg = from_dict(SceneConfig, {**preset("room"), "width": 48, "height": 27})

@@ -9,8 +9,8 @@ from clearstereo.groundtruth.compute import compute_ground_truth
 from clearstereo.materials.spec import Material, Medium, Texture, material_class
 from clearstereo.render.backends import make_backend
 from clearstereo.render.backends.environment import environment_image
-from clearstereo.scenes.lights import blackbody_rgb
-from clearstereo.scenes.scene import Environment, Light, Shape, look_at, trs
+from clearstereo.scenes.description.scene import Environment, Light, Shape, look_at, trs
+from clearstereo.scenes.samplers.lights import blackbody_rgb
 
 ALBEDO = 0.6
 PLANE_Z = 2.0

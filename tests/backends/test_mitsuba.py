@@ -9,7 +9,7 @@ from clearstereo.dataset.sample import to_srgb8
 from clearstereo.groundtruth.compute import compute_ground_truth
 from clearstereo.materials.spec import Material
 from clearstereo.render.backends import make_backend
-from clearstereo.scenes.scene import Environment, Shape, trs
+from clearstereo.scenes.description.scene import Environment, Shape, trs
 
 
 @pytest.fixture(scope="module")
@@ -159,9 +159,9 @@ def test_denoised_views_are_closer_to_the_reference_and_stay_consistent():
     the raw one, and both views are denoised alike (the left-right warp error does not grow)."""
     pytest.importorskip("pyoidn", reason="pip install pyoidn")
     from clearstereo.dataset.check import _interior, sample_right_at
-    from clearstereo.scenes.config import SceneConfig
-    from clearstereo.scenes.layouts import sample_seed, scene_rand
-    from clearstereo.scenes.presets import preset
+    from clearstereo.scenes.description.config import SceneConfig
+    from clearstereo.scenes.description.presets import preset
+    from clearstereo.scenes.samplers.layouts import sample_seed, scene_rand
     from clearstereo.schema import from_dict
 
     scene = scene_rand(sample_seed(0, 1), from_dict(SceneConfig, {**preset("tabletop"), "width": 120, "height": 68}))
@@ -222,7 +222,7 @@ def test_lights_are_picked_by_what_they_give_the_view_and_the_image_stays_the_sa
     (render.backends.mitsuba_lights), the floor keeps the second sampled, the image converges to the same
     values and is less noisy than with Mitsuba's uniform picks."""
     from clearstereo.render.backends.mitsuba_lights import FLOOR, weights_from
-    from clearstereo.scenes.scene import Light
+    from clearstereo.scenes.description.scene import Light
 
     assert np.allclose(weights_from(np.array([3.0, 0.0])), [1 - FLOOR / 2, FLOOR / 2])
     assert np.allclose(weights_from(np.zeros(3)), 1 / 3)

@@ -279,7 +279,7 @@ def test_user_mesh_directory(tmp_path):
 
     from clearstereo import sample_format
     from clearstereo.groundtruth import compute_ground_truth
-    from clearstereo.scenes.scene import load_scene
+    from clearstereo.scenes.description.scene import load_scene
 
     moved = tmp_path / "elsewhere" / "ds"
     shutil.move(out, moved)

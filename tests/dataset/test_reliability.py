@@ -272,9 +272,9 @@ def test_the_ground_truth_beside_the_renderer_writes_the_same_sample(tmp_path):
     of the ground truth computed before it, and the timings say what it cost and what it added."""
     from clearstereo.dataset.sample import render_sample
     from clearstereo.render.backends import make_backend
-    from clearstereo.scenes.config import SceneConfig
-    from clearstereo.scenes.layouts import sample_seed, scene_rand
-    from clearstereo.scenes.presets import preset
+    from clearstereo.scenes.description.config import SceneConfig
+    from clearstereo.scenes.description.presets import preset
+    from clearstereo.scenes.samplers.layouts import sample_seed, scene_rand
     from clearstereo.schema import from_dict
 
     scene = scene_rand(sample_seed(0, 1), from_dict(SceneConfig, {**preset("room"), "width": 48, "height": 27}))

@@ -9,8 +9,8 @@ from reference_walk import brute_force_layers, compare_layers
 
 from clearstereo.groundtruth import compute_ground_truth
 from clearstereo.materials.spec import Material
-from clearstereo.scenes.scene import Shape, look_at, trs
-from clearstereo.scenes.vessels import vessel_parts
+from clearstereo.scenes.description.scene import Shape, look_at, trs
+from clearstereo.scenes.samplers.vessels import vessel_parts
 
 WATER = Material(kind="dielectric", ior=1.33)
 METAL = Material(kind="conductor", color=(0.8, 0.8, 0.8), roughness=0.1)
@@ -135,10 +135,10 @@ def test_a_ray_through_a_shared_edge_crosses_the_face_once():
 def _layered_container():
     """A container with oil floating on water, capped, built by the room's builder from the default templates."""
     from clearstereo.materials.library import load_library
-    from clearstereo.scenes.builder import Builder
-    from clearstereo.scenes.config import SceneConfig
-    from clearstereo.scenes.scene import Environment, Scene
-    from clearstereo.scenes.vessels import container_rand
+    from clearstereo.scenes.description.config import SceneConfig
+    from clearstereo.scenes.description.scene import Environment, Scene
+    from clearstereo.scenes.samplers.builder import Builder
+    from clearstereo.scenes.samplers.vessels import container_rand
 
     cfg = SceneConfig()
     for seed in range(200):  # the first seed that gives a capped bottle or jar with a floating layer

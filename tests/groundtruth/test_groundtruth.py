@@ -5,7 +5,7 @@ from brute_force import TOL_PX, brute_force_depth
 from conftest import facing_camera, make_scene, rig
 
 from clearstereo.groundtruth.compute import compute_ground_truth
-from clearstereo.scenes.scene import Shape, trs
+from clearstereo.scenes.description.scene import Shape, trs
 
 
 def big_quad(z):
@@ -138,9 +138,9 @@ def test_left_right_consistency_on_visible_pixels():
 
 def test_tabletop_glass_always_has_a_behind_label():
     """Glass stands just above the table: no coplanar faces, so every ray through glass finds what is behind."""
-    from clearstereo.scenes.config import SceneConfig
-    from clearstereo.scenes.layouts import sample_seed, scene_rand
-    from clearstereo.scenes.presets import preset
+    from clearstereo.scenes.description.config import SceneConfig
+    from clearstereo.scenes.description.presets import preset
+    from clearstereo.scenes.samplers.layouts import sample_seed, scene_rand
     from clearstereo.schema import from_dict
 
     cfg = from_dict(

@@ -7,7 +7,7 @@ import numpy as np
 
 from clearstereo.groundtruth.kernels import cells_near, nearest_fresh
 from clearstereo.groundtruth.raycast import RayCaster, _edge_normals
-from clearstereo.scenes.mesh import TriangleMesh
+from clearstereo.scenes.geometry.mesh import TriangleMesh
 
 
 def _dot(a, b):

@@ -11,7 +11,7 @@ from conftest import MATTE, evaluate_cli, make_scene, rig, run_cli
 from clearstereo import sample_format
 from clearstereo.groundtruth import compute_ground_truth
 from clearstereo.materials.spec import Material
-from clearstereo.scenes.scene import Shape, look_at, trs
+from clearstereo.scenes.description.scene import Shape, look_at, trs
 
 GLASS = Material(kind="dielectric", ior=1.5)
 

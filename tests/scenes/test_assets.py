@@ -16,10 +16,10 @@ from clearstereo.materials.pbr import gltf_material
 from clearstereo.materials.spec import material_class
 from clearstereo.materials.surface_maps import normal_image, roughness_image
 from clearstereo.materials.textures import texture_image
-from clearstereo.scenes.assets import Y_UP_TO_Z_UP, material_groups
-from clearstereo.scenes.config import SceneConfig
-from clearstereo.scenes.layouts import sample_seed, scene_rand
-from clearstereo.scenes.presets import preset
+from clearstereo.scenes.description.config import SceneConfig
+from clearstereo.scenes.description.presets import preset
+from clearstereo.scenes.samplers.layouts import sample_seed, scene_rand
+from clearstereo.scenes.worlds.assets import Y_UP_TO_Z_UP, material_groups
 from clearstereo.schema import from_dict
 
 
@@ -82,7 +82,7 @@ def test_triangles_without_a_material_are_named_before_rendering(tmp_path, caplo
     and in what scene.info.assets records of it; an asset whose parts all have materials says nothing."""
     import logging
 
-    from clearstereo.scenes.assets import check_assets
+    from clearstereo.scenes.worlds.assets import check_assets
 
     (tmp_path / "ok").mkdir()
     (tmp_path / "bare").mkdir()
@@ -187,7 +187,7 @@ def test_blender_and_mitsuba_render_an_asset_texture_alike(tmp_path):
     from conftest import make_scene, rig
 
     from clearstereo.render.backends import make_backend
-    from clearstereo.scenes.scene import Environment, Shape, trs
+    from clearstereo.scenes.description.scene import Environment, Shape, trs
 
     path = write_glb(tmp_path / "a.glb")
     painted, _ = gltf_material(read_gltf(path), 0)

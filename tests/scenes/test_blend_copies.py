@@ -36,7 +36,7 @@ def _build(tmp_path):
 
 def test_linked_library_triangles_and_a_self_contained_copy(tmp_path):
     pytest.importorskip("bpy", reason="Blender's Python module (pip install bpy==5.0.1) is not installed")
-    from clearstereo.scenes.blendfile import packed_copy, read_blend
+    from clearstereo.scenes.worlds.blendfile import packed_copy, read_blend
 
     (tmp_path / "room").mkdir()
     # the library sits beside the room's folder, linked by a relative path (//../lib.blend)
@@ -58,7 +58,7 @@ def test_an_image_sequence_is_the_frame_it_shows(tmp_path):
     from PIL import Image
 
     from clearstereo.materials.blendmat import blend_material
-    from clearstereo.scenes.blendfile import packed_copy, read_blend
+    from clearstereo.scenes.worlds.blendfile import packed_copy, read_blend
 
     seq = tmp_path / "seq"
     seq.mkdir()

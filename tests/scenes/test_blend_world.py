@@ -12,10 +12,10 @@ from conftest import moved_and_repaired, run_cli
 pytest.importorskip("bpy", reason="Blender's Python module (pip install bpy==5.0.1) is not installed")
 
 from clearstereo.materials.blendmat import Unclassified, blend_material  # noqa: E402
-from clearstereo.scenes.blendfile import BlendError, read_blend  # noqa: E402
-from clearstereo.scenes.config import SceneConfig
-from clearstereo.scenes.layouts import sample_seed, scene_rand  # noqa: E402
-from clearstereo.scenes.presets import preset  # noqa: E402
+from clearstereo.scenes.description.config import SceneConfig
+from clearstereo.scenes.description.presets import preset  # noqa: E402
+from clearstereo.scenes.samplers.layouts import sample_seed, scene_rand  # noqa: E402
+from clearstereo.scenes.worlds.blendfile import BlendError, read_blend  # noqa: E402
 from clearstereo.schema import SchemaError, from_dict  # noqa: E402
 
 CYLINDER_TRIS = 4 * 32 - 4  # Blender's default 32-sided cylinder: 32 side quads, two 32-gon caps
@@ -396,7 +396,7 @@ def test_the_demo_kitchen_holds_supports_rigs_and_a_users_asset(tmp_path):
     renders from the command line and passes check."""
     from glb import write_glb
 
-    from clearstereo.scenes.kitchen import build_kitchen
+    from clearstereo.scenes.worlds.kitchen import build_kitchen
 
     path = build_kitchen(tmp_path / "kitchen.blend")
     (tmp_path / "assets").mkdir()

@@ -10,7 +10,7 @@ from PIL import Image
 
 from clearstereo.fileio import read_hdr, write_rgbe
 from clearstereo.render.backends import make_backend
-from clearstereo.scenes.scene import Environment, Scene, look_at
+from clearstereo.scenes.description.scene import Environment, Scene, look_at
 
 DIRECTIONS = {"+x": (1, 0, 0), "+y": (0, 1, 0), "-x": (-1, 0, 0), "-y": (0, -1, 0)}
 

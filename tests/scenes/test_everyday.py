@@ -1,5 +1,5 @@
-"""Everyday things (scenes.everyday), printed graphics (materials.prints) and texture detail fitted to the view
-(scenes.texel): shapes closed and resting, ground truth exact against brute force for every family, prints
+"""Everyday things (scenes.samplers.everyday), printed graphics (materials.prints) and texture detail fitted to the view
+(scenes.geometry.texel): shapes closed and resting, ground truth exact against brute force for every family, prints
 legible and shared between the faces of one object, no texel larger than a pixel."""
 
 import numpy as np
@@ -10,11 +10,11 @@ from conftest import MATTE, make_scene, rig
 from clearstereo.groundtruth import compute_ground_truth
 from clearstereo.materials.spec import Texture
 from clearstereo.materials.textures import texture_image
-from clearstereo.scenes.everyday import EVERYDAY
-from clearstereo.scenes.outline import extrude, sweep
-from clearstereo.scenes.placement import part_rotation, parts_vertices
-from clearstereo.scenes.scene import look_at, trs
-from clearstereo.scenes.shapes import build_mesh
+from clearstereo.scenes.description.scene import look_at, trs
+from clearstereo.scenes.geometry.outline import extrude, sweep
+from clearstereo.scenes.geometry.shapes import build_mesh
+from clearstereo.scenes.samplers.everyday import EVERYDAY
+from clearstereo.scenes.samplers.placement import part_rotation, parts_vertices
 
 
 def _closed(mesh) -> bool:
@@ -94,7 +94,7 @@ def _outer_radius(profile: np.ndarray, z: float) -> float:
 
 
 def test_mug_and_pot_handles_are_fixed_into_their_walls():
-    from clearstereo.scenes.everyday import kitchenware_rand, mug_rand
+    from clearstereo.scenes.samplers.everyday import kitchenware_rand, mug_rand
 
     rng = np.random.default_rng(2)
     for sampler in (mug_rand, kitchenware_rand):
@@ -134,9 +134,9 @@ def test_prints_are_deterministic_carry_their_words_and_differ_by_seed(kind):
 
 
 def test_a_book_spine_shares_the_cover_print_and_a_bottle_label_fits_its_band():
-    from clearstereo.scenes.config import SceneConfig
-    from clearstereo.scenes.layouts import sample_seed, scene_rand
-    from clearstereo.scenes.presets import preset
+    from clearstereo.scenes.description.config import SceneConfig
+    from clearstereo.scenes.description.presets import preset
+    from clearstereo.scenes.samplers.layouts import sample_seed, scene_rand
     from clearstereo.schema import from_dict
 
     data = preset("room")
@@ -176,9 +176,9 @@ def test_no_texel_is_larger_than_three_quarters_of_a_rendered_pixel_where_a_surf
     wider than 3/4 of a pixel of the scene's camera at the render width, at the nearest depth the surface is seen
     at (from 0.3 m: the closest camera distance). The textures of a small render are smaller than those fitted
     to 1280 px (the old rule), and the ground truth is the same either way."""
-    from clearstereo.scenes.config import SceneConfig
-    from clearstereo.scenes.layouts import sample_seed, scene_rand
-    from clearstereo.scenes.presets import preset
+    from clearstereo.scenes.description.config import SceneConfig
+    from clearstereo.scenes.description.presets import preset
+    from clearstereo.scenes.samplers.layouts import sample_seed, scene_rand
     from clearstereo.schema import from_dict
 
     cfg = from_dict(SceneConfig, {**preset("room"), "width": 128, "height": 72})
@@ -212,7 +212,7 @@ def test_every_template_makes_finite_maps_at_every_fitted_resolution():
 
     from clearstereo.materials.library import load_library, material_rand
     from clearstereo.materials.surface_maps import normal_image, roughness_image
-    from clearstereo.scenes.texel import SIZES
+    from clearstereo.scenes.geometry.texel import SIZES
 
     for name, template in load_library().items():
         m = material_rand(np.random.default_rng(1), template)

@@ -7,10 +7,10 @@ import numpy as np
 from conftest import run_cli
 
 from clearstereo.groundtruth import compute_ground_truth
-from clearstereo.scenes.config import SceneConfig
-from clearstereo.scenes.illumination import relight
-from clearstereo.scenes.layouts import sample_seed, scene_rand
-from clearstereo.scenes.presets import preset
+from clearstereo.scenes.description.config import SceneConfig
+from clearstereo.scenes.description.presets import preset
+from clearstereo.scenes.samplers.illumination import relight
+from clearstereo.scenes.samplers.layouts import sample_seed, scene_rand
 from clearstereo.schema import from_dict, to_dict
 
 

@@ -10,9 +10,9 @@ from conftest import MATTE, make_scene, rig, run_cli, tumbler
 
 from clearstereo.groundtruth import compute_ground_truth
 from clearstereo.materials.spec import Material, Texture
-from clearstereo.scenes.scene import Shape, look_at, trs
-from clearstereo.scenes.shapes import build_mesh
-from clearstereo.scenes.vessels import container_rand
+from clearstereo.scenes.description.scene import Shape, look_at, trs
+from clearstereo.scenes.geometry.shapes import build_mesh
+from clearstereo.scenes.samplers.vessels import container_rand
 
 WATER = Material(kind="dielectric", ior=1.33)
 GLASS = Material(kind="dielectric", ior=1.5)
@@ -166,10 +166,10 @@ def test_room_preset_renders_rooms_that_pass_check(tmp_path):
 
 def test_room_scenes_rest_objects_on_their_supports():
     from clearstereo.groundtruth.intersect import compound_of
-    from clearstereo.scenes.config import SceneConfig
-    from clearstereo.scenes.families import FAMILIES as SAMPLED_FAMILIES
-    from clearstereo.scenes.layouts import sample_seed, scene_rand
-    from clearstereo.scenes.presets import preset
+    from clearstereo.scenes.description.config import SceneConfig
+    from clearstereo.scenes.description.families import FAMILIES as SAMPLED_FAMILIES
+    from clearstereo.scenes.description.presets import preset
+    from clearstereo.scenes.samplers.layouts import sample_seed, scene_rand
     from clearstereo.schema import from_dict
 
     cfg = from_dict(SceneConfig, {**preset("room"), "width": 96, "height": 54})
@@ -199,9 +199,9 @@ def test_room_scenes_rest_objects_on_their_supports():
 
 
 def test_glass_doors_stand_on_the_floor_clear_of_furniture_and_their_ground_truth_is_exact():
-    from clearstereo.scenes.config import SceneConfig
-    from clearstereo.scenes.layouts import sample_seed, scene_rand
-    from clearstereo.scenes.presets import preset
+    from clearstereo.scenes.description.config import SceneConfig
+    from clearstereo.scenes.description.presets import preset
+    from clearstereo.scenes.samplers.layouts import sample_seed, scene_rand
     from clearstereo.schema import from_dict
 
     data = preset("room")
@@ -237,10 +237,10 @@ def test_glass_doors_stand_on_the_floor_clear_of_furniture_and_their_ground_trut
 
 
 def test_room_lights_lamps_sun_and_sky_are_sampled_and_recorded():
-    from clearstereo.scenes.config import SceneConfig
-    from clearstereo.scenes.layouts import sample_seed, scene_rand
-    from clearstereo.scenes.lights import blackbody_rgb
-    from clearstereo.scenes.presets import preset
+    from clearstereo.scenes.description.config import SceneConfig
+    from clearstereo.scenes.description.presets import preset
+    from clearstereo.scenes.samplers.layouts import sample_seed, scene_rand
+    from clearstereo.scenes.samplers.lights import blackbody_rgb
     from clearstereo.schema import from_dict
 
     cfg = from_dict(SceneConfig, preset("room"))
@@ -267,9 +267,9 @@ def test_room_lights_lamps_sun_and_sky_are_sampled_and_recorded():
 
 
 def test_lamps_without_a_colour_temperature_are_white():
-    from clearstereo.scenes.config import SceneConfig
-    from clearstereo.scenes.layouts import sample_seed, scene_rand
-    from clearstereo.scenes.presets import preset
+    from clearstereo.scenes.description.config import SceneConfig
+    from clearstereo.scenes.description.presets import preset
+    from clearstereo.scenes.samplers.layouts import sample_seed, scene_rand
     from clearstereo.schema import from_dict
 
     data = preset("room")
@@ -280,9 +280,9 @@ def test_lamps_without_a_colour_temperature_are_white():
 
 
 def _rooms(n: int, **objects):
-    from clearstereo.scenes.config import SceneConfig
-    from clearstereo.scenes.layouts import sample_seed, scene_rand
-    from clearstereo.scenes.presets import preset
+    from clearstereo.scenes.description.config import SceneConfig
+    from clearstereo.scenes.description.presets import preset
+    from clearstereo.scenes.samplers.layouts import sample_seed, scene_rand
     from clearstereo.schema import from_dict
 
     data = preset("room")
@@ -372,7 +372,7 @@ def test_table_side_rig_frames_a_cluster_of_glass_and_nothing_floats():
         tops = sorted({round(float(m.vertices[:, 2].max()), 6) for n, m in meshes.items() if n.endswith("_top") or n in ("shelf",)})
         heads = {o.name for o in scene.objects}
         from clearstereo.groundtruth.intersect import compound_of
-        from clearstereo.scenes.families import FAMILIES as SAMPLED_FAMILIES
+        from clearstereo.scenes.description.families import FAMILIES as SAMPLED_FAMILIES
 
         lowest: dict[str, float] = {}  # each placed object's lowest point over all its parts
         for o in scene.objects:
@@ -439,9 +439,9 @@ def test_rooms_are_clean_by_default_and_their_images_tell_the_true_disparity(tmp
 def test_the_room_shell_is_shaped_by_its_config_fields():
     """scene.room.* reach the sampler: sizes within their ranges, elements always or never there, and a
     bad value is refused by name."""
-    from clearstereo.scenes.config import SceneConfig
-    from clearstereo.scenes.layouts import sample_seed, scene_rand
-    from clearstereo.scenes.presets import preset
+    from clearstereo.scenes.description.config import SceneConfig
+    from clearstereo.scenes.description.presets import preset
+    from clearstereo.scenes.samplers.layouts import sample_seed, scene_rand
     from clearstereo.schema import SchemaError, from_dict
 
     base = {**preset("room"), "width": 64, "height": 48}
@@ -481,11 +481,11 @@ def test_most_rooms_have_a_key_light_from_the_side_several_times_the_fill():
     """The room's dominant light: placed in most rooms, from 40-140 degrees of azimuth off the camera, its
     irradiance at the objects key_ratio times the others' (recomputed here), moved to another side by each
     further lighting set-up; drawn from its own stream, so the objects and the other lights stay where they were."""
-    from clearstereo.scenes.config import SceneConfig
-    from clearstereo.scenes.illumination import relight
-    from clearstereo.scenes.layouts import sample_seed, scene_rand
-    from clearstereo.scenes.lights import fill_irradiance
-    from clearstereo.scenes.presets import preset
+    from clearstereo.scenes.description.config import SceneConfig
+    from clearstereo.scenes.description.presets import preset
+    from clearstereo.scenes.samplers.illumination import relight
+    from clearstereo.scenes.samplers.layouts import sample_seed, scene_rand
+    from clearstereo.scenes.samplers.lights import fill_irradiance
     from clearstereo.schema import from_dict
 
     data = {**preset("room"), "width": 48, "height": 27}

@@ -7,13 +7,13 @@ import pytest
 from conftest import make_scene
 
 from clearstereo.groundtruth.raycast import RayCaster
-from clearstereo.scenes import mesh as M
-from clearstereo.scenes.config import SceneConfig
-from clearstereo.scenes.layouts import sample_seed, scene_rand
-from clearstereo.scenes.objects import TABLE_GAP, glassware_rand
-from clearstereo.scenes.presets import preset
-from clearstereo.scenes.scene import Shape, load_scene, scene_from_dict, trs
-from clearstereo.scenes.shapes import build_mesh
+from clearstereo.scenes.description.config import SceneConfig
+from clearstereo.scenes.description.presets import preset
+from clearstereo.scenes.description.scene import Shape, load_scene, scene_from_dict, trs
+from clearstereo.scenes.geometry import mesh as M
+from clearstereo.scenes.geometry.shapes import build_mesh
+from clearstereo.scenes.samplers.layouts import sample_seed, scene_rand
+from clearstereo.scenes.samplers.objects import TABLE_GAP, glassware_rand
 from clearstereo.schema import SchemaError, from_dict
 
 
@@ -157,9 +157,9 @@ def test_textures_are_deterministic_and_image_textures_are_linearised(tmp_path):
 
 
 def _scene_bytes(preset_name: str, families: dict | None, index: int) -> str:
-    from clearstereo.scenes.config import SceneConfig
-    from clearstereo.scenes.layouts import sample_seed, scene_rand
-    from clearstereo.scenes.presets import preset
+    from clearstereo.scenes.description.config import SceneConfig
+    from clearstereo.scenes.description.presets import preset
+    from clearstereo.scenes.samplers.layouts import sample_seed, scene_rand
     from clearstereo.schema import from_dict
 
     data = preset(preset_name)
@@ -180,18 +180,18 @@ def test_each_preset_is_built_twice_to_the_same_bytes(preset_name):
 def test_each_object_family_is_built_twice_to_the_same_bytes(family, tmp_path):
     import trimesh
 
-    from clearstereo.scenes.scene import scene_from_dict
+    from clearstereo.scenes.description.scene import scene_from_dict
 
     families = {family: 1.0}
     if family == "mesh":
         trimesh.creation.icosphere(subdivisions=1).export(tmp_path / "ball.obj")
         trimesh.creation.box().export(tmp_path / "box.ply")
-        import clearstereo.scenes.config as config
-        from clearstereo.scenes.presets import preset
+        import clearstereo.scenes.description.config as config
+        from clearstereo.scenes.description.presets import preset
 
         data = preset("tabletop")
         data.setdefault("objects", {}).update(families=families, count=[2, 3], mesh_dir=str(tmp_path))
-        from clearstereo.scenes.layouts import sample_seed, scene_rand
+        from clearstereo.scenes.samplers.layouts import sample_seed, scene_rand
         from clearstereo.schema import from_dict
 
         build = lambda: scene_rand(sample_seed(3, 0), from_dict(config.SceneConfig, data, "scene")).to_json()  # noqa: E731

@@ -8,11 +8,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from clearstereo.scenes.families import early_families, glass_families, occluder_families
-from clearstereo.scenes.lights import add_sun, lamp_rand
-from clearstereo.scenes.placement import Resting, eye_beside, object_rand, parts_vertices, place_objects, rig_rand
-from clearstereo.scenes.room_shell import Shell, Support, ceiling_lights, glass_door, shell_rand
-from clearstereo.scenes.scene import StereoRig, look_at, to_matrix
+from clearstereo.scenes.description.families import early_families, glass_families, occluder_families
+from clearstereo.scenes.description.scene import StereoRig, look_at, to_matrix
+from clearstereo.scenes.samplers.lights import add_sun, lamp_rand
+from clearstereo.scenes.samplers.placement import Resting, eye_beside, object_rand, parts_vertices, place_objects, rig_rand
+from clearstereo.scenes.samplers.room_shell import Shell, Support, ceiling_lights, glass_door, shell_rand
 
 
 def _cluster(rng, cfg, sup: Support) -> tuple[np.ndarray, float]:

@@ -17,8 +17,8 @@ from typing import Any, Literal
 import numpy as np
 
 from clearstereo.materials.spec import Material
-from clearstereo.scenes.mesh import TriangleMesh
-from clearstereo.scenes.shapes import build_mesh
+from clearstereo.scenes.geometry.mesh import TriangleMesh
+from clearstereo.scenes.geometry.shapes import build_mesh
 from clearstereo.schema import SchemaError, from_dict, to_dict
 
 SCHEMA_VERSION = 1
@@ -92,7 +92,7 @@ class StereoRig:
 
 @dataclass
 class Shape:
-    kind: str  # a builder in scenes.shapes.BUILDERS
+    kind: str  # a builder in scenes.geometry.shapes.BUILDERS
     params: dict[str, Any] = field(default_factory=dict)
 
 

@@ -1,4 +1,4 @@
-"""Blender datablocks as plain data, read inside the loader's render engine (`scenes.blendfile`): a material's or
+"""Blender datablocks as plain data, read inside the loader's render engine (`scenes.worlds.blendfile`): a material's or
 the world's node tree as a dict (`materials.blendmat` classifies it), images (packed ones written out under
 their content hash, so other renderers read them), lights and cameras in metres."""
 

@@ -25,8 +25,8 @@ import numpy as np
 
 from clearstereo.bpymodule import bpy_module, quiet_stdout
 from clearstereo.fileio import atomic_write
-from clearstereo.scenes.blenddata import camera_record, light_record, node_tree, sequence_image
-from clearstereo.scenes.mesh import TriangleMesh, concat_meshes
+from clearstereo.scenes.geometry.mesh import TriangleMesh, concat_meshes
+from clearstereo.scenes.worlds.blenddata import camera_record, light_record, node_tree, sequence_image
 
 NO_MATERIAL = "(none)"  # triangles without a material: Cycles shades them a plain grey diffuse
 BLEND_SUFFIX = ".blend"
@@ -45,7 +45,7 @@ class BlendWorld:
     sha256: str  # of the file's bytes (16 hex digits)
     unit_scale: float  # metres per Blender unit (scene.unit_settings.scale_length)
     groups: dict[str, TriangleMesh]  # material name -> world-space triangles in metres
-    materials: dict[str, dict]  # material name -> its node tree (see scenes.blenddata.node_tree)
+    materials: dict[str, dict]  # material name -> its node tree (see scenes.worlds.blenddata.node_tree)
     world: dict | None  # the world's node tree
     lights: list[dict] = field(default_factory=list)
     cameras: dict[str, dict] = field(default_factory=dict)

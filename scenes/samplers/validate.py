@@ -3,9 +3,10 @@
 from __future__ import annotations
 
 from clearstereo.fileio import user_folder_files
-from clearstereo.scenes.builder import IMAGE_SUFFIXES
-from clearstereo.scenes.config import SceneConfig
-from clearstereo.scenes.families import FAMILIES
+from clearstereo.registry import resolve
+from clearstereo.scenes.description.config import SceneConfig
+from clearstereo.scenes.description.families import FAMILIES
+from clearstereo.scenes.samplers.builder import IMAGE_SUFFIXES
 
 ENV_SUFFIXES = (".exr", ".hdr")
 
@@ -51,11 +52,9 @@ def validate(cfg: SceneConfig, library: dict[str, dict]) -> None:
         if family.check and cfg.objects.families.get(name, 0) > 0:
             folder = family.folder
             try:
-                family.check(getattr(cfg.objects, folder))
+                family.check_folder(getattr(cfg.objects, folder))
             except ValueError as e:
                 detail = str(e).removeprefix(f"objects.{folder}: ").removeprefix("path: ")
                 raise SchemaError(f"scene.objects.{folder}: {detail}") from None
-    if cfg.layout == "blend":
-        from clearstereo.scenes.blendroom import check_world
-
-        check_world(cfg, library)
+    if cfg.layout == "blend":  # the world's own checks (named: the worlds stand above this module)
+        resolve("clearstereo.scenes.worlds.blendroom:check_world")(cfg, library)

@@ -16,13 +16,13 @@ import dataclasses
 import numpy as np
 
 from clearstereo import seeds
-from clearstereo.scenes.lights import beside_any, colour_temperature, fan
-from clearstereo.scenes.scene import Scene
+from clearstereo.scenes.description.scene import Scene
+from clearstereo.scenes.samplers.lights import beside_any, colour_temperature, fan
 
 
 def relight(scene: Scene, seed: np.random.SeedSequence, k: int, cfg) -> Scene:
     """Illumination k (>= 1) of `scene`: a copy with its lights, emitters and environment drawn anew from
-    `cfg.lights` ranges (scenes.config.LightConfig). Objects, shapes, transforms and the rig are untouched."""
+    `cfg.lights` ranges (scenes.description.config.LightConfig). Objects, shapes, transforms and the rig are untouched."""
     if k < 1:
         raise ValueError(f"illumination index: expected >= 1, got {k}")
     rng = seeds.rng(seed, seeds.ILLUMINATION, k)

@@ -4,7 +4,7 @@ The file's triangles become one object per material (shape kind `blend`, family 
 `materials.blendmat`; its lights and world are converted for renderers other than Blender, which renders the
 file itself, and what the translation does not hold as Cycles renders it is listed (`translation_refused`;
 `scene.info.world.mitsuba_refusals`, what a backend drawing the translation, Mitsuba, refuses). Supports,
-placement and the rig come from the geometry (`scenes.worldgeometry`); or the rig is one of the file's cameras
+placement and the rig come from the geometry (`scenes.worlds.worldgeometry`); or the rig is one of the file's cameras
 (`world.cameras`), the objects standing where it sees a support.
 """
 
@@ -13,11 +13,11 @@ from __future__ import annotations
 import numpy as np
 
 from clearstereo.materials.blendmat import EXACT, Unclassified, blend_material
-from clearstereo.scenes.blendfile import BlendWorld, read_blend
-from clearstereo.scenes.families import glass_families
-from clearstereo.scenes.placement import place_objects
-from clearstereo.scenes.scene import Environment, Light, Shape, StereoRig, to_matrix, trs
-from clearstereo.scenes.worldgeometry import MIN_ROOM, disc_points, find_supports, support_proposer, table_side_rig, world_geometry
+from clearstereo.scenes.description.families import glass_families
+from clearstereo.scenes.description.scene import Environment, Light, Shape, StereoRig, to_matrix, trs
+from clearstereo.scenes.samplers.placement import place_objects
+from clearstereo.scenes.worlds.blendfile import BlendWorld, read_blend
+from clearstereo.scenes.worlds.worldgeometry import MIN_ROOM, disc_points, find_supports, support_proposer, table_side_rig, world_geometry
 from clearstereo.schema import SchemaError
 
 
@@ -246,7 +246,7 @@ def check_world(cfg, library: dict[str, dict]) -> None:
     """The .blend reads, has triangles, every material is classified and every override names a known kind or
     template (SchemaError naming the file, material or field)."""
     from clearstereo.materials.spec import MATERIAL_KINDS
-    from clearstereo.scenes.blendfile import BlendError
+    from clearstereo.scenes.worlds.blendfile import BlendError
 
     if not cfg.world.blend:
         raise SchemaError("scene.world.blend: the blend layout needs a .blend file (--set scene.world.blend=PATH, or in the config)")

@@ -3,13 +3,13 @@ material's part of a glTF asset or a .blend world. The ground truth and both ren
 
 from __future__ import annotations
 
-import importlib
 from pathlib import Path
 
 import numpy as np
 
-from clearstereo.scenes.mesh import TriangleMesh, box, cylinder, drop_degenerate, orient_outward, quad, revolve, sphere, torus
-from clearstereo.scenes.outline import extrude, sweep
+from clearstereo.registry import resolve
+from clearstereo.scenes.geometry.mesh import TriangleMesh, box, cylinder, drop_degenerate, orient_outward, quad, revolve, sphere, torus
+from clearstereo.scenes.geometry.outline import extrude, sweep
 
 
 def load_mesh_file(path: str, size: float = 1.0) -> TriangleMesh:
@@ -48,17 +48,9 @@ BUILDERS = {
     "extrude": extrude,
     "sweep": sweep,
     "file": load_mesh_file,
-    "gltf": "clearstereo.scenes.assets:load_gltf_part",  # one material's part of a glTF asset
-    "blend": "clearstereo.scenes.blendfile:load_blend_part",  # one material's triangles of a .blend world
+    "gltf": "clearstereo.scenes.worlds.assets:load_gltf_part",  # one material's part of a glTF asset
+    "blend": "clearstereo.scenes.worlds.blendfile:load_blend_part",  # one material's triangles of a .blend world
 }
-
-
-def _builder(kind: str):
-    fn = BUILDERS[kind]
-    if isinstance(fn, str):
-        module, name = fn.split(":")
-        fn = getattr(importlib.import_module(module), name)
-    return fn
 
 
 def build_mesh(kind: str, params: dict, where: str = "shape") -> TriangleMesh:
@@ -67,7 +59,7 @@ def build_mesh(kind: str, params: dict, where: str = "shape") -> TriangleMesh:
 
     if kind not in BUILDERS:
         raise ValueError(f"{where}.kind: unknown shape {kind!r} (expected one of: {', '.join(BUILDERS)})")
-    fn = _builder(kind)
+    fn = resolve(BUILDERS[kind]) if isinstance(BUILDERS[kind], str) else BUILDERS[kind]
     allowed = inspect.signature(fn).parameters
     for name in params:
         if name not in allowed:

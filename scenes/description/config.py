@@ -1,11 +1,11 @@
-"""Typed configuration of the procedural scene samplers (the built-in presets are in `scenes.presets`)."""
+"""Typed configuration of the procedural scene samplers (the built-in presets are in `scenes.description.presets`)."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
 from typing import Literal
 
-from clearstereo.scenes.families import FAMILIES
+from clearstereo.scenes.description.families import FAMILIES
 
 Range = tuple[float, float]
 IntRange = tuple[int, int]
@@ -158,7 +158,7 @@ class MaterialConfig:
     )
     mirror: dict[str, float] = field(default_factory=lambda: {"mirror": 1.0})
     background: dict[str, float] = field(default_factory=lambda: {"background": 1.0})
-    # Parts of compound objects (scenes.vessels) and the room's structure.
+    # Parts of compound objects (scenes.samplers.vessels) and the room's structure.
     vessel: dict[str, float] = field(
         default_factory=lambda: {"clear_glass": 3.0, "tinted_glass": 1.0, "crystal": 0.5, "frosted_glass": 0.5, "pet_plastic": 0.5}
     )
@@ -168,7 +168,7 @@ class MaterialConfig:
     label: dict[str, float] = field(default_factory=lambda: {"label": 1.0})
     ceramic: dict[str, float] = field(default_factory=lambda: {"ceramic": 1.0})
     kitchenware: dict[str, float] = field(default_factory=lambda: {"stainless": 2.0, "brushed_metal": 1.0})
-    # Everyday things (scenes.everyday); fruit, leaves and soil take templates named after them.
+    # Everyday things (scenes.samplers.everyday); fruit, leaves and soil take templates named after them.
     grip: dict[str, float] = field(default_factory=lambda: {"black_plastic": 1.0})  # a pan's handle
     book_cover: dict[str, float] = field(default_factory=lambda: {"book_cover": 1.0})
     book_pages: dict[str, float] = field(default_factory=lambda: {"book_pages": 1.0})
@@ -192,7 +192,7 @@ class MaterialConfig:
     # background or clutter material is a diffuse surface with one of them (picked at random, in scene.json).
     texture_dir: str | None = None
     photo_share: float = 0.5
-    # Texture resolutions fitted to the view (scenes.texel): no texel larger than a pixel of the scene's camera
+    # Texture resolutions fitted to the view (scenes.geometry.texel): no texel larger than a pixel of the scene's camera
     # at this image width, at the nearest distance (from 0.3 m) a surface comes to the camera. "auto": 4/3 of
     # the render width (a texel at most 3/4 of a rendered pixel), so small renders get small textures. None
     # keeps the templates' resolutions.
@@ -251,7 +251,7 @@ class LightConfig:
     sun: float = 0.0
     sun_irradiance: Range = (4.0, 12.0)
     # A dominant light (the room): with probability `key`, a lamp or spot beside the table, from the side,
-    # `key_ratio` times the other lights' irradiance at the objects (scenes.lights.key_light), so that they
+    # `key_ratio` times the other lights' irradiance at the objects (scenes.samplers.lights.key_light), so that they
     # cast shadows on their support; `key_distance` (horizontal) and `key_height` (above the support) in metres.
     key: float = 0.0
     key_ratio: Range = (3.0, 8.0)
@@ -276,7 +276,7 @@ class LightConfig:
 
 @dataclass
 class WorldConfig:
-    """A user's .blend as the world (the `blend` layout, scenes.blendroom). `materials` overrides the class
+    """A user's .blend as the world (the `blend` layout, scenes.worlds.blendroom). `materials` overrides the class
     worked out from a material's node tree: fnmatch patterns of material names -> a material kind (diffuse,
     plastic, conductor, dielectric, emitter) or a template of the library. `cameras`: the file's cameras to
     take as left views (one per sample, drawn), instead of rigs placed beside a support. Supports: upward

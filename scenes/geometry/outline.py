@@ -1,11 +1,11 @@
 """Meshes from outlines and paths: a planar outline extruded to a slab (cutlery, book covers, labels) and a tube
-swept along a 3-D path (handles, stems, wire), deterministic like every mesh generator (`scenes.mesh`)."""
+swept along a 3-D path (handles, stems, wire), deterministic like every mesh generator (`scenes.geometry.mesh`)."""
 
 from __future__ import annotations
 
 import numpy as np
 
-from clearstereo.scenes.mesh import TriangleMesh, drop_degenerate, grid_faces, orient_outward
+from clearstereo.scenes.geometry.mesh import TriangleMesh, drop_degenerate, grid_faces, orient_outward
 
 
 def _self_intersects(p: np.ndarray) -> bool:

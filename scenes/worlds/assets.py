@@ -18,8 +18,8 @@ import numpy as np
 from clearstereo.fileio import file_sha256, user_folder_files
 from clearstereo.gltf import GLTF_SUFFIXES, NO_MATERIAL, GltfError, read_gltf, triangle_primitives
 from clearstereo.materials.pbr import gltf_material, uv_transform
-from clearstereo.scenes.mesh import TriangleMesh, concat_meshes
-from clearstereo.scenes.scene import Shape
+from clearstereo.scenes.description.scene import Shape
+from clearstereo.scenes.geometry.mesh import TriangleMesh, concat_meshes
 
 log = logging.getLogger("clearstereo.scenes")
 
@@ -72,9 +72,14 @@ def load_gltf_part(path: str, material: int, scale: float = 1.0) -> TriangleMesh
     return TriangleMesh(mesh.vertices * scale, mesh.faces.copy(), mesh.uvs, mesh.normals)
 
 
+def asset_family(rng: np.random.Generator, cfg, family: str) -> tuple[str, list]:
+    """The sampler of the `asset` family (scenes.description.families): one of the user's glTF assets."""
+    return asset_rand(rng, cfg.objects.asset_dir)
+
+
 def asset_rand(rng: np.random.Generator, asset_dir: str) -> tuple[str, list]:
     """(name, parts) of one asset drawn from `asset_dir`: its parts stand on z = 0, centred on the z axis."""
-    from clearstereo.scenes.vessels import Part
+    from clearstereo.scenes.samplers.vessels import Part
 
     files = asset_files(asset_dir)
     path = files[int(rng.integers(len(files)))].resolve()

@@ -1,5 +1,5 @@
 """The room layout's structure: floor, walls with a window, a ceiling, the furniture whose tops are the
-supports, a wall mirror, a glass door, ceiling panels. World: z up, the floor at z = 0 (`scenes.room` fills it)."""
+supports, a wall mirror, a glass door, ceiling panels. World: z up, the floor at z = 0 (`scenes.samplers.room` fills it)."""
 
 from __future__ import annotations
 
@@ -7,9 +7,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from clearstereo.scenes import objects as fam
-from clearstereo.scenes.lights import colour_temperature
-from clearstereo.scenes.scene import Shape, trs
+from clearstereo.scenes.description.scene import Shape, trs
+from clearstereo.scenes.samplers import objects as fam
+from clearstereo.scenes.samplers.lights import colour_temperature
 
 # The world size of one texture tile on the room's surfaces: with 2048-pixel textures a texel is 0.2 mm, under a
 # pixel of a 1280x720 camera at its closest (0.3 m, 75 degrees: 0.36 mm; 55 degrees: 0.24 mm).

@@ -11,13 +11,13 @@ from pathlib import Path
 import numpy as np
 
 from clearstereo.fileio import user_folder_files
-from clearstereo.scenes.scene import Shape
+from clearstereo.scenes.description.scene import Shape
 
 TABLE_GAP = 5e-4  # metres: objects rest this far above their support (coplanar faces would z-fight in renderer and labels)
 MESH_SUFFIXES = (".obj", ".ply", ".glb", ".gltf", ".stl", ".off")
 
 
-# Every object family and the material role it draws from (scenes.config weights, layouts, manifests).
+# Every object family and the material role it draws from (scenes.description.config weights, layouts, manifests).
 FAMILY_ROLES = {
     "glassware": "glass",
     "pane": "glass",
@@ -143,6 +143,14 @@ def mesh_files(mesh_dir: str) -> list[Path]:
     return user_folder_files(mesh_dir, MESH_SUFFIXES, "objects.mesh_dir")
 
 
+def check_mesh_files(mesh_dir: str) -> None:
+    """The `mesh` family's folder check: every file loads (raises ValueError naming it)."""
+    from clearstereo.scenes.geometry.shapes import load_mesh_file
+
+    for f in mesh_files(mesh_dir):
+        load_mesh_file(str(f))
+
+
 def mesh_rand(rng: np.random.Generator, mesh_dir: str) -> tuple[str, Shape]:
     files = mesh_files(mesh_dir)
     path = files[int(rng.integers(len(files)))]
@@ -151,7 +159,7 @@ def mesh_rand(rng: np.random.Generator, mesh_dir: str) -> tuple[str, Shape]:
 
 def family_rand(rng: np.random.Generator, family: str, mesh_dir: str | None = None) -> tuple[str, Shape]:
     """(object name, shape) of one object of a single-part family (glassware, primitive, pane, mirror, mesh);
-    the compound families are scenes.placement.object_rand's."""
+    the compound families are scenes.samplers.placement.object_rand's."""
     samplers = {
         "glassware": glassware_rand,
         "primitive": primitive_rand,

@@ -14,8 +14,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from clearstereo.scenes.objects import catmull_rom, round_points
-from clearstereo.scenes.scene import Shape
+from clearstereo.scenes.description.scene import Shape
+from clearstereo.scenes.samplers.objects import FAMILY_ROLES, catmull_rom, family_rand, round_points
 
 SEGMENTS = 64
 CAP_GAP = 2e-4  # metres: a cap rests on the rim, a label stands off the wall, never coplanar
@@ -174,3 +174,15 @@ def _cap_and_label(rng, kind: str, wall, top: float, neck, capped: float, labell
         label = Shape("revolve", {"profile": round_points([(rl, z0), (rl, z1)]), "segments": SEGMENTS, "outward": "right"})
         parts.append(Part("_label", "label", label, "label", aspect=round(2 * np.pi * rl / (z1 - z0), 6)))
     return parts
+
+
+def single_part(rng: np.random.Generator, cfg, family: str) -> tuple[str, list[Part]]:
+    """The sampler of a one-part family (scenes.description.families): `objects.family_rand`, in its role's material."""
+    kind, shape = family_rand(rng, family, cfg.objects.mesh_dir)
+    return kind, [Part("", family, shape, FAMILY_ROLES[family])]
+
+
+def container_family(rng: np.random.Generator, cfg, family: str) -> tuple[str, list[Part]]:
+    """The sampler of the `container` family: a bottle or jar, filled, capped, labelled as the config says."""
+    o = cfg.objects
+    return container_rand(rng, o.filled_prob, o.capped_prob, o.labelled_prob, o.layered_prob)

@@ -1,5 +1,5 @@
 """Seeded scene layouts by name (`LAYOUTS`): tabletop (ClearGrasp/TranScene-like), flying (FlyingThings-like),
-tiny, room (`scenes.room`) and blend (a user's .blend, `scenes.blendroom`), and the scene builder they share.
+tiny, room (`scenes.samplers.room`) and blend (a user's .blend, `scenes.worlds.blendroom`), and the scene builder they share.
 
 A sample's randomness comes from one SeedSequence of (dataset seed, sample index); each stream (camera,
 objects, materials, lights, sensor) is derived from it by key (`clearstereo.seeds`), never by spawning, so any
@@ -13,14 +13,10 @@ import numpy as np
 from clearstereo import seeds
 from clearstereo.fileio import user_folder_files
 from clearstereo.materials.library import load_library
-from clearstereo.scenes import objects as fam
-from clearstereo.scenes.builder import Builder
-from clearstereo.scenes.config import SceneConfig
-from clearstereo.scenes.families import FAMILIES
-from clearstereo.scenes.lights import add_sun, colour_temperature, key_light
-from clearstereo.scenes.placement import Resting, bounds, place_objects, rig_rand
-from clearstereo.scenes.room import room_rand
-from clearstereo.scenes.scene import (
+from clearstereo.registry import resolve
+from clearstereo.scenes.description.config import SceneConfig
+from clearstereo.scenes.description.families import FAMILIES
+from clearstereo.scenes.description.scene import (
     Environment,
     Scene,
     Shape,
@@ -28,8 +24,13 @@ from clearstereo.scenes.scene import (
     look_at,
     trs,
 )
-from clearstereo.scenes.texel import fit_resolutions, texel_width
-from clearstereo.scenes.validate import ENV_SUFFIXES
+from clearstereo.scenes.geometry.texel import fit_resolutions, texel_width
+from clearstereo.scenes.samplers import objects as fam
+from clearstereo.scenes.samplers.builder import Builder
+from clearstereo.scenes.samplers.lights import add_sun, colour_temperature, key_light
+from clearstereo.scenes.samplers.placement import Resting, bounds, place_objects, rig_rand
+from clearstereo.scenes.samplers.room import room_rand
+from clearstereo.scenes.samplers.validate import ENV_SUFFIXES
 
 SAMPLER_VERSION = 1
 
@@ -134,13 +135,15 @@ def tiny_rand(rng_cam, rng_obj, rng_light, cfg: SceneConfig, b: Builder) -> Ster
     return flying_rand(rng_cam, rng_obj, rng_light, cfg, b, depth=(1.0, 2.5), backdrop=(3.0, 4.0))
 
 
-def blend_rand(rng_cam, rng_obj, rng_light, cfg: SceneConfig, b: Builder) -> StereoRig:
-    from clearstereo.scenes.blendroom import blend_rand as world_rand  # bpy only where a .blend is read
-
-    return world_rand(rng_cam, rng_obj, rng_light, cfg, b)
-
-
-LAYOUTS = {"tabletop": tabletop_rand, "flying": flying_rand, "tiny": tiny_rand, "room": room_rand, "blend": blend_rand}
+# A user's .blend world is named (clearstereo.registry): the worlds stand above the samplers, and bpy is loaded
+# only where a .blend is read.
+LAYOUTS = {
+    "tabletop": tabletop_rand,
+    "flying": flying_rand,
+    "tiny": tiny_rand,
+    "room": room_rand,
+    "blend": "clearstereo.scenes.worlds.blendroom:blend_rand",
+}
 
 
 def _camera_processing(seed: np.random.SeedSequence, cfg: SceneConfig) -> dict | None:
@@ -170,7 +173,8 @@ def scene_rand(seed: np.random.SeedSequence, cfg: SceneConfig, library: dict[str
     library = load_library(cfg.materials.library) if library is None else library
     rng_cam, rng_obj, rng_mat, rng_light = (seeds.rng(seed, k) for k in (seeds.CAMERA, seeds.OBJECTS, seeds.MATERIALS, seeds.LIGHTS))
     b = Builder(cfg, library, rng_mat)
-    rig = LAYOUTS[cfg.layout](rng_cam, rng_obj, rng_light, cfg, b)
+    layout = LAYOUTS[cfg.layout]
+    rig = (resolve(layout) if isinstance(layout, str) else layout)(rng_cam, rng_obj, rng_light, cfg, b)
     env = b.environment or _environment(rng_light, cfg)
     camera = _camera_processing(seed, cfg)
     if camera is not None:

@@ -8,11 +8,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from clearstereo.scenes import objects as fam
-from clearstereo.scenes.config import SceneConfig
-from clearstereo.scenes.families import FAMILIES
-from clearstereo.scenes.scene import StereoRig, trs
-from clearstereo.scenes.shapes import build_mesh
+from clearstereo.scenes.description.config import SceneConfig
+from clearstereo.scenes.description.families import FAMILIES
+from clearstereo.scenes.description.scene import StereoRig, trs
+from clearstereo.scenes.geometry.shapes import build_mesh
+from clearstereo.scenes.samplers import objects as fam
 
 
 def pick(rng: np.random.Generator, weights: dict[str, float], where: str) -> str:
@@ -89,10 +89,10 @@ def rig_rand(rng: np.random.Generator, cfg: SceneConfig, pose) -> StereoRig:
 
 
 def object_rand(rng: np.random.Generator, family: str, cfg: SceneConfig) -> tuple[str, list]:
-    """(kind, parts) of one object of a registered family (`scenes.families`): compound families give several parts."""
+    """(kind, parts) of one object of a registered family (`scenes.description.families`): compound families give several parts."""
     if family not in FAMILIES:
         raise ValueError(f"objects.families: unknown family {family!r} (known: {', '.join(FAMILIES)})")
-    return FAMILIES[family].sample(rng, cfg)
+    return FAMILIES[family].draw(rng, cfg)
 
 
 def part_rotation(part) -> np.ndarray | None:
@@ -143,8 +143,8 @@ def place_objects(
                     b.add(f"{prefix}{family}{k}_{kind}", parts[0].family, parts[0].shape, transform, role=parts[0].role)
                 else:
                     b.add_parts(f"{prefix}{family}{k}_{kind}", parts, transform)
-                record = FAMILIES[family].record
-                if record is not None and kind not in b.info.get(record[0], {}):
-                    b.info.setdefault(record[0], {})[kind] = record[1](parts)
+                registered = FAMILIES[family]
+                if registered.record is not None and kind not in b.info.get(registered.record[0], {}):
+                    b.info.setdefault(registered.record[0], {})[kind] = registered.record_of(parts)
                 break
     return placed

@@ -15,10 +15,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from clearstereo.scenes import objects as fam
-from clearstereo.scenes.blendfile import BlendWorld
-from clearstereo.scenes.placement import Resting, eye_beside, rig_rand
-from clearstereo.scenes.scene import StereoRig, look_at, to_matrix
+from clearstereo.scenes.description.scene import StereoRig, look_at, to_matrix
+from clearstereo.scenes.samplers import objects as fam
+from clearstereo.scenes.samplers.placement import Resting, eye_beside, rig_rand
+from clearstereo.scenes.worlds.blendfile import BlendWorld
 
 UP_COS = np.cos(np.deg2rad(10.0))
 HEIGHT_BIN = 0.005  # metres: upward faces this close in height are one surface (if they touch)

@@ -11,10 +11,10 @@ from clearstereo.fileio import user_folder_files
 from clearstereo.materials import prints
 from clearstereo.materials.library import material_rand
 from clearstereo.materials.spec import PRINT_KINDS, Material, Texture
-from clearstereo.scenes import objects as fam
-from clearstereo.scenes.config import SceneConfig
-from clearstereo.scenes.placement import part_rotation, pick
-from clearstereo.scenes.scene import Environment, Light, SceneObject, Shape, material_key, material_template, to_matrix, trs
+from clearstereo.scenes.description.config import SceneConfig
+from clearstereo.scenes.description.scene import Environment, Light, SceneObject, Shape, material_key, material_template, to_matrix, trs
+from clearstereo.scenes.samplers import objects as fam
+from clearstereo.scenes.samplers.placement import part_rotation, pick
 
 IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg")
 PHOTO_ROLES = ("floor", "wall", "furniture", "background", "clutter")

@@ -1,7 +1,7 @@
-"""Everyday things on a real table, as compound objects (`scenes.vessels.Part` lists, z up, resting on z = 0):
+"""Everyday things on a real table, as compound objects (`scenes.samplers.vessels.Part` lists, z up, resting on z = 0):
 mugs with handles, pots and pans with rims and handles, cutlery, plates and bowls, books, printed cartons and
 cans, fruit, a potted plant, folded towels. Each sampler is `*_rand(rng) -> (kind, parts)`; every shape is one
-of `scenes.mesh`'s builders with its parameters in scene.json, so the ground truth ray-casts the same
+of `scenes.geometry.mesh`'s builders with its parameters in scene.json, so the ground truth ray-casts the same
 triangles the renderers draw.
 
 Parts of one object may overlap each other (a handle reaches into the wall it is fixed to, leaves meet in the
@@ -12,9 +12,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from clearstereo.scenes.objects import lying_flat, round_points, yaw
-from clearstereo.scenes.scene import Shape
-from clearstereo.scenes.vessels import CAP_GAP, SEGMENTS, Part, vessel_parts
+from clearstereo.scenes.description.scene import Shape
+from clearstereo.scenes.samplers.objects import lying_flat, round_points, yaw
+from clearstereo.scenes.samplers.vessels import CAP_GAP, SEGMENTS, Part, vessel_parts
 
 
 def _r(x: float) -> float:
@@ -321,3 +321,8 @@ EVERYDAY = {
     "plant": plant_rand,
     "towel": towel_rand,
 }
+
+
+def everyday_family(rng: np.random.Generator, cfg, family: str) -> tuple[str, list[Part]]:
+    """The sampler of an everyday family (scenes.description.families): EVERYDAY's."""
+    return EVERYDAY[family](rng)

@@ -1,6 +1,6 @@
 """A demo kitchen built with bpy: a user's world to try the `blend` preset on.
 
-    python -m clearstereo.scenes.kitchen kitchen.blend
+    python -m clearstereo.scenes.worlds.kitchen kitchen.blend
 
 Walls (the back one with a glazed window), a tiled floor, a counter with a marble top and a steel tap, a wall
 cupboard with two glass doors and jars on its shelf (an array modifier), a wooden table, two lamps, a sun through
@@ -208,7 +208,7 @@ def build_kitchen(path: str | Path, seed: int = 0) -> Path:
 
 
 def main(argv: list[str] | None = None) -> None:
-    p = argparse.ArgumentParser(prog="python -m clearstereo.scenes.kitchen", description="Write the demo kitchen .blend.")
+    p = argparse.ArgumentParser(prog="python -m clearstereo.scenes.worlds.kitchen", description="Write the demo kitchen .blend.")
     p.add_argument("out", help="the .blend file to write")
     p.add_argument("--seed", type=int, default=0, help="seed of its textures (default 0)")
     args = p.parse_args(argv)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from clearstereo.colour import LUMA
-from clearstereo.scenes.scene import Environment, Light
+from clearstereo.scenes.description.scene import Environment, Light
 
 # CIE 1931 2-degree colour matching functions as the multi-lobe Gaussian fit of Wyman, Sloan and Shirley
 # (JCGT 2013): (weight, mean nm, sigma below the mean, sigma above).

@@ -1,0 +1,13 @@
+"""Registries that name what they hold as "module:function", imported when first used: a lower layer lists what
+the layers above it provide (a family's sampler, a layout, a shape read from a file, a backend) without an
+import that would point up."""
+
+from __future__ import annotations
+
+import importlib
+
+
+def resolve(ref: str):
+    """The object `ref` ("package.module:name") names."""
+    module, name = ref.split(":")
+    return getattr(importlib.import_module(module), name)
