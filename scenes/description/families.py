@@ -2,10 +2,11 @@
 layouts treat it. A new family is one sampler and one `register` call here; config validation, the layouts,
 the CLI and the registry test read `FAMILIES`.
 
-A sampler is `(rng, scene config, family name) -> (kind, parts)`: the object's kind (its name in the scene) and
-its parts (`scenes.samplers.vessels.Part`, each with its family and material role). Samplers, folder checks and records
-are named "module:function" (clearstereo.registry) and imported when first used: the registry belongs to the
-scene's description (the config checks its weights against it), the samplers to the layers above.
+A sampler is `(rng, scene config, family name) -> (kind, parts)`: the object's kind (its name in the scene)
+and its parts (`scenes.samplers.vessels.Part`, each with its family and material role). Samplers, folder
+checks and records are named "module:function" (clearstereo.registry) and imported when first used: the
+registry belongs to the scene's description (the config checks its weights against it), the samplers to the
+layers above.
 """
 
 from __future__ import annotations
@@ -22,9 +23,9 @@ class Family:
     glass: bool = False  # rooms place it first, in the cluster the rig frames (objects.glass_count of them)
     occluder: bool = False  # may stand between the room's camera and the objects (objects.occluder_prob)
     lying_prob: float = 0.0  # tabletop: chance that a cylinder of this family lies on its side
-    # The user's folder it draws from (a field of scenes.description.config.ObjectConfig): required while the family has a
-    # weight, refused while it has none, and its files checked by `check` ("module:function", raises
-    # ValueError) before any sample.
+    # The user's folder it draws from (a field of scenes.description.config.ObjectConfig): required while the
+    # family has a weight, refused while it has none, and its files checked by `check` ("module:function",
+    # raises ValueError) before any sample.
     folder: str | None = None
     check: str | None = None
     # (section, "module:function" of parts -> dict): what scene.info[section] records of each kind placed

@@ -1,1 +1,2 @@
-"""Geometry: the triangle mesh and its primitives (`mesh`), extrusions and sweeps (`outline`), a shape description as its triangles (`shapes`), texture sizes fitted to the view (`texel`)."""
+"""Geometry: the triangle mesh and its primitives (`mesh`), extrusions and sweeps (`outline`), a shape
+description as its triangles (`shapes`), texture sizes fitted to the view (`texel`)."""
