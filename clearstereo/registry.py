@@ -7,7 +7,10 @@ from __future__ import annotations
 import importlib
 
 
-def resolve(ref: str):
-    """The object `ref` ("package.module:name") names."""
+def resolve(ref):
+    """The object `ref` ("package.module:name") names; anything else is itself (a registry may hold a name or
+    the object)."""
+    if not isinstance(ref, str):
+        return ref
     module, name = ref.split(":")
     return getattr(importlib.import_module(module), name)

@@ -28,7 +28,8 @@ class _DatasetFields:
     max_depth: int = 32  # light-path bounces; glass needs many
     denoise: bool | None = None  # OIDN on both views (both backends); None: the preset's default (room: on)
     exr: bool = False  # also write linear left.exr/right.exr
-    # Lighting set-ups per scene (scenes.samplers.illumination): the same geometry and cameras, ground truth computed once
+    # Lighting set-ups per scene (scenes.samplers.illumination): the same geometry and cameras, ground truth
+    # computed once
     illuminations: int = 1
     scene: SceneConfig = field(default_factory=SceneConfig)
 
@@ -38,8 +39,9 @@ class _DatasetFields:
         if self.seed < 0:
             raise ValueError(f"seed: expected an integer >= 0, got {self.seed}")
         for name in BACKEND_OPTIONS:  # every integer option of a backend counts something (depths, samples, threads)
-            if isinstance(getattr(self, name), int) and not isinstance(getattr(self, name), bool) and getattr(self, name) < 1:
-                raise ValueError(f"{name}: expected >= 1, got {getattr(self, name)}")
+            value = getattr(self, name)
+            if isinstance(value, int) and not isinstance(value, bool) and value < 1:
+                raise ValueError(f"{name}: expected >= 1, got {value}")
         if (self.spp is not None and self.spp < 1) or self.max_depth < 1:
             raise ValueError("spp/max_depth: expected >= 1")
         if not 1 <= self.illuminations <= 64:

@@ -59,7 +59,7 @@ def build_mesh(kind: str, params: dict, where: str = "shape") -> TriangleMesh:
 
     if kind not in BUILDERS:
         raise ValueError(f"{where}.kind: unknown shape {kind!r} (expected one of: {', '.join(BUILDERS)})")
-    fn = resolve(BUILDERS[kind]) if isinstance(BUILDERS[kind], str) else BUILDERS[kind]
+    fn = resolve(BUILDERS[kind])
     allowed = inspect.signature(fn).parameters
     for name in params:
         if name not in allowed:

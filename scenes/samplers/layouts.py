@@ -173,8 +173,7 @@ def scene_rand(seed: np.random.SeedSequence, cfg: SceneConfig, library: dict[str
     library = load_library(cfg.materials.library) if library is None else library
     rng_cam, rng_obj, rng_mat, rng_light = (seeds.rng(seed, k) for k in (seeds.CAMERA, seeds.OBJECTS, seeds.MATERIALS, seeds.LIGHTS))
     b = Builder(cfg, library, rng_mat)
-    layout = LAYOUTS[cfg.layout]
-    rig = (resolve(layout) if isinstance(layout, str) else layout)(rng_cam, rng_obj, rng_light, cfg, b)
+    rig = resolve(LAYOUTS[cfg.layout])(rng_cam, rng_obj, rng_light, cfg, b)
     env = b.environment or _environment(rng_light, cfg)
     camera = _camera_processing(seed, cfg)
     if camera is not None:
