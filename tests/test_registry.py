@@ -7,7 +7,8 @@ import pytest
 from clearstereo.errors import UserError
 from clearstereo.materials.spec import Material, Texture
 from clearstereo.render.backends import BlenderOptions, MitsubaOptions, backend_options, make_backend
-from clearstereo.scenes.samplers.objects import family_rand
+from clearstereo.scenes.description.config import SceneConfig
+from clearstereo.scenes.samplers.placement import object_rand
 
 
 def test_unknown_backend_and_unknown_option_are_errors():
@@ -23,11 +24,36 @@ def test_unknown_backend_and_unknown_option_are_errors():
 
 def test_unknown_family_material_and_texture_kinds_are_errors():
     with pytest.raises(ValueError, match="unknown family 'teapot' .*glassware"):
-        family_rand(np.random.default_rng(0), "teapot")
+        object_rand(np.random.default_rng(0), "teapot", SceneConfig())
     with pytest.raises(ValueError, match="unknown material kind 'velvet' .*dielectric"):
         Material(kind="velvet")
     with pytest.raises(ValueError, match="unknown texture kind 'plaid' .*checker"):
         Texture(kind="plaid")
+
+
+def test_a_family_registers_beside_its_sampler_once_from_a_module_the_registry_names():
+    from clearstereo.scenes.description.families import FAMILIES, PROVIDERS, family, occluder_families
+
+    def teapot_rand(rng):
+        return "teapot", []
+
+    with pytest.raises(ValueError, match="'teapot': registered in test_registry, which .*PROVIDERS does not name"):
+        family("teapot")(teapot_rand)
+    teapot_rand.__module__ = PROVIDERS[0]
+    with pytest.raises(ValueError, match="'glassware' is registered twice"):
+        family("glassware")(teapot_rand)
+    assert "teapot" not in FAMILIES
+    # in the providers' order, each module's in its order of definition, whichever module was imported first
+    modules = [f.module for f in FAMILIES.values()]
+    assert modules == sorted(modules, key=PROVIDERS.index) and list(FAMILIES)[:6] == [
+        "glassware",
+        "primitive",
+        "pane",
+        "mirror",
+        "mesh",
+        "container",
+    ]
+    assert occluder_families() == ("container", "mug", "carton", "can")
 
 
 def test_unknown_dataset_kind_and_protocol_are_errors(tmp_path):
@@ -83,11 +109,10 @@ def test_every_choice_comes_from_its_registry():
     from clearstereo.dataset.config import DatasetConfig
     from clearstereo.materials import spec
     from clearstereo.render.backends import BACKENDS
-    from clearstereo.scenes.description.config import MaterialConfig, SceneConfig
+    from clearstereo.scenes.description.config import LAYOUTS, MaterialConfig, SceneConfig
     from clearstereo.scenes.description.families import FAMILIES, glass_families, occluder_families
     from clearstereo.scenes.description.presets import PRESETS
-    from clearstereo.scenes.samplers.layouts import LAYOUTS
-    from clearstereo.scenes.samplers.objects import FAMILY_ROLES
+    from clearstereo.scenes.samplers.objects import STRUCTURE_ROLES
     from clearstereo.training.evaluation.evalset import SCALES
     from clearstereo.training.readers import READERS
 
@@ -106,11 +131,8 @@ def test_every_choice_comes_from_its_registry():
         kind, parts = object_rand(np.random.default_rng(0), family, cfg)
         known = [p.body is not None or (p.template in library if p.template else p.role in MaterialConfig.ROLES) for p in parts]
         assert parts and all(known), (family, [(p.role, p.template) for p in parts])
-    assert set(FAMILY_ROLES.values()) <= set(MaterialConfig.ROLES) | {"light"}
-    from clearstereo.scenes.description import families
-    from clearstereo.scenes.samplers.everyday import EVERYDAY
-
-    assert families.EVERYDAY == tuple(EVERYDAY) and set(families.EVERYDAY_OCCLUDERS) <= set(EVERYDAY)  # named once each side
+    roles = set(STRUCTURE_ROLES.values()) | {f.role for f in FAMILIES.values() if f.role}
+    assert roles <= set(MaterialConfig.ROLES) | {"light"}
     from clearstereo.training.metrics import NAMES
 
     for kind, cls in READERS.items():  # each reader declares its own protocol (its regions: All unless it says)

@@ -328,9 +328,20 @@ class RoomConfig:
             raise ValueError("room.other_support_count: expected 0 <= lo <= hi")
 
 
+# Every layout, the sampler of a whole scene `(rng_cam, rng_obj, rng_light, cfg, builder) -> StereoRig`, named:
+# the samplers stand above the description (scenes.samplers.layouts.scene_rand calls them).
+LAYOUTS = {
+    "tabletop": "clearstereo.scenes.samplers.layouts:tabletop_rand",
+    "flying": "clearstereo.scenes.samplers.layouts:flying_rand",
+    "tiny": "clearstereo.scenes.samplers.layouts:tiny_rand",
+    "room": "clearstereo.scenes.samplers.room:room_rand",
+    "blend": "clearstereo.scenes.worlds.blendroom:blend_rand",
+}
+
+
 @dataclass
 class SceneConfig:
-    layout: Literal["tabletop", "flying", "tiny", "room", "blend"] = "tabletop"
+    layout: Literal[tuple(LAYOUTS)] = "tabletop"  # the registry's names
     width: int = 480
     height: int = 270
     camera: CameraConfig = field(default_factory=CameraConfig)

@@ -1,80 +1,150 @@
-"""Every object family `objects.families` may weight, registered once: how one object is drawn and how the
-layouts treat it. A new family is one sampler and one `register` call here; config validation, the layouts,
-the CLI and the registry test read `FAMILIES`.
+"""Every object family `objects.families` may weight, registered where its sampler is defined: `@family(name,
+...)` above a sampler of compound objects, `@one_part(name, role, ...)` above a shape sampler. The config,
+the layouts, `check`, the CLI and the registry test read `FAMILIES`.
 
-A sampler is `(rng, scene config, family name) -> (kind, parts)`: the object's kind (its name in the scene)
-and its parts (`scenes.samplers.vessels.Part`, each with its family and material role). Samplers, folder
-checks and records are named "module:function" (clearstereo.registry) and imported when first used: the
-registry belongs to the scene's description (the config checks its weights against it), the samplers to the
-layers above.
+A sampler is `(rng, *the ObjectConfig fields it reads) -> (kind, parts)`: the object's kind (its name in the
+scene) and its `Part`s, each with its family and material role. The registry belongs to the scene's
+description (the config checks its weights against it) and its samplers to the layers above, so it names the
+modules that register families (`PROVIDERS`, as a package names its entry points) and imports them when first
+read, never at import.
 """
 
 from __future__ import annotations
 
+import importlib
+from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass
 
-from clearstereo.registry import resolve
+from clearstereo.scenes.description.scene import Shape
+
+# The modules whose samplers are families, in the order FAMILIES lists them (a room draws its occluder by
+# index among them; within a module, the order of definition).
+PROVIDERS = (
+    "clearstereo.scenes.samplers.objects",
+    "clearstereo.scenes.samplers.vessels",
+    "clearstereo.scenes.samplers.everyday",
+    "clearstereo.scenes.worlds.assets",
+)
+
+
+@dataclass
+class Part:
+    """One part of a sampled object, in the object's frame; the builder draws its material."""
+
+    suffix: str  # appended to the object's name
+    family: str  # recorded in scene.json: glassware, liquid, cap, label, mug, kitchenware
+    shape: Shape
+    role: str  # material role (scene.materials.<role> weights)
+    outside_of: int | None = None  # index of an earlier part whose (dielectric) index is this part's ext_ior
+    offset: tuple[float, float, float] = (0.0, 0.0, 0.0)  # translation in the object's frame
+    body: int | None = None  # index of an earlier part whose material this one shares (another face of one liquid)
+    distinct_from: int | None = None  # an earlier part whose template this one's must differ from (no oil on oil)
+    template: str | None = None  # a material template by name instead of the role's weights (a lemon's peel)
+    aspect: float | None = None  # a printed material: the width/height of the surface it covers (Texture.aspect)
+    layout: str | None = None  # a printed material shared with `body`, laid out as this print kind (a book's spine)
+    rotation: tuple | None = None  # 3x3 rotation in the object's frame, applied before `offset`
+    material: object | None = None  # a materials.spec.Material of its own (a glTF asset's), not drawn by role
 
 
 @dataclass(frozen=True)
 class Family:
     name: str
-    sample: str  # "module:function", the sampler
+    sample: Callable  # (rng, *the `reads` fields of cfg.objects) -> (kind, parts)
+    module: str  # where it is registered (one of PROVIDERS)
+    reads: tuple[str, ...] = ()  # the ObjectConfig fields the sampler takes after rng
+    role: str | None = None  # a one-part family: its material role
     glass: bool = False  # rooms place it first, in the cluster the rig frames (objects.glass_count of them)
     occluder: bool = False  # may stand between the room's camera and the objects (objects.occluder_prob)
     lying_prob: float = 0.0  # tabletop: chance that a cylinder of this family lies on its side
-    # The user's folder it draws from (a field of scenes.description.config.ObjectConfig): required while the
-    # family has a weight, refused while it has none, and its files checked by `check` ("module:function",
-    # raises ValueError) before any sample.
+    # The user's folder it draws from (a field of ObjectConfig, read by the sampler): required while the family
+    # has a weight, refused while it has none, and its files checked by `check` (raises ValueError) before any
+    # sample.
     folder: str | None = None
-    check: str | None = None
-    # (section, "module:function" of parts -> dict): what scene.info[section] records of each kind placed
-    record: tuple[str, str] | None = None
+    check: Callable[[str], None] | None = None
+    # (section, parts -> dict): what scene.info[section] records of each kind placed
+    record: tuple[str, Callable[[list], dict]] | None = None
     # rooms place their share of it right after the glass, where the camera sees the main support, before
     # the clutter fills the view
     early: bool = False
 
-    def draw(self, rng, cfg) -> tuple[str, list]:
-        return resolve(self.sample)(rng, cfg, self.name)
+    def draw(self, rng, cfg) -> tuple[str, list[Part]]:
+        return self.sample(rng, *(getattr(cfg.objects, field) for field in self.reads))
 
     def check_folder(self, folder: str) -> None:
-        resolve(self.check)(folder)
+        self.check(folder)
 
-    def record_of(self, parts: list) -> dict:
-        return resolve(self.record[1])(parts)
-
-
-FAMILIES: dict[str, Family] = {}
+    def record_of(self, parts: list[Part]) -> dict:
+        return self.record[1](parts)
 
 
-def register(name: str, sample: str, **rules) -> Family:
-    if name in FAMILIES:
-        raise ValueError(f"object family {name!r} is registered twice")
-    FAMILIES[name] = family = Family(name, sample, **rules)
-    return family
+class _Registry(Mapping):
+    """name -> Family, complete on first read: importing PROVIDERS registers them all."""
+
+    def __init__(self):
+        self._families: dict[str, Family] = {}
+        self._loaded = False
+
+    def add(self, family: Family) -> None:
+        if family.module not in PROVIDERS:
+            raise ValueError(
+                f"object family {family.name!r}: registered in {family.module}, which "
+                "clearstereo.scenes.description.families.PROVIDERS does not name (add it there)"
+            )
+        if family.name in self._families:
+            raise ValueError(f"object family {family.name!r} is registered twice")
+        self._families[family.name] = family
+
+    def _all(self) -> dict[str, Family]:
+        if not self._loaded:
+            self._loaded = True
+            for module in PROVIDERS:
+                importlib.import_module(module)
+            rank = {module: k for k, module in enumerate(PROVIDERS)}  # whichever was imported first
+            self._families = dict(sorted(self._families.items(), key=lambda item: rank[item[1].module]))
+        return self._families
+
+    def __getitem__(self, name: str) -> Family:
+        return self._all()[name]
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._all())
+
+    def __len__(self) -> int:
+        return len(self._all())
 
 
-SINGLE_PART = "clearstereo.scenes.samplers.vessels:single_part"  # a family of one-part objects (scenes.samplers.objects.family_rand)
-# the everyday things (scenes.samplers.everyday.EVERYDAY, in its order), and those that may stand in front of the glass
-EVERYDAY = ("mug", "kitchenware", "cutlery", "tableware", "book", "carton", "can", "fruit", "plant", "towel")
-EVERYDAY_OCCLUDERS = ("mug", "carton", "can")
+FAMILIES = _Registry()
 
-register("glassware", SINGLE_PART, glass=True)
-register("primitive", SINGLE_PART, lying_prob=0.3)
-for _name in ("pane", "mirror"):
-    register(_name, SINGLE_PART)
-register("mesh", SINGLE_PART, folder="mesh_dir", check="clearstereo.scenes.samplers.objects:check_mesh_files")
-register("container", "clearstereo.scenes.samplers.vessels:container_family", glass=True, occluder=True)
-for _name in EVERYDAY:
-    register(_name, "clearstereo.scenes.samplers.everyday:everyday_family", occluder=_name in EVERYDAY_OCCLUDERS)
-register(
-    "asset",
-    "clearstereo.scenes.worlds.assets:asset_family",  # reads glTF files: only when the family is drawn
-    folder="asset_dir",
-    check="clearstereo.scenes.worlds.assets:check_assets",
-    record=("assets", "clearstereo.scenes.worlds.assets:asset_record"),
-    early=True,
-)
+
+def family(name: str, *, reads: tuple[str, ...] = (), **rules) -> Callable:
+    """Registers the decorated sampler `(rng, *reads) -> (kind, parts)` as the family `name` (rules: the
+    fields of `Family`)."""
+
+    def register(sample: Callable) -> Callable:
+        _add(name, sample, sample.__module__, reads, rules)
+        return sample
+
+    return register
+
+
+def one_part(name: str, role: str, **rules) -> Callable:
+    """Registers the decorated shape sampler `(rng[, its folder]) -> (kind, Shape)` as the family `name` of
+    one-part objects in `role`'s material."""
+
+    def register(shape_rand: Callable) -> Callable:
+        def sample(rng, *reads) -> tuple[str, list[Part]]:
+            kind, shape = shape_rand(rng, *reads)
+            return kind, [Part("", name, shape, role)]
+
+        _add(name, sample, shape_rand.__module__, (), dict(rules, role=role))
+        return shape_rand
+
+    return register
+
+
+def _add(name: str, sample: Callable, module: str, reads: tuple[str, ...], rules: dict) -> None:
+    folder = rules.get("folder")  # a family with a folder reads it first
+    FAMILIES.add(Family(name, sample, module, ((folder,) if folder else ()) + tuple(reads), **rules))
 
 
 def glass_families() -> frozenset[str]:

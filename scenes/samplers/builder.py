@@ -13,7 +13,7 @@ from clearstereo.materials.library import material_rand
 from clearstereo.materials.spec import PRINT_KINDS, Material, Texture
 from clearstereo.scenes.description.config import SceneConfig
 from clearstereo.scenes.description.scene import Environment, Light, SceneObject, Shape, material_key, material_template, to_matrix, trs
-from clearstereo.scenes.samplers import objects as fam
+from clearstereo.scenes.samplers.objects import STRUCTURE_ROLES
 from clearstereo.scenes.samplers.placement import part_rotation, pick
 
 IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg")
@@ -60,7 +60,7 @@ class Builder:
             SceneObject(
                 name=name,
                 shape=shape,
-                material=material or self.material(role or fam.FAMILY_ROLES[family]),
+                material=material or self.material(role or STRUCTURE_ROLES[family]),
                 transform=to_matrix(np.asarray(transform)),
                 family=family,
             )

@@ -1,6 +1,7 @@
-"""Everyday things on a real table, as compound objects (`scenes.samplers.vessels.Part` lists, z up, resting on z = 0):
+"""Everyday things on a real table, as compound objects (`scenes.description.families.Part` lists, z up, resting on z = 0):
 mugs with handles, pots and pans with rims and handles, cutlery, plates and bowls, books, printed cartons and
-cans, fruit, a potted plant, folded towels. Each sampler is `*_rand(rng) -> (kind, parts)`; every shape is one
+cans, fruit, a potted plant, folded towels. Each sampler is `*_rand(rng) -> (kind, parts)`, a family of its own
+(the mug, the carton and the can may stand between a room's camera and its glass); every shape is one
 of `scenes.geometry.mesh`'s builders with its parameters in scene.json, so the ground truth ray-casts the same
 triangles the renderers draw.
 
@@ -12,9 +13,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from clearstereo.scenes.description.families import Part, family
 from clearstereo.scenes.description.scene import Shape
 from clearstereo.scenes.samplers.objects import lying_flat, round_points, yaw
-from clearstereo.scenes.samplers.vessels import CAP_GAP, SEGMENTS, Part, vessel_parts
+from clearstereo.scenes.samplers.vessels import CAP_GAP, SEGMENTS, vessel_parts
 
 
 def _r(x: float) -> float:
@@ -60,6 +62,7 @@ def _arc_handle(x_wall: float, z0: float, z1: float, reach: float, into: float, 
     return np.stack([x, np.zeros(n), z], 1).tolist()
 
 
+@family("mug", occluder=True)
 def mug_rand(rng: np.random.Generator) -> tuple[str, list[Part]]:
     """A ceramic mug: thick walls, a rounded foot, a C handle fixed into the wall."""
     h, rb = float(rng.uniform(0.08, 0.11)), float(rng.uniform(0.035, 0.045))
@@ -82,6 +85,7 @@ def _pot_profile(r: float, h: float, wall: float, bead: float) -> list[tuple[flo
     ]  # fmt: skip
 
 
+@family("kitchenware")
 def kitchenware_rand(rng: np.random.Generator) -> tuple[str, list[Part]]:
     """Metal kitchenware: a pot with a rolled rim and two loop handles, or a pan with a flared wall and a long
     tapered handle (a black grip on some)."""
@@ -124,6 +128,7 @@ def _outline(points) -> list[list[float]]:
     return [[_r(x), _r(y)] for x, y in points]
 
 
+@family("cutlery")
 def cutlery_rand(rng: np.random.Generator) -> tuple[str, list[Part]]:
     """A fork, knife or spoon lying flat: its outline (handle along +x from x = 0) extruded 2-3 mm, the ends
     bent up a little."""
@@ -156,6 +161,7 @@ def cutlery_rand(rng: np.random.Generator) -> tuple[str, list[Part]]:
     return kind, [Part("", "cutlery", shape, "kitchenware")]
 
 
+@family("tableware")
 def tableware_rand(rng: np.random.Generator) -> tuple[str, list[Part]]:
     """A ceramic plate (a well and a raised rim, solid) or a bowl (a foot ring and thin walls)."""
     if rng.random() < 0.55:
@@ -171,6 +177,7 @@ def tableware_rand(rng: np.random.Generator) -> tuple[str, list[Part]]:
     return "bowl", [Part("", "tableware", _revolve(prof), "ceramic")]
 
 
+@family("book")
 def book_rand(rng: np.random.Generator) -> tuple[str, list[Part]]:
     """A book lying flat: a page block between two printed boards and a printed spine (the cover and the
     spine one design: the spine's material is the cover's, laid out as a spine)."""
@@ -188,6 +195,7 @@ def book_rand(rng: np.random.Generator) -> tuple[str, list[Part]]:
     ]
 
 
+@family("carton", occluder=True)
 def carton_rand(rng: np.random.Generator) -> tuple[str, list[Part]]:
     """A printed cardboard box standing up: a cereal box, a tea box, a carton of juice."""
     kind = ("cereal", "tea", "juice")[int(rng.integers(3))]
@@ -200,6 +208,7 @@ def carton_rand(rng: np.random.Generator) -> tuple[str, list[Part]]:
     return kind, [Part("", "carton", shape, "carton", offset=(0.0, 0.0, _r(sz / 2)), aspect=_r(max(sx, sy) / sz))]
 
 
+@family("can", occluder=True)
 def can_rand(rng: np.random.Generator) -> tuple[str, list[Part]]:
     """A metal can with rolled rims and a printed label around it."""
     r, h = float(rng.uniform(0.028, 0.042)), float(rng.uniform(0.09, 0.13))
@@ -221,6 +230,7 @@ def _stem(top: float, rng) -> Shape:
     return _sweep(path, 0.0018, 8)
 
 
+@family("fruit")
 def fruit_rand(rng: np.random.Generator) -> tuple[str, list[Part]]:
     """An apple (dimples at both ends, a stem), an orange (slightly flattened, pitted peel), a lemon (pointed
     ends, lying on its side) or a banana (a curved, tapered five-sided tube)."""
@@ -259,6 +269,7 @@ def fruit_rand(rng: np.random.Generator) -> tuple[str, list[Part]]:
     ]
 
 
+@family("plant")
 def plant_rand(rng: np.random.Generator) -> tuple[str, list[Part]]:
     """A potted plant: a terracotta or glazed pot, soil below its rim, 5-9 leaves on stems leaning out."""
     r, h = float(rng.uniform(0.045, 0.07)), float(rng.uniform(0.07, 0.11))
@@ -289,6 +300,7 @@ def plant_rand(rng: np.random.Generator) -> tuple[str, list[Part]]:
     return "plant", parts
 
 
+@family("towel")
 def towel_rand(rng: np.random.Generator) -> tuple[str, list[Part]]:
     """A folded towel or cloth: a soft slab with rounded folds (a stadium cross-section), 1-3 stacked."""
     w, d = float(rng.uniform(0.15, 0.28)), float(rng.uniform(0.12, 0.22))
@@ -307,22 +319,3 @@ def towel_rand(rng: np.random.Generator) -> tuple[str, list[Part]]:
         z += t + 0.0003
         w, d = w * float(rng.uniform(0.9, 1.0)), d * float(rng.uniform(0.9, 1.0))
     return "towel", parts
-
-
-EVERYDAY = {
-    "mug": mug_rand,
-    "kitchenware": kitchenware_rand,
-    "cutlery": cutlery_rand,
-    "tableware": tableware_rand,
-    "book": book_rand,
-    "carton": carton_rand,
-    "can": can_rand,
-    "fruit": fruit_rand,
-    "plant": plant_rand,
-    "towel": towel_rand,
-}
-
-
-def everyday_family(rng: np.random.Generator, cfg, family: str) -> tuple[str, list[Part]]:
-    """The sampler of an everyday family (scenes.description.families): EVERYDAY's."""
-    return EVERYDAY[family](rng)

@@ -1,4 +1,4 @@
-"""Seeded scene layouts by name (`LAYOUTS`): tabletop (ClearGrasp/TranScene-like), flying (FlyingThings-like),
+"""Seeded scene layouts (named in `scenes.description.config.LAYOUTS`): tabletop (ClearGrasp/TranScene-like), flying (FlyingThings-like),
 tiny, room (`scenes.samplers.room`) and blend (a user's .blend, `scenes.worlds.blendroom`), and the scene builder they share.
 
 A sample's randomness comes from one SeedSequence of (dataset seed, sample index); each stream (camera,
@@ -14,7 +14,7 @@ from clearstereo import seeds
 from clearstereo.fileio import user_folder_files
 from clearstereo.materials.library import load_library
 from clearstereo.registry import resolve
-from clearstereo.scenes.description.config import SceneConfig
+from clearstereo.scenes.description.config import LAYOUTS, SceneConfig
 from clearstereo.scenes.description.families import FAMILIES
 from clearstereo.scenes.description.scene import (
     Environment,
@@ -29,7 +29,6 @@ from clearstereo.scenes.samplers import objects as fam
 from clearstereo.scenes.samplers.builder import Builder
 from clearstereo.scenes.samplers.lights import add_sun, colour_temperature, key_light
 from clearstereo.scenes.samplers.placement import Resting, bounds, place_objects, rig_rand
-from clearstereo.scenes.samplers.room import room_rand
 from clearstereo.scenes.samplers.validate import ENV_SUFFIXES
 
 SAMPLER_VERSION = 1
@@ -133,17 +132,6 @@ def flying_rand(rng_cam, rng_obj, rng_light, cfg: SceneConfig, b: Builder, depth
 
 def tiny_rand(rng_cam, rng_obj, rng_light, cfg: SceneConfig, b: Builder) -> StereoRig:
     return flying_rand(rng_cam, rng_obj, rng_light, cfg, b, depth=(1.0, 2.5), backdrop=(3.0, 4.0))
-
-
-# A user's .blend world is named (clearstereo.registry): the worlds stand above the samplers, and bpy is loaded
-# only where a .blend is read.
-LAYOUTS = {
-    "tabletop": tabletop_rand,
-    "flying": flying_rand,
-    "tiny": tiny_rand,
-    "room": room_rand,
-    "blend": "clearstereo.scenes.worlds.blendroom:blend_rand",
-}
 
 
 def _camera_processing(seed: np.random.SeedSequence, cfg: SceneConfig) -> dict | None:

@@ -11,21 +11,17 @@ from pathlib import Path
 import numpy as np
 
 from clearstereo.fileio import user_folder_files
+from clearstereo.scenes.description.families import one_part
 from clearstereo.scenes.description.scene import Shape
 
 TABLE_GAP = 5e-4  # metres: objects rest this far above their support (coplanar faces would z-fight in renderer and labels)
 MESH_SUFFIXES = (".obj", ".ply", ".glb", ".gltf", ".stl", ".off")
 
 
-# Every object family and the material role it draws from (scenes.description.config weights, layouts, manifests).
-FAMILY_ROLES = {
-    "glassware": "glass",
-    "pane": "glass",
-    "primitive": "clutter",
-    "mesh": "clutter",
-    "mirror": "mirror",
+# The material role of each family the layouts build themselves (the sampled ones say theirs where they
+# register): the tabletop's background and the room's structure.
+STRUCTURE_ROLES = {
     "background": "background",
-    # the room layout's structure
     "floor": "floor",
     "wall": "wall",
     "furniture": "furniture",
@@ -71,6 +67,7 @@ def vessel_profile(z_ctrl, r_ctrl, thickness: float, bottom: float, n: int = 24)
     return round_points(prof)
 
 
+@one_part("glassware", "glass", glass=True)
 def glassware_rand(rng: np.random.Generator, kind: str | None = None) -> tuple[str, Shape]:
     kinds = ["cup", "wine_glass", "bottle", "bowl", "vase"]
     kind = kind or kinds[int(rng.integers(len(kinds)))]
@@ -109,6 +106,7 @@ def glassware_rand(rng: np.random.Generator, kind: str | None = None) -> tuple[s
     return kind, Shape("revolve", {"profile": prof, "segments": 64})
 
 
+@one_part("primitive", "clutter", lying_prob=0.3)
 def primitive_rand(rng: np.random.Generator) -> tuple[str, Shape]:
     kinds = ["sphere", "box", "cylinder", "torus"]
     kind = kinds[int(rng.integers(len(kinds)))]
@@ -127,12 +125,14 @@ def primitive_rand(rng: np.random.Generator) -> tuple[str, Shape]:
     )
 
 
+@one_part("pane", "glass")
 def pane_rand(rng: np.random.Generator) -> tuple[str, Shape]:
     """An upright glass pane or slab: width x thickness x height (y is its thin axis)."""
     w, h = rng.uniform(0.1, 0.25), rng.uniform(0.1, 0.25)
     return "pane", Shape("box", {"size": [round(float(w), 6), round(float(rng.uniform(0.003, 0.015)), 6), round(float(h), 6)]})
 
 
+@one_part("mirror", "mirror")
 def mirror_rand(rng: np.random.Generator) -> tuple[str, Shape]:
     """An upright planar mirror (a thin slab; its faces are all mirror)."""
     w, h = rng.uniform(0.12, 0.3), rng.uniform(0.1, 0.25)
@@ -151,25 +151,11 @@ def check_mesh_files(mesh_dir: str) -> None:
         load_mesh_file(str(f))
 
 
+@one_part("mesh", "clutter", folder="mesh_dir", check=check_mesh_files)
 def mesh_rand(rng: np.random.Generator, mesh_dir: str) -> tuple[str, Shape]:
     files = mesh_files(mesh_dir)
     path = files[int(rng.integers(len(files)))]
     return path.stem, Shape("file", {"path": str(path.resolve()), "size": round(float(rng.uniform(0.06, 0.2)), 6)})
-
-
-def family_rand(rng: np.random.Generator, family: str, mesh_dir: str | None = None) -> tuple[str, Shape]:
-    """(object name, shape) of one object of a single-part family (glassware, primitive, pane, mirror, mesh);
-    the compound families are scenes.samplers.placement.object_rand's."""
-    samplers = {
-        "glassware": glassware_rand,
-        "primitive": primitive_rand,
-        "pane": pane_rand,
-        "mirror": mirror_rand,
-        "mesh": lambda r: mesh_rand(r, mesh_dir),
-    }
-    if family not in samplers:
-        raise ValueError(f"objects.families: unknown family {family!r} (known: {', '.join(samplers)})")
-    return samplers[family](rng)
 
 
 def random_rotation(rng: np.random.Generator) -> np.ndarray:

@@ -246,5 +246,6 @@ def shell_rand(rng, cfg, b) -> Shell:
             "mirror",
             Shape("box", {"size": [mw, 0.006, mh]}),
             trs((side * (w / 2 - 0.004), rng.uniform(-d / 4, d / 4), rng.uniform(1.0, 1.6)), fam.yaw(side * np.pi / 2)),
+            role="mirror",
         )
     return Shell(np.array([w, d, h]), ceiling, window, supports)

@@ -10,32 +10,14 @@ whose outside index is the floating liquid's. Every interface is one surface tha
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 
+from clearstereo.scenes.description.families import Part, family
 from clearstereo.scenes.description.scene import Shape
-from clearstereo.scenes.samplers.objects import FAMILY_ROLES, catmull_rom, family_rand, round_points
+from clearstereo.scenes.samplers.objects import catmull_rom, round_points
 
 SEGMENTS = 64
 CAP_GAP = 2e-4  # metres: a cap rests on the rim, a label stands off the wall, never coplanar
-
-
-@dataclass
-class Part:
-    suffix: str  # appended to the object's name
-    family: str  # recorded in scene.json: glassware, liquid, cap, label, mug, kitchenware
-    shape: Shape
-    role: str  # material role (scene.materials.<role> weights)
-    outside_of: int | None = None  # index of an earlier part whose (dielectric) index is this part's ext_ior
-    offset: tuple[float, float, float] = (0.0, 0.0, 0.0)  # translation in the object's frame
-    body: int | None = None  # index of an earlier part whose material this one shares (another face of one liquid)
-    distinct_from: int | None = None  # an earlier part whose template this one's must differ from (no oil on oil)
-    template: str | None = None  # a material template by name instead of the role's weights (a lemon's peel)
-    aspect: float | None = None  # a printed material: the width/height of the surface it covers (Texture.aspect)
-    layout: str | None = None  # a printed material shared with `body`, laid out as this print kind (a book's spine)
-    rotation: tuple | None = None  # 3x3 rotation in the object's frame, applied before `offset`
-    material: object | None = None  # a materials.spec.Material of its own (a glTF asset's), not drawn by role
 
 
 def _walls(z_ctrl, r_ctrl, thickness: float, bottom: float, n: int):
@@ -86,6 +68,7 @@ def _outer_radius(profile, z0: float, z1: float) -> float:
 CONTAINERS = ("tumbler", "jar", "bottle", "wine_glass", "beaker", "flask", "carafe")
 
 
+@family("container", reads=("filled_prob", "capped_prob", "labelled_prob", "layered_prob"), glass=True, occluder=True)
 def container_rand(
     rng: np.random.Generator, filled: float = 0.6, capped: float = 0.5, labelled: float = 0.4, layered: float = 0.0
 ) -> tuple[str, list[Part]]:
@@ -174,15 +157,3 @@ def _cap_and_label(rng, kind: str, wall, top: float, neck, capped: float, labell
         label = Shape("revolve", {"profile": round_points([(rl, z0), (rl, z1)]), "segments": SEGMENTS, "outward": "right"})
         parts.append(Part("_label", "label", label, "label", aspect=round(2 * np.pi * rl / (z1 - z0), 6)))
     return parts
-
-
-def single_part(rng: np.random.Generator, cfg, family: str) -> tuple[str, list[Part]]:
-    """The sampler of a one-part family (scenes.description.families): `objects.family_rand`, in its role's material."""
-    kind, shape = family_rand(rng, family, cfg.objects.mesh_dir)
-    return kind, [Part("", family, shape, FAMILY_ROLES[family])]
-
-
-def container_family(rng: np.random.Generator, cfg, family: str) -> tuple[str, list[Part]]:
-    """The sampler of the `container` family: a bottle or jar, filled, capped, labelled as the config says."""
-    o = cfg.objects
-    return container_rand(rng, o.filled_prob, o.capped_prob, o.labelled_prob, o.layered_prob)

@@ -18,6 +18,7 @@ import numpy as np
 from clearstereo.fileio import file_sha256, user_folder_files
 from clearstereo.gltf import GLTF_SUFFIXES, NO_MATERIAL, GltfError, read_gltf, triangle_primitives
 from clearstereo.materials.pbr import gltf_material, uv_transform
+from clearstereo.scenes.description.families import Part, family
 from clearstereo.scenes.description.scene import Shape
 from clearstereo.scenes.geometry.mesh import TriangleMesh, concat_meshes
 
@@ -72,34 +73,6 @@ def load_gltf_part(path: str, material: int, scale: float = 1.0) -> TriangleMesh
     return TriangleMesh(mesh.vertices * scale, mesh.faces.copy(), mesh.uvs, mesh.normals)
 
 
-def asset_family(rng: np.random.Generator, cfg, family: str) -> tuple[str, list]:
-    """The sampler of the `asset` family (scenes.description.families): one of the user's glTF assets."""
-    return asset_rand(rng, cfg.objects.asset_dir)
-
-
-def asset_rand(rng: np.random.Generator, asset_dir: str) -> tuple[str, list]:
-    """(name, parts) of one asset drawn from `asset_dir`: its parts stand on z = 0, centred on the z axis."""
-    from clearstereo.scenes.samplers.vessels import Part
-
-    files = asset_files(asset_dir)
-    path = files[int(rng.integers(len(files)))].resolve()
-    groups = material_groups(path)
-    v = np.concatenate([m.vertices for m in groups.values()])
-    lo, hi = v.min(0), v.max(0)
-    diagonal = float(np.linalg.norm(hi - lo))
-    scale = 1.0
-    if not METRIC_SIZE[0] <= diagonal <= METRIC_SIZE[1]:
-        scale = round(float(rng.uniform(*DRAWN_SIZE)) / max(diagonal, 1e-12), 9)
-    offset = tuple(round(float(c), 9) for c in (-(lo[0] + hi[0]) / 2 * scale, -(lo[1] + hi[1]) / 2 * scale, -lo[2] * scale))
-    g = read_gltf(path)
-    parts = []
-    for k in groups:
-        material, _notes = gltf_material(g, k)
-        shape = Shape("gltf", {"path": str(path), "material": int(k), "scale": scale})
-        parts.append(Part(f"_m{k}" if k >= 0 else "_default", "asset", shape, "asset", offset=offset, material=material))
-    return path.stem, parts
-
-
 def asset_record(parts: list) -> dict:
     """What scene.info.assets says of a placed asset: its file (and content hash), the scale used and what each
     glTF material became (kind, Booster class, what is not rendered as the file says)."""
@@ -130,3 +103,31 @@ def check_assets(asset_dir: str) -> None:
                 f.name,
                 len(groups[NO_MATERIAL].faces),
             )
+
+
+@family(
+    "asset",
+    folder="asset_dir",
+    check=check_assets,
+    record=("assets", asset_record),
+    early=True,  # the room shows it beside the glass, not behind the clutter
+)
+def asset_rand(rng: np.random.Generator, asset_dir: str) -> tuple[str, list]:
+    """(name, parts) of one asset drawn from `asset_dir`: its parts stand on z = 0, centred on the z axis."""
+    files = asset_files(asset_dir)
+    path = files[int(rng.integers(len(files)))].resolve()
+    groups = material_groups(path)
+    v = np.concatenate([m.vertices for m in groups.values()])
+    lo, hi = v.min(0), v.max(0)
+    diagonal = float(np.linalg.norm(hi - lo))
+    scale = 1.0
+    if not METRIC_SIZE[0] <= diagonal <= METRIC_SIZE[1]:
+        scale = round(float(rng.uniform(*DRAWN_SIZE)) / max(diagonal, 1e-12), 9)
+    offset = tuple(round(float(c), 9) for c in (-(lo[0] + hi[0]) / 2 * scale, -(lo[1] + hi[1]) / 2 * scale, -lo[2] * scale))
+    g = read_gltf(path)
+    parts = []
+    for k in groups:
+        material, _notes = gltf_material(g, k)
+        shape = Shape("gltf", {"path": str(path), "material": int(k), "scale": scale})
+        parts.append(Part(f"_m{k}" if k >= 0 else "_default", "asset", shape, "asset", offset=offset, material=material))
+    return path.stem, parts

@@ -10,11 +10,14 @@ from conftest import MATTE, make_scene, rig
 from clearstereo.groundtruth import compute_ground_truth
 from clearstereo.materials.spec import Texture
 from clearstereo.materials.textures import texture_image
+from clearstereo.scenes.description.families import FAMILIES
 from clearstereo.scenes.description.scene import look_at, trs
 from clearstereo.scenes.geometry.outline import extrude, sweep
 from clearstereo.scenes.geometry.shapes import build_mesh
-from clearstereo.scenes.samplers.everyday import EVERYDAY
+from clearstereo.scenes.samplers import everyday
 from clearstereo.scenes.samplers.placement import part_rotation, parts_vertices
+
+EVERYDAY = {name: f.sample for name, f in FAMILIES.items() if f.module == everyday.__name__}  # each reads no config
 
 
 def _closed(mesh) -> bool:
