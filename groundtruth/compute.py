@@ -99,6 +99,8 @@ def _layers(caster: RayCaster, cut: Cutouts | None, origins, dirs, prim_left, de
     hit is re-measured from the camera origin, not accumulated. Every surface crossed is a layer (0 = the first
     surface), up to and including the first opaque one. Returns (behind depth, the layers after the first:
     per step, the rays still walking, their depth there (0: nothing more) and object (-1))."""
+    from clearstereo.groundtruth.kernels import remember  # numba: loaded by the first ground truth
+
     behind = depth_left.copy()
     steps = []
     idx = np.nonzero(transparent[obj])[0]
@@ -109,15 +111,16 @@ def _layers(caster: RayCaster, cut: Cutouts | None, origins, dirs, prim_left, de
     for _ in range(MAX_TRANSPARENT_LAYERS):
         if len(idx) == 0:
             break
-        p2, t_new = next_hits(caster, origins[idx], dirs[idx], t_cur, seen_prim, seen_t)
-        t_new, p2, seen_prim, seen_t = past_holes(cut, origins[idx], dirs[idx], t_new, p2, seen_prim, seen_t)
+        o, d = origins[idx], dirs[idx]
+        p2, t_new = next_hits(caster, o, d, t_cur, seen_prim, seen_t)
+        t_new, p2, seen_prim, seen_t = past_holes(cut, o, d, t_new, p2, seen_prim, seen_t)
         hit = p2 >= 0
         behind[idx] = np.where(hit, t_new, 0.0)
         owner = np.where(hit, caster.owner[np.maximum(p2, 0)], -1)
         steps.append((idx, np.where(hit, t_new, 0.0), owner))
         keep = hit & transparent[owner]
-        seen_prim = np.concatenate([p2[:, None], seen_prim[:, :-1]], 1)[keep]
-        seen_t = np.concatenate([t_new[:, None], seen_t[:, :-1]], 1)[keep]
+        kept = remember(seen_prim, seen_t, p2, t_new, keep)
+        seen_prim, seen_t = seen_prim[:kept], seen_t[:kept]
         idx, t_cur = idx[keep], t_new[keep]
     behind[idx] = 0.0  # more layers than the limit: no valid label
     return behind, steps

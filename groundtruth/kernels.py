@@ -20,11 +20,11 @@ def _dot(a0, a1, a2, b0, b1, b2):
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def window_crossings(grid, unit_normal, plane, tri, origins, dirs, mid, half, t_lo, t_hi):
+def window_crossings(grid, unit_normal, plane, tri, origins, dirs, half, t_lo, t_hi):
     """Every crossing of ray i with a triangle at t_lo[i] <= t <= t_hi[i]. Candidates: at each level of the
-    grid (_TriangleGrid.packed), the triangles listed in the cell of the window's midpoint mid[i]. Then the
-    cheap test of the plane's distance from the midpoint, then Moller-Trumbore (edges and vertices count).
-    Returns (ray, primitive, t), ray by ray."""
+    grid (_TriangleGrid.packed), the triangles listed in the cell of the window's midpoint. Then the cheap
+    test of the plane's distance from the midpoint (half[i]: the window's half length), then Moller-Trumbore
+    (edges and vertices count). Returns (ray, primitive, t), ray by ray."""
     cells, level_first, keys, first, tri_ids, offset = grid
     cap = 16 * len(origins) + 16
     ray, prim, hit_t = np.empty(cap, np.int64), np.empty(cap, np.int64), np.empty(cap, np.float64)
@@ -33,7 +33,8 @@ def window_crossings(grid, unit_normal, plane, tri, origins, dirs, mid, half, t_
     for i in range(len(origins)):
         o0, o1, o2 = origins[i, 0], origins[i, 1], origins[i, 2]
         d0, d1, d2 = dirs[i, 0], dirs[i, 1], dirs[i, 2]
-        m0, m1, m2 = mid[i, 0], mid[i, 1], mid[i, 2]
+        t_mid = 0.5 * (t_lo[i] + t_hi[i])
+        m0, m1, m2 = o0 + t_mid * d0, o1 + t_mid * d1, o2 + t_mid * d2
         reach = half[i] * 1.01 + 1e-12
         for lev in range(len(cells)):
             c = cells[lev]
@@ -69,6 +70,8 @@ def window_crossings(grid, unit_normal, plane, tri, origins, dirs, mid, half, t_
                 inv = 1.0 / det
                 s0, s1, s2 = o0 - a0, o1 - a1, o2 - a2
                 u = _dot(s0, s1, s2, p0, p1, p2) * inv
+                if not (u >= 0 and u <= 1):  # most candidates leave here (u <= 1 is implied by the test below)
+                    continue
                 q0, q1, q2 = s1 * e12 - s2 * e11, s2 * e10 - s0 * e12, s0 * e11 - s1 * e10
                 v = _dot(d0, d1, d2, q0, q1, q2) * inv
                 t = _dot(e20, e21, e22, q0, q1, q2) * inv
@@ -89,31 +92,42 @@ def _grown(a, cap):
 
 
 @njit(cache=True, nogil=True)
-def cells_near(a, count, tri, normal, edge_out, cell, r):
+def cells_near(a, count, tri, normal, cell, r):
     """The grid cells each triangle goes into: of the cells of its box (`a`: first cell, `count` cells per
-    axis, x fastest), those whose centre is within r of its plane and within r outside each of its edges
-    (`edge_out`: the unit in-plane normals of its edges, pointing out). Conservative by construction: r is
-    the cell's half diagonal plus the grid's margin. Returns (triangle, cell index (M, 3)) in that order."""
+    axis, x fastest), those whose centre is within r of its plane (`normal`: unit) and within r outside each
+    of its edges. Conservative by construction: r is the cell's half diagonal plus the grid's margin, far
+    more than any rounding, so this arithmetic need not be numpy's to the bit (the cells only choose
+    candidates; the crossings are tested exactly). Returns (triangle, cell index (M, 3)) in that order."""
     total = 0
     for i in range(len(a)):
         total += count[i, 0] * count[i, 1] * count[i, 2]
     owner = np.empty(total, np.int64)
     ijk = np.empty((total, 3), np.int64)
+    out = np.empty((3, 3))  # the unit in-plane normals of the edges (vertex e to e+1), pointing out
     n = 0
     for i in range(len(a)):
+        n0, n1, n2 = normal[i, 0], normal[i, 1], normal[i, 2]
+        for e in range(3):
+            v, w, other = tri[i, e], tri[i, (e + 1) % 3], tri[i, (e + 2) % 3]
+            g0, g1, g2 = w[0] - v[0], w[1] - v[1], w[2] - v[2]
+            o0, o1, o2 = g1 * n2 - g2 * n1, g2 * n0 - g0 * n2, g0 * n1 - g1 * n0
+            side = _dot(o0, o1, o2, v[0] - other[0], v[1] - other[1], v[2] - other[2])
+            sign = 1.0 if side > 0 else -1.0 if side < 0 else 0.0 if side == 0 else np.nan  # numpy's sign
+            o0, o1, o2 = o0 * sign, o1 * sign, o2 * sign
+            length = max(np.sqrt(o0 * o0 + o1 * o1 + o2 * o2), 1e-300)
+            out[e, 0], out[e, 1], out[e, 2] = o0 / length, o1 / length, o2 / length
         for cz in range(count[i, 2]):
             for cy in range(count[i, 1]):
                 for cx in range(count[i, 0]):
                     c0, c1, c2 = a[i, 0] + cx, a[i, 1] + cy, a[i, 2] + cz
                     p0, p1, p2 = (c0 + 0.5) * cell, (c1 + 0.5) * cell, (c2 + 0.5) * cell
                     v = tri[i, 0]
-                    if not abs(_dot(normal[i, 0], normal[i, 1], normal[i, 2], p0 - v[0], p1 - v[1], p2 - v[2])) <= r:
+                    if not abs(_dot(n0, n1, n2, p0 - v[0], p1 - v[1], p2 - v[2])) <= r:
                         continue
                     inside = True
                     for e in range(3):
                         v = tri[i, e]
-                        o = edge_out[i, e]
-                        if not _dot(o[0], o[1], o[2], p0 - v[0], p1 - v[1], p2 - v[2]) <= r:
+                        if not _dot(out[e, 0], out[e, 1], out[e, 2], p0 - v[0], p1 - v[1], p2 - v[2]) <= r:
                             inside = False
                             break
                     if inside:
@@ -121,6 +135,21 @@ def cells_near(a, count, tri, normal, edge_out, cell, r):
                         ijk[n, 0], ijk[n, 1], ijk[n, 2] = c0, c1, c2
                         n += 1
     return owner[:n], ijk[:n]
+
+
+@njit(cache=True, nogil=True)
+def remember(seen_prim, seen_t, prim, t, keep):
+    """In place: the rays still walking (`keep`) moved to the front rows, each with its newest crossing (prim,
+    t) put first among the faces it remembers (the oldest forgotten). Returns how many rows are kept (fresh
+    arrays each step cost more in page faults than the copying)."""
+    m = 0
+    for r in range(len(keep)):
+        if keep[r]:
+            for k in range(seen_prim.shape[1] - 1, 0, -1):  # backwards: row m may be row r itself
+                seen_prim[m, k], seen_t[m, k] = seen_prim[r, k - 1], seen_t[r, k - 1]
+            seen_prim[m, 0], seen_t[m, 0] = prim[r], t[r]
+            m += 1
+    return m
 
 
 @njit(cache=True, nogil=True)

@@ -46,9 +46,7 @@ class RayCaster:
 
     def intersect(self, origins: np.ndarray, dirs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """First hit of each ray: (t float64, primitive index int64, -1 where nothing is hit)."""
-        if self._scene is None or len(origins) == 0:
-            return np.full(len(origins), np.inf), np.full(len(origins), -1, dtype=np.int64)
-        prim = self._run(origins, dirs).astype(np.int64)
+        prim = self.first_prims(origins, dirs)
         return self.exact_t(prim, origins, dirs), prim
 
     def occluded(self, origins: np.ndarray, dirs: np.ndarray, tfar: float) -> np.ndarray:
@@ -79,29 +77,22 @@ class RayCaster:
         n = len(origins)
         if n == 0 or not len(self.tri):
             return np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0)
-        half = 0.5 * (t_hi - t_lo) * np.linalg.norm(dirs, axis=1)
+        half = 0.5 * (t_hi - t_lo) * np.linalg.norm(dirs, axis=1)  # the windows' half lengths
         reach = float(half.max()) * 1.01 + 1e-12
         if self._grid is None or self._grid.margin < reach:
             # a margin well above this one: windows grow with distance as a walk goes on, and a build costs more
             # than most queries
             self._grid = _TriangleGrid(self.tri, margin=max(8 * reach, 2 * (self._grid.margin if self._grid else 0.0)))
-        mid = origins + (0.5 * (t_lo + t_hi))[:, None] * dirs
         from clearstereo.groundtruth.kernels import window_crossings
 
         grid = self._grid
-        return window_crossings(grid.packed, grid.unit_normal, grid.plane, self.tri, origins, dirs, mid, half, t_lo, t_hi)
+        return window_crossings(grid.packed, grid.unit_normal, grid.plane, self.tri, origins, dirs, half, t_lo, t_hi)
 
-
-def _edge_normals(tri: np.ndarray, n: np.ndarray) -> np.ndarray:
-    """(N, 3, 3): per triangle, the unit in-plane normal of each edge (vertex e to e+1), pointing away from
-    the third vertex whatever the winding."""
-    out = np.empty_like(tri)
-    for a, b in ((0, 1), (1, 2), (2, 0)):
-        o = np.cross(tri[:, b] - tri[:, a], n)
-        o *= np.sign(np.einsum("ij,ij->i", o, tri[:, a] - tri[:, 3 - a - b]))[:, None]
-        o /= np.maximum(np.linalg.norm(o, axis=1, keepdims=True), 1e-300)
-        out[:, a] = o
-    return out
+    def first_prims(self, origins: np.ndarray, dirs: np.ndarray) -> np.ndarray:
+        """The triangle each ray hits first (Embree's answer, -1 where none), without its distance."""
+        if self._scene is None or len(origins) == 0:
+            return np.full(len(origins), -1, dtype=np.int64)
+        return self._run(origins, dirs).astype(np.int64)
 
 
 class _TriangleGrid:
@@ -117,7 +108,8 @@ class _TriangleGrid:
         from clearstereo.groundtruth.kernels import cells_near
 
         self.margin = margin
-        lo, hi = tri.min(1) - margin, tri.max(1) + margin
+        lo = np.minimum(np.minimum(tri[:, 0], tri[:, 1]), tri[:, 2]) - margin  # tri.min(1), five times faster
+        hi = np.maximum(np.maximum(tri[:, 0], tri[:, 1]), tri[:, 2]) + margin
         normal = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
         normal /= np.maximum(np.linalg.norm(normal, axis=1, keepdims=True), 1e-300)
         self.unit_normal, self.plane = normal, np.einsum("ij,ij->i", normal, tri[:, 0])
@@ -133,8 +125,7 @@ class _TriangleGrid:
             ids = np.nonzero(level == lev)[0]
             cell = self.base * 4.0**lev
             a, b = np.floor(lo[ids] / cell).astype(np.int64), np.floor(hi[ids] / cell).astype(np.int64)
-            sel, n = tri[ids], normal[ids]
-            owner, ijk = cells_near(a, b - a + 1, sel, n, _edge_normals(sel, n), cell, cell * 0.8661 + margin)
+            owner, ijk = cells_near(a, b - a + 1, tri[ids], normal[ids], cell, cell * 0.8661 + margin)
             k = self._key(ijk)
             order = np.argsort(k, kind="stable")
             k = k[order]

@@ -31,7 +31,7 @@ def next_hits(caster: RayCaster, o, d, t_cur, seen_prim, seen_t) -> tuple[np.nda
     ray, p, tt = caster.near_hits(o, d, t_cur - same, t_cur + eps)
     prim = nearest_fresh(len(o), ray, p, tt, caster.owner, seen_prim, seen_t, same)
     rest = np.nonzero(prim < 0)[0]
-    _, prim[rest] = caster.intersect(o[rest] + (t_cur[rest] + eps[rest])[:, None] * d[rest], d[rest])
+    prim[rest] = caster.first_prims(o[rest] + (t_cur[rest] + eps[rest])[:, None] * d[rest], d[rest])
     return prim, caster.exact_t(prim, o, d)
 
 

@@ -5,8 +5,8 @@ lanes sum them on x86-64, (x0 + x2) + x1, written out so that the reference does
 
 import numpy as np
 
-from clearstereo.groundtruth.kernels import cells_near, nearest_fresh
-from clearstereo.groundtruth.raycast import RayCaster, _edge_normals
+from clearstereo.groundtruth.kernels import cells_near, nearest_fresh, remember
+from clearstereo.groundtruth.raycast import RayCaster
 from clearstereo.scenes.geometry.mesh import TriangleMesh
 
 
@@ -35,6 +35,17 @@ def _triangles(rng, n, degenerate=0):
     normal = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
     normal /= np.maximum(np.linalg.norm(normal, axis=1, keepdims=True), 1e-300)
     return tri, normal
+
+
+def _edge_normals(tri, n):
+    """Per triangle, the unit in-plane normal of each edge (vertex e to e+1), pointing away from the third
+    vertex whatever the winding (the grid's numpy before it was compiled)."""
+    out = np.empty_like(tri)
+    for a, b in ((0, 1), (1, 2), (2, 0)):
+        o = np.cross(tri[:, b] - tri[:, a], n)
+        o *= np.sign(_dot(o, tri[:, a] - tri[:, 3 - a - b]))[:, None]
+        out[:, a] = o / np.maximum(np.linalg.norm(o, axis=1, keepdims=True), 1e-300)
+    return out
 
 
 def test_near_hits_are_every_crossing_in_the_window_bit_for_bit():
@@ -111,7 +122,7 @@ def test_grid_cells_are_those_the_numpy_enumeration_kept():
     cell, margin = 0.2, 0.01
     a = np.floor((tri.min(1) - margin) / cell).astype(np.int64)
     count = np.floor((tri.max(1) + margin) / cell).astype(np.int64) - a + 1
-    owner, ijk = cells_near(a, count, tri, normal, _edge_normals(tri, normal), cell, cell * 0.8661 + margin)
+    owner, ijk = cells_near(a, count, tri, normal, cell, cell * 0.8661 + margin)
 
     total = count.prod(1)
     o = np.repeat(np.arange(len(tri)), total)
@@ -121,8 +132,22 @@ def test_grid_cells_are_those_the_numpy_enumeration_kept():
     cells = a[o] + np.stack([cx, cy, cz], 1)
     p, r = (cells + 0.5) * cell, cell * 0.8661 + margin
     keep = np.abs(_dot(normal[o], p - tri[o, 0])) <= r
+    edges = _edge_normals(tri, normal)
     for e in range(3):
-        keep &= _dot(_edge_normals(tri, normal)[o, e], p - tri[o, e]) <= r
+        keep &= _dot(edges[o, e], p - tri[o, e]) <= r
     assert 0 < keep.sum() < len(keep)  # the test prunes, and keeps some
     np.testing.assert_array_equal(owner, o[keep])
     np.testing.assert_array_equal(ijk, cells[keep])
+
+
+def test_remember_keeps_the_walking_rays_newest_face_first_in_place():
+    rng = np.random.default_rng(4)
+    n, recent = 500, 16
+    seen_prim, seen_t = rng.integers(-1, 100, (n, recent)), rng.random((n, recent))
+    prim, t, keep = rng.integers(-1, 100, n), rng.random(n), rng.random(n) < 0.6
+    want_prim = np.concatenate([prim[:, None], seen_prim[:, :-1]], 1)[keep]
+    want_t = np.concatenate([t[:, None], seen_t[:, :-1]], 1)[keep]
+    kept = remember(seen_prim, seen_t, prim, t, keep)
+    assert kept == keep.sum()
+    np.testing.assert_array_equal(seen_prim[:kept], want_prim)
+    assert seen_t[:kept].tobytes() == want_t.tobytes()

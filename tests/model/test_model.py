@@ -294,7 +294,9 @@ def test_training_stages_return_their_predictions():
 
 
 def test_bf16_autocast_stays_close_to_fp32():
-    left, right = inputs_a()
+    # cropped: on a CPU without bfloat16 kernels each bf16 forward costs ~25 s whatever the size (the prior
+    # runs at 518 px), and 128x160 cost 80 s
+    left, right = (x[..., :64, :96] for x in inputs_a())
     with torch.no_grad():
         ref = reference_model("vits")(left, right, iters=4, test_mode=True)[1]
         bf = reference_model("vits", mixed_precision=True, amp_dtype="bfloat16")(left, right, iters=4, test_mode=True)[1]
