@@ -142,7 +142,9 @@ def _visible_in_right(caster: RayCaster, cut: Cutouts | None, rig, origins, dirs
     visible = np.zeros(h * w, dtype=bool)
     hit_idx = np.nonzero(prim_left >= 0)[0]
     if len(hit_idx):
-        p = origins[hit_idx] + depth_left[hit_idx, None] * dirs[hit_idx]
+        from clearstereo.groundtruth.kernels import points_at
+
+        p = points_at(origins, dirs, depth_left, hit_idx)
         right = rig.camera_to_world("right")
         c = right[:3, 3]
         cam = (p - c) @ right[:3, :3]  # world -> right camera coordinates

@@ -84,6 +84,16 @@ def window_crossings(grid, unit_normal, plane, tri, origins, dirs, half, t_lo, t
     return ray[:n], prim[:n], hit_t[:n]
 
 
+@njit(cache=True, nogil=True)
+def window_halves(dirs, t_lo, t_hi):
+    """Each window's half length along its ray (only the plane test's reach and the grid's margin read it,
+    both with slack: its rounding is free)."""
+    out = np.empty(len(dirs))
+    for i in range(len(dirs)):
+        out[i] = 0.5 * (t_hi[i] - t_lo[i]) * np.sqrt(dirs[i, 0] * dirs[i, 0] + dirs[i, 1] * dirs[i, 1] + dirs[i, 2] * dirs[i, 2])
+    return out
+
+
 @njit(inline="always")
 def _grown(a, cap):
     out = np.empty(cap, a.dtype)
@@ -174,6 +184,17 @@ def nearest_fresh(n_rays, ray, prim, t, owner, seen_prim, seen_t, same):
         if b < 0 or tk < best_t[r] or (tk == best_t[r] and (owner[p] < owner[b] or (owner[p] == owner[b] and p < b))):
             best[r], best_t[r] = p, tk
     return best
+
+
+@njit(cache=True, nogil=True)
+def points_at(origins, dirs, t, rows):
+    """origins[rows] + t[rows, None] * dirs[rows], without numpy's gathered temporaries."""
+    out = np.empty((len(rows), 3))
+    for j in range(len(rows)):
+        i = rows[j]
+        for k in range(3):
+            out[j, k] = origins[i, k] + t[i] * dirs[i, k]
+    return out
 
 
 @njit(cache=True, nogil=True, error_model="numpy")

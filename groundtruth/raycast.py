@@ -77,14 +77,14 @@ class RayCaster:
         n = len(origins)
         if n == 0 or not len(self.tri):
             return np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0)
-        half = 0.5 * (t_hi - t_lo) * np.linalg.norm(dirs, axis=1)  # the windows' half lengths
+        from clearstereo.groundtruth.kernels import window_crossings, window_halves
+
+        half = window_halves(dirs, t_lo, t_hi)
         reach = float(half.max()) * 1.01 + 1e-12
         if self._grid is None or self._grid.margin < reach:
             # a margin well above this one: windows grow with distance as a walk goes on, and a build costs more
             # than most queries
             self._grid = _TriangleGrid(self.tri, margin=max(8 * reach, 2 * (self._grid.margin if self._grid else 0.0)))
-        from clearstereo.groundtruth.kernels import window_crossings
-
         grid = self._grid
         return window_crossings(grid.packed, grid.unit_normal, grid.plane, self.tri, origins, dirs, half, t_lo, t_hi)
 

@@ -24,14 +24,14 @@ def next_hits(caster: RayCaster, o, d, t_cur, seen_prim, seen_t) -> tuple[np.nda
     gap (float64), else Embree's first hit beyond it. A face is crossed once: faces in `seen_prim`, and faces
     of the same object at the same distance as a seen one (the neighbour across a shared edge), are skipped.
     Returns (primitive, exact t), -1 / inf where nothing is hit."""
-    from clearstereo.groundtruth.kernels import nearest_fresh
+    from clearstereo.groundtruth.kernels import nearest_fresh, points_at
 
     scale = np.maximum(t_cur, 1.0)
     eps, same = RESTART * scale, SAME_CROSSING * scale
     ray, p, tt = caster.near_hits(o, d, t_cur - same, t_cur + eps)
     prim = nearest_fresh(len(o), ray, p, tt, caster.owner, seen_prim, seen_t, same)
     rest = np.nonzero(prim < 0)[0]
-    prim[rest] = caster.first_prims(o[rest] + (t_cur[rest] + eps[rest])[:, None] * d[rest], d[rest])
+    prim[rest] = caster.first_prims(points_at(o, d, t_cur + eps, rest), d[rest])
     return prim, caster.exact_t(prim, o, d)
 
 
