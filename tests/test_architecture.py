@@ -131,8 +131,8 @@ SCENE_LAYERS = ("geometry", "description", "samplers", "worlds")
 
 def test_scene_layers_import_only_those_below():
     """A module of scenes/<layer>/ imports nothing from a layer above its own, not even inside a function; what
-    a lower layer lists of the layers above (a family's sampler, the blend layout, a shape read from a world
-    file) it names as "module:function" (clearstereo.registry)."""
+    a lower layer lists of the layers above (the modules whose samplers register families, the layouts, a
+    shape read from a world file) it names as strings, imported when first used (clearstereo.registry)."""
     assert sorted(p.name for p in (ROOT / "scenes").iterdir() if p.is_dir() and p.name != "__pycache__") == sorted(SCENE_LAYERS)
     assert [p.name for p in (ROOT / "scenes").glob("*.py")] == ["__init__.py"]  # every module in its layer
     for rank, layer in enumerate(SCENE_LAYERS):
