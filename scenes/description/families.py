@@ -70,12 +70,6 @@ class Family:
     def draw(self, rng, cfg) -> tuple[str, list[Part]]:
         return self.sample(rng, *(getattr(cfg.objects, field) for field in self.reads))
 
-    def check_folder(self, folder: str) -> None:
-        self.check(folder)
-
-    def record_of(self, parts: list[Part]) -> dict:
-        return self.record[1](parts)
-
 
 class _Registry(Mapping):
     """name -> Family, complete on first read: importing PROVIDERS registers them all."""

@@ -143,8 +143,9 @@ def place_objects(
                     b.add(f"{prefix}{family}{k}_{kind}", parts[0].family, parts[0].shape, transform, role=parts[0].role)
                 else:
                     b.add_parts(f"{prefix}{family}{k}_{kind}", parts, transform)
-                registered = FAMILIES[family]
-                if registered.record is not None and kind not in b.info.get(registered.record[0], {}):
-                    b.info.setdefault(registered.record[0], {})[kind] = registered.record_of(parts)
+                if FAMILIES[family].record is not None:
+                    section, describe = FAMILIES[family].record
+                    if kind not in b.info.get(section, {}):
+                        b.info.setdefault(section, {})[kind] = describe(parts)
                 break
     return placed

@@ -52,7 +52,7 @@ def validate(cfg: SceneConfig, library: dict[str, dict]) -> None:
         if family.check and cfg.objects.families.get(name, 0) > 0:
             folder = family.folder
             try:
-                family.check_folder(getattr(cfg.objects, folder))
+                family.check(getattr(cfg.objects, folder))
             except ValueError as e:
                 detail = str(e).removeprefix(f"objects.{folder}: ").removeprefix("path: ")
                 raise SchemaError(f"scene.objects.{folder}: {detail}") from None
