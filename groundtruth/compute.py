@@ -153,7 +153,7 @@ def _visible_in_right(caster: RayCaster, cut: Cutouts | None, rig, origins, dirs
             y = rig.fy * cam[:, 1] / cam[:, 2] + rig.cy
         inside = (cam[:, 2] > 0) & (x >= 0) & (x < w) & (y >= 0) & (y < h)
         if cut is None:
-            blocked = caster.occluded(np.broadcast_to(c, p.shape), p - c, 1.0 - OCCLUSION_MARGIN)
+            blocked = caster.occluded(c[None], p - c, 1.0 - OCCLUSION_MARGIN)
         else:  # the first solid face from the right camera towards the point
             o = np.ascontiguousarray(np.broadcast_to(c, p.shape))
             t, prim = caster.intersect(o, p - c)

@@ -34,8 +34,7 @@ def _box(mesh: TriangleMesh) -> tuple[np.ndarray, np.ndarray]:
 
 def edge_cuts(a: TriangleMesh, b: TriangleMesh, tol: float) -> float:
     """How deep the deepest edge of `a` passes through a face of `b` (0 = none beyond tol)."""
-    from embreex import rtcore_scene
-    from embreex.mesh_construction import TriangleMesh as EmbreeMesh
+    from clearstereo.scenes.geometry.embree import Triangles
 
     lo, hi = _box(b)
     e = _edges(a)
@@ -44,18 +43,14 @@ def edge_cuts(a: TriangleMesh, b: TriangleMesh, tol: float) -> float:
     if not len(e):
         return 0.0
     tri = b.triangles
-    scene = rtcore_scene.EmbreeScene()
-    EmbreeMesh(scene, np.ascontiguousarray(tri, dtype=np.float32))
+    scene = Triangles(tri)
     n = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
     n /= np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-300)
     start, end = e[:, 0].copy(), e[:, 1]
     deepest = 0.0
     for _ in range(16):  # each pass finds the next face along every edge still short of its end
         d = end - start
-        res = scene.run(
-            np.ascontiguousarray(start, np.float32), np.ascontiguousarray(d, np.float32), dists=np.ones(len(d), np.float32), output=1
-        )
-        prim = np.asarray(res["primID"], dtype=np.int64)
+        prim, tfar = scene.first_hits(start, d, tfar=1.0)
         hit = np.nonzero(prim >= 0)[0]
         if not len(hit):
             break
@@ -67,7 +62,7 @@ def edge_cuts(a: TriangleMesh, b: TriangleMesh, tol: float) -> float:
         inside = through & _inside_by(x, tri[p], n[p], tol)
         if inside.any():
             deepest = max(deepest, float(np.minimum(np.abs(da), np.abs(db))[inside].max()))
-        t = np.asarray(res["tfar"], dtype=np.float64)[hit]
+        t = tfar[hit].astype(np.float64)
         start, end, e = start[hit] + (t + 1e-6)[:, None] * d[hit], end[hit], e[hit]
     return deepest
 

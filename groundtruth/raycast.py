@@ -11,14 +11,9 @@ candidates from a multi-level grid of triangle bounding boxes.
 
 from __future__ import annotations
 
-import os
-from concurrent.futures import ThreadPoolExecutor
-
 import numpy as np
 
 from clearstereo.scenes.geometry.mesh import TriangleMesh
-
-PER_THREAD = 65536  # rays: a batch is split among threads only where each gets at least this many
 
 
 class RayCaster:
@@ -32,11 +27,9 @@ class RayCaster:
         self._scene = None
         self._grid: _TriangleGrid | None = None
         if len(self.tri):
-            from embreex import rtcore_scene
-            from embreex.mesh_construction import TriangleMesh as EmbreeMesh
+            from clearstereo.scenes.geometry.embree import Triangles
 
-            self._scene = rtcore_scene.EmbreeScene()
-            EmbreeMesh(self._scene, np.ascontiguousarray(self.tri, dtype=np.float32))
+            self._scene = Triangles(self.tri)
 
     def exact_t(self, prim: np.ndarray, origins: np.ndarray, dirs: np.ndarray) -> np.ndarray:
         """Float64 distance along `dirs` from `origins` to the plane of triangle `prim` (inf where prim < 0)."""
@@ -50,25 +43,10 @@ class RayCaster:
         return self.exact_t(prim, origins, dirs), prim
 
     def occluded(self, origins: np.ndarray, dirs: np.ndarray, tfar: float) -> np.ndarray:
-        """True where something is hit with 0 < t < tfar."""
-        if self._scene is None or len(origins) == 0:
-            return np.zeros(len(origins), dtype=bool)
-        return self._run(origins, dirs, dists=np.full(len(origins), tfar, np.float32), query="OCCLUDED") != -1
-
-    def _run(self, origins: np.ndarray, dirs: np.ndarray, dists=None, query: str = "INTERSECT") -> np.ndarray:
-        """Embree's answer per ray (primitive index, -1 = none), large batches in threads: Embree lets go of
-        the interpreter's lock, and each ray's answer is its own, so the split changes no result."""
-        o, d = np.ascontiguousarray(origins, np.float32), np.ascontiguousarray(dirs, np.float32)
-        parts = min(os.cpu_count() or 1, len(o) // PER_THREAD)
-        if parts < 2:
-            return np.asarray(self._scene.run(o, d, dists=dists, query=query))
-        bounds = np.linspace(0, len(o), parts + 1).astype(int)
-        chunks = [slice(a, b) for a, b in zip(bounds[:-1], bounds[1:])]
-        with ThreadPoolExecutor(parts, thread_name_prefix="embree") as pool:
-            out = pool.map(
-                lambda c: np.asarray(self._scene.run(o[c], d[c], dists=None if dists is None else dists[c], query=query)), chunks
-            )
-            return np.concatenate(list(out))
+        """True where something is hit before tfar (origins: one per ray, or one for all)."""
+        if self._scene is None or len(dirs) == 0:
+            return np.zeros(len(dirs), dtype=bool)
+        return self._scene.occluded(origins, dirs, tfar)
 
     def near_hits(self, origins: np.ndarray, dirs: np.ndarray, t_lo: np.ndarray, t_hi: np.ndarray):
         """Every (ray, triangle) crossing with t_lo <= t <= t_hi, by float64 Moller-Trumbore (edges included).
@@ -90,9 +68,9 @@ class RayCaster:
 
     def first_prims(self, origins: np.ndarray, dirs: np.ndarray) -> np.ndarray:
         """The triangle each ray hits first (Embree's answer, -1 where none), without its distance."""
-        if self._scene is None or len(origins) == 0:
-            return np.full(len(origins), -1, dtype=np.int64)
-        return self._run(origins, dirs).astype(np.int64)
+        if self._scene is None or len(dirs) == 0:
+            return np.full(len(dirs), -1, dtype=np.int64)
+        return self._scene.first_hits(origins, dirs)[0]
 
 
 class _TriangleGrid:

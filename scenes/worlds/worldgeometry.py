@@ -64,13 +64,11 @@ class WorldGeometry:
     triangles' boxes and normals."""
 
     def __init__(self, world: BlendWorld):
-        from embreex import rtcore_scene
-        from embreex.mesh_construction import TriangleMesh as EmbreeMesh
+        from clearstereo.scenes.geometry.embree import Triangles
 
         tri = np.concatenate([m.triangles for m in world.groups.values()])
         self.tri = tri
-        self._scene = rtcore_scene.EmbreeScene()
-        EmbreeMesh(self._scene, np.ascontiguousarray(tri, dtype=np.float32))
+        self._scene = Triangles(tri)
         self.box_lo, self.box_hi = tri.min(1), tri.max(1)
         n = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
         self.unit_normal = n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-30)
@@ -79,9 +77,8 @@ class WorldGeometry:
 
     def intersect(self, origins: np.ndarray, dirs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(t, triangle index or -1) of each ray's first hit; t is inf where nothing is hit."""
-        r = self._scene.run(np.ascontiguousarray(origins, np.float32), np.ascontiguousarray(dirs, np.float32), output=1)
-        prim = np.asarray(r["primID"], dtype=np.int64)
-        t = np.where(prim >= 0, np.asarray(r["tfar"], dtype=np.float64) * 1.0, np.inf)
+        prim, t = self._scene.first_hits(origins, dirs)
+        t = np.where(prim >= 0, t.astype(np.float64), np.inf)
         return t, prim
 
     def rests(self, xy: np.ndarray, top: float) -> np.ndarray:
