@@ -102,17 +102,17 @@ def _grown(a, cap):
 
 
 @njit(cache=True, nogil=True)
-def cells_near(a, count, tri, normal, cell, r):
+def cells_near(a, count, tri, normal, cell, r, offset):
     """The grid cells each triangle goes into: of the cells of its box (`a`: first cell, `count` cells per
     axis, x fastest), those whose centre is within r of its plane (`normal`: unit) and within r outside each
     of its edges. Conservative by construction: r is the cell's half diagonal plus the grid's margin, far
     more than any rounding, so this arithmetic need not be numpy's to the bit (the cells only choose
-    candidates; the crossings are tested exactly). Returns (triangle, cell index (M, 3)) in that order."""
+    candidates; the crossings are tested exactly). Returns (triangle, cell key) in that order: a cell's key
+    packs its indices shifted by `offset` into 21 bits each, x highest (as window_crossings looks them up)."""
     total = 0
     for i in range(len(a)):
         total += count[i, 0] * count[i, 1] * count[i, 2]
-    owner = np.empty(total, np.int64)
-    ijk = np.empty((total, 3), np.int64)
+    owner, key = np.empty(total, np.int64), np.empty(total, np.int64)
     out = np.empty((3, 3))  # the unit in-plane normals of the edges (vertex e to e+1), pointing out
     n = 0
     for i in range(len(a)):
@@ -142,9 +142,9 @@ def cells_near(a, count, tri, normal, cell, r):
                             break
                     if inside:
                         owner[n] = i
-                        ijk[n, 0], ijk[n, 1], ijk[n, 2] = c0, c1, c2
+                        key[n] = ((c0 + offset) << 42) | ((c1 + offset) << 21) | (c2 + offset)
                         n += 1
-    return owner[:n], ijk[:n]
+    return owner[:n], key[:n]
 
 
 @njit(cache=True, nogil=True)

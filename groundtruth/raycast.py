@@ -62,7 +62,7 @@ class RayCaster:
         if self._grid is None or self._grid.margin < reach:
             # a margin well above this one: windows grow with distance as a walk goes on, and a build costs more
             # than most queries
-            self._grid = _TriangleGrid(self.tri, margin=max(8 * reach, 2 * (self._grid.margin if self._grid else 0.0)))
+            self._grid = _TriangleGrid(self.tri, self.normal, margin=max(8 * reach, 2 * (self._grid.margin if self._grid else 0.0)))
         grid = self._grid
         return window_crossings(grid.packed, grid.unit_normal, grid.plane, self.tri, origins, dirs, half, t_lo, t_hi)
 
@@ -82,14 +82,14 @@ class _TriangleGrid:
     PER_AXIS = 16
     OFFSET = 1 << 20  # cell indices are shifted to be non-negative and packed into one int64 key
 
-    def __init__(self, tri: np.ndarray, margin: float):
+    def __init__(self, tri: np.ndarray, normal: np.ndarray, margin: float):
+        """`normal`: each triangle's (v1 - v0) x (v2 - v0), the caster's."""
         from clearstereo.groundtruth.kernels import cells_near
 
         self.margin = margin
         lo = np.minimum(np.minimum(tri[:, 0], tri[:, 1]), tri[:, 2]) - margin  # tri.min(1), five times faster
         hi = np.maximum(np.maximum(tri[:, 0], tri[:, 1]), tri[:, 2]) + margin
-        normal = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
-        normal /= np.maximum(np.linalg.norm(normal, axis=1, keepdims=True), 1e-300)
+        normal = normal / np.maximum(np.linalg.norm(normal, axis=1, keepdims=True), 1e-300)
         self.unit_normal, self.plane = normal, np.einsum("ij,ij->i", normal, tri[:, 0])
         size = (hi - lo).max(1)
         extent = float(np.abs(np.concatenate([lo, hi])).max())
@@ -103,8 +103,7 @@ class _TriangleGrid:
             ids = np.nonzero(level == lev)[0]
             cell = self.base * 4.0**lev
             a, b = np.floor(lo[ids] / cell).astype(np.int64), np.floor(hi[ids] / cell).astype(np.int64)
-            owner, ijk = cells_near(a, b - a + 1, tri[ids], normal[ids], cell, cell * 0.8661 + margin)
-            k = self._key(ijk)
+            owner, k = cells_near(a, b - a + 1, tri[ids], normal[ids], cell, cell * 0.8661 + margin, self.OFFSET)
             order = np.argsort(k, kind="stable")
             k = k[order]
             row_first = np.flatnonzero(np.r_[True, k[1:] != k[:-1]])  # a row per cell: where its triangles start
@@ -117,7 +116,3 @@ class _TriangleGrid:
             listed += len(order)
         first.append([listed])
         self.packed = (np.array(cells), np.array(level_first), *map(np.concatenate, (keys, first, tri_ids)), self.OFFSET)
-
-    def _key(self, ijk: np.ndarray) -> np.ndarray:
-        ijk = ijk + self.OFFSET
-        return (ijk[:, 0] << 42) | (ijk[:, 1] << 21) | ijk[:, 2]

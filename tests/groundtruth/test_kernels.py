@@ -122,7 +122,8 @@ def test_grid_cells_are_those_the_numpy_enumeration_kept():
     cell, margin = 0.2, 0.01
     a = np.floor((tri.min(1) - margin) / cell).astype(np.int64)
     count = np.floor((tri.max(1) + margin) / cell).astype(np.int64) - a + 1
-    owner, ijk = cells_near(a, count, tri, normal, cell, cell * 0.8661 + margin)
+    offset = 1 << 20
+    owner, key = cells_near(a, count, tri, normal, cell, cell * 0.8661 + margin, offset)
 
     total = count.prod(1)
     o = np.repeat(np.arange(len(tri)), total)
@@ -137,7 +138,8 @@ def test_grid_cells_are_those_the_numpy_enumeration_kept():
         keep &= _dot(edges[o, e], p - tri[o, e]) <= r
     assert 0 < keep.sum() < len(keep)  # the test prunes, and keeps some
     np.testing.assert_array_equal(owner, o[keep])
-    np.testing.assert_array_equal(ijk, cells[keep])
+    ijk = cells[keep] + offset
+    np.testing.assert_array_equal(key, (ijk[:, 0] << 42) | (ijk[:, 1] << 21) | ijk[:, 2])
 
 
 def test_remember_keeps_the_walking_rays_newest_face_first_in_place():
