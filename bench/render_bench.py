@@ -1,6 +1,7 @@
 """Data-engine speed, Mitsuba and Blender side by side on the same scenes of a preset (tabletop, room, ...).
 
-Per resolution: ground-truth time for both views (first hit + behind + masks); per backend configuration the
+Per resolution: ground-truth time for both views (first hit + behind + masks) on its own, wall and CPU, each
+scene's just before that scene's renders (so the two share the hour); per backend configuration the
 time per pair (pairs per minute), the share of a sample's time spent outside the renderer (scene build, GT,
 file writing) and, for Blender, the gain from building the scene once for both views.
 Per configuration also where a pair's time goes, stage by stage (seconds, mean over the scenes): meshes, ground
@@ -89,19 +90,8 @@ def main() -> None:
         scenes = [scene_rand(sample_seed(0, i), cfg) for i in range(args.scenes)]
         meshes = [s.world_meshes() for s in scenes]
         compute_ground_truth(scenes[0], meshes[0])  # warm-up (and the kernels' compilation on a fresh install)
-        gt, gt_cpu = [], []
-        for s, m in zip(scenes, meshes):
-            t, c = time.perf_counter(), time.process_time()
-            compute_ground_truth(s, m)
-            gt.append(time.perf_counter() - t)
-            gt_cpu.append(time.process_time() - c)
-        row = {
-            "size": size,
-            "triangles_mean": float(np.mean([sum(len(x.faces) for x in m) for m in meshes])),
-            "gt_both_views_s": float(np.mean(gt)),
-            "gt_both_views_cpu_s": float(np.mean(gt_cpu)),  # all its threads (Embree's among them)
-            "render": {},
-        }
+        gt, gt_cpu = [], []  # the ground truth on its own, scene by scene just before the scene's renders
+        row = {"size": size, "triangles_mean": float(np.mean([sum(len(x.faces) for x in m) for m in meshes])), "render": {}}
         runs = []
         for name, backend, options, limit in configs(args):
             if backend not in args.backends and not args.config:
@@ -116,7 +106,11 @@ def main() -> None:
         # worker's next scene does.
         timed = {run[0]: ([], [], []) for run in runs}
         with tempfile.TemporaryDirectory() as tmp:
-            for k, s in enumerate(scenes):
+            for k, (s, m) in enumerate(zip(scenes, meshes)):
+                t, c = time.perf_counter(), time.process_time()
+                compute_ground_truth(s, m)
+                gt.append(time.perf_counter() - t)
+                gt_cpu.append(time.process_time() - c)  # all its threads (Embree's among them)
                 for name, _, _, limit, be, ground_truth in runs:
                     if limit is not None and k >= limit:
                         continue
@@ -128,6 +122,8 @@ def main() -> None:
                     totals.append(total)
                     outside.append(total - tm["render_views_s"])  # scene build, GT and writing
                     stages.append([tm.get(k) or 0.0 for k in STAGES])
+        row["gt_both_views_s"], row["gt_both_views_cpu_s"] = float(np.mean(gt)), float(np.mean(gt_cpu))
+        row["gt_both_views_s_each"] = [round(x, 3) for x in gt]
         for name, backend, options, _, be, _ in runs:
             totals, outside, stages = timed[name]
             entry = {
@@ -137,6 +133,7 @@ def main() -> None:
                 "pairs_per_hour": 3600.0 / float(np.mean(totals)),
                 "outside_render_share": float(np.sum(outside) / np.sum(totals)),
                 "gt_share_of_total": float(np.mean(gt)) / float(np.mean(totals)),
+                "gt_cpu_share_of_total": float(np.mean(gt_cpu)) / float(np.mean(totals)),
                 # the ground truth's own time, and what it adds to a pair's (it runs beside the renderer)
                 "gt_share_in_pair": float(np.mean([x[1] for x in stages])) / float(np.mean(totals)),
                 "gt_added_share": float(np.mean([x[2] for x in stages])) / float(np.mean(totals)),
