@@ -18,18 +18,16 @@ from clearstereo.scenes.geometry.mesh import TriangleMesh
 
 class RayCaster:
     def __init__(self, meshes: list[TriangleMesh]):
+        from clearstereo.scenes.geometry.embree import Triangles  # numba: loaded by the first ground truth
+
         tris = [m.triangles for m in meshes]
         counts = [len(t) for t in tris]
         self.tri = np.concatenate(tris) if tris else np.zeros((0, 3, 3))
         self.owner = np.repeat(np.arange(len(meshes), dtype=np.int64), counts)
         self.v0 = self.tri[:, 0]
         self.normal = np.cross(self.tri[:, 1] - self.v0, self.tri[:, 2] - self.v0)
-        self._scene = None
         self._grid: _TriangleGrid | None = None
-        if len(self.tri):
-            from clearstereo.scenes.geometry.embree import Triangles
-
-            self._scene = Triangles(self.tri)
+        self._scene = Triangles(self.tri)  # an empty scene misses every ray
 
     def exact_t(self, prim: np.ndarray, origins: np.ndarray, dirs: np.ndarray) -> np.ndarray:
         """Float64 distance along `dirs` from `origins` to the plane of triangle `prim` (inf where prim < 0)."""
@@ -44,8 +42,6 @@ class RayCaster:
 
     def occluded(self, origins: np.ndarray, dirs: np.ndarray, tfar: float) -> np.ndarray:
         """True where something is hit before tfar (origins: one per ray, or one for all)."""
-        if self._scene is None or len(dirs) == 0:
-            return np.zeros(len(dirs), dtype=bool)
         return self._scene.occluded(origins, dirs, tfar)
 
     def near_hits(self, origins: np.ndarray, dirs: np.ndarray, t_lo: np.ndarray, t_hi: np.ndarray):
@@ -68,8 +64,6 @@ class RayCaster:
 
     def first_prims(self, origins: np.ndarray, dirs: np.ndarray) -> np.ndarray:
         """The triangle each ray hits first (Embree's answer, -1 where none), without its distance."""
-        if self._scene is None or len(dirs) == 0:
-            return np.full(len(dirs), -1, dtype=np.int64)
         return self._scene.first_hits(origins, dirs)[0]
 
 

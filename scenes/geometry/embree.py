@@ -124,7 +124,7 @@ class Triangles:
         o, d = np.ascontiguousarray(origins, np.float64).reshape(-1, 3), np.ascontiguousarray(dirs, np.float64)
         n = len(d)
         prim, t = np.empty(n, np.int64), np.empty(n, np.float32)
-        shared = len(o) == 1 and n != 1
+        shared = len(o) == 1
 
         def part(c: slice) -> None:
             _trace(self.handle, o if shared else o[c], d[c], np.float32(tfar), occlusion, prim[c], t[c])

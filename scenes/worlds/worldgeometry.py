@@ -76,7 +76,8 @@ class WorldGeometry:
         self.supports: dict[tuple, list] = {}  # find_supports' answers by its settings
 
     def intersect(self, origins: np.ndarray, dirs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(t, triangle index or -1) of each ray's first hit; t is inf where nothing is hit."""
+        """(t, triangle index or -1) of each ray's first hit (origins: one per ray, or one for all); t is inf
+        where nothing is hit."""
         prim, t = self._scene.first_hits(origins, dirs)
         t = np.where(prim >= 0, t.astype(np.float64), np.inf)
         return t, prim
@@ -101,8 +102,7 @@ class WorldGeometry:
         return not hit.any()
 
     def first_hit(self, origin: np.ndarray, dirs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        o = np.broadcast_to(origin, dirs.shape).copy()
-        return self.intersect(o, dirs)
+        return self.intersect(np.reshape(origin, (1, 3)), dirs)  # one origin for all the rays
 
 
 _GEOMETRY: dict[str, WorldGeometry] = {}  # by file content: built once per process (a worker renders many samples)
