@@ -129,7 +129,7 @@ def _resolve_file_paths(data: dict, base: Path) -> None:
 
 
 # Weight tables are replaced, not merged: `families: {glassware: 1}` means glassware only.
-_WEIGHT_TABLES = {"families", *MaterialConfig.ROLES}
+_WEIGHT_TABLES = {"families", "marks", *MaterialConfig.ROLES}
 
 
 def _merge(base: dict, over: dict) -> dict:

@@ -25,6 +25,7 @@ def dataset_stats(root: Path) -> dict:
         raise ValueError(f"{root}: no samples under scenes/")
     class_px, material_px = collections.Counter(), collections.Counter()
     families, placed, templates = collections.Counter(), collections.Counter(), collections.Counter()
+    designs, not_round = collections.Counter(), 0
     disps = {(label, c): [] for label in ("first", "behind") for c in BOOSTER_CLASSES}
     layers_hist, brightness, clipped, black, total = collections.Counter(), [], 0, 0, 0
     for folder in folders:
@@ -48,6 +49,9 @@ def dataset_stats(root: Path) -> dict:
             families[obj["family"]] += 1
             templates[material_template(obj["material"])] += 1
         placed.update(o["family"] for o in placed_objects(s["scene"]["objects"]))
+        for design, revolved in transparent_designs(s["scene"]):
+            designs[design] += 1
+            not_round += not revolved
         img = s["left"].astype(np.float64)
         lum = img @ LUMA
         brightness.append(float(lum.mean() / 255.0))
@@ -75,6 +79,10 @@ def dataset_stats(root: Path) -> dict:
         "placed_families": dict(sorted(placed.items())),  # the things placed: one per compound object of a sampled family
         "placed_per_sample": sum(placed.values()) / len(folders),
         "material_templates": dict(sorted(templates.items())),
+        # the glass and clear plastic placed, by design (an object family's kind), and the share not round
+        "transparent_designs": dict(sorted(designs.items(), key=lambda kv: (-kv[1], kv[0]))),
+        "transparent_objects": sum(designs.values()),
+        "not_revolved_share": not_round / max(sum(designs.values()), 1),
         "brightness_mean": float(np.mean(brightness)),
         "brightness_per_image": brightness,
         "clipped_share": clipped / total,
@@ -91,6 +99,25 @@ def placed_objects(objects: list[dict]) -> list[dict]:
 
     names = {o["name"] for o in objects}
     return [o for o in objects if o["family"] in FAMILIES and compound_of(o["name"], names) == o["name"]]
+
+
+def transparent_designs(scene: dict) -> list[tuple[str, bool]]:
+    """(design, round) of each glass or clear plastic thing a scene (scene.json's dict) places: the kind of an
+    object of a glass family (`@family(..., glass=True)`), and whether it is a body of revolution (the family's
+    record in scene.info["designs"] says; families that record none draw only round ones)."""
+    import re
+
+    from clearstereo.scenes.description.families import glass_families
+
+    names = "|".join(sorted(glass_families(), key=len, reverse=True))
+    pattern = re.compile(rf"(?:^|_)({names})\d+_(.+)$")
+    recorded = scene.get("info", {}).get("designs", {})
+    out = []
+    for o in placed_objects(scene["objects"]):
+        m = pattern.search(o["name"])
+        if m:
+            out.append((m.group(2), bool(recorded.get(m.group(2), {}).get("revolved", True))))
+    return out
 
 
 def stats_figure(stats: dict, out: Path) -> Path:

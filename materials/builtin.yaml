@@ -118,6 +118,21 @@ pet_plastic:  # PET bottles: a thin clear plastic
   kind: dielectric
   ior: [1.57, 1.58]
   tint: {min: [0.8, 0.9, 0.95], max: [1.0, 1.0, 1.0]}
+coloured_glass:  # green, amber and cobalt-blue bottle glass: the colour deepens with the thickness crossed
+  kind: dielectric
+  ior: [1.5, 1.53]
+  medium: {albedo: [0.0, 0.0, 0.0], density: {choices: [[400.0, 80.0, 350.0], [60.0, 250.0, 700.0], [500.0, 250.0, 40.0], [250.0, 60.0, 200.0]]}}
+pressed_glass:  # moulded glass whose pattern is finer than a pixel (stippled, hammered): relief as a normal map
+  kind: dielectric
+  ior: [1.5, 1.53]
+  bump_map: {kinds: [hammered, orange_peel], strength: [0.2, 0.5], scale: [12, 30]}
+acrylic:  # PMMA: blocks, boxes, display stands
+  kind: dielectric
+  ior: [1.49, 1.495]
+disposable_plastic:  # polystyrene cups and lids: thin, faintly rough from the mould
+  kind: dielectric
+  ior: [1.58, 1.6]
+  roughness: [0.01, 0.05]
 window_glass:
   kind: dielectric
   ior: 1.52

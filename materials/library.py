@@ -137,9 +137,13 @@ def _medium(rng: np.random.Generator, spec: Any, where: str) -> dict | None:
     out: dict[str, Any] = {}
     if "albedo" in spec:
         out["albedo"] = list(_color(rng, spec["albedo"], f"{where}.albedo"))
-    for key in ("density", "anisotropy"):
-        if key in spec:
-            out[key] = _number(rng, spec[key], f"{where}.{key}")
+    d = spec.get("density")
+    if isinstance(d, dict) or (isinstance(d, list) and len(d) == 3):  # one per channel: a coloured clear body (coloured glass)
+        out["density"] = list(_color(rng, spec["density"], f"{where}.density"))
+    elif "density" in spec:
+        out["density"] = _number(rng, spec["density"], f"{where}.density")
+    if "anisotropy" in spec:
+        out["anisotropy"] = _number(rng, spec["anisotropy"], f"{where}.anisotropy")
     return out
 
 

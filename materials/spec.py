@@ -55,13 +55,19 @@ class Texture:
             raise ValueError(f"texture.aspect: expected 0.02..50, got {self.aspect}")
 
 
-ROUGHNESS_KINDS = ("brushed", "scratched", "smudged", "image")
+ROUGHNESS_KINDS = (
+    "brushed", "scratched", "smudged", "fingerprints", "dust", "water_spots", "etched_band", "frosted_heart", "etched_logo", "image",
+)  # fmt: skip
+
+
+# Marks a camera sees on glass (scene.materials.marks_prob draws one per glass or clear plastic object).
+GLASS_MARKS = ("smudged", "fingerprints", "dust", "water_spots", "etched_band", "frosted_heart", "etched_logo")
 
 
 @dataclass
 class RoughnessMap:
-    """Roughness that varies over a surface: brushed streaks along u, scratches, or smudges (fingerprints on glass
-    and steel). The GGX alpha is the material's `roughness` where the pattern is 0 and `high` where it is 1.
+    """Roughness that varies over a surface: brushed streaks along u, scratches, smudges, fingerprints, dust, dried
+    water spots, or etching and frosting (a band, a heart, a logo). The GGX alpha is the material's `roughness` where the pattern is 0 and `high` where it is 1.
     `image`: a glTF metallic-roughness texture (image `image` of the glTF file at `path`) or an image file
     (`path`, no `image`: a Blender roughness image), whose green channel times `high` (roughnessFactor) is the
     perceptual roughness: alpha = (high * G)^2."""
@@ -159,16 +165,25 @@ def coat_ior(specular: float) -> float:
 @dataclass
 class Medium:
     """A homogeneous participating medium filling a dielectric's inside: milk, cloudy water, a frosted plastic's
-    body. Extinction `density` (per metre) splits into scattering (density * albedo) and absorption."""
+    body. Extinction `density` (per metre) splits into scattering (density * albedo) and absorption. A density
+    per channel (r, g, b) with albedo 0 is a clear coloured body: green, amber or blue glass, darker where it is
+    thicker (Beer-Lambert: exp(-density * path))."""
 
     albedo: RGB = (0.95, 0.95, 0.95)  # single-scattering albedo
-    density: float = 100.0  # extinction coefficient sigma_t, 1/m
+    density: float | RGB = 100.0  # extinction coefficient sigma_t, 1/m (one per channel: absorption only)
     anisotropy: float = 0.0  # Henyey-Greenstein g (0: isotropic; milk is slightly forward-scattering)
 
     def __post_init__(self):
         if not all(0.0 <= c <= 1.0 for c in self.albedo):
             raise ValueError(f"medium.albedo: expected values in 0..1, got {list(self.albedo)}")
-        if not self.density > 0:
+        if self.coloured:
+            if not (all(c >= 0 for c in self.density) and max(self.density) > 0):
+                raise ValueError(f"medium.density: expected [r, g, b] >= 0, not all 0 (1/m), got {list(self.density)}")
+            if any(self.albedo):
+                raise ValueError(
+                    f"medium.albedo: a density per channel is a clear coloured body, albedo [0, 0, 0] (got {list(self.albedo)})"
+                )
+        elif not self.density > 0:
             raise ValueError(f"medium.density: expected > 0 (1/m), got {self.density}")
         if not -1.0 < self.anisotropy < 1.0:
             raise ValueError(f"medium.anisotropy: expected -1 < g < 1, got {self.anisotropy}")
@@ -177,7 +192,17 @@ class Medium:
     def opaque(self) -> bool:
         """Booster's rule as we apply it: a body is seen through (class 3) while 1 cm of it lets at least 5 % of
         the light straight through; denser (milk, paint-like liquids) reads as a glossy opaque surface (class 1)."""
-        return self.density * OPAQUE_THICKNESS > -math.log(OPAQUE_TRANSMITTANCE)
+        return self.extinction_min * OPAQUE_THICKNESS > -math.log(OPAQUE_TRANSMITTANCE)
+
+    @property
+    def coloured(self) -> bool:
+        """A density per channel: absorption only, a colour by thickness."""
+        return isinstance(self.density, (tuple, list))
+
+    @property
+    def extinction_min(self) -> float:
+        """The channel that passes most: what decides whether one sees through it."""
+        return float(min(self.density)) if self.coloured else float(self.density)
 
 
 OPAQUE_THICKNESS, OPAQUE_TRANSMITTANCE = 0.01, 0.05  # metres, straight-through share: density > ~300/m

@@ -41,7 +41,85 @@ def _smudged(rng, res: int, n: int) -> np.ndarray:
     return t * t * (3 - 2 * t)
 
 
-_ROUGHNESS_PATTERNS = {"brushed": _brushed, "scratched": _scratched, "smudged": _smudged}
+def _wrapped(res: int, centre, scale=(1.0, 1.0), angle: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+    """Pixel offsets from `centre` (pixels) on the wrapped tile, turned by `angle` and divided by `scale`: the
+    frame of one mark, seamless across the tile's edges."""
+    y, x = np.mgrid[0:res, 0:res].astype(np.float64)
+    dx = (x - centre[0] + res / 2) % res - res / 2
+    dy = (y - centre[1] + res / 2) % res - res / 2
+    c, s = np.cos(angle), np.sin(angle)
+    return (c * dx + s * dy) / scale[0], (-s * dx + c * dy) / scale[1]
+
+
+def _fingerprints(rng, res: int, n: int) -> np.ndarray:
+    """Fingerprints: elliptical pads of ridges (a whorl's rings, 0.4-0.5 mm apart on a 1:1 tile of a few cm),
+    each fading out towards its edge and broken where the finger barely touched."""
+    out = np.zeros((res, res))
+    for _ in range(3 * n):
+        size = res * rng.uniform(0.05, 0.09)
+        u, v = _wrapped(res, rng.uniform(0, res, 2), (size, size * rng.uniform(1.2, 1.5)), rng.uniform(0, np.pi))
+        d = np.hypot(u, v)
+        ridges = 0.5 + 0.5 * np.cos(2 * np.pi * d * rng.uniform(7.0, 10.0) + 3.0 * np.arctan2(v, u) / (2 * np.pi))
+        pad = np.clip(1.0 - d, 0.0, 1.0) ** 0.5
+        out = np.maximum(out, ridges * pad * rng.uniform(0.6, 1.0))
+    broken = np.clip((fbm(rng, res, 8, octaves=3) - 0.35) / 0.3, 0, 1)
+    return out * broken
+
+
+def _dust(rng, res: int, n: int) -> np.ndarray:
+    """Dust: specks of one to a few pixels, a fine haze between them."""
+    out = np.zeros((res, res))
+    count = int(40 * n * (res / 256) ** 2)
+    ys, xs = rng.integers(0, res, count), rng.integers(0, res, count)
+    out[ys, xs] = rng.uniform(0.5, 1.0, count)
+    big = rng.random(count) < 0.2
+    for dy, dx in ((0, 1), (1, 0), (1, 1)):
+        out[(ys[big] + dy) % res, (xs[big] + dx) % res] = np.maximum(out[(ys[big] + dy) % res, (xs[big] + dx) % res], 0.7)
+    return np.clip(out + 0.15 * fbm(rng, res, max(2, n), octaves=3), 0, 1)
+
+
+def _water_spots(rng, res: int, n: int) -> np.ndarray:
+    """Dried water spots: rings of the residue at each drop's edge, a faint film inside."""
+    out = np.zeros((res, res))
+    for _ in range(6 * n):
+        r = res * rng.uniform(0.01, 0.035)
+        u, v = _wrapped(res, rng.uniform(0, res, 2), (r, r * rng.uniform(0.85, 1.15)))
+        d = np.hypot(u, v)
+        out = np.maximum(out, np.exp(-(((d - 1.0) / 0.12) ** 2)) + 0.25 * (d < 1.0))
+    return np.clip(out, 0, 1)
+
+
+def _etched(rng, res: int, shape: str) -> np.ndarray:
+    """Etching and frosting: a band round the object, a frosted heart, or a star in a ring (a logo), as a soft-edged
+    mask placed once on the tile."""
+    if shape == "band":
+        y = np.arange(res)[:, None] * np.ones((1, res))
+        c, w = rng.uniform(0.15, 0.4) * res, rng.uniform(0.03, 0.1) * res
+        return np.clip((w - np.abs(y - c)) / 1.5, 0, 1)
+    size = rng.uniform(0.06, 0.12) * res
+    u, v = _wrapped(res, (rng.uniform(0, res), rng.uniform(0.2, 0.4) * res), (size, size))
+    v = -v  # image rows run down: the shape's +y up
+    if shape == "heart":  # the heart curve (x^2 + y^2 - 1)^3 = x^2 y^3, filled, its edge soft over ~1.5 px
+        x, y = 1.2 * u, 1.2 * v + 0.1
+        f = (x * x + y * y - 1.0) ** 3 - x * x * y**3
+        return np.clip(-f / np.maximum(np.abs(np.gradient(f, axis=1)) + np.abs(np.gradient(f, axis=0)), 1e-9) / 1.5, 0, 1)
+    d, a = np.hypot(u, v), np.arctan2(v, u)
+    star = 0.3 + 0.45 * np.abs(np.cos(2.5 * (a - np.pi / 2))) ** 3  # five points, one up
+    ring = np.clip((0.08 - np.abs(d - 0.95)) * size / 1.5, 0, 1)
+    return np.maximum(np.clip((star - d) * size / 1.5, 0, 1), ring)
+
+
+_ROUGHNESS_PATTERNS = {
+    "brushed": _brushed,
+    "scratched": _scratched,
+    "smudged": _smudged,
+    "fingerprints": _fingerprints,
+    "dust": _dust,
+    "water_spots": _water_spots,
+    "etched_band": lambda rng, res, n: _etched(rng, res, "band"),
+    "frosted_heart": lambda rng, res, n: _etched(rng, res, "heart"),
+    "etched_logo": lambda rng, res, n: _etched(rng, res, "logo"),
+}
 
 
 def roughness_image(base: float, rm: RoughnessMap) -> np.ndarray:

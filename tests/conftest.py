@@ -118,6 +118,22 @@ def tumbler(fill):
     return vessel_parts([0.0, 0.05, 0.1], [0.03, 0.03, 0.03], 0.003, 0.01, fill)
 
 
+def loft_scene():
+    """A backdrop, a square bottle (superellipse, round neck), a twisted hexagonal vase and a dimpled mug in glass,
+    seen from the front: the shapes of scenes.samplers.shaped for the backends' depth tests."""
+    from clearstereo.scenes.description.scene import Shape
+    from clearstereo.scenes.samplers import shaped
+
+    r = rig(width=64, height=48, f=60.0, baseline=0.1, cx=31.3, cy=22.8)
+    rng = np.random.default_rng(1)
+    up = np.array([[1.0, 0, 0], [0, 0, -1.0], [0, 1.0, 0]])  # a part's z (up) along the camera's -y
+    objects = [(Shape("quad", {"size": [5.0, 5.0]}), "matte", facing_camera(1.2))]
+    for x, sampler in ((-0.12, shaped._square_bottle), (0.0, shaped._twisted_vase), (0.12, shaped._dimpled_mug)):
+        parts = sampler(rng, 0.0, 0.0)
+        objects += [(p.shape, "glass", trs((x, 0.08, 0.6), up)) for p in parts]
+    return make_scene(objects, r=r)
+
+
 def moved_and_repaired(out, tmp_path, source):
     """Dataset `out` moved to another folder, the user's folder it was made from (`source`) deleted, one
     sample's disparity corrupted, and `check --repair` run on it (which must repair that one): the new folder."""

@@ -130,7 +130,15 @@ def _emitter(tree: Tree, m: Material, ior_attribute):
 
 
 def volume_shader(tree: Tree, md):
-    """sigma_s = density * albedo, sigma_a = density * (1 - albedo), as Mitsuba's homogeneous medium."""
+    """sigma_s = density * albedo, sigma_a = density * (1 - albedo), as Mitsuba's homogeneous medium; a density
+    per channel (coloured glass) absorbs only: Cycles absorbs Density * (1 - Color), so Density is the largest
+    channel's and Color takes the rest."""
+    if md.coloured:
+        absorb = tree.new("ShaderNodeVolumeAbsorption")
+        top = max(md.density)
+        absorb.inputs["Color"].default_value = (*(1.0 - d / top for d in md.density), 1.0)
+        absorb.inputs["Density"].default_value = top
+        return absorb.outputs[0]
     scatter, absorb, add = (tree.new("ShaderNodeVolumeScatter"), tree.new("ShaderNodeVolumeAbsorption"), tree.new("ShaderNodeAddShader"))
     scatter.inputs["Color"].default_value = (*md.albedo, 1.0)
     absorb.inputs["Color"].default_value = (*md.albedo, 1.0)  # absorbs density * (1 - colour)

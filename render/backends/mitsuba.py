@@ -196,11 +196,14 @@ class MitsubaBackend:
 
     @staticmethod
     def medium(md: Medium) -> dict:
-        # sigma_t = density; scattering = albedo * sigma_t, as the Cycles scatter + absorption pair.
+        # sigma_t = density; scattering = albedo * sigma_t, as the Cycles scatter + absorption pair. A density per
+        # channel goes in as a colour in 0..1 times `scale` (Mitsuba bounds an RGB value to 0..1).
+        top = max(md.density) if md.coloured else float(md.density)
         return {
             "type": "homogeneous",
             "albedo": rgb(md.albedo),
-            "sigma_t": float(md.density),
+            "sigma_t": rgb([d / top for d in md.density]) if md.coloured else 1.0,
+            "scale": top,
             "phase": {"type": "hg", "g": float(md.anisotropy)},
         }
 

@@ -162,6 +162,9 @@ class MaterialConfig:
     vessel: dict[str, float] = field(
         default_factory=lambda: {"clear_glass": 3.0, "tinted_glass": 1.0, "crystal": 0.5, "frosted_glass": 0.5, "pet_plastic": 0.5}
     )
+    # Solid glass (blocks, prisms, paperweights, marbles, lenses) and clear plastic (scenes.samplers.shaped).
+    solid: dict[str, float] = field(default_factory=lambda: {"clear_glass": 3.0, "crystal": 1.0, "tinted_glass": 0.5, "acrylic": 0.5})
+    plastic: dict[str, float] = field(default_factory=lambda: {"pet_plastic": 2.0, "acrylic": 1.0, "disposable_plastic": 1.0})
     liquid: dict[str, float] = field(default_factory=lambda: {"water": 3.0, "juice": 1.0, "oil": 0.5, "wine": 1.0})
     floating: dict[str, float] = field(default_factory=lambda: {"oil": 1.0})  # a clear liquid on another one
     cap: dict[str, float] = field(default_factory=lambda: {"cap_plastic": 2.0, "brushed_metal": 1.0})
@@ -188,6 +191,20 @@ class MaterialConfig:
     screen: dict[str, float] = field(
         default_factory=lambda: {"window_glass": 1.0, "smudged_glass": 1.0, "ripple_glass": 1.0, "frosted_glass": 0.5}
     )  # glass doors and shower screens
+    # Marks a camera sees on glass and clear plastic (materials.surface_maps.GLASS_MARKS): with this probability
+    # an object's material gets one, drawn by these weights, as roughness over its surface (the labels unchanged).
+    marks_prob: float = 0.0
+    marks: dict[str, float] = field(
+        default_factory=lambda: {
+            "smudged": 1.0,
+            "fingerprints": 1.0,
+            "dust": 1.0,
+            "water_spots": 0.7,
+            "etched_band": 0.3,
+            "frosted_heart": 0.2,
+            "etched_logo": 0.3,
+        }
+    )
     # A folder of the user's photo textures (PNG/JPEG): with probability photo_share a floor, wall, furniture,
     # background or clutter material is a diffuse surface with one of them (picked at random, in scene.json).
     texture_dir: str | None = None
@@ -201,12 +218,25 @@ class MaterialConfig:
     def __post_init__(self):
         if not 0.0 <= self.photo_share <= 1.0:
             raise ValueError(f"materials.photo_share: expected 0..1, got {self.photo_share}")
+        if not 0.0 <= self.marks_prob <= 1.0:
+            raise ValueError(f"materials.marks_prob: expected a probability in 0..1, got {self.marks_prob}")
+        from clearstereo.materials.spec import GLASS_MARKS
+
+        for k, w in self.marks.items():
+            if k not in GLASS_MARKS:
+                raise ValueError(f"materials.marks.{k}: unknown mark (expected one of: {', '.join(GLASS_MARKS)})")
+            if w < 0:
+                raise ValueError(f"materials.marks.{k}: weight must be >= 0")
+        if self.marks_prob > 0 and not any(w > 0 for w in self.marks.values()):
+            raise ValueError("materials.marks: at least one weight must be > 0 while marks_prob > 0")
         if isinstance(self.texel_width, int) and not 8 <= self.texel_width <= 16384:
             raise ValueError(f"materials.texel_width: expected 8..16384 pixels, got {self.texel_width}")
 
     ROLES = (
         "glass",
         "vessel",
+        "solid",
+        "plastic",
         "clutter",
         "mirror",
         "background",

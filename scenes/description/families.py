@@ -23,6 +23,7 @@ PROVIDERS = (
     "clearstereo.scenes.samplers.objects",
     "clearstereo.scenes.samplers.vessels",
     "clearstereo.scenes.samplers.everyday",
+    "clearstereo.scenes.samplers.shaped",
     "clearstereo.scenes.worlds.assets",
 )
 

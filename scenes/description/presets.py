@@ -43,8 +43,12 @@ PRESETS: dict[str, dict] = {
             "count": [12, 22],
             "glass_count": [3, 6],
             "families": {
-                "container": 2.0,
-                "glassware": 1.0,
+                # glass and clear plastic: 3.0 of the weight, as before the shaped families (the same glass share)
+                "container": 0.9,
+                "glassware": 0.45,
+                "shaped_glass": 1.1,  # square, faceted, fluted, dimpled, handled, stoppered (scenes.samplers.shaped)
+                "solid_glass": 0.2,
+                "clear_plastic": 0.35,
                 "mug": 1.0,
                 "kitchenware": 0.5,
                 "cutlery": 0.8,
@@ -62,6 +66,7 @@ PRESETS: dict[str, dict] = {
         },
         "materials": {
             "texel_width": "auto",  # (1280 before clearstereo 0.3, whatever the render width)
+            "marks_prob": 0.5,  # fingerprints, dust, water spots, etching on half the glass
             "clutter": {
                 "matte_textured": 1.0,
                 "glossy_plastic": 1.0,
@@ -78,7 +83,10 @@ PRESETS: dict[str, dict] = {
                 "frosted_glass": 0.5,
                 "pet_plastic": 0.5,
                 "frosted_plastic": 0.3,
+                "coloured_glass": 0.4,  # green, amber, blue: darker where thicker
+                "pressed_glass": 0.3,
             },
+            "solid": {"clear_glass": 3.0, "crystal": 1.0, "tinted_glass": 0.5, "acrylic": 0.5, "coloured_glass": 0.3},
             "liquid": {"water": 3.0, "juice": 1.0, "oil": 0.5, "wine": 1.0, "milk": 1.0, "cloudy_water": 0.4, "milky_liquid": 0.4},
             "kitchenware": {"stainless": 2.0, "brushed_steel": 1.0, "scratched_metal": 1.0, "hammered_metal": 0.7},
             "window": {"window_glass": 2.0, "smudged_glass": 1.0},

@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from clearstereo.registry import resolve
+from clearstereo.scenes.geometry.loft import loft
 from clearstereo.scenes.geometry.mesh import TriangleMesh, box, cylinder, drop_degenerate, orient_outward, quad, revolve, sphere, torus
 from clearstereo.scenes.geometry.outline import extrude, sweep
 
@@ -40,6 +41,7 @@ def load_mesh_file(path: str, size: float = 1.0) -> TriangleMesh:
 # when a scene has such a shape: the description of a scene does not import the worlds it may describe.
 BUILDERS = {
     "revolve": revolve,
+    "loft": loft,
     "sphere": sphere,
     "cylinder": cylinder,
     "torus": torus,

@@ -4,13 +4,14 @@ from a user's photo textures), emitters, lamps, the environment and the facts re
 from __future__ import annotations
 
 import copy
+import dataclasses
 
 import numpy as np
 
 from clearstereo.fileio import user_folder_files
 from clearstereo.materials import prints
 from clearstereo.materials.library import material_rand
-from clearstereo.materials.spec import PRINT_KINDS, Material, Texture
+from clearstereo.materials.spec import PRINT_KINDS, Material, RoughnessMap, Texture
 from clearstereo.scenes.description.config import SceneConfig
 from clearstereo.scenes.description.scene import Environment, Light, SceneObject, Shape, material_key, material_template, to_matrix, trs
 from clearstereo.scenes.samplers.objects import STRUCTURE_ROLES
@@ -18,6 +19,7 @@ from clearstereo.scenes.samplers.placement import part_rotation, pick
 
 IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg")
 PHOTO_ROLES = ("floor", "wall", "furniture", "background", "clutter")
+MARKED_ROLES = ("glass", "vessel", "solid", "plastic")  # the roles of glass and clear plastic objects
 
 
 class Builder:
@@ -38,8 +40,11 @@ class Builder:
         if template is not None:
             if template not in self.library:
                 raise ValueError(f"material template {template!r}: not in the library (known: {', '.join(sorted(self.library))})")
-            key = material_key(len(self.materials), template)
-            self.materials[key] = material_rand(self.rng, self.library[template], f"material template {template!r}")
+            material, name = self._marked(
+                role, material_rand(self.rng, self.library[template], f"material template {template!r}"), template
+            )
+            key = material_key(len(self.materials), name)
+            self.materials[key] = material
             return key
         if m.texture_dir and role in PHOTO_ROLES and self.rng.random() < m.photo_share:
             files = user_folder_files(m.texture_dir, IMAGE_SUFFIXES, "scene.materials.texture_dir")
@@ -51,9 +56,32 @@ class Builder:
         name = pick(self.rng, weights, f"materials.{role}")
         if name not in self.library:
             raise ValueError(f"materials.{role}.{name}: no such material template (known: {', '.join(sorted(self.library))})")
+        material = material_rand(self.rng, self.library[name], f"material template {name!r}")
+        material, name = self._marked(role, material, name)
         key = material_key(len(self.materials), name)
-        self.materials[key] = material_rand(self.rng, self.library[name], f"material template {name!r}")
+        self.materials[key] = material
         return key
+
+    def _marked(self, role: str, material, name: str):
+        """With probability materials.marks_prob a clear glass or plastic object gets a mark a camera sees
+        (fingerprints, smudges, dust, water spots, etching, frosting) as roughness over its surface, named in its
+        key (`clear_glass+fingerprints`) so the material map tells marked glass apart. Shading only: the labels
+        see the same surface. No draw at all while marks_prob is 0."""
+        m = self.cfg.materials
+        if not (m.marks_prob > 0 and role in MARKED_ROLES and material.kind == "dielectric" and material.roughness_map is None):
+            return material, name
+        if material.medium is not None or material.roughness > 0 or self.rng.random() >= m.marks_prob:  # frosted: no marks
+            return material, name
+        mark = pick(self.rng, m.marks, "materials.marks")
+        etched = mark.startswith(("etched", "frosted"))
+        rmap = RoughnessMap(
+            kind=mark,
+            high=float(self.rng.uniform(0.3, 0.6) if etched else self.rng.uniform(0.06, 0.2)),
+            scale=float(self.rng.uniform(1.0, 3.0)),
+            seed=int(self.rng.integers(2**31)),
+            resolution=512,
+        )
+        return dataclasses.replace(material, roughness_map=rmap), f"{name}+{mark}"
 
     def add(self, name: str, family: str, shape: Shape, transform, material: str | None = None, role: str | None = None) -> None:
         self.objects.append(

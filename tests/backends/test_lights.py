@@ -170,6 +170,46 @@ def test_liquid_medium_inside_glass_renders_alike_in_both_backends(density):
     assert np.abs(a[liquid].mean(0) - bl[liquid].mean(0)).max() < 3 * noise + tolerance * a[liquid].mean()
 
 
+def test_coloured_glass_darkens_with_thickness_by_beer_lambert_in_both_backends():
+    """Two slabs of one coloured glass, 4 and 8 mm thick, in front of a lamp: the thick one passes exp(-sigma t)
+    of what the thin one passes, channel by channel (the interfaces' Fresnel losses are the same and cancel), in
+    Mitsuba and in Cycles."""
+    pytest.importorskip("bpy", reason="Blender's Python module is not installed")
+    sigma, t = np.array([400.0, 80.0, 350.0]), 0.004
+    mats = {
+        "green": Material(kind="dielectric", ior=1.5, medium=Medium(albedo=(0.0, 0.0, 0.0), density=tuple(sigma))),
+        "lamp": Material(kind="emitter", color=(1.0, 1.0, 1.0)),
+    }
+    scene = make_scene(
+        [
+            (Shape("quad", {"size": [4.0, 4.0]}), "lamp", facing_camera(2.0)),
+            (Shape("box", {"size": [0.2, 0.3, t]}), "green", trs((-0.12, 0.0, 1.0))),
+            (Shape("box", {"size": [0.2, 0.3, 2 * t]}), "green", trs((0.12, 0.0, 1.0))),
+        ],
+        materials=mats,
+        r=rig(width=32, height=24, f=40.0),
+    )
+    scene.environment = Environment(kind="constant", color=(0.0, 0.0, 0.0))
+    gt = compute_ground_truth(scene)
+    thin, thick = _interior_of(gt.instance_left == 2), _interior_of(gt.instance_left == 3)
+    assert thin.sum() > 20 and thick.sum() > 20 and (gt.class_left[thin] == 3).all()
+    expected = np.exp(-sigma * t)
+    for backend in ("mitsuba", "blender"):
+        img = make_backend(backend, spp=128).render(scene, scene.world_meshes(), seed=0)["left"]
+        ratio = img[thick].mean(0) / img[thin].mean(0)
+        assert np.abs(ratio - expected).max() < 0.03 + 0.05 * expected.max(), (backend, ratio, expected)
+
+
+def _interior_of(mask: np.ndarray) -> np.ndarray:
+    """A mask shrunk by two pixels (no edge pixel, where a ray may slip past the slab)."""
+    inner = mask.copy()
+    for _ in range(2):
+        inner[1:-1, 1:-1] &= inner[:-2, 1:-1] & inner[2:, 1:-1] & inner[1:-1, :-2] & inner[1:-1, 2:]
+        inner[[0, -1], :] = False
+        inner[:, [0, -1]] = False
+    return inner
+
+
 def test_roughness_maps_are_exact_patterns_and_render_alike_in_both_backends():
     from clearstereo.materials.spec import RoughnessMap
     from clearstereo.materials.surface_maps import roughness_image

@@ -2,7 +2,7 @@
 
 import numpy as np
 import pytest
-from conftest import facing_camera, make_scene, rig
+from conftest import facing_camera, loft_scene, make_scene, rig
 
 from clearstereo.dataset.check import _interior, photometric_error
 from clearstereo.dataset.sample import to_srgb8
@@ -72,6 +72,20 @@ def test_mitsuba_depth_equals_ground_truth(backend, view):
     bad = rel >= 1e-4
     assert bad.sum() <= 3
     assert (z_mi[inner][bad] > z_gt[inner][bad]).all()
+
+
+@pytest.mark.parametrize("view", ["left", "right"])
+def test_mitsuba_depth_equals_ground_truth_on_lofted_glass(backend, view):
+    """Square, twisted and dimpled glass (scenes.geometry.loft) reach Mitsuba as the same triangles the labels see."""
+    scene = loft_scene()
+    gt = compute_ground_truth(scene)
+    z_mi, _ = _mitsuba_depth(backend, scene, view)
+    z_gt = gt.depth_left if view == "left" else gt.depth_right
+    inner = _interior(z_gt > 0, z_gt, max_step=0.02)
+    rel = np.abs(z_mi - z_gt)[inner] / z_gt[inner]
+    assert inner.sum() > 1500 and (gt.class_left == 3).sum() > 300
+    bad = rel >= 1e-4
+    assert bad.sum() <= 3 and (z_mi[inner][bad] > z_gt[inner][bad]).all()  # as above: edge slips only
 
 
 def test_diffuse_plane_under_constant_light_closed_form(backend):
