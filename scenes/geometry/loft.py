@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from clearstereo.scenes.geometry.mesh import TriangleMesh, drop_degenerate, grid_faces
+from clearstereo.scenes.geometry.mesh import TriangleMesh, check_profile, drop_degenerate, grid_faces
 
 SECTION_SHAPES = ("circle", "superellipse", "polygon", "heart")
 RELIEF_KINDS = ("dimples", "knurl", "facets", "flutes", "rings")
@@ -233,15 +233,7 @@ def loft(
     profile point, default 0) says which points carry `relief`; `max_step` (metres) splits the profile's relief
     segments so the relief has rows; `twist` turns the section by that many radians a metre of height.
     `outward` as `revolve`'s."""
-    if outward not in ("volume", "right"):
-        raise ValueError(f"outward: expected 'volume' or 'right', got {outward!r}")
-    p = np.asarray(profile, dtype=np.float64)
-    if p.ndim != 2 or p.shape[1] != 2 or len(p) < 2:
-        raise ValueError("profile: expected a list of at least two [radius, z] points")
-    if (p[:, 0] < 0).any():
-        raise ValueError("profile: radii must be >= 0")
-    if segments < 3:
-        raise ValueError("segments: expected >= 3")
+    p = check_profile(profile, segments, outward)
     mask = np.zeros(len(p)) if relief_mask is None else np.asarray(relief_mask, dtype=np.float64)
     if mask.shape != (len(p),) or not np.isin(mask, (0.0, 1.0)).all():
         raise ValueError(f"relief_mask: expected one 0 or 1 a profile point ({len(p)}), got {len(mask)}")

@@ -71,14 +71,8 @@ def orient_outward(mesh: TriangleMesh) -> TriangleMesh:
     return mesh
 
 
-def revolve(profile: list[tuple[float, float]], segments: int = 64, outward: str = "volume") -> TriangleMesh:
-    """Surface of revolution about +z of a polyline of (radius, z) points.
-
-    A profile that starts and ends on the axis (r = 0) gives a closed solid. Repeating a point makes a hard
-    edge (a rim, a cap): the two copies get the normals of their own side only. `outward` says which side the
-    normals face: "volume" makes the signed volume positive (closed solids), "right" puts them on the right of
-    the profile's direction in the (r, z) plane (open surfaces whose outside is known, e.g. a liquid's faces).
-    """
+def check_profile(profile, segments: int, outward: str) -> np.ndarray:
+    """A surface of revolution's (or a loft's) arguments checked: the profile as an (N, 2) float64 array."""
     if outward not in ("volume", "right"):
         raise ValueError(f"outward: expected 'volume' or 'right', got {outward!r}")
     p = np.asarray(profile, dtype=np.float64)
@@ -88,6 +82,18 @@ def revolve(profile: list[tuple[float, float]], segments: int = 64, outward: str
         raise ValueError("profile: radii must be >= 0")
     if segments < 3:
         raise ValueError("segments: expected >= 3")
+    return p
+
+
+def revolve(profile: list[tuple[float, float]], segments: int = 64, outward: str = "volume") -> TriangleMesh:
+    """Surface of revolution about +z of a polyline of (radius, z) points.
+
+    A profile that starts and ends on the axis (r = 0) gives a closed solid. Repeating a point makes a hard
+    edge (a rim, a cap): the two copies get the normals of their own side only. `outward` says which side the
+    normals face: "volume" makes the signed volume positive (closed solids), "right" puts them on the right of
+    the profile's direction in the (r, z) plane (open surfaces whose outside is known, e.g. a liquid's faces).
+    """
+    p = check_profile(profile, segments, outward)
     k = len(p)
     theta = np.linspace(0.0, 2.0 * np.pi, segments + 1)
     theta[-1] = 0.0  # the seam column repeats the first one exactly (same floats, watertight)

@@ -361,6 +361,9 @@ def test_stats_count_things_placed_and_draw_behind_only_where_it_differs(small_r
     assert not {"wall", "floor", "furniture", "light"} & set(stats["placed_families"])
     assert {"wall", "floor", "furniture"} <= set(stats["object_families"])
     assert 0 < stats["placed_per_sample"] < len(heads) < stats["objects_per_sample"]
+    # the glass placed, by design: each one a thing placed, the share not round a share
+    assert 0 < stats["transparent_objects"] == sum(stats["transparent_designs"].values()) <= stats["placed_per_sample"] * stats["samples"]
+    assert 0.0 <= stats["not_revolved_share"] <= 1.0
     fig = stats_plot(stats)
     curves = [line.get_label() for line in fig.axes[2].get_lines()]
     hists = stats["disparity_histograms"]

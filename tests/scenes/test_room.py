@@ -361,6 +361,9 @@ def test_a_door_asked_for_always_is_placed_or_the_scene_says_why(tmp_path):
         assert f"NOTE: glass door asked for in 6 samples, placed in {rec['placed']}" in res.stdout
 
 
+GLASS_PARTS = ("glassware", "shaped_glass", "solid_glass", "clear_plastic")  # the part families of the glass placed
+
+
 def test_table_side_rig_frames_a_cluster_of_glass_and_nothing_floats():
     """The room default: the rig stands 0.3-1.2 m from the objects' cluster, 0.1-0.6 m above the support, looking
     down; every object rests on a support (lowest point within 1 mm of its top) and the occluder is one of them;
@@ -387,7 +390,7 @@ def test_table_side_rig_frames_a_cluster_of_glass_and_nothing_floats():
             assert any(o.name.startswith("occluder_") for o in scene.objects)
         eye = np.asarray(scene.rig.pose)[:3, 3]
         target_dist = min(
-            np.linalg.norm(eye[:2] - meshes[o.name].vertices[:, :2].mean(0)) for o in scene.objects if o.family == "glassware"
+            np.linalg.norm(eye[:2] - meshes[o.name].vertices[:, :2].mean(0)) for o in scene.objects if o.family in GLASS_PARTS
         )
         assert target_dist < 1.6, k
         gt = compute_ground_truth(scene)

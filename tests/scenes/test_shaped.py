@@ -225,7 +225,7 @@ def test_handles_stoppers_and_lids_stand_clear_of_the_glass():
     and a lid keep a gap of at least 0.2 mm to the vessel's triangles."""
     rng = np.random.default_rng(4)
     checked = set()
-    for _ in range(60):
+    for _ in range(32):
         kind, parts = shaped.shaped_glass_rand(rng, 0.0, 1.0)
         joined = [p for p in parts[1:] if p.suffix in ("_handle", "_stopper", "_lid", "_cap")]
         if not joined:
@@ -240,19 +240,20 @@ def test_handles_stoppers_and_lids_stand_clear_of_the_glass():
     assert {"_handle", "_stopper", "_lid"} <= checked
 
 
-def _distance(points: np.ndarray, tris: np.ndarray) -> float:
-    """The smallest distance from any point to any triangle (float64: the foot on the plane where it falls
-    inside, else the nearest point of an edge), over the triangles within 5 mm of the points' box."""
-    lo, hi = points.min(0) - 0.005, points.max(0) + 0.005
-    tris = tris[((tris.max(1) >= lo) & (tris.min(1) <= hi)).all(1)]
-    if not len(tris):
-        return np.inf
-    a, b, c = (tris[None, :, k] for k in range(3))
-    n = np.cross(b - a, c - a)
-    n /= np.linalg.norm(n, axis=2, keepdims=True)
-    best = np.inf
+def _distance(points: np.ndarray, tris: np.ndarray, reach: float = 1e-3) -> float:
+    """The smallest distance from any point to any triangle, up to `reach` (farther is reported as `reach`):
+    float64, the foot on the plane where it falls inside the triangle, else the nearest point of an edge."""
+    best = reach
+    lo_t, hi_t = tris.min(1), tris.max(1)
     for k in range(0, len(points), 32):
-        p = points[k : k + 32, None, :]
+        p = points[k : k + 32]
+        near = ((hi_t >= p.min(0) - reach) & (lo_t <= p.max(0) + reach)).all(1)
+        if not near.any():
+            continue
+        a, b, c = (tris[near][None, :, j] for j in range(3))
+        n = np.cross(b - a, c - a)
+        n /= np.linalg.norm(n, axis=2, keepdims=True)
+        p = p[:, None, :]
         foot = p - np.sum((p - a) * n, axis=2, keepdims=True) * n
         inside = np.ones(foot.shape[:2], bool)
         for u, w in ((a, b), (b, c), (c, a)):

@@ -202,7 +202,7 @@ def test_runs_are_planned_after_their_init_and_shards_split_them(tmp_path, tiny_
 
 
 def test_the_shipped_study_files_read_and_plan(tmp_path):
-    for name, arms, runs in (("study_tiny", 2, 4), ("study_glass_cpu", 3, 7), ("study_booster", 2, 6)):
+    for name, arms, runs in (("study_tiny", 2, 4), ("study_glass_cpu", 3, 7), ("study_booster", 2, 6), ("study_glass_variety_cpu", 3, 7)):
         cfg, _ = load_study(ROOT / "configs" / f"{name}.yaml")
         assert len(cfg.arms) == arms and len(plan(cfg, tmp_path)) == runs
     cfg, _ = load_study(ROOT / "configs" / "study_glass_cpu.yaml")
@@ -211,6 +211,16 @@ def test_the_shipped_study_files_read_and_plan(tmp_path):
     assert opaque.scene.objects.glass_door_prob == 0 and opaque.scene.room.glazed_prob == 0 and opaque.scene.objects.glass_count == (0, 0)
     kitchen = Study(cfg, ROOT / "configs", tmp_path).render_config("kitchen")
     assert kitchen.preset == "blend" and kitchen.scene.world.blend == str(tmp_path / "worlds" / "kitchen.blend")
+    # the variety study: its two glass sets alike but for the glass (seed, count, glass weight), held-out sets apart
+    cfg, _ = load_study(ROOT / "configs" / "study_glass_variety_cpu.yaml")
+    study = Study(cfg, ROOT / "configs", tmp_path)
+    old, new = study.render_config("round_glass"), study.render_config("varied_glass")
+    shaped = {"shaped_glass", "solid_glass", "clear_plastic"}
+    assert (old.seed, old.num_scenes) == (new.seed, new.num_scenes) and old.scene.materials.marks_prob == 0
+    assert not shaped & {k for k, v in old.scene.objects.families.items() if v > 0} and shaped <= set(new.scene.objects.families)
+    glass = lambda c: sum(v for k, v in c.scene.objects.families.items() if k in shaped | {"container", "glassware"})  # noqa: E731
+    assert glass(old) == pytest.approx(glass(new)) == pytest.approx(glass(study.render_config("heldout_new")))
+    assert not {"container", "glassware"} & {k for k, v in study.render_config("heldout_new").scene.objects.families.items() if v > 0}
 
 
 def test_the_booster_study_runs_to_the_table_on_fixture_folders(tmp_path):
