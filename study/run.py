@@ -109,7 +109,8 @@ class Study:
         mapping = dict(entry.render)
         if entry.world == "kitchen":
             scene = dict(mapping.get("scene", {}))
-            scene["world"] = {**scene.get("world", {}), "blend": str(self.out / "worlds" / "kitchen.blend")}
+            # absolute: the render config resolves relative paths against the study file's folder, not the cwd
+            scene["world"] = {**scene.get("world", {}), "blend": str((self.out / "worlds" / "kitchen.blend").resolve())}
             mapping = {"preset": "blend", **mapping, "scene": scene}
         try:
             return load_config(mapping=mapping, sets=entry.set, where=f"data.{name}.render", base=self.base)

@@ -176,7 +176,7 @@ def test_each_preset_is_built_twice_to_the_same_bytes(preset_name):
     assert len(set(first)) == 3
 
 
-@pytest.mark.parametrize("family", ["glassware", "primitive", "pane", "mirror", "mesh"])
+@pytest.mark.parametrize("family", ["glassware", "primitive", "pane", "mirror", "mesh", "shaped_glass", "solid_glass", "clear_plastic"])
 def test_each_object_family_is_built_twice_to_the_same_bytes(family, tmp_path):
     import trimesh
 

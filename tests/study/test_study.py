@@ -201,7 +201,7 @@ def test_runs_are_planned_after_their_init_and_shards_split_them(tmp_path, tiny_
     }
 
 
-def test_the_shipped_study_files_read_and_plan(tmp_path):
+def test_the_shipped_study_files_read_and_plan(tmp_path, monkeypatch):
     for name, arms, runs in (("study_tiny", 2, 4), ("study_glass_cpu", 3, 7), ("study_booster", 2, 6), ("study_glass_variety_cpu", 3, 7)):
         cfg, _ = load_study(ROOT / "configs" / f"{name}.yaml")
         assert len(cfg.arms) == arms and len(plan(cfg, tmp_path)) == runs
@@ -211,6 +211,9 @@ def test_the_shipped_study_files_read_and_plan(tmp_path):
     assert opaque.scene.objects.glass_door_prob == 0 and opaque.scene.room.glazed_prob == 0 and opaque.scene.objects.glass_count == (0, 0)
     kitchen = Study(cfg, ROOT / "configs", tmp_path).render_config("kitchen")
     assert kitchen.preset == "blend" and kitchen.scene.world.blend == str(tmp_path / "worlds" / "kitchen.blend")
+    monkeypatch.chdir(tmp_path)  # --out given relative to the shell's folder: the kitchen is found there, not beside configs/
+    kitchen = Study(cfg, ROOT / "configs", "rel_out").render_config("kitchen")
+    assert kitchen.scene.world.blend == str(tmp_path / "rel_out" / "worlds" / "kitchen.blend")
     # the variety study: its two glass sets alike but for the glass (seed, count, glass weight), held-out sets apart
     cfg, _ = load_study(ROOT / "configs" / "study_glass_variety_cpu.yaml")
     study = Study(cfg, ROOT / "configs", tmp_path)
