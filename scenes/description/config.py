@@ -112,6 +112,7 @@ class ObjectConfig:
     capped_prob: float = 0.5  # chance that a bottle or jar is capped
     labelled_prob: float = 0.4  # chance that a bottle or jar carries a printed label
     layered_prob: float = 0.0  # chance that a filled container holds a floating liquid on its liquid (oil on water)
+    droplet_prob: float = 0.0  # chance that a shaped glass vessel carries water droplets on its outside (geometry)
     cluster_radius: Range = (0.12, 0.3)  # room table_side: the main objects stand within this radius of one point
     glass_count: IntRange = (0, 0)  # room: of the main objects, this many containers or glassware placed first
 
@@ -121,7 +122,7 @@ class ObjectConfig:
         if self.glass_count[0] < 0 or self.glass_count[1] < self.glass_count[0]:
             raise ValueError("objects.glass_count: expected 0 <= lo <= hi")
         _check_range("objects.cluster_radius", self.cluster_radius, positive=True)
-        for name in ("occluder_prob", "glass_door_prob", "filled_prob", "capped_prob", "labelled_prob", "layered_prob"):
+        for name in ("occluder_prob", "glass_door_prob", "filled_prob", "capped_prob", "labelled_prob", "layered_prob", "droplet_prob"):
             if not 0.0 <= getattr(self, name) <= 1.0:
                 raise ValueError(f"objects.{name}: expected a probability in 0..1, got {getattr(self, name)}")
         known = FAMILIES
@@ -167,6 +168,7 @@ class MaterialConfig:
     plastic: dict[str, float] = field(default_factory=lambda: {"pet_plastic": 2.0, "acrylic": 1.0, "disposable_plastic": 1.0})
     liquid: dict[str, float] = field(default_factory=lambda: {"water": 3.0, "juice": 1.0, "oil": 0.5, "wine": 1.0})
     floating: dict[str, float] = field(default_factory=lambda: {"oil": 1.0})  # a clear liquid on another one
+    droplet: dict[str, float] = field(default_factory=lambda: {"water": 1.0})  # drops on a glass's outside
     cap: dict[str, float] = field(default_factory=lambda: {"cap_plastic": 2.0, "brushed_metal": 1.0})
     label: dict[str, float] = field(default_factory=lambda: {"label": 1.0})
     ceramic: dict[str, float] = field(default_factory=lambda: {"ceramic": 1.0})
@@ -242,6 +244,7 @@ class MaterialConfig:
         "background",
         "liquid",
         "floating",
+        "droplet",
         "cap",
         "label",
         "ceramic",

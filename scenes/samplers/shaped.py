@@ -18,7 +18,8 @@ import numpy as np
 
 from clearstereo.scenes.description.families import Part, family
 from clearstereo.scenes.description.scene import Shape
-from clearstereo.scenes.geometry.loft import section_extent, section_rho
+from clearstereo.scenes.geometry.loft import relief_offset, section_extent, section_rho
+from clearstereo.scenes.geometry.shapes import build_mesh
 from clearstereo.scenes.samplers.objects import catmull_rom, round_points
 from clearstereo.scenes.samplers.vessels import CAP_GAP, vessel_parts
 
@@ -223,12 +224,82 @@ def _is_round(params: dict) -> bool:
     )
 
 
-@family("shaped_glass", reads=("filled_prob", "capped_prob"), glass=True, record=("designs", design_record))
-def shaped_glass_rand(rng: np.random.Generator, filled: float = 0.6, capped: float = 0.5) -> tuple[str, list[Part]]:
+@family("shaped_glass", reads=("filled_prob", "capped_prob", "droplet_prob"), glass=True, record=("designs", design_record))
+def shaped_glass_rand(rng: np.random.Generator, filled: float = 0.6, capped: float = 0.5, droplets: float = 0.0) -> tuple[str, list[Part]]:
     """A glass vessel that is not round: one of VESSELS, liquid inside with probability `filled`, bottles capped
-    with probability `capped`."""
+    with probability `capped`, water droplets on its outside with probability `droplets` (no draw while 0)."""
     kind = VESSELS[int(rng.integers(len(VESSELS)))]
-    return kind, _VESSEL_SAMPLERS[kind](rng, filled, capped)
+    parts = _VESSEL_SAMPLERS[kind](rng, filled, capped)
+    if droplets > 0 and rng.random() < droplets:
+        joined = [build_mesh(p.shape.kind, p.shape.params).vertices for p in parts[1:] if p.role != "liquid"]
+        parts += _droplets(rng, parts[0].shape.params, int(rng.integers(3, 13)), joined)
+    return kind, parts
+
+
+DROPLET_GAP = 3e-4  # metres between a droplet's flat base and the glass under it, at its closest
+
+
+def _wall_point(params: dict, theta: np.ndarray, z: np.ndarray) -> np.ndarray:
+    """Points of a lofted vessel's smooth outside (relief left out: it only cuts in) at (theta, z)."""
+    p = np.asarray(params["profile"])
+    mask = np.asarray(params.get("relief_mask", [1] * len(p)), bool) if params.get("relief") else None
+    outer = p[1 : _outer_end(p) + 1] if mask is None else p[mask]
+    outer = outer[np.argsort(outer[:, 1], kind="stable")]
+    radius = np.interp(z, outer[:, 1], outer[:, 0]) * section_rho(params["section"], theta, z)
+    angle = theta + params.get("twist", 0.0) * z
+    return np.stack([radius * np.cos(angle), radius * np.sin(angle), z], -1)
+
+
+def _outer_end(p: np.ndarray) -> int:
+    """The index of a vessel profile's rim corner: where the outside stops rising."""
+    k = 1
+    while k + 1 < len(p) and p[k + 1, 1] >= p[k, 1] and not (p[k + 1, 1] == p[k, 1] and p[k + 1, 0] < p[k, 0]):
+        k += 1
+    return k
+
+
+def _droplets(rng, params: dict, count: int, avoid: list[np.ndarray]) -> list[Part]:
+    """Water droplets on a vessel's outside: spherical caps 1-3 mm across, each's flat base `DROPLET_GAP` clear
+    of the glass beneath it (the wall curves away; a spot where it does not is skipped), axis along the wall's
+    normal, 5 mm or more from the parts in `avoid` (a handle, a lid). Water surfaces like any other: the labels
+    see them."""
+    p = np.asarray(params["profile"])
+    z_lo, z_hi = 0.01, float(p[:, 1].max()) - 0.01
+    parts = []
+    for k in range(count):
+        theta, z = float(rng.uniform(0, 2 * np.pi)), float(rng.uniform(z_lo, z_hi))
+        a = float(rng.uniform(0.0005, 0.0015))
+        h = a * float(rng.uniform(0.35, 0.7))
+        e = 1e-5
+        c = _wall_point(params, np.array(theta), np.array(z))
+        dt = _wall_point(params, np.array(theta + e), np.array(z)) - _wall_point(params, np.array(theta - e), np.array(z))
+        dz = _wall_point(params, np.array(theta), np.array(z + e)) - _wall_point(params, np.array(theta), np.array(z - e))
+        n = np.cross(dt, dz)
+        n /= np.linalg.norm(n)
+        if n @ np.array([c[0], c[1], 0.0]) < 0:
+            n = -n
+        t1 = dz / np.linalg.norm(dz)
+        t1 = t1 - (t1 @ n) * n
+        t1 /= np.linalg.norm(t1)
+        t2 = np.cross(n, t1)
+        # the glass under the base, sampled on a ring and a cross: every point below the base's plane by the gap
+        span = np.linspace(-1.0, 1.0, 7) * 2 * a / max(float(np.hypot(c[0], c[1])), 1e-3)
+        th, zz = np.meshgrid(theta + span, z + np.linspace(-2 * a, 2 * a, 7))
+        under = _wall_point(params, th, zz).reshape(-1, 3) - c
+        if (under @ n).max() > DROPLET_GAP - 2e-4:
+            continue  # the wall bulges towards the base here (a rib, a corner): no droplet
+        if params.get("relief") and np.abs(relief_offset(params["relief"], th, zz, float(np.hypot(c[0], c[1])))).max() > 1e-6:
+            continue  # on dimples, flutes or facets: a drop would stand off the hollow
+        if any(np.linalg.norm(v - c, axis=1).min() < 0.005 for v in avoid):
+            continue
+        radius = (a * a + h * h) / (2 * h)
+        arc = np.linspace(0.0, np.arcsin(a / radius), 8)
+        cap = [(0.0, 0.0), (a, 0.0), *[(radius * np.sin(t), h - radius + radius * np.cos(t)) for t in arc[::-1][1:-1]], (0.0, h)]
+        rot = tuple(tuple(_r(v) for v in row) for row in np.stack([t1, t2, n], 1))
+        origin = c + DROPLET_GAP * n
+        shape = Shape("revolve", {"profile": round_points(cap), "segments": 16})
+        parts.append(Part(f"_drop{k}", "liquid", shape, "droplet", rotation=rot, offset=tuple(_r(v) for v in origin)))
+    return parts
 
 
 def _bottle_like(rng, filled, capped, section, rb, hb, rn_round, th, stopper=False, faceted_knob=False):

@@ -220,24 +220,30 @@ def _wall_thickness(part) -> float:
     )
 
 
-def test_handles_stoppers_and_lids_stand_clear_of_the_glass():
-    """No part joined to a glass touches it (two coincident interfaces): the handle's ends, a stopper's plug
-    and a lid keep a gap of at least 0.2 mm to the vessel's triangles."""
+def test_handles_stoppers_lids_and_droplets_stand_clear_of_the_glass():
+    """No part joined to a glass touches it (two coincident interfaces): the handle's ends, a stopper's plug, a
+    lid and water droplets (objects.droplet_prob) keep a gap of at least 0.15 mm to the vessel's triangles, the
+    droplets sitting within 0.5 mm of it."""
     rng = np.random.default_rng(4)
     checked = set()
-    for _ in range(32):
-        kind, parts = shaped.shaped_glass_rand(rng, 0.0, 1.0)
-        joined = [p for p in parts[1:] if p.suffix in ("_handle", "_stopper", "_lid", "_cap")]
+    for _ in range(48):
+        kind, parts = shaped.shaped_glass_rand(rng, 0.0, 1.0, 1.0)
+        drops = [p for p in parts if p.suffix.startswith("_drop")][:3]  # three an object: enough to catch a misplacement
+        joined = [p for p in parts[1:] if p.suffix in ("_handle", "_stopper", "_lid", "_cap")] + drops
         if not joined:
             continue
         glass = trimesh.Trimesh(*_mesh_arrays(parts[0]))
         assert glass.is_watertight
         for p in joined:
             v = build_mesh(p.shape.kind, p.shape.params).vertices
+            rot = part_rotation(p)
+            v = (v if rot is None else v @ rot.T) + np.asarray(p.offset)
             assert not glass.contains(v).any(), (kind, p.suffix)
             assert _distance(v, glass.vertices[glass.faces]) > 1.5e-4, (kind, p.suffix)
-            checked.add(p.suffix)
-    assert {"_handle", "_stopper", "_lid"} <= checked
+            checked.add(p.suffix.rstrip("0123456789"))
+            if p.suffix.startswith("_drop"):  # on the glass, not floating off it: its base within 0.5 mm
+                assert _distance(v, glass.vertices[glass.faces]) < 5e-4, kind
+    assert {"_handle", "_stopper", "_lid", "_drop"} <= checked
 
 
 def _distance(points: np.ndarray, tris: np.ndarray, reach: float = 1e-3) -> float:
