@@ -41,12 +41,19 @@ def _smudged(rng, res: int, n: int) -> np.ndarray:
     return t * t * (3 - 2 * t)
 
 
-def _wrapped(res: int, centre, scale=(1.0, 1.0), angle: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
-    """Pixel offsets from `centre` (pixels) on the wrapped tile, turned by `angle` and divided by `scale`: the
-    frame of one mark, seamless across the tile's edges."""
-    y, x = np.mgrid[0:res, 0:res].astype(np.float64)
-    dx = (x - centre[0] + res / 2) % res - res / 2
-    dy = (y - centre[1] + res / 2) % res - res / 2
+def _stamp(out: np.ndarray, centre, reach: float, mark) -> None:
+    """Draws one mark into the wrapped tile where it reaches (within `reach` pixels of `centre`, seamless across
+    the tile's edges): `mark(dx, dy)` of the pixels' offsets from the centre, kept where it is the larger."""
+    res = out.shape[0]
+    r = int(np.ceil(reach))
+    cx, cy = int(np.floor(centre[0])), int(np.floor(centre[1]))
+    xs, ys = np.arange(cx - r, cx + r + 2), np.arange(cy - r, cy + r + 2)
+    dx, dy = np.meshgrid(xs - centre[0], ys - centre[1])
+    rows, cols = np.ix_(ys % res, xs % res)
+    out[rows, cols] = np.maximum(out[rows, cols], mark(dx, dy))
+
+
+def _turned(dx, dy, scale=(1.0, 1.0), angle: float = 0.0):
     c, s = np.cos(angle), np.sin(angle)
     return (c * dx + s * dy) / scale[0], (-s * dx + c * dy) / scale[1]
 
@@ -57,11 +64,17 @@ def _fingerprints(rng, res: int, n: int) -> np.ndarray:
     out = np.zeros((res, res))
     for _ in range(3 * n):
         size = res * rng.uniform(0.05, 0.09)
-        u, v = _wrapped(res, rng.uniform(0, res, 2), (size, size * rng.uniform(1.2, 1.5)), rng.uniform(0, np.pi))
-        d = np.hypot(u, v)
-        ridges = 0.5 + 0.5 * np.cos(2 * np.pi * d * rng.uniform(7.0, 10.0) + 3.0 * np.arctan2(v, u) / (2 * np.pi))
-        pad = np.clip(1.0 - d, 0.0, 1.0) ** 0.5
-        out = np.maximum(out, ridges * pad * rng.uniform(0.6, 1.0))
+        centre = rng.uniform(0, res, 2)
+        stretch, angle = rng.uniform(1.2, 1.5), rng.uniform(0, np.pi)
+        freq, strength = rng.uniform(7.0, 10.0), rng.uniform(0.6, 1.0)
+
+        def pad(dx, dy, size=size, stretch=stretch, angle=angle, freq=freq, strength=strength):
+            u, v = _turned(dx, dy, (size, size * stretch), angle)
+            d = np.hypot(u, v)
+            ridges = 0.5 + 0.5 * np.cos(2 * np.pi * d * freq + 3.0 * np.arctan2(v, u) / (2 * np.pi))
+            return ridges * np.clip(1.0 - d, 0.0, 1.0) ** 0.5 * strength
+
+        _stamp(out, centre, size * stretch, pad)
     broken = np.clip((fbm(rng, res, 8, octaves=3) - 0.35) / 0.3, 0, 1)
     return out * broken
 
@@ -83,10 +96,15 @@ def _water_spots(rng, res: int, n: int) -> np.ndarray:
     out = np.zeros((res, res))
     for _ in range(6 * n):
         r = res * rng.uniform(0.01, 0.035)
-        u, v = _wrapped(res, rng.uniform(0, res, 2), (r, r * rng.uniform(0.85, 1.15)))
-        d = np.hypot(u, v)
-        out = np.maximum(out, np.exp(-(((d - 1.0) / 0.12) ** 2)) + 0.25 * (d < 1.0))
-    return np.clip(out, 0, 1)
+        centre = rng.uniform(0, res, 2)
+        squash = rng.uniform(0.85, 1.15)
+
+        def spot(dx, dy, r=r, squash=squash):
+            d = np.hypot(*_turned(dx, dy, (r, r * squash)))
+            return np.minimum(np.exp(-(((d - 1.0) / 0.12) ** 2)) + 0.25 * (d < 1.0), 1.0)
+
+        _stamp(out, centre, 1.5 * r * max(squash, 1.0), spot)
+    return out
 
 
 def _etched(rng, res: int, shape: str) -> np.ndarray:
@@ -97,16 +115,23 @@ def _etched(rng, res: int, shape: str) -> np.ndarray:
         c, w = rng.uniform(0.15, 0.4) * res, rng.uniform(0.03, 0.1) * res
         return np.clip((w - np.abs(y - c)) / 1.5, 0, 1)
     size = rng.uniform(0.06, 0.12) * res
-    u, v = _wrapped(res, (rng.uniform(0, res), rng.uniform(0.2, 0.4) * res), (size, size))
-    v = -v  # image rows run down: the shape's +y up
-    if shape == "heart":  # the heart curve (x^2 + y^2 - 1)^3 = x^2 y^3, filled, its edge soft over ~1.5 px
-        x, y = 1.2 * u, 1.2 * v + 0.1
+    centre = (rng.uniform(0, res), rng.uniform(0.2, 0.4) * res)
+    out = np.zeros((res, res))
+
+    def heart(dx, dy):  # the heart curve (x^2 + y^2 - 1)^3 = x^2 y^3, filled, its edge soft over ~1.5 px
+        x, y = 1.2 * dx / size, -1.2 * dy / size + 0.1  # image rows run down: the shape's +y up
         f = (x * x + y * y - 1.0) ** 3 - x * x * y**3
         return np.clip(-f / np.maximum(np.abs(np.gradient(f, axis=1)) + np.abs(np.gradient(f, axis=0)), 1e-9) / 1.5, 0, 1)
-    d, a = np.hypot(u, v), np.arctan2(v, u)
-    star = 0.3 + 0.45 * np.abs(np.cos(2.5 * (a - np.pi / 2))) ** 3  # five points, one up
-    ring = np.clip((0.08 - np.abs(d - 0.95)) * size / 1.5, 0, 1)
-    return np.maximum(np.clip((star - d) * size / 1.5, 0, 1), ring)
+
+    def logo(dx, dy):  # a five-pointed star, one point up, in a ring
+        u, v = dx / size, -dy / size
+        d, a = np.hypot(u, v), np.arctan2(v, u)
+        star = 0.3 + 0.45 * np.abs(np.cos(2.5 * (a - np.pi / 2))) ** 3
+        ring = np.clip((0.08 - np.abs(d - 0.95)) * size / 1.5, 0, 1)
+        return np.maximum(np.clip((star - d) * size / 1.5, 0, 1), ring)
+
+    _stamp(out, centre, 1.3 * size, heart if shape == "heart" else logo)
+    return out
 
 
 _ROUGHNESS_PATTERNS = {
