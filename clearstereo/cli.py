@@ -60,7 +60,13 @@ class _Parser(argparse.ArgumentParser):
                 for word in message.removeprefix("unrecognized arguments: ").split()
                 if word.startswith("--")
             ]
-            message += "".join(f"; did you mean {m[0]} for {w}?" for w, m in close if m)
+            words = message.removeprefix("unrecognized arguments: ").split()
+            top = {"-v", "--verbose", "--version"} & set(words)
+            if top and self.prog != "clearstereo":
+                flag = sorted(top)[0]
+                message += f"; {flag} goes before the subcommand: clearstereo {flag} {self.prog.removeprefix('clearstereo').strip()} ..."
+            else:
+                message += "".join(f"; did you mean {m[0]} for {w}?" for w, m in close if m)
         command = self.prog.removeprefix("clearstereo").strip()
         self.exit(EXIT_USER_ERROR, f"clearstereo: error: {command + ': ' if command else ''}{message} (see {self.prog} --help)\n")
 

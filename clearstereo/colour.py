@@ -47,8 +47,34 @@ def colourise(disp: np.ndarray, lo: float, hi: float) -> np.ndarray:
     return rgb.astype(np.uint8)
 
 
-def disparity_png(disp: np.ndarray) -> np.ndarray:
-    """A colour image of a predicted disparity, spread over its 1st to 99th percentile."""
-    valid = disp[np.isfinite(disp)]
-    lo, hi = (float(np.percentile(valid, 1)), float(np.percentile(valid, 99))) if valid.size else (0.0, 1.0)
-    return colourise(np.where(np.isfinite(disp), disp, 0), lo, max(hi, lo + 1e-3))
+def disparity_png(disp: np.ndarray, value_range: tuple[float, float] | None = None) -> np.ndarray:
+    """A colour image of a predicted disparity over `value_range` (default: its 1st to 99th percentile), with a
+    colour bar below that states the range, so two maps can be read against each other."""
+    if value_range is None:
+        valid = disp[np.isfinite(disp)]
+        value_range = (float(np.percentile(valid, 1)), float(np.percentile(valid, 99))) if valid.size else (0.0, 1.0)
+    lo, hi = value_range
+    hi = max(hi, lo + 1e-3)
+    return with_colour_bar(colourise(np.where(np.isfinite(disp), disp, 0), lo, hi), lo, hi, "disparity px, black = none")
+
+
+BAR_ROWS = 24  # the strip a colour bar adds below a map: the gradient, then its end values and what it shows
+
+
+def with_colour_bar(img: np.ndarray, lo: float, hi: float, what: str) -> np.ndarray:
+    """`img` (H, W, 3 uint8) with a strip below it: the colour map's gradient from lo to hi across the width and
+    the two end values with what the colours show ("disparity px"); the map's own rows are unchanged."""
+    from PIL import Image, ImageDraw
+
+    h, w = img.shape[:2]
+    strip = Image.new("RGB", (w, BAR_ROWS), (255, 255, 255))
+    bar = colourise(np.linspace(lo, hi, max(w - 8, 1))[None, :].repeat(8, 0).clip(min=1e-6), lo, hi)
+    strip.paste(Image.fromarray(bar), (4, 2))
+    draw = ImageDraw.Draw(strip)
+    left, right = f"{lo:.3g}", f"{hi:.3g}"
+    draw.text((4, 11), left, fill=(0, 0, 0))
+    draw.text((max(4, w - 4 - int(draw.textlength(right))), 11), right, fill=(0, 0, 0))
+    middle_x = 12 + int(draw.textlength(left))
+    if middle_x + draw.textlength(what) < w - 12 - draw.textlength(right):
+        draw.text((middle_x, 11), what, fill=(90, 90, 90))
+    return np.concatenate([img, np.asarray(strip)], axis=0)

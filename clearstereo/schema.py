@@ -50,6 +50,10 @@ def _convert(tp: Any, value: Any, where: str) -> Any:
                 return _convert(option, value, where)
             except SchemaError as e:
                 errors.append(str(e))
+        if len(errors) == 1 and type(None) in args:  # say that null is a choice too
+            (option,) = [a for a in args if a is not type(None)]
+            if typing.get_origin(option) is Literal:
+                raise SchemaError(f"{where}: expected one of {', '.join(map(repr, typing.get_args(option)))} or null, got {value!r}")
         raise SchemaError(errors[0] if len(errors) == 1 else f"{where}: expected {_type_name(tp)}, got {value!r}")
     if origin is Literal:
         if value not in args:
@@ -150,6 +154,36 @@ def to_dict(obj: Any) -> Any:
     return obj
 
 
+def _unique_pairs(pairs: list[tuple]) -> dict:
+    """JSON objects with a key given twice are refused (the last one would win in silence)."""
+    out = {}
+    for key, value in pairs:
+        if key in out:
+            raise SchemaError(f"key {key!r} given twice in one mapping")
+        out[key] = value
+    return out
+
+
+def _load_yaml(text: str):
+    """yaml.safe_load, but a key given twice in one mapping is an error naming the key and both lines (PyYAML
+    keeps the last in silence)."""
+    import yaml
+
+    class UniqueKeys(yaml.SafeLoader):
+        def construct_mapping(self, node, deep=False):
+            seen = {}
+            for key_node, _ in node.value:
+                key = self.construct_object(key_node, deep=True)
+                if key in seen:
+                    raise SchemaError(
+                        f"key {key!r} given twice in one mapping (lines {seen[key] + 1} and {key_node.start_mark.line + 1}): keep one"
+                    )
+                seen[key] = key_node.start_mark.line
+            return super().construct_mapping(node, deep)
+
+    return yaml.load(text, Loader=UniqueKeys)  # noqa: S506 (a SafeLoader)
+
+
 def read_mapping(path: str | Path) -> dict:
     """Load a YAML, TOML or JSON file into a dict; errors name the file."""
     path = Path(path)
@@ -163,11 +197,11 @@ def read_mapping(path: str | Path) -> dict:
 
             data = tomllib.loads(text)
         elif path.suffix == ".json":
-            data = json.loads(text)
+            data = json.loads(text, object_pairs_hook=_unique_pairs)
         else:
-            import yaml
-
-            data = yaml.safe_load(text)
+            data = _load_yaml(text)
+    except SchemaError as e:
+        raise SchemaError(f"{path}: {e}") from None
     except Exception as e:  # parser errors carry line numbers; keep them, on one line
         mark = getattr(e, "problem_mark", None)
         detail = f"line {mark.line + 1}, column {mark.column + 1}: {e.problem}" if mark is not None else " ".join(str(e).split())

@@ -66,7 +66,9 @@ def cmd_preview(args) -> int:
     if out.suffix.lower() not in (".png", ".jpg", ".jpeg"):
         raise UserError(f"--out {out}: expected a .png or .jpg file name")
     try:
-        written = contact_sheet(root, out, args.max_samples, tuple(args.tiles))
+        if args.illumination < 0:
+            raise UserError(f"--illumination: expected >= 0, got {args.illumination}")
+        written = contact_sheet(root, out, args.max_samples, tuple(args.tiles), args.illumination)
     except ValueError as e:
         raise UserError(str(e)) from None
     print(written)
@@ -239,7 +241,13 @@ def add_parsers(sub, formatter) -> None:
         "--tiles",
         nargs="+",
         default=["left", "right", "disparity", "behind", "class", "occlusion"],
-        help="columns, from: left right disparity behind class occlusion",
+        help="columns, from: left right disparity behind class occlusion material instance layers",
+    )
+    v.add_argument(
+        "--illumination",
+        type=int,
+        default=0,
+        help="the views of this lighting set-up (render --illuminations K: 0..K-1; default: 0, the scene's own lights)",
     )
     v.set_defaults(fn=cmd_preview)
 

@@ -34,16 +34,18 @@ class _DatasetFields:
     scene: SceneConfig = field(default_factory=SceneConfig)
 
     def __post_init__(self):
-        if self.num_scenes < 0:
-            raise ValueError("num_scenes: expected >= 0")
+        if self.num_scenes < 1:
+            raise ValueError(f"num_scenes: expected >= 1 sample, got {self.num_scenes}")
         if self.seed < 0:
             raise ValueError(f"seed: expected an integer >= 0, got {self.seed}")
         for name in BACKEND_OPTIONS:  # every integer option of a backend counts something (depths, samples, threads)
             value = getattr(self, name)
             if isinstance(value, int) and not isinstance(value, bool) and value < 1:
                 raise ValueError(f"{name}: expected >= 1, got {value}")
-        if (self.spp is not None and self.spp < 1) or self.max_depth < 1:
-            raise ValueError("spp/max_depth: expected >= 1")
+        if self.spp is not None and self.spp < 1:
+            raise ValueError(f"spp: expected >= 1 samples per pixel, got {self.spp}")
+        if self.max_depth < 1:
+            raise ValueError(f"max_depth: expected >= 1 light-path bounces, got {self.max_depth}")
         if not 1 <= self.illuminations <= 64:
             raise ValueError(f"illuminations: expected 1..64, got {self.illuminations}")
 

@@ -43,6 +43,28 @@ def _as_set(value) -> str:
     return "null" if value is None else str(value).lower() if isinstance(value, bool) else str(value)
 
 
+FLAGS = {"spp": "--spp", "seed": "--seed", "backend": "--backend", "scene.width": "--width", "scene.height": "--height"}
+
+
+def _config_change(old: dict, new: dict) -> str:
+    """What differs between a dataset's config and this run's: each field with both values, then what to pass to
+    go on with the dataset; another preset is named as such (not its some 70 fields)."""
+    import json
+
+    if old.get("preset") != new.get("preset"):
+        return f"it was made with --preset {old.get('preset')}, this run uses {new.get('preset')}); pass --preset {old.get('preset')} to go on with it"
+    show = lambda v: json.dumps(v, separators=(",", ":")) if isinstance(v, (dict, list)) else _as_set(v)  # noqa: E731
+    diff = differences(old, new)
+    values = []
+    for f in diff:
+        was, now = show(_field(old, f)), show(_field(new, f))
+        changed = " (a default that has changed since)" if f in CHANGED_DEFAULTS and _field(old, f) == CHANGED_DEFAULTS[f] else ""
+        values.append(f"{f}: {was} in the dataset, {now} now{changed}" if len(was) + len(now) < 80 else f"{f}: not the same{changed}")
+    order = [f for f in CHANGED_DEFAULTS if f in diff] + [f for f in diff if f not in CHANGED_DEFAULTS]
+    args = [f"{FLAGS[f]} {show(_field(old, f))}" if f in FLAGS else f"--set {f}={show(_field(old, f))}" for f in order]
+    return f"differs in: {', '.join(diff)}; {'; '.join(values)}); pass {' '.join(args)} to go on with it"
+
+
 def _field(config: dict, dotted: str):
     for key in dotted.split("."):
         config = config.get(key) if isinstance(config, dict) else None
@@ -114,13 +136,9 @@ def check_compatible(manifest: dict, cfg: DatasetConfig, renderer: dict, out: Pa
         new["spp"] = renderer["spp"]
     old, new = _comparable(old), _comparable(new)
     if old != new:
-        diff = differences(old, new)
-        was = [f"--set {f}={_as_set(v)}" for f, v in CHANGED_DEFAULTS.items() if f in diff and _field(old, f) == v]
-        was += [f"--spp {old['spp']}"] if "spp" in diff and old.get("spp") else []
-        hint = f"it was made with defaults that have changed since: pass {' '.join(was)} to go on with it; " if was else ""
         raise DatasetError(
-            f"{out / 'manifest.json'}: this folder holds a dataset made with another config (differs in: "
-            f"{', '.join(diff)}); {hint}use the same options to resume or grow it, --overwrite to replace it, or another --out"
+            f"{out / 'manifest.json'}: this folder holds a dataset made with another config ({_config_change(old, new)}, "
+            "or use the same options to resume or grow it, --overwrite to replace it, or another --out"
         )
     old = manifest.get("renderer")
     keys = ("backend", *pinned_options(old.get("backend") if old else None), *pinned_options(renderer.get("backend")))

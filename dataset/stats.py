@@ -142,7 +142,9 @@ def stats_plot(stats: dict):
         # behind glass differs from the first surface only where a class's pixels are seen through: drawn only then
         if sum(counts) and (label == "first" or counts != hists.get(f"first/{c}")):
             colour = CLASS_COLOURS[int(c[-1])] / 255
-            ax[0, 2].plot(centres, counts, label=f"{label} {c}", color=colour, linestyle="-" if label == "first" else "--")
+            # empty bins are gaps, not drops to a log axis' floor (a spike down at every empty bin)
+            shown = np.where(np.asarray(counts) > 0, np.asarray(counts, float), np.nan)
+            ax[0, 2].plot(centres, shown, label=f"{label} {c}", color=colour, linestyle="-" if label == "first" else "--")
     ax[0, 2].set(title="disparity per class and label\n(dashed: behind glass, where it differs)", xlabel="disparity (px)")
     ax[0, 2].set(ylabel="pixels", yscale="log")
     ax[0, 2].legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.0, 1.0), frameon=False)

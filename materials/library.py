@@ -147,6 +147,11 @@ def _medium(rng: np.random.Generator, spec: Any, where: str) -> dict | None:
     return out
 
 
+TEMPLATE_FIELDS = (
+    "kind", "roughness", "ior", "alpha", "specular", "color", "tint", "texture", "bump_map", "roughness_map", "medium", "booster_class",
+)  # fmt: skip
+
+
 def material_rand(rng: np.random.Generator, template: dict, where: str = "material") -> Material:
     """Sample one concrete Material from a template."""
     t = dict(template)
@@ -171,7 +176,13 @@ def material_rand(rng: np.random.Generator, template: dict, where: str = "materi
     if "booster_class" in t:
         data["booster_class"] = t.pop("booster_class")
     if t:
-        raise SchemaError(f"{where}: unknown field {sorted(t)[0]!r}")
+        import difflib
+
+        field = sorted(t)[0]
+        close = difflib.get_close_matches(field, list(TEMPLATE_FIELDS), 1)
+        raise SchemaError(
+            f"{where}: unknown field {field!r}" + (f"; did you mean {close[0]!r}?" if close else f" (fields: {', '.join(TEMPLATE_FIELDS)})")
+        )
     return from_dict(Material, data, where)
 
 

@@ -8,6 +8,8 @@ without it is developed as before: no white balance, clip and sRGB-encode.
 
 from __future__ import annotations
 
+import logging
+
 import numpy as np
 
 from clearstereo import seeds
@@ -22,6 +24,12 @@ AUTO_EXPOSURE_TARGET = {"srgb": 0.9, "filmic": 1.6}
 MID_GREY, CENTRE_SIGMA = 0.18, 0.5  # metered exposure: the mean brought to 18 % grey; the centre weight's width
 METERED_RANGE = (1e-4, 1e4)  # the renderers' radiance has no fixed scale: only a black image is out of range
 MAX_GAIN = 16.0  # a sensor's gain range above its base (ISO 100 to 1600): a darker scene stays darker
+# A fixed exposure that leaves more than this share of the left view near white (every channel within an eighth
+# of white: a filmic shoulder washes out before it clips) or near black (every channel under 1/32 of white) is
+# named once a process: "metered" or "auto" would have exposed it.
+BADLY_EXPOSED_SHARE = 0.5
+log = logging.getLogger("clearstereo.render")
+_warned: set[str] = set()
 
 
 def settings(scene: Scene) -> dict:
@@ -142,6 +150,9 @@ def develop(
             lin = apply_sensor(lin, sensor, rng)
         display = filmic(lin) if s["tone"] == "filmic" else np.clip(lin, 0.0, 1.0)
         out[view] = np.floor(linear_to_srgb(display) * 255.0 + 0.5).astype(np.uint8)
+    setting = scene.info.get("exposure", 1.0)
+    if metered is None and setting not in ("auto", "metered"):
+        _warn_fixed_exposure(float(setting), out["left"])
     record = {"exposure": exposure, "white_balance": {"mode": s["white_balance"], "gains": [round(float(g), 6) for g in gains]}}
     ev = (scene.info.get("camera") or {}).get("exposure_ev")
     if ev is not None:
@@ -149,6 +160,24 @@ def develop(
     record["tone"] = s["tone"]
     record["sensor"] = sensor
     return out, record
+
+
+def _warn_fixed_exposure(factor: float, left8: np.ndarray) -> None:
+    """A fixed camera.exposure is a plain factor on the renderer's linear radiance (1 = as rendered, 2 = one stop
+    brighter): with no metering nothing keeps the image in range, so say when most of it is clipped or crushed."""
+    washed = float((left8 >= 224).all(axis=-1).mean())
+    crushed = float((left8 <= 8).all(axis=-1).mean())
+    for share, what, way in ((washed, "washed out (near white)", "lower"), (crushed, "crushed (near black)", "higher")):
+        if share > BADLY_EXPOSED_SHARE and what not in _warned:
+            _warned.add(what)
+            log.warning(
+                "camera.exposure %g (a factor on the linear render: 1 = as rendered, 2 = one stop brighter) leaves "
+                "%.0f %% of the left view %s: try a %s factor, or exposure: metered (a camera's metering) or auto",
+                factor,
+                100 * share,
+                what,
+                way,
+            )
 
 
 def sensor_at(sensor: dict | None, exposure: float) -> dict | None:

@@ -112,7 +112,7 @@ def load_study(path: str | Path) -> tuple[StudyConfig, Path]:
         if not arm.data:
             raise SchemaError(f"{at}: data: give at least one dataset (KIND=NAME[:WEIGHT])")
         for spec in arm.data:
-            _check_spec(spec, f"{at}: data")
+            _check_spec(spec, f"{at}: data", list(cfg.data), base)
         for item in arm.set:
             key = item.partition("=")[0]
             if key in BUDGET_FIELDS or key in ("augment.crop", "augment", "init", "data", "seed"):
@@ -141,7 +141,7 @@ def load_study(path: str | Path) -> tuple[StudyConfig, Path]:
             seen.append(node)
             node = init_arm(arms[node])
     for spec in cfg.evaluate:
-        _check_spec(spec, f"{path}: evaluate")
+        _check_spec(spec, f"{path}: evaluate", list(cfg.data), base)
         if split_spec(spec)[2] is not None:
             raise SchemaError(f"{path}: evaluate {spec!r}: a held-out set takes no weight")
     for name, entry in cfg.data.items():
@@ -158,7 +158,18 @@ def load_study(path: str | Path) -> tuple[StudyConfig, Path]:
     return cfg, base
 
 
-def _check_spec(spec: str, where: str) -> None:
+def _check_spec(spec: str, where: str, names=(), base: Path | None = None) -> None:
     parts = split_spec(spec)
     if parts is None or not parts[0] or not parts[1]:
         raise SchemaError(f"{where} {spec!r}: expected KIND=NAME[:WEIGHT] (NAME a data entry or a folder)")
+    name = parts[1]
+    if base is not None and name not in names:
+        folder = Path(name).expanduser()
+        if not (folder if folder.is_absolute() else base / folder).is_dir():
+            import difflib
+
+            close = difflib.get_close_matches(name, list(names), 1)
+            hint = f"; did you mean {close[0]}?" if close else ""
+            raise SchemaError(
+                f"{where} {spec!r}: {name} is not a data set of this study ({', '.join(names) or 'it names none'}) nor a folder{hint}"
+            )

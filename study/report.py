@@ -129,6 +129,9 @@ def markdown(study, summary: dict, timings: dict) -> str:
     return "\n".join(lines)
 
 
+SEED_STYLES = ("-", "--", ":", "-.")  # an arm's seeds told apart in the learning curves
+
+
 def error_plot(summary_set: dict, metric: str, arms: list[str], title: str):
     """Grouped bars: a group per region, a bar per arm at its mean over seeds, error bars of its seed sd."""
     from clearstereo import figures
@@ -173,12 +176,21 @@ def learning_curves(study):
             v = np.array([r[key] for r in rows], dtype=float)
             w = max(1, len(v) // 8)  # batches of a few crops swing by 10x: a wide window shows the trend
             smooth = np.convolve(v, np.ones(w) / w, mode="valid")
-            label = run.arm.name if run.seed == min(s.seed for s in study.runs if s.arm is run.arm) else None
-            ax.plot(steps[w - 1 :], smooth, color=colours[run.arm.name], alpha=0.8, lw=1.2, label=label)
+            seeds = sorted(s.seed for s in study.runs if s.arm is run.arm)
+            style = SEED_STYLES[seeds.index(run.seed) % len(SEED_STYLES)]
+            ax.plot(
+                steps[w - 1 :],
+                smooth,
+                color=colours[run.arm.name],
+                alpha=0.8,
+                lw=1.2,
+                linestyle=style,
+                label=f"{run.arm.name} seed {run.seed}",
+            )
     for ax, key in zip(axes, ("training loss", "training EPE (px)")):
         ax.set(xlabel="step (a fine-tuning arm continues its init arm's steps)", ylabel=key, yscale="log")
-        ax.legend(fontsize=8)
-    fig.suptitle("learning curves: every run, a line per seed")
+        ax.legend(fontsize=7, ncol=2)
+    fig.suptitle("learning curves: a colour per arm, a line style per seed")
     fig.tight_layout()
     return fig
 

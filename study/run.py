@@ -28,8 +28,11 @@ from clearstereo.schema import SchemaError, differences, to_dict
 from clearstereo.study.config import Arm, StudyConfig, arm_seeds, init_arm
 from clearstereo.training.config import split_spec
 
+# What a study's folder holds (the layout above): anything else in --out is someone else's.
+STUDY_ENTRIES = frozenset({"study_config.json", "worlds", "data", "runs", "evals", "study.json", "study.md", "plots"})
 log = logging.getLogger("clearstereo.study")
 POLL_S = 10.0  # how often a shard looks for another shard's data or run
+WAIT_LOG_S = 60.0  # how often a waiting shard says what has arrived
 
 
 class StudyError(UserError):
@@ -85,9 +88,18 @@ def shard_runs(runs: list[Run], shard: tuple[int, int]) -> list[Run]:
 
 
 class Study:
-    def __init__(self, cfg: StudyConfig, base: Path, out: str | Path, progress: bool = True):
+    def __init__(
+        self,
+        cfg: StudyConfig,
+        base: Path,
+        out: str | Path,
+        progress: bool = True,
+        study_file: str | Path = "STUDY.yaml",
+        wait_timeout: float | None = None,
+    ):
         self.cfg, self.base, self.out, self.progress = cfg, base, Path(out), progress
         self.runs = plan(cfg, self.out)
+        self.study_file, self.wait_timeout, self.shard = str(study_file), wait_timeout, (0, 1)
 
     # --- names to folders ---------------------------------------------------------------------------------
     def data_root(self, name: str) -> Path:
@@ -124,6 +136,15 @@ class Study:
 
         check_writable_dir(self.out, "--out")
         saved = self.out / "study_config.json"
+        if self.out.is_dir() and not saved.is_file():
+            if (self.out / "manifest.json").is_file():
+                raise StudyError(f"--out {self.out}: is a clearstereo dataset, not a study's folder: give a new or empty folder")
+            foreign = sorted(p.name for p in self.out.iterdir() if p.name not in STUDY_ENTRIES and not p.name.startswith("."))
+            if foreign:
+                raise StudyError(
+                    f"--out {self.out}: holds files that are not a study's ({', '.join(foreign[:3])}"
+                    f"{', ...' if len(foreign) > 3 else ''}): give a new or empty folder, or a study's folder to continue"
+                )
         if saved.is_file():
             old = read_json(saved)
             diff = differences(old, to_dict(self.cfg))
@@ -175,7 +196,12 @@ class Study:
             if s["rendered"]:
                 log.info("data %s: rendered %d pairs in %.0f s", name, s["rendered"], s["seconds"])
         for name, dcfg in self.datasets.items():  # every shard trains on whole data sets
-            self._wait(lambda n=name, c=dcfg: _dataset_complete(self.out / "data" / n, c.num_scenes), f"data {name} (other shards)")
+            root, n = self.out / "data" / name, dcfg.num_scenes
+            self._wait(lambda r=root, k=n: not _missing_samples(r, k), f"data {name}", lambda r=root, k=n: self._data_waits(r, k))
+
+    def _data_waits(self, root: Path, n: int) -> tuple[str, list[int]]:
+        missing = _missing_samples(root, n)
+        return f"{n - len(missing)} of {n} samples present", sorted({i % self.shard[1] for i in missing})
 
     def _build_kitchen(self) -> None:
         path = self.out / "worlds" / "kitchen.blend"
@@ -194,7 +220,12 @@ class Study:
         if run.done_file.is_file():
             return
         if run.parent is not None:
-            self._wait(lambda: run.parent.done_file.is_file(), f"run {run.parent.name} (another shard's)")
+            k = self.runs.index(run.parent)
+            self._wait(
+                lambda: run.parent.done_file.is_file(),
+                f"run {run.parent.name}",
+                lambda: ("not finished", [k % self.shard[1]]),
+            )
         tcfg = self.train_config(run)
         resume = (run.folder / "checkpoints" / "trainer_state.pt").is_file()
         log.info("train %s: %d steps from %s%s", run.name, run.steps, tcfg.init or "random weights", " (resuming)" if resume else "")
@@ -235,25 +266,42 @@ class Study:
     def eval_file(self, run: Run) -> Path:
         return self.out / "evals" / run.arm.name / f"seed{run.seed}.json"
 
-    def _wait(self, ready, what: str) -> None:
+    def _wait(self, ready, what: str, state) -> None:
+        """Wait for another shard's work, saying what is awaited, which shard makes it and how to run that shard;
+        a line a minute with what has arrived; past --wait-timeout a StudyError (one line, exit 2)."""
         if ready():
             return
-        log.info("waiting for %s", what)
+        have, shards = state()
+        commands = "; ".join(f"clearstereo study {self.study_file} --out {self.out} --shard {k}/{self.shard[1]}" for k in shards)
+        log.info("waiting for %s (%s), made by shard %s: if it is not running, run %s", what, have, ", ".join(map(str, shards)), commands)
+        t0 = last = time.monotonic()
         while not ready():
-            time.sleep(POLL_S)
+            now = time.monotonic()
+            if self.wait_timeout is not None and now - t0 >= self.wait_timeout:
+                have, shards = state()
+                raise StudyError(
+                    f"waited {self.wait_timeout:g} s for {what} ({have}) from shard {', '.join(map(str, shards))}: "
+                    f"run {commands}, then this shard again"
+                )
+            if now - last >= WAIT_LOG_S:
+                last = now
+                log.info("still waiting for %s: %s after %.0f min", what, state()[0], (now - t0) / 60)
+            time.sleep(POLL_S if self.wait_timeout is None else max(0.05, min(POLL_S, self.wait_timeout / 20)))
 
     def finished(self) -> bool:
         return all(self.eval_file(r).is_file() for r in self.runs)
 
 
-def _dataset_complete(root: Path, n: int) -> bool:
+def _missing_samples(root: Path, n: int) -> list[int]:
     from clearstereo.dataset.manifest import is_complete
     from clearstereo.sample_format import sample_dir
 
-    return all(is_complete(sample_dir(root, i)) for i in range(n))
+    return [i for i in range(n) if not is_complete(sample_dir(root, i))]
 
 
-def run_study(path: str | Path, out: str | Path, shard: tuple[int, int] = (0, 1), progress: bool = True) -> dict:
+def run_study(
+    path: str | Path, out: str | Path, shard: tuple[int, int] = (0, 1), progress: bool = True, wait_timeout: float | None = None
+) -> dict:
     """Run (or continue) the study in `path` in folder `out`; returns {"report": the files written or None,
     "runs": this shard's run count, "seconds"}."""
     from clearstereo.study.config import load_study
@@ -261,7 +309,8 @@ def run_study(path: str | Path, out: str | Path, shard: tuple[int, int] = (0, 1)
 
     t0 = time.perf_counter()
     cfg, base = load_study(path)
-    study = Study(cfg, base, out, progress)
+    study = Study(cfg, base, out, progress, study_file=path, wait_timeout=wait_timeout)
+    study.shard = shard
     study.check()
     study.out.mkdir(parents=True, exist_ok=True)
     write_json(study.out / "study_config.json", to_dict(cfg))

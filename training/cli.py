@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import logging
 import sys
+from pathlib import Path
 
 from clearstereo.errors import UserError
 
@@ -64,6 +65,8 @@ def cmd_evaluate(args) -> int:
     # Outputs are checked before the (long) evaluation, so its results cannot be lost at the end.
     if args.out:
         check_writable_file(args.out, "--out")
+        if Path(args.out).suffix.lower() != ".json":
+            raise UserError(f"--out {args.out}: the results are written as JSON: give a name ending in .json")
     if args.save_predictions:
         check_writable_dir(args.save_predictions, "--save-predictions")
     sets = [EvalSet(spec, resolution=args.resolution, limit=args.limit, save_dir=args.save_predictions) for spec in specs]
@@ -81,8 +84,6 @@ def cmd_evaluate(args) -> int:
 
 
 def cmd_compare(args) -> int:
-    from pathlib import Path
-
     from clearstereo.fileio import check_writable_dir, read_json
     from clearstereo.training.evaluation.charts import compare_charts
     from clearstereo.training.evaluation.tables import compare_table
@@ -170,7 +171,7 @@ def add_parsers(sub, formatter) -> None:
         "--regions",
         nargs="+",
         metavar="PATTERN",
-        help="only these regions (names or patterns: 'first/class*' 'All'; default: every region with pixels)",
+        help="only these regions (names or patterns: 'first/All' 'first/class*' 'behind/*'; default: every region with pixels)",
     )
     c.add_argument("--out", help="folder for one bar chart per dataset and metric (compare_DATASET_METRIC.png; default: none written)")
     c.set_defaults(fn=cmd_compare)

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import logging
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 import torch
@@ -35,6 +36,9 @@ def parse_spec(text: str, where: str = "--data", weighted: bool = True) -> DataS
         example = "clearstereo=out/demo:0.5" if weighted else "clearstereo=out/demo"
         raise LayoutError(f"{where} {text!r}: expected KIND=PATH{'[:WEIGHT]' if weighted else ''}, e.g. {example}")
     kind, root, weight_text = parts
+    head, colon, tail = root.rpartition(":")
+    if weighted and colon and weight_text is None and not Path(root).expanduser().exists():
+        raise LayoutError(f"{where} {text!r}: the text after ':' is the weight, a number > 0 (got {tail!r}), e.g. {kind}={head}:0.5")
     if weight_text is not None and not weighted:
         raise LayoutError(f"{where} {text!r}: a held-out set takes no weight (give KIND=PATH; weights mix training data)")
     weight = 1.0 if weight_text is None else float(weight_text)
@@ -54,6 +58,9 @@ class MixtureStream(torch.utils.data.Dataset):
         self.p = w / w.sum()
         self.aug, self.seed, self.skip_bad = augment_cfg, int(seed), skip_bad
         self.summary = [f"data: {s.kind} {s.root} ({_count(d)}, weight {s.weight:.3g})" for s, d in zip(specs, self.datasets)]
+        if augment_cfg is not None:
+            for s, d in zip(specs, self.datasets):
+                _warn_small_images(s, d, augment_cfg.crop)
 
     def __len__(self) -> int:  # a stream: the sampler decides how far it goes
         return 2**62
@@ -86,6 +93,25 @@ class MixtureStream(torch.utils.data.Dataset):
             "valid": torch.from_numpy(np.ascontiguousarray(sample["valid"]))[None],
             "skipped": skipped,
         }
+
+
+def _warn_small_images(spec: DataSpec, d: StereoDataset, crop: tuple[int, int]) -> None:
+    """A crop larger than a dataset's images trains on upscaled images (the crop must fit): say so, once."""
+    try:
+        h, w = d[0]["left"].shape[:2]
+    except (SampleError, IndexError, KeyError):
+        return  # the stream says what is wrong with it when it reads it
+    if crop[0] > h or crop[1] > w:
+        log.warning(
+            "augment.crop %dx%d (H x W) is larger than the images of %s (%dx%d): every sample is upscaled %.1fx to fit; "
+            "give --set augment.crop=[H,W] below the images' size (multiples of 8)",
+            crop[0],
+            crop[1],
+            spec.root,
+            h,
+            w,
+            max((crop[0] + 8) / h, (crop[1] + 8) / w),
+        )
 
 
 def _count(d: StereoDataset) -> str:

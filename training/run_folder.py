@@ -19,7 +19,14 @@ class RunFolderError(UserError):
 
 
 RUN_FILES = ("checkpoints", "train.jsonl", "val.jsonl", "config.json", "tb")
-NO_STEP = "(no step taken)"  # marks a held run that never saved a checkpoint: it is replaced, not refused
+NO_STEP = "(no checkpoint saved)"  # marks a held run that never saved a checkpoint: it is replaced, not refused
+
+
+def _logged_steps(path: Path) -> int:
+    try:
+        return sum(1 for line in path.read_text().splitlines() if line.strip())
+    except OSError:
+        return 0
 
 
 def check_run_folder(out: Path, resume: bool, overwrite: bool) -> list[str]:
@@ -29,7 +36,9 @@ def check_run_folder(out: Path, resume: bool, overwrite: bool) -> list[str]:
         raise RunFolderError("give either --resume or --overwrite, not both")
     held = [name for name in RUN_FILES if (out / name).exists()]
     if held and not resume and not any((out / "checkpoints").glob("*.pt*")):
-        log.info("%s holds a run that never took a step (%s): starting it again", out, ", ".join(held))
+        logged = _logged_steps(out / "train.jsonl")
+        took = f"it logged {logged} step{'s' if logged != 1 else ''}, " if logged else ""
+        log.info("%s holds a run that never saved a checkpoint (%s%s): starting it again", out, took, ", ".join(held))
         return [*held, NO_STEP]
     if resume and not (out / "checkpoints" / "trainer_state.pt").is_file():
         raise RunFolderError(

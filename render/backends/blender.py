@@ -209,7 +209,8 @@ class BlenderBackend:
             prefs.compute_device_type = self.device.upper()
         except TypeError:
             raise BackendUnavailable(f"--device {self.device}: this Blender build has no {self.device.upper()} support") from None
-        prefs.get_devices()
+        with quiet_stdout(stderr=True):  # "CUEW/HIPEW initialization failed" on a machine without those libraries
+            prefs.get_devices()
         if not any(d.type == self.device.upper() for d in prefs.devices):
             raise BackendUnavailable(f"--device {self.device}: Cycles finds no {self.device.upper()} device here (use --device cpu)")
 
@@ -219,7 +220,8 @@ class BlenderBackend:
             return
         prefs = self.bpy.context.preferences.addons["cycles"].preferences
         prefs.compute_device_type = self.device.upper()  # CUDA | OPTIX
-        prefs.get_devices()
+        with quiet_stdout(stderr=True):
+            prefs.get_devices()
         for d in prefs.devices:
             d.use = d.type == self.device.upper()
         c.device = "GPU"

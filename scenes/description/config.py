@@ -62,7 +62,8 @@ class CameraConfig:
     height: Range = (0.1, 0.6)  # room table_side: eye above the support top, metres
     pitch_deg: Range = (5.0, 40.0)  # room table_side: looking down by this much
     fill: Range = (0.5, 0.9)  # room table_side: share of the image width the objects' cluster spans
-    # Image scale before the sRGB encoding: a number; "auto" (per scene, from the left view: the 99th
+    # Image scale before the sRGB encoding: a number (a plain factor on the renderer's linear radiance: 1 = as
+    # rendered, 2 = one stop brighter; a warning says when it clips or crushes most of the frame); "auto" (per scene, from the left view: the 99th
     # percentile of its brightest channel maps to 0.9, exposed for the highlights); or "metered" (what a
     # camera's automatic metering chooses: the centre-weighted mean of the left view's linear luminance brought
     # to mid-grey, 0.18, then shifted by an offset in EV drawn per scene from `exposure_ev`). Both views get the

@@ -166,6 +166,8 @@ def scene_rand(seed: np.random.SeedSequence, cfg: SceneConfig, library: dict[str
     camera = _camera_processing(seed, cfg)
     if camera is not None:
         b.info["camera"] = camera
+    if "exposure" not in b.info and cfg.camera.exposure != 1.0:  # every layout develops as asked (room's own above)
+        b.info["exposure"] = cfg.camera.exposure
     entropy = seed.entropy if isinstance(seed.entropy, int) else [int(v) for v in seed.entropy]
     info = {"layout": cfg.layout, "sampler_version": SAMPLER_VERSION, "seed_entropy": entropy, **b.info}
     scene = Scene(rig=rig, objects=b.objects, materials=b.materials, environment=env, lights=b.lights, info=info)

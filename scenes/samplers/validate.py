@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import difflib
+
 from clearstereo.fileio import user_folder_files
 from clearstereo.registry import resolve
 from clearstereo.scenes.description.config import SceneConfig
@@ -28,7 +30,9 @@ def validate(cfg: SceneConfig, library: dict[str, dict]) -> None:
         weights = getattr(cfg.materials, role)
         for name, w in weights.items():
             if name not in library:
-                raise SchemaError(f"scene.materials.{role}.{name}: no such material template (known: {', '.join(sorted(library))})")
+                close = difflib.get_close_matches(name, list(library), 1)
+                hint = f"did you mean {close[0]}? " if close else ""
+                raise SchemaError(f"scene.materials.{role}.{name}: no such material template ({hint}known: {', '.join(sorted(library))})")
             if w < 0:
                 raise SchemaError(f"scene.materials.{role}.{name}: weight must be >= 0, got {w}")
         if not any(w > 0 for w in weights.values()):

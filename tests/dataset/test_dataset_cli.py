@@ -211,7 +211,7 @@ def test_resuming_with_another_config_is_refused(tiny_dataset):
     assert res.returncode == 2 and "another config" in res.stderr
     same = ["--preset", "tiny", "--seed", 7, "--spp", 8, "--quiet"]  # as the fixture made it
     res = run_cli("render", *same, "--out", tiny_dataset, "--num-scenes", 4, "--set", "scene.objects.count=[1,2]")
-    assert res.returncode == 2 and "(differs in: scene.objects.count)" in res.stderr  # the field, not just "scene"
+    assert res.returncode == 2 and "(differs in: scene.objects.count;" in res.stderr  # the field, not just "scene"
 
 
 def test_a_dataset_written_before_a_new_option_still_resumes(tiny_dataset, tmp_path):

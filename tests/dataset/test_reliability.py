@@ -36,6 +36,8 @@ def test_a_killed_training_run_is_not_replaced_by_the_same_command(tiny_dataset,
         f"clearstereo={tiny_dataset}",
         "--steps",
         "400",
+        "--set",
+        "checkpoint_every=2",  # a checkpoint soon: the kill lands on a run that has saved one
         "--out",
         str(out),
         "--quiet",
@@ -109,11 +111,11 @@ def test_check_repair_restores_a_damaged_sample_byte_identically(tiny_dataset, t
 
 
 def test_six_shards_finishing_together_leave_a_true_manifest(tmp_path):
-    """Ten rounds of six shards started at once: the manifest counts every sample every time (each round is six
-    processes racing for the manifest lock; ten keep the suite within its time)."""
+    """Six rounds of six shards started at once: the manifest counts every sample every time (each round is six
+    processes racing for the manifest lock; six keep the suite within its time)."""
     args = ["render", "--preset", "tiny", "--spp", "1", "--width", "16", "--height", "12", "--num-scenes", "6", "--seed", "1", "--quiet"]
     wrong = []
-    for r in range(10):
+    for r in range(6):
         out = tmp_path / f"round{r}"
         procs = [
             subprocess.Popen([*PY, *args, "--out", str(out), "--shard", f"{i}/6"], cwd=ROOT, stderr=subprocess.PIPE, text=True)

@@ -7,7 +7,6 @@ import shlex
 import shutil
 import subprocess
 import sys
-from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 import pytest
@@ -15,6 +14,7 @@ from conftest import ROOT, evaluate_cli, train_cli
 from PIL import Image
 
 TINY_TRAIN = ROOT / "configs" / "tiny.yaml"
+TINY_STUDY = ROOT / "configs" / "study_tiny.yaml"
 
 
 def snapshot(*roots):
@@ -59,6 +59,7 @@ def world(tiny_dataset, tmp_path_factory):
     rng = np.random.default_rng(0)
     for name, size in (("a.png", (32, 64)), ("b.png", (32, 60))):
         Image.fromarray(rng.integers(0, 255, (*size, 3), dtype=np.uint8)).save(w / name)
+    shutil.copy(w / "a.png", w / "a2.png")  # a right view that is another file (the same file twice is refused)
     (w / "lefts").mkdir()
     (w / "rights").mkdir()
     for k in range(2):
@@ -71,6 +72,19 @@ def world(tiny_dataset, tmp_path_factory):
     (w / "badfield.yaml").write_text("preset: room\nscene:\n  lights:\n    lamps: many\n")
     assert evaluate_cli(run / "checkpoints" / "model_0000001.pth", ds, run / "r.json", w / "preds").returncode == 0
     shutil.rmtree(w / "preds")
+    (w / "dupkeys.yaml").write_text("preset: tiny\nspp: 0\nspp: 4\n")
+    (w / "dupkeys_train.yaml").write_text("lr: 0.1\nsteps: 2\nlr: 0.2\n")
+    (w / "dupkeys_study.yaml").write_text("seeds: [0]\nseeds: [1]\n")
+    (w / "mislib.yaml").write_text("mine: {kind: dielectric, roughnes: 0.1}\n")
+    (w / "mono.yaml").write_text("model: {mono_encoder: vitz}\n")
+    (w / "typo_study.yaml").write_text(
+        "train: TRAIN\nbudget: {steps: 1, crop: [32, 64], batch_size: 1}\ndata:\n  opaque: {path: ds}\n  heldout: {path: ds}\n"
+        "arms:\n  - {name: control, data: [clearstereo=opaque]}\n  - {name: glass, data: [clearstereo=opaqe]}\ncontrol: control\nevaluate: [clearstereo=heldout]\n".replace(
+            "TRAIN", str(TINY_TRAIN)
+        )
+    )
+    (w / "notastudy").mkdir()
+    (w / "notastudy" / "thesis.tex").write_text("mine\n")
     (w / "dup").mkdir()  # two left images whose outputs would share one name (x.pfm)
     shutil.copy(w / "a.png", w / "dup" / "x.png")
     Image.open(w / "a.png").save(w / "dup" / "x.jpg")
@@ -131,11 +145,15 @@ CASES = [
     ("render --preset tiny --out {w}/o --shard half", "--shard 'half'"),
     ("render --preset tiny --out {w}/o --workers 0", "--workers: expected >= 1"),
     ("render --preset tiny --out {w}/o --spp 0", "--spp 0: expected >= 1"),
-    ("render --preset tiny --out {w}/o --num-scenes -1", "--num-scenes -1: expected >= 0"),
+    ("render --preset tiny --out {w}/o --num-scenes -1", "--num-scenes -1: expected >= 1"),
+    ("render --preset tiny --out {w}/o --num-scenes 0", "--num-scenes 0: expected >= 1 sample"),
     ("render --preset tiny --out {w}/o --set spp=4 --spp 8", "--spp 8 and --set spp=4 disagree"),
     ("render --preset tiny --out {w}/file.txt", "exists and is not a folder"),
     ("render --preset tiny --out {w}/file.txt/sub", "cannot write there"),
-    ("render --preset tiny --out {w}/ds --num-scenes 4 --seed 8 --spp 8", "another config (differs in: seed)"),
+    (
+        "render --preset tiny --out {w}/ds --num-scenes 4 --seed 8 --spp 8",
+        "another config (differs in: seed; seed: 7 in the dataset, 8 now); pass --seed 7 to go on",
+    ),
     ("render --preset tiny --config {w}/unknown.yaml --out {w}/o", "either --preset or --config"),
     # preview, check, export-blend
     ("preview {w}/notasample", "not a clearstereo dataset"),
@@ -178,12 +196,12 @@ CASES = [
     # predict
     ("predict --checkpoint {w}/m.pth --left {w}/nothing.png --right {w}/a.png --out {w}/d.pfm", "--left"),
     ("predict --checkpoint {w}/m.pth --left {w}/a.png --right {w}/b.png --out {w}/d.pfm", "a pair must have one size"),
-    ("predict --checkpoint {w}/m.pth --left {w}/a.png --right {w}/a.png --out {w}/d.pfm --iters 0", "--iters: expected >= 1"),
-    ("predict --checkpoint {w}/m.pth --left {w}/a.png --right {w}/a.png --out {w}/d.pfm --device cuda", "no CUDA device"),
+    ("predict --checkpoint {w}/m.pth --left {w}/a.png --right {w}/a2.png --out {w}/d.pfm --iters 0", "--iters: expected >= 1"),
+    ("predict --checkpoint {w}/m.pth --left {w}/a.png --right {w}/a2.png --out {w}/d.pfm --device cuda", "no CUDA device"),
     ("predict --checkpoint {w}/m.pth --left {w}/lefts --right {w}/rights --out {w}/preds", "--left gives 2 images and --right 1"),
     ("predict --checkpoint {w}/m.pth --left {w}/lefts --right {w}/lefts --out {w}/d.pfm", "need an output folder"),
     ("predict --checkpoint {w}/m.pth --left {w}/a.png --right {w}/a.png --out {w}/file.txt/d.pfm", "cannot write there"),
-    ("predict --checkpoint {w}/file.txt --left {w}/a.png --right {w}/a.png --out {w}/d.pfm", "a text file, not a PyTorch checkpoint"),
+    ("predict --checkpoint {w}/file.txt --left {w}/a.png --right {w}/a2.png --out {w}/d.pfm", "a text file, not a PyTorch checkpoint"),
     # what a new user hit (issue 17)
     ("render --preset tiny --out {w}/o --seed -1", "--seed -1: expected an integer >= 0"),
     ("render --preset tiny --out {w}/o --set seed=-5", "--set seed=-5: expected an integer >= 0"),
@@ -221,6 +239,47 @@ CASES = [
     ("evaluate --checkpoint {w}/a.png --dataset clearstereo={w}/ds", "a PNG image, not a PyTorch checkpoint"),
     ("predict --checkpoint {w}/m.pth --left {w}/a.png --right {w}/a.png --out {w}/a_disp.png", "the disparity of one pair is a .pfm file"),
     ("predict --checkpoint {w}/m.pth --left {w}/dup --right {w}/dup --out {w}/preds", "would both be written as"),
+    # what a new user hit, part three (issue 45)
+    ("predict --checkpoint {w}/m.pth --left {w}/a.png --right {w}/a.png --out {w}/d.pfm", "--left and --right both give"),
+    (
+        "predict --checkpoint {w}/m.pth --left {w}/ds/scenes/000000/class_left.png --right {w}/a.png --out {w}/d.pfm",
+        "is a label map of a clearstereo sample",
+    ),
+    ("predict --checkpoint {w}/m.pth --left {w}/a.png --right {w}/a2.png --out {w}/d.pfm --png {w}/x.jpg", "give a name ending in .png"),
+    ("predict --checkpoint {w}/m.pth --left {w}/a.png --right {w}/a2.png --out {w}/d.pfm --range 5,1", "--range '5,1': expected LO < HI"),
+    ("evaluate --checkpoint {w}/m.pth --dataset clearstereo={w}/ds --out {w}/x.txt", "give a name ending in .json"),
+    (
+        "study {w}/typo_study.yaml --out {w}/st",
+        "opaqe is not a data set of this study (opaque, heldout) nor a folder; did you mean opaque?",
+    ),
+    ("study {w}/dupkeys_study.yaml --out {w}/st", "key 'seeds' given twice in one mapping (lines 1 and 2)"),
+    (f"study {TINY_STUDY} --out {{w}}/ds", "is a clearstereo dataset, not a study's folder"),
+    (f"study {TINY_STUDY} --out {{w}}/notastudy", "holds files that are not a study's (thesis.tex)"),
+    (f"study {TINY_STUDY} --out {{w}}/st --wait-timeout 0", "--wait-timeout 0: expected seconds > 0"),
+    ("compare {w}/run/r.json --regions All", "--regions All: matches no region; did you mean first/All"),
+    ("compare {w}/run/r.json --regions 'frist/*'", "did you mean first/*"),
+    ("render --preset tiny --out {w}/ds --num-scenes 4 --seed 7 --spp 4", "spp: 8 in the dataset, 4 now); pass --spp 8 to go on with it"),
+    (
+        "render --preset tiny --out {w}/ds --num-scenes 4 --seed 7 --spp 8 --width 32",
+        "scene.width: 64 in the dataset, 32 now); pass --width 64",
+    ),
+    ("render --preset tabletop --out {w}/ds --num-scenes 4", "it was made with --preset tiny, this run uses tabletop"),
+    ("train --config TINY --data clearstereo={w}/ds:abc --out {w}/o", "the text after ':' is the weight, a number > 0 (got 'abc')"),
+    ("render --config {w}/dupkeys.yaml --out {w}/o", "dupkeys.yaml: key 'spp' given twice in one mapping (lines 2 and 3)"),
+    ("train --config {w}/dupkeys_train.yaml --data clearstereo={w}/ds --out {w}/o", "key 'lr' given twice"),
+    ("render --preset tiny --out {w}/o --verbose", "--verbose goes before the subcommand: clearstereo --verbose render"),
+    (
+        "render --preset tiny --out {w}/o --set scene.materials.library=[{w}/mislib.yaml]",
+        "unknown field 'roughnes'; did you mean 'roughness'?",
+    ),
+    (
+        "render --preset tiny --out {w}/o --set scene.materials.glass='{clear_glas: 1}'",
+        "no such material template (did you mean clear_glass?",
+    ),
+    ("render --preset tiny --out {w}/o --set spp=0", "--set spp=0: expected >= 1 samples per pixel, got 0"),
+    ("render --preset tiny --out {w}/o --set max_depth=0", "--set max_depth=0: expected >= 1 light-path bounces, got 0"),
+    ("train --config {w}/mono.yaml --data clearstereo={w}/ds --out {w}/o", "expected one of 'vitl', 'vitb', 'vits' or null, got 'vitz'"),
+    ("preview {w}/ds --illumination 2", "--illumination 2: "),
 ]
 
 
@@ -231,11 +290,44 @@ def run(command: str, w):
     return subprocess.run([sys.executable, "-m", "clearstereo", *args], cwd=w, capture_output=True, text=True, env=env, timeout=300)
 
 
+def _main_in_a_fresh_process(args: list[str], cwd: str) -> tuple[int, str]:
+    """`clearstereo ARGS` as the console script runs it, in a process of its own forked from a server that has
+    already imported clearstereo and torch (the interpreter's start-up and torch's import, 2-3 s a command, are
+    what the corpus would otherwise spend its time on); its exit code and what it wrote to stderr."""
+    import tempfile
+    import traceback
+
+    os.chdir(cwd)
+    with tempfile.TemporaryFile("w+") as err:
+        os.dup2(err.fileno(), 2)
+        sys.stderr = open(2, "w", closefd=False)
+        try:
+            from clearstereo.cli import main
+
+            rc = main(args)
+        except SystemExit as e:
+            rc = e.code if isinstance(e.code, int) else 1
+        except BaseException:
+            traceback.print_exc()
+            rc = 1
+        sys.stderr.flush()
+        err.seek(0)
+        return rc, err.read()
+
+
 def test_every_bad_input_is_one_line_exit_2_and_changes_nothing(world):
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+    from types import SimpleNamespace
+
     assert len(CASES) >= 40
     before = snapshot(world)
-    with ThreadPoolExecutor(2) as pool:
-        results = list(pool.map(lambda c: run(c[0], world), CASES))
+    ctx = multiprocessing.get_context("forkserver")
+    ctx.set_forkserver_preload(["torch", "clearstereo.cli", "clearstereo.dataset.generate", "clearstereo.training.trainer"])
+    argv = [[str(TINY_TRAIN) if a == "TINY" else a.replace("{w}", str(world)) for a in shlex.split(c)] for c, _ in CASES]
+    with ProcessPoolExecutor(2, mp_context=ctx, max_tasks_per_child=1) as pool:  # a fresh process a command
+        done = list(pool.map(_main_in_a_fresh_process, argv, [str(world)] * len(argv)))
+    results = [SimpleNamespace(returncode=rc, stderr=err) for rc, err in done]
     failures = []
     for (command, expected), res in zip(CASES, results):
         print(f"{command}\n    -> {res.stderr.strip()}")  # the corpus with its messages, shown with pytest -s

@@ -174,7 +174,8 @@ def test_tampered_checkpoint_is_refused(tmp_path):
     from PIL import Image
 
     Image.new("RGB", (64, 32)).save(tmp_path / "a.png")
-    res = run_cli("predict", "--checkpoint", bad, "--left", tmp_path / "a.png", "--right", tmp_path / "a.png", "--out", tmp_path / "x.pfm")
+    Image.new("RGB", (64, 32)).save(tmp_path / "a2.png")  # a right view that is another file
+    res = run_cli("predict", "--checkpoint", bad, "--left", tmp_path / "a.png", "--right", tmp_path / "a2.png", "--out", tmp_path / "x.pfm")
     assert res.returncode == 2 and "refused" in res.stderr and "Traceback" not in res.stderr
     import os
 
@@ -185,6 +186,7 @@ def test_predict_user_errors(tmp_path):
     from PIL import Image
 
     Image.new("RGB", (64, 32)).save(tmp_path / "a.png")
+    Image.new("RGB", (64, 32)).save(tmp_path / "a2.png")
     Image.new("RGB", (60, 32)).save(tmp_path / "b.png")
     model = reference_model("raftstereo")
     torch.save(model.state_dict(), tmp_path / "raft.pth")
@@ -192,13 +194,13 @@ def test_predict_user_errors(tmp_path):
     cases = [
         (["--left", tmp_path / "missing.png", "--right", tmp_path / "a.png", "--checkpoint", tmp_path / "raft.pth"], "no such file"),
         (["--left", tmp_path / "a.png", "--right", tmp_path / "b.png", "--checkpoint", tmp_path / "raft.pth"], "a pair must have one size"),
-        (["--left", tmp_path / "a.png", "--right", tmp_path / "a.png", "--checkpoint", tmp_path / "da.pth"], "not a RAFT-Stereo"),
+        (["--left", tmp_path / "a.png", "--right", tmp_path / "a2.png", "--checkpoint", tmp_path / "da.pth"], "not a RAFT-Stereo"),
         (
             [
                 "--left",
                 tmp_path / "a.png",
                 "--right",
-                tmp_path / "a.png",
+                tmp_path / "a2.png",
                 "--checkpoint",
                 tmp_path / "raft.pth",
                 "--mono-weights",

@@ -1,5 +1,6 @@
 """The room preset and what it puts in a room: liquids inside glass, compound objects, indoor materials."""
 
+import functools
 import json
 import shutil
 
@@ -280,6 +281,16 @@ def test_lamps_without_a_colour_temperature_are_white():
 
 
 def _rooms(n: int, **objects):
+    """n rooms of the room preset with these objects fields (48x27), built once a session for each ask: the
+    tests that check many rooms for different things share them."""
+    return list(_built_rooms(n, tuple(sorted((k, repr(v)) for k, v in objects.items()))))
+
+
+@functools.lru_cache(maxsize=4)
+def _built_rooms(n: int, fields: tuple):
+    import ast
+
+    objects = {k: ast.literal_eval(v) for k, v in fields}
     from clearstereo.scenes.description.config import SceneConfig
     from clearstereo.scenes.description.presets import preset
     from clearstereo.scenes.samplers.layouts import sample_seed, scene_rand
@@ -288,7 +299,7 @@ def _rooms(n: int, **objects):
     data = preset("room")
     data["objects"].update(objects)
     cfg = from_dict(SceneConfig, {**data, "width": 48, "height": 27})
-    return [scene_rand(sample_seed(3, i), cfg) for i in range(n)]
+    return tuple(scene_rand(sample_seed(3, i), cfg) for i in range(n))
 
 
 def test_the_cut_check_finds_a_frame_in_the_floor_and_passes_flush_contact():
@@ -342,7 +353,7 @@ def test_rooms_hold_together_over_50_rooms():
 
 
 def test_a_door_asked_for_always_is_placed_or_the_scene_says_why(tmp_path):
-    rooms = _rooms(16, glass_door_prob=1.0)
+    rooms = _rooms(50, glass_door_prob=1.0, occluder_prob=1.0, layered_prob=0.5)[:16]  # the cut test's rooms
     records = [s.info["room"]["glass_door"] for s in rooms]
     assert all(r["placed"] or r["why"] for r in records)
     assert 0 < sum(r["placed"] for r in records) < 16
@@ -368,7 +379,7 @@ def test_table_side_rig_frames_a_cluster_of_glass_and_nothing_floats():
     """The room default: the rig stands 0.3-1.2 m from the objects' cluster, 0.1-0.6 m above the support, looking
     down; every object rests on a support (lowest point within 1 mm of its top) and the occluder is one of them;
     transparent objects fill a large share of the frame."""
-    rooms = _rooms(50, occluder_prob=1.0)
+    rooms = _rooms(50, glass_door_prob=1.0, occluder_prob=1.0, layered_prob=0.5)  # the rooms the cut test checks
     shares, in_view, occluders = [], [], 0
     for k, scene in enumerate(rooms):
         meshes = dict(zip([o.name for o in scene.objects], scene.world_meshes()))

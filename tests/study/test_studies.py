@@ -8,6 +8,7 @@ from conftest import run_cli
 from PIL import Image
 
 from clearstereo import sample_format
+from clearstereo.colour import BAR_ROWS
 
 
 def test_stats_hold_the_numbers_they_claim(tiny_dataset, tmp_path):
@@ -62,7 +63,7 @@ def test_compare_puts_runs_side_by_side_and_maps_are_written(tiny_dataset, tmp_p
         assert res.returncode == 0, res.stderr
     maps = sorted(p.name for p in (tmp_path / "pred0" / "clearstereo").iterdir())
     assert maps == ["000000.pfm", "000000_disp.png", "000000_error.png", "000001.pfm", "000001_disp.png", "000001_error.png"]
-    err = np.asarray(Image.open(tmp_path / "pred0" / "clearstereo" / "000000_error.png"))
+    err = np.asarray(Image.open(tmp_path / "pred0" / "clearstereo" / "000000_error.png"))[:-BAR_ROWS]  # the colour bar below
     no_gt = sample_format.read(tiny_dataset / "scenes" / "000000", "disp_left") <= 0
     assert (err[no_gt] == 0).all() and err[~no_gt].any()
     res = run_cli(

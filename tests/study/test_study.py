@@ -15,7 +15,7 @@ import yaml
 from conftest import ROOT, run_cli
 
 from clearstereo.study.config import load_study
-from clearstereo.study.report import compare, region_list
+from clearstereo.study.report import compare, learning_curves, region_list
 from clearstereo.study.run import Study, plan, shard_runs
 
 TINY_TRAIN = {
@@ -121,6 +121,13 @@ def test_a_study_writes_every_row_and_plot_and_continues_after_a_kill(tmp_path, 
         ["learning_curves.png", "errors_0_heldout_epe.png", "errors_0_heldout_bad2.png", "errors_1_mid_epe.png", "errors_1_mid_bad2.png"]
     )
 
+    # the learning curves: a colour per arm, a line style per seed
+    cfg, base = load_study(study)
+    lines = {line.get_label(): line for line in learning_curves(Study(cfg, base, out)).axes[0].get_lines()}
+    one, two = lines["control seed 0"], lines["control seed 1"]
+    assert one.get_color() == two.get_color() != lines["treatment seed 0"].get_color()
+    assert one.get_linestyle() != two.get_linestyle()
+
     # every final checkpoint is a checkpoint like any other
     ckpt = out / "runs" / "treatment" / "seed0" / "checkpoints" / "model_0000003.pth"
     res = run_cli("evaluate", "--checkpoint", ckpt, "--dataset", "middlebury=" + str(tmp_path / "MiddEval3" / "trainingH"), "--quiet")
@@ -156,7 +163,7 @@ def test_a_study_writes_every_row_and_plot_and_continues_after_a_kill(tmp_path, 
         (lambda d: d["arms"][2].update(set=["steps=5"]), "steps is the study's to set"),
         (lambda d: d["arms"][1].update(seeds=[5]), None),  # fine: pre's single seed serves any seed
         (lambda d: d["arms"][0].update(seeds=[0, 1]) or d["arms"][1].update(seeds=[2]), "that arm runs seeds [0, 1], not [2]"),
-        (lambda d: d["data"]["heldout"]["render"].update(spp=0), "data.heldout.render: spp/max_depth"),
+        (lambda d: d["data"]["heldout"]["render"].update(spp=0), "data.heldout.render: spp: expected >= 1"),
         (lambda d: d["arms"][2].update(set=["lr=fast"]), "--set lr=fast: expected a number"),
         (lambda d: d["data"].update(unused={"path": "."}), "data.unused: no arm or evaluation uses it"),
     ],

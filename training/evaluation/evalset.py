@@ -109,16 +109,16 @@ ERROR_MAP_MAX_PX = 8.0  # error maps saturate here (bad-x thresholds are 1-8 px)
 
 def save_maps(stem: Path, pred: np.ndarray, gt: np.ndarray, valid: np.ndarray) -> None:
     """STEM_disp.png (the prediction, coloured over the ground truth's range) and STEM_error.png (|error|,
-    0 to 8 px, black where there is no ground truth)."""
-    from clearstereo.colour import colourise
+    0 to 8 px, black where there is no ground truth), each with a colour bar below that states its range."""
+    from clearstereo.colour import colourise, with_colour_bar
     from clearstereo.fileio import write_png
 
     v = valid & np.isfinite(gt)
     lo, hi = (float(np.percentile(gt[v], 1)), float(np.percentile(gt[v], 99))) if v.any() else (0.0, max(float(np.nanmax(pred)), 1.0))
-    write_png(
-        stem.with_name(stem.name + "_disp.png"), colourise(np.where(np.isfinite(pred), np.maximum(pred, 1e-3), 0), lo, max(hi, lo + 1e-3))
-    )
+    hi = max(hi, lo + 1e-3)
+    disp = colourise(np.where(np.isfinite(pred), np.maximum(pred, 1e-3), 0), lo, hi)
+    write_png(stem.with_name(stem.name + "_disp.png"), with_colour_bar(disp, lo, hi, "disparity px (the truth's range)"))
     err = np.where(v, np.abs(pred - np.where(v, gt, 0)), 0.0)
     img = colourise(np.minimum(err, ERROR_MAP_MAX_PX) + 1e-3, 0.0, ERROR_MAP_MAX_PX)
     img[~v] = 0
-    write_png(stem.with_name(stem.name + "_error.png"), img)
+    write_png(stem.with_name(stem.name + "_error.png"), with_colour_bar(img, 0.0, ERROR_MAP_MAX_PX, "|error| px, black = no truth"))

@@ -22,7 +22,7 @@ def compare_table(runs: dict[str, list[dict]], metric: str, patterns: list[str] 
     all_regions = sorted({reg for res in runs.values() for r in res for reg in r["summary"]}, key=region_order)
     for pat in patterns or []:
         if not any(fnmatch(reg, pat) for reg in all_regions):
-            raise ValueError(f"--regions {pat}: matches no region (there are: {', '.join(all_regions)})")
+            raise ValueError(f"--regions {pat}: matches no region; {nearest_regions(pat, all_regions)}")
     data: dict[str, dict[str, dict[str, float | None]]] = {}
     for run, results in runs.items():
         for r in results:
@@ -42,6 +42,19 @@ def compare_table(runs: dict[str, list[dict]], metric: str, patterns: list[str] 
             lines.append(f"| {region} | " + " | ".join(cells) + " |")
         lines.append("")
     return "\n".join(lines), data
+
+
+def nearest_regions(pattern: str, regions: list[str]) -> str:
+    """What to say of a --regions pattern that matches nothing: the nearest names (a bare 'All' is 'first/All',
+    'frist/*' is 'first/*'), never the whole list of some hundred regions."""
+    import difflib
+
+    surfaces = sorted({r.split("/", 1)[0] for r in regions})
+    same_name = [r for r in regions if r.split("/", 1)[-1].lower() == pattern.lower()]
+    candidates = regions + [f"{s}/*" for s in surfaces]
+    close = same_name or difflib.get_close_matches(pattern, candidates, 3, 0.5)
+    hint = f"did you mean {' or '.join(close)}? " if close else ""
+    return f"{hint}(regions are SURFACE/NAME, SURFACE one of {', '.join(surfaces)}, e.g. {regions[0] if regions else 'first/All'})"
 
 
 def markdown_table(results: list[dict]) -> str:
