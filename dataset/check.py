@@ -211,6 +211,23 @@ def consistency_problems(s: dict) -> list[str]:
     return problems
 
 
+def provenance_problems(folder: Path, meta: dict, manifest: dict) -> list[str]:
+    """Whether the sample in `folder` is the dataset's sample of that index: the index, dataset seed and preset
+    its meta.json records against the folder's name and the manifest's config (a field a sample of an older
+    version lacks is not compared)."""
+    config = manifest.get("config") or {}
+    out = []
+    if "index" in meta and f"{int(meta['index']):06d}" != Path(folder).name:
+        out.append(f"meta.json: sample {int(meta['index']):06d} of its dataset, in folder {Path(folder).name} (a copy?)")
+    if "dataset_seed" in meta and "seed" in config and meta["dataset_seed"] != config["seed"]:
+        out.append(
+            f"meta.json: made with dataset seed {meta['dataset_seed']}, the manifest's is {config['seed']} (another dataset's sample)"
+        )
+    if meta.get("preset") is not None and config.get("preset") is not None and meta["preset"] != config["preset"]:
+        out.append(f"meta.json: made with preset {meta['preset']}, the manifest's is {config['preset']} (another dataset's sample)")
+    return out
+
+
 def check_dataset(root: Path) -> dict[str, list[str]]:
     """{sample name: problems} for every bad sample, plus dataset-level problems under 'manifest.json'."""
     root = Path(root)
@@ -229,6 +246,8 @@ def check_dataset(root: Path) -> dict[str, list[str]]:
     worlds = _worlds(manifest)
     for folder in folders:
         problems, s = _read_checked(folder)
+        if not problems and manifest is not None:
+            problems = provenance_problems(folder, s["meta"], manifest)
         complete += not problems
         problems = problems or consistency_problems(s) + _world_problems(s, worlds)
         if problems:

@@ -10,6 +10,7 @@ import time
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
+from clearstereo.dataset.claims import try_claim
 from clearstereo.dataset.config import DatasetConfig, DatasetError
 from clearstereo.dataset.manifest import (
     check_compatible,
@@ -24,7 +25,7 @@ from clearstereo.dataset.sample import ASSETS
 from clearstereo.dataset.user_files import check_user_files, mirror_user_folders, with_dataset_folders
 from clearstereo.dataset.workers import die_with_parent, render_index, worker_backend, worker_render
 from clearstereo.errors import UserError
-from clearstereo.fileio import check_writable_dir, write_json
+from clearstereo.fileio import check_writable_dir, read_json, write_json
 from clearstereo.render.backends import BACKENDS, world_refusal
 from clearstereo.sample_format import sample_dir, sample_folders
 from clearstereo.schema import SchemaError, from_dict
@@ -114,24 +115,15 @@ def generate(
     except OSError as e:
         raise DatasetError(f"--out {str(out)!r}: cannot write there ({e.strerror})") from None
     mine = list(range(shard[0], cfg.num_scenes, shard[1]))
-    clean_temp(out, mine)
-    todo = [i for i in mine if overwrite or not is_complete(sample_dir(out, i))]
+    manifest_now = read_json(out / "manifest.json")
+    _clean_leftovers(out, mine)
+    todo = [i for i in mine if overwrite or not is_complete(sample_dir(out, i), manifest_now)]
     log.info("%d samples in shard %d/%d, %d already done, %d to render", len(mine), *shard, len(mine) - len(todo), len(todo))
     timings, undo = [], False
     bar = tqdm(total=len(todo), desc=f"render {out.name}", unit="pair", disable=not progress or not todo)
     try:
-        if workers <= 1:
-            for i in todo:
-                timings.append(render_index(out, effective, i, library))
-                bar.update()
-        else:
-            import multiprocessing as mp
-
-            ctx = mp.get_context("spawn")
-            with ProcessPoolExecutor(workers, mp_context=ctx, initializer=die_with_parent, initargs=(os.getpid(),)) as pool:
-                for _, t in pool.map(worker_render, [(str(out), effective, i) for i in todo]):
-                    timings.append(t)
-                    bar.update()
+        _render_claimed(out, effective, todo, library, workers, lambda i: not overwrite and is_complete(sample_dir(out, i), manifest_now),
+                        timings, bar)  # fmt: skip
     except UserError:
         undo = manifest is None and shard[1] == 1 and not sample_folders(out)  # a new dataset's first sample failed
         raise
@@ -148,21 +140,113 @@ def generate(
             _leave_as_it_was(out, before)
         else:
             try:
+                if overwrite:
+                    _drop_beyond(out, cfg.num_scenes)
                 counts = update_manifest(out)
             except OSError as e:
                 log.warning("manifest.json not updated (%s); `clearstereo check` recounts the samples", e.strerror)
                 counts = {"present": None, "expected": cfg.num_scenes}
     seconds = time.perf_counter() - t_start
     summary = {
-        "rendered": len(todo),
+        "rendered": len(timings),
         **counts,
         "seconds": round(seconds, 2),
-        "pairs_per_min": round(60 * len(todo) / seconds, 2) if todo else 0.0,
+        "pairs_per_min": round(60 * len(timings) / seconds, 2) if timings else 0.0,
         "out": str(out),
     }
     if timings:
         summary["mean_timings_s"] = {k: round(sum(t.get(k, 0.0) for t in timings) / len(timings), 4) for k in timings[0]}
     return summary
+
+
+CLAIM_POLL_S = 2.0  # how often a run looks again at samples another run is rendering
+
+
+def _render_claimed(out: Path, cfg: DatasetConfig, todo: list[int], library, workers: int, done, timings: list, bar) -> None:
+    """Render `todo`, each sample under its claim (dataset.claims), at most `workers` at a time: a sample
+    another run has claimed is left to it and looked at again once this run has nothing else to do; rendered
+    there meanwhile (`done(i)`), it is dropped; its claimant dead, it is taken over. Leftovers of a killed run are
+    cleaned per sample once it is claimed (never another live run's temp folder)."""
+    import collections
+    from concurrent.futures import FIRST_COMPLETED, wait
+
+    queue, deferred, in_flight = collections.deque(todo), [], {}
+    pool = None
+    if workers > 1:
+        import multiprocessing as mp
+
+        pool = ProcessPoolExecutor(workers, mp_context=mp.get_context("spawn"), initializer=die_with_parent, initargs=(os.getpid(),))
+    said = False
+    try:
+        while queue or in_flight or deferred:
+            while queue and len(in_flight) < max(1, workers):
+                i = queue.popleft()
+                claim = try_claim(out, i)
+                if claim is None:
+                    deferred.append(i)
+                    continue
+                clean_temp(out, [i])
+                if done(i):  # another run finished it between our look and our claim
+                    claim.release()
+                    bar.total -= 1
+                    continue
+                if pool is None:
+                    try:
+                        timings.append(render_index(out, cfg, i, library))
+                    finally:
+                        claim.release()
+                    bar.update()
+                else:
+                    in_flight[pool.submit(worker_render, (str(out), cfg, i))] = claim
+            if in_flight:
+                finished, _ = wait(in_flight, return_when=FIRST_COMPLETED)
+                for f in finished:
+                    in_flight.pop(f).release()
+                    timings.append(f.result()[1])
+                    bar.update()
+            elif deferred:
+                if not said:
+                    log.info(
+                        "%d samples are being rendered by another run into this folder: waiting for them (taken over if it stops)",
+                        len(deferred),
+                    )
+                    said = True
+                time.sleep(CLAIM_POLL_S)
+                left = [i for i in deferred if not done(i)]
+                bar.total -= len(deferred) - len(left)
+                queue.extend(left)
+                deferred = []
+    finally:
+        for claim in in_flight.values():
+            claim.release()
+        if pool is not None:
+            pool.shutdown(wait=True, cancel_futures=True)
+
+
+def _clean_leftovers(out: Path, indices: list[int]) -> None:
+    """What killed runs left of these samples (half-written folders, a swapped-out old copy, put back where its
+    new one never arrived), each under the sample's claim: a live run's temp folder is never touched."""
+    from clearstereo.dataset.sample import leftover
+
+    names = {f"{i:06d}": i for i in indices}
+    for name in sorted({(leftover(p) or (None, None))[1] for p in (out / "scenes").glob(".*")} & set(names)):
+        claim = try_claim(out, names[name])
+        if claim is not None:
+            try:
+                clean_temp(out, [names[name]])
+            finally:
+                claim.release()
+
+
+def _drop_beyond(out: Path, n: int) -> None:
+    """--overwrite replaces the whole dataset: samples of the old one at indices the new one does not have are
+    removed once the run ends (those below are replaced one by one, and a sample of the old dataset left by a
+    killed run is never adopted: `is_complete` compares its provenance)."""
+    import shutil
+
+    for folder in sample_folders(out):
+        if int(folder.name) >= n:
+            shutil.rmtree(folder, ignore_errors=True)
 
 
 def _leave_as_it_was(out: Path, before: set[str] | None) -> None:

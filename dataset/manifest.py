@@ -71,11 +71,15 @@ def _field(config: dict, dotted: str):
     return config
 
 
-def is_complete(folder: Path) -> bool:
-    """Done means readable and whole, not merely present: a corrupt sample is rendered again."""
-    from clearstereo.dataset.check import quick_problems
+def is_complete(folder: Path, manifest: dict | None = None) -> bool:
+    """Done means readable and whole, not merely present: a corrupt sample is rendered again. Given the dataset's
+    manifest, also this dataset's sample at this index (`provenance_problems`): a copy, or a sample another
+    dataset left in the folder, is never counted as done."""
+    from clearstereo.dataset.check import provenance_problems, quick_problems
 
-    return not quick_problems(folder)
+    if quick_problems(folder):
+        return False
+    return manifest is None or not provenance_problems(folder, read_json(folder / "meta.json"), manifest)
 
 
 def _comparable(config: dict) -> dict:
@@ -204,7 +208,7 @@ def _recount(out: Path) -> dict:
     from clearstereo.scenes.description.scene import material_template
 
     for folder in sample_folders(out):
-        if not is_complete(folder):
+        if not is_complete(folder, manifest):
             continue
         present.append(int(folder.name))
         scene = read_json(folder / "scene.json")
