@@ -134,6 +134,12 @@ def quick_problems(folder: Path) -> list[str]:
     return _read_checked(folder)[0]
 
 
+def complete_sample(folder: Path) -> dict | None:
+    """The sample's loaded files when it is complete and readable (as `quick_problems` judges), else None."""
+    problems, s = _read_checked(folder)
+    return None if problems else s
+
+
 def check_sample(folder: Path) -> list[str]:
     """Problems found in one sample folder (empty = good)."""
     problems, s = _read_checked(folder)

@@ -25,7 +25,7 @@ from clearstereo.dataset.sample import ASSETS
 from clearstereo.dataset.user_files import check_user_files, mirror_user_folders, with_dataset_folders
 from clearstereo.dataset.workers import die_with_parent, render_index, worker_backend, worker_render
 from clearstereo.errors import UserError
-from clearstereo.fileio import check_writable_dir, read_json, write_json
+from clearstereo.fileio import check_writable_dir, write_json
 from clearstereo.render.backends import BACKENDS, world_refusal
 from clearstereo.sample_format import sample_dir, sample_folders
 from clearstereo.schema import SchemaError, from_dict
@@ -109,13 +109,11 @@ def generate(
         records = mirror_user_folders(out, cfg, None if manifest is None else manifest.get("user_files"))
         with manifest_lock(out):
             current = None if overwrite else read_manifest(out)
-            write_json(
-                out / "manifest.json", {**new_manifest(cfg, backend.info(), current), **({"user_files": records} if records else {})}
-            )
+            manifest_now = {**new_manifest(cfg, backend.info(), current), **({"user_files": records} if records else {})}
+            write_json(out / "manifest.json", manifest_now)
     except OSError as e:
         raise DatasetError(f"--out {str(out)!r}: cannot write there ({e.strerror})") from None
     mine = list(range(shard[0], cfg.num_scenes, shard[1]))
-    manifest_now = read_json(out / "manifest.json")
     _clean_leftovers(out, mine)
     todo = [i for i in mine if overwrite or not is_complete(sample_dir(out, i), manifest_now)]
     log.info("%d samples in shard %d/%d, %d already done, %d to render", len(mine), *shard, len(mine) - len(todo), len(todo))
@@ -165,12 +163,13 @@ CLAIM_POLL_S = 2.0  # how often a run looks again at samples another run is rend
 def _render_claimed(out: Path, cfg: DatasetConfig, todo: list[int], library, workers: int, done, timings: list, bar) -> None:
     """Render `todo`, each sample under its claim (dataset.claims), at most `workers` at a time: a sample
     another run has claimed is left to it and looked at again once this run has nothing else to do; rendered
-    there meanwhile (`done(i)`), it is dropped; its claimant dead, it is taken over. Leftovers of a killed run are
-    cleaned per sample once it is claimed (never another live run's temp folder)."""
+    there meanwhile (`done(i)`), it is dropped; its claimant dead, it is taken over, its leftovers cleaned under
+    the claim (never another live run's temp folder; those of earlier runs were cleaned at the start, since a
+    listing of scenes/ a sample would cost a run in proportion to the dataset's size squared)."""
     import collections
     from concurrent.futures import FIRST_COMPLETED, wait
 
-    queue, deferred, in_flight = collections.deque(todo), [], {}
+    queue, deferred, in_flight, taken = collections.deque(todo), [], {}, set()
     pool = None
     if workers > 1:
         import multiprocessing as mp
@@ -185,7 +184,8 @@ def _render_claimed(out: Path, cfg: DatasetConfig, todo: list[int], library, wor
                 if claim is None:
                     deferred.append(i)
                     continue
-                clean_temp(out, [i])
+                if i in taken:  # a dead claimant's leftovers (the others were cleaned at the start)
+                    clean_temp(out, [i])
                 if done(i):  # another run finished it between our look and our claim
                     claim.release()
                     bar.total -= 1
@@ -213,6 +213,7 @@ def _render_claimed(out: Path, cfg: DatasetConfig, todo: list[int], library, wor
                     said = True
                 time.sleep(CLAIM_POLL_S)
                 left = [i for i in deferred if not done(i)]
+                taken.update(left)
                 bar.total -= len(deferred) - len(left)
                 queue.extend(left)
                 deferred = []

@@ -75,11 +75,10 @@ def is_complete(folder: Path, manifest: dict | None = None) -> bool:
     """Done means readable and whole, not merely present: a corrupt sample is rendered again. Given the dataset's
     manifest, also this dataset's sample at this index (`provenance_problems`): a copy, or a sample another
     dataset left in the folder, is never counted as done."""
-    from clearstereo.dataset.check import provenance_problems, quick_problems
+    from clearstereo.dataset.check import complete_sample, provenance_problems
 
-    if quick_problems(folder):
-        return False
-    return manifest is None or not provenance_problems(folder, read_json(folder / "meta.json"), manifest)
+    s = complete_sample(folder)  # meta.json read once, for both questions
+    return s is not None and (manifest is None or not provenance_problems(folder, s["meta"], manifest))
 
 
 def _comparable(config: dict) -> dict:

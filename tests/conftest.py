@@ -111,6 +111,19 @@ def tiny_dataset(tmp_path_factory):
     return out
 
 
+def small_model(path):
+    """A small RAFT-Stereo checkpoint (random weights, seed 0) at `path`, for commands that need one."""
+    import torch
+
+    from clearstereo.model.checkpoint import save_model
+    from clearstereo.model.config import ModelConfig
+    from clearstereo.model.stereo import StereoModel
+
+    torch.manual_seed(0)
+    save_model(StereoModel(ModelConfig(mono_encoder=None, hidden_dims=(32, 32, 32))), path)
+    return path
+
+
 def tumbler(fill):
     """The profiles of a straight glass 10 cm tall, 3 cm in radius, filled to `fill` metres (None: empty)."""
     from clearstereo.scenes.samplers.vessels import vessel_parts

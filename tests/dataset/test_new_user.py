@@ -7,27 +7,15 @@ import shutil
 
 import numpy as np
 import pytest
-from conftest import ROOT, moved_and_repaired, run_cli, train_args
+from conftest import ROOT, moved_and_repaired, run_cli, small_model, train_args
 from PIL import Image
 
 TINY = ["--preset", "tiny", "--spp", "2"]
 
 
-def _model(path):
-    import torch
-
-    from clearstereo.model.checkpoint import save_model
-    from clearstereo.model.config import ModelConfig
-    from clearstereo.model.stereo import StereoModel
-
-    torch.manual_seed(0)
-    save_model(StereoModel(ModelConfig(mono_encoder=None, hidden_dims=(32, 32, 32))), path)
-    return path
-
-
 def test_predict_over_many_folders_keeps_every_result(tmp_path):
     """The README's Middlebury example: trainingH/*/im0.png gives one PFM and PNG per scene folder."""
-    ckpt = _model(tmp_path / "m.pth")
+    ckpt = small_model(tmp_path / "m.pth")
     rng = np.random.default_rng(0)
     for scene in ("Adirondack", "Jadeplant", "Motorcycle"):
         (tmp_path / "trainingH" / scene).mkdir(parents=True)
@@ -57,7 +45,7 @@ def test_saved_predictions_keep_the_folders_of_their_images(tmp_path):
     """evaluate --save-predictions names each file as predict does: Booster's Bathroom/im0.png -> Bathroom/im0.pfm."""
     import layouts
 
-    ckpt = _model(tmp_path / "m.pth")
+    ckpt = small_model(tmp_path / "m.pth")
     disp, cat = np.full((128, 192), 8.0, np.float32), np.full((128, 192), 3, np.uint8)  # 32x48 at quarter size
     layouts.booster(tmp_path / "balanced", disp, cat, np.random.default_rng(0), scenes=("Bathroom", "Kitchen"))
     res = run_cli("evaluate", "--checkpoint", ckpt, "--dataset", f"booster={tmp_path / 'balanced'}", "--iters", 1,
@@ -400,7 +388,7 @@ def test_a_dataset_keeps_its_own_preview_and_stats_and_still_grows_and_repairs(t
 
 
 def test_evaluate_writes_its_results_into_a_folder_that_does_not_exist(tiny_dataset, tmp_path):
-    ckpt = _model(tmp_path / "m.pth")
+    ckpt = small_model(tmp_path / "m.pth")
     out = tmp_path / "res" / "deeper" / "a.json"
     res = run_cli(
         "evaluate", "--checkpoint", ckpt, "--dataset", f"clearstereo={tiny_dataset}", "--iters", 1, "--limit", 1, "--out", out, "--quiet"

@@ -6,28 +6,16 @@ import logging
 
 import numpy as np
 import pytest
-from conftest import ROOT, run_cli
+from conftest import ROOT, run_cli, small_model
 from PIL import Image
 
 from clearstereo.colour import BAR_ROWS, colourise, disparity_png, with_colour_bar
 
 
-def _model(path):
-    import torch
-
-    from clearstereo.model.checkpoint import save_model
-    from clearstereo.model.config import ModelConfig
-    from clearstereo.model.stereo import StereoModel
-
-    torch.manual_seed(0)
-    save_model(StereoModel(ModelConfig(mono_encoder=None, hidden_dims=(32, 32, 32))), path)
-    return path
-
-
 def test_predict_reads_a_sample_folder_as_its_two_views_and_maps_carry_their_range(tiny_dataset, tmp_path):
     """A sample folder on both sides means its left.png and right.png (not every PNG paired with itself); a
     dataset's root means its samples; --range colours every map alike and the bar below states it."""
-    ckpt = _model(tmp_path / "m.pth")
+    ckpt = small_model(tmp_path / "m.pth")
     sample = tiny_dataset / "scenes" / "000000"
     res = run_cli("predict", "--checkpoint", ckpt, "--left", sample, "--right", sample, "--out", tmp_path / "d.pfm",
                   "--png", tmp_path / "d.png", "--iters", 1, "--range", "0,20")  # fmt: skip
