@@ -96,14 +96,29 @@ def read_pfm(path) -> np.ndarray:
     return np.flipud(data).astype(np.float32)
 
 
-def write_exr(path, channels: dict[str, np.ndarray]) -> None:
-    """Float32 scanline EXR, ZIP-compressed, one entry per channel name (e.g. {'Z': depth})."""
+EXR_COMPRESSIONS = {"zip": "ZIP_COMPRESSION", "zstd": "ZSTD_COMPRESSION"}  # both lossless
+
+
+def exr_compression(name: str):
+    """OpenEXR's constant for a lossless compression; a clear error where this OpenEXR lacks it (Zstandard: 3.4)."""
     import OpenEXR
 
-    data = {k: np.ascontiguousarray(v, dtype=np.float32) for k, v in channels.items()}
+    value = getattr(OpenEXR, EXR_COMPRESSIONS[name], None)
+    if value is None:
+        raise ValueError(f"EXR compression {name!r} needs OpenEXR >= 3.4 (this is {OpenEXR.__version__}): pip install -U openexr")
+    return value
+
+
+def write_exr(path, channels: dict[str, np.ndarray], compression: str = "zip", attributes: dict | None = None) -> None:
+    """Scanline EXR, losslessly compressed (ZIP, or Zstandard), one entry per channel name (e.g. {'Z': depth}):
+    float32, or uint32 for an unsigned integer array; `attributes`: extra header entries (ints, strings)."""
+    import OpenEXR
+
+    data = {k: np.ascontiguousarray(v, dtype=np.uint32 if np.asarray(v).dtype == np.uint32 else np.float32) for k, v in channels.items()}
+    method = exr_compression(compression)
 
     def write(tmp):
-        header = {"compression": OpenEXR.ZIP_COMPRESSION, "type": OpenEXR.scanlineimage}
+        header = {"compression": method, "type": OpenEXR.scanlineimage, **(attributes or {})}
         with OpenEXR.File(header, data) as f:
             f.write(str(tmp))
 
@@ -111,17 +126,23 @@ def write_exr(path, channels: dict[str, np.ndarray]) -> None:
 
 
 def read_exr(path) -> dict[str, np.ndarray]:
+    return read_exr_header(path)[0]
+
+
+def read_exr_header(path) -> tuple[dict[str, np.ndarray], dict]:
+    """(channels, header) of an EXR."""
     import OpenEXR
 
     try:
         with OpenEXR.File(str(path)) as f:
-            return {k: np.array(v.pixels) for k, v in f.channels().items()}
+            return {k: np.array(v.pixels) for k, v in f.channels().items()}, dict(f.header())
     except Exception as e:
         raise ValueError(f"{path}: cannot read EXR: {e}") from None
 
 
-def write_png(path, image: np.ndarray) -> None:
-    """uint8 (H, W) or (H, W, 3), or uint16 (H, W)."""
+def write_png(path, image: np.ndarray, optimize: bool = False) -> None:
+    """uint8 (H, W) or (H, W, 3), or uint16 (H, W); `optimize`: Pillow's search for the smallest encoding
+    (lossless, slower)."""
     from PIL import Image
 
     a = np.asarray(image)
@@ -131,7 +152,7 @@ def write_png(path, image: np.ndarray) -> None:
         img = Image.fromarray(np.ascontiguousarray(a))
     else:
         raise ValueError(f"write_png: expected uint8 or uint16, got {a.dtype}")
-    atomic_write(path, lambda tmp: img.save(tmp, format="PNG"))
+    atomic_write(path, lambda tmp: img.save(tmp, format="PNG", **({"optimize": True} if optimize else {})))
 
 
 def read_png(path) -> np.ndarray:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 import logging
+import sys
 from pathlib import Path
 
 from clearstereo.errors import UserError
@@ -26,6 +27,19 @@ def require_dataset(path: str) -> Path:
     if not (root / "scenes").is_dir():
         raise UserError(f"{root}: not a clearstereo dataset (no scenes/ folder)")
     return root
+
+
+def _labels(text: str) -> list[str]:
+    """--labels: all, none, or some of OPTIONAL_LABELS, comma-separated (checked by the config, which names them)."""
+    from clearstereo.sample_format import OPTIONAL_LABELS
+
+    words = [w.strip() for w in text.split(",") if w.strip()]
+    unknown = [w for w in words if w not in OPTIONAL_LABELS] if words not in (["all"], ["none"]) else []
+    if unknown:
+        raise argparse.ArgumentTypeError(
+            f"expected some of {', '.join(OPTIONAL_LABELS)}, comma-separated (or all, none), got {', '.join(unknown)}"
+        )
+    return list(OPTIONAL_LABELS) if words == ["all"] else [] if words == ["none"] else words
 
 
 def cmd_render(args) -> int:
@@ -76,38 +90,48 @@ def cmd_preview(args) -> int:
 
 
 def cmd_check(args) -> int:
-    from clearstereo.dataset.check import check_dataset, placements, renderer_mix
-    from clearstereo.sample_format import sample_folders
+    from clearstereo.dataset.check import survey
+    from clearstereo.dataset.sharding import parse_shard
 
     root = Path(args.dataset)
     if not (args.repair and (root / "manifest.json").is_file()):  # --repair rebuilds a dataset whose scenes/ went
         root = require_dataset(args.dataset)
+    if args.workers < 1:
+        raise UserError(f"--workers: expected >= 1, got {args.workers}")
+    shard = parse_shard(args.shard)
     if args.repair:
         from clearstereo.dataset.generate import repair
 
-        fixed = repair(root, progress=not args.quiet)
+        fixed = repair(root, progress=not args.quiet, workers=args.workers, shard=shard)
         print(
             f"repaired {len(fixed['repaired'])} samples"
             + (f": {', '.join(f'{i:06d}' for i in fixed['repaired'])}" if fixed["repaired"] else "")
         )
-    bad = check_dataset(root)
-    n = len(sample_folders(root))
-    for name, problems in bad.items():
+    # after a repair, only the samples it rendered again are read again (the others' findings stand)
+    known, again = (fixed["survey"], [f"{i:06d}" for i in fixed["repaired"]]) if args.repair else (None, ())
+    found = survey(root, args.workers, shard, progress=not args.quiet and sys.stderr.isatty(), known=known, again=again)
+    for name, problems in found.bad.items():
         for p in problems:
             print(f"BAD {name}: {p}")
-    mix = renderer_mix(root)
-    if len(mix) > 1:
+    if len(found.renderers) > 1:
         print(
             "NOTE: the samples were rendered differently, so their images differ in noise and shading: "
-            + ", ".join(f"{k} ({v})" for k, v in sorted(mix.items()))
+            + ", ".join(f"{k} ({v})" for k, v in sorted(found.renderers.items()))
         )
-    for feature, rec in placements(root).items():
+    for feature, rec in found.placements.items():
         if rec["placed"] < rec["asked"]:
             why = "; ".join(f"{w} ({k})" for w, k in sorted(rec["not placed"].items()))
             print(f"NOTE: {feature.replace('_', ' ')} asked for in {rec['asked']} samples, placed in {rec['placed']}: {why}")
-    good = n - len([k for k in bad if k != "manifest.json"])
-    print(f"{good} of {n} samples good" + ("" if not bad else f", {len(bad)} problem entries"))
-    return 1 if bad else 0
+    if found.unjudged:
+        names = sorted(found.unjudged)
+        print(
+            f"NOTE: {len(names)} good samples unjudged by the photometric test (too little texture inside surfaces to tell a "
+            f"1-px shift from noise): {', '.join(names[:8])}{', ...' if len(names) > 8 else ''}"
+        )
+    good = found.checked - len([k for k in found.bad if k != "manifest.json"])
+    of = f" of shard {shard[0]}/{shard[1]}" if shard[1] > 1 else ""
+    print(f"{good} of {found.checked} samples{of} good" + ("" if not found.bad else f", {len(found.bad)} problem entries"))
+    return 1 if found.bad else 0
 
 
 def cmd_stats(args) -> int:
@@ -118,7 +142,7 @@ def cmd_stats(args) -> int:
     out = Path(args.out) if args.out else root
     check_writable_dir(out, "--out")
     try:
-        stats = dataset_stats(root)
+        stats = dataset_stats(root, progress=sys.stderr.isatty())
     except ValueError as e:
         raise UserError(str(e)) from None
     out.mkdir(parents=True, exist_ok=True)
@@ -184,6 +208,7 @@ def _add_backend_flags(parser) -> None:
 def _render_parser(sub, formatter) -> None:
     from clearstereo.cliargs import add_set_option
     from clearstereo.render.backends import BACKENDS
+    from clearstereo.sample_format import OPTIONAL_LABELS, STORAGES
     from clearstereo.scenes.description.presets import DEFAULT_SPP, PRESET_BACKEND_DEFAULTS, PRESETS
 
     r = sub.add_parser("render", formatter_class=formatter, help="generate a dataset of rendered stereo pairs with exact ground truth")
@@ -204,6 +229,18 @@ def _render_parser(sub, formatter) -> None:
         "--illuminations",
         type=int,
         help="lighting set-ups per scene, sharing one ground truth (illuminations/<k>/left.png ...; default 1)",
+    )
+    r.add_argument(
+        "--storage",
+        choices=STORAGES,
+        help="standard: PFM disparities and ZIP EXRs, as other toolkits read them (the default); compact: the same values, "
+        "bit for bit, in about half the bytes (disparities as EXR, Zstandard EXRs, optimised PNGs; OpenEXR >= 3.4)",
+    )
+    r.add_argument(
+        "--labels",
+        type=_labels,
+        help=f"the optional labels to write, comma-separated, from {', '.join(OPTIONAL_LABELS)}; all (the default) or none "
+        "(the views, first-surface and behind-glass disparities, occlusion, class, instance and material maps always are)",
     )
     r.add_argument(
         "--denoise",
@@ -255,6 +292,8 @@ def add_parsers(sub, formatter) -> None:
     c.add_argument("dataset", help="dataset folder")
     c.add_argument("--repair", action="store_true", help="first re-render every sample that fails the check (and the missing ones)")
     c.add_argument("--quiet", action="store_true", help="no progress bar")
+    c.add_argument("--workers", type=int, default=1, help="processes reading the samples in parallel")
+    c.add_argument("--shard", help="I/N: check (and --repair) every N-th sample starting at I (default: SLURM array, else all)")
     c.set_defaults(fn=cmd_check)
 
     st = sub.add_parser("stats", formatter_class=formatter, help="dataset statistics: JSON and a PNG figure")

@@ -8,10 +8,11 @@ from pathlib import Path
 from typing import Literal
 
 from clearstereo.errors import UserError
-from clearstereo.render.backends import BACKENDS, option_fields, option_type
+from clearstereo.render.backends import BACKENDS, option_fields, option_type, pinned_options
+from clearstereo.sample_format import OPTIONAL_LABELS, STORAGES
 from clearstereo.scenes.description.config import MaterialConfig, SceneConfig
 from clearstereo.scenes.description.presets import DEFAULT_SPP, PRESET_BACKEND_DEFAULTS, PRESETS, preset
-from clearstereo.schema import SchemaError, layered_config, read_mapping, resolve_path
+from clearstereo.schema import SchemaError, layered_config, read_mapping, resolve_path, to_dict
 
 
 class DatasetError(UserError, ValueError):
@@ -31,6 +32,10 @@ class _DatasetFields:
     # Lighting set-ups per scene (scenes.samplers.illumination): the same geometry and cameras, ground truth
     # computed once
     illuminations: int = 1
+    # How the files are stored (clearstereo.sample_format.STORAGES: standard PFM/ZIP, or compact, the same values
+    # in fewer bytes) and which of the optional labels are written (OPTIONAL_LABELS; the others always are)
+    storage: Literal[STORAGES] = "standard"
+    labels: list[str] = field(default_factory=lambda: list(OPTIONAL_LABELS))
     scene: SceneConfig = field(default_factory=SceneConfig)
 
     def __post_init__(self):
@@ -48,6 +53,14 @@ class _DatasetFields:
             raise ValueError(f"max_depth: expected >= 1 light-path bounces, got {self.max_depth}")
         if not 1 <= self.illuminations <= 64:
             raise ValueError(f"illuminations: expected 1..64, got {self.illuminations}")
+        unknown = [x for x in self.labels if x not in OPTIONAL_LABELS]
+        if unknown:
+            raise ValueError(f"labels: expected a list of some of {', '.join(OPTIONAL_LABELS)}, got {', '.join(map(str, unknown))}")
+        self.labels = [x for x in OPTIONAL_LABELS if x in self.labels]  # one order, so equal choices compare equal
+        if self.storage == "compact":
+            from clearstereo.fileio import exr_compression
+
+            exr_compression("zstd")  # this OpenEXR must write it: refused before anything is rendered
 
 
 # Each backend's own options, declared once on its options class (render.backends, with their types, choices and
@@ -77,6 +90,8 @@ FLAG_FIELDS = {
     "denoise": "denoise",
     "sensor": "scene.camera.sensor.enabled",
     "illuminations": "illuminations",
+    "storage": "storage",
+    "labels": "labels",
     **{name: name for name, (f, _) in option_fields().items() if "help" in f.metadata},
 }
 
@@ -154,3 +169,34 @@ def backend_settings(cfg: DatasetConfig) -> dict:
     if out.get("denoise") == "if installed":
         out["denoise"] = importlib.util.find_spec("pyoidn") is not None
     return out
+
+
+def comparable_config(config: dict) -> dict:
+    """A dataset may grow: sample i depends only on (config, seed, i), so the count is not part of its identity.
+    The options each backend pins (render.backends.pinned_options: Mitsuba's variant, Cycles' device) are
+    compared as used (the renderer record), not as written: pinning the variant that the automatic choice took
+    continues the dataset. spp is compared as applied (a preset's default or the one given: a dataset written
+    when 64 was every preset's default resumes at 64)."""
+    out = {k: v for k, v in config.items() if k not in ("num_scenes", *pinned_options())}
+    if out.get("spp") is None:
+        out["spp"] = PRESET_BACKEND_DEFAULTS.get((config.get("preset"), config.get("backend")), {}).get("spp", DEFAULT_SPP)
+    return out
+
+
+def config_hash(config: dict) -> str:
+    """A dataset's identity in 16 hex digits, recorded in each sample's meta.json (`config_sha256`) and compared by
+    `check`: the comparable config (`comparable_config`) with the fields at their dataclass defaults left out, so
+    a field a later version adds (at a default that reproduces what came before) leaves the hash as it was."""
+    import hashlib
+    import json
+
+    def flat(d, prefix=""):
+        for k, v in d.items():
+            if isinstance(v, dict) and v:
+                yield from flat(v, f"{prefix}{k}.")
+            else:
+                yield f"{prefix}{k}", v
+
+    defaults = dict(flat(to_dict(DatasetConfig())))
+    given = {k: v for k, v in flat(comparable_config(config)) if k not in defaults or defaults[k] != v}
+    return hashlib.sha256(json.dumps(given, sort_keys=True, separators=(",", ":")).encode()).hexdigest()[:16]

@@ -11,13 +11,15 @@ from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 from clearstereo.dataset.claims import try_claim
-from clearstereo.dataset.config import DatasetConfig, DatasetError
+from clearstereo.dataset.config import DatasetConfig, DatasetError, config_hash
 from clearstereo.dataset.manifest import (
     check_compatible,
     clean_temp,
+    counted_indices,
     is_complete,
     manifest_lock,
     new_manifest,
+    present_indices,
     read_manifest,
     update_manifest,
 )
@@ -28,7 +30,7 @@ from clearstereo.errors import UserError
 from clearstereo.fileio import check_writable_dir, write_json
 from clearstereo.render.backends import BACKENDS, world_refusal
 from clearstereo.sample_format import sample_dir, sample_folders
-from clearstereo.schema import SchemaError, from_dict
+from clearstereo.schema import SchemaError, from_dict, to_dict
 
 log = logging.getLogger("clearstereo.render")
 
@@ -102,6 +104,11 @@ def generate(
 
     out = Path(out)
     t_start = time.perf_counter()
+    if overwrite and shard[1] > 1:
+        raise DatasetError(
+            f"--overwrite with shard {shard[0]}/{shard[1]}: a shard replaces only its own samples, so the shards of one "
+            "array would each reset the dataset; remove the old dataset first (or run --overwrite once without shards)"
+        )
     library, backend, manifest, effective = prepare(out, cfg, overwrite)
     before = set(os.listdir(out)) if out.is_dir() else None  # what to leave if the first sample fails on bad input
     try:
@@ -115,13 +122,19 @@ def generate(
         raise DatasetError(f"--out {str(out)!r}: cannot write there ({e.strerror})") from None
     mine = list(range(shard[0], cfg.num_scenes, shard[1]))
     _clean_leftovers(out, mine)
-    todo = [i for i in mine if overwrite or not is_complete(sample_dir(out, i), manifest_now)]
+    # A sample the manifest counts is trusted while its folder is there (it was whole when counted; `check`
+    # reads every file): a run's start costs one listing of scenes/, not a read of every sample.
+    counted, present = counted_indices(manifest_now), present_indices(out)
+    unsure = [i for i in mine if overwrite or i not in counted or i not in present]
+    found = [] if overwrite else [i for i in unsure if i in present and is_complete(sample_dir(out, i), manifest_now)]
+    todo = sorted(set(unsure) - set(found))
+    finished = list(found)  # counted at the end: those found whole (a killed run's) and those rendered
     log.info("%d samples in shard %d/%d, %d already done, %d to render", len(mine), *shard, len(mine) - len(todo), len(todo))
     timings, undo = [], False
     bar = tqdm(total=len(todo), desc=f"render {out.name}", unit="pair", disable=not progress or not todo)
     try:
         _render_claimed(out, effective, todo, library, workers, lambda i: not overwrite and is_complete(sample_dir(out, i), manifest_now),
-                        timings, bar)  # fmt: skip
+                        timings, finished, bar, config_hash(to_dict(cfg)))  # fmt: skip
     except UserError:
         undo = manifest is None and shard[1] == 1 and not sample_folders(out)  # a new dataset's first sample failed
         raise
@@ -140,7 +153,7 @@ def generate(
             try:
                 if overwrite:
                     _drop_beyond(out, cfg.num_scenes)
-                counts = update_manifest(out)
+                counts = update_manifest(out, finished)
             except OSError as e:
                 log.warning("manifest.json not updated (%s); `clearstereo check` recounts the samples", e.strerror)
                 counts = {"present": None, "expected": cfg.num_scenes}
@@ -160,8 +173,10 @@ def generate(
 CLAIM_POLL_S = 2.0  # how often a run looks again at samples another run is rendering
 
 
-def _render_claimed(out: Path, cfg: DatasetConfig, todo: list[int], library, workers: int, done, timings: list, bar) -> None:
-    """Render `todo`, each sample under its claim (dataset.claims), at most `workers` at a time: a sample
+def _render_claimed(
+    out: Path, cfg: DatasetConfig, todo: list[int], library, workers: int, done, timings: list, finished: list, bar, identity: str
+) -> None:
+    """Render `todo` (appending each one's timings and index), each sample under its claim (dataset.claims), at most `workers` at a time: a sample
     another run has claimed is left to it and looked at again once this run has nothing else to do; rendered
     there meanwhile (`done(i)`), it is dropped; its claimant dead, it is taken over, its leftovers cleaned under
     the claim (never another live run's temp folder; those of earlier runs were cleaned at the start, since a
@@ -192,17 +207,20 @@ def _render_claimed(out: Path, cfg: DatasetConfig, todo: list[int], library, wor
                     continue
                 if pool is None:
                     try:
-                        timings.append(render_index(out, cfg, i, library))
+                        timings.append(render_index(out, cfg, i, library, identity))
+                        finished.append(i)
                     finally:
                         claim.release()
                     bar.update()
                 else:
-                    in_flight[pool.submit(worker_render, (str(out), cfg, i))] = claim
+                    in_flight[pool.submit(worker_render, (str(out), cfg, i, identity))] = claim
             if in_flight:
-                finished, _ = wait(in_flight, return_when=FIRST_COMPLETED)
-                for f in finished:
+                ready, _ = wait(in_flight, return_when=FIRST_COMPLETED)
+                for f in ready:
                     in_flight.pop(f).release()
-                    timings.append(f.result()[1])
+                    i, t = f.result()
+                    timings.append(t)
+                    finished.append(i)
                     bar.update()
             elif deferred:
                 if not said:
@@ -263,11 +281,13 @@ def _leave_as_it_was(out: Path, before: set[str] | None) -> None:
         shutil.rmtree(p, ignore_errors=True) if p.is_dir() else p.unlink(missing_ok=True)
 
 
-def repair(out: str | Path, progress: bool = True) -> dict:
-    """Re-render exactly the samples that fail `check` (and the missing ones), from the manifest's config."""
+def repair(out: str | Path, progress: bool = True, workers: int = 1, shard: tuple[int, int] = (0, 1)) -> dict:
+    """Re-render exactly the samples that fail `check` (and the missing ones), from the manifest's config; with
+    a shard, only its samples (a cluster repairs as it checks), then counted as a run's are. Without, the
+    manifest is recounted from the disk."""
     from tqdm import tqdm
 
-    from clearstereo.dataset.check import check_dataset
+    from clearstereo.dataset.check import survey
 
     out = Path(out)
     manifest = read_manifest(out)
@@ -275,11 +295,14 @@ def repair(out: str | Path, progress: bool = True) -> dict:
         raise DatasetError(f"{out}: no manifest.json (not a clearstereo dataset, or made before it was written)")
     cfg = from_dict(DatasetConfig, manifest["config"], f"{out / 'manifest.json'}: config")
     library, backend, _, effective = prepare(out, cfg)
-    bad = check_dataset(out)
-    indices = sorted(int(k) for k in bad if k.isdigit())
-    present = {int(f.name) for f in sample_folders(out)}
-    indices = sorted(set(indices) | (set(range(cfg.num_scenes)) - present))
+    found = survey(out, workers, shard)
+    indices = sorted(int(k) for k in found.bad if k.isdigit())
+    present = present_indices(out)
+    indices = sorted(set(indices) | (set(range(shard[0], cfg.num_scenes, shard[1])) - present))
     for i in tqdm(indices, desc=f"repair {out.name}", unit="pair", disable=not progress or not indices):
-        render_index(out, effective, i, library)
-    counts = update_manifest(out)
-    return {"repaired": indices, **counts}
+        render_index(out, effective, i, library, config_hash(manifest["config"]))
+    if shard[1] > 1:  # this shard's samples added to the counts, as a run's end adds them
+        counts = update_manifest(out, indices)
+    else:  # counted anew from what the check found whole and what was rendered again (no sample read twice)
+        counts = update_manifest(out, sorted(found.complete | set(indices)), fresh=True)
+    return {"repaired": indices, "survey": found, **counts}

@@ -12,11 +12,12 @@ import os
 import shutil
 from pathlib import Path
 
-from clearstereo.dataset.config import DatasetConfig, DatasetError
+import numpy as np
+
+from clearstereo.dataset.config import DatasetConfig, DatasetError, comparable_config
 from clearstereo.fileio import read_json, write_json
 from clearstereo.render.backends import pinned_options
-from clearstereo.sample_format import sample_folders
-from clearstereo.scenes.description.presets import DEFAULT_SPP, PRESET_BACKEND_DEFAULTS
+from clearstereo.sample_format import decode_counted, encode_counted, present_indices, sample_dir, sample_folders
 from clearstereo.schema import differences, from_dict, to_dict
 
 MANIFEST_VERSION = 1
@@ -81,18 +82,6 @@ def is_complete(folder: Path, manifest: dict | None = None) -> bool:
     return s is not None and (manifest is None or not provenance_problems(folder, s["meta"], manifest))
 
 
-def _comparable(config: dict) -> dict:
-    """A dataset may grow: sample i depends only on (config, seed, i), so the count is not part of its identity.
-    The options each backend pins (render.backends.pinned_options: Mitsuba's variant, Cycles' device) are
-    compared as used (the renderer record), not as written: pinning the variant that the automatic choice took
-    continues the dataset. spp is compared as applied (a preset's default or the one given: a dataset written
-    when 64 was every preset's default resumes at 64)."""
-    out = {k: v for k, v in config.items() if k not in ("num_scenes", *pinned_options())}
-    if out.get("spp") is None:
-        out["spp"] = PRESET_BACKEND_DEFAULTS.get((config.get("preset"), config.get("backend")), {}).get("spp", DEFAULT_SPP)
-    return out
-
-
 @contextlib.contextmanager
 def manifest_lock(out: Path):
     """Serialises read-modify-write of manifest.json between shards that finish together."""
@@ -137,7 +126,7 @@ def check_compatible(manifest: dict, cfg: DatasetConfig, renderer: dict, out: Pa
         old["spp"] = manifest["renderer"]["spp"]
     if new.get("spp") is None and renderer.get("spp"):
         new["spp"] = renderer["spp"]
-    old, new = _comparable(old), _comparable(new)
+    old, new = comparable_config(old), comparable_config(new)
     if old != new:
         raise DatasetError(
             f"{out / 'manifest.json'}: this folder holds a dataset made with another config ({_config_change(old, new)}, "
@@ -172,7 +161,7 @@ def new_manifest(cfg: DatasetConfig, renderer: dict, old: dict | None) -> dict:
             "renderer": (old or {}).get("renderer") or renderer,
         }
     )
-    return manifest
+    return empty_counts(manifest) if old is None else manifest
 
 
 def clean_temp(out: Path, indices: list[int]) -> None:
@@ -192,37 +181,84 @@ def clean_temp(out: Path, indices: list[int]) -> None:
             shutil.rmtree(p, ignore_errors=True)
 
 
-def update_manifest(out: Path) -> dict:
-    """Recount what is on disk (under the lock): good samples present and the material/object mixes."""
-    out = Path(out)
-    with manifest_lock(out):
-        return _recount(out)
+def empty_counts(manifest: dict) -> dict:
+    """A manifest that counts no sample yet (a new dataset, or one --overwrite replaces)."""
+    encode_counted(manifest, np.zeros(0, bool))
+    manifest.update({"samples_present": 0, "object_families": {}, "material_templates": {}, "material_classes": {}})
+    return manifest
 
 
-def _recount(out: Path) -> dict:
-    manifest = read_json(out / "manifest.json")
-    families, templates, classes = collections.Counter(), collections.Counter(), collections.Counter()
-    present = []
+def sample_tally(scene: dict) -> dict[str, collections.Counter]:
+    """What one sample adds to the manifest's mixes: its objects' families, material templates and classes."""
     from clearstereo.materials.spec import Material, material_class
     from clearstereo.scenes.description.scene import material_template
 
+    out = {k: collections.Counter() for k in MIXES}
+    for obj in scene["objects"]:
+        out["object_families"][obj["family"]] += 1
+        out["material_templates"][material_template(obj["material"])] += 1
+        m = from_dict(Material, scene["materials"][obj["material"]], "material")
+        out["material_classes"][str(material_class(m))] += 1
+    return out
+
+
+MIXES = ("object_families", "material_templates", "material_classes")
+
+
+def add_counts(manifest: dict, tallies: dict[int, dict], present: set[int]) -> dict:
+    """Count the samples `tallies` holds ({index: sample_tally}) that the manifest does not count yet; the
+    number present is that of counted samples whose folders are in `present`. A sample is a pure function of
+    (config, seed, index), so one rendered again adds nothing new: a count never needs the other samples."""
+    counted = decode_counted(manifest)
+    n = max([int(manifest.get("num_scenes", 0)), *(i + 1 for i in tallies)], default=0)
+    counted = np.concatenate([counted, np.zeros(max(0, n - counted.size), bool)])
+    mixes = {k: collections.Counter(manifest.get(k) or {}) for k in MIXES}
+    for i, tally in sorted(tallies.items()):
+        if not counted[i]:
+            counted[i] = True
+            for k in MIXES:
+                mixes[k].update(tally[k])
+    manifest.update({k: dict(sorted(mix.items())) for k, mix in mixes.items()})
+    encode_counted(manifest, counted)
+    manifest["samples_present"] = int(sum(1 for i in present if i < counted.size and counted[i]))
+    return manifest
+
+
+def counted_indices(manifest: dict | None) -> set[int]:
+    """The indices a manifest counts as complete samples of its dataset (empty for one that keeps no record)."""
+    counted = decode_counted(manifest or {})
+    return set() if counted is None else set(np.flatnonzero(counted).tolist())
+
+
+def update_manifest(out: Path, finished: list[int] | None = None, fresh: bool = False) -> dict:
+    """Count the samples a run finished (under the lock shards share): only their scene.json is read. `fresh`:
+    the counts from scratch, of `finished` alone (every complete sample, as a full check has just found them).
+    A manifest that keeps no record of what it counted (written by an older version), or `finished=None`, is
+    recounted from every sample on disk."""
+    out = Path(out)
+    with manifest_lock(out):
+        manifest = read_json(out / "manifest.json")
+        if finished is None or (decode_counted(manifest) is None and not fresh):
+            return _recount(out, manifest)
+        if fresh:
+            empty_counts(manifest)
+        tallies = {}
+        for i in finished:
+            try:
+                tallies[i] = sample_tally(read_json(sample_dir(out, i) / "scene.json"))
+            except (OSError, ValueError, KeyError):
+                continue  # gone or broken since: not counted (`check` names it)
+        add_counts(manifest, tallies, present_indices(out))
+        write_json(out / "manifest.json", manifest)
+    return {"present": manifest["samples_present"], "expected": manifest["num_scenes"]}
+
+
+def _recount(out: Path, manifest: dict) -> dict:
+    """Every complete sample of this dataset on disk, read again: the counts from scratch."""
+    tallies = {}
     for folder in sample_folders(out):
-        if not is_complete(folder, manifest):
-            continue
-        present.append(int(folder.name))
-        scene = read_json(folder / "scene.json")
-        for obj in scene["objects"]:
-            families[obj["family"]] += 1
-            templates[material_template(obj["material"])] += 1
-            m = from_dict(Material, scene["materials"][obj["material"]], "material")
-            classes[str(material_class(m))] += 1
-    manifest.update(
-        {
-            "samples_present": len(present),
-            "object_families": dict(sorted(families.items())),
-            "material_templates": dict(sorted(templates.items())),
-            "material_classes": dict(sorted(classes.items())),
-        }
-    )
+        if is_complete(folder, manifest):
+            tallies[int(folder.name)] = sample_tally(read_json(folder / "scene.json"))
+    add_counts(empty_counts(manifest), tallies, set(tallies))
     write_json(out / "manifest.json", manifest)
-    return {"present": len(present), "expected": manifest["num_scenes"]}
+    return {"present": manifest["samples_present"], "expected": manifest["num_scenes"]}

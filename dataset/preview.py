@@ -34,6 +34,8 @@ def sample_row(folder: Path, tiles=DEFAULT_TILES, illumination: int = 0) -> tupl
     """The row's tiles side by side (the views of lighting set-up `illumination`), and the disparity range its
     colours span."""
     s = load_sample(folder)
+    if "layers" in tiles and "disp_left_layers" not in s:
+        raise ValueError(f"--tiles layers: {folder} has no layers (rendered with --labels leaving them out)")
     if illumination:
         views = sample_format.illumination_dir(folder, illumination)
         if not (views / "left.png").is_file():

@@ -90,12 +90,13 @@ def _asset(src: Path, root: Path) -> Path:
     return dst
 
 
-def _write_views(folder: Path, views: dict, linear: dict | None) -> None:
+def _write_views(folder: Path, views: dict, linear: dict | None, storage: str) -> None:
     folder.mkdir(parents=True, exist_ok=True)
     for view in ("left", "right"):
-        sample_format.write(folder, view, views[view])
+        sample_format.write(folder, view, views[view], storage)
         if linear is not None:
-            write_exr(folder / f"{view}.exr", {c: linear[view][..., k] for k, c in enumerate("RGB")})
+            rgb = {c: linear[view][..., k] for k, c in enumerate("RGB")}
+            write_exr(folder / f"{view}.exr", rgb, compression="zstd" if storage == "compact" else "zip")
 
 
 def _lighting(scene: Scene) -> dict:
@@ -120,12 +121,12 @@ def materials_meta(scene: Scene) -> dict:
     return out
 
 
-def write_ground_truth(folder: Path, gt: GroundTruth) -> None:
+def write_ground_truth(folder: Path, gt: GroundTruth, storage: str = "standard", labels=sample_format.OPTIONAL_LABELS) -> None:
     for f in sample_format.FILES:
-        if f.key == "disp_left_layers":
-            sample_format.write(folder, f.key, (gt.layers_disp, gt.layers_class, gt.layers_instance))
-        elif f.ground_truth:
-            sample_format.write(folder, f.key, getattr(gt, f.key))
+        if not f.ground_truth or (f.optional and f.optional not in labels):
+            continue
+        value = (gt.layers_disp, gt.layers_class, gt.layers_instance) if f.key == "disp_left_layers" else getattr(gt, f.key)
+        sample_format.write(folder, f.key, value, storage)
 
 
 # A sample is written into a temp folder beside its final one and renamed; an --overwrite swaps the old one
@@ -141,12 +142,12 @@ def leftover(path: Path) -> tuple[str, str] | None:
     return None
 
 
-def _ground_truth_files(folder: Path, scene: Scene, meshes) -> float:
+def _ground_truth_files(folder: Path, scene: Scene, meshes, storage: str, labels) -> float:
     """Write the ground truth of `scene` into `folder`; returns the time its computation took."""
     t = time.perf_counter()
     gt = compute_ground_truth(scene, meshes)
     seconds = time.perf_counter() - t
-    write_ground_truth(folder, gt)
+    write_ground_truth(folder, gt, storage, labels)
     return seconds
 
 
@@ -159,12 +160,15 @@ def render_sample(
     exr: bool = False,
     relit: list[Scene] = (),
     ground_truth: Literal["beside", "before", "skip"] = "beside",
+    storage: str = "standard",
+    labels=sample_format.OPTIONAL_LABELS,
 ) -> dict:
     """Render `scene` into the folder `final` atomically (temp folder, then rename). Returns the timings.
     `relit`: the same scene under further illuminations (scenes.samplers.illumination), rendered into
     illuminations/<k>/ with the ground truth of `scene`, which they share. `ground_truth`: computed in a
     thread beside the renderer, or before it (as it used to run; the files are the same), or skipped (a
-    bench's measure of what the ground truth costs a pair: the folder then has no labels)."""
+    bench's measure of what the ground truth costs a pair: the folder then has no labels). `storage` and
+    `labels`: how the files are stored and which optional labels are written (sample_format)."""
     beside = ground_truth == "beside"
     final = Path(final)
     tmp = final.with_name(f"{TEMP}{final.name}-{socket.gethostname()}-{os.getpid()}")
@@ -178,8 +182,8 @@ def render_sample(
         # The ground truth (computed and written) in a thread beside the renderer: both are numpy and C++ that
         # let the other run, and the renderer's single-threaded scene translation (textures) leaves a core free.
         with ThreadPoolExecutor(1, thread_name_prefix="ground-truth") as pool:
-            pending = pool.submit(_ground_truth_files, tmp, scene, meshes) if beside else None
-            gt_s = _ground_truth_files(tmp, scene, meshes) if ground_truth == "before" else None
+            pending = pool.submit(_ground_truth_files, tmp, scene, meshes, storage, labels) if beside else None
+            gt_s = _ground_truth_files(tmp, scene, meshes, storage, labels) if ground_truth == "before" else None
             t_render = time.perf_counter()
             images = backend.render(scene, meshes, seed=render_seed)
             t2 = time.perf_counter()
@@ -187,7 +191,7 @@ def render_sample(
         t3 = time.perf_counter()
         backend_timings = dict(backend.timings)
         views, developed = develop(scene, images, render_seed, meshes=meshes)
-        _write_views(tmp, views, images if exr else None)
+        _write_views(tmp, views, images if exr else None, storage)
         t_relit = time.perf_counter()
         lighting = []
         for k, variant in enumerate(relit, start=1):  # same meshes, same ground truth, other lights
@@ -195,7 +199,7 @@ def render_sample(
             more = backend.render(variant, meshes, seed=seed_k)
             one_metering = (variant.info.get("camera") or {}).get("meter") == "scene"
             views_k, developed_k = develop(variant, more, seed_k, metered=developed if one_metering else None, meshes=meshes)
-            _write_views(sample_format.illumination_dir(tmp, k), views_k, more if exr else None)
+            _write_views(sample_format.illumination_dir(tmp, k), views_k, more if exr else None, storage)
             lighting.append({"illumination": k, "render_seed": seed_k, **developed_k, **_lighting(variant)})
         if relit:
             lighting.insert(0, {"illumination": 0, "render_seed": int(render_seed), **developed, **_lighting(scene)})
@@ -219,6 +223,8 @@ def render_sample(
                 "versions": versions(),
                 "timings": timings,
                 **({"illuminations": 1 + len(relit)} if relit else {}),
+                "storage": storage,
+                "labels": [x for x in sample_format.OPTIONAL_LABELS if x in labels],
             },
         )
         if final.exists():  # --overwrite: swap in the new folder, then drop the old one

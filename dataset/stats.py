@@ -11,27 +11,61 @@ import numpy as np
 
 from clearstereo import figures, sample_format
 from clearstereo.colour import CLASS_COLOURS, LUMA
-from clearstereo.dataset.check import placements
+from clearstereo.dataset.check import add_placements, room_records
 from clearstereo.groundtruth.compute import material_template
 from clearstereo.materials.spec import BOOSTER_CLASSES
 
 CLIPPED, BLACK = 254, 10  # 8-bit sRGB: a channel at or above CLIPPED is saturated; luminance below BLACK is black
 DISP_BINS = 32
+# Disparities are counted as they stream past in fine bins of FINE_PX (a power of two: v / FINE_PX is exact),
+# up to FINE_MAX_PX (beyond: the last bin); the figure's DISP_BINS bins are whole runs of fine bins ending at the
+# 99.5th percentile rounded up to a whole run, so their counts are exact sums and no sample is held in memory.
+FINE_PX = 1 / 16
+FINE_MAX_PX = 4096
 
 
-def dataset_stats(root: Path) -> dict:
+def _fine_counts(values: np.ndarray) -> np.ndarray:
+    bins = np.minimum((values.astype(np.float64) / FINE_PX).astype(np.int64), int(FINE_MAX_PX / FINE_PX) - 1)
+    return np.bincount(bins, minlength=int(FINE_MAX_PX / FINE_PX))
+
+
+def _coarse(fine: dict, bins: int = DISP_BINS) -> tuple[np.ndarray, dict]:
+    """(edges, {key: counts}) of `bins` equal bins from 0 to the 99.5th percentile of every fine count together
+    (rounded up to a whole number of fine bins a bin); what lies beyond is counted in the last bin."""
+    total = sum(fine.values())
+    n = int(total.sum())
+    if n == 0:
+        return np.linspace(0.0, 1.0, bins + 1), {k: [0] * bins for k in fine}
+    top = int(np.searchsorted(np.cumsum(total), 0.995 * n)) + 1  # fine bins up to the percentile
+    run = max(1, -(-top // bins))
+    edges = np.arange(bins + 1) * run * FINE_PX
+    out = {}
+    for k, f in fine.items():
+        head = f[: bins * run].reshape(bins, run).sum(1)
+        head[-1] += f[bins * run :].sum()
+        out[k] = head.tolist()
+    return edges, out
+
+
+def dataset_stats(root: Path, progress: bool = False) -> dict:
+    """One pass over the samples, each read and let go (a dataset of any size in constant memory)."""
+    from tqdm import tqdm
+
     folders = sample_format.sample_folders(root)
     if not folders:
         raise ValueError(f"{root}: no samples under scenes/")
     class_px, material_px = collections.Counter(), collections.Counter()
     families, placed, templates = collections.Counter(), collections.Counter(), collections.Counter()
     designs, not_round = collections.Counter(), 0
-    disps = {(label, c): [] for label in ("first", "behind") for c in BOOSTER_CLASSES}
-    layers_hist, brightness, clipped, black, total = collections.Counter(), [], 0, 0, 0
-    for folder in folders:
-        s = sample_format.load(
-            folder, ("left", "disp_left", "disp_left_behind", "class_left", "material_left", "disp_left_layers", "meta", "scene")
-        )
+    fine = {f"{label}/class{c}": np.zeros(int(FINE_MAX_PX / FINE_PX), np.int64) for label in ("first", "behind") for c in BOOSTER_CLASSES}
+    layers_hist, brightness, clipped, black, total, rooms = collections.Counter(), [], 0, 0, 0, {}
+    for folder in tqdm(folders, desc=f"stats {Path(root).name}", unit="sample", disable=not progress):
+        meta = sample_format.read(folder, "meta")
+        keys = ("left", "disp_left", "disp_left_behind", "class_left", "material_left", "scene")
+        s = {
+            "meta": meta,
+            **sample_format.load(folder, keys + (("disp_left_layers",) if "layers" in sample_format.stored(meta)[1] else ())),
+        }
         cls, mat = s["class_left"], s["material_left"]
         for c, n in zip(*np.unique(cls, return_counts=True)):
             class_px[int(c)] += int(n)
@@ -40,15 +74,17 @@ def dataset_stats(root: Path) -> dict:
             if m:
                 material_px[names.get(int(m), f"id{int(m)}")] += int(n)
         for c in BOOSTER_CLASSES:
-            disps[("first", c)].append(s["disp_left"][(cls == c) & (s["disp_left"] > 0)])
-            disps[("behind", c)].append(s["disp_left_behind"][(cls == c) & (s["disp_left_behind"] > 0)])
-        n_layers = (s["disp_left_layers"]["disp"] > 0).sum(0)
-        for k, n in zip(*np.unique(n_layers, return_counts=True)):
-            layers_hist[int(k)] += int(n)
+            for label, d in (("first", s["disp_left"]), ("behind", s["disp_left_behind"])):
+                fine[f"{label}/class{c}"] += _fine_counts(d[(cls == c) & (d > 0)])
+        if "disp_left_layers" in s:  # (left out: render --labels)
+            n_layers = (s["disp_left_layers"]["disp"] > 0).sum(0)
+            for k, n in zip(*np.unique(n_layers, return_counts=True)):
+                layers_hist[int(k)] += int(n)
         for obj in s["scene"]["objects"]:
             families[obj["family"]] += 1
             templates[material_template(obj["material"])] += 1
         placed.update(o["family"] for o in placed_objects(s["scene"]["objects"]))
+        add_placements(rooms, room_records(s["scene"]))
         for design, revolved in transparent_designs(s["scene"]):
             designs[design] += 1
             not_round += not revolved
@@ -59,12 +95,7 @@ def dataset_stats(root: Path) -> dict:
         black += int((lum < BLACK).sum())
         total += lum.size
     hit = sum(n for c, n in class_px.items() if c != sample_format.NO_CLASS)
-    all_disp = np.concatenate([np.concatenate(v) for v in disps.values() if v] + [np.zeros(1)])
-    edges = np.linspace(0.0, float(np.percentile(all_disp, 99.5)) if all_disp.size > 1 else 1.0, DISP_BINS + 1)
-    hist = {}
-    for (label, c), parts in disps.items():
-        values = np.concatenate(parts) if parts else np.zeros(0)
-        hist[f"{label}/class{c}"] = np.histogram(np.clip(values, edges[0], edges[-1]), edges)[0].tolist()
+    edges, hist = _coarse(fine)
     return {
         "samples": len(folders),
         "pixels": total,
@@ -87,7 +118,7 @@ def dataset_stats(root: Path) -> dict:
         "brightness_per_image": brightness,
         "clipped_share": clipped / total,
         "near_black_share": black / total,
-        "placements": placements(root),  # features asked for and how often they fitted (a room's glass door)
+        "placements": rooms,  # features asked for and how often they fitted (a room's glass door)
     }
 
 

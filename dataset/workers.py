@@ -27,7 +27,9 @@ def worker_backend(cfg: DatasetConfig):
     return _WORKER["backend"]
 
 
-def render_index(out: Path, cfg: DatasetConfig, index: int, library: dict | None = None) -> dict:
+def render_index(out: Path, cfg: DatasetConfig, index: int, library: dict | None = None, config_sha256: str | None = None) -> dict:
+    """Render sample `index` of the dataset `cfg` describes (its user folders resolved to the dataset's copies);
+    `config_sha256`: the dataset's config hash (dataset.config.config_hash of the config as the manifest holds it)."""
     seed = sample_seed(cfg.seed, index)
     scene = scene_rand(seed, cfg.scene, library)
     render_seed = int(seed.generate_state(1)[0])
@@ -38,19 +40,22 @@ def render_index(out: Path, cfg: DatasetConfig, index: int, library: dict | None
         "seed_entropy": [cfg.seed, index],
         "preset": cfg.preset,
         "spp": backend.spp,  # as applied (a preset's default or the one given)
+        **({"config_sha256": config_sha256} if config_sha256 else {}),
     }
     relit = [relight(scene, seed, k, cfg.scene) for k in range(1, cfg.illuminations)]
-    return render_sample(sample_dir(out, index), scene, backend, render_seed, meta, exr=cfg.exr, relit=relit)
+    return render_sample(
+        sample_dir(out, index), scene, backend, render_seed, meta, exr=cfg.exr, relit=relit, storage=cfg.storage, labels=cfg.labels
+    )
 
 
 def worker_render(args) -> tuple[int, dict]:
     from clearstereo.materials.library import load_library
 
-    out, cfg, index = args
+    out, cfg, index, config_sha256 = args
     key = ("library", tuple(cfg.scene.materials.library))
     if key not in _WORKER:  # read the YAML templates once per worker process, not once per sample
         _WORKER[key] = load_library(cfg.scene.materials.library)
-    return index, render_index(Path(out), cfg, index, _WORKER[key])
+    return index, render_index(Path(out), cfg, index, _WORKER[key], config_sha256)
 
 
 def die_with_parent(parent: int) -> None:

@@ -149,6 +149,23 @@ class ClearStereo(StereoDataset):
         super().__init__(root)
 
     def scan(self):
+        """The samples the manifest counts (whole when counted) whose folders are there, each with the
+        illuminations its config made: one listing of scenes/, no file opened a sample, so a 100,000-sample
+        dataset is indexed in a second. Without the manifest's record (a dataset of an older version), each
+        folder is looked at."""
+        counted = sample_format.counted_samples(self.root)
+        if counted is None:
+            return self._scan_folders()
+        indices, k_all = counted
+        k_all = k_all if self.illuminations == "all" else 1
+        items = []
+        for i in indices:
+            f = sample_format.sample_dir(self.root, i)
+            items.append(Item(f.name, {"dir": f, "images": f}))
+            items += [Item(f"{f.name}/{k}", {"dir": f, "images": sample_format.illumination_dir(f, k)}) for k in range(1, k_all)]
+        return items
+
+    def _scan_folders(self):
         items = []
         for f in sample_format.sample_folders(self.root):
             if not (f / "meta.json").is_file():
@@ -165,7 +182,11 @@ class ClearStereo(StereoDataset):
         d = item.paths["dir"]
         try:
             keys = ["left", "right", "disp_left", "disp_left_behind", "occ_left", "class_left", "material_left", "meta"]
-            s = sample_format.load(d, keys + (["disp_left_layers"] if self.label == "layers" else []))
+            s = sample_format.load(d, keys)
+            if self.label == "layers":
+                if "layers" not in sample_format.stored(s["meta"])[1]:
+                    raise SampleError(f"{d}: label layers, but the sample has no layers (rendered with --labels leaving them out)")
+                s["disp_left_layers"] = sample_format.read(d, "disp_left_layers")
             if item.paths["images"] != d:  # another illumination: its own views, the sample's ground truth
                 s["left"] = sample_format.read(item.paths["images"], "left")
                 s["right"] = sample_format.read(item.paths["images"], "right")

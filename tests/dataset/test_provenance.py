@@ -97,3 +97,19 @@ def test_two_runs_into_one_folder_split_the_work_and_a_dead_claimant_is_taken_ov
     claim.release()
     grow = run_cli("render", *TINY, "--num-scenes", 11, "--out", out)
     assert grow.returncode == 0 and "10 already done, 1 to render" in grow.stderr and "done: rendered 1 samples" in grow.stderr, grow.stderr
+
+
+def test_a_sample_of_the_same_seed_made_with_other_options_is_bad(tmp_path):
+    """Same preset, same seed, another option (the spp): only the config hash tells the samples apart."""
+    out, other = tmp_path / "D", tmp_path / "E"
+    assert run_cli("render", *TINY, "--num-scenes", 2, "--out", out).returncode == 0
+    assert run_cli("render", "--preset", "tiny", "--spp", "4", "--quiet", "--num-scenes", 3, "--out", other).returncode == 0
+    shutil.copytree(other / "scenes" / "000002", out / "scenes" / "000002")
+    assert (
+        _meta(out, 2)["config_sha256"] != _meta(out, 1)["config_sha256"] and _meta(out, 2)["dataset_seed"] == _meta(out, 1)["dataset_seed"]
+    )
+    res = run_cli("check", out)
+    assert res.returncode == 1 and re.search(r"BAD 000002: meta.json: made with config \w+, the manifest's is \w+", res.stdout), res.stdout
+    grow = run_cli("render", *TINY, "--num-scenes", 3, "--out", out)
+    assert grow.returncode == 0 and "2 already done, 1 to render" in grow.stderr, grow.stderr
+    assert run_cli("check", out).returncode == 0

@@ -100,7 +100,7 @@ def test_check_repair_restores_a_damaged_sample_byte_identically(tiny_dataset, t
         shutil.rmtree(folder)
     res = run_cli("check", out)
     assert res.returncode == 1 and ("BAD 000002" in res.stdout or "missing (first: 000002)" in res.stdout), res.stdout
-    # a damaged sample is never counted as done: a plain resume renders it again too
+    # a damaged sample is never complete (a resume renders it again when it was not counted; check --repair always)
     from clearstereo.dataset.manifest import is_complete
 
     assert not is_complete(folder)
