@@ -4,6 +4,11 @@ import subprocess
 import sys
 from pathlib import Path
 
+if os.environ.get("PYTEST_XDIST_WORKER"):
+    # Two test processes on two cores (.ci/run): one OpenMP thread each for torch's kernels, in this process and in
+    # the commands it starts. Two processes of two spinning OpenMP threads on two cores ran torch tests 3-4x slower.
+    os.environ.setdefault("OMP_NUM_THREADS", "1")
+
 import numpy as np
 import pytest
 
