@@ -162,3 +162,20 @@ def moved_and_repaired(out, tmp_path, source):
     res = run_cli("check", moved, "--repair")
     assert res.returncode == 0 and "repaired 1 samples" in res.stdout, res.stdout + res.stderr
     return moved
+
+
+# The longest files first: CI's two processes take whole files in this order (--dist loadfile), so the long ones
+# start at once and the short ones fill in around them, instead of one long file running alone at the end.
+LONGEST_FIRST = (
+    "training/test_training.py",
+    "model/test_model.py",
+    "study/test_study.py",
+    "dataset/test_reliability.py",
+    "scenes/test_room.py",
+    "dataset/test_user_errors.py",
+)
+
+
+def pytest_collection_modifyitems(items):
+    rank = {name: k for k, name in enumerate(LONGEST_FIRST)}
+    items.sort(key=lambda item: rank.get(Path(item.fspath).relative_to(ROOT / "tests").as_posix(), len(rank)))
