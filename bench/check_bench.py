@@ -1,10 +1,11 @@
 """Does `check`'s photometric test cry wolf, and does it catch a wrong warp? For every sample of the datasets
 given: a false alarm is a photometric problem on the sample as rendered; a detection is one on the sample with
-its right view moved by 1 px (each way); a sample with too little texture inside surfaces is unjudged. Prints
-one JSON object per dataset size, and the same for the rule before surfaces and noise were taken into account
-(`--old`: every textured matte pixel two pixels in from a silhouette, no noise margin).
+its right view moved by 1 px (each way), counted on the samples the test judges (this checkout: those it has
+the power for; an older one, with `PYTHONPATH` pointing at it: those with its minimum of textured matte
+pixels). Prints one JSON object, per image size and spp and in all.
 
-Usage: python bench/check_bench.py DATASET [DATASET ...] [--old]
+Usage: python bench/check_bench.py DATASET [DATASET ...]
+       PYTHONPATH=/tmp/old python bench/check_bench.py DATASET ...   (the rule of a checkout before, as an A/B)
 """
 
 from __future__ import annotations
@@ -28,18 +29,35 @@ def moved(img: np.ndarray, by: int) -> np.ndarray:
 
 def photometric(s: dict) -> tuple[bool, bool]:
     """(a photometric problem was found, the sample was judged)."""
+    if not hasattr(check, "photometric_test"):  # a checkout before the power test: judged by its pixel minimum
+        problems = check.consistency_problems(s)
+        return any(p.startswith("photometric") for p in problems), _enough_pixels(s)
     unjudged: list[str] = []
     problems = check.consistency_problems(s, unjudged)
     return any(p.startswith("photometric") for p in problems), not unjudged
 
 
+def _enough_pixels(s: dict) -> bool:
+    """The gate of the rule before: PHOTO_MIN_PIXELS textured matte pixels two in from silhouettes."""
+    vis, dl = s["occ_left"] == 255, s["disp_left"]
+    _, ok = check.sample_right_at(s["disp_right"], dl)
+    core = check._interior(check._interior(vis, dl) & ok, dl)
+    left = check._box3(s["left"]) if s["meta"].get("sensor") else s["left"]
+    return int((core & (s["class_left"] == 0) & check._textured(left)).sum()) >= check.PHOTO_MIN_PIXELS
+
+
+def _load_all(folder):
+    from clearstereo import sample_format
+
+    return sample_format.load(folder, [f.key for f in sample_format.FILES if f.key not in ("scene", "meta")])
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("datasets", nargs="+")
-    ap.add_argument("--old", action="store_true", help="the rule before: no surface test, no noise margin")
-    ap.add_argument("--radius", type=int, help=f"PHOTO_SURFACE_RADIUS (default {check.PHOTO_SURFACE_RADIUS})")
-    ap.add_argument("--sigmas", type=float, help=f"PHOTO_SIGMAS (default {check.PHOTO_SIGMAS})")
-    ap.add_argument("--tile", type=int, help=f"PHOTO_TILE (default {check.PHOTO_TILE})")
+    ap.add_argument("--radius", type=int, help=f"PHOTO_SURFACE_RADIUS (default {getattr(check, 'PHOTO_SURFACE_RADIUS', None)})")
+    ap.add_argument("--sigmas", type=float, help=f"PHOTO_SIGMAS (default {getattr(check, 'PHOTO_SIGMAS', None)})")
+    ap.add_argument("--tile", type=int, help=f"PHOTO_TILE (default {getattr(check, 'PHOTO_TILE', None)})")
     args = ap.parse_args()
     if args.tile is not None:
         check.PHOTO_TILE = args.tile
@@ -47,13 +65,11 @@ def main() -> None:
         check.PHOTO_SURFACE_RADIUS = args.radius
     if args.sigmas is not None:
         check.PHOTO_SIGMAS = args.sigmas
-    if args.old:
-        check.PHOTO_SURFACE_RADIUS, check.PHOTO_SIGMAS = -1, 0.0  # -1 (+1 with a sensor's 3x3 mean): no neighbourhood
     fields = ("samples", "judged", "false_alarms", "caught_moved_+1px", "caught_moved_-1px")
     rows = collections.defaultdict(lambda: dict.fromkeys(fields, 0))
     for root in args.datasets:
         for folder in sample_folders(root):
-            s = check.load_sample(folder)
+            s = check.load_sample(folder) if hasattr(check, "photometric_test") else _load_all(folder)
             s.update({"meta": check.read_json(folder / "meta.json"), "scene": {}})
             key = f"{s['left'].shape[1]}x{s['left'].shape[0]} spp{s['meta'].get('spp')}"
             alarm, judged = photometric(s)
@@ -65,7 +81,11 @@ def main() -> None:
                 caught, _ = photometric({**s, "right": moved(s["right"], by)})
                 r[f"caught_moved_{by:+d}px"] += caught and judged  # among the samples the test can judge
     total = {k: sum(r[k] for r in rows.values()) for k in fields}
-    rule = "old" if args.old else f"new (radius {check.PHOTO_SURFACE_RADIUS}, {check.PHOTO_SIGMAS:g} sigmas)"
+    rule = (
+        f"power test (radius {check.PHOTO_SURFACE_RADIUS}, {check.PHOTO_SIGMAS:g} sigmas)"
+        if hasattr(check, "photometric_test")
+        else "before"
+    )
     out = {"rule": rule, "by_size": dict(sorted(rows.items())), "all": total}
     for v in [*out["by_size"].values(), out["all"]]:
         v["false_alarm_rate"] = round(v["false_alarms"] / v["samples"], 4)
