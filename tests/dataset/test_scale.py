@@ -46,6 +46,16 @@ def test_a_killed_runs_uncounted_samples_are_read_and_counted(tmp_path):
     m = read_json(out / "manifest.json")
     del m[COUNTED]  # as an older version wrote it: recounted once, then kept
     (out / "manifest.json").write_text(json.dumps(m))
+    for i in range(3):  # and a sample as an older version wrote it: no storage or labels in its meta.json
+        meta = read_json(out / "scenes" / f"{i:06d}" / "meta.json")
+        (out / "scenes" / f"{i:06d}" / "meta.json").write_text(
+            json.dumps({k: v for k, v in meta.items() if k not in ("storage", "labels")})
+        )
+    from clearstereo.training.readers import ClearStereo
+
+    old = ClearStereo(out, label="layers")  # indexed folder by folder, read with every label
+    assert len(old) == 3 and old[2]["layers"].shape[1:] == old[2]["disp"].shape
+    assert run_cli("check", out, "--quiet").returncode == 0
     s = generate(out, tiny_cfg(3), progress=False)
     assert s["rendered"] == 0 and s["present"] == 3
     assert counted_indices(read_json(out / "manifest.json")) == {0, 1, 2}
