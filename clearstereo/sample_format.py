@@ -260,6 +260,12 @@ def encode_counted(manifest: dict, counted: np.ndarray) -> None:
     manifest[COUNTED] = {"n": int(counted.size), "bits": base64.b64encode(packed).decode("ascii")}
 
 
+def counted_indices(manifest: dict | None) -> set[int]:
+    """The indices a manifest counts as complete samples of its dataset (empty for one that keeps no record)."""
+    counted = decode_counted(manifest) if isinstance(manifest, dict) else None
+    return set() if counted is None else set(np.flatnonzero(counted).tolist())
+
+
 def present_indices(root: Path) -> set[int]:
     """The sample folders of a dataset, by index, from one listing of scenes/ (no file is opened)."""
     import os
@@ -277,9 +283,7 @@ def counted_samples(root: Path) -> tuple[list[int], int] | None:
         manifest = fileio.read_json(Path(root) / "manifest.json")
     except ValueError:
         return None
-    counted = decode_counted(manifest) if isinstance(manifest, dict) else None
-    if counted is None:
+    if not isinstance(manifest, dict) or decode_counted(manifest) is None:
         return None
-    present = present_indices(root)
     illuminations = int((manifest.get("config") or {}).get("illuminations") or 1)
-    return [i for i in np.flatnonzero(counted).tolist() if i in present], illuminations
+    return sorted(counted_indices(manifest) & present_indices(root)), illuminations

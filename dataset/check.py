@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import collections
+import functools
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -153,16 +154,19 @@ def _read_checked(folder: Path) -> tuple[list[str], dict | None]:
     from clearstereo.scenes.description.scene import scene_from_dict
 
     folder = Path(folder)
-    try:  # what the sample holds (its storage and labels) is in its meta.json; read again below, as a file of it
-        meta = read_json(folder / "meta.json") if (folder / "meta.json").is_file() else {}
-    except ValueError:
-        meta = {}
-    meta = meta if isinstance(meta, dict) else {}
-    missing = [f for f in sample_format.names_of(meta) if not (folder / f).is_file()]
+    try:  # what the sample holds (its storage and labels) is in its meta.json, read once, first
+        meta, meta_error = (read_json(folder / "meta.json") if (folder / "meta.json").is_file() else None), None
+    except ValueError as e:
+        meta, meta_error = None, e
+    held = meta if isinstance(meta, dict) else {}
+    missing = [f for f in sample_format.names_of(held) if not (folder / f).is_file()]
     if missing:
         return [f"missing {', '.join(missing)}"], None
     try:
-        s = sample_format.load(folder, sample_format.keys_of(meta))
+        s = sample_format.load(folder, [k for k in sample_format.keys_of(held) if k != "meta"])
+        if meta_error is not None:  # named after the other files, as when meta.json was read with them (last)
+            raise meta_error
+        s["meta"] = meta
         for key in ("scene", "meta"):
             if not isinstance(s[key], dict) or not s[key]:
                 return [f"{sample_format.BY_KEY[key].name}: expected a non-empty JSON object"], None
@@ -370,10 +374,9 @@ class Survey:
     results: dict[str, tuple] = field(default_factory=dict)  # each sample's findings (_survey_one), by name
 
 
-def _survey_one(args) -> tuple[str, list[str], bool, str | None, dict, list[str]]:
+def _survey_one(folder: Path, manifest: dict | None, worlds: dict) -> tuple[str, list[str], bool, str | None, dict, list[str]]:
     """(name, problems, complete and this dataset's, renderer key, room placement records, why the photometric
     test could not judge it) of one sample."""
-    folder, manifest, worlds = args
     problems, s = _read_checked(folder)
     if not problems and manifest is not None:
         problems = provenance_problems(folder, s["meta"], manifest)
@@ -417,12 +420,14 @@ def survey(
             out.bad["manifest.json"] = [str(e)]
             manifest = None
     folders = [f for f in sample_format.sample_folders(root) if int(f.name) % shard[1] == shard[0]]
-    reuse = {} if known is None else {k: v for k, v in known.results.items() if k not in set(again)}
-    jobs = [(f, manifest, _worlds(manifest)) for f in folders if f.name not in reuse]
+    again = set(again)
+    reuse = {} if known is None else {k: v for k, v in known.results.items() if k not in again}
+    jobs = [f for f in folders if f.name not in reuse]
+    one = functools.partial(_survey_one, manifest=manifest, worlds=_worlds(manifest))  # sent once a chunk, not a sample
     complete = 0
     pool = ProcessPoolExecutor(workers) if workers > 1 and len(jobs) > 1 else None
     try:
-        results = pool.map(_survey_one, jobs, chunksize=max(1, min(64, len(jobs) // (8 * workers)))) if pool else map(_survey_one, jobs)
+        results = pool.map(one, jobs, chunksize=max(1, min(64, len(jobs) // (8 * workers)))) if pool else map(one, jobs)
         results = tqdm(results, total=len(jobs), desc=f"check {root.name}", unit="sample", disable=not progress)
         fresh = {r[0]: r for r in results}
         for f in folders:

@@ -15,11 +15,9 @@ from clearstereo.dataset.config import DatasetConfig, DatasetError, config_hash
 from clearstereo.dataset.manifest import (
     check_compatible,
     clean_temp,
-    counted_indices,
     is_complete,
     manifest_lock,
     new_manifest,
-    present_indices,
     read_manifest,
     update_manifest,
 )
@@ -29,7 +27,7 @@ from clearstereo.dataset.workers import die_with_parent, render_index, worker_ba
 from clearstereo.errors import UserError
 from clearstereo.fileio import check_writable_dir, write_json
 from clearstereo.render.backends import BACKENDS, world_refusal
-from clearstereo.sample_format import sample_dir, sample_folders
+from clearstereo.sample_format import counted_indices, present_indices, sample_dir, sample_folders
 from clearstereo.schema import SchemaError, from_dict, to_dict
 
 log = logging.getLogger("clearstereo.render")

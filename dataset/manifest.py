@@ -224,12 +224,6 @@ def add_counts(manifest: dict, tallies: dict[int, dict], present: set[int]) -> d
     return manifest
 
 
-def counted_indices(manifest: dict | None) -> set[int]:
-    """The indices a manifest counts as complete samples of its dataset (empty for one that keeps no record)."""
-    counted = decode_counted(manifest or {})
-    return set() if counted is None else set(np.flatnonzero(counted).tolist())
-
-
 def update_manifest(out: Path, finished: list[int] | None = None, fresh: bool = False) -> dict:
     """Count the samples a run finished (under the lock shards share): only their scene.json is read. `fresh`:
     the counts from scratch, of `finished` alone (every complete sample, as a full check has just found them).
@@ -255,10 +249,13 @@ def update_manifest(out: Path, finished: list[int] | None = None, fresh: bool = 
 
 def _recount(out: Path, manifest: dict) -> dict:
     """Every complete sample of this dataset on disk, read again: the counts from scratch."""
+    from clearstereo.dataset.check import complete_sample, provenance_problems
+
     tallies = {}
     for folder in sample_folders(out):
-        if is_complete(folder, manifest):
-            tallies[int(folder.name)] = sample_tally(read_json(folder / "scene.json"))
+        s = complete_sample(folder)  # its scene.json among its files: the tally from what was read
+        if s is not None and not provenance_problems(folder, s["meta"], manifest):
+            tallies[int(folder.name)] = sample_tally(s["scene"])
     add_counts(empty_counts(manifest), tallies, set(tallies))
     write_json(out / "manifest.json", manifest)
     return {"present": manifest["samples_present"], "expected": manifest["num_scenes"]}

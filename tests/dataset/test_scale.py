@@ -10,9 +10,9 @@ from conftest import run_cli
 from clearstereo.dataset import check as check_module
 from clearstereo.dataset.config import load_config
 from clearstereo.dataset.generate import generate
-from clearstereo.dataset.manifest import _recount, counted_indices
+from clearstereo.dataset.manifest import _recount
 from clearstereo.fileio import read_json
-from clearstereo.sample_format import COUNTED
+from clearstereo.sample_format import COUNTED, counted_indices
 
 TINY = ["--preset", "tiny", "--spp", "2", "--width", "24", "--height", "16", "--quiet"]
 
