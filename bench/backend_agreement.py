@@ -12,6 +12,7 @@ import argparse
 import json
 
 import numpy as np
+import record
 
 from clearstereo.groundtruth import compute_ground_truth
 from clearstereo.render.backends import make_backend
@@ -68,7 +69,7 @@ def main() -> None:
                 "max_difference": round(float(np.max([v["difference"] for v in vals])), 4),
                 "median_noise": round(float(np.median([v["noise"] for v in vals])), 4),
             }
-    print(json.dumps({"preset": args.preset, "size": args.size, "spp": args.spp, "scenes": rows, "summary": summary}, indent=1))
+    print(record.dumps({"preset": args.preset, "size": args.size, "spp": args.spp, "scenes": rows, "summary": summary}))
 
 
 if __name__ == "__main__":

@@ -10,12 +10,12 @@ from __future__ import annotations
 
 import argparse
 import collections
-import json
 import sys
 import tempfile
 from pathlib import Path
 
 import numpy as np
+import record
 
 from clearstereo import sample_format
 from clearstereo.sample_format import BY_KEY, FILES, OPTIONAL_LABELS, file_name
@@ -62,7 +62,7 @@ def main() -> None:
             entry[storage] = {"MB_per_pair": round(sum(per.values()), 3), "MB_per_pair_labels_none": round(lean, 3), "files_MB": per}
         entry["compact_over_standard"] = round(entry["compact"]["MB_per_pair"] / entry["standard"]["MB_per_pair"], 3)
         out[size] = entry
-    print(json.dumps(out, indent=1))
+    print(record.dumps(out, {d: d for d in args.datasets}))
 
 
 if __name__ == "__main__":

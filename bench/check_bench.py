@@ -12,9 +12,9 @@ from __future__ import annotations
 
 import argparse
 import collections
-import json
 
 import numpy as np
+import record
 
 from clearstereo.dataset import check
 from clearstereo.sample_format import sample_folders
@@ -91,7 +91,7 @@ def main() -> None:
         v["false_alarm_rate"] = round(v["false_alarms"] / v["samples"], 4)
         for by in ("+1", "-1"):
             v[f"detection_rate_{by}px"] = round(v[f"caught_moved_{by}px"] / max(v["judged"], 1), 4)
-    print(json.dumps(out, indent=1))
+    print(record.dumps(out, {d: d for d in args.datasets}))
 
 
 if __name__ == "__main__":

@@ -12,10 +12,10 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import hashlib
-import json
 import time
 
 import numpy as np
+import record
 
 from clearstereo.groundtruth.compute import compute_ground_truth
 from clearstereo.scenes.description.config import SceneConfig
@@ -67,7 +67,7 @@ def main() -> None:
         "cpu_s_mean": round(float(np.mean(cpu)), 4),
         "scenes": rows,
     }
-    print(json.dumps(out))
+    print(record.dumps(out))
 
 
 if __name__ == "__main__":

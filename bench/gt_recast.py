@@ -9,11 +9,11 @@ Usage: python bench/gt_recast.py [--num 24] [--size 120x68] [--seed 0]
 from __future__ import annotations
 
 import argparse
-import json
 import time
 from pathlib import Path
 
 import numpy as np
+import record
 
 
 def _reference_walk():
@@ -76,7 +76,7 @@ def main() -> None:
                 worst = max(worst, err)
                 off += err > 1e-4
     print(
-        json.dumps(
+        record.dumps(
             {
                 "samples": args.num,
                 "size": args.size,

@@ -11,6 +11,7 @@ from __future__ import annotations
 import argparse
 import json
 
+import record
 from isolated import add_model_args, model_config, sweep
 
 
@@ -247,7 +248,7 @@ def main() -> None:
             summary[size] = {"fused_over_baseline_reg": a["seconds"] / b["seconds"]}
             if "gflops" in a:
                 summary[size]["fused_over_baseline_gflops"] = a["gflops"] / b["gflops"]
-    print(json.dumps({"device": args.device, "threads": args.threads, "rows": rows, "summary": summary}, indent=1))
+    print(record.dumps({"device": args.device, "threads": args.threads, "rows": rows, "summary": summary}))
 
 
 if __name__ == "__main__":

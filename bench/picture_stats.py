@@ -23,6 +23,7 @@ import tempfile
 from pathlib import Path
 
 import numpy as np
+import record
 
 from clearstereo.colour import LUMA
 
@@ -43,7 +44,7 @@ def main() -> None:
     ap.add_argument("--shadows", type=int, default=0, help="measure the shadows on the support in this many scenes (and no more)")
     args = ap.parse_args()
     if args.shadows:
-        print(json.dumps(shadow_stats(args), indent=1))
+        print(record.dumps(shadow_stats(args)))
         return
     from clearstereo import sample_format
 
@@ -105,7 +106,7 @@ def main() -> None:
             objects.append(k)
     per, looks = np.array(per_image), np.array(looks)
     print(
-        json.dumps(
+        record.dumps(
             {
                 "preset": args.preset,
                 "samples": len(per_image),
@@ -137,8 +138,7 @@ def main() -> None:
                 "sensor_gain_p10_p90": [float(np.percentile(gains, 10)), float(np.percentile(gains, 90))] if gains else None,
                 "setup_difference_median": float(np.median(setups)) if setups else None,
                 "definitions": f"clipped: any sRGB channel >= {CLIPPED}; near black: sRGB luminance < {BLACK}",
-            },
-            indent=1,
+            }
         )
     )
 

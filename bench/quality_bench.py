@@ -26,6 +26,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+import record
 import yaml
 
 from clearstereo.colour import linear_to_srgb
@@ -198,7 +199,7 @@ def main() -> None:
         row["lr_warp_error_per_scene"] = [round(float(x), 5) for x in warps]
         report["results"][name] = row
         print(json.dumps({name: row}), flush=True)
-    print(json.dumps(report, indent=1))
+    print(record.dumps(report))
 
 
 if __name__ == "__main__":

@@ -26,6 +26,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+import record
 
 from clearstereo.dataset.sample import render_sample
 from clearstereo.groundtruth.compute import compute_ground_truth
@@ -153,7 +154,7 @@ def main() -> None:
             row["render"][name] = entry
             print(json.dumps({size: {name: entry}}), file=sys.stderr, flush=True)
         report["results"].append(row)
-    print(json.dumps(report, indent=1))
+    print(record.dumps(report))
 
 
 if __name__ == "__main__":

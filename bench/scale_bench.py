@@ -22,6 +22,8 @@ import sys
 import time
 from pathlib import Path
 
+import record
+
 from clearstereo.dataset.manifest import add_counts, empty_counts, sample_tally
 from clearstereo.fileio import read_json, write_json
 from clearstereo.sample_format import sample_dir
@@ -150,9 +152,7 @@ def main() -> None:
         shutil.rmtree(out)
     keys = ("grow_by_one_s", "grow_by_one_again_s", "check_s", "stats_s", "repair_one_s", "reader_startup_s", "reader_folder_scan_s")
     growth = {k: exponent(rows, k) for k in keys}
-    print(
-        json.dumps({"size": args.size, "sources": args.sources, "workers": args.workers, "rows": rows, "growth_exponent": growth}, indent=1)
-    )
+    print(record.dumps({"size": args.size, "sources": args.sources, "workers": args.workers, "rows": rows, "growth_exponent": growth}))
 
 
 if __name__ == "__main__":

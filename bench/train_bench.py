@@ -11,6 +11,7 @@ from __future__ import annotations
 import argparse
 import json
 
+import record
 from isolated import add_model_args, model_config, sweep
 
 
@@ -160,7 +161,7 @@ def main() -> None:
     report = {"device": args.device, "threads": args.threads, "rows": rows, "relative_to_none": _relative(rows)}
     if args.data:
         report["loader"] = [loader_throughput(args.data, args.crop, args.loader_samples, w) for w in (0, 2)]
-    print(json.dumps(report, indent=1))
+    print(record.dumps(report))
 
 
 if __name__ == "__main__":

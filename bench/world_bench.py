@@ -12,10 +12,11 @@ per-sample layout (supports, placement, rig) and ground-truth times, and a secon
 from __future__ import annotations
 
 import argparse
-import json
 import tempfile
 import time
 from pathlib import Path
+
+import record
 
 
 def dense_kitchen(path: Path, triangles: int) -> Path:
@@ -90,7 +91,7 @@ def main() -> None:
         blendfile.read_blend(path)
         t_again = time.perf_counter() - t0
     print(
-        json.dumps(
+        record.dumps(
             {
                 "triangles": world.triangles,
                 "materials": len(world.groups),
@@ -101,8 +102,7 @@ def main() -> None:
                 "ground_truth_s": [round(v, 3) for v in gt],
                 "second_load_s": round(t_again, 6),
                 "objects_placed": scene.info["world"]["objects_placed"],
-            },
-            indent=1,
+            }
         )
     )
 

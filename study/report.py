@@ -80,13 +80,18 @@ def _fmt(mean: float, sd: float | None) -> str:
     return f"{mean:.3f}" if sd is None else f"{mean:.3f} ± {sd:.3f}"
 
 
-def markdown(study, summary: dict, timings: dict) -> str:
+def markdown(study, summary: dict, timings: dict, prov: dict) -> str:
+    from clearstereo import provenance
+
     cfg = study.cfg
     arms = [a.name for a in cfg.arms]
     others = [a for a in arms if a != cfg.control]
     b = cfg.budget
     lines = [
         "# Study",
+        "",
+        *provenance.markdown(prov),
+        *(f"- a run evaluated with other code or on another machine: {w}" for w in prov.get("runs_elsewhere", [])),
         "",
         f"Seeds {cfg.seeds}; budget: {b.steps} steps"
         + "".join(f", {k.replace('_', ' ')} {getattr(b, k)}" for k in ("crop", "batch_size", "train_iters", "valid_iters") if getattr(b, k))
@@ -195,11 +200,35 @@ def learning_curves(study):
     return fig
 
 
+def _where(prov: dict | None) -> dict | None:
+    """The code and machine of a record (an evaluation made before records had one: None)."""
+    if prov is None:
+        return None
+    return {
+        "commit": prov["code"]["commit"],
+        "dirty": prov["code"]["dirty"],
+        "cpu": prov["machine"]["cpu"],
+        "gpu": prov["machine"].get("gpu"),
+    }
+
+
+def data_used(study) -> dict:
+    """{name: folder} of every data set the study trains or evaluates on, in the order the study file names them."""
+    from clearstereo.training.config import split_spec
+
+    out = {}
+    for spec in [*(s for a in study.cfg.arms for s in a.data), *study.cfg.evaluate]:
+        name = split_spec(spec)[1]
+        out.setdefault(name, study.data_root(name))
+    return out
+
+
 def write_report(study) -> dict:
-    from clearstereo import figures
+    from clearstereo import figures, provenance
 
     cfg, out = study.cfg, study.out
-    results = {run.name: read_json(study.eval_file(run))["results"] for run in study.runs}  # every number, per image too
+    evals = {run.name: read_json(study.eval_file(run)) for run in study.runs}
+    results = {name: e["results"] for name, e in evals.items()}  # every number, per image too
     summary = summarise(study, results)
     timings: dict[str, list[float]] = {}
     runs = []
@@ -215,11 +244,14 @@ def write_report(study) -> dict:
                 "init": str(run.parent.checkpoint()) if run.parent else run.arm.init,
                 "steps": run.steps,
                 "train_seconds": done["seconds"],
+                "evaluated_with": _where(evals[run.name].get("provenance")),
                 "results": results[run.name],
             }
         )
-    write_json(out / "study.json", {"control": cfg.control, "seeds": cfg.seeds, "summary": summary, "runs": runs})
-    atomic_write_text(out / "study.md", markdown(study, summary, timings))
+    prov = provenance.provenance(data_used(study), study.hashes)
+    prov["runs_elsewhere"] = sorted({str(r["evaluated_with"]) for r in runs if r["evaluated_with"] not in (None, _where(prov))})
+    write_json(out / "study.json", {"control": cfg.control, "seeds": cfg.seeds, "provenance": prov, "summary": summary, "runs": runs})
+    atomic_write_text(out / "study.md", markdown(study, summary, timings, prov))
     plots = out / "plots"
     plots.mkdir(exist_ok=True)
     written = [out / "study.json", out / "study.md"]

@@ -100,6 +100,7 @@ class Study:
         self.cfg, self.base, self.out, self.progress = cfg, base, Path(out), progress
         self.runs = plan(cfg, self.out)
         self.study_file, self.wait_timeout, self.shard = str(study_file), wait_timeout, (0, 1)
+        self.hashes: dict = {}  # {folder: its content hash}, each data set hashed once a process (provenance)
 
     # --- names to folders ---------------------------------------------------------------------------------
     def data_root(self, name: str) -> Path:
@@ -261,7 +262,8 @@ class Study:
                 results.append({**r, "set": text})
         log.info("evaluate %s: %d sets in %.0f s", run.name, len(results), time.perf_counter() - t0)
         path.parent.mkdir(parents=True, exist_ok=True)
-        write_results(results, path)
+        sets = {text: self.data_root(split_spec(text)[1]) for text in self.cfg.evaluate}
+        write_results(results, path, sets, self.hashes)
 
     def eval_file(self, run: Run) -> Path:
         return self.out / "evals" / run.arm.name / f"seed{run.seed}.json"

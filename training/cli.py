@@ -79,7 +79,7 @@ def cmd_evaluate(args) -> int:
         results.append(es.run(model, device, progress=not args.quiet))
     print(markdown_table(results))
     if args.out:
-        write_results(results, args.out)
+        write_results(results, args.out, {f"{spec.kind}={spec.root}": spec.root for spec in specs})
     return 0
 
 

@@ -78,7 +78,10 @@ def markdown_table(results: list[dict]) -> str:
     return "\n".join(lines)
 
 
-def write_results(results: list[dict], path: str | Path) -> None:
+def write_results(results: list[dict], path: str | Path, data: dict | None = None, hashes: dict | None = None) -> None:
+    """evaluate's results file: every set's numbers and where they came from (clearstereo.provenance), `data` the
+    {name: folder} of the sets read."""
     from clearstereo.fileio import write_json
+    from clearstereo.provenance import provenance
 
-    write_json(path, {"results": results})
+    write_json(path, {"provenance": provenance(data, hashes), "results": results})
