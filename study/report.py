@@ -212,6 +212,24 @@ def _where(prov: dict | None) -> dict | None:
     }
 
 
+def identity(study) -> dict:
+    """What the study's numbers depend on besides the code: each rendered data set's config hash (the dataset's
+    identity, dataset.config.config_hash: a changed default of the room preset changes it) and a hash of each
+    run's training config. `bench/tables.py --check` computes it again from the study file with today's code: a kept
+    table whose study would now render other data or train otherwise is stale."""
+    import hashlib
+    import json as _json
+
+    from clearstereo.dataset.config import config_hash
+    from clearstereo.schema import to_dict
+
+    def short(obj) -> str:
+        return hashlib.sha256(_json.dumps(obj, sort_keys=True, default=str).encode()).hexdigest()[:16]
+
+    data = {name: config_hash(to_dict(study.render_config(name))) for name, e in study.cfg.data.items() if e.render is not None}
+    return {"data": data, "train": {run.name: short(to_dict(study.train_config(run))) for run in study.runs}}
+
+
 def data_used(study) -> dict:
     """{name: folder} of every data set the study trains or evaluates on, in the order the study file names them."""
     from clearstereo.training.config import split_spec
@@ -250,7 +268,8 @@ def write_report(study) -> dict:
         )
     prov = provenance.provenance(data_used(study), study.hashes)
     prov["runs_elsewhere"] = sorted({str(r["evaluated_with"]) for r in runs if r["evaluated_with"] not in (None, _where(prov))})
-    write_json(out / "study.json", {"control": cfg.control, "seeds": cfg.seeds, "provenance": prov, "summary": summary, "runs": runs})
+    record = {"control": cfg.control, "seeds": cfg.seeds, "provenance": prov, "identity": identity(study), "out": str(out)}
+    write_json(out / "study.json", {**record, "summary": summary, "runs": runs})
     atomic_write_text(out / "study.md", markdown(study, summary, timings, prov))
     plots = out / "plots"
     plots.mkdir(exist_ok=True)

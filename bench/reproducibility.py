@@ -1,0 +1,97 @@
+"""What a study gives again: the tiny study (configs/study_tiny.yaml) run three times, each from nothing, in its own
+process: twice as shipped (training on 2 threads, every core) and once with training on 1 thread in a process
+pinned to one core (the renderer too). Compares every number of study.json (each run's every region and metric)
+and each data set's content hash (clearstereo.provenance.data_hash: the rendered images and labels).
+
+  python bench/reproducibility.py [--work DIR] [--study configs/study_tiny.yaml]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import record
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def run_study(study: Path, out: Path, one_core: bool) -> dict:
+    if out.exists():
+        shutil.rmtree(out)
+    cmd = [sys.executable, "-m", "clearstereo", "study", str(study), "--out", str(out), "--quiet"]
+
+    def pin() -> None:
+        os.sched_setaffinity(0, {min(os.sched_getaffinity(0))})
+
+    subprocess.run(cmd, check=True, preexec_fn=pin if one_core else None, capture_output=True, text=True)
+    return json.loads((out / "study.json").read_text())
+
+
+def numbers(rec: dict) -> dict:
+    """{(run, set, region, metric): value} of every finite number study.json holds for the runs."""
+    out = {}
+    for run in rec["runs"]:
+        for r in run["results"]:
+            for region, m in r["summary"].items():
+                for k, v in m.items():
+                    if isinstance(v, float) and math.isfinite(v):
+                        out[(run["arm"], run["seed"], r["set"], region, k)] = v
+    return out
+
+
+def compare(name: str, a: dict, b: dict) -> dict:
+    na, nb = numbers(a), numbers(b)
+    worst = {"epe": 0.0, "bad": 0.0, "rmse": 0.0}
+    differing = 0
+    for key, v in na.items():
+        d = abs(v - nb[key])
+        differing += d > 0
+        kind = "bad" if key[-1].startswith("bad") else key[-1]
+        if kind in worst:
+            worst[kind] = max(worst[kind], d)
+    data = {k: a["provenance"]["data"][k]["sha256"] == b["provenance"]["data"][k]["sha256"] for k in a["provenance"]["data"]}
+    return {
+        "name": name,
+        "identical": na == nb and a["summary"] == b["summary"],
+        "values": len(na),
+        "values_differing": differing,
+        "max_abs_difference": worst,
+        "data_identical": data,
+    }
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--work", type=Path, default=Path("/tmp/reproducibility"))
+    ap.add_argument("--study", type=Path, default=ROOT / "configs" / "study_tiny.yaml")
+    args = ap.parse_args()
+    args.work.mkdir(parents=True, exist_ok=True)
+    one_thread = args.work / "study_1_thread.yaml"
+    text = args.study.read_text()
+    if "threads: 2" not in text:
+        raise SystemExit(f"{args.study}: expected 'threads: 2' in its train config (the setting this bench halves)")
+    one_thread.write_text(text.replace("threads: 2", "threads: 1"))
+    first = run_study(args.study, args.work / "first", one_core=False)
+    again = run_study(args.study, args.work / "again", one_core=False)
+    single = run_study(one_thread, args.work / "one_thread", one_core=True)
+    rows = [
+        compare("again, the same machine and settings", first, again),
+        compare("training on 1 thread, one core (against 2 threads, 2 cores)", first, single),
+    ]
+    print(
+        record.dumps(
+            {"study": str(args.study.resolve().relative_to(ROOT)), "comparisons": rows},
+            {k: v["path"] for k, v in first["provenance"]["data"].items()},
+        )
+    )
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,96 @@
+"""Where a number came from, and that it comes again: a study run twice from nothing gives the same numbers and
+the same data; study.json, study.md and evaluate's results record the code, libraries, machine and data hashes."""
+
+import json
+import subprocess
+
+from conftest import ROOT, run_cli
+from test_study import BUDGET, TINY_TRAIN, write_study
+
+from clearstereo.provenance import data_hash, provenance
+from clearstereo.study.run import run_study
+
+
+def _study(tmp_path, tiny_dataset):
+    return write_study(
+        tmp_path / "study.yaml",
+        seeds=[0],
+        train=TINY_TRAIN,
+        budget=BUDGET,
+        data={"tiny": {"path": str(tiny_dataset)}, "heldout": {"render": {"preset": "tiny", "num_scenes": 2, "seed": 5, "spp": 2}}},
+        arms=[
+            {"name": "control", "data": ["clearstereo=tiny"]},
+            {"name": "treatment", "data": ["clearstereo=tiny:0.5", "clearstereo-behind=tiny:0.5"]},
+        ],
+        control="control",
+        evaluate=["clearstereo=heldout"],
+    )
+
+
+def test_the_same_study_twice_gives_identical_numbers_and_records_where_they_came_from(tmp_path, tiny_dataset):
+    study = _study(tmp_path, tiny_dataset)
+    first, again = tmp_path / "first", tmp_path / "again"
+    for out in (first, again):
+        assert run_study(study, out, progress=False)["report"] is not None
+    a, b = (json.loads((d / "study.json").read_text()) for d in (first, again))
+    assert a["summary"] == b["summary"]  # bit-identical: json floats written and read back exactly
+
+    def numbers(rec, out):  # every region and image of every run, the folder's name left out
+        return json.dumps([r["results"] for r in rec["runs"]]).replace(str(out), "OUT")
+
+    assert numbers(a, first) == numbers(b, again)
+    data_a, data_b = a["provenance"]["data"], b["provenance"]["data"]
+    assert set(data_a) == {"tiny", "heldout"}
+    assert data_a["heldout"]["sha256"] == data_b["heldout"]["sha256"]  # rendered twice, the same bytes
+    assert data_a["heldout"]["config_sha256"] == [a["identity"]["data"]["heldout"]]  # what the samples say they are
+    assert data_a["tiny"]["files"] > 0 and data_a["heldout"]["path"] == str(first / "data" / "heldout")
+
+    code = a["provenance"]["code"]
+    head = subprocess.run(["git", "-C", str(ROOT), "rev-parse", "HEAD"], capture_output=True, text=True)
+    if (ROOT / ".git").exists() and head.returncode == 0:
+        assert code["commit"] == head.stdout.strip() and isinstance(code["dirty"], bool)
+    libs, machine = a["provenance"]["libraries"], a["provenance"]["machine"]
+    assert libs["torch"] and libs["numpy"] and libs["mitsuba"] and machine["cpu"] and machine["torch_threads"] >= 1
+    assert [r["evaluated_with"] for r in a["runs"]] == [
+        {"commit": code["commit"], "dirty": code["dirty"], "cpu": machine["cpu"], "gpu": None}
+    ] * 2
+    md = (first / "study.md").read_text().splitlines()
+    assert md[2].startswith("- code: clearstereo ") and md[3].startswith("- libraries: python ") and "torch" in md[3]
+    assert md[4].startswith("- machine: ") and any(
+        line.startswith("- data heldout: ") and data_a["heldout"]["sha256"][:16] in line for line in md
+    )
+    ev = json.loads((first / "evals" / "control" / "seed0.json").read_text())
+    assert ev["provenance"]["data"]["clearstereo=heldout"]["sha256"] == data_a["heldout"]["sha256"]
+
+    # evaluate --out records it too, for the sets it read
+    ckpt = first / "runs" / "control" / "seed0" / "checkpoints" / "model_0000002.pth"
+    res = run_cli("evaluate", "--checkpoint", ckpt, "--dataset", f"clearstereo={tiny_dataset}", "--out", tmp_path / "r.json", "--quiet")
+    assert res.returncode == 0, res.stderr
+    rec = json.loads((tmp_path / "r.json").read_text())
+    assert rec["provenance"]["data"][f"clearstereo={tiny_dataset}"]["sha256"] == data_a["tiny"]["sha256"]
+    assert rec["provenance"]["code"]["commit"] == code["commit"] and rec["results"][0]["summary"]
+
+
+def test_a_data_hash_is_the_samples_bytes_not_their_timings(tmp_path, tiny_dataset):
+    import shutil
+
+    copy = tmp_path / "copy"
+    shutil.copytree(tiny_dataset, copy)
+    h = data_hash(tiny_dataset)
+    assert data_hash(copy)["sha256"] == h["sha256"] and h["files"] > 0 and len(h["config_sha256"]) == 1
+    meta = next(copy.glob("scenes/*/meta.json"))
+    m = json.loads(meta.read_text())
+    m["timings"] = {"backend_s": 123.0}  # a rendering of the same sample at another speed
+    meta.write_text(json.dumps(m))
+    (copy / "manifest.json").write_text("{}")  # counts and locks: not the data
+    assert data_hash(copy)["sha256"] == h["sha256"]
+    m["render_seed"] += 1
+    meta.write_text(json.dumps(m))
+    assert data_hash(copy)["sha256"] != h["sha256"]
+    meta.write_text(json.dumps({**m, "render_seed": m["render_seed"] - 1}))
+    left = next(copy.glob("scenes/*/left.png"))
+    left.write_bytes(left.read_bytes() + b"\0")
+    assert data_hash(copy)["sha256"] != h["sha256"]
+    cache: dict = {}
+    assert provenance({"a": copy}, cache)["data"]["a"]["sha256"] == provenance({"b": copy}, cache)["data"]["b"]["sha256"]
+    assert len(cache) == 1  # hashed once

@@ -1,0 +1,89 @@
+"""The README's measured tables are what their kept result files give (bench/tables.py): the check passes on the
+repository and fails on a planted stale number, a table in no block, a typed table that does not say so, and a
+kept study whose data today's defaults would render otherwise."""
+
+import importlib.util
+import json
+import shutil
+
+from conftest import ROOT
+
+from clearstereo.provenance import provenance
+from clearstereo.study.config import load_study
+from clearstereo.study.report import identity
+from clearstereo.study.run import Study
+
+spec = importlib.util.spec_from_file_location("tables", ROOT / "bench" / "tables.py")
+tables = importlib.util.module_from_spec(spec)
+spec.loader.exec_module(tables)
+
+
+def test_every_table_in_the_docs_is_what_its_kept_file_gives():
+    assert [p for path in tables.docs() for p in tables.problems(path)] == []
+    text = (ROOT / "README.md").read_text()
+    assert text.count("<!-- table ") >= 4  # the studies' and the benches' tables are generated, not typed
+
+
+def test_a_stale_number_a_loose_table_and_an_unmarked_typed_table_are_found(tmp_path):
+    readme = tmp_path / "README.md"
+    text = (ROOT / "README.md").read_text()
+    row = "| 1,000 | 9.5 | 11.8 |"
+    assert row in text
+    readme.write_text(text.replace(row, "| 1,000 | 9.4 | 11.8 |"))
+    found = tables.problems(readme, ROOT)
+    assert len(found) == 1 and "differs from bench/results/2026-12-24/scale.json" in found[0] and "9.4" in found[0], found
+
+    readme.write_text(text + "\n| a | table |\n|---|---|\n| typed | 1.0 |\n")
+    found = tables.problems(readme, ROOT)
+    assert len(found) == 1 and "a table in no block" in found[0], found
+
+    typed = "*Typed from a run at commit 27d2f05; its result file was not kept, so this table is not regenerated.*\n"
+    assert typed in text
+    readme.write_text(text.replace(typed, ""))
+    found = tables.problems(readme, ROOT)
+    assert len(found) == 1 and "a typed table ends with the line saying so" in found[0], found
+    assert tables.rewrite(readme, ROOT) and tables.problems(readme, ROOT) == []  # the tool writes the line back
+
+
+def _kept_study(root, out):
+    """A kept study result as the report writes it, for configs/study_tiny.yaml, with made-up numbers."""
+    shutil.copytree(ROOT / "configs", root / "configs")
+    cfg, base = load_study(root / "configs" / "study_tiny.yaml")
+    arm = {"mean": 1.5, "sd": 0.25, "n": 2, "values": {"0": 1.25, "1": 1.75}}
+    entry = {
+        "arms": {"control": arm, "treatment": {**arm, "mean": 1.0}},
+        "vs_control": {
+            "treatment": {"delta": -0.5, "spread": 0.25, "beyond_spread": True, "paired": {"mean": -0.5, "sd": 0.1, "seeds": [0, 1]}}
+        },
+    }
+    rec = {
+        "control": "control",
+        "provenance": provenance(),
+        "identity": identity(Study(cfg, base, out, progress=False)),
+        "out": str(out),
+        "summary": {"clearstereo=heldout": {"first/All": {"epe": entry}}},
+    }
+    (root / "kept.json").write_text(json.dumps(rec))
+    return rec
+
+
+def test_a_kept_study_is_stale_when_todays_defaults_would_render_its_data_otherwise(tmp_path):
+    root = tmp_path / "repo"
+    rec = _kept_study(root, tmp_path / "out")
+    marker = "<!-- table study kept.json study=configs/study_tiny.yaml arms=control,treatment delta=treatment sets=heldout regions=first/All metrics=epe -->"
+    readme = root / "README.md"
+    readme.write_text(f"# x\n\n{marker}\n<!-- /table -->\n")
+    tables.rewrite(readme, root)
+    body = readme.read_text()
+    assert "| heldout | first/All | EPE | 1.50 ± 0.25 | 1.00 ± 0.25 | -0.50 (0.25) **beyond**; paired -0.50 ± 0.10 |" in body
+    assert f"commit {rec['provenance']['code']['commit'][:10]}" in body if rec["provenance"]["code"]["commit"] else "measured at" in body
+    assert tables.problems(readme, root) == []
+
+    rec["identity"]["data"]["glass"] = "0123456789abcdef"  # as if the glass set had been rendered with other defaults
+    (root / "kept.json").write_text(json.dumps(rec))
+    found = tables.problems(readme, root)
+    assert len(found) == 1 and "kept.json is stale: today's defaults would change data glass" in found[0], found
+    readme.write_text(body.replace(marker, marker.replace(" -->", " stale-ok -->")))
+    tables.rewrite(readme, root)
+    assert tables.problems(readme, root) == []
+    assert "today's defaults would change data glass.*" in readme.read_text()
