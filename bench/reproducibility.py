@@ -46,9 +46,19 @@ def numbers(rec: dict) -> dict:
     return out
 
 
+def losses(rec: dict) -> dict:
+    """{run: [training loss a step]} from each run's train.jsonl."""
+    out = {}
+    for run in rec["runs"]:
+        log = Path(run["folder"]) / "train.jsonl"
+        out[f"{run['arm']}/seed{run['seed']}"] = [json.loads(line)["loss"] for line in log.read_text().splitlines() if line.strip()]
+    return out
+
+
 def compare(name: str, a: dict, b: dict) -> dict:
     na, nb = numbers(a), numbers(b)
     worst = {"epe": 0.0, "bad": 0.0, "rmse": 0.0}
+    whole = dict(worst)  # first/All: the whole image, where a few flipped pixels weigh least
     differing = 0
     for key, v in na.items():
         d = abs(v - nb[key])
@@ -56,6 +66,11 @@ def compare(name: str, a: dict, b: dict) -> dict:
         kind = "bad" if key[-1].startswith("bad") else key[-1]
         if kind in worst:
             worst[kind] = max(worst[kind], d)
+            if key[3] == "first/All":
+                whole[kind] = max(whole[kind], d)
+    la, lb = losses(a), losses(b)
+    loss_first = max(abs(x[0] - y[0]) / abs(x[0]) for x, y in zip(la.values(), lb.values()))
+    loss_last = max(abs(x[-1] - y[-1]) / abs(x[-1]) for x, y in zip(la.values(), lb.values()))
     data = {k: a["provenance"]["data"][k]["sha256"] == b["provenance"]["data"][k]["sha256"] for k in a["provenance"]["data"]}
     return {
         "name": name,
@@ -63,6 +78,8 @@ def compare(name: str, a: dict, b: dict) -> dict:
         "values": len(na),
         "values_differing": differing,
         "max_abs_difference": worst,
+        "max_abs_difference_first_all": whole,
+        "training_loss_relative_difference": {"first_step": loss_first, "last_step": loss_last},
         "data_identical": data,
     }
 

@@ -157,15 +157,16 @@ def check_table(rec: dict, before: dict, args: dict) -> str:
 
 def reproducibility_table(rec: dict, args: dict) -> str:
     lines = [
-        "| the tiny study run | numbers identical | values that differ | largest difference: EPE / bad-x / RMSE | data sets byte-identical |",
-        "|---|---|---|---|---|",
+        "| the tiny study run | numbers identical | values that differ | largest difference, any region: EPE / bad-x | on first/All: EPE / bad-x | training loss, first / last step (relative) | data sets byte-identical |",
+        "|---|---|---|---|---|---|---|",
     ]
     for row in rec["comparisons"]:
-        m = row["max_abs_difference"]
+        m, w, loss = row["max_abs_difference"], row["max_abs_difference_first_all"], row["training_loss_relative_difference"]
         same_data = sum(row["data_identical"].values())
         lines.append(
             f"| {row['name']} | {'yes' if row['identical'] else 'no'} | {row['values_differing']} of {row['values']} | "
-            f"{m['epe']:.4f} px / {m['bad']:.2f} points / {m['rmse']:.4f} px | {same_data} of {len(row['data_identical'])} |"
+            f"{m['epe']:.4f} px / {m['bad']:.2f} points | {w['epe']:.4f} px / {w['bad']:.2f} points | "
+            f"{loss['first_step']:.1e} / {loss['last_step']:.1e} | {same_data} of {len(row['data_identical'])} |"
         )
     return "\n".join(lines) + "\n"
 
