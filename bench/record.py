@@ -5,6 +5,13 @@ from __future__ import annotations
 
 import json
 
+try:
+    from clearstereo.provenance import code_state
+
+    STARTED_WITH = code_state()  # the code as the bench began: what ran, whatever the tree holds when it ends
+except ImportError:  # an older checkout measured through PYTHONPATH, from before results kept a record
+    STARTED_WITH = None
+
 
 def dumps(report: dict, data: dict | None = None) -> str:
     try:
@@ -14,5 +21,5 @@ def dumps(report: dict, data: dict | None = None) -> str:
 
         prov = {"code": {"clearstereo": clearstereo.__version__, "commit": None, "dirty": None, "recorded": False}}
     else:
-        prov = provenance(data)
+        prov = provenance(data, code=STARTED_WITH)
     return json.dumps({**report, "provenance": prov}, indent=1)

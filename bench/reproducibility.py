@@ -1,7 +1,8 @@
 """What a study gives again: the tiny study (configs/study_tiny.yaml) run three times, each from nothing, in its own
 process: twice as shipped (training on 2 threads, every core) and once with training on 1 thread in a process
 pinned to one core (the renderer too). Compares every number of study.json (each run's every region and metric)
-and each data set's content hash (clearstereo.provenance.data_hash: the rendered images and labels).
+and each data set's content hash (clearstereo.provenance.data_hash: the rendered images and labels); then two
+room pairs (the preset's sensor noise and OIDN denoising) rendered on every core and on one.
 
   python bench/reproducibility.py [--work DIR] [--study configs/study_tiny.yaml]
 """
@@ -82,6 +83,27 @@ def compare(name: str, a: dict, b: dict) -> dict:
         "training_loss_relative_difference": {"first_step": loss_first, "last_step": loss_last},
         "data_identical": data,
     }
+
+
+def room_data(work: Path) -> dict:
+    """The room preset (sensor noise, OIDN denoising: what the tiny preset leaves out) rendered on every core and
+    again on one: {"identical": the content hashes agree, "sha256": both}."""
+    from clearstereo.provenance import data_hash
+
+    hashes = {}
+    for name, one_core in (("room_all_cores", False), ("room_one_core", True)):
+        out = work / name
+        if out.exists():
+            shutil.rmtree(out)
+        cmd = [sys.executable, "-m", "clearstereo", "render", "--preset", "room", "--num-scenes", "2", "--seed", "3",
+               "--width", "128", "--height", "72", "--out", str(out), "--quiet"]  # fmt: skip
+
+        def pin() -> None:
+            os.sched_setaffinity(0, {min(os.sched_getaffinity(0))})
+
+        subprocess.run(cmd, check=True, preexec_fn=pin if one_core else None, capture_output=True, text=True)
+        hashes[name] = data_hash(out)["sha256"]
+    return {"identical": len(set(hashes.values())) == 1, "sha256": hashes}
 
 
 def main() -> None:

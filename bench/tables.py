@@ -47,13 +47,16 @@ def load(root: Path, name: str) -> dict:
 
 # --- what a table says about where it came from ----------------------------------------------------------------
 def source_line(files: list[str], records: list[dict], args: dict) -> str:
+    """Each file's commit, libraries, machine and data; a file that predates the record names its commit in the
+    block (as-of=COMMIT for the first file, before-as-of=COMMIT for the check table's second)."""
     parts = []
-    for name, rec in zip(files, records):
+    for k, (name, rec) in enumerate(zip(files, records)):
         prov = rec.get("provenance")
         if not prov or not prov.get("code", {}).get("commit"):
-            commit = args.get("as-of")
+            key = "as-of" if k == 0 else "before-as-of"
+            commit = args.get(key)
             if commit is None:
-                raise ValueError(f"{name}: records no commit (made before result files kept one): give as-of=COMMIT")
+                raise ValueError(f"{name}: records no commit (made before result files kept one): give {key}=COMMIT")
             parts.append(f"`{name}`, measured at commit {commit} before result files recorded their provenance")
             continue
         code, libs, m = prov["code"], prov["libraries"], prov["machine"]
@@ -167,6 +170,11 @@ def reproducibility_table(rec: dict, args: dict) -> str:
             f"| {row['name']} | {'yes' if row['identical'] else 'no'} | {row['values_differing']} of {row['values']} | "
             f"{m['epe']:.4f} px / {m['bad']:.2f} points | {w['epe']:.4f} px / {w['bad']:.2f} points | "
             f"{loss['first_step']:.1e} / {loss['last_step']:.1e} | {same_data} of {len(row['data_identical'])} |"
+        )
+    room = rec.get("room_data_one_core")
+    if room is not None:
+        lines.append(
+            f"| 2 room pairs (sensor noise, OIDN) rendered on one core against two | | | | | | {'1 of 1' if room['identical'] else '0 of 1'} |"
         )
     return "\n".join(lines) + "\n"
 

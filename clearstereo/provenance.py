@@ -131,9 +131,10 @@ def _skipped(rel: Path) -> bool:
     return any(part.startswith(".") for part in rel.parts) or rel.as_posix() in SKIPPED
 
 
-def provenance(data: dict[str, str | Path] | None = None, hashes: dict | None = None) -> dict:
+def provenance(data: dict[str, str | Path] | None = None, hashes: dict | None = None, code: dict | None = None) -> dict:
     """The record a result file keeps: {"code", "libraries", "machine", "data": {name: data_hash}}. `hashes`: a
-    dict kept by the caller, {folder: data_hash}, so a process that records the same data often hashes it once."""
+    dict kept by the caller, {folder: data_hash}, so a process that records the same data often hashes it once.
+    `code`: a `code_state()` taken when the work began (default: now)."""
     hashes = {} if hashes is None else hashes
     out = {}
     for name, path in (data or {}).items():
@@ -141,7 +142,7 @@ def provenance(data: dict[str, str | Path] | None = None, hashes: dict | None = 
         if key not in hashes:
             hashes[key] = data_hash(path)
         out[name] = {"path": str(path), **hashes[key]}
-    return {"code": code_state(), "libraries": library_versions(), "machine": machine(), "data": out}
+    return {"code": code or code_state(), "libraries": library_versions(), "machine": machine(), "data": out}
 
 
 def markdown(prov: dict) -> list[str]:
