@@ -179,6 +179,22 @@ def reproducibility_table(rec: dict, args: dict) -> str:
     return "\n".join(lines) + "\n"
 
 
+REGION_NAMES = {"whole": "whole image", "class0": "0 matte", "class1": "1 glossy", "class2": "2 metal", "class3": "3 glass"}
+
+
+def agreement_table(rec: dict, args: dict) -> str:
+    """backend_agreement.py: each region's relative difference of mean colour, Cycles against Mitsuba, beside the noise."""
+    lines = ["| region | scenes | median | max | the noise (median) |", "|---|---|---|---|---|"]
+    for key, name in REGION_NAMES.items():
+        v = rec["summary"].get(key)
+        if v is not None:
+            n = sum(key in row for row in rec["scenes"])
+            lines.append(
+                f"| {name} | {n} | {100 * v['median_difference']:.1f} % | {100 * v['max_difference']:.1f} % | {100 * v['median_noise']:.1f} % |"
+            )
+    return "\n".join(lines) + "\n"
+
+
 def render_block(args_text: str, root: Path) -> str:
     """The text of one generated block: its table and the line saying where it came from."""
     words = shlex.split(args_text)
@@ -200,8 +216,10 @@ def render_block(args_text: str, root: Path) -> str:
         files, records = [name, args["before"]], [rec, before]
     elif kind == "reproducibility":
         body = reproducibility_table(rec, args)
+    elif kind == "agreement":
+        body = agreement_table(rec, args)
     else:
-        raise ValueError(f"<!-- table {kind} ...: no such kind (study, scale, bytes, check, reproducibility)")
+        raise ValueError(f"<!-- table {kind} ...: no such kind (study, scale, bytes, check, reproducibility, agreement)")
     note = source_line(files, records, args)
     if kind == "study" and "stale-ok" in args:
         note += f"*Marked as of commit {(rec['provenance']['code']['commit'] or '')[:10]}: today's defaults would change {', '.join(stale(rec, args, root)) or 'nothing'}.*\n"
@@ -294,7 +312,8 @@ def rewrite(path: Path, root: Path = ROOT) -> bool:
 
 
 def keep(study_dir: Path, dest: Path, study_file: Path) -> None:
-    """study.json without the per-image numbers (every summary and per-run region number stays), with its identity."""
+    """study.json as a kept file: its record, its identity and its summary (every arm's per-seed value in each region
+    the study reports); the runs without their per-region and per-image numbers (the study's evals/ hold them)."""
     from clearstereo.study.config import load_study
     from clearstereo.study.report import identity
     from clearstereo.study.run import Study
@@ -303,7 +322,7 @@ def keep(study_dir: Path, dest: Path, study_file: Path) -> None:
     for run in rec["runs"]:
         for r in run["results"]:
             r.pop("per_image", None)
-            r.pop("images", None)
+            r.pop("summary", None)
     if "identity" not in rec:  # a study.json from before the report recorded it: today's code, from its study file
         cfg, base = load_study(study_file)
         rec["identity"] = identity(Study(cfg, base, study_dir, progress=False))

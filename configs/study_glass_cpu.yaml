@@ -1,4 +1,4 @@
-# Does generated glass teach? A fine-tuning experiment that runs on a 2-core CPU in about 70 minutes:
+# Does generated glass teach? A fine-tuning experiment that runs on a 2-core CPU in about 90 minutes:
 #   clearstereo study configs/study_glass_cpu.yaml --out out/study_glass
 # A small RAFT-Stereo (no monocular prior: DepthAnything's released weights are what make the prior worth having,
 # and they are not at hand here) is first trained on opaque rooms only (SceneFlow-like: every transparent family,

@@ -218,13 +218,12 @@ def identity(study) -> dict:
     run's training config. `bench/tables.py --check` computes it again from the study file with today's code: a kept
     table whose study would now render other data or train otherwise is stale."""
     import hashlib
-    import json as _json
 
     from clearstereo.dataset.config import config_hash
     from clearstereo.schema import to_dict
 
     def short(obj) -> str:
-        return hashlib.sha256(_json.dumps(obj, sort_keys=True, default=str).encode()).hexdigest()[:16]
+        return hashlib.sha256(json.dumps(obj, sort_keys=True, default=str).encode()).hexdigest()[:16]
 
     data = {name: config_hash(to_dict(study.render_config(name))) for name, e in study.cfg.data.items() if e.render is not None}
     return {"data": data, "train": {run.name: short(to_dict(study.train_config(run))) for run in study.runs}}
