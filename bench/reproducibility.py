@@ -124,9 +124,10 @@ def main() -> None:
         compare("again, the same machine and settings", first, again),
         compare("training on 1 thread, one core (against 2 threads, 2 cores)", first, single),
     ]
+    room = room_data(args.work)
     print(
         record.dumps(
-            {"study": str(args.study.resolve().relative_to(ROOT)), "comparisons": rows},
+            {"study": str(args.study.resolve().relative_to(ROOT)), "comparisons": rows, "room_data_one_core": room},
             {k: v["path"] for k, v in first["provenance"]["data"].items()},
         )
     )
