@@ -183,7 +183,10 @@ def test_every_flag_the_readme_and_messages_name_exists():
         for path in (ROOT / folder).rglob("*.py"):
             for literal in _message_strings(path):
                 for flag in re.findall(r"(?<![\w-])--[a-z][a-z0-9-]*", literal):
-                    assert flag in every or flag == "--help", (str(path.relative_to(ROOT)), flag, literal)
+                    assert flag in every or flag in GIT_FLAGS or flag == "--help", (str(path.relative_to(ROOT)), flag, literal)
+
+
+GIT_FLAGS = {"--porcelain", "--untracked-files"}  # git's, in the command clearstereo.provenance runs
 
 
 def _message_strings(path):
