@@ -4,27 +4,37 @@ the same data; study.json, study.md and evaluate's results record the code, libr
 import json
 import subprocess
 
+import yaml
 from conftest import ROOT, run_cli
-from test_study import BUDGET, TINY_TRAIN, write_study
 
 from clearstereo.provenance import data_hash, provenance
 from clearstereo.study.run import run_study
 
 
 def _study(tmp_path, tiny_dataset):
-    return write_study(
-        tmp_path / "study.yaml",
-        seeds=[0],
-        train=TINY_TRAIN,
-        budget=BUDGET,
-        data={"tiny": {"path": str(tiny_dataset)}, "heldout": {"render": {"preset": "tiny", "num_scenes": 2, "seed": 5, "spp": 2}}},
-        arms=[
+    """Two arms from random weights, one seed, 2 steps; a held-out set the study renders itself."""
+    train = {
+        "model": {"mono_encoder": None, "hidden_dims": [16, 16, 16], "n_gru_layers": 1},
+        "augment": {"min_scale": 0.0, "max_scale": 0.0, "stretch_prob": 0.0, "eraser_prob": 0.0, "asymmetric_prob": 0.0, "yjitter": False},
+        "num_workers": 0,
+        "image_every": 1000,
+        "checkpoint_every": 1,
+    }
+    study = {
+        "seeds": [0],
+        "train": train,
+        "budget": {"steps": 2, "crop": [32, 64], "batch_size": 1, "train_iters": 2, "valid_iters": 2},
+        "data": {"tiny": {"path": str(tiny_dataset)}, "heldout": {"render": {"preset": "tiny", "num_scenes": 2, "seed": 5, "spp": 2}}},
+        "arms": [
             {"name": "control", "data": ["clearstereo=tiny"]},
             {"name": "treatment", "data": ["clearstereo=tiny:0.5", "clearstereo-behind=tiny:0.5"]},
         ],
-        control="control",
-        evaluate=["clearstereo=heldout"],
-    )
+        "control": "control",
+        "evaluate": ["clearstereo=heldout"],
+    }
+    path = tmp_path / "study.yaml"
+    path.write_text(yaml.safe_dump(study, sort_keys=False))
+    return path
 
 
 def test_the_same_study_twice_gives_identical_numbers_and_records_where_they_came_from(tmp_path, tiny_dataset):
