@@ -179,22 +179,6 @@ def reproducibility_table(rec: dict, args: dict) -> str:
     return "\n".join(lines) + "\n"
 
 
-REGION_NAMES = {"whole": "whole image", "class0": "0 matte", "class1": "1 glossy", "class2": "2 metal", "class3": "3 glass"}
-
-
-def agreement_table(rec: dict, args: dict) -> str:
-    """backend_agreement.py: each region's relative difference of mean colour, Cycles against Mitsuba, beside the noise."""
-    lines = ["| region | scenes | median | max | the noise (median) |", "|---|---|---|---|---|"]
-    for key, name in REGION_NAMES.items():
-        v = rec["summary"].get(key)
-        if v is not None:
-            n = sum(key in row for row in rec["scenes"])
-            lines.append(
-                f"| {name} | {n} | {100 * v['median_difference']:.1f} % | {100 * v['max_difference']:.1f} % | {100 * v['median_noise']:.1f} % |"
-            )
-    return "\n".join(lines) + "\n"
-
-
 def render_block(args_text: str, root: Path) -> str:
     """The text of one generated block: its table and the line saying where it came from."""
     words = shlex.split(args_text)
@@ -216,10 +200,8 @@ def render_block(args_text: str, root: Path) -> str:
         files, records = [name, args["before"]], [rec, before]
     elif kind == "reproducibility":
         body = reproducibility_table(rec, args)
-    elif kind == "agreement":
-        body = agreement_table(rec, args)
     else:
-        raise ValueError(f"<!-- table {kind} ...: no such kind (study, scale, bytes, check, reproducibility, agreement)")
+        raise ValueError(f"<!-- table {kind} ...: no such kind (study, scale, bytes, check, reproducibility)")
     note = source_line(files, records, args)
     if kind == "study" and "stale-ok" in args:
         note += f"*Marked as of commit {(rec['provenance']['code']['commit'] or '')[:10]}: today's defaults would change {', '.join(stale(rec, args, root)) or 'nothing'}.*\n"
