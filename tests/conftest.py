@@ -107,6 +107,16 @@ def evaluate_cli(checkpoint, dataset, results, predictions, *extra):
     )
 
 
+TINY_TRAIN = {  # a study's training config that runs a step in a second (tests/study/)
+    "model": {"mono_encoder": None, "hidden_dims": [16, 16, 16], "n_gru_layers": 1},
+    "augment": {"min_scale": 0.0, "max_scale": 0.0, "stretch_prob": 0.0, "eraser_prob": 0.0, "asymmetric_prob": 0.0, "yjitter": False},
+    "num_workers": 0,
+    "threads": 2,
+    "image_every": 1000,
+    "checkpoint_every": 1,
+}
+
+
 @pytest.fixture(scope="session")
 def tiny_dataset(tmp_path_factory):
     """A real tiny dataset rendered once for the session (Mitsuba, few spp)."""

@@ -5,7 +5,7 @@ import json
 import subprocess
 
 import yaml
-from conftest import ROOT, run_cli
+from conftest import ROOT, TINY_TRAIN, run_cli
 
 from clearstereo.provenance import data_hash, provenance
 from clearstereo.study.run import run_study
@@ -13,16 +13,9 @@ from clearstereo.study.run import run_study
 
 def _study(tmp_path, tiny_dataset):
     """Two arms from random weights, one seed, 2 steps; a held-out set the study renders itself."""
-    train = {
-        "model": {"mono_encoder": None, "hidden_dims": [16, 16, 16], "n_gru_layers": 1},
-        "augment": {"min_scale": 0.0, "max_scale": 0.0, "stretch_prob": 0.0, "eraser_prob": 0.0, "asymmetric_prob": 0.0, "yjitter": False},
-        "num_workers": 0,
-        "image_every": 1000,
-        "checkpoint_every": 1,
-    }
     study = {
         "seeds": [0],
-        "train": train,
+        "train": TINY_TRAIN,
         "budget": {"steps": 2, "crop": [32, 64], "batch_size": 1, "train_iters": 2, "valid_iters": 2},
         "data": {"tiny": {"path": str(tiny_dataset)}, "heldout": {"render": {"preset": "tiny", "num_scenes": 2, "seed": 5, "spp": 2}}},
         "arms": [

@@ -12,20 +12,12 @@ import layouts
 import numpy as np
 import pytest
 import yaml
-from conftest import ROOT, run_cli
+from conftest import ROOT, TINY_TRAIN, run_cli
 
 from clearstereo.study.config import load_study
 from clearstereo.study.report import compare, learning_curves, region_list
 from clearstereo.study.run import Study, plan, shard_runs
 
-TINY_TRAIN = {
-    "model": {"mono_encoder": None, "hidden_dims": [16, 16, 16], "n_gru_layers": 1},
-    "augment": {"min_scale": 0.0, "max_scale": 0.0, "stretch_prob": 0.0, "eraser_prob": 0.0, "asymmetric_prob": 0.0, "yjitter": False},
-    "num_workers": 0,
-    "threads": 2,
-    "image_every": 1000,
-    "checkpoint_every": 1,
-}
 BUDGET = {"steps": 2, "crop": [32, 64], "batch_size": 1, "train_iters": 2, "valid_iters": 2}
 
 
