@@ -1,6 +1,7 @@
 """How far Mitsuba's and Cycles' images of the same scenes are apart, per Booster class region, next to the
 Monte Carlo noise (Mitsuba against itself with another seed). Prints one JSON object: per scene and class the
-relative difference of the region's mean colour (|cycles - mitsuba| / mitsuba, worst channel) and the noise's.
+relative difference of the region's mean colour (|cycles - mitsuba| / mitsuba, worst channel) and the noise's
+(each scene's row goes to stderr as it is done).
 
 Usage: python bench/backend_agreement.py [--preset room] [--scenes 4] [--size 160x90] [--spp 128]
        python bench/backend_agreement.py --preset blend --blend kitchen.blend   (a .blend world)
@@ -10,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 
 import numpy as np
 import record
@@ -59,7 +61,7 @@ def main() -> None:
                     "noise": round(relative(a[mask].mean(0), b[mask].mean(0)), 4),
                 }
         rows.append(row)
-        print(json.dumps(row), flush=True)
+        print(json.dumps(row), file=sys.stderr, flush=True)  # as it goes; stdout holds the one JSON object
     summary = {}
     for key in ("whole", "class0", "class1", "class2", "class3"):
         vals = [r[key] for r in rows if key in r]

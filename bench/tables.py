@@ -4,8 +4,9 @@
   python bench/tables.py --check    exit 1 naming each table that differs from what its file gives, each kept
                                     study whose data or training today's defaults would change, and each table
                                     that is in no block below
-  python bench/tables.py keep STUDY_DIR DEST --study configs/study_x.yaml
+  python bench/tables.py keep STUDY_DIR DEST --study configs/study_x.yaml [--without SET:NAME,...]
                                     a study's study.json as a kept file: every number but the per-image ones
+                                    (--without: a held-out set summarised again without the named samples)
 
 Every table in the markdown sits in one of three blocks:
   <!-- table KIND FILE [KEY=VALUE ...] -->  ...  <!-- /table -->
@@ -86,7 +87,8 @@ def _delta(c: dict) -> str:
 
 
 def study_table(rec: dict, args: dict) -> str:
-    """Rows set x region x metric; a column per arm (mean ± sd over seeds, a single seed's value alone); Δ of one arm."""
+    """Rows set x region x metric; a column per arm (mean ± sd over seeds, a single seed's value alone); Δ of one arm.
+    label:ARM=TEXT and set:SET=TEXT name a column and a set as the table shows them."""
     arms = args["arms"].split(",")
     labels = {a: args.get(f"label:{a}", a) for a in arms}
     delta = args.get("delta")
@@ -99,7 +101,7 @@ def study_table(rec: dict, args: dict) -> str:
         for region in args["regions"].split(","):
             for metric in args["metrics"].split(","):
                 e = regions[region][metric]
-                cells = [set_name, region, metric_name(metric), *(_mean_sd(e["arms"].get(a)) for a in arms)]
+                cells = [args.get(f"set:{set_name}", set_name), region, metric_name(metric), *(_mean_sd(e["arms"].get(a)) for a in arms)]
                 if delta:
                     cells.append(_delta(e["vs_control"][delta]))
                 lines.append("| " + " | ".join(cells) + " |")
@@ -293,21 +295,44 @@ def rewrite(path: Path, root: Path = ROOT) -> bool:
     return new != text
 
 
-def keep(study_dir: Path, dest: Path, study_file: Path) -> None:
+def keep(study_dir: Path, dest: Path, study_file: Path, without: list[str] = ()) -> None:
     """study.json as a kept file: its record, its identity and its summary (every arm's per-seed value in each region
-    the study reports); the runs without their per-region and per-image numbers (the study's evals/ hold them)."""
+    the study reports); the runs without their per-region and per-image numbers (the study's evals/ hold them).
+    `without`: "SET:NAME[,NAME...]", a held-out set again without the named samples (an outlier found on reading
+    the per-image numbers), summarised as the study summarises (per-image means), as the set "SET without NAME"."""
     from clearstereo.study.config import load_study
-    from clearstereo.study.report import identity
+    from clearstereo.study.report import identity, summarise
     from clearstereo.study.run import Study
+    from clearstereo.training.metrics import average
 
-    rec = json.loads((study_dir / "study.json").read_text())
+    path = study_dir / "study.json"
+    if not path.is_file():
+        raise SystemExit(f"keep: {path} not found: expected the folder a study wrote (its study.json)")
+    rec = json.loads(path.read_text())
+    cfg, base = load_study(study_file)
+    study = Study(cfg, base, study_dir, progress=False)
+    for spec in without:
+        set_name, _, names = spec.partition(":")
+        set_key, drop = (set_name if "=" in set_name else f"clearstereo={set_name}"), set(names.split(","))
+        results = {}
+        for run in rec["runs"]:
+            found = [r for r in run["results"] if r["set"] == set_key]
+            if not found or not drop <= {row["name"] for row in found[0]["per_image"]}:
+                raise SystemExit(
+                    f"keep --without {spec}: run {run['arm']}/seed{run['seed']} has no set {set_key} holding {', '.join(sorted(drop))}"
+                )
+            rows = [row for row in found[0]["per_image"] if row["name"] not in drop]
+            regions = sorted({k for row in rows for k in row if k != "name"})
+            summary = {region: average([row.get(region) for row in rows]) for region in regions}
+            results[f"{run['arm']}/seed{run['seed']}"] = [{"set": f"{set_key} without {','.join(sorted(drop))}", "summary": summary}]
+        for set_key_new, regions in summarise(study, results).items():
+            rec["summary"][set_key_new] = regions
     for run in rec["runs"]:
         for r in run["results"]:
             r.pop("per_image", None)
             r.pop("summary", None)
     if "identity" not in rec:  # a study.json from before the report recorded it: today's code, from its study file
-        cfg, base = load_study(study_file)
-        rec["identity"] = identity(Study(cfg, base, study_dir, progress=False))
+        rec["identity"] = identity(study)
         rec["out"] = str(study_dir)
         rec["identity_computed_later"] = True
     dest.parent.mkdir(parents=True, exist_ok=True)
@@ -326,9 +351,10 @@ def main() -> int:
     k.add_argument("study_dir", type=Path)
     k.add_argument("dest", type=Path)
     k.add_argument("--study", type=Path, required=True, help="the study file it was run from")
+    k.add_argument("--without", action="append", default=[], metavar="SET:NAME[,NAME]", help="also summarise SET without these samples")
     args = ap.parse_args()
     if args.command == "keep":
-        keep(args.study_dir, args.dest, args.study)
+        keep(args.study_dir, args.dest, args.study, args.without)
         return 0
     if args.check:
         found = [p for path in docs() for p in problems(path)]

@@ -15,11 +15,13 @@ import os
 import platform
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 LIBRARIES = ("torch", "numpy", "mitsuba", "drjit", "bpy", "embreex", "openexr", "pyoidn")
 SKIPPED = {"manifest.json"}  # a dataset's manifest: its counts and locks change with every run, not its samples
 VOLATILE = ("timings",)  # a meta.json's fields that differ between two renderings of the same sample
+RACY_S = 3.0  # a file modified this recently is hashed again next time (see data_hash)
 
 
 def code_state() -> dict:
@@ -98,33 +100,75 @@ def _memory_gib() -> float | None:
 
 def data_hash(folder: str | Path) -> dict:
     """{"sha256", "files", "bytes", "config_sha256"} of every file under `folder` (dot-files and a dataset's
-    manifest left out), meta.json files without their timings."""
-    root = Path(folder)
+    manifest left out), meta.json files without their timings.
+
+    Each file's digest is kept in a cache (`cache_dir()`), keyed by its path, size and modification time as git's
+    index keys them, so a study report or an evaluation that records a large dataset reads its bytes once, not on
+    every run; a file changed since is read again. A file modified in the last seconds is not cached (a rewrite of
+    the same size within the file system's time step would look unchanged)."""
+    root = Path(folder).resolve()
+    cache_file = cache_dir() / f"{hashlib.sha256(str(root).encode()).hexdigest()[:24]}.json"
+    try:
+        cached = json.loads(cache_file.read_text())
+    except (OSError, ValueError):
+        cached = {}
+    fresh, now = {}, time.time()
     digest, files, size, configs = hashlib.sha256(), 0, 0, set()
     paths = sorted(p for p in root.rglob("*") if p.is_file() and not _skipped(p.relative_to(root)))
     for p in paths:
-        rel = p.relative_to(root).as_posix()
-        if p.name == "meta.json":
-            meta = json.loads(p.read_text())
-            if isinstance(meta, dict):
-                if "config_sha256" in meta:
-                    configs.add(meta["config_sha256"])
-                meta = {k: v for k, v in meta.items() if k not in VOLATILE}
-            body = json.dumps(meta, sort_keys=True).encode()
+        rel, st = p.relative_to(root).as_posix(), p.stat()
+        key = [st.st_size, st.st_mtime_ns]
+        hit = cached.get(rel)
+        if hit is not None and hit[:2] == key:
+            file_sha, file_size, config = hit[2], hit[3], hit[4]
         else:
-            body = None
-        h = hashlib.sha256()
-        if body is not None:
-            h.update(body)
-            size += len(body)
-        else:
-            with open(p, "rb") as f:
-                for chunk in iter(lambda: f.read(1 << 20), b""):
-                    h.update(chunk)
-            size += p.stat().st_size
-        digest.update(f"{rel}\0{h.hexdigest()}\n".encode())
+            file_sha, file_size, config = _file_digest(p)
+        if now - st.st_mtime > RACY_S:
+            fresh[rel] = [*key, file_sha, file_size, config]
+        if config is not None:
+            configs.add(config)
+        digest.update(f"{rel}\0{file_sha}\n".encode())
         files += 1
+        size += file_size
+    if fresh != cached:
+        _write_cache(cache_file, fresh)
     return {"sha256": digest.hexdigest(), "files": files, "bytes": size, "config_sha256": sorted(configs)}
+
+
+def cache_dir() -> Path:
+    """Where data_hash keeps its files' digests: $XDG_CACHE_HOME/clearstereo/data-hashes (~/.cache by default),
+    outside the data, which may be read-only."""
+    base = os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache"
+    return Path(base) / "clearstereo" / "data-hashes"
+
+
+def _file_digest(p: Path) -> tuple[str, int, str | None]:
+    """(sha256, bytes hashed, the config hash a meta.json records or None) of one file."""
+    h = hashlib.sha256()
+    if p.name == "meta.json":
+        meta, config = json.loads(p.read_text()), None
+        if isinstance(meta, dict):
+            config = meta.get("config_sha256")
+            meta = {k: v for k, v in meta.items() if k not in VOLATILE}
+        body = json.dumps(meta, sort_keys=True).encode()
+        h.update(body)
+        return h.hexdigest(), len(body), config
+    with open(p, "rb") as f:
+        for chunk in iter(lambda: f.read(1 << 20), b""):
+            h.update(chunk)
+    return h.hexdigest(), p.stat().st_size, None
+
+
+def _write_cache(path: Path, entries: dict) -> None:
+    """Temp name and rename, so two processes hashing the same data never leave half a file; a cache that
+    cannot be written (a read-only home) costs only the time to hash again."""
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+        tmp.write_text(json.dumps(entries))
+        os.replace(tmp, path)
+    except OSError:
+        pass
 
 
 def _skipped(rel: Path) -> bool:

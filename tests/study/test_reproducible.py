@@ -97,3 +97,28 @@ def test_a_data_hash_is_the_samples_bytes_not_their_timings(tmp_path, tiny_datas
     cache: dict = {}
     assert provenance({"a": copy}, cache)["data"]["a"]["sha256"] == provenance({"b": copy}, cache)["data"]["b"]["sha256"]
     assert len(cache) == 1  # hashed once
+
+
+def test_a_data_hash_reads_a_file_again_only_when_it_changed(tmp_path, tiny_dataset, monkeypatch):
+    """Each file's digest is cached by path, size and time, so recording a large dataset reads it once."""
+    import os
+    import shutil
+
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "cache"))
+    copy = tmp_path / "copy"
+    shutil.copytree(tiny_dataset, copy)
+    old = 1_700_000_000  # older than the seconds a fresh file is not trusted
+    for p in copy.rglob("*"):
+        os.utime(p, (old, old))
+    h = data_hash(copy)
+    assert len(list((tmp_path / "cache").rglob("*.json"))) == 1
+    left = next(copy.glob("scenes/*/left.png"))
+    body = left.read_bytes()
+    left.write_bytes(body[:-1] + bytes([body[-1] ^ 1]))  # same size, and the time put back: the cache cannot tell
+    os.utime(left, (old, old))
+    assert data_hash(copy)["sha256"] == h["sha256"]  # read from the cache, not the file
+    os.utime(left, (old + 1, old + 1))  # a changed time: read again
+    assert data_hash(copy)["sha256"] != h["sha256"]
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "nowhere"))
+    (tmp_path / "nowhere").write_text("")  # a cache that cannot be written: hashed all the same
+    assert data_hash(copy)["sha256"] != h["sha256"] and data_hash(tiny_dataset)["sha256"] == h["sha256"]

@@ -87,3 +87,36 @@ def test_a_kept_study_is_stale_when_todays_defaults_would_render_its_data_otherw
     tables.rewrite(readme, root)
     assert tables.problems(readme, root) == []
     assert "today's defaults would change data glass.*" in readme.read_text()
+
+
+def test_keep_summarises_a_set_again_without_an_outlier_and_names_a_folder_that_is_no_study(tmp_path):
+    """keep --without: the per-image means of the other samples, as the study's report summarises them."""
+    import pytest
+
+    cfg, base = load_study(ROOT / "configs" / "study_tiny.yaml")
+    study = Study(cfg, base, tmp_path / "study", progress=False)
+    epe = {
+        ("control", 0): [1.0, 2.0, 9.0],
+        ("control", 1): [1.5, 2.5, 9.0],
+        ("treatment", 0): [0.5, 1.5, 3.0],
+        ("treatment", 1): [1.0, 1.0, 3.0],
+    }
+    runs = []
+    for run in study.runs:
+        rows = [{"name": f"00000{i}", "first/All": {"epe": e, "bad2": 10 * e}} for i, e in enumerate(epe[run.arm.name, run.seed])]
+        runs.append({"arm": run.arm.name, "seed": run.seed, "results": [{"set": "clearstereo=heldout", "per_image": rows, "summary": {}}]})
+    (tmp_path / "study").mkdir()
+    (tmp_path / "study" / "study.json").write_text(json.dumps({"control": "control", "identity": {}, "summary": {}, "runs": runs}))
+    dest = tmp_path / "kept.json"
+    tables.keep(tmp_path / "study", dest, ROOT / "configs" / "study_tiny.yaml", ["heldout:000002"])
+    rec = json.loads(dest.read_text())
+    e = rec["summary"]["clearstereo=heldout without 000002"]["first/All"]["epe"]
+    assert e["arms"]["control"]["values"] == {"0": 1.5, "1": 2.0} and e["arms"]["treatment"]["mean"] == 1.0
+    assert e["vs_control"]["treatment"]["delta"] == pytest.approx(-0.75) and e["vs_control"]["treatment"]["paired"]["sd"] == pytest.approx(
+        0.5 / 2**0.5
+    )
+    assert all("per_image" not in r for run in rec["runs"] for r in run["results"])
+    with pytest.raises(SystemExit, match="has no set clearstereo=heldout holding 000009"):
+        tables.keep(tmp_path / "study", dest, ROOT / "configs" / "study_tiny.yaml", ["heldout:000009"])
+    with pytest.raises(SystemExit, match="nothing.*study.json not found"):
+        tables.keep(tmp_path / "nothing", dest, ROOT / "configs" / "study_tiny.yaml")
