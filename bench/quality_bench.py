@@ -22,6 +22,7 @@ import argparse
 import hashlib
 import json
 import os
+import sys
 import time
 from pathlib import Path
 
@@ -198,7 +199,7 @@ def main() -> None:
         row["lr_warp_error"] = round(float(np.nanmean(warps)), 5)
         row["lr_warp_error_per_scene"] = [round(float(x), 5) for x in warps]
         report["results"][name] = row
-        print(json.dumps({name: row}), flush=True)
+        print(json.dumps({name: row}), file=sys.stderr, flush=True)  # as it goes; stdout holds the one JSON object
     print(record.dumps(report))
 
 

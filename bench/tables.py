@@ -181,6 +181,114 @@ def reproducibility_table(rec: dict, args: dict) -> str:
     return "\n".join(lines) + "\n"
 
 
+STAGE_NAMES = {
+    "scene_build_s": "scene translation (textures, meshes)",
+    "light_probe_s": "light probe (`mitsuba_lights`)",
+    "trace_s": "tracing both views",
+    "guides_s": "denoiser's guides",
+    "denoise_s": "denoising (OIDN)",
+    "ground_truth_s": "ground truth (beside the renderer unless it runs before)",
+    "ground_truth_wait_s": "ground truth waited for",
+    "write_s": "writing images, meta",
+}
+
+
+def _labels(args: dict, names: list[str]) -> list[str]:
+    return [args.get(f"label:{n}", n) for n in names]
+
+
+def _sd(values: list[float]) -> float:
+    n = len(values)
+    m = sum(values) / n
+    return (sum((v - m) ** 2 for v in values) / (n - 1)) ** 0.5 if n > 1 else 0.0
+
+
+def stages_table(rec: dict, args: dict) -> str:
+    """render_bench: where a pair's time goes, seconds (mean over the scenes), a column per configuration
+    (configs=A,B,...); the pairs an hour, and with base=NAME each one's ratio to it, scene by scene."""
+    row = next(r for r in rec["results"] if r["size"] == args.get("size", r["size"]))
+    names = args["configs"].split(",")
+    runs = [row["render"][n] for n in names]
+    lines = ["| stage | " + " | ".join(_labels(args, names)) + " |", "|---|" + "---|" * len(names)]
+    for key, label in STAGE_NAMES.items():
+        lines.append(f"| {label} | " + " | ".join(f"{r['stages_s'][key]:.2f}" for r in runs) + " |")
+    lines.append(
+        "| **a pair, all told** | "
+        + " | ".join(f"**{r['pair_s']:.1f}** ({min(r['pair_s_each']):.1f}-{max(r['pair_s_each']):.1f})" for r in runs)
+        + " |"
+    )
+    lines.append("| pairs an hour | " + " | ".join(f"{r['pairs_per_hour']:.0f}" for r in runs) + " |")
+    base = args.get("base")
+    if base:
+        b = row["render"][base]["pair_s_each"]
+        cells = []
+        for r in runs:
+            ratios = [x / y for x, y in zip(b, r["pair_s_each"])]
+            mean = sum(ratios) / len(ratios)
+            cells.append(
+                f"**{row['render'][base]['pair_s'] / r['pair_s']:.2f}x** (scene by scene {min(ratios):.2f}-{max(ratios):.2f}, {mean:.2f} ± {_sd(ratios):.2f})"
+            )
+        lines.append(f"| pairs an hour against {args.get(f'label:{base}', base)} | " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def quality_table(rec: dict, args: dict) -> str:
+    """quality_bench: a row per configuration (configs=A,B,...): PSNR (ssim: and SSIM) on each region of
+    columns=glass,metal,matte, the left-right warp error and the seconds a pair; with base=NAME each value's
+    difference to it, the mean ± sd of the per-scene differences."""
+    names = args["configs"].split(",")
+    regions = args.get("columns", "glass,metal,matte").split(",")
+    base = rec["results"][args["base"]] if args.get("base") else None
+    unit = args.get("unit", "scenes")
+    head = ["configuration"]
+    for region in regions:
+        n = rec["results"][names[0]][region]["images"]
+        head.append(f"{region}{' PSNR / SSIM' if 'ssim' in args else ''}" + (f" ({n} {unit})" if n < rec["scenes"] else ""))
+    head += ["L-R warp error", "s a pair"]
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+
+    def diff(now: list[float], then: list[float], scale: float = 1.0, suffix: str = "") -> str:
+        d = [(x - y) * scale for x, y in zip(now, then)]
+        return f" ({sum(d) / len(d):+.2f} ± {_sd(d):.2f}{suffix})"
+
+    for name, label in zip(names, _labels(args, names)):
+        r = rec["results"][name]
+        cells = [label]
+        for region in regions:
+            text = f"{r[region]['psnr']:.2f} dB" + (f" / {r[region]['ssim']:.2f}" if "ssim" in args else "")
+            if base is not None and r is not base:
+                text += diff(r[region]["psnr_per_scene"], base[region]["psnr_per_scene"])
+            cells.append(text)
+        text = f"{r['lr_warp_error']:.5f}"
+        if base is not None and r is not base:
+            text += diff(r["lr_warp_error_per_scene"], base["lr_warp_error_per_scene"], 1e3, " ×10⁻³")
+        cells += [text, f"{r['seconds_per_pair']:.2f}"]
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
+AGREEMENT_REGIONS = {"whole": "whole image", "class0": "0 matte", "class1": "1 glossy", "class2": "2 metal", "class3": "3 glass"}
+
+
+def agreement_table(rec: dict, args: dict) -> str:
+    """backend_agreement: per region, the relative difference of Cycles' mean colour from Mitsuba's (median and
+    largest over the scenes) beside Mitsuba's own noise (another seed)."""
+    lines = [
+        "| region | scenes | Cycles against Mitsuba: median | largest | Mitsuba against itself (noise): median |",
+        "|---|---|---|---|---|",
+    ]
+    for key, label in AGREEMENT_REGIONS.items():
+        if key in rec["summary"]:
+            s, n = rec["summary"][key], sum(key in r for r in rec["scenes"])
+            lines.append(
+                f"| {label} | {n} | {100 * s['median_difference']:.1f} % | {100 * s['max_difference']:.1f} % | {100 * s['median_noise']:.1f} % |"
+            )
+    return "\n".join(lines) + "\n"
+
+
+KINDS = {"reproducibility": reproducibility_table, "stages": stages_table, "quality": quality_table, "agreement": agreement_table}
+
+
 def render_block(args_text: str, root: Path) -> str:
     """The text of one generated block: its table and the line saying where it came from."""
     words = shlex.split(args_text)
@@ -200,10 +308,10 @@ def render_block(args_text: str, root: Path) -> str:
         before = load(root, args["before"])
         body = check_table(rec, before, args)
         files, records = [name, args["before"]], [rec, before]
-    elif kind == "reproducibility":
-        body = reproducibility_table(rec, args)
+    elif kind in KINDS:
+        body = KINDS[kind](rec, args)
     else:
-        raise ValueError(f"<!-- table {kind} ...: no such kind (study, scale, bytes, check, reproducibility)")
+        raise ValueError(f"<!-- table {kind} ...: no such kind (study, scale, bytes, check, {', '.join(KINDS)})")
     note = source_line(files, records, args)
     if kind == "study" and "stale-ok" in args:
         note += f"*Marked as of commit {(rec['provenance']['code']['commit'] or '')[:10]}: today's defaults would change {', '.join(stale(rec, args, root)) or 'nothing'}.*\n"

@@ -120,3 +120,48 @@ def test_keep_summarises_a_set_again_without_an_outlier_and_names_a_folder_that_
         tables.keep(tmp_path / "study", dest, ROOT / "configs" / "study_tiny.yaml", ["heldout:000009"])
     with pytest.raises(SystemExit, match="nothing.*study.json not found"):
         tables.keep(tmp_path / "nothing", dest, ROOT / "configs" / "study_tiny.yaml")
+
+
+def test_the_bench_tables_say_what_their_files_hold():
+    """stages (render_bench), quality (quality_bench) and agreement (backend_agreement) from made-up files."""
+    stages = {k: 1.0 for k in tables.STAGE_NAMES}
+    run = {"stages_s": stages, "pair_s": 20.0, "pair_s_each": [10.0, 30.0], "pairs_per_hour": 180.0}
+    rec = {
+        "results": [
+            {"size": "960x540", "render": {"old": {**run, "pair_s": 40.0, "pair_s_each": [30.0, 50.0], "pairs_per_hour": 90.0}, "new": run}}
+        ]
+    }
+    text = tables.stages_table(rec, {"configs": "old,new", "base": "old", "label:old": "before"})
+    assert "| stage | before | new |" in text and "| pairs an hour | 90 | 180 |" in text
+    assert (
+        "| pairs an hour against before | **1.00x** (scene by scene 1.00-1.00, 1.00 ± 0.00) | **2.00x** (scene by scene 1.67-3.00, 2.33 ± 0.94) |"
+        in text
+    )
+
+    def row(psnr, warp, seconds):
+        return {
+            "glass": {"psnr": sum(psnr) / 2, "ssim": 0.5, "images": 2, "psnr_per_scene": psnr},
+            "metal": {"psnr": 30.0, "ssim": 0.5, "images": 1, "psnr_per_scene": [30.0]},
+            "lr_warp_error": sum(warp) / 2,
+            "lr_warp_error_per_scene": warp,
+            "seconds_per_pair": seconds,
+        }
+
+    rec = {"scenes": 2, "results": {"a": row([30.0, 32.0], [0.004, 0.004], 40.0), "b": row([31.0, 34.0], [0.003, 0.004], 20.0)}}
+    text = tables.quality_table(rec, {"configs": "a,b", "base": "a", "columns": "glass,metal", "unit": "rooms"})
+    assert "| configuration | glass | metal (1 rooms) | L-R warp error | s a pair |" in text
+    assert "| b | 32.50 dB (+1.50 ± 0.71) | 30.00 dB (+0.00 ± 0.00) | 0.00350 (-0.50 ± 0.71 ×10⁻³) | 20.00 |" in text
+
+    rec = {
+        "scenes": [{"whole": {}, "class3": {}}, {"whole": {}}],
+        "summary": {
+            "whole": {"median_difference": 0.056, "max_difference": 0.094, "median_noise": 0.01},
+            "class3": {"median_difference": 0.12, "max_difference": 0.12, "median_noise": 0.03},
+        },
+    }
+    text = tables.agreement_table(rec, {})
+    assert (
+        "| whole image | 2 | 5.6 % | 9.4 % | 1.0 % |" in text
+        and "| 3 glass | 1 | 12.0 % | 12.0 % | 3.0 % |" in text
+        and "glossy" not in text
+    )
