@@ -272,16 +272,19 @@ AGREEMENT_REGIONS = {"whole": "whole image", "class0": "0 matte", "class1": "1 g
 
 def agreement_table(rec: dict, args: dict) -> str:
     """backend_agreement: per region, the relative difference of Cycles' mean colour from Mitsuba's (median and
-    largest over the scenes) beside Mitsuba's own noise (another seed)."""
+    largest over the scenes) beside Mitsuba's own noise (another seed), plain and without the brightest 0.5 % of
+    each region's pixels (the fireflies)."""
     lines = [
-        "| region | scenes | Cycles against Mitsuba: median | largest | Mitsuba against itself (noise): median |",
-        "|---|---|---|---|---|",
+        "| region | scenes | Cycles against Mitsuba: median | largest | trimmed: median | largest | Mitsuba against itself (noise): median / largest | trimmed |",
+        "|---|---|---|---|---|---|---|---|",
     ]
     for key, label in AGREEMENT_REGIONS.items():
         if key in rec["summary"]:
             s, n = rec["summary"][key], sum(key in r for r in rec["scenes"])
             lines.append(
-                f"| {label} | {n} | {100 * s['median_difference']:.1f} % | {100 * s['max_difference']:.1f} % | {100 * s['median_noise']:.1f} % |"
+                f"| {label} | {n} | {100 * s['median_difference']:.1f} % | {100 * s['max_difference']:.1f} % | "
+                f"{100 * s['median_difference_trimmed']:.1f} % | {100 * s['max_difference_trimmed']:.1f} % | "
+                f"{100 * s['median_noise']:.1f} / {100 * s['max_noise']:.1f} % | {100 * s['median_noise_trimmed']:.1f} / {100 * s['max_noise_trimmed']:.1f} % |"
             )
     return "\n".join(lines) + "\n"
 

@@ -152,16 +152,11 @@ def test_the_bench_tables_say_what_their_files_hold():
     assert "| configuration | glass | metal (1 rooms) | L-R warp error | s a pair |" in text
     assert "| b | 32.50 dB (+1.50 ± 0.71) | 30.00 dB (+0.00 ± 0.00) | 0.00350 (-0.50 ± 0.71 ×10⁻³) | 20.00 |" in text
 
-    rec = {
-        "scenes": [{"whole": {}, "class3": {}}, {"whole": {}}],
-        "summary": {
-            "whole": {"median_difference": 0.056, "max_difference": 0.094, "median_noise": 0.01},
-            "class3": {"median_difference": 0.12, "max_difference": 0.12, "median_noise": 0.03},
-        },
-    }
+    def agreed(median, largest):
+        keys = ("difference", "noise", "difference_trimmed", "noise_trimmed")
+        return {f"{stat}_{k}": v * (1 + n) for n, k in enumerate(keys) for stat, v in (("median", median), ("max", largest))}
+
+    rec = {"scenes": [{"whole": {}, "class3": {}}, {"whole": {}}], "summary": {"whole": agreed(0.05, 0.09), "class3": agreed(0.1, 0.1)}}
     text = tables.agreement_table(rec, {})
-    assert (
-        "| whole image | 2 | 5.6 % | 9.4 % | 1.0 % |" in text
-        and "| 3 glass | 1 | 12.0 % | 12.0 % | 3.0 % |" in text
-        and "glossy" not in text
-    )
+    assert "| whole image | 2 | 5.0 % | 9.0 % | 15.0 % | 27.0 % | 10.0 / 18.0 % | 20.0 / 36.0 % |" in text
+    assert "| 3 glass | 1 | 10.0 % | 10.0 % |" in text and "glossy" not in text
