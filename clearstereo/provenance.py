@@ -45,11 +45,12 @@ def code_state() -> dict:
     return out
 
 
-def library_versions() -> dict:
+def library_versions(names: tuple[str, ...] = LIBRARIES) -> dict:
+    """{"python": version, name: version or None} of the installed distributions named."""
     from importlib import metadata
 
     out = {"python": platform.python_version()}
-    for name in LIBRARIES:
+    for name in names:
         try:
             out[name] = metadata.version(name)
         except metadata.PackageNotFoundError:

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import os
-import platform
 import shutil
 import socket
 import time
@@ -18,20 +17,14 @@ from clearstereo.colour import linear_to_srgb
 from clearstereo.fileio import atomic_write, atomic_write_text, write_exr, write_json
 from clearstereo.groundtruth import GroundTruth, compute_ground_truth
 from clearstereo.groundtruth.compute import material_table, material_template
+from clearstereo.provenance import library_versions
 from clearstereo.render.camera import develop
 from clearstereo.scenes.description.scene import Scene
 
 
 def versions() -> dict:
-    from importlib import metadata
-
-    out = {"python": platform.python_version()}
-    for pkg in ("clearstereo", "numpy", "embreex", "mitsuba", "drjit", "openexr", "pillow"):
-        try:
-            out[pkg] = metadata.version(pkg)
-        except metadata.PackageNotFoundError:
-            out[pkg] = None
-    return out
+    """The versions a sample's meta.json records (those its bytes depend on)."""
+    return library_versions(("clearstereo", "numpy", "embreex", "mitsuba", "drjit", "openexr", "pillow"))
 
 
 def to_srgb8(linear: np.ndarray) -> np.ndarray:
