@@ -37,7 +37,7 @@ def test_a_stale_number_a_loose_table_and_an_unmarked_typed_table_are_found(tmp_
     found = tables.problems(readme, ROOT)
     assert len(found) == 1 and "a table in no block" in found[0], found
 
-    typed = "*Typed from a run at commit 27d2f05; its result file was not kept, so this table is not regenerated.*\n"
+    typed = "*Typed from a run at commit 7a03961; its result file was not kept, so this table is not regenerated.*\n"
     assert typed in text
     readme.write_text(text.replace(typed, ""))
     found = tables.problems(readme, ROOT)
