@@ -37,8 +37,10 @@ def test_a_stale_number_a_loose_table_and_an_unmarked_typed_table_are_found(tmp_
     found = tables.problems(readme, ROOT)
     assert len(found) == 1 and "a table in no block" in found[0], found
 
-    typed = "*Typed from a run at commit 7a03961; its result file was not kept, so this table is not regenerated.*\n"
-    assert typed in text
+    typed = "*Typed from a run at commit 0123abc; its result file was not kept, so this table is not regenerated.*\n"
+    text += f"\n<!-- typed as-of=0123abc -->\n| a | table |\n|---|---|\n| typed | 1.0 |\n\n{typed}<!-- /typed -->\n"
+    readme.write_text(text)
+    assert tables.problems(readme, ROOT) == []
     readme.write_text(text.replace(typed, ""))
     found = tables.problems(readme, ROOT)
     assert len(found) == 1 and "a typed table ends with the line saying so" in found[0], found
