@@ -198,9 +198,10 @@ def _labels(args: dict, names: list[str]) -> list[str]:
 
 
 def _sd(values: list[float]) -> float:
-    n = len(values)
-    m = sum(values) / n
-    return (sum((v - m) ** 2 for v in values) / (n - 1)) ** 0.5 if n > 1 else 0.0
+    """The study's seed spread (sample sd), 0 for a single value."""
+    from clearstereo.study.report import spread
+
+    return spread(values) or 0.0
 
 
 def stages_table(rec: dict, args: dict) -> str:
