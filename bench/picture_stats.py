@@ -7,9 +7,15 @@ lighting set-ups of one scene differ (mean |set-up k - set-up 0| of the 8-bit im
 the shadows the objects cast on their support, in N scenes rendered twice (with their objects and without them,
 same lights): over the support pixels seen in both, the share darkened by 25 % or more and their median darkening.
 
+Beside real photographs: each left view's noise (luma and chroma sigma, 8-bit units, from the finest diagonal
+wavelet band) and its spectrum slope (render.picture), and the same of every photograph given with --photos
+(PNG/JPEG files), or by default of the photographs scikit-image ships (four, and Middlebury's Motorcycle pair
+at quarter size) where it is installed.
+
 Renders N samples of a preset into a temporary dataset (Mitsuba, as `clearstereo render` does) and reads them
 back. Prints one JSON object.
 Usage: python bench/picture_stats.py [--preset room] [--num 100] [--size 160x90] [--spp 16] [--illuminations K] [--set F=V ...]
+       [--photos FILE ...] [--keep DIR]
 """
 
 from __future__ import annotations
@@ -42,15 +48,18 @@ def main() -> None:
     ap.add_argument("--illuminations", type=int, default=1)
     ap.add_argument("--set", action="append", default=[], help="a dataset config override, as render --set takes it")
     ap.add_argument("--shadows", type=int, default=0, help="measure the shadows on the support in this many scenes (and no more)")
+    ap.add_argument("--photos", nargs="+", type=Path, help="photographs to compare with (default: scikit-image's, if installed)")
+    ap.add_argument("--keep", type=Path, help="render the dataset here and keep it (default: a temporary folder)")
     args = ap.parse_args()
     if args.shadows:
         print(record.dumps(shadow_stats(args)))
         return
     from clearstereo import sample_format
+    from clearstereo.render.picture import noise, spectrum_slope
 
     w, h = args.size.split("x")
     with tempfile.TemporaryDirectory() as tmp:
-        out = Path(tmp) / "ds"
+        out = args.keep or Path(tmp) / "ds"
         cmd = [
             sys.executable,
             "-m",
@@ -79,7 +88,7 @@ def main() -> None:
         ]
         subprocess.run(cmd, check=True)
         clipped, black, exposures, per_image, looks, coverage, in_view, objects = 0, 0, [], [], [], [], [], []
-        lumas, evs, gains, setups = [], [], [], []
+        lumas, evs, gains, setups, noises, slopes, profiles = [], [], [], [], [], [], []
         total, classes = 0, np.zeros(5)
         for folder in sample_format.sample_folders(out):
             img = sample_format.read(folder, "left").astype(np.float64)
@@ -98,6 +107,9 @@ def main() -> None:
                 other = sample_format.read(sample_format.illumination_dir(folder, k), "left").astype(np.float64)
                 setups.append(float(np.abs(other - img).mean() / 255.0))
             looks.append(_looks(img, lum))
+            noises.append(noise(img))
+            slopes.append(spectrum_slope(img))
+            profiles.append((meta.get("sensor") or {}).get("profile", "custom" if meta.get("sensor") else "none"))
             cls = sample_format.read(folder, "class_left")
             classes += np.bincount(np.minimum(cls.ravel(), 4), minlength=5)
             share, n, k = _objects_in_view(folder, sample_format)
@@ -137,10 +149,42 @@ def main() -> None:
                 "sensor_gain_median": float(np.median(gains)) if gains else None,
                 "sensor_gain_p10_p90": [float(np.percentile(gains, 10)), float(np.percentile(gains, 90))] if gains else None,
                 "setup_difference_median": float(np.median(setups)) if setups else None,
+                "sensor_profiles": {p: profiles.count(p) for p in sorted(set(profiles))},
+                "noise_luma_median": float(np.median([n["luma"] for n in noises])),
+                "noise_luma_min_max": [float(min(n["luma"] for n in noises)), float(max(n["luma"] for n in noises))],
+                "noise_chroma_median": float(np.median([n["chroma"] for n in noises])),
+                "noise_chroma_min_max": [float(min(n["chroma"] for n in noises)), float(max(n["chroma"] for n in noises))],
+                "spectrum_slope_median": float(np.median(slopes)),
+                "spectrum_slope_min_max": [float(min(slopes)), float(max(slopes))],
+                "photographs": photographs(args.photos),
                 "definitions": f"clipped: any sRGB channel >= {CLIPPED}; near black: sRGB luminance < {BLACK}",
             }
         )
     )
+
+
+def photographs(paths: list[Path] | None) -> dict:
+    """Noise and spectrum slope of each photograph (its file name the key), and the range of each over them."""
+    from PIL import Image
+
+    from clearstereo.render.picture import noise, spectrum_slope
+
+    if paths:
+        images = {p.name: np.asarray(Image.open(p).convert("RGB")) for p in paths}
+    else:
+        try:
+            from skimage import data
+        except ImportError:
+            return {}
+        images = {name: getattr(data, name)() for name in ("astronaut", "chelsea", "coffee", "rocket")}
+        left, right, _ = data.stereo_motorcycle()  # Middlebury 2014's Motorcycle at quarter size
+        images.update(motorcycle_left=left, motorcycle_right=right)
+    each = {name: {**noise(img), "spectrum_slope": spectrum_slope(img)} for name, img in images.items()}
+    ranges = {
+        f"{key}_min_max": [min(v[key] for v in each.values()), max(v[key] for v in each.values())]
+        for key in ("luma", "chroma", "spectrum_slope")
+    }
+    return {"images": each, **ranges}
 
 
 def shadow_stats(args) -> dict:

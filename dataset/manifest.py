@@ -28,6 +28,7 @@ CHANGED_DEFAULTS = {
     "scene.camera.meter": "each_setup",
     "scene.camera.sensor.enabled": False,  # the room's sensor is on since
     "scene.camera.sensor.base_exposure": None,
+    "scene.camera.sensor.profiles": {},  # the room's camera is a profile (tripod) since
     "scene.lights.key": 0.0,  # the room's dominant light since
     # Mitsuba's: the guides' spp, lights picked by contribution, our integrator for media, stratified samples since
     "guide_spp": 16,

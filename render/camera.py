@@ -1,5 +1,6 @@
 """What a camera does between the light reaching it and the 8-bit image: white balance, exposure, an optional
-sensor (vignetting, blur, shot and read noise, each view its own), and a tone curve. The renderers' linear
+sensor (vignetting, blur, shot and read noise, each view its own; through a Bayer mosaic and its demosaicing
+and optionally a JPEG where the sensor has `cfa`, render.sensor), and a tone curve. The renderers' linear
 images (denoised first, where denoising is on) go in; ground truth never passes through here.
 
 The settings come from `scene.info["camera"]` (drawn by the scene sampler from `scene.camera`); a scene
@@ -14,6 +15,7 @@ import numpy as np
 
 from clearstereo import seeds
 from clearstereo.colour import LUMA, linear_to_srgb
+from clearstereo.render import sensor as sensor_model
 from clearstereo.scenes.description.scene import Scene
 
 GAIN_RANGE = (0.4, 2.5)  # white-balance gains beyond these are a scene with no neutral in it, not a colour cast
@@ -23,7 +25,7 @@ AUTO_EXPOSURE_PERCENTILE, AUTO_EXPOSURE_RANGE = 99.0, (0.02, 16.0)
 AUTO_EXPOSURE_TARGET = {"srgb": 0.9, "filmic": 1.6}
 MID_GREY, CENTRE_SIGMA = 0.18, 0.5  # metered exposure: the mean brought to 18 % grey; the centre weight's width
 METERED_RANGE = (1e-4, 1e4)  # the renderers' radiance has no fixed scale: only a black image is out of range
-MAX_GAIN = 16.0  # a sensor's gain range above its base (ISO 100 to 1600): a darker scene stays darker
+MAX_GAIN = 16.0  # a sensor's gain range above its base (ISO 100 to 1600) unless it says (max_gain): a darker scene stays darker
 # A fixed exposure that leaves more than this share of the left view near white (every channel within an eighth
 # of white: a filmic shoulder washes out before it clips) or near black (every channel under 1/32 of white) is
 # named once a process: "metered" or "auto" would have exposed it.
@@ -106,26 +108,11 @@ def filmic(x: np.ndarray) -> np.ndarray:
     return x * (2.51 * x + 0.03) / (x * (2.43 * x + 0.59) + 0.14) * (2.43 / 2.51)
 
 
-def _gaussian_blur(img: np.ndarray, sigma: float) -> np.ndarray:
-    if sigma <= 0:
-        return img
-    r = max(1, int(np.ceil(3 * sigma)))
-    k = np.exp(-0.5 * (np.arange(-r, r + 1) / sigma) ** 2)
-    k /= k.sum()
-    out = np.pad(img, ((r, r), (r, r), (0, 0)), mode="reflect")
-    out = sum(k[i] * out[i : i + img.shape[0]] for i in range(2 * r + 1))  # rows
-    return sum(k[i] * out[:, i : i + img.shape[1]] for i in range(2 * r + 1))  # columns
-
-
 def apply_sensor(img: np.ndarray, sensor: dict, rng: np.random.Generator) -> np.ndarray:
-    """Vignetting and blur (the lens), then shot and read noise (the sensor) on an exposed linear image."""
-    h, w = img.shape[:2]
-    y, x = np.mgrid[0:h, 0:w]
-    r2 = (((x + 0.5) - w / 2) ** 2 + ((y + 0.5) - h / 2) ** 2) / ((w / 2) ** 2 + (h / 2) ** 2)
-    out = img[..., :3] * (1.0 - sensor["vignetting"] * r2)[..., None]
-    out = _gaussian_blur(out, sensor["blur_px"])
-    sd = np.sqrt(sensor["shot"] * np.maximum(out, 0.0) + sensor["read"] ** 2)
-    return out + sd * rng.standard_normal(out.shape)
+    """Vignetting and blur (the lens), then shot and read noise on each channel of each pixel of an exposed,
+    white-balanced linear image (the sensor without a colour filter array, `cfa: none`)."""
+    lens = sensor_model.vignette_and_blur(img, sensor["vignetting"], sensor["blur_px"])
+    return sensor_model.photosite_noise(lens, sensor["shot"], sensor["read"], rng)
 
 
 def develop(
@@ -144,12 +131,16 @@ def develop(
     sensor = sensor_at(s["sensor"], exposure)
     out = {}
     for k, view in enumerate(("left", "right")):
-        lin = images[view][..., :3] * (gains * exposure)
-        if sensor is not None:  # each view its own noise, from the render seed and the view
-            rng = seeds.rng(render_seed, k, seeds.SENSOR_NOISE)
-            lin = apply_sensor(lin, sensor, rng)
+        rng = seeds.rng(render_seed, k, seeds.SENSOR_NOISE)  # each view its own noise, from the render seed and the view
+        if sensor is not None and sensor.get("cfa", "none") != "none":  # a mosaic: noise before the white balance
+            lin = sensor_model.capture(images[view][..., :3] * exposure, gains, sensor, rng)
+        else:
+            lin = images[view][..., :3] * (gains * exposure)
+            lin = apply_sensor(lin, sensor, rng) if sensor is not None else lin
         display = filmic(lin) if s["tone"] == "filmic" else np.clip(lin, 0.0, 1.0)
         out[view] = np.floor(linear_to_srgb(display) * 255.0 + 0.5).astype(np.uint8)
+        if sensor is not None and sensor.get("jpeg_quality"):
+            out[view] = sensor_model.jpeg(out[view], sensor["jpeg_quality"])
     setting = scene.info.get("exposure", 1.0)
     if metered is None and setting not in ("auto", "metered"):
         _warn_fixed_exposure(float(setting), out["left"])
@@ -185,5 +176,5 @@ def sensor_at(sensor: dict | None, exposure: float) -> dict | None:
     output level), multiplying the shot-noise variance and the read-noise deviation by the same factor."""
     if sensor is None or sensor.get("base_exposure") is None:
         return sensor
-    gain = float(np.clip(exposure / float(sensor["base_exposure"]), 1.0, MAX_GAIN))
+    gain = float(np.clip(exposure / float(sensor["base_exposure"]), 1.0, sensor.get("max_gain", MAX_GAIN)))
     return {**sensor, "gain": round(gain, 6), "shot": sensor["shot"] * gain, "read": sensor["read"] * gain}

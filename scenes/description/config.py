@@ -23,7 +23,16 @@ class SensorConfig:
     """A camera sensor's imperfections, drawn per scene and applied to each view independently (its own
     noise): shot noise (variance `shot` x signal, signal in the exposed linear image, 1 = white), read noise
     (standard deviation), a slight optical blur (Gaussian, pixels) and vignetting (relative fall-off at the
-    image corners). Ground truth is untouched."""
+    image corners). Ground truth is untouched.
+
+    With `cfa: rggb` the noise falls on a Bayer mosaic, one channel a photosite, before the white balance, and
+    the image is demosaiced (`demosaic`), its chroma optionally smoothed (`chroma_denoise_px`, a Gaussian on the
+    colour difference to luma) and, with `jpeg_quality`, written through a JPEG at a quality drawn from it
+    (render.sensor). With `cfa: none` each RGB pixel gets its own noise (the model before the mosaic).
+
+    `profiles` names camera profiles (scenes.description.presets.SENSOR_PROFILES: `tripod`, `phone_dim`) with
+    weights: each scene draws one and takes its values instead of the fields here (`custom` names the fields
+    here). One name: the whole dataset's camera; several: drawn per scene. The profile is recorded in meta.json."""
 
     enabled: bool = False
     shot: Range = (0.0005, 0.003)
@@ -31,11 +40,37 @@ class SensorConfig:
     blur_px: Range = (0.3, 0.7)
     vignetting: Range = (0.1, 0.3)
     # The exposure factor the sensor reaches at its base gain (ISO). A scene that meters to k times more
-    # raises the gain k times: fewer photons for the same output, shot-noise variance x k and read noise x k
-    # (a dim room is noisier than a sunlit one). None: `shot` and `read` as drawn, whatever the exposure.
+    # raises the gain k times, up to `max_gain`: fewer photons for the same output, shot-noise variance x k and
+    # read noise x k (a dim room is noisier than a sunlit one; a camera on a tripod keeps its base gain, max_gain
+    # 1, and exposes longer). None: `shot` and `read` as drawn, whatever the exposure.
     base_exposure: float | None = None
+    max_gain: float = 16.0
+    cfa: Literal["none", "rggb"] = "none"
+    demosaic: Literal["bilinear", "malvar"] = "malvar"
+    chroma_denoise_px: Range = (0.0, 0.0)
+    jpeg_quality: IntRange | None = None  # libjpeg's 1-95, 4:2:0 chroma; None: no JPEG
+    profiles: dict[str, float] = field(default_factory=dict)
 
     def __post_init__(self):
+        from clearstereo.scenes.description.presets import SENSOR_PROFILES
+
+        for name, weight in self.profiles.items():
+            if name != "custom" and name not in SENSOR_PROFILES:
+                known = ", ".join(["custom", *SENSOR_PROFILES])
+                raise ValueError(f"camera.sensor.profiles: {name!r} is not a camera profile (expected one of {known})")
+            if not weight >= 0:
+                raise ValueError(f"camera.sensor.profiles.{name}: expected a weight >= 0, got {weight}")
+        if self.profiles and not sum(self.profiles.values()) > 0:
+            raise ValueError("camera.sensor.profiles: expected a weight > 0")
+        if not self.max_gain >= 1:
+            raise ValueError(f"camera.sensor.max_gain: expected >= 1 (the base gain), got {self.max_gain}")
+        _check_range("camera.sensor.chroma_denoise_px", self.chroma_denoise_px)
+        if self.chroma_denoise_px[0] < 0:
+            raise ValueError(f"camera.sensor.chroma_denoise_px: expected values >= 0, got {list(self.chroma_denoise_px)}")
+        if self.jpeg_quality is not None:
+            _check_range("camera.sensor.jpeg_quality", self.jpeg_quality)
+            if not (1 <= self.jpeg_quality[0] and self.jpeg_quality[1] <= 95):
+                raise ValueError(f"camera.sensor.jpeg_quality: expected qualities 1-95, got {list(self.jpeg_quality)}")
         for name in ("shot", "read", "blur_px", "vignetting"):
             r = getattr(self, name)
             _check_range(f"camera.sensor.{name}", r)

@@ -8,6 +8,39 @@ import copy
 # sunlit room (bench/picture_stats.py: the 10th percentile of the rooms' metered exposures, 0.013).
 ROOM_BASE_EXPOSURE = 0.013
 
+# Camera profiles (SensorConfig fields) that `camera.sensor.profiles` names. Noise in units of white: a shot
+# variance of 1e-4 is 10,000 electrons at white, a read noise of 4e-4 is 4 electrons there.
+SENSOR_PROFILES: dict[str, dict] = {
+    # a machine-vision or DSLR camera on a tripod at base gain (Booster's and Middlebury's way: a longer exposure,
+    # never more gain): 5,000-20,000 electrons at white, 2-6 read, a Bayer mosaic, a raw converter's default
+    # chroma smoothing (the blue channel's gain under warm light would otherwise show as blue speckle), lossless
+    "tripod": {
+        "shot": [0.00005, 0.0002],
+        "read": [0.0002, 0.0006],
+        "blur_px": [0.3, 0.6],
+        "vignetting": [0.05, 0.2],
+        "base_exposure": ROOM_BASE_EXPOSURE,
+        "max_gain": 1.0,
+        "cfa": "rggb",
+        "demosaic": "malvar",
+        "chroma_denoise_px": [0.8, 1.5],
+    },
+    # a phone in dim light: small photosites (1,250-5,000 electrons at white), the gain following the exposure,
+    # its processor's chroma smoothing and a JPEG
+    "phone_dim": {
+        "shot": [0.0002, 0.0008],
+        "read": [0.0005, 0.0015],
+        "blur_px": [0.5, 0.9],
+        "vignetting": [0.2, 0.4],
+        "base_exposure": ROOM_BASE_EXPOSURE,
+        "max_gain": 16.0,
+        "cfa": "rggb",
+        "demosaic": "malvar",
+        "chroma_denoise_px": [1.0, 2.0],
+        "jpeg_quality": [75, 92],
+    },
+}
+
 PRESETS: dict[str, dict] = {
     "tabletop": {"layout": "tabletop", "width": 480, "height": 270},
     "flying": {
@@ -35,9 +68,8 @@ PRESETS: dict[str, dict] = {
             "meter": "scene",  # lighting set-ups keep set-up 0's exposure: a dimmer one looks dimmer
             "white_balance": "grey_world",
             "tone": "filmic",
-            # a phone or machine-vision sensor at its base gain (about 2500-10000 electrons at white, 3-5 read):
-            # at ROOM_BASE_EXPOSURE, noisier in dimmer rooms as the gain follows the exposure
-            "sensor": {"enabled": True, "base_exposure": ROOM_BASE_EXPOSURE, "shot": [0.0001, 0.0004], "read": [0.0003, 0.001]},
+            # a camera on a tripod at base gain, as real stereo datasets were shot (SENSOR_PROFILES)
+            "sensor": {"enabled": True, "profiles": {"tripod": 1.0}},
         },
         "objects": {
             "count": [12, 22],

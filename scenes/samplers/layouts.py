@@ -14,8 +14,9 @@ from clearstereo import seeds
 from clearstereo.fileio import user_folder_files
 from clearstereo.materials.library import load_library
 from clearstereo.registry import resolve
-from clearstereo.scenes.description.config import LAYOUTS, SceneConfig
+from clearstereo.scenes.description.config import LAYOUTS, SceneConfig, SensorConfig
 from clearstereo.scenes.description.families import FAMILIES
+from clearstereo.scenes.description.presets import SENSOR_PROFILES
 from clearstereo.scenes.description.scene import (
     Environment,
     Scene,
@@ -30,6 +31,7 @@ from clearstereo.scenes.samplers.builder import Builder
 from clearstereo.scenes.samplers.lights import add_sun, colour_temperature, key_light
 from clearstereo.scenes.samplers.placement import Resting, bounds, place_objects, rig_rand
 from clearstereo.scenes.samplers.validate import ENV_SUFFIXES
+from clearstereo.schema import from_dict
 
 SAMPLER_VERSION = 1
 
@@ -142,18 +144,39 @@ def _camera_processing(seed: np.random.SeedSequence, cfg: SceneConfig) -> dict |
     plain = (cam.white_balance, cam.tone, cam.sensor.enabled, cam.meter) == ("none", "srgb", False, "each_setup")
     if plain and cam.exposure != "metered":
         return None
-    sensor = None
-    if cam.sensor.enabled:
-        rng = seeds.rng(seed, seeds.SENSOR)
-        sensor = {k: round(float(rng.uniform(*getattr(cam.sensor, k))), 6) for k in ("shot", "read", "blur_px", "vignetting")}
-        if cam.sensor.base_exposure is not None:
-            sensor["base_exposure"] = cam.sensor.base_exposure
+    sensor = _sensor(seed, cam.sensor) if cam.sensor.enabled else None
     out = {"white_balance": cam.white_balance, "tone": cam.tone, "sensor": sensor}
     if cam.exposure == "metered":  # its own stream: metering changes no other draw
         out["exposure_ev"] = round(float(seeds.rng(seed, seeds.EXPOSURE).uniform(*cam.exposure_ev)), 6)
     if cam.meter != "each_setup":
         out["meter"] = cam.meter
     return out
+
+
+def _sensor(seed: np.random.SeedSequence, cfg: SensorConfig) -> dict:
+    """The scene's sensor: its profile (drawn by weight from its own stream, so that a custom sensor's draws are
+    those of before profiles), then its values drawn from that profile's ranges. Keys beyond the first model's
+    are recorded only where they do something."""
+    name = None
+    if cfg.profiles:
+        names = list(cfg.profiles)
+        p = np.array([cfg.profiles[n] for n in names], float)
+        name = names[int(seeds.rng(seed, seeds.SENSOR, 1).choice(len(names), p=p / p.sum()))]
+        if name != "custom":
+            cfg = from_dict(SensorConfig, SENSOR_PROFILES[name], f"camera profile {name}:")
+    rng = seeds.rng(seed, seeds.SENSOR)
+    sensor = {k: round(float(rng.uniform(*getattr(cfg, k))), 6) for k in ("shot", "read", "blur_px", "vignetting")}
+    if name is not None:
+        sensor["profile"] = name
+    if cfg.base_exposure is not None:
+        sensor["base_exposure"] = cfg.base_exposure
+        if cfg.max_gain != SensorConfig.max_gain:
+            sensor["max_gain"] = cfg.max_gain
+    if cfg.cfa != "none":
+        sensor.update(cfa=cfg.cfa, demosaic=cfg.demosaic, chroma_denoise_px=round(float(rng.uniform(*cfg.chroma_denoise_px)), 6))
+    if cfg.jpeg_quality is not None:
+        sensor["jpeg_quality"] = int(rng.integers(cfg.jpeg_quality[0], cfg.jpeg_quality[1] + 1))
+    return sensor
 
 
 def scene_rand(seed: np.random.SeedSequence, cfg: SceneConfig, library: dict[str, dict] | None = None) -> Scene:
