@@ -2,7 +2,8 @@
 given: a false alarm is a photometric problem on the sample as rendered; a detection is one on the sample with
 its right view moved by 1 px (each way), counted on the samples the test judges (this checkout: those it has
 the power for; an older one, with `PYTHONPATH` pointing at it: those with its minimum of textured matte
-pixels). Prints one JSON object, per image size and spp and in all.
+pixels). Prints one JSON object, per image size and spp and in all, with the time the consistency checks took a
+sample as rendered (loading left out).
 
 Usage: python bench/check_bench.py DATASET [DATASET ...]
        PYTHONPATH=/tmp/old python bench/check_bench.py DATASET ...   (the rule of a checkout before, as an A/B)
@@ -12,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 import collections
+import time
 
 import numpy as np
 import record
@@ -27,14 +29,16 @@ def moved(img: np.ndarray, by: int) -> np.ndarray:
     return np.concatenate([img[:, -by:], np.repeat(img[:, -1:], -by, 1)], 1)
 
 
-def photometric(s: dict) -> tuple[bool, bool]:
-    """(a photometric problem was found, the sample was judged)."""
+def photometric(s: dict) -> tuple[bool, bool, float]:
+    """(a photometric problem was found, the sample was judged, the seconds `check`'s consistency checks took)."""
+    t0 = time.perf_counter()
     if not hasattr(check, "photometric_test"):  # a checkout before the power test: judged by its pixel minimum
         problems = check.consistency_problems(s)
-        return any(p.startswith("photometric") for p in problems), _enough_pixels(s)
+        seconds = time.perf_counter() - t0
+        return any(p.startswith("photometric") for p in problems), _enough_pixels(s), seconds
     unjudged: list[str] = []
     problems = check.consistency_problems(s, unjudged)
-    return any(p.startswith("photometric") for p in problems), not unjudged
+    return any(p.startswith("photometric") for p in problems), not unjudged, time.perf_counter() - t0
 
 
 def _enough_pixels(s: dict) -> bool:
@@ -72,15 +76,16 @@ def main() -> None:
             s = check.load_sample(folder) if hasattr(check, "photometric_test") else _load_all(folder)
             s.update({"meta": check.read_json(folder / "meta.json"), "scene": {}})
             key = f"{s['left'].shape[1]}x{s['left'].shape[0]} spp{s['meta'].get('spp')}"
-            alarm, judged = photometric(s)
+            alarm, judged, seconds = photometric(s)
             r = rows[key]
+            r["check_s"] = r.get("check_s", 0.0) + seconds
             r["samples"] += 1
             r["judged"] += judged
             r["false_alarms"] += alarm
             for by in (1, -1):
-                caught, _ = photometric({**s, "right": moved(s["right"], by)})
+                caught, _, _ = photometric({**s, "right": moved(s["right"], by)})
                 r[f"caught_moved_{by:+d}px"] += caught and judged  # among the samples the test can judge
-    total = {k: sum(r[k] for r in rows.values()) for k in fields}
+    total = {k: sum(r[k] for r in rows.values()) for k in (*fields, "check_s")}
     rule = (
         f"power test (radius {check.PHOTO_SURFACE_RADIUS}, {check.PHOTO_SIGMAS:g} sigmas)"
         if hasattr(check, "photometric_test")
@@ -89,6 +94,7 @@ def main() -> None:
     out = {"rule": rule, "by_size": dict(sorted(rows.items())), "all": total}
     for v in [*out["by_size"].values(), out["all"]]:
         v["false_alarm_rate"] = round(v["false_alarms"] / v["samples"], 4)
+        v["check_ms_per_sample"] = round(1000 * v.pop("check_s") / v["samples"], 1)
         for by in ("+1", "-1"):
             v[f"detection_rate_{by}px"] = round(v[f"caught_moved_{by}px"] / max(v["judged"], 1), 4)
     print(record.dumps(out, {d: d for d in args.datasets}))

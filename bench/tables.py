@@ -140,12 +140,15 @@ def bytes_table(rec: dict, args: dict) -> str:
 
 
 def check_table(rec: dict, before: dict, args: dict) -> str:
+    timed = "check_ms_per_sample" in rec["all"]  # files since the bench timed the checks
     head = "| size, spp | samples | false alarms | judged | moved 1 px caught, +1 / -1 (of judged) | rule before: false alarms | judged | moved caught, +1 / -1 |"
-    lines = [head, "|---|---|---|---|---|---|---|---|"]
+    head = head.replace(" (of judged) |", " (of judged) | ms a sample |").removesuffix(" |") + " | ms a sample |" if timed else head
+    lines = [head, "|---" * head.count(" | ") + "|---|"]
 
     def cells(v: dict, bold: bool = False) -> str:
         fa = f"**{v['false_alarms']}**" if bold else str(v["false_alarms"])
-        return f"{fa} | {v['judged']} | {v['caught_moved_+1px']} / {v['caught_moved_-1px']}"
+        ms = f" | {v['check_ms_per_sample']:.0f}" if timed else ""
+        return f"{fa} | {v['judged']} | {v['caught_moved_+1px']} / {v['caught_moved_-1px']}{ms}"
 
     def order(key: str) -> tuple:
         size, spp = key.split()
