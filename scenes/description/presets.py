@@ -13,11 +13,13 @@ ROOM_BASE_EXPOSURE = 0.013
 SENSOR_PROFILES: dict[str, dict] = {
     # a machine-vision or DSLR camera on a tripod at base gain (Booster's and Middlebury's way: a longer exposure,
     # never more gain): 5,000-20,000 electrons at white, 2-6 read, a Bayer mosaic, a raw converter's default
-    # chroma smoothing (the blue channel's gain under warm light would otherwise show as blue speckle), lossless
+    # chroma smoothing (the blue channel's gain under warm light would otherwise show as blue speckle), lossless;
+    # a fraction of a pixel of lens blur, as at a dataset's size (downsampled from the sensor: 0.3-0.6 px steepened
+    # the rooms' spectrum slope beyond every photograph's, bench/picture_stats.py)
     "tripod": {
         "shot": [0.00005, 0.0002],
         "read": [0.0002, 0.0006],
-        "blur_px": [0.3, 0.6],
+        "blur_px": [0.0, 0.35],
         "vignetting": [0.05, 0.2],
         "base_exposure": ROOM_BASE_EXPOSURE,
         "max_gain": 1.0,
