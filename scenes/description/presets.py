@@ -9,35 +9,33 @@ import copy
 ROOM_BASE_EXPOSURE = 0.013
 
 # Camera profiles (SensorConfig fields) that `camera.sensor.profiles` names. Noise in units of white: a shot
-# variance of 1e-4 is 10,000 electrons at white, a read noise of 4e-4 is 4 electrons there.
+# variance of 1e-4 is 10,000 electrons at white, a read noise of 4e-4 is 4 electrons there. Both are colour
+# cameras: a Bayer mosaic, demosaiced as Malvar, He and Cutler do, at base gain at the room's base exposure.
+_COLOUR_CAMERA = {"cfa": "rggb", "demosaic": "malvar", "base_exposure": ROOM_BASE_EXPOSURE}
 SENSOR_PROFILES: dict[str, dict] = {
     # a machine-vision or DSLR camera on a tripod at base gain (Booster's and Middlebury's way: a longer exposure,
-    # never more gain): 5,000-20,000 electrons at white, 2-6 read, a Bayer mosaic, a raw converter's default
-    # chroma smoothing (the blue channel's gain under warm light would otherwise show as blue speckle), lossless;
-    # a fraction of a pixel of lens blur, as at a dataset's size (downsampled from the sensor: 0.3-0.6 px steepened
-    # the rooms' spectrum slope beyond every photograph's, bench/picture_stats.py)
+    # never more gain): 5,000-20,000 electrons at white, 2-6 read, a raw converter's default chroma smoothing
+    # (the blue channel's gain under warm light would otherwise show as blue speckle), lossless; a fraction of a
+    # pixel of lens blur, as at a dataset's size (downsampled from the sensor: 0.3-0.6 px steepened the rooms'
+    # spectrum slope beyond every photograph's, bench/picture_stats.py)
     "tripod": {
+        **_COLOUR_CAMERA,
         "shot": [0.00005, 0.0002],
         "read": [0.0002, 0.0006],
         "blur_px": [0.0, 0.35],
         "vignetting": [0.05, 0.2],
-        "base_exposure": ROOM_BASE_EXPOSURE,
         "max_gain": 1.0,
-        "cfa": "rggb",
-        "demosaic": "malvar",
         "chroma_denoise_px": [0.8, 1.5],
     },
-    # a phone in dim light: small photosites (1,250-5,000 electrons at white), the gain following the exposure,
-    # its processor's chroma smoothing and a JPEG
+    # a phone in dim light: small photosites (1,250-5,000 electrons at white), the gain following the exposure to
+    # 16x, its processor's stronger chroma smoothing and a JPEG
     "phone_dim": {
+        **_COLOUR_CAMERA,
         "shot": [0.0002, 0.0008],
         "read": [0.0005, 0.0015],
         "blur_px": [0.5, 0.9],
         "vignetting": [0.2, 0.4],
-        "base_exposure": ROOM_BASE_EXPOSURE,
         "max_gain": 16.0,
-        "cfa": "rggb",
-        "demosaic": "malvar",
         "chroma_denoise_px": [1.0, 2.0],
         "jpeg_quality": [75, 92],
     },
