@@ -11,6 +11,10 @@ The reference (Mitsuba) is rendered over a window of the frame (`--reference-win
 and metal are densest), in passes of 128 spp, so that 1024 spp at 960x540 fit in minutes; the configurations
 render the whole frame (the denoiser sees all of it) and are scored inside the window.
 
+The detail kept (render.picture): the window's luma power at 0.2-0.5 cycles a pixel over the reference's
+(`fine_power_ratio`: 1 the reference's fine detail, below 1 smoothed away, above 1 noise added) and both
+spectrum slopes, per scene and their mean.
+
 Usage: python bench/quality_bench.py --preset room --scenes 4 --size 960x540 --reference-window 320x180
        --config main:spp=16,denoise=true,rr_depth=2,media=volpath,light_sampling=uniform,guide_spp=16
        --config new:spp=16,denoise=true,rr_depth=2
@@ -34,6 +38,7 @@ from clearstereo.colour import linear_to_srgb
 from clearstereo.dataset.check import _interior, sample_right_at
 from clearstereo.groundtruth import compute_ground_truth
 from clearstereo.render.camera import exposure_of, settings, white_balance_gains
+from clearstereo.render.picture import fine_power, spectrum_slope
 from clearstereo.scenes.description.config import SceneConfig
 from clearstereo.scenes.description.presets import preset
 from clearstereo.scenes.samplers.layouts import sample_seed, scene_rand
@@ -195,6 +200,13 @@ def main() -> None:
                 else {"images": 0}
             )
             row[region]["psnr_per_scene"] = [round(v[0], 3) for v in vals]
+        # the detail kept: the window's fine luma power against the reference's, and both spectrum slopes
+        detail = [(fine_power(srgb(crop(i["left"][..., :3], k), k), srgb(r, k)), spectrum_slope(srgb(crop(i["left"][..., :3], k), k)),
+                   spectrum_slope(srgb(r, k))) for k, (i, r) in enumerate(zip(imgs, refs))]  # fmt: skip
+        row["fine_power_ratio"] = round(float(np.mean([d[0] for d in detail])), 4)
+        row["fine_power_ratio_per_scene"] = [round(d[0], 4) for d in detail]
+        row["spectrum_slope"] = round(float(np.mean([d[1] for d in detail])), 3)
+        row["reference_spectrum_slope"] = round(float(np.mean([d[2] for d in detail])), 3)
         warps = [warp_error(srgb(i["left"][..., :3], k), srgb(i["right"][..., :3], k), g) for k, (i, g) in enumerate(zip(imgs, gts))]
         row["lr_warp_error"] = round(float(np.nanmean(warps)), 5)
         row["lr_warp_error_per_scene"] = [round(float(x), 5) for x in warps]

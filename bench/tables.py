@@ -238,8 +238,9 @@ def stages_table(rec: dict, args: dict) -> str:
 
 def quality_table(rec: dict, args: dict) -> str:
     """quality_bench: a row per configuration (configs=A,B,...): PSNR (ssim: and SSIM) on each region of
-    columns=glass,metal,matte, the left-right warp error and the seconds a pair; with base=NAME each value's
-    difference to it, the mean ± sd of the per-scene differences."""
+    columns=glass,metal,matte, the left-right warp error, the fine detail kept (where the file has it: the fine
+    luma power over the reference's, mean and range over the scenes) and the seconds a pair; with base=NAME each
+    value's difference to it, the mean ± sd of the per-scene differences."""
     names = args["configs"].split(",")
     regions = args.get("columns", "glass,metal,matte").split(",")
     base = rec["results"][args["base"]] if args.get("base") else None
@@ -248,7 +249,8 @@ def quality_table(rec: dict, args: dict) -> str:
     for region in regions:
         n = rec["results"][names[0]][region]["images"]
         head.append(f"{region}{' PSNR / SSIM' if 'ssim' in args else ''}" + (f" ({n} {unit})" if n < rec["scenes"] else ""))
-    head += ["L-R warp error", "s a pair"]
+    detail = "fine_power_ratio" in rec["results"][names[0]]  # files since the bench measured the detail kept
+    head += ["L-R warp error", *(["fine detail (of the reference's)"] if detail else []), "s a pair"]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
 
     def diff(now: list[float], then: list[float], scale: float = 1.0, suffix: str = "") -> str:
@@ -266,7 +268,11 @@ def quality_table(rec: dict, args: dict) -> str:
         text = f"{r['lr_warp_error']:.5f}"
         if base is not None and r is not base:
             text += diff(r["lr_warp_error_per_scene"], base["lr_warp_error_per_scene"], 1e3, " ×10⁻³")
-        cells += [text, f"{r['seconds_per_pair']:.2f}"]
+        cells.append(text)
+        if detail:
+            ratios = r["fine_power_ratio_per_scene"]
+            cells.append(f"{r['fine_power_ratio']:.2f} ({min(ratios):.2f}-{max(ratios):.2f})")
+        cells.append(f"{r['seconds_per_pair']:.2f}")
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
 

@@ -10,6 +10,7 @@ from clearstereo.colour import LUMA
 
 MAD_TO_SIGMA = 0.6745  # the median absolute value of a unit Gaussian
 SLOPE_BAND = (0.05, 0.35)  # cycles a pixel: above the scene's layout, below the half-pixel the resampling blurs
+FINE_BAND = (0.2, 0.5)  # cycles a pixel: the detail a denoiser smooths first
 
 
 def noise_sigma(channel: np.ndarray) -> float:
@@ -30,16 +31,29 @@ def noise(img8: np.ndarray) -> dict[str, float]:
     return {"luma": noise_sigma(rgb @ LUMA), "chroma": chroma}
 
 
-def spectrum_slope(img8: np.ndarray, band: tuple[float, float] = SLOPE_BAND) -> float:
-    """The slope of log power against log frequency of the picture's luma (radially averaged, over `band` in
-    cycles a pixel, a Hann window against the edges' leakage). Photographs of scenes fall near -2; a picture
-    whose fine detail was smoothed away falls faster (more negative), one with white noise flattens."""
-    y = np.asarray(img8[..., :3], np.float64) @ LUMA if img8.ndim == 3 else np.asarray(img8, np.float64)
+def _luma_power(img: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The windowed power spectrum of the picture's luma and each coefficient's radial frequency (cycles a pixel)."""
+    y = np.asarray(img[..., :3], np.float64) @ LUMA if img.ndim == 3 else np.asarray(img, np.float64)
     h, w = y.shape
     win = np.outer(np.hanning(h), np.hanning(w))
     p = np.abs(np.fft.fft2((y - y.mean()) * win)) ** 2
     fy, fx = np.meshgrid(np.fft.fftfreq(h), np.fft.fftfreq(w), indexing="ij")
-    f = np.hypot(fy, fx)
+    return p, np.hypot(fy, fx)
+
+
+def fine_power(img: np.ndarray, reference: np.ndarray, band: tuple[float, float] = FINE_BAND) -> float:
+    """The picture's luma power over `band` (cycles a pixel) over the reference's, same window: 1 when it holds the
+    reference's fine detail, below 1 where it was smoothed away, above where noise was added."""
+    (p, f), (q, _) = _luma_power(img), _luma_power(reference)
+    sel = (f >= band[0]) & (f <= band[1])
+    return float(p[sel].sum() / max(q[sel].sum(), 1e-30))
+
+
+def spectrum_slope(img8: np.ndarray, band: tuple[float, float] = SLOPE_BAND) -> float:
+    """The slope of log power against log frequency of the picture's luma (radially averaged, over `band` in
+    cycles a pixel, a Hann window against the edges' leakage). Photographs of scenes fall near -2; a picture
+    whose fine detail was smoothed away falls faster (more negative), one with white noise flattens."""
+    p, f = _luma_power(img8)
     edges = np.geomspace(*band, 13)
     idx = np.digitize(f.ravel(), edges)
     mids, power = [], []

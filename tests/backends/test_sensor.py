@@ -9,7 +9,7 @@ from conftest import make_scene, run_cli
 
 from clearstereo.render import sensor as S
 from clearstereo.render.camera import develop
-from clearstereo.render.picture import noise, noise_sigma, spectrum_slope
+from clearstereo.render.picture import fine_power, noise, noise_sigma, spectrum_slope
 
 
 def _ramp(h=24, w=32):
@@ -110,6 +110,10 @@ def test_the_noise_measure_reads_a_known_sigma_through_texture_and_the_slope_a_k
     field = 128 + 40 * field / field.std()
     assert spectrum_slope(field) == pytest.approx(-2.0, abs=0.3)
     assert spectrum_slope(rng.standard_normal((256, 256))) == pytest.approx(0.0, abs=0.3)
+    # the detail kept against a reference: all of it, smoothed away, noise added
+    assert fine_power(field, field) == pytest.approx(1.0)
+    assert fine_power(S.gaussian_blur(field[..., None], 1.0)[..., 0], field) < 0.2
+    assert fine_power(field + 15.0 * rng.standard_normal(field.shape), field) > 1.5
 
 
 def test_camera_profiles_are_drawn_per_scene_by_weight_and_recorded(tmp_path):

@@ -153,6 +153,10 @@ def test_the_bench_tables_say_what_their_files_hold():
     text = tables.quality_table(rec, {"configs": "a,b", "base": "a", "columns": "glass,metal", "unit": "rooms"})
     assert "| configuration | glass | metal (1 rooms) | L-R warp error | s a pair |" in text
     assert "| b | 32.50 dB (+1.50 ± 0.71) | 30.00 dB (+0.00 ± 0.00) | 0.00350 (-0.50 ± 0.71 ×10⁻³) | 20.00 |" in text
+    for r, ratios in zip(rec["results"].values(), ([0.5, 0.7], [0.9, 1.1])):  # a file with the detail kept
+        r.update(fine_power_ratio=sum(ratios) / 2, fine_power_ratio_per_scene=ratios)
+    text = tables.quality_table(rec, {"configs": "a,b", "columns": "glass"})
+    assert "| L-R warp error | fine detail (of the reference's) | s a pair |" in text and "| 0.00350 | 1.00 (0.90-1.10) | 20.00 |" in text
 
     def agreed(median, largest):
         keys = ("difference", "noise", "difference_trimmed", "noise_trimmed")
