@@ -23,6 +23,7 @@ Usage: python bench/quality_bench.py --preset room --scenes 4 --size 960x540 --r
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import hashlib
 import json
 import os
@@ -97,6 +98,9 @@ def reference_mitsuba(scene, meshes, spp: int, win, cache: Path | None = None) -
     `cache`: a folder keeping references between runs (by scene, window and spp)."""
     from clearstereo.render.backends import make_backend
 
+    camera = scene.info.get("camera")
+    if camera and "sensor" in camera:  # the camera's sensor acts after the renderer: not part of a linear reference
+        scene = dataclasses.replace(scene, info={**scene.info, "camera": {k: v for k, v in camera.items() if k != "sensor"}})
     key = hashlib.sha256(f"{scene.to_json()}{win}{spp}".encode()).hexdigest()[:16]
     if cache is not None and (cache / f"{key}.npy").exists():
         return np.load(cache / f"{key}.npy")
