@@ -27,11 +27,12 @@ def test_every_table_in_the_docs_is_what_its_kept_file_gives():
 def test_a_stale_number_a_loose_table_and_an_unmarked_typed_table_are_found(tmp_path):
     readme = tmp_path / "README.md"
     text = (ROOT / "README.md").read_text()
-    row = "| 1,000 | 9.5 | 11.8 |"
-    assert row in text
-    readme.write_text(text.replace(row, "| 1,000 | 9.4 | 11.8 |"))
+    row = next(line for line in text.splitlines() if line.startswith("| 1,000 | "))  # the scale table's first row
+    cells = row.split(" | ")
+    planted = " | ".join([cells[0], f"{float(cells[1]) + 0.1:.1f}", *cells[2:]])
+    readme.write_text(text.replace(row, planted))
     found = tables.problems(readme, ROOT)
-    assert len(found) == 1 and "differs from bench/results/2026-12-24/scale.json" in found[0] and "9.4" in found[0], found
+    assert len(found) == 1 and "differs from bench/results/2026-12-24/scale.json" in found[0] and planted in found[0], found
 
     readme.write_text(text + "\n| a | table |\n|---|---|\n| typed | 1.0 |\n")
     found = tables.problems(readme, ROOT)
