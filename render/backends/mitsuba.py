@@ -207,11 +207,10 @@ class MitsubaBackend:
             "phase": {"type": "hg", "g": float(md.anisotropy)},
         }
 
-    def _mesh(self, name: str, mesh: TriangleMesh, m: Material, bsdf):
-        """One mesh of material `m`, whose BSDF (loaded) is `bsdf`."""
+    def _mesh(self, name: str, mesh: TriangleMesh, m: Material):
         mi = self.mi
         props = mi.Properties()
-        props["bsdf"] = bsdf
+        props["bsdf"] = mi.load_dict(self.bsdf(m))
         if m.kind == "emitter":
             props["emitter"] = mi.load_dict({"type": "area", "radiance": rgb(m.color)})
         if m.medium is not None:
@@ -268,15 +267,9 @@ class MitsubaBackend:
         d: dict = {"type": "scene", "integrator": integrator}
         for view in ("left", "right"):
             d[view] = self._sensor(scene, view)
-        # The meshes of one material share one BSDF: its bitmaps loaded once, one instance for Dr.Jit's virtual
-        # calls to trace rather than one a mesh.
-        bsdfs: dict = {}
         for k, (obj, mesh) in enumerate(zip(scene.objects, meshes)):
             if len(mesh.faces):
-                m = scene.materials[obj.material]
-                if obj.material not in bsdfs:
-                    bsdfs[obj.material] = self.mi.load_dict(self.bsdf(m))
-                d[f"obj{k:05d}"] = self._mesh(obj.name, mesh, m, bsdfs[obj.material])
+                d[f"obj{k:05d}"] = self._mesh(obj.name, mesh, scene.materials[obj.material])
         for k, light in enumerate(scene.lights):
             d[f"lamp{k:03d}"] = self.light(light)
         env = scene.environment

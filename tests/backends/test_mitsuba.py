@@ -281,14 +281,3 @@ def test_samples_are_stratified_where_multijitter_keeps_the_count_and_say_so():
     be = make_backend("mitsuba", spp=9)
     assert be.scene_dict(scene, scene.world_meshes())["left"]["sampler"] == {"type": "multijitter", "sample_count": 9}
     assert "sampler" not in make_backend("mitsuba", spp=10).scene_dict(scene, scene.world_meshes())["left"]
-
-
-def test_the_meshes_of_one_material_share_one_bsdf(backend):
-    """One BSDF a material, not one a mesh: bitmaps loaded once, one instance for Dr.Jit's virtual calls."""
-    mats = {"red": Material(kind="diffuse", color=(0.8, 0.1, 0.1)), "glass": Material(kind="dielectric", ior=1.5)}
-    objs = [(Shape("sphere", {"radius": 0.1}), name, trs((x, 0.0, 2.0))) for name, x in (("red", -0.3), ("glass", 0.0), ("red", 0.3))]
-    scene = make_scene(objs, materials=mats, r=rig(16, 12))
-    mscene = backend.load(scene, scene.world_meshes())
-    bsdfs = [s.bsdf() for s in mscene.shapes()]
-    distinct = [b for k, b in enumerate(bsdfs) if all(b is not c for c in bsdfs[:k])]
-    assert len(bsdfs) == 3 and len(distinct) == 2  # nanobind gives the one Python object of one C++ instance
