@@ -70,7 +70,7 @@ def main() -> None:
     if args.sigmas is not None:
         check.PHOTO_SIGMAS = args.sigmas
     fields = ("samples", "judged", "false_alarms", "caught_moved_+1px", "caught_moved_-1px")
-    rows = collections.defaultdict(lambda: dict.fromkeys(fields, 0))
+    rows = collections.defaultdict(lambda: {**dict.fromkeys(fields, 0), "check_s": 0.0})
     for root in args.datasets:
         for folder in sample_folders(root):
             s = check.load_sample(folder) if hasattr(check, "photometric_test") else _load_all(folder)
@@ -78,7 +78,7 @@ def main() -> None:
             key = f"{s['left'].shape[1]}x{s['left'].shape[0]} spp{s['meta'].get('spp')}"
             alarm, judged, seconds = photometric(s)
             r = rows[key]
-            r["check_s"] = r.get("check_s", 0.0) + seconds
+            r["check_s"] += seconds
             r["samples"] += 1
             r["judged"] += judged
             r["false_alarms"] += alarm

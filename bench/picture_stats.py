@@ -51,6 +51,9 @@ def main() -> None:
     ap.add_argument("--photos", nargs="+", type=Path, help="photographs to compare with (default: scikit-image's, if installed)")
     ap.add_argument("--keep", type=Path, help="render the dataset here and keep it (default: a temporary folder)")
     args = ap.parse_args()
+    for photo in args.photos or []:  # before minutes of rendering, not after
+        if not photo.is_file():
+            ap.error(f"--photos {photo}: no such file (a PNG or JPEG photograph)")
     if args.shadows:
         print(record.dumps(shadow_stats(args)))
         return
@@ -86,7 +89,8 @@ def main() -> None:
             "--quiet",
             *(a for kv in args.set for a in ("--set", kv)),
         ]
-        subprocess.run(cmd, check=True)
+        if subprocess.run(cmd).returncode:  # render said why (a refused --keep folder, a --set): its one line stands
+            sys.exit(2)
         clipped, black, exposures, per_image, looks, coverage, in_view, objects = 0, 0, [], [], [], [], [], []
         lumas, evs, gains, setups, noises, slopes, profiles = [], [], [], [], [], [], []
         total, classes = 0, np.zeros(5)

@@ -205,8 +205,10 @@ def main() -> None:
             )
             row[region]["psnr_per_scene"] = [round(v[0], 3) for v in vals]
         # the detail kept: the window's fine luma power against the reference's, and both spectrum slopes
-        detail = [(fine_power(srgb(crop(i["left"][..., :3], k), k), srgb(r, k)), spectrum_slope(srgb(crop(i["left"][..., :3], k), k)),
-                   spectrum_slope(srgb(r, k))) for k, (i, r) in enumerate(zip(imgs, refs))]  # fmt: skip
+        detail = []
+        for k, (i, r) in enumerate(zip(imgs, refs)):
+            view, ref = srgb(crop(i["left"][..., :3], k), k), srgb(r, k)
+            detail.append((fine_power(view, ref), spectrum_slope(view), spectrum_slope(ref)))
         row["fine_power_ratio"] = round(float(np.mean([d[0] for d in detail])), 4)
         row["fine_power_ratio_per_scene"] = [round(d[0], 4) for d in detail]
         row["spectrum_slope"] = round(float(np.mean([d[1] for d in detail])), 3)

@@ -141,9 +141,10 @@ def bytes_table(rec: dict, args: dict) -> str:
 
 def check_table(rec: dict, before: dict, args: dict) -> str:
     timed = "check_ms_per_sample" in rec["all"]  # files since the bench timed the checks
-    head = "| size, spp | samples | false alarms | judged | moved 1 px caught, +1 / -1 (of judged) | rule before: false alarms | judged | moved caught, +1 / -1 |"
-    head = head.replace(" (of judged) |", " (of judged) | ms a sample |").removesuffix(" |") + " | ms a sample |" if timed else head
-    lines = [head, "|---" * head.count(" | ") + "|---|"]
+    ms = ["ms a sample"] if timed else []
+    cols = ["size, spp", "samples", "false alarms", "judged", "moved 1 px caught, +1 / -1 (of judged)", *ms]
+    cols += ["rule before: false alarms", "judged", "moved caught, +1 / -1", *ms]
+    lines = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
 
     def cells(v: dict, bold: bool = False) -> str:
         fa = f"**{v['false_alarms']}**" if bold else str(v["false_alarms"])

@@ -16,6 +16,7 @@ import numpy as np
 from clearstereo import seeds
 from clearstereo.colour import LUMA, linear_to_srgb
 from clearstereo.render import sensor as sensor_model
+from clearstereo.scenes.description.config import SensorConfig
 from clearstereo.scenes.description.scene import Scene
 
 GAIN_RANGE = (0.4, 2.5)  # white-balance gains beyond these are a scene with no neutral in it, not a colour cast
@@ -25,7 +26,7 @@ AUTO_EXPOSURE_PERCENTILE, AUTO_EXPOSURE_RANGE = 99.0, (0.02, 16.0)
 AUTO_EXPOSURE_TARGET = {"srgb": 0.9, "filmic": 1.6}
 MID_GREY, CENTRE_SIGMA = 0.18, 0.5  # metered exposure: the mean brought to 18 % grey; the centre weight's width
 METERED_RANGE = (1e-4, 1e4)  # the renderers' radiance has no fixed scale: only a black image is out of range
-MAX_GAIN = 16.0  # a sensor's gain range above its base (ISO 100 to 1600) unless it says (max_gain): a darker scene stays darker
+MAX_GAIN = SensorConfig.max_gain  # a sensor's gain range above its base (ISO 100 to 1600) unless it says: a darker scene stays darker
 # A fixed exposure that leaves more than this share of the left view near white (every channel within an eighth
 # of white: a filmic shoulder washes out before it clips) or near black (every channel under 1/32 of white) is
 # named once a process: "metered" or "auto" would have exposed it.

@@ -62,7 +62,7 @@ def demosaic(raw: np.ndarray, method: str = "malvar") -> np.ndarray:
     interpolated. h and w of at least 3 (bilinear) or 5 (malvar)."""
     h, w = raw.shape
     ch = channel_of_photosites(h, w)
-    rows = np.arange(h)[:, None] % 2 + np.zeros((1, w), int)  # 0: a red row (R G R G), 1: a blue row (G B G B)
+    rows = (np.arange(h) % 2)[:, None]  # 0: a red row (R G R G), 1: a blue row (G B G B)
     out = np.empty((h, w, 3), raw.dtype)
     if method == "bilinear":
         for c, k in ((0, _BILINEAR_RB), (1, _BILINEAR_G), (2, _BILINEAR_RB)):
