@@ -173,12 +173,15 @@ def _load_yaml(text: str):
         def construct_mapping(self, node, deep=False):
             seen = {}
             for key_node, _ in node.value:
+                if key_node.tag == "tag:yaml.org,2002:merge":  # `<<: *anchor`: its keys are defaults the mapping may override
+                    continue
                 key = self.construct_object(key_node, deep=True)
                 if key in seen:
                     raise SchemaError(
                         f"key {key!r} given twice in one mapping (lines {seen[key] + 1} and {key_node.start_mark.line + 1}): keep one"
                     )
                 seen[key] = key_node.start_mark.line
+            self.flatten_mapping(node)
             return super().construct_mapping(node, deep)
 
     return yaml.load(text, Loader=UniqueKeys)  # noqa: S506 (a SafeLoader)

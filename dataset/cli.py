@@ -153,6 +153,14 @@ def cmd_stats(args) -> int:
     return 0
 
 
+def cmd_real(args) -> int:
+    from clearstereo.dataset.realpairs import PAIRS, write_pair
+
+    scene = write_pair(args.name, args.out)
+    log.info("wrote %s (%s layout): evaluate with --dataset %s=%s", scene, PAIRS[args.name][0], PAIRS[args.name][0], args.out)
+    return 0
+
+
 def cmd_export_blend(args) -> int:
     from clearstereo.render.backends import make_backend
     from clearstereo.scenes.description.scene import load_scene
@@ -307,3 +315,10 @@ def add_parsers(sub, formatter) -> None:
     b.add_argument("sample", help="a sample folder (holding scene.json)")
     b.add_argument("out", help="OUT.blend")
     b.set_defaults(fn=cmd_export_blend)
+
+    rp = sub.add_parser(
+        "real", formatter_class=formatter, help="write a real stereo pair with ground truth that a package ships, in its benchmark's layout"
+    )
+    rp.add_argument("name", choices=["motorcycle"], help="motorcycle: Middlebury 2014 Motorcycle, 741x500 (scikit-image's)")
+    rp.add_argument("--out", required=True, help="folder to write it into (the Middlebury reader's root)")
+    rp.set_defaults(fn=cmd_real)

@@ -17,7 +17,14 @@ def cmd_study(args) -> int:
 
     if args.wait_timeout is not None and args.wait_timeout <= 0:
         raise UserError(f"--wait-timeout {args.wait_timeout:g}: expected seconds > 0")
-    s = run_study(args.study, args.out, shard=parse_shard(args.shard), progress=not args.quiet, wait_timeout=args.wait_timeout)
+    s = run_study(
+        args.study,
+        args.out,
+        shard=parse_shard(args.shard),
+        progress=not args.quiet,
+        wait_timeout=args.wait_timeout,
+        allow_unequal=args.allow_unequal,
+    )
     if s["report"]:
         log.info("done in %.1f min: %s", s["seconds"] / 60, ", ".join(s["report"]["files"][:2]))
     return 0
@@ -37,6 +44,11 @@ def add_parsers(sub, formatter) -> None:
         type=float,
         metavar="SECONDS",
         help="a shard waiting for another shard's data or run gives up after this long, exit 2 (default: waits for ever)",
+    )
+    p.add_argument(
+        "--allow-unequal",
+        action="store_true",
+        help="compare arms whose distinct pairs or steps differ from the control's (warned, and said in study.md) instead of refusing",
     )
     p.add_argument("--quiet", action="store_true", help="no progress bars")
     p.set_defaults(fn=cmd_study)

@@ -3,7 +3,8 @@ held-out sets every final checkpoint is evaluated on. Typed, read from YAML/TOML
 
 A data set is named once under `data:` and referred to by name: a folder (`path:`) or a render config that the
 study renders once into DIR/data/NAME (`render:` as `clearstereo render --config` reads it, `set:` as `--set`,
-`world: kitchen` for the demo kitchen .blend built into DIR/worlds). Arms and evaluations give datasets as the
+`world: kitchen` for the demo kitchen .blend built into DIR/worlds), or a real pair a package ships (`real:
+motorcycle`, written into DIR/data/NAME in its benchmark's layout, dataset.realpairs). Arms and evaluations give datasets as the
 readers do, KIND=NAME[:WEIGHT], where NAME is such a name or a folder.
 """
 
@@ -13,8 +14,14 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
 
+from clearstereo.errors import UserError
 from clearstereo.schema import SchemaError, from_dict, read_mapping, resolve_path
 from clearstereo.training.config import split_spec
+
+
+class StudyError(UserError):
+    """The study cannot run as asked (a changed study file, unequal arms, missing data or checkpoint)."""
+
 
 ARM_PREFIX = "arm:"  # init: arm:NAME starts from that arm's final checkpoint (the run of the same seed)
 BUDGET_FIELDS = ("steps", "batch_size", "train_iters", "valid_iters")  # + augment.crop
@@ -26,12 +33,13 @@ class DataEntry:
     render: dict[str, Any] | None = None  # a dataset config (render --config's fields), rendered once into DIR/data/NAME
     set: list[str] = field(default_factory=list)  # render --set overrides of that config
     world: Literal["kitchen"] | None = None  # the demo kitchen .blend, built into DIR/worlds, as scene.world.blend
+    real: Literal["motorcycle"] | None = None  # a real pair with ground truth (read as middlebury=NAME)
 
     def __post_init__(self):
-        if (self.path is None) == (self.render is None):
-            raise ValueError("give either path (a folder) or render (a dataset config)")
-        if self.path is not None and (self.set or self.world):
-            raise ValueError("set and world go with render, not with path")
+        if sum(x is not None for x in (self.path, self.render, self.real)) != 1:
+            raise ValueError("give one of path (a folder), render (a dataset config) or real (a real pair: motorcycle)")
+        if self.render is None and (self.set or self.world):
+            raise ValueError("set and world go with render, not with path or real")
 
 
 @dataclass

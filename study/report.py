@@ -16,6 +16,7 @@ from fnmatch import fnmatch
 import numpy as np
 
 from clearstereo.fileio import atomic_write_text, read_json, write_json
+from clearstereo.study.fairness import compared
 from clearstereo.training.evaluation.regions import region_order
 
 
@@ -80,7 +81,7 @@ def _fmt(mean: float, sd: float | None) -> str:
     return f"{mean:.3f}" if sd is None else f"{mean:.3f} ± {sd:.3f}"
 
 
-def markdown(study, summary: dict, timings: dict, prov: dict) -> str:
+def markdown(study, summary: dict, timings: dict, prov: dict, arms_record: dict, unequal: list[str] = ()) -> str:
     from clearstereo import provenance
 
     cfg = study.cfg
@@ -98,15 +99,21 @@ def markdown(study, summary: dict, timings: dict, prov: dict) -> str:
         + f"; control arm: **{cfg.control}**. Each cell: mean ± sample sd across seeds (n seeds); Δ: arm − control, "
         "'beyond' where |Δ| exceeds the larger seed spread of the two arms, 'within' where not.",
         "",
-        "| arm | init | data | steps | seeds | train time |",
-        "|---|---|---|---|---|---|",
+        "Distinct pairs (scenes): what an arm's data sets hold; read: the distinct pairs (scenes) a run's steps x batch "
+        "draws read, mean over its seeds. Arms another starts from are pre-training, not compared.",
+        "",
+        "| arm | init | data | steps | draws | distinct pairs (scenes) | read a run | seeds | train time |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
+    pre = {a.name for a in cfg.arms} - {a.name for a in compared(cfg)}
     for a in cfg.arms:
-        t = timings.get(a.name, [])
+        t, c = timings.get(a.name, []), arms_record[a.name]
         lines.append(
-            f"| {a.name} | {a.init or 'random'} | {', '.join(a.data)} | {a.steps or b.steps} | "
+            f"| {a.name}{' (pre-training)' if a.name in pre else ''} | {a.init or 'random'} | {', '.join(a.data)} | {c['steps']} | "
+            f"{c['draws']} | {c['pairs']} ({c['scenes']}) | {c['read']['pairs']:.1f} ({c['read']['scenes']:.1f}) | "
             f"{', '.join(map(str, a.seeds if a.seeds is not None else cfg.seeds))} | {sum(t) / 60:.1f} min |"
         )
+    lines += ["", *(f"- **unequal arms, compared anyway** (--allow-unequal): {u}" for u in unequal)]
     lines.append("")
     for set_name, regions in summary.items():
         for metric in cfg.metrics:
@@ -242,6 +249,7 @@ def data_used(study) -> dict:
 
 def write_report(study) -> dict:
     from clearstereo import figures, provenance
+    from clearstereo.study import fairness
 
     cfg, out = study.cfg, study.out
     evals = {run.name: read_json(study.eval_file(run)) for run in study.runs}
@@ -267,9 +275,14 @@ def write_report(study) -> dict:
         )
     prov = provenance.provenance(data_used(study), study.hashes)
     prov["runs_elsewhere"] = sorted({str(r["evaluated_with"]) for r in runs if r["evaluated_with"] not in (None, _where(prov))})
+    arms_record = {}
+    for arm in cfg.arms:
+        read = [fairness.drawn(study, r) for r in study.runs if r.arm is arm]
+        arms_record[arm.name] = {**study.counts[arm.name], "read": fairness.mean_drawn(read), "read_per_seed": read}
     record = {"control": cfg.control, "seeds": cfg.seeds, "provenance": prov, "identity": identity(study), "out": str(out)}
+    record |= {"arms": arms_record, "unequal": study.unequal}
     write_json(out / "study.json", {**record, "summary": summary, "runs": runs})
-    atomic_write_text(out / "study.md", markdown(study, summary, timings, prov))
+    atomic_write_text(out / "study.md", markdown(study, summary, timings, prov, arms_record, study.unequal))
     plots = out / "plots"
     plots.mkdir(exist_ok=True)
     written = [out / "study.json", out / "study.md"]

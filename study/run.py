@@ -22,10 +22,10 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-from clearstereo.errors import UserError
 from clearstereo.fileio import check_writable_dir, read_json, write_json
 from clearstereo.schema import SchemaError, differences, to_dict
-from clearstereo.study.config import Arm, StudyConfig, arm_seeds, init_arm
+from clearstereo.study.config import Arm, StudyConfig, StudyError, arm_seeds, init_arm
+from clearstereo.study.fairness import arm_counts, check_fair
 from clearstereo.training.config import split_spec
 
 # What a study's folder holds (the layout above): anything else in --out is someone else's.
@@ -33,10 +33,6 @@ STUDY_ENTRIES = frozenset({"study_config.json", "worlds", "data", "runs", "evals
 log = logging.getLogger("clearstereo.study")
 POLL_S = 10.0  # how often a shard looks for another shard's data or run
 WAIT_LOG_S = 60.0  # how often a waiting shard says what has arrived
-
-
-class StudyError(UserError):
-    """The study cannot run as asked (a changed study file, missing data or checkpoint)."""
 
 
 @dataclass
@@ -96,8 +92,10 @@ class Study:
         progress: bool = True,
         study_file: str | Path = "STUDY.yaml",
         wait_timeout: float | None = None,
+        allow_unequal: bool = False,
     ):
         self.cfg, self.base, self.out, self.progress = cfg, base, Path(out), progress
+        self.allow_unequal, self.unequal = allow_unequal, []
         self.runs = plan(cfg, self.out)
         self.study_file, self.wait_timeout, self.shard = str(study_file), wait_timeout, (0, 1)
         self.hashes: dict = {}  # {folder: its content hash}, each data set hashed once a process (provenance)
@@ -155,7 +153,7 @@ class Study:
                     "use the same file to resume, or another --out"
                 )
         self.datasets = {name: self.render_config(name) for name, e in self.cfg.data.items() if e.render is not None}
-        rendered = {str(self.out / "data" / n) for n in self.datasets}
+        rendered = {str(self.out / "data" / n) for n, e in self.cfg.data.items() if e.path is None}
         for where, specs in [("evaluate", self.cfg.evaluate)] + [(f"arms.{a.name}.data", a.data) for a in self.cfg.arms]:
             for text in specs:
                 spec = parse_spec(self.resolve(text), where)
@@ -166,6 +164,8 @@ class Study:
                 raise StudyError(f"arms.{arm.name}.init: {arm.init}: no such checkpoint file")
         for run in self.runs:  # every training config is built (and so checked) now
             self.train_config(run)
+        self.counts = arm_counts(self)
+        self.unequal = check_fair(self, self.counts, self.allow_unequal)
 
     def train_config(self, run: Run):
         from clearstereo.training.config import load_train_config
@@ -192,6 +192,11 @@ class Study:
 
         if any(e.world == "kitchen" for e in self.cfg.data.values()):
             self._build_kitchen()
+        for name, e in self.cfg.data.items():
+            if e.real is not None:
+                from clearstereo.dataset.realpairs import write_pair
+
+                write_pair(e.real, self.out / "data" / name)  # every shard writes it: a few files, each renamed whole
         for name, dcfg in self.datasets.items():
             s = generate(self.out / "data" / name, dcfg, shard=shard, workers=self.cfg.workers, progress=self.progress)
             if s["rendered"]:
@@ -302,7 +307,12 @@ def _missing_samples(root: Path, n: int) -> list[int]:
 
 
 def run_study(
-    path: str | Path, out: str | Path, shard: tuple[int, int] = (0, 1), progress: bool = True, wait_timeout: float | None = None
+    path: str | Path,
+    out: str | Path,
+    shard: tuple[int, int] = (0, 1),
+    progress: bool = True,
+    wait_timeout: float | None = None,
+    allow_unequal: bool = False,
 ) -> dict:
     """Run (or continue) the study in `path` in folder `out`; returns {"report": the files written or None,
     "runs": this shard's run count, "seconds"}."""
@@ -311,7 +321,7 @@ def run_study(
 
     t0 = time.perf_counter()
     cfg, base = load_study(path)
-    study = Study(cfg, base, out, progress, study_file=path, wait_timeout=wait_timeout)
+    study = Study(cfg, base, out, progress, study_file=path, wait_timeout=wait_timeout, allow_unequal=allow_unequal)
     study.shard = shard
     study.check()
     study.out.mkdir(parents=True, exist_ok=True)

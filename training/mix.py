@@ -47,6 +47,21 @@ def parse_spec(text: str, where: str = "--data", weighted: bool = True) -> DataS
     return DataSpec(kind, root, weight)
 
 
+def pick(seed: int, position: int, attempt: int, p: np.ndarray, lengths: list[int]) -> tuple[int, int]:
+    """(dataset, item) of a stream position: the stream's one random choice, shared by `drawn`."""
+    rng = np.random.default_rng([seed, position, 0, attempt])
+    k = int(rng.choice(len(lengths), p=p))
+    return k, int(rng.integers(lengths[k]))
+
+
+def drawn(weights: list[float], lengths: list[int], seed: int, positions: int) -> set[tuple[int, int]]:
+    """The distinct (dataset, item) pairs the first `positions` stream positions read (no sample re-drawn as bad):
+    what a run of steps x batch x ranks positions sees, known before it runs."""
+    w = np.asarray(weights, dtype=np.float64)
+    p = w / w.sum()
+    return {pick(seed, q, 0, p, lengths) for q in range(positions)}
+
+
 class MixtureStream(torch.utils.data.Dataset):
     """Index = stream position. Returns tensors ready for the model."""
 
@@ -55,7 +70,7 @@ class MixtureStream(torch.utils.data.Dataset):
             raise LayoutError("--data: give at least one dataset, e.g. --data clearstereo=out/demo")
         self.datasets: list[StereoDataset] = [open_dataset(s.kind, s.root) for s in specs]
         w = np.array([s.weight for s in specs], dtype=np.float64)
-        self.p = w / w.sum()
+        self.p, self.lengths = w / w.sum(), [len(d) for d in self.datasets]
         self.aug, self.seed, self.skip_bad = augment_cfg, int(seed), skip_bad
         self.summary = [f"data: {s.kind} {s.root} ({_count(d)}, weight {s.weight:.3g})" for s, d in zip(specs, self.datasets)]
         if augment_cfg is not None:
@@ -66,9 +81,8 @@ class MixtureStream(torch.utils.data.Dataset):
         return 2**62
 
     def _pick(self, position: int, attempt: int) -> tuple[StereoDataset, int]:
-        rng = np.random.default_rng([self.seed, position, 0, attempt])
-        d = self.datasets[int(rng.choice(len(self.datasets), p=self.p))]
-        return d, int(rng.integers(len(d)))
+        k, i = pick(self.seed, position, attempt, self.p, self.lengths)
+        return self.datasets[k], i
 
     def __getitem__(self, position: int) -> dict:
         skipped = 0

@@ -15,6 +15,7 @@ import yaml
 from conftest import ROOT, TINY_TRAIN, run_cli
 
 from clearstereo.study.config import load_study
+from clearstereo.study.fairness import arm_counts, compared
 from clearstereo.study.report import compare, learning_curves, region_list
 from clearstereo.study.run import Study, plan, shard_runs
 
@@ -103,7 +104,18 @@ def test_a_study_writes_every_row_and_plot_and_continues_after_a_kill(tmp_path, 
                 assert values == {seed: per_run[seed]["summary"][region][metric] for seed in (0, 1)}
                 assert e["vs_control"]["treatment"]["delta"] == pytest.approx(e["arms"]["treatment"]["mean"] - e["arms"]["control"]["mean"])
                 assert e["arms"]["pre"]["sd"] is None and "pre" in e["vs_control"]
+    # fair arms: each arm's distinct pairs (the tiny set's 4, counted once under two labels), steps and draws; what
+    # each run read, replayed from the stream (a run of 3 steps x batch 1 reads at most 3 of the 4)
+    arms = data["arms"]
+    assert {a: (arms[a]["pairs"], arms[a]["steps"], arms[a]["draws"]) for a in arms} == {
+        "pre": (4, 1, 1),
+        "control": (4, 3, 3),
+        "treatment": (4, 3, 3),
+    }
+    assert all(1 <= r["pairs"] <= 3 and r["scenes"] == r["pairs"] for a in ("control", "treatment") for r in arms[a]["read_per_seed"])
+    assert data["unequal"] == []
     md = (out / "study.md").read_text()
+    assert "| pre (pre-training) |" in md and "| 4 (4) |" in md
     for set_name, regions in s.items():
         assert f"## {set_name}: epe" in md and f"## {set_name}: bad2" in md
         for region in regions:
@@ -200,10 +212,56 @@ def test_runs_are_planned_after_their_init_and_shards_split_them(tmp_path, tiny_
     }
 
 
+def test_unequal_arms_are_refused_naming_the_counts(tmp_path, tiny_dataset):
+    """A treatment with more distinct pairs (or steps) than its control is one line naming both counts, exit 2,
+    before anything is rendered or trained; --allow-unequal compares them anyway and says so."""
+    extra = {"render": {"preset": "tiny", "num_scenes": 2, "seed": 4, "spp": 2}}
+    arms = [
+        {"name": "control", "data": ["clearstereo=tiny"]},
+        {"name": "treatment", "data": ["clearstereo=tiny:0.5", "clearstereo=extra:0.5"]},
+    ]
+    study = write_study(
+        tmp_path / "study.yaml",
+        seeds=[0],
+        train=TINY_TRAIN,
+        budget=BUDGET,
+        data={"tiny": {"path": str(tiny_dataset)}, "extra": extra},
+        arms=arms,
+        control="control",
+        evaluate=["clearstereo=tiny"],
+    )
+    out = tmp_path / "out"
+    res = run_cli("study", study, "--out", out, "--quiet")
+    assert res.returncode == 2 and "Traceback" not in res.stderr
+    (line,) = res.stderr.strip().splitlines()
+    assert "treatment and control (the control) are not comparable: distinct pairs 6 vs 4, steps 2 vs 2" in line
+    assert "--allow-unequal" in line and not (out / "data").exists()
+    # equal pairs, other steps: refused too
+    arms[1] = {"name": "treatment", "data": ["clearstereo=tiny"], "steps": 3}
+    d = yaml.safe_load(study.read_text())
+    del d["data"]["extra"]
+    write_study(study, **{**d, "arms": arms})
+    res = run_cli("study", study, "--out", out, "--quiet")
+    assert res.returncode == 2 and "distinct pairs 4 vs 4, steps 3 vs 2" in res.stderr
+    cfg, base = load_study(study)
+    s = Study(cfg, base, out, progress=False, allow_unequal=True)
+    s.check()
+    assert len(s.unequal) == 1 and "steps 3 vs 2" in s.unequal[0]
+
+
 def test_the_shipped_study_files_read_and_plan(tmp_path, monkeypatch):
     for name, arms, runs in (("study_tiny", 2, 4), ("study_glass_cpu", 3, 7), ("study_booster", 2, 6), ("study_glass_variety_cpu", 3, 7)):
-        cfg, _ = load_study(ROOT / "configs" / f"{name}.yaml")
+        cfg, base = load_study(ROOT / "configs" / f"{name}.yaml")
         assert len(cfg.arms) == arms and len(plan(cfg, tmp_path)) == runs
+        if name != "study_booster":  # fair arms (the Booster study adds data by design: --allow-unequal)
+            study = Study(cfg, base, tmp_path / name)
+            study.datasets = {n: study.render_config(n) for n, e in cfg.data.items() if e.render is not None}
+            counts = arm_counts(study)
+            assert len({(counts[a.name]["pairs"], counts[a.name]["steps"]) for a in compared(cfg)}) == 1, counts
+    cfg, _ = load_study(ROOT / "configs" / "study_glass_cpu.yaml")
+    study = Study(cfg, ROOT / "configs", tmp_path)
+    first, half = study.render_config("opaque"), study.render_config("opaque_40")  # the treatment's: the first 40 rooms
+    assert (first.num_scenes, half.num_scenes, half.seed) == (80, 40, first.seed) and half.scene == first.scene
     cfg, _ = load_study(ROOT / "configs" / "study_glass_cpu.yaml")
     opaque = Study(cfg, ROOT / "configs", tmp_path).render_config("opaque")
     assert not {"container", "glassware"} & {k for k, v in opaque.scene.objects.families.items() if v > 0}
@@ -259,9 +317,10 @@ def test_the_booster_study_runs_to_the_table_on_fixture_folders(tmp_path):
         workers=1,
     )
     study = write_study(tmp_path / "study.yaml", **d)
-    res = run_cli("study", study, "--out", tmp_path / "out", "--quiet")
+    res = run_cli("study", study, "--out", tmp_path / "out", "--quiet", "--allow-unequal")  # it adds data by design
     assert res.returncode == 0, res.stderr
     md = (tmp_path / "out" / "study.md").read_text()
+    assert "**unequal arms, compared anyway** (--allow-unequal): arms sceneflow_generated and sceneflow" in md
     for row in ("| All |", "| Trans |", "| NonTrans |", "| class0 |", "| class3 |"):
         assert row in md.split("## middlebury")[0]
     assert "## booster=booster: rmse" in md and "## middlebury=middlebury: epe" in md and "Δ sceneflow_generated" in md
