@@ -4,11 +4,12 @@
 # the same steps, crop, batch and iterations, three seeds each; evaluated on Booster (quarter resolution; All,
 # Trans, NonTrans, class 0-3) and Middlebury. Paths are relative to this file's folder: edit them to your copies.
 #
-#   # one machine: renders the 4000 pairs, trains 6 runs, evaluates, reports (resumable: rerun after a kill)
-#   clearstereo study configs/study_booster.yaml --out /scratch/study_booster
+#   # one machine: renders the 4000 pairs, trains 6 runs, evaluates, reports (resumable: rerun after a kill);
+#   # --allow-unequal: the treatment adds 4000 distinct pairs to the control's by design (the paper's question)
+#   clearstereo study configs/study_booster.yaml --out /scratch/study_booster --allow-unequal
 #   # a SLURM array of 6: every task renders 1/6 of the pairs (as render --shard does), waits for the rest, then
 #   # trains and evaluates every 6th run; the task that finishes last writes study.md
-#   sbatch --array=0-5 --gres=gpu:1 --wrap "clearstereo study configs/study_booster.yaml --out /scratch/study_booster"
+#   sbatch --array=0-5 --gres=gpu:1 --wrap "clearstereo study configs/study_booster.yaml --out /scratch/study_booster --allow-unequal"
 #
 # Cost, from the benches (bench/render_bench.py, bench/train_bench.py): 960x540 room pairs at the preset's 16 spp,
 # denoised, render at 58 pairs/hour on a 2-core CPU, so the 4000 pairs are ~69 such CPU-hours (GPU rendering,

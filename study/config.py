@@ -43,13 +43,41 @@ class DataEntry:
 
 
 @dataclass
+class Adaptive:
+    """Rounds of generated data (study.engine): each round renders `pairs` new pairs from `render` and fine-tunes
+    `steps` steps on every round's pairs so far. Rule `proportional` (aimed) first evaluates the current checkpoint
+    on a probe set rendered for the purpose and sets the round's family and material weights from its error split
+    by them; `uniform` keeps the config's weights (the fair control: the same pairs, steps and scene seeds)."""
+
+    render: dict[str, Any]  # the generator: a dataset config (render --config's fields)
+    rounds: int
+    pairs: int  # new pairs each round
+    steps: int  # fine-tuning steps each round
+    rule: Literal["proportional", "uniform"] = "proportional"
+    probe: int = 8  # probe pairs each round (proportional only; fresh seeds, never a held-out set's)
+    floor: float = 0.2  # of each factor's weight spread evenly over its levels: no level disappears
+    factors: list[Literal["families", "materials"]] = field(default_factory=lambda: ["families", "materials"])
+    weight: float = 1.0  # the rounds' data beside the arm's `data:` (if any), as a mixture weight
+    set: list[str] = field(default_factory=list)  # render --set overrides of `render`
+
+    def __post_init__(self):
+        if min(self.rounds, self.pairs, self.steps, self.probe) < 1:
+            raise ValueError("rounds, pairs, steps and probe: expected >= 1")
+        if not 0.0 <= self.floor <= 1.0 or self.weight <= 0:
+            raise ValueError(f"floor: expected 0..1, weight: > 0 (got {self.floor}, {self.weight})")
+        if not self.factors:
+            raise ValueError("factors: give at least one of families, materials")
+
+
+@dataclass
 class Arm:
     name: str
-    data: list[str]  # KIND=NAME[:WEIGHT]: NAME a data entry or a folder
+    data: list[str] = field(default_factory=list)  # KIND=NAME[:WEIGHT]: NAME a data entry or a folder
     init: str | None = None  # a checkpoint file, or arm:NAME (that arm's final checkpoint of the same seed)
     seeds: list[int] | None = None  # default: the study's seeds
     steps: int | None = None  # default: the budget's (the arms compared share it; a pre-training arm may differ)
     set: list[str] = field(default_factory=list)  # this arm's training overrides (train --set), budget fields excepted
+    adaptive: Adaptive | None = None  # rounds of generated data (its steps are rounds x steps; `steps` is refused)
 
 
 @dataclass
@@ -117,8 +145,10 @@ def load_study(path: str | Path) -> tuple[StudyConfig, Path]:
     arms = {a.name: a for a in cfg.arms}
     for i, arm in enumerate(cfg.arms):
         at = f"{path}: arms[{i}] ({arm.name})"
-        if not arm.data:
-            raise SchemaError(f"{at}: data: give at least one dataset (KIND=NAME[:WEIGHT])")
+        if not arm.data and arm.adaptive is None:
+            raise SchemaError(f"{at}: data: give at least one dataset (KIND=NAME[:WEIGHT]), or adaptive rounds")
+        if arm.adaptive is not None and arm.steps is not None:
+            raise SchemaError(f"{at}: steps: an adaptive arm's steps are its rounds x steps a round; give adaptive.steps")
         for spec in arm.data:
             _check_spec(spec, f"{at}: data", list(cfg.data), base)
         for item in arm.set:

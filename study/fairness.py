@@ -52,9 +52,11 @@ def arm_counts(study) -> dict[str, dict]:
                 sizes[n] = _size(study, kinds[n], n)
         run = next(r for r in study.runs if r.arm is arm)
         batch = study.train_config(run).batch_size
+        a = arm.adaptive
+        rounds = a.rounds * a.pairs if a is not None else 0  # every round's new pairs (a probe trains nothing)
         out[arm.name] = {
-            "pairs": sum(sizes[n][0] for n in names),
-            "scenes": sum(sizes[n][1] for n in names),
+            "pairs": sum(sizes[n][0] for n in names) + rounds,
+            "scenes": sum(sizes[n][1] for n in names) + rounds,
             "steps": run.steps,
             "draws": run.steps * batch,
         }
@@ -88,12 +90,14 @@ def drawn(study, run) -> dict:
     from clearstereo.training.mix import parse_spec
     from clearstereo.training.readers import open_dataset
 
-    tcfg = study.train_config(run)
-    specs = [parse_spec(s) for s in tcfg.data]
-    names = [[item.name for item in open_dataset(s.kind, s.root).items] for s in specs]
-    seen = stream_drawn([s.weight for s in specs], [len(n) for n in names], tcfg.seed, tcfg.steps * tcfg.batch_size)
-    roots = [str(s.root) for s in specs]  # the same folder under two labels is the same pairs
-    pairs = {(roots[k], names[k][i]) for k, i in seen}
+    pairs = set()
+    for r in range(run.arm.adaptive.rounds if run.arm.adaptive else 1):  # an adaptive run: each round's stream
+        tcfg = study.train_config(run, r)
+        specs = [parse_spec(s) for s in tcfg.data]
+        names = [[item.name for item in open_dataset(s.kind, s.root).items] for s in specs]
+        seen = stream_drawn([s.weight for s in specs], [len(n) for n in names], tcfg.seed, tcfg.steps * tcfg.batch_size)
+        roots = [str(s.root) for s in specs]  # the same folder under two labels is the same pairs
+        pairs |= {(roots[k], names[k][i]) for k, i in seen}
     return {"pairs": len(pairs), "scenes": len({(r, n.split("/")[0]) for r, n in pairs})}
 
 

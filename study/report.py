@@ -109,7 +109,7 @@ def markdown(study, summary: dict, timings: dict, prov: dict, arms_record: dict,
     for a in cfg.arms:
         t, c = timings.get(a.name, []), arms_record[a.name]
         lines.append(
-            f"| {a.name}{' (pre-training)' if a.name in pre else ''} | {a.init or 'random'} | {', '.join(a.data)} | {c['steps']} | "
+            f"| {a.name}{' (pre-training)' if a.name in pre else ''} | {a.init or 'random'} | {_data_text(a)} | {c['steps']} | "
             f"{c['draws']} | {c['pairs']} ({c['scenes']}) | {c['read']['pairs']:.1f} ({c['read']['scenes']:.1f}) | "
             f"{', '.join(map(str, a.seeds if a.seeds is not None else cfg.seeds))} | {sum(t) / 60:.1f} min |"
         )
@@ -141,6 +141,12 @@ def markdown(study, summary: dict, timings: dict, prov: dict, arms_record: dict,
     return "\n".join(lines)
 
 
+def _data_text(arm) -> str:
+    a = arm.adaptive
+    rounds = [] if a is None else [f"{a.rounds} rounds x {a.pairs} new pairs, {a.steps} steps each ({a.rule})"]
+    return ", ".join([*arm.data, *rounds])
+
+
 SEED_STYLES = ("-", "--", ":", "-.")  # an arm's seeds told apart in the learning curves
 
 
@@ -167,6 +173,18 @@ def error_plot(summary_set: dict, metric: str, arms: list[str], title: str):
     return fig
 
 
+def _train_rows(run) -> list[dict]:
+    """A run's train.jsonl rows; an adaptive run's rounds one after another, their steps counted on."""
+    a = run.arm.adaptive
+    logs = [run.folder / "train.jsonl"] if a is None else [run.folder / f"round{r}" / "train.jsonl" for r in range(a.rounds)]
+    rows = []
+    for k, log in enumerate(logs):
+        if log.is_file():
+            offset = 0 if a is None else k * a.steps
+            rows += [{**r, "step": r["step"] + offset} for r in map(json.loads, filter(str.strip, log.read_text().splitlines()))]
+    return rows
+
+
 def learning_curves(study):
     """Training loss and EPE of every run against its step, a colour per arm, a run from an arm's checkpoint
     drawn on from its parent's last step (a running mean over 1/8 of the run's steps)."""
@@ -176,10 +194,9 @@ def learning_curves(study):
     fig, axes = plt.subplots(1, 2, figsize=(11, 4))
     colours = {a.name: f"C{i}" for i, a in enumerate(study.cfg.arms)}
     for run in study.runs:
-        log = run.folder / "train.jsonl"
-        if not log.is_file():
+        rows = _train_rows(run)
+        if not rows:
             continue
-        rows = [json.loads(line) for line in log.read_text().splitlines() if line.strip()]
         offset, p = 0, run.parent
         while p is not None:
             offset, p = offset + p.steps, p.parent
@@ -203,6 +220,68 @@ def learning_curves(study):
         ax.set(xlabel="step (a fine-tuning arm continues its init arm's steps)", ylabel=key, yscale="log")
         ax.legend(fontsize=7, ncol=2)
     fig.suptitle("learning curves: a colour per arm, a line style per seed")
+    fig.tight_layout()
+    return fig
+
+
+def rounds_record(study) -> dict:
+    """{arm: {seed: [each round's weights.json]}} of the adaptive arms."""
+    from clearstereo.study.engine import Rounds
+
+    out: dict = {}
+    for run in study.runs:
+        if run.arm.adaptive is not None:
+            out.setdefault(run.arm.name, {})[str(run.seed)] = Rounds(study, run).record()
+    return out
+
+
+def rounds_markdown(rounds: dict) -> str:
+    """A table per adaptive arm: each round's probe EPE and its three heaviest family weights."""
+    lines = []
+    for arm, seeds in rounds.items():
+        lines += [
+            f"## {arm}: rounds",
+            "",
+            "Each round's probe EPE (the checkpoint it starts from, on pairs rendered for the purpose) and the family "
+            "weights it set (the three heaviest; every factor's in study.json).",
+            "",
+            "| seed | round | rule | probe EPE | families (heaviest three) |",
+            "|---|---|---|---|---|",
+        ]
+        for seed, rows in seeds.items():
+            for row in rows:
+                fam = sorted(_normalised(row["weights"].get("families", {})).items(), key=lambda kv: -kv[1])[:3]
+                pe = row["probe_errors"]
+                epe = "-" if pe is None or pe["epe"] is None else f"{pe['epe']:.3f}"
+                lines.append(f"| {seed} | {row['round']} | {row['rule']} | {epe} | {', '.join(f'{k} {v:.2f}' for k, v in fam)} |")
+        lines.append("")
+    return "\n".join(lines)
+
+
+def _normalised(w: dict[str, float]) -> dict[str, float]:
+    """Weights as shares (the uniform rule keeps the generator's, which need not sum to one)."""
+    total = sum(w.values())
+    return {k: v / total for k, v in w.items()} if total > 0 else w
+
+
+def weights_plot(arm: str, seeds: dict):
+    """Each family's weight against the round, a line style per seed; beside it the probe EPE of each family."""
+    from clearstereo import figures
+
+    fig, axes = figures.pyplot().subplots(1, 2, figsize=(11, 4))
+    families = sorted({k for rows in seeds.values() for row in rows for k in row["weights"].get("families", {})})
+    colours = {f: f"C{i % 10}" for i, f in enumerate(families)}
+    for j, rows in enumerate(seeds.values()):
+        style = SEED_STYLES[j % len(SEED_STYLES)]
+        rounds = [row["round"] for row in rows]
+        for f in families:
+            w = [_normalised(row["weights"].get("families", {})).get(f, np.nan) for row in rows]
+            axes[0].plot(rounds, w, style, marker="o", color=colours[f], label=f if j == 0 else None)
+            e = [np.nan if row["probe_errors"] is None else row["probe_errors"]["families"].get(f, np.nan) for row in rows]
+            axes[1].plot(rounds, e, style, marker="o", color=colours[f])
+    axes[0].set(xlabel="round", ylabel="family weight (sums to one)", title=f"{arm}: the weights each round set")
+    axes[1].set(xlabel="round", ylabel="probe EPE (px)", title="the probe's error by family")
+    axes[0].legend(fontsize=7, ncol=2)
     fig.tight_layout()
     return fig
 
@@ -233,7 +312,12 @@ def identity(study) -> dict:
         return hashlib.sha256(json.dumps(obj, sort_keys=True, default=str).encode()).hexdigest()[:16]
 
     data = {name: config_hash(to_dict(study.render_config(name))) for name, e in study.cfg.data.items() if e.render is not None}
-    return {"data": data, "train": {run.name: short(to_dict(study.train_config(run))) for run in study.runs}}
+
+    def run_id(run) -> str:  # an adaptive run: its generator and rule too (plain runs' hashes as they were)
+        train = to_dict(study.train_config(run))
+        return short(train if run.arm.adaptive is None else {"train": train, "adaptive": to_dict(run.arm.adaptive)})
+
+    return {"data": data, "train": {run.name: run_id(run) for run in study.runs}}
 
 
 def data_used(study) -> dict:
@@ -280,9 +364,11 @@ def write_report(study) -> dict:
         read = [fairness.drawn(study, r) for r in study.runs if r.arm is arm]
         arms_record[arm.name] = {**study.counts[arm.name], "read": fairness.mean_drawn(read), "read_per_seed": read}
     record = {"control": cfg.control, "seeds": cfg.seeds, "provenance": prov, "identity": identity(study), "out": str(out)}
-    record |= {"arms": arms_record, "unequal": study.unequal}
+    record |= {"arms": arms_record, "unequal": study.unequal, "rounds": rounds_record(study)}
     write_json(out / "study.json", {**record, "summary": summary, "runs": runs})
-    atomic_write_text(out / "study.md", markdown(study, summary, timings, prov, arms_record, study.unequal))
+    atomic_write_text(
+        out / "study.md", markdown(study, summary, timings, prov, arms_record, study.unequal) + rounds_markdown(record["rounds"])
+    )
     plots = out / "plots"
     plots.mkdir(exist_ok=True)
     written = [out / "study.json", out / "study.md"]
@@ -293,4 +379,6 @@ def write_report(study) -> dict:
                 name = f"errors_{k}_{set_name.partition('=')[2].replace('/', '_')[-40:]}_{metric}.png"
                 written.append(figures.save(error_plot(regions, metric, arms, f"{set_name}: {metric}"), plots / name))
     written.append(figures.save(learning_curves(study), plots / "learning_curves.png"))
+    for arm, seeds in record["rounds"].items():
+        written.append(figures.save(weights_plot(arm, seeds), plots / f"rounds_{arm}.png"))
     return {"files": [str(p) for p in written]}

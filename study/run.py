@@ -25,6 +25,7 @@ from pathlib import Path
 from clearstereo.fileio import check_writable_dir, read_json, write_json
 from clearstereo.schema import SchemaError, differences, to_dict
 from clearstereo.study.config import Arm, StudyConfig, StudyError, arm_seeds, init_arm
+from clearstereo.study.engine import Rounds
 from clearstereo.study.fairness import arm_counts, check_fair
 from clearstereo.training.config import split_spec
 
@@ -52,6 +53,9 @@ class Run:
         return self.folder / "done.json"
 
     def checkpoint(self) -> Path:
+        a = self.arm.adaptive
+        if a is not None:  # its last round's
+            return self.folder / f"round{a.rounds - 1}" / "checkpoints" / f"model_{a.steps:07d}.pth"
         return self.folder / "checkpoints" / f"model_{self.steps:07d}.pth"
 
 
@@ -71,7 +75,7 @@ def plan(cfg: StudyConfig, out: Path) -> list[Run]:
             if parent_arm is not None:
                 have = arm_seeds(cfg, arms[parent_arm])
                 parent = runs[(parent_arm, seed if seed in have else have[0])]
-            steps = arm.steps or cfg.budget.steps
+            steps = arm.adaptive.rounds * arm.adaptive.steps if arm.adaptive else arm.steps or cfg.budget.steps
             runs[(arm.name, seed)] = Run(arm, seed, out / "runs" / arm.name / f"seed{seed}", steps, parent)
 
     for arm in cfg.arms:
@@ -162,12 +166,18 @@ class Study:
         for arm in self.cfg.arms:
             if arm.init and not init_arm(arm) and not Path(arm.init).is_file():
                 raise StudyError(f"arms.{arm.name}.init: {arm.init}: no such checkpoint file")
-        for run in self.runs:  # every training config is built (and so checked) now
+        for run in self.runs:  # every training config is built (and so checked) now, and each adaptive generator
             self.train_config(run)
+            if run.arm.adaptive is not None:
+                Rounds(self, run).base_weights()
         self.counts = arm_counts(self)
         self.unequal = check_fair(self, self.counts, self.allow_unequal)
 
-    def train_config(self, run: Run):
+    def init_checkpoint(self, run: Run) -> str | None:
+        return str(run.parent.checkpoint()) if run.parent else run.arm.init
+
+    def train_config(self, run: Run, round: int = 0):
+        """The run's training config (an adaptive run's: its round `round`'s)."""
         from clearstereo.training.config import load_train_config
 
         cfg, b = self.cfg, self.cfg.budget
@@ -177,10 +187,14 @@ class Study:
         for name in ("batch_size", "train_iters", "valid_iters"):
             if getattr(b, name) is not None:
                 sets.append(f"{name}={getattr(b, name)}")
-        init = str(run.parent.checkpoint()) if run.parent else run.arm.init
+        init, steps, data = self.init_checkpoint(run), run.steps, [self.resolve(s) for s in run.arm.data]
+        if run.arm.adaptive is not None:
+            rounds = Rounds(self, run)
+            init = str(rounds.checkpoint(round - 1)) if round else init
+            steps, data = run.arm.adaptive.steps, data + rounds.data_specs(round)
         path = cfg.train if isinstance(cfg.train, str) else None
         mapping = cfg.train if isinstance(cfg.train, dict) else None
-        flags = {"steps": run.steps, "seed": run.seed, "init": init, "data": [self.resolve(s) for s in run.arm.data], "val": []}
+        flags = {"steps": steps, "seed": run.seed, "init": init, "data": data, "val": []}
         try:
             return load_train_config(path, sets, mapping=mapping, where="train", **flags)
         except SchemaError as e:
@@ -232,12 +246,35 @@ class Study:
                 f"run {run.parent.name}",
                 lambda: ("not finished", [k % self.shard[1]]),
             )
-        tcfg = self.train_config(run)
-        resume = (run.folder / "checkpoints" / "trainer_state.pt").is_file()
-        log.info("train %s: %d steps from %s%s", run.name, run.steps, tcfg.init or "random weights", " (resuming)" if resume else "")
         t0 = time.perf_counter()
-        summary = train(tcfg, run.folder, resume=resume, progress=self.progress)
+
+        def train_in(folder: Path, tcfg, what: str) -> dict:
+            resume = (folder / "checkpoints" / "trainer_state.pt").is_file()
+            log.info("train %s: %d steps from %s%s", what, tcfg.steps, tcfg.init or "random weights", " (resuming)" if resume else "")
+            return train(tcfg, folder, resume=resume, progress=self.progress)
+
+        if run.arm.adaptive is None:
+            summary = train_in(run.folder, self.train_config(run), run.name)
+        else:
+            rounds = Rounds(self, run)
+            rounds.run_all(lambda r: train_in(rounds.folder(r), self.train_config(run, r), f"{run.name} round {r}"))
+            summary = {"checkpoint": str(run.checkpoint()), "steps": run.steps}
         write_json(run.done_file, {"checkpoint": summary["checkpoint"], "steps": summary["steps"], "seconds": time.perf_counter() - t0})
+
+    def probe(self, checkpoint: str | Path, root: Path, families: list[str]) -> dict:
+        """A checkpoint's errors on a probe set, split by the generator's factors (study.engine)."""
+        import torch
+
+        from clearstereo.model.checkpoint import load_model
+        from clearstereo.model.runtime import pick_device
+        from clearstereo.study.engine import probe_errors
+
+        device = pick_device("auto")
+        model = load_model(checkpoint)
+        model.configure(iters=model.iterations.valid)
+        model = model.to(device).eval()
+        with torch.no_grad():
+            return probe_errors(model, root, device, model.iterations.valid, families)
 
     def evaluate_run(self, run: Run) -> None:
         import torch

@@ -1,9 +1,14 @@
-"""Where a number came from, and that it comes again: a study run twice from nothing gives the same numbers and
-the same data; study.json, study.md and evaluate's results record the code, libraries, machine and data hashes."""
+"""Where a number came from, and that it comes again: a study run twice from nothing, the second time killed in
+the middle of an aimed arm's round and run again, gives the same numbers and the same data; study.json, study.md
+and evaluate's results record the code, libraries, machine and data hashes."""
 
 import json
+import signal
 import subprocess
+import sys
+import time
 
+import pytest
 import yaml
 from conftest import ROOT, TINY_TRAIN, run_cli
 
@@ -12,7 +17,9 @@ from clearstereo.study.run import run_study
 
 
 def _study(tmp_path, tiny_dataset):
-    """Two arms from random weights, one seed, 2 steps; a held-out set the study renders itself."""
+    """Two arms from random weights, one seed, 2 steps, 4 distinct pairs each: a control on the tiny set, and an
+    aimed arm of two rounds of 2 new pairs and 1 step (its second round probes the first's checkpoint on 2 pairs
+    and weights the families and materials by their error); a held-out set the study renders itself."""
     study = {
         "seeds": [0],
         "train": TINY_TRAIN,
@@ -20,7 +27,10 @@ def _study(tmp_path, tiny_dataset):
         "data": {"tiny": {"path": str(tiny_dataset)}, "heldout": {"render": {"preset": "tiny", "num_scenes": 2, "seed": 5, "spp": 2}}},
         "arms": [
             {"name": "control", "data": ["clearstereo=tiny"]},
-            {"name": "treatment", "data": ["clearstereo=tiny:0.5", "clearstereo-behind=tiny:0.5"]},
+            {
+                "name": "treatment",
+                "adaptive": {"rounds": 2, "pairs": 2, "steps": 1, "probe": 2, "render": {"preset": "tiny", "seed": 5, "spp": 2}},
+            },
         ],
         "control": "control",
         "evaluate": ["clearstereo=heldout"],
@@ -33,9 +43,33 @@ def _study(tmp_path, tiny_dataset):
 def test_the_same_study_twice_gives_identical_numbers_and_records_where_they_came_from(tmp_path, tiny_dataset):
     study = _study(tmp_path, tiny_dataset)
     first, again = tmp_path / "first", tmp_path / "again"
-    for out in (first, again):
-        assert run_study(study, out, progress=False)["report"] is not None
+    assert run_study(study, first, progress=False)["report"] is not None
+    # again, killed once the aimed arm's second round has its weights (before its pairs are rendered and trained)
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "clearstereo", "study", str(study), "--out", str(again), "--quiet"],
+        cwd=ROOT,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
+    target = again / "runs" / "treatment" / "seed0" / "round1" / "weights.json"
+    deadline = time.time() + 400
+    while not target.exists() and proc.poll() is None and time.time() < deadline:
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    assert target.exists() and not (again / "study.json").exists(), proc.stdout.read()
+    res = run_cli("study", study, "--out", again, "--quiet")
+    assert res.returncode == 0, res.stderr
+    assert "train treatment/seed0 round 1" in res.stderr and "round 0" not in res.stderr  # round 0 kept as it was
     a, b = (json.loads((d / "study.json").read_text()) for d in (first, again))
+    assert a["rounds"] == json.loads(json.dumps(b["rounds"]).replace(str(again), str(first)))  # weights and probe errors
+    rounds = a["rounds"]["treatment"]["0"]
+    assert [r["round"] for r in rounds] == [0, 1] and rounds[0]["probe_errors"] is None  # random weights: nothing to aim at
+    fam = rounds[1]["weights"]["families"]
+    assert rounds[1]["probe_errors"]["families"] and sum(fam.values()) == pytest.approx(1.0) and min(fam.values()) >= 0.2 / len(fam)
+    assert (first / "plots" / "rounds_treatment.png").is_file() and "## treatment: rounds" in (first / "study.md").read_text()
+    assert a["arms"]["treatment"]["pairs"] == a["arms"]["control"]["pairs"] == 4 and a["arms"]["treatment"]["steps"] == 2
     assert a["summary"] == b["summary"]  # bit-identical: json floats written and read back exactly
 
     def numbers(rec, out):  # every region and image of every run, the folder's name left out
@@ -45,6 +79,9 @@ def test_the_same_study_twice_gives_identical_numbers_and_records_where_they_cam
     data_a, data_b = a["provenance"]["data"], b["provenance"]["data"]
     assert set(data_a) == {"tiny", "heldout"}
     assert data_a["heldout"]["sha256"] == data_b["heldout"]["sha256"]  # rendered twice, the same bytes
+    for k in (0, 1):  # and each round's pairs
+        f = f"runs/treatment/seed0/round{k}/data"
+        assert data_hash(first / f)["sha256"] == data_hash(again / f)["sha256"]
     assert data_a["heldout"]["config_sha256"] == [a["identity"]["data"]["heldout"]]  # what the samples say they are
     assert data_a["tiny"]["files"] > 0 and data_a["heldout"]["path"] == str(first / "data" / "heldout")
 
