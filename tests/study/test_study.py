@@ -14,6 +14,7 @@ import pytest
 import yaml
 from conftest import ROOT, TINY_TRAIN, run_cli
 
+from clearstereo.schema import differences, to_dict
 from clearstereo.study.config import load_study
 from clearstereo.study.fairness import arm_counts, compared
 from clearstereo.study.report import compare, learning_curves, region_list
@@ -250,7 +251,9 @@ def test_unequal_arms_are_refused_naming_the_counts(tmp_path, tiny_dataset):
 
 
 def test_the_shipped_study_files_read_and_plan(tmp_path, monkeypatch):
-    for name, arms, runs in (("study_tiny", 2, 4), ("study_glass_cpu", 3, 7), ("study_booster", 2, 6), ("study_glass_variety_cpu", 3, 7)):
+    shipped = [("study_tiny", 2, 4), ("study_glass_cpu", 3, 7), ("study_booster", 2, 6), ("study_glass_variety_cpu", 3, 7)]
+    shipped += [("study_aimed_tiny", 3, 5), ("study_aimed_cpu", 3, 7), ("study_factors_cpu", 9, 25)]
+    for name, arms, runs in shipped:
         cfg, base = load_study(ROOT / "configs" / f"{name}.yaml")
         assert len(cfg.arms) == arms and len(plan(cfg, tmp_path)) == runs
         if name != "study_booster":  # fair arms (the Booster study adds data by design: --allow-unequal)
@@ -258,6 +261,21 @@ def test_the_shipped_study_files_read_and_plan(tmp_path, monkeypatch):
             study.datasets = {n: study.render_config(n) for n, e in cfg.data.items() if e.render is not None}
             counts = arm_counts(study)
             assert len({(counts[a.name]["pairs"], counts[a.name]["steps"]) for a in compared(cfg)}) == 1, counts
+    # the factors study: each arm the default's rooms (same seed, count) with its one change
+    cfg, base = load_study(ROOT / "configs" / "study_factors_cpu.yaml")
+    study = Study(cfg, base, tmp_path / "factors")
+    default, changed = study.render_config("glass_default"), {}
+    for arm in cfg.arms[2:]:
+        changed[arm.name] = differences(to_dict(default), to_dict(study.render_config(f"glass_{arm.name}")))
+    assert changed == {
+        "no_key": ["scene.lights.key"],
+        "no_sensor": ["scene.camera.sensor.enabled"],
+        "no_liquids": ["scene.objects.filled_prob"],
+        "half_clutter": ["scene.objects.count"],
+        "more_glass": ["scene.objects.glass_count"],
+        "two_setups": ["illuminations", "num_scenes"],
+        "round_glass": [f"scene.objects.families.{f}" for f in ("clear_plastic", "container", "glassware", "shaped_glass", "solid_glass")],
+    }, changed
     cfg, _ = load_study(ROOT / "configs" / "study_glass_cpu.yaml")
     study = Study(cfg, ROOT / "configs", tmp_path)
     first, half = study.render_config("opaque"), study.render_config("opaque_40")  # the treatment's: the first 40 rooms
