@@ -67,6 +67,22 @@ def run_cli(*args, timeout=600, cwd=ROOT, **kw):
     )
 
 
+def kill_cli_when(target: Path, *args, timeout=400) -> str:
+    """`clearstereo ARGS` killed (SIGKILL) as soon as `target` exists (or the command ends); its output."""
+    import signal
+    import time
+
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "clearstereo", *map(str, args)], cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True
+    )
+    deadline = time.time() + timeout
+    while not target.exists() and proc.poll() is None and time.time() < deadline:
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    return proc.stdout.read()
+
+
 def train_args(dataset, out, *extra, steps=1) -> list[str]:
     """The arguments of `clearstereo train` with the tiny recipe on a clearstereo dataset."""
     return [

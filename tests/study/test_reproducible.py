@@ -3,14 +3,11 @@ the middle of an aimed arm's round and run again, gives the same numbers and the
 and evaluate's results record the code, libraries, machine and data hashes."""
 
 import json
-import signal
 import subprocess
-import sys
-import time
 
 import pytest
 import yaml
-from conftest import ROOT, TINY_TRAIN, run_cli
+from conftest import ROOT, TINY_TRAIN, kill_cli_when, run_cli
 
 from clearstereo.provenance import data_hash, provenance
 from clearstereo.study.run import run_study
@@ -45,20 +42,9 @@ def test_the_same_study_twice_gives_identical_numbers_and_records_where_they_cam
     first, again = tmp_path / "first", tmp_path / "again"
     assert run_study(study, first, progress=False)["report"] is not None
     # again, killed once the aimed arm's second round has its weights (before its pairs are rendered and trained)
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "clearstereo", "study", str(study), "--out", str(again), "--quiet"],
-        cwd=ROOT,
-        stdout=subprocess.PIPE,
-        stderr=subprocess.STDOUT,
-        text=True,
-    )
     target = again / "runs" / "treatment" / "seed0" / "round1" / "weights.json"
-    deadline = time.time() + 400
-    while not target.exists() and proc.poll() is None and time.time() < deadline:
-        time.sleep(0.05)
-    proc.send_signal(signal.SIGKILL)
-    proc.wait()
-    assert target.exists() and not (again / "study.json").exists(), proc.stdout.read()
+    output = kill_cli_when(target, "study", study, "--out", again, "--quiet")
+    assert target.exists() and not (again / "study.json").exists(), output
     res = run_cli("study", study, "--out", again, "--quiet")
     assert res.returncode == 0, res.stderr
     assert "train treatment/seed0 round 1" in res.stderr and "round 0" not in res.stderr  # round 0 kept as it was

@@ -3,16 +3,14 @@ study file, one line for bad input; the seed-spread rule on hand-computed number
 
 import json
 import os
-import signal
 import subprocess
 import sys
-import time
 
 import layouts
 import numpy as np
 import pytest
 import yaml
-from conftest import ROOT, TINY_TRAIN, run_cli
+from conftest import ROOT, TINY_TRAIN, kill_cli_when, run_cli
 
 from clearstereo.schema import differences, to_dict
 from clearstereo.study.config import load_study
@@ -60,14 +58,9 @@ def _study_cmd(study, out):
 def test_a_study_writes_every_row_and_plot_and_continues_after_a_kill(tmp_path, tiny_dataset):
     study, out = tiny_study(tmp_path, tiny_dataset, steps=3), tmp_path / "out"
     # killed once the pre-training run is done and a control run has saved a checkpoint, then run again
-    proc = subprocess.Popen(_study_cmd(study, out), cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     target = out / "runs" / "control" / "seed0" / "checkpoints" / "trainer_state.pt"
-    deadline = time.time() + 400
-    while not target.exists() and proc.poll() is None and time.time() < deadline:
-        time.sleep(0.05)
-    proc.send_signal(signal.SIGKILL)
-    proc.wait()
-    assert target.exists(), proc.stdout.read()
+    output = kill_cli_when(target, "study", study, "--out", out, "--quiet")
+    assert target.exists(), output
     pre_done = (out / "runs" / "pre" / "seed0" / "done.json").read_bytes()
     interrupted = not (out / "runs" / "control" / "seed0" / "done.json").exists()
     res = run_cli("study", study, "--out", out, "--quiet")
