@@ -88,7 +88,8 @@ def _delta(c: dict) -> str:
 
 def study_table(rec: dict, args: dict) -> str:
     """Rows set x region x metric; a column per arm (mean ± sd over seeds, a single seed's value alone); Δ of one arm.
-    label:ARM=TEXT and set:SET=TEXT name a column and a set as the table shows them."""
+    label:ARM=TEXT and set:SET=TEXT name a column and a set as the table shows them; regions:SET=R1,R2 gives a set
+    regions of its own (a real pair has only All)."""
     arms = args["arms"].split(",")
     labels = {a: args.get(f"label:{a}", a) for a in arms}
     delta = args.get("delta")
@@ -97,8 +98,9 @@ def study_table(rec: dict, args: dict) -> str:
         head.append(f"Δ {labels[delta]} − {labels[rec['control']]} (seed spread)")
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for set_name in args["sets"].split(","):
-        regions = rec["summary"].get(f"clearstereo={set_name}") or rec["summary"][set_name]
-        for region in args["regions"].split(","):
+        key = next((k for k in rec["summary"] if k.partition("=")[2] == set_name), set_name)  # KIND=NAME, any kind
+        regions = rec["summary"][key]
+        for region in args.get(f"regions:{set_name}", args["regions"]).split(","):
             for metric in args["metrics"].split(","):
                 e = regions[region][metric]
                 cells = [args.get(f"set:{set_name}", set_name), region, metric_name(metric), *(_mean_sd(e["arms"].get(a)) for a in arms)]
