@@ -1,4 +1,4 @@
-# Aimed against uniform generation, tiny: the mechanics of adaptive arms in a few minutes on a laptop CPU, not an answer.
+# Aimed against uniform generation, tiny: the mechanics of adaptive arms in under a minute on a 2-core CPU, not an answer.
 #   clearstereo study configs/study_aimed_tiny.yaml --out out/study_aimed_tiny
 # A short pre-training on opaque primitives; from it, two adaptive arms of two rounds each, two seeds: `uniform`
 # renders each round's pairs with the generator's own weights, `aimed` first evaluates its checkpoint on a probe
