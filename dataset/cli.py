@@ -319,6 +319,8 @@ def add_parsers(sub, formatter) -> None:
     rp = sub.add_parser(
         "real", formatter_class=formatter, help="write a real stereo pair with ground truth that a package ships, in its benchmark's layout"
     )
-    rp.add_argument("name", choices=["motorcycle"], help="motorcycle: Middlebury 2014 Motorcycle, 741x500 (scikit-image's)")
+    from clearstereo.dataset.realpairs import PAIRS
+
+    rp.add_argument("name", choices=list(PAIRS), help="motorcycle: Middlebury 2014 Motorcycle, 741x500 (scikit-image's)")
     rp.add_argument("--out", required=True, help="folder to write it into (the Middlebury reader's root)")
     rp.set_defaults(fn=cmd_real)

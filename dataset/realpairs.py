@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from clearstereo.errors import UserError
-from clearstereo.fileio import atomic_write_text, write_pfm, write_png
+from clearstereo.fileio import atomic_write_text, check_writable_dir, write_pfm, write_png
 
 # scikit-image's calibration for its down-sampled images (its docstring): f, cx, cy, doffs in px, baseline in mm
 MOTORCYCLE_CALIB = {"f": 994.978, "cx": 311.193, "cy": 254.877, "doffs": 31.086, "baseline": 193.001}
@@ -37,6 +37,7 @@ def write_pair(name: str, out: str | Path) -> Path:
     returns the scene folder. A folder already holding it is left as it is."""
     if name not in PAIRS:
         raise UserError(f"real pair {name!r}: unknown (available: {', '.join(PAIRS)})")
+    check_writable_dir(out, "--out")
     scene = Path(out) / PAIRS[name][1]
     if (scene / "disp0.pfm").is_file():
         return scene

@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
 
+from clearstereo.dataset.realpairs import PAIRS
 from clearstereo.errors import UserError
 from clearstereo.schema import SchemaError, from_dict, read_mapping, resolve_path
 from clearstereo.training.config import split_spec
@@ -33,7 +34,7 @@ class DataEntry:
     render: dict[str, Any] | None = None  # a dataset config (render --config's fields), rendered once into DIR/data/NAME
     set: list[str] = field(default_factory=list)  # render --set overrides of that config
     world: Literal["kitchen"] | None = None  # the demo kitchen .blend, built into DIR/worlds, as scene.world.blend
-    real: Literal["motorcycle"] | None = None  # a real pair with ground truth (read as middlebury=NAME)
+    real: Literal[tuple(PAIRS)] | None = None  # a real pair with ground truth (dataset.realpairs; read as middlebury=NAME)
 
     def __post_init__(self):
         if sum(x is not None for x in (self.path, self.render, self.real)) != 1:

@@ -31,9 +31,16 @@ from pathlib import Path
 import numpy as np
 
 from clearstereo.fileio import read_json, write_json
+from clearstereo.schema import SchemaError
+from clearstereo.study.config import StudyError
 
 log = logging.getLogger("clearstereo.study")
 PROBE_SEED, DATA_SEED = 1, 2  # the probe's and the round's pairs draw apart
+
+
+def round_checkpoint(run_folder: Path, r: int, steps: int) -> Path:
+    """Round r's final checkpoint in an adaptive run's folder."""
+    return run_folder / f"round{r}" / "checkpoints" / f"model_{steps:07d}.pth"
 
 
 def proportional(errors: dict[str, float], floor: float, base: dict[str, float] | None = None) -> dict[str, float]:
@@ -100,9 +107,9 @@ def probe_errors(model, root: Path, device, iters: int, families: list[str]) -> 
         gt, valid = s["disp_first"], s["disp_first"] > 0
         err = np.abs(pred.astype(np.float64) - gt)
         scene = read_json(folder / "scene.json")
-        families = np.array(["none"] + [o.get("family", "none") for o in scene["objects"]])
+        of_object = np.array(["none"] + [o.get("family", "none") for o in scene["objects"]])  # by instance id + 1
         instance = sample_format.read(folder, "instance_left").astype(np.int64)
-        fam = families[np.minimum(instance, len(families) - 1)]
+        fam = of_object[np.minimum(instance, len(of_object) - 1)]
         names = s["material_names"]
         for level in np.unique(fam[valid]):
             per["families"].setdefault(str(level), []).append(float(err[valid & (fam == level)].mean()))
@@ -152,7 +159,7 @@ class Rounds:
         return self.folder(r) / "done.json"
 
     def checkpoint(self, r: int) -> Path:
-        return self.folder(r) / "checkpoints" / f"model_{self.a.steps:07d}.pth"
+        return round_checkpoint(self.run.folder, r, self.a.steps)
 
     def seed(self, r: int, part: int) -> int:
         """A render seed per (generator seed, study seed, round, probe or data): the same in every arm of the
@@ -162,8 +169,6 @@ class Rounds:
 
     def render_config(self, r: int, weights: dict | None, part: int, num: int):
         from clearstereo.dataset.config import load_config
-        from clearstereo.schema import SchemaError
-        from clearstereo.study.config import StudyError
 
         mapping = set_weights(self.a.render, weights) if weights else copy.deepcopy(self.a.render)
         mapping.update(seed=self.seed(r, part), num_scenes=num)

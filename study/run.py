@@ -25,7 +25,7 @@ from pathlib import Path
 from clearstereo.fileio import check_writable_dir, read_json, write_json
 from clearstereo.schema import SchemaError, differences, to_dict
 from clearstereo.study.config import Arm, StudyConfig, StudyError, arm_seeds, init_arm
-from clearstereo.study.engine import Rounds
+from clearstereo.study.engine import Rounds, round_checkpoint
 from clearstereo.study.fairness import arm_counts, check_fair
 from clearstereo.training.config import split_spec
 
@@ -55,7 +55,7 @@ class Run:
     def checkpoint(self) -> Path:
         a = self.arm.adaptive
         if a is not None:  # its last round's
-            return self.folder / f"round{a.rounds - 1}" / "checkpoints" / f"model_{a.steps:07d}.pth"
+            return round_checkpoint(self.folder, a.rounds - 1, a.steps)
         return self.folder / "checkpoints" / f"model_{self.steps:07d}.pth"
 
 
@@ -261,26 +261,30 @@ class Study:
             summary = {"checkpoint": str(run.checkpoint()), "steps": run.steps}
         write_json(run.done_file, {"checkpoint": summary["checkpoint"], "steps": summary["steps"], "seconds": time.perf_counter() - t0})
 
-    def probe(self, checkpoint: str | Path, root: Path, families: list[str]) -> dict:
-        """A checkpoint's errors on a probe set, split by the generator's factors (study.engine)."""
-        import torch
-
+    @staticmethod
+    def eval_model(checkpoint: str | Path):
+        """(model, device): a checkpoint loaded for evaluation at its validation iterations."""
         from clearstereo.model.checkpoint import load_model
         from clearstereo.model.runtime import pick_device
-        from clearstereo.study.engine import probe_errors
 
         device = pick_device("auto")
         model = load_model(checkpoint)
         model.configure(iters=model.iterations.valid)
-        model = model.to(device).eval()
+        return model.to(device).eval(), device
+
+    def probe(self, checkpoint: str | Path, root: Path, families: list[str]) -> dict:
+        """A checkpoint's errors on a probe set, split by the generator's factors (study.engine)."""
+        import torch
+
+        from clearstereo.study.engine import probe_errors
+
+        model, device = self.eval_model(checkpoint)
         with torch.no_grad():
             return probe_errors(model, root, device, model.iterations.valid, families)
 
     def evaluate_run(self, run: Run) -> None:
         import torch
 
-        from clearstereo.model.checkpoint import load_model
-        from clearstereo.model.runtime import pick_device
         from clearstereo.training.evaluation.evalset import EvalSet
         from clearstereo.training.evaluation.tables import write_results
         from clearstereo.training.mix import parse_spec
@@ -288,10 +292,7 @@ class Study:
         path = self.eval_file(run)
         if path.is_file():
             return
-        device = pick_device("auto")
-        model = load_model(run.checkpoint())
-        model.configure(iters=model.iterations.valid)
-        model = model.to(device).eval()
+        model, device = self.eval_model(run.checkpoint())
         t0 = time.perf_counter()
         results = []
         with torch.no_grad():
