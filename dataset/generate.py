@@ -291,7 +291,12 @@ def repair(out: str | Path, progress: bool = True, workers: int = 1, shard: tupl
     manifest = read_manifest(out)
     if manifest is None:
         raise DatasetError(f"{out}: no manifest.json (not a clearstereo dataset, or made before it was written)")
-    cfg = from_dict(DatasetConfig, manifest["config"], f"{out / 'manifest.json'}: config")
+    try:
+        cfg = from_dict(DatasetConfig, manifest["config"], f"{out / 'manifest.json'}: config")
+    except SchemaError as e:
+        from clearstereo.plugins import absent
+
+        raise SchemaError(f"{e}{absent(manifest.get('plugins', {}))}") from None
     library, backend, _, effective = prepare(out, cfg)
     found = survey(out, workers, shard)
     indices = sorted(int(k) for k in found.bad if k.isdigit())

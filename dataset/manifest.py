@@ -162,6 +162,10 @@ def new_manifest(cfg: DatasetConfig, renderer: dict, old: dict | None) -> dict:
             "renderer": (old or {}).get("renderer") or renderer,
         }
     )
+    from clearstereo import plugins
+
+    if plugins.installed():  # the user packages that may have made its samples (each sample's meta.json: which did)
+        manifest["plugins"] = plugins.installed()
     return empty_counts(manifest) if old is None else manifest
 
 

@@ -114,6 +114,17 @@ def materials_meta(scene: Scene) -> dict:
     return out
 
 
+def plugin_packages(scene: Scene) -> dict[str, str]:
+    """{package: version} of the plugins whose families or material templates the scene drew (clearstereo.plugins)."""
+    from clearstereo import plugins
+    from clearstereo.materials.library import template_plugin
+    from clearstereo.scenes.description.families import FAMILIES
+
+    used = [FAMILIES.plugin(o.family) for o in scene.objects if o.family in FAMILIES]
+    used += [template_plugin(material_template(k)) for k in scene.materials]
+    return plugins.packages([p for p in used if p is not None])
+
+
 def write_ground_truth(folder: Path, gt: GroundTruth, storage: str = "standard", labels=sample_format.OPTIONAL_LABELS) -> None:
     for f in sample_format.FILES:
         if not f.ground_truth or (f.optional and f.optional not in labels):
@@ -214,6 +225,7 @@ def render_sample(
                 "render_seed": int(render_seed),
                 "renderer": backend.info(),
                 "versions": versions(),
+                **({"plugins": made_by} if (made_by := plugin_packages(scene)) else {}),
                 "timings": timings,
                 **({"illuminations": 1 + len(relit)} if relit else {}),
                 "storage": storage,

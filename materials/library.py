@@ -187,15 +187,65 @@ def material_rand(rng: np.random.Generator, template: dict, where: str = "materi
 
 
 def load_library(paths: list[str] = ()) -> dict[str, dict]:
-    """Built-in templates plus user YAML files (later files override earlier names). Each is test-sampled, and
-    image texture paths are made absolute against the folder of the file that names them (and checked)."""
-    library: dict[str, dict] = {}
-    for path in [BUILTIN, *map(Path, paths)]:
+    """Built-in templates, the plugins' (`clearstereo.materials` entry points), then user YAML files (later files
+    override earlier names; a plugin may not). Each is test-sampled, and image texture paths are made absolute
+    against the folder of the file that names them (and checked)."""
+    library = copy.deepcopy(_file(BUILTIN))
+    for name, template in plugin_templates().items():
+        library[name] = copy.deepcopy(template)
+    for path in map(Path, paths):
         if not path.is_file():
             raise SchemaError(f"scene.materials.library: {str(path)!r} is not a file")
-        st = path.stat()
-        library.update(copy.deepcopy(_templates(str(path), st.st_mtime_ns, st.st_size)))
+        library.update(copy.deepcopy(_file(path)))
     return library
+
+
+def _file(path: Path) -> dict[str, dict]:
+    st = path.stat()
+    return _templates(str(path), st.st_mtime_ns, st.st_size)
+
+
+@functools.cache
+def plugin_templates() -> dict[str, dict]:
+    """The templates of every `clearstereo.materials` plugin, by name: each entry point names a YAML file (a
+    path) or a mapping of templates; a name the built-in file or another plugin has is refused."""
+    from clearstereo import plugins
+    from clearstereo.plugins import PluginError
+
+    taken, out = set(_file(BUILTIN)), {}
+    for p in plugins.plugins("clearstereo.materials"):
+        value = p.load()
+        try:
+            if isinstance(value, (str, Path)):
+                path = Path(value)
+                if not path.is_file():
+                    raise SchemaError(f"{str(path)!r} is not a file")
+                templates = _file(path)
+            elif isinstance(value, dict):  # image paths relative to the module that holds it
+                import sys
+
+                folder = Path(getattr(sys.modules.get(p.module), "__file__", None) or ".").parent
+                templates = {n: _checked(t, folder, str(n)) for n, t in value.items()}
+            else:
+                raise SchemaError(f"expected a template file's path or a mapping of templates, got {type(value).__name__}")
+        except SchemaError as e:
+            raise PluginError(f"{p.where()}: {e}") from None
+        for name in templates:
+            if name in taken:
+                raise PluginError(f"{p.where()}: material template {name!r} is registered twice (built in or by another plugin)")
+            taken.add(name)
+            out[name] = templates[name]
+            ORIGIN[name] = p
+    return out
+
+
+ORIGIN: dict = {}  # template name -> the Plugin that gave it (filled by plugin_templates)
+
+
+def template_plugin(name: str):
+    """The plugin that gave template `name`; None for a built-in or a user file's."""
+    plugin_templates()
+    return ORIGIN.get(name)
 
 
 @functools.lru_cache(maxsize=16)
@@ -203,14 +253,16 @@ def _templates(path: str, mtime_ns: int, size: int) -> dict[str, dict]:
     """One file's templates, read and test-sampled once per process while the file is unchanged (a scene drawn
     without a library at hand would otherwise parse the YAML each time: a third of a room's sampling)."""
     path = Path(path)
-    out = {}
-    for name, template in read_mapping(path).items():
-        if not isinstance(template, dict):
-            raise SchemaError(f"{path}: {name}: expected a mapping of material fields")
-        template = _resolve_texture_paths(template, path.parent, f"{path}: {name}")
-        material_rand(np.random.default_rng(0), template, f"{path}: {name}")  # fail early, name the file
-        out[name] = template
-    return out
+    return {name: _checked(template, path.parent, f"{path}: {name}") for name, template in read_mapping(path).items()}
+
+
+def _checked(template, folder: Path, where: str) -> dict:
+    """A template with its image paths made absolute against `folder`, test-sampled (fail early, name the file)."""
+    if not isinstance(template, dict):
+        raise SchemaError(f"{where}: expected a mapping of material fields")
+    template = _resolve_texture_paths(template, folder, where)
+    material_rand(np.random.default_rng(0), template, where)
+    return template
 
 
 def _resolve_texture_paths(template: dict, folder: Path, where: str) -> dict:

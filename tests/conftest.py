@@ -60,8 +60,9 @@ def make_scene(objects, materials=None, r=None, env=None):
     return Scene(rig=r or rig(), objects=objs, materials=materials, environment=env or Environment())
 
 
-def run_cli(*args, timeout=600, cwd=ROOT, **kw):
-    env = {**os.environ, "PYTHONUNBUFFERED": "1"}
+def run_cli(*args, timeout=600, cwd=ROOT, env=None, **kw):
+    """`clearstereo ARGS` in a process of its own (env: variables added to this one's)."""
+    env = {**os.environ, "PYTHONUNBUFFERED": "1", **(env or {})}
     return subprocess.run(
         [sys.executable, "-m", "clearstereo", *map(str, args)], cwd=cwd, capture_output=True, text=True, timeout=timeout, env=env, **kw
     )

@@ -37,7 +37,10 @@ def test_a_family_registers_beside_its_sampler_once_from_a_module_the_registry_n
     def teapot_rand(rng):
         return "teapot", []
 
-    with pytest.raises(ValueError, match="'teapot': registered in test_registry, which .*PROVIDERS does not name"):
+    with pytest.raises(
+        ValueError,
+        match="'teapot': registered in test_registry, which neither .*PROVIDERS nor a package's clearstereo.families entry point",
+    ):
         family("teapot")(teapot_rand)
     teapot_rand.__module__ = PROVIDERS[0]
     with pytest.raises(ValueError, match="'glassware' is registered twice"):

@@ -9,6 +9,7 @@ corrupt or truncated file raises `SampleError` naming the file.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -383,7 +384,7 @@ class TranScene(StereoDataset):
         return {"left": read_image(left), "right": read_image(right), "disp": np.abs(disp), "valid": np.isfinite(disp) & (disp != 0)}
 
 
-READERS = {
+READERS = {  # the built-in readers; readers() adds the plugins'
     "clearstereo": ClearStereo,
     "sceneflow": SceneFlow,
     "booster": Booster,
@@ -394,23 +395,39 @@ READERS = {
 }
 
 
+@functools.cache
+def readers() -> dict[str, type[StereoDataset]]:
+    """Every reader by kind: the built-in ones, then each `clearstereo.readers` plugin's (a StereoDataset subclass,
+    by its entry point's name)."""
+    from clearstereo.plugins import PluginError, plugins
+
+    out = dict(READERS)
+    for p in plugins("clearstereo.readers"):
+        if p.name in out or "-" in p.name:
+            why = "is registered twice (built in or by another plugin)" if p.name in out else "may not hold '-' (it starts a variant)"
+            raise PluginError(f"{p.where()}: dataset kind {p.name!r} {why}")
+        cls = p.load()
+        if not (isinstance(cls, type) and issubclass(cls, StereoDataset)):
+            raise PluginError(f"{p.where()}: expected a subclass of clearstereo.training.readers.StereoDataset, got {cls!r}")
+        out[p.name] = cls
+    return out
+
+
 def reader(kind: str) -> type[StereoDataset]:
     """The reader class of a dataset kind, variants included ('clearstereo-behind' -> ClearStereo)."""
     base = kind.partition("-")[0]
-    if base not in READERS:
+    known = readers()
+    if base not in known:
         raise LayoutError(
-            f"dataset {kind!r}: unknown (available: {', '.join(READERS)}, sceneflow-test, clearstereo-behind, clearstereo-layers)"
+            f"dataset {kind!r}: unknown (available: {', '.join(known)}, sceneflow-test, clearstereo-behind, clearstereo-layers)"
         )
-    return READERS[base]
+    return known[base]
 
 
 def open_dataset(kind: str, root: str, **options) -> StereoDataset:
     """`kind` may carry a variant: 'clearstereo-behind', 'sceneflow-test'."""
     base, _, variant = kind.partition("-")
-    if base not in READERS:
-        raise LayoutError(
-            f"dataset {kind!r}: unknown (available: {', '.join(READERS)}, sceneflow-test, clearstereo-behind, clearstereo-layers)"
-        )
+    cls = reader(kind)
     if variant:
         if base == "sceneflow" and variant == "test":
             options["split"] = "test"
@@ -418,4 +435,4 @@ def open_dataset(kind: str, root: str, **options) -> StereoDataset:
             options["label"] = variant
         else:
             raise LayoutError(f"dataset {kind!r}: unknown variant {variant!r}")
-    return READERS[base](root, **options)
+    return cls(root, **options)

@@ -6,7 +6,8 @@ A sampler is `(rng, *the ObjectConfig fields it reads) -> (kind, parts)`: the ob
 scene) and its `Part`s, each with its family and material role. The registry belongs to the scene's
 description (the config checks its weights against it) and its samplers to the layers above, so it names the
 modules that register families (`PROVIDERS`, as a package names its entry points) and imports them when first
-read, never at import.
+read, never at import; then the modules of the `clearstereo.families` entry points of the user's own packages
+(clearstereo.plugins), whose families follow the built-in ones.
 """
 
 from __future__ import annotations
@@ -15,6 +16,7 @@ import importlib
 from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass
 
+from clearstereo import plugins
 from clearstereo.scenes.description.scene import Shape
 
 # The modules whose samplers are families, in the order FAMILIES lists them (a room draws its occluder by
@@ -51,7 +53,7 @@ class Part:
 class Family:
     name: str
     sample: Callable  # (rng, *the `reads` fields of cfg.objects) -> (kind, parts)
-    module: str  # where it is registered (one of PROVIDERS)
+    module: str  # where it is registered (one of PROVIDERS, or a plugin's module)
     reads: tuple[str, ...] = ()  # the ObjectConfig fields the sampler takes after rng
     role: str | None = None  # a one-part family: its material role
     glass: bool = False  # rooms place it first, in the cluster the rig frames (objects.glass_count of them)
@@ -73,20 +75,22 @@ class Family:
 
 
 class _Registry(Mapping):
-    """name -> Family, complete on first read: importing PROVIDERS registers them all."""
+    """name -> Family, complete on first read: importing PROVIDERS, then the plugins, registers them all."""
 
     def __init__(self):
         self._families: dict[str, Family] = {}
         self._loaded = False
 
     def add(self, family: Family) -> None:
-        if family.module not in PROVIDERS:
+        if family.module not in PROVIDERS and plugins.of_module(family.module) is None:
             raise ValueError(
-                f"object family {family.name!r}: registered in {family.module}, which "
-                "clearstereo.scenes.description.families.PROVIDERS does not name (add it there)"
+                f"object family {family.name!r}: registered in {family.module}, which neither "
+                "clearstereo.scenes.description.families.PROVIDERS nor a package's clearstereo.families entry point "
+                "names (declare the module as one in your package's pyproject.toml)"
             )
         if family.name in self._families:
-            raise ValueError(f"object family {family.name!r} is registered twice")
+            first = self._families[family.name].module
+            raise ValueError(f"object family {family.name!r} is registered twice (first in {first}, again in {family.module})")
         self._families[family.name] = family
 
     def _all(self) -> dict[str, Family]:
@@ -94,9 +98,23 @@ class _Registry(Mapping):
             self._loaded = True
             for module in PROVIDERS:
                 importlib.import_module(module)
-            rank = {module: k for k, module in enumerate(PROVIDERS)}  # whichever was imported first
-            self._families = dict(sorted(self._families.items(), key=lambda item: rank[item[1].module]))
+            found = plugins.plugins("clearstereo.families")
+            for p in found:
+                p.load()
+            # the built-in order first (whichever was imported first), then the plugins': a room's draws by index
+            # among the built-in families are the same with plugins installed
+            self._families = dict(sorted(self._families.items(), key=lambda item: self.rank(item[1].module, found)))
         return self._families
+
+    @staticmethod
+    def rank(module: str, found) -> int:
+        if module in PROVIDERS:
+            return PROVIDERS.index(module)
+        return len(PROVIDERS) + found.index(plugins.of_module(module))
+
+    def plugin(self, name: str) -> plugins.Plugin | None:
+        """The plugin that registered family `name`; None for a built-in one."""
+        return plugins.of_module(self[name].module)
 
     def __getitem__(self, name: str) -> Family:
         return self._all()[name]
