@@ -2,8 +2,10 @@
 #   clearstereo study configs/study_aimed_tiny.yaml --out out/study_aimed_tiny
 # A short pre-training on opaque primitives; from it, two adaptive arms of two rounds each, two seeds: `uniform`
 # renders each round's pairs with the generator's own weights, `aimed` first evaluates its checkpoint on a probe
-# set rendered for the purpose and weights the families and materials by their error there (study.engine). Both
-# see the same pairs, steps and scene seeds. Every round's weights and probe errors: study.json, plots/rounds_*.png.
+# set rendered for the purpose and weights the families and materials by their error there (study.engine);
+# `redrawn` draws anew each of the uniform arm's pairs whose bad-2 under its checkpoint is above 60 %, up to twice
+# (FoundationStereo's curation). All see the same pairs, steps and scene seeds. Every round's weights, probe errors
+# and redraws: study.json, study.md, plots/rounds_*.png.
 seeds: [0, 1]
 train:
   model: {mono_encoder: null, hidden_dims: [32, 32, 32], n_gru_layers: 2}
@@ -30,5 +32,8 @@ arms:
   - name: aimed
     init: "arm:pre"
     adaptive: {<<: *rounds, rule: proportional, probe: 3}
+  - name: redrawn
+    init: "arm:pre"
+    adaptive: {<<: *rounds, rule: redraw, threshold: 60, redraws: 2}
 control: uniform
 evaluate: [clearstereo=heldout]

@@ -48,22 +48,28 @@ class Adaptive:
     """Rounds of generated data (study.engine): each round renders `pairs` new pairs from `render` and fine-tunes
     `steps` steps on every round's pairs so far. Rule `proportional` (aimed) first evaluates the current checkpoint
     on a probe set rendered for the purpose and sets the round's family and material weights from its error split
-    by them; `uniform` keeps the config's weights (the fair control: the same pairs, steps and scene seeds)."""
+    by them; `redraw` (FoundationStereo's curation) keeps the config's weights, evaluates the current checkpoint on
+    the round's pairs and draws a pair anew where its bad-2 is above `threshold`, up to `redraws` times; `uniform`
+    keeps the config's weights and pairs (the fair control: the same pairs, steps and scene seeds)."""
 
     render: dict[str, Any]  # the generator: a dataset config (render --config's fields)
     rounds: int
     pairs: int  # new pairs each round
     steps: int  # fine-tuning steps each round
-    rule: Literal["proportional", "uniform"] = "proportional"
+    rule: Literal["proportional", "uniform", "redraw"] = "proportional"
     probe: int = 8  # probe pairs each round (proportional only; fresh seeds, never a held-out set's)
+    threshold: float = 60.0  # redraw: a pair whose bad-2 (% of its first-surface pixels) is above it is drawn anew
+    redraws: int = 2  # redraw: at most this many new draws of a pair (its last is kept: every round keeps `pairs`)
     floor: float = 0.2  # of each factor's weight spread evenly over its levels: no level disappears
     factors: list[Literal["families", "materials"]] = field(default_factory=lambda: ["families", "materials"])
     weight: float = 1.0  # the rounds' data beside the arm's `data:` (if any), as a mixture weight
     set: list[str] = field(default_factory=list)  # render --set overrides of `render`
 
     def __post_init__(self):
-        if min(self.rounds, self.pairs, self.steps, self.probe) < 1:
-            raise ValueError("rounds, pairs, steps and probe: expected >= 1")
+        if min(self.rounds, self.pairs, self.steps, self.probe, self.redraws) < 1:
+            raise ValueError("rounds, pairs, steps, probe and redraws: expected >= 1")
+        if not 0.0 <= self.threshold <= 100.0:
+            raise ValueError(f"threshold: expected a bad-2 share in 0..100 (%), got {self.threshold}")
         if not 0.0 <= self.floor <= 1.0 or self.weight <= 0:
             raise ValueError(f"floor: expected 0..1, weight: > 0 (got {self.floor}, {self.weight})")
         if not self.factors:

@@ -8,6 +8,9 @@ Round r of run ARM/seedS, in runs/ARM/seedS/roundR/:
                   sample the glass share, the distance, the clutter count and the lights, for splitting by them
   weights.json    the round's weights (the rule below), written before the round's pairs are rendered
   data/           the round's `pairs` pairs, rendered from the generator with those weights
+  redraw<A>/, kept/, screen.json   (redraw rule only) the pairs the current checkpoint fails on (bad-2 above the
+                  threshold) drawn anew, attempt A of `redraws`, with seeds of their own; kept/ the round's pairs
+                  after it (each slot's last draw), what the round trains on; screen.json each slot's draws
   checkpoints/, train.jsonl, ...   the fine-tuning run: `steps` steps on every round's data so far, from the
                   previous round's final checkpoint
 Each file is written whole and renamed, and every random choice is seeded from (the generator's seed, the arm's
@@ -18,14 +21,18 @@ The proportional rule, per factor (families; materials: each role's templates ap
 generator draws (weight b_k > 0): w_k = floor / K + (1 - floor) * b_k e_k / sum_j b_j e_j, with e_k the level's
 probe error (a level the probe did not show takes the mean of those it did): the generator's own mix, moved
 towards what the model gets wrong. Weights sum to one, more error gets more weight, and no level falls below
-floor / K. The uniform rule keeps the generator's weights: the fair control,
-with the same pairs, steps and scene seeds.
+floor / K. The redraw rule is FoundationStereo's curation (its data set's samples with bad-2 above 60 % under its
+own model drawn again, two rounds): the generator's weights and the round's pairs as the uniform arm has them,
+then each pair whose bad-2 under the current checkpoint is above `threshold` drawn anew, up to `redraws` times,
+the last draw kept so that every round still holds `pairs` pairs. The uniform rule keeps the generator's
+weights and pairs: the fair control, with the same pairs, steps and scene seeds.
 """
 
 from __future__ import annotations
 
 import copy
 import logging
+import shutil
 from pathlib import Path
 
 import numpy as np
@@ -35,7 +42,7 @@ from clearstereo.schema import SchemaError
 from clearstereo.study.config import StudyError
 
 log = logging.getLogger("clearstereo.study")
-PROBE_SEED, DATA_SEED = 1, 2  # the probe's and the round's pairs draw apart
+PROBE_SEED, DATA_SEED, REDRAW_SEED = 1, 2, 3  # the probe's, the round's pairs and their redraws draw apart
 
 
 def round_checkpoint(run_folder: Path, r: int, steps: int) -> Path:
@@ -136,8 +143,9 @@ def probe_errors(model, root: Path, device, iters: int, families: list[str]) -> 
 
 
 def round_weights(adaptive, base_weights: dict, probe: dict | None) -> dict[str, dict[str, float]]:
-    """The round's weights: the generator's (uniform rule, or no probe), else the proportional rule per factor."""
-    if adaptive.rule == "uniform" or probe is None:
+    """The round's weights: the generator's (uniform and redraw rules, or no probe), else the proportional rule
+    per factor."""
+    if adaptive.rule != "proportional" or probe is None:
         return base_weights
     out = {}
     for factor, levels in base_weights.items():
@@ -161,17 +169,18 @@ class Rounds:
     def checkpoint(self, r: int) -> Path:
         return round_checkpoint(self.run.folder, r, self.a.steps)
 
-    def seed(self, r: int, part: int) -> int:
-        """A render seed per (generator seed, study seed, round, probe or data): the same in every arm of the
-        study, so the aimed and the uniform arm draw their rounds' scenes from the same seeds."""
+    def seed(self, r: int, part: int, attempt: int = 0) -> int:
+        """A render seed per (generator seed, study seed, round, probe, data or redraw attempt): the same in every
+        arm of the study, so the aimed and the uniform arm draw their rounds' scenes from the same seeds."""
         base = int(self.a.render.get("seed", 0))
-        return int(np.random.default_rng([base, self.run.seed, r, part]).integers(2**31 - 1))
+        key = [base, self.run.seed, r, part] + ([attempt] if attempt else [])
+        return int(np.random.default_rng(key).integers(2**31 - 1))
 
-    def render_config(self, r: int, weights: dict | None, part: int, num: int):
+    def render_config(self, r: int, weights: dict | None, part: int, num: int, attempt: int = 0):
         from clearstereo.dataset.config import load_config
 
         mapping = set_weights(self.a.render, weights) if weights else copy.deepcopy(self.a.render)
-        mapping.update(seed=self.seed(r, part), num_scenes=num)
+        mapping.update(seed=self.seed(r, part, attempt), num_scenes=num)
         try:
             return load_config(mapping=mapping, sets=self.a.set, where=f"arms.{self.run.arm.name}.adaptive.render", base=self.study.base)
         except SchemaError as e:
@@ -181,9 +190,11 @@ class Rounds:
         return generator_weights(self.render_config(0, None, DATA_SEED, self.a.pairs), self.a.factors)
 
     def data_specs(self, r: int) -> list[str]:
-        """Round r trains on every round's data so far, an equal share each, beside the arm's own data."""
+        """Round r trains on every round's data so far (the redraw rule: what each round kept), an equal share
+        each, beside the arm's own data."""
         w = self.a.weight / (r + 1)
-        return [f"clearstereo={self.folder(k) / 'data'}:{w:.6g}" for k in range(r + 1)]
+        name = "kept" if self.a.rule == "redraw" else "data"
+        return [f"clearstereo={self.folder(k) / name}:{w:.6g}" for k in range(r + 1)]
 
     def run_all(self, train_round) -> None:
         from clearstereo.dataset.generate import generate
@@ -210,12 +221,66 @@ class Rounds:
                 log.info("%s round %d: weights %s", self.run.name, r, _short(weights))
             weights = read_json(wfile)["weights"]
             generate(f / "data", self.render_config(r, weights, DATA_SEED, self.a.pairs), progress=self.study.progress)
+            if self.a.rule == "redraw":
+                self.screen(r, weights)
             train_round(r)
             write_json(self.done(r), {"round": r, "checkpoint": str(self.checkpoint(r))})
 
+    def screen(self, r: int, weights: dict) -> dict:
+        """The redraw rule on round r's pairs: each slot's pair drawn anew while the current checkpoint's bad-2 on
+        it is above the threshold (at most `redraws` times); kept/ the slots' last draws, screen.json the record.
+        Without a checkpoint to screen with (an arm from random weights, round 0), the round keeps its pairs."""
+        from clearstereo.dataset.generate import generate
+
+        f = self.folder(r)
+        sfile = f / "screen.json"
+        if sfile.is_file():
+            return read_json(sfile)
+        checkpoint = self.checkpoint(r - 1) if r else self.study.init_checkpoint(self.run)
+        families = list(self.render_config(r, weights, DATA_SEED, self.a.pairs).scene.objects.families)
+        slots = [{"from": "data", "index": i, "bad2": None} for i in range(self.a.pairs)]
+        attempts = []
+        if checkpoint is not None:
+            self._score(slots, range(self.a.pairs), checkpoint, f / "data", families)
+            for attempt in range(1, self.a.redraws + 1):
+                above = [j for j, s in enumerate(slots) if s["bad2"] is not None and s["bad2"] > self.a.threshold]
+                attempts.append({"attempt": attempt, "above": len(above)})
+                if not above:
+                    break
+                root = f / f"redraw{attempt}"
+                generate(root, self.render_config(r, weights, REDRAW_SEED, len(above), attempt), progress=self.study.progress)
+                for k, j in enumerate(above):
+                    slots[j] = {"from": root.name, "index": k, "bad2": None}
+                self._score(slots, above, checkpoint, root, families)
+        kept, tmp = f / "kept", f / ".kept.tmp"
+        shutil.rmtree(tmp, ignore_errors=True)
+        for j, s in enumerate(slots):  # copies, renamed whole: the reader lists kept/scenes/ as it lists any dataset's
+            shutil.copytree(f / s["from"] / "scenes" / f"{s['index']:06d}", tmp / "scenes" / f"{j:06d}")
+        shutil.rmtree(kept, ignore_errors=True)
+        tmp.rename(kept)
+        first = attempts[0]["above"] if attempts else 0
+        record = {"round": r, "threshold": self.a.threshold, "redrawn": first, "attempts": attempts, "slots": slots}
+        write_json(sfile, record)
+        log.info("%s round %d: %d of %d pairs above bad-2 %g %% drawn anew", self.run.name, r, first, self.a.pairs, self.a.threshold)
+        return record
+
+    def _score(self, slots: list[dict], which, checkpoint, root: Path, families: list[str]) -> None:
+        """The checkpoint's bad-2 on `root`'s samples, into the slots `which` (root's sample k: the k-th of them)."""
+        by_name = {p["name"]: p["bad2"] for p in self.study.probe(checkpoint, root, families)["samples"]}
+        for j in which:
+            slots[j]["bad2"] = by_name.get(f"{slots[j]['index']:06d}")
+
     def record(self) -> list[dict]:
-        """Every round's weights and probe errors (study.json)."""
-        return [read_json(self.folder(r) / "weights.json") for r in range(self.a.rounds) if (self.folder(r) / "weights.json").is_file()]
+        """Every round's weights and probe errors (study.json), and the redraw rule's screening."""
+        out = []
+        for r in range(self.a.rounds):
+            if (self.folder(r) / "weights.json").is_file():
+                row = read_json(self.folder(r) / "weights.json")
+                if (self.folder(r) / "screen.json").is_file():
+                    s = read_json(self.folder(r) / "screen.json")
+                    row["screen"] = {k: s[k] for k in ("threshold", "redrawn", "attempts")}
+                out.append(row)
+        return out
 
 
 def _probe_summary(probe: dict | None) -> dict | None:

@@ -242,18 +242,23 @@ def rounds_markdown(rounds: dict) -> str:
         lines += [
             f"## {arm}: rounds",
             "",
-            "Each round's probe EPE (the checkpoint it starts from, on pairs rendered for the purpose) and the family "
-            "weights it set (the three heaviest; every factor's in study.json).",
+            "Each round's probe EPE (the checkpoint it starts from, on pairs rendered for the purpose), the family "
+            "weights it set (the three heaviest; every factor's in study.json) and, under the redraw rule, how many "
+            "of its pairs were above the bad-2 threshold and drawn anew.",
             "",
-            "| seed | round | rule | probe EPE | families (heaviest three) |",
-            "|---|---|---|---|---|",
+            "| seed | round | rule | probe EPE | families (heaviest three) | redrawn |",
+            "|---|---|---|---|---|---|",
         ]
         for seed, rows in seeds.items():
             for row in rows:
                 fam = sorted(_normalised(row["weights"].get("families", {})).items(), key=lambda kv: -kv[1])[:3]
                 pe = row["probe_errors"]
                 epe = "-" if pe is None or pe["epe"] is None else f"{pe['epe']:.3f}"
-                lines.append(f"| {seed} | {row['round']} | {row['rule']} | {epe} | {', '.join(f'{k} {v:.2f}' for k, v in fam)} |")
+                sc = row.get("screen")
+                redrawn = "-" if sc is None else f"{sc['redrawn']} (bad-2 > {sc['threshold']:g} %)"
+                lines.append(
+                    f"| {seed} | {row['round']} | {row['rule']} | {epe} | {', '.join(f'{k} {v:.2f}' for k, v in fam)} | {redrawn} |"
+                )
         lines.append("")
     return "\n".join(lines)
 

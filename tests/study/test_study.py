@@ -245,7 +245,7 @@ def test_unequal_arms_are_refused_naming_the_counts(tmp_path, tiny_dataset):
 
 def test_the_shipped_study_files_read_and_plan(tmp_path, monkeypatch):
     shipped = [("study_tiny", 2, 4), ("study_glass_cpu", 3, 7), ("study_booster", 2, 6), ("study_glass_variety_cpu", 3, 7)]
-    shipped += [("study_aimed_tiny", 3, 5), ("study_aimed_cpu", 3, 7), ("study_factors_cpu", 9, 25)]
+    shipped += [("study_aimed_tiny", 4, 7), ("study_aimed_cpu", 3, 7), ("study_factors_cpu", 9, 25)]
     for name, arms, runs in shipped:
         cfg, base = load_study(ROOT / "configs" / f"{name}.yaml")
         assert len(cfg.arms) == arms and len(plan(cfg, tmp_path)) == runs
