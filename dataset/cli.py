@@ -215,9 +215,9 @@ def _add_backend_flags(parser) -> None:
 
 def _render_parser(sub, formatter) -> None:
     from clearstereo.cliargs import add_set_option
-    from clearstereo.render.backends import BACKENDS
+    from clearstereo.render.backends import BACKENDS, preset_defaults
     from clearstereo.sample_format import OPTIONAL_LABELS, STORAGES
-    from clearstereo.scenes.description.presets import DEFAULT_SPP, PRESET_BACKEND_DEFAULTS, PRESETS
+    from clearstereo.scenes.description.presets import PRESETS
 
     r = sub.add_parser("render", formatter_class=formatter, help="generate a dataset of rendered stereo pairs with exact ground truth")
     r.add_argument("--preset", help=f"{' | '.join(PRESETS)} (default: the config's, else tabletop)")
@@ -226,10 +226,11 @@ def _render_parser(sub, formatter) -> None:
     r.add_argument("--num-scenes", type=int, help="number of samples (default: the config's)")
     r.add_argument("--seed", type=int, help="dataset seed (default: the config's)")
     r.add_argument("--backend", help=f"{' | '.join(BACKENDS)} (default: the config's, else mitsuba)")
-    by_preset = ", ".join(f"{p} {b} {o['spp']}" for (p, b), o in PRESET_BACKEND_DEFAULTS.items() if "spp" in o)
-    r.add_argument(
-        "--spp", type=int, help=f"samples per pixel (default: the config's, else the preset's: {by_preset}; others {DEFAULT_SPP})"
+    by_preset = ", ".join(
+        f"{p} {b} {cls.PRESET_DEFAULTS[p]['spp']}" for p in PRESETS for b, (cls, _) in BACKENDS.items() if p in cls.PRESET_DEFAULTS
     )
+    others = preset_defaults(None, next(iter(BACKENDS)))["spp"]
+    r.add_argument("--spp", type=int, help=f"samples per pixel (default: the config's, else the preset's: {by_preset}; others {others})")
     r.add_argument("--width", type=int, help="image width in pixels (default: the preset's: tiny 64, the others 480)")
     r.add_argument("--height", type=int, help="image height in pixels (default: the preset's: tiny 48, the others 270)")
     r.add_argument("--exr", action="store_true", default=None, help="also write linear left.exr / right.exr")

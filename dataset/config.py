@@ -8,10 +8,10 @@ from pathlib import Path
 from typing import Literal
 
 from clearstereo.errors import UserError
-from clearstereo.render.backends import BACKENDS, option_fields, option_type, pinned_options
+from clearstereo.render.backends import BACKENDS, option_fields, option_type, pinned_options, preset_defaults, resolved
 from clearstereo.sample_format import OPTIONAL_LABELS, STORAGES
 from clearstereo.scenes.description.config import MaterialConfig, SceneConfig
-from clearstereo.scenes.description.presets import DEFAULT_SPP, PRESET_BACKEND_DEFAULTS, PRESETS, preset
+from clearstereo.scenes.description.presets import PRESETS, preset
 from clearstereo.schema import SchemaError, layered_config, read_mapping, resolve_path, to_dict
 
 
@@ -25,7 +25,7 @@ class _DatasetFields:
     num_scenes: int = 8
     seed: int = 0
     backend: Literal[tuple(BACKENDS)] = "mitsuba"  # the registry's names (render.backends.BACKENDS)
-    spp: int | None = None  # samples per pixel; None: the preset's (room: 8 denoised with Mitsuba), else DEFAULT_SPP
+    spp: int | None = None  # samples per pixel; None: the preset's (room: 8 denoised with Mitsuba), else the backend's (64)
     max_depth: int = 32  # light-path bounces; glass needs many
     denoise: bool | None = None  # OIDN on both views (both backends); None: the preset's default (room: on)
     exr: bool = False  # also write linear left.exr/right.exr
@@ -162,13 +162,8 @@ BACKEND_FIELDS = tuple(option_fields())  # what the config may give a backend (e
 
 def backend_settings(cfg: DatasetConfig) -> dict:
     """The backend options this config gives; unset ones take the preset's default, else the backend's."""
-    import importlib.util
-
     given = {k: getattr(cfg, k) for k in BACKEND_FIELDS if getattr(cfg, k) is not None}
-    out = {"spp": DEFAULT_SPP, **PRESET_BACKEND_DEFAULTS.get((cfg.preset, cfg.backend), {}), **given}
-    if out.get("denoise") == "if installed":
-        out["denoise"] = importlib.util.find_spec("pyoidn") is not None
-    return out
+    return resolved({**preset_defaults(cfg.preset, cfg.backend), **given}, cfg.backend)
 
 
 def comparable_config(config: dict) -> dict:
@@ -179,7 +174,7 @@ def comparable_config(config: dict) -> dict:
     when 64 was every preset's default resumes at 64)."""
     out = {k: v for k, v in config.items() if k not in ("num_scenes", *pinned_options())}
     if out.get("spp") is None:
-        out["spp"] = PRESET_BACKEND_DEFAULTS.get((config.get("preset"), config.get("backend")), {}).get("spp", DEFAULT_SPP)
+        out["spp"] = preset_defaults(config.get("preset"), config.get("backend"))["spp"]
     return out
 
 

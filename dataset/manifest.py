@@ -16,7 +16,7 @@ import numpy as np
 
 from clearstereo.dataset.config import DatasetConfig, DatasetError, comparable_config
 from clearstereo.fileio import read_json, write_json
-from clearstereo.render.backends import pinned_options
+from clearstereo.render.backends import BACKENDS, pinned_options
 from clearstereo.sample_format import decode_counted, encode_counted, present_indices, sample_dir, sample_folders
 from clearstereo.schema import differences, from_dict, to_dict
 
@@ -30,14 +30,10 @@ CHANGED_DEFAULTS = {
     "scene.camera.sensor.base_exposure": None,
     "scene.camera.sensor.profiles": {},  # the room's camera is a profile (tripod) since
     "scene.lights.key": 0.0,  # the room's dominant light since
-    # Mitsuba's: the guides' spp, lights picked by contribution, our integrator for media, stratified samples since
-    "guide_spp": 16,
-    "light_sampling": "uniform",
-    "media": "volpath",
-    "sampler": "independent",
+    # and each backend's options added since (its options class's BEFORE: Mitsuba's guides' spp, light picks,
+    # integrator for media, sampler)
+    **{k: v for cls, _ in BACKENDS.values() for k, v in cls.BEFORE.items()},
 }
-# Mitsuba options added since a manifest could be written: absent from one, they were rendered as above.
-MITSUBA_BEFORE = {k: CHANGED_DEFAULTS[k] for k in ("guide_spp", "light_sampling", "media", "sampler")}
 
 
 def _as_set(value) -> str:
@@ -112,8 +108,9 @@ def read_manifest(out: Path) -> dict | None:
 def _as_now(config: dict) -> dict:
     """A manifest's config with the fields added since it was written at their defaults (which reproduce what
     the older version drew), so a dataset made before a new option still resumes."""
-    if config.get("backend", "mitsuba") == "mitsuba":
-        config = {**MITSUBA_BEFORE, **config}
+    backend = BACKENDS.get(config.get("backend", "mitsuba"))
+    if backend is not None:
+        config = {**backend[0].BEFORE, **config}
     try:
         return to_dict(from_dict(DatasetConfig, config, "manifest config"))
     except (ValueError, TypeError):

@@ -184,26 +184,18 @@ def test_backend_options_are_the_render_flags_and_config_fields():
     assert all(k in flags for k in FLAG_FIELDS), "a config flag without its option"
 
 
-def test_every_backend_states_what_it_pins_and_what_each_preset_brings_it():
+def test_every_backend_states_what_it_pins():
     """A backend's options class names the options a dataset is pinned to as used (PINNED, fields of its own),
-    which the manifest compares and `check` groups samples by; and a preset that brings render defaults (room,
-    blend) brings them to every registered backend: a new backend without them is refused here, not silently
-    given 64 spp without denoising."""
+    which the manifest compares and `check` groups samples by (what each preset brings it, its handlers and its
+    depth: backends/test_conformance.py, for every backend alike)."""
     import dataclasses
 
     from clearstereo.render.backends import BACKENDS, pinned_options
-    from clearstereo.scenes.description.presets import PRESET_BACKEND_DEFAULTS
 
     for name, (cls, _) in BACKENDS.items():
         assert cls.PINNED and set(cls.PINNED) <= {f.name for f in dataclasses.fields(cls)}, name
         assert pinned_options(name) == cls.PINNED
     assert set(pinned_options()) == {o for cls, _ in BACKENDS.values() for o in cls.PINNED}
-    presets = {p for p, _ in PRESET_BACKEND_DEFAULTS}
-    for p in presets:
-        missing = set(BACKENDS) - {b for q, b in PRESET_BACKEND_DEFAULTS if q == p}
-        assert not missing, f"preset {p!r} brings no render defaults to backend(s) {sorted(missing)}"
-        for b in BACKENDS:
-            assert PRESET_BACKEND_DEFAULTS[(p, b)].get("spp"), (p, b)
 
 
 def test_every_backend_states_whether_it_draws_a_blend_world_itself():

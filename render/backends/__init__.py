@@ -63,6 +63,13 @@ class Backend(Protocol):
     def info(self) -> dict:
         """Versions and the settings actually used, recorded in each sample's meta.json."""
 
+    @staticmethod
+    def kinds() -> tuple[str, ...]:
+        """The material kinds it has a handler for: every one of materials.spec.MATERIAL_KINDS."""
+
+    def depth_pass(self, scene: Scene, meshes: list[TriangleMesh], view: str) -> np.ndarray:
+        """Its own planar depth at pixel centres (0 where the ray misses): equal to the ground truth's."""
+
 
 class BackendUnavailable(UserError, RuntimeError):
     """A renderer is not installed or cannot run here; the message says how to get it."""
@@ -104,6 +111,20 @@ class MitsubaOptions:
     # A .blend world is drawn from its translation into our scene description (scenes.worlds.blendroom): what that
     # does not hold as Cycles renders it is refused, before any sample (`world_refusal`).
     DRAWS_BLEND_ITSELF: ClassVar[bool] = False
+    # What a preset brings where the dataset config leaves an option unset (preset_defaults). A closed room keeps
+    # light bouncing: Russian roulette from the second bounce renders it about 2x faster, unbiased, with a little
+    # more noise (bench/render_bench.py --preset room --rr-depth 5 2). Rooms (ours and a user's .blend) are
+    # denoised where the denoiser is installed (the `denoise` extra). With lights picked by contribution
+    # (mitsuba_lights) and stratified samples (a 2 x 4 grid), 8 denoised spp are as clean as the 16 of before on
+    # glass, metal and matte pixels, and as consistent between the views (README, "Speed").
+    PRESET_DEFAULTS: ClassVar[dict] = {
+        "room": {"spp": 8, "rr_depth": 2, "denoise": "if installed"},
+        "blend": {"spp": 16, "rr_depth": 2, "denoise": "if installed"},
+    }
+    DENOISER: ClassVar[str | None] = "pyoidn"  # the module a preset's "if installed" looks for
+    # Options added since a manifest could be written: absent from one, its samples were rendered with these (the
+    # guides' spp, lights picked uniformly, Mitsuba's volpath for media, independent samples).
+    BEFORE: ClassVar[dict] = {"guide_spp": 16, "light_sampling": "uniform", "media": "volpath", "sampler": "independent"}
     spp: int = 64
     max_depth: int = DEFAULT_MAX_DEPTH
     variant: str | None = _option(None, "Mitsuba variant (default: cuda, else llvm, else scalar)")
@@ -138,6 +159,11 @@ class MitsubaOptions:
 class BlenderOptions:
     PINNED: ClassVar[tuple[str, ...]] = ("device",)
     DRAWS_BLEND_ITSELF: ClassVar[bool] = True  # Cycles renders the file's own materials, lights and world
+    # Rooms denoised with Cycles' own OIDN: 16 spp denoised is cleaner than 64 raw (README, "Clean images") at a
+    # quarter of the time.
+    PRESET_DEFAULTS: ClassVar[dict] = {"room": {"spp": 16, "denoise": True}, "blend": {"spp": 16, "denoise": True}}
+    DENOISER: ClassVar[str | None] = None  # built into Cycles
+    BEFORE: ClassVar[dict] = {}
     spp: int = 64
     max_depth: int = DEFAULT_MAX_DEPTH
     device: Literal["cpu", "cuda", "optix"] = _option("cpu", "Blender: Cycles device (default cpu)")
@@ -151,6 +177,24 @@ BACKENDS: dict[str, tuple[type, str]] = {
     "mitsuba": (MitsubaOptions, "clearstereo.render.backends.mitsuba:MitsubaBackend"),
     "blender": (BlenderOptions, "clearstereo.render.backends.blender:BlenderBackend"),
 }
+
+
+def preset_defaults(preset: str | None, backend: str | None) -> dict:
+    """The options preset `preset` brings to backend `backend` where a config leaves them unset (its options
+    class's PRESET_DEFAULTS), spp always (else the backend's own); "if installed" as written (see resolved)."""
+    cls = BACKENDS[backend][0] if backend in BACKENDS else None
+    spp = next(f.default for f in dataclasses.fields(cls or MitsubaOptions) if f.name == "spp")
+    return {"spp": spp, **(cls.PRESET_DEFAULTS.get(preset, {}) if cls else {})}
+
+
+def resolved(options: dict, backend: str) -> dict:
+    """Options with a preset's denoise "if installed" made True or False by whether the backend's denoiser is."""
+    import importlib.util
+
+    if options.get("denoise") != "if installed":
+        return options
+    module = BACKENDS[backend][0].DENOISER
+    return {**options, "denoise": module is not None and importlib.util.find_spec(module) is not None}
 
 
 def option_type(name: str):

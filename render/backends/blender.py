@@ -251,6 +251,11 @@ class BlenderBackend:
         self.timings = {"scene_build_s": t1 - t0, "render_views_s": time.perf_counter() - t1}
         return out
 
+    @staticmethod
+    def kinds() -> tuple[str, ...]:
+        """The material kinds this backend has a handler for (blender_shaders.SHADERS)."""
+        return tuple(SHADERS)
+
     def depth_pass(self, scene: Scene, meshes: list[TriangleMesh], view: str, hide_transparent: bool = False) -> np.ndarray:
         """Cycles' own planar depth at pixel centres: one sample, a tiny filter, no bounces, diffuse override
         (glass then reports its surface). Missed pixels are 0."""

@@ -159,20 +159,3 @@ def preset(name: str) -> dict:
     if name not in PRESETS:
         raise KeyError(name)
     return copy.deepcopy(PRESETS[name])
-
-
-# Defaults a preset brings to a backend, where the dataset config leaves the option unset. A closed room keeps light
-# bouncing: Russian roulette from the second bounce renders it about 2x faster, unbiased, with a little more
-# noise (bench/render_bench.py --preset room --rr-depth 5 2). Rooms (ours and a user's .blend) are denoised (clean images, as a camera's)
-# where the denoiser is installed: Cycles has its own, Mitsuba needs the `denoise` extra (pyoidn).
-# Denoised, 16 spp is cleaner than 64 raw (README, "Clean images") at a quarter of the time. Mitsuba's rooms:
-# with lights picked by contribution (render.backends.mitsuba_lights) and stratified samples (a 2 x 4 grid), 8 spp
-# is as clean as the 16 of before on glass, metal and matte pixels, and as consistent between the views (README,
-# "Speed").
-DEFAULT_SPP = 64
-PRESET_BACKEND_DEFAULTS = {
-    ("room", "mitsuba"): {"spp": 8, "rr_depth": 2, "denoise": "if installed"},
-    ("room", "blender"): {"spp": 16, "denoise": True},
-    ("blend", "mitsuba"): {"spp": 16, "rr_depth": 2, "denoise": "if installed"},
-    ("blend", "blender"): {"spp": 16, "denoise": True},
-}

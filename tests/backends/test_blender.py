@@ -4,7 +4,7 @@ import hashlib
 
 import numpy as np
 import pytest
-from conftest import facing_camera, loft_scene, make_scene, rig, run_cli
+from conftest import facing_camera, make_scene, rig, run_cli
 
 from clearstereo.dataset.check import _interior
 from clearstereo.groundtruth.compute import compute_ground_truth
@@ -35,7 +35,7 @@ def cross_check_scene():
     )
 
 
-@pytest.mark.parametrize("view, hide_glass", [("left", False), ("right", False), ("left", True)])
+@pytest.mark.parametrize("view, hide_glass", [("left", True)])  # the views as they are: test_conformance.py
 def test_cycles_depth_equals_ground_truth(backend, view, hide_glass):
     """Proves the camera mapping (focal, principal point, half-pixel convention) and the meshes."""
     scene = cross_check_scene()
@@ -47,18 +47,6 @@ def test_cycles_depth_equals_ground_truth(backend, view, hide_glass):
     assert (np.abs(z - ref)[inner] / ref[inner]).max() <= 1e-4
     if hide_glass:
         assert (np.abs(gt.disp_left_behind - gt.disp_left) > 0).sum() > 100  # the glass really was hidden
-
-
-@pytest.mark.parametrize("view", ["left", "right"])
-def test_cycles_depth_equals_ground_truth_on_lofted_glass(backend, view):
-    """The lofted shapes (square, twisted, dimpled glass) reach Cycles as the triangles the labels see."""
-    scene = loft_scene()
-    gt = compute_ground_truth(scene)
-    z = backend.depth_pass(scene, scene.world_meshes(), view, hide_transparent=False)
-    ref = gt.depth_left if view == "left" else gt.depth_right
-    inner = _interior(ref > 0, ref, max_step=0.02)
-    assert inner.sum() > 1500 and (gt.class_left == 3).sum() > 300
-    assert (np.abs(z - ref)[inner] / ref[inner]).max() <= 1e-4
 
 
 def test_camera_intrinsics_mapping():

@@ -1,8 +1,9 @@
-"""The Mitsuba backend draws the scene the ground truth describes: camera mapping, depth, closed-form shading."""
+"""The Mitsuba backend draws the scene the ground truth describes: camera mapping, closed-form shading (its depth:
+test_conformance.py)."""
 
 import numpy as np
 import pytest
-from conftest import facing_camera, loft_scene, make_scene, rig
+from conftest import facing_camera, make_scene, rig
 
 from clearstereo.dataset.check import _interior, photometric_error
 from clearstereo.dataset.sample import to_srgb8
@@ -17,8 +18,9 @@ def backend():
     return make_backend("mitsuba", spp=16)
 
 
-def _mitsuba_depth(be, scene, view):
-    """Mitsuba's own planar depth at pixel centres, through its sensor and ray intersector."""
+def _mitsuba_rays(be, scene, view):
+    """Mitsuba's own planar depth and ray directions at pixel centres, through its sensor and ray intersector
+    (the depth alone: the backend's depth_pass, held to the ground truth in test_conformance.py)."""
     mi = be.mi
     ms = be.load(scene, scene.world_meshes())
     sensor = {s.id(): s for s in ms.sensors()}[view]
@@ -39,53 +41,10 @@ def _mitsuba_depth(be, scene, view):
 def test_sensor_rays_match_rig(backend):
     r = rig(width=40, height=30, f=33.0, baseline=0.1, cx=17.2, cy=16.9)
     scene = make_scene([(Shape("quad", {"size": [50.0, 50.0]}), "matte", facing_camera(3.0))], r=r)
-    _, d = _mitsuba_depth(backend, scene, "left")
+    _, d = _mitsuba_rays(backend, scene, "left")
     _, ours = r.pixel_rays("left")
     ours = ours / np.linalg.norm(ours, axis=1, keepdims=True)
     assert np.abs(d - ours).max() < 2e-6
-
-
-@pytest.mark.parametrize("view", ["left", "right"])
-def test_mitsuba_depth_equals_ground_truth(backend, view):
-    r = rig(width=64, height=48, f=50.0, baseline=0.2, cx=30.5, cy=25.0)
-    scene = make_scene(
-        [
-            (Shape("quad", {"size": [50.0, 50.0]}), "matte", facing_camera(6.0)),
-            (Shape("sphere", {"radius": 0.7}), "glass", trs((0.2, 0.1, 3.0))),
-            (
-                Shape("box", {"size": [0.5, 0.8, 0.4]}),
-                "matte",
-                trs((-1.013, -0.291, 4.0), np.array([[0.8, -0.6, 0], [0.6, 0.8, 0], [0, 0, 1]])),
-            ),
-        ],
-        r=r,
-    )
-    gt = compute_ground_truth(scene)
-    z_mi, _ = _mitsuba_depth(backend, scene, view)
-    z_gt = gt.depth_left if view == "left" else gt.depth_right
-    # Away from silhouettes the two must agree to float32 precision of Mitsuba's intersection.
-    inner = _interior(z_gt > 0, z_gt, max_step=0.05)
-    rel = np.abs(z_mi - z_gt)[inner] / z_gt[inner]
-    assert inner.sum() > 1500
-    # Mitsuba's float32 intersector is not watertight: a ray through a shared triangle edge can slip through
-    # (seen on 1-2 pixels here). Those are the only disagreements allowed, and they are misses, never offsets.
-    bad = rel >= 1e-4
-    assert bad.sum() <= 3
-    assert (z_mi[inner][bad] > z_gt[inner][bad]).all()
-
-
-@pytest.mark.parametrize("view", ["left", "right"])
-def test_mitsuba_depth_equals_ground_truth_on_lofted_glass(backend, view):
-    """Square, twisted and dimpled glass (scenes.geometry.loft) reach Mitsuba as the same triangles the labels see."""
-    scene = loft_scene()
-    gt = compute_ground_truth(scene)
-    z_mi, _ = _mitsuba_depth(backend, scene, view)
-    z_gt = gt.depth_left if view == "left" else gt.depth_right
-    inner = _interior(z_gt > 0, z_gt, max_step=0.02)
-    rel = np.abs(z_mi - z_gt)[inner] / z_gt[inner]
-    assert inner.sum() > 1500 and (gt.class_left == 3).sum() > 300
-    bad = rel >= 1e-4
-    assert bad.sum() <= 3 and (z_mi[inner][bad] > z_gt[inner][bad]).all()  # as above: edge slips only
 
 
 def test_diffuse_plane_under_constant_light_closed_form(backend):
