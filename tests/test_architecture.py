@@ -5,6 +5,7 @@ import ast
 import subprocess
 import sys
 import zipfile
+from pathlib import Path
 
 import pytest
 from conftest import ROOT, train_cli
@@ -43,12 +44,49 @@ def python_files(*dirs):
         yield from (p for p in (ROOT / d).rglob("*.py") if "reference" not in p.parts)
 
 
+def tree_modules() -> set[str]:
+    return {_module_name(p) for p in python_files(*SOURCE_DIRS)}
+
+
+def named_modules(source: str, modules: set[str]) -> set[str]:
+    """The clearstereo modules a file imports or names in a string (a registry's "module:function", an
+    importlib target): what it depends on, at import or at run time. Logger names and plugin groups are names,
+    not modules."""
+    from clearstereo.plugins import GROUPS
+
+    tree = ast.parse(source)
+    logger = {
+        id(a)
+        for n in ast.walk(tree)
+        if isinstance(n, ast.Call) and getattr(n.func, "attr", getattr(n.func, "id", "")) == "getLogger"
+        for a in n.args
+    }
+    out = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ImportFrom) and (node.module or "").startswith("clearstereo"):
+            out |= {f"{node.module}.{a.name}" if f"{node.module}.{a.name}" in modules else node.module for a in node.names}
+        elif isinstance(node, ast.Import):
+            out |= {a.name for a in node.names if a.name.startswith("clearstereo")}
+        elif isinstance(node, ast.Constant) and isinstance(node.value, str) and id(node) not in logger and node.value not in GROUPS:
+            module = node.value.partition(":")[0]
+            if module in modules:
+                out.add(module)
+    return out
+
+
+def direction_violations(package: str, sources: dict, modules: set[str]) -> list[str]:
+    out = []
+    for path, text in sources.items():
+        used = {m.split(".")[1] for m in named_modules(text, modules) if m.count(".") >= 1}
+        out += [f"{path} names clearstereo.{p}" for p in sorted(used & FORBIDDEN[package])]
+    return out
+
+
 @pytest.mark.parametrize("package", sorted(FORBIDDEN))
 def test_import_directions(package):
-    for path in python_files(package):
-        used = {m.split(".")[1] for m, _ in imports(path) if m.startswith("clearstereo.") and m.count(".") >= 1}
-        bad = used & FORBIDDEN[package]
-        assert not bad, f"{path.relative_to(ROOT)} imports clearstereo.{sorted(bad)}"
+    """Imports and module names in strings alike (a registry naming a module above is an import in disguise)."""
+    sources = {p.relative_to(ROOT): p.read_text() for p in python_files(package)}
+    assert not direction_violations(package, sources, tree_modules())
 
 
 def test_no_module_takes_another_modules_private_names():
@@ -98,17 +136,10 @@ def _module_name(path) -> str:
 def test_no_import_cycles_not_even_inside_functions():
     """Modules import one way, with no loop through an import tucked inside a function (which only hides it:
     scenes.description.scene -> shapes -> assets -> scene was one). A module that needs one of its users' names takes them
-    from a registry naming "module:function" (scenes.geometry.shapes.BUILDERS, render.backends.BACKENDS)."""
+    from a registry its users fill (scenes.geometry.shapes.BUILDERS, render.backends.BACKENDS); a module named in a
+    string counts as imported."""
     files = {_module_name(p): p for p in python_files(*SOURCE_DIRS)}
-    graph = {}
-    for name, path in files.items():
-        used = set()
-        for node in ast.walk(ast.parse(path.read_text())):
-            if isinstance(node, ast.ImportFrom) and (node.module or "").startswith("clearstereo"):
-                used |= {f"{node.module}.{a.name}" if f"{node.module}.{a.name}" in files else node.module for a in node.names}
-            elif isinstance(node, ast.Import):
-                used |= {a.name for a in node.names if a.name in files}
-        graph[name] = sorted(used & files.keys() - {name})
+    graph = {name: sorted(named_modules(path.read_text(), set(files)) & files.keys() - {name}) for name, path in files.items()}
 
     state = {}  # 1: on the current path, 2: done
 
@@ -129,18 +160,45 @@ def test_no_import_cycles_not_even_inside_functions():
 SCENE_LAYERS = ("geometry", "description", "samplers", "worlds")
 
 
+def scene_layer_violations(sources: dict, modules: set[str]) -> list[str]:
+    out = []
+    for path, text in sources.items():
+        rank = SCENE_LAYERS.index(Path(path).parts[1])
+        for module in sorted(named_modules(text, modules)):
+            parts = module.split(".")
+            if parts[:2] == ["clearstereo", "scenes"] and len(parts) > 2 and parts[2] in SCENE_LAYERS[rank + 1 :]:
+                out.append(f"{path} ({SCENE_LAYERS[rank]}) names {module}, a layer above")
+    return out
+
+
 def test_scene_layers_import_only_those_below():
-    """A module of scenes/<layer>/ imports nothing from a layer above its own, not even inside a function; what
-    a lower layer lists of the layers above (the modules whose samplers register families, the layouts, a
-    shape read from a world file) it names as strings, imported when first used (clearstereo.registry)."""
+    """A module of scenes/<layer>/ imports nothing from a layer above its own, not even inside a function, and
+    names none in a string: what a lower layer holds of the layers above (families, layouts, the shapes read
+    from a world file, a world's checks) those register themselves, and the scenes package imports them."""
     assert sorted(p.name for p in (ROOT / "scenes").iterdir() if p.is_dir() and p.name != "__pycache__") == sorted(SCENE_LAYERS)
-    assert [p.name for p in (ROOT / "scenes").glob("*.py")] == ["__init__.py"]  # every module in its layer
-    for rank, layer in enumerate(SCENE_LAYERS):
-        for path in python_files(f"scenes/{layer}"):
-            for module, _ in imports(path):
-                parts = module.split(".")
-                above = parts[:2] == ["clearstereo", "scenes"] and len(parts) > 2 and parts[2] in SCENE_LAYERS[rank + 1 :]
-                assert not above, f"{path.relative_to(ROOT)} ({layer}) imports {module}, a layer above"
+    assert [p.name for p in (ROOT / "scenes").glob("*.py")] == ["__init__.py"]  # every module in its layer, the catalog above them
+    sources = {p.relative_to(ROOT): p.read_text() for layer in SCENE_LAYERS for p in python_files(f"scenes/{layer}")}
+    assert not scene_layer_violations(sources, tree_modules())
+
+
+@pytest.mark.parametrize(
+    "where, planted",
+    [
+        ("scenes/geometry/shapes.py", 'BUILDERS["gltf"] = "clearstereo.scenes.worlds.assets:load_gltf_part"\n'),
+        ("scenes/description/families.py", 'importlib.import_module("clearstereo.scenes.samplers.objects")\n'),
+        ("render/camera.py", 'TABLE = {"room": "clearstereo.dataset.generate:generate"}\n'),
+    ],
+)
+def test_a_planted_upward_string_reference_fails_the_layer_tests(where, planted):
+    """What the layer tests would say of main with one upward reference written as a string."""
+    modules = tree_modules()
+    package = where.split("/")[0]
+    sources = {Path(where): (ROOT / where).read_text() + planted}
+    found = scene_layer_violations(sources, modules) if package == "scenes" else direction_violations(package, sources, modules)
+    assert found and where in found[0], found
+    assert not (scene_layer_violations if package == "scenes" else lambda s, m: direction_violations(package, s, m))(
+        {Path(where): (ROOT / where).read_text()}, modules
+    )
 
 
 def test_shared_core_imports_no_subpackage():
@@ -149,8 +207,8 @@ def test_shared_core_imports_no_subpackage():
     for path in (ROOT / "clearstereo").glob("*.py"):
         if path.name in ("cli.py", "__main__.py"):
             continue
-        used = {m.split(".")[1] for m, _ in imports(path) if m.startswith("clearstereo.")}
-        assert not used & set(SUBPACKAGES), f"{path.name} imports {sorted(used & set(SUBPACKAGES))}"
+        used = {m.split(".")[1] for m in named_modules(path.read_text(), tree_modules()) if m.count(".") >= 1}
+        assert not used & set(SUBPACKAGES), f"{path.name} names {sorted(used & set(SUBPACKAGES))}"
 
 
 def test_everything_imports_through_the_namespace():

@@ -32,23 +32,20 @@ def test_unknown_family_material_and_texture_kinds_are_errors():
 
 
 def test_a_family_registers_beside_its_sampler_once_from_a_module_the_registry_names():
-    from clearstereo.scenes.description.families import FAMILIES, PROVIDERS, family, occluder_families
+    from clearstereo.scenes.description.families import FAMILIES, family, occluder_families
 
     def teapot_rand(rng):
         return "teapot", []
 
-    with pytest.raises(
-        ValueError,
-        match="'teapot': registered in test_registry, which neither .*PROVIDERS nor a package's clearstereo.families entry point",
-    ):
+    with pytest.raises(ValueError, match="'teapot': registered in test_registry, which neither the scenes package's providers"):
         family("teapot")(teapot_rand)
-    teapot_rand.__module__ = PROVIDERS[0]
+    teapot_rand.__module__ = FAMILIES.providers[0]
     with pytest.raises(ValueError, match="'glassware' is registered twice"):
         family("glassware")(teapot_rand)
     assert "teapot" not in FAMILIES
-    # in the providers' order, each module's in its order of definition, whichever module was imported first
+    # in the providers' order (as the scenes package hands it down), each module's in its order of definition
     modules = [f.module for f in FAMILIES.values()]
-    assert modules == sorted(modules, key=PROVIDERS.index) and list(FAMILIES)[:6] == [
+    assert modules == sorted(modules, key=FAMILIES.providers.index) and list(FAMILIES)[:6] == [
         "glassware",
         "primitive",
         "pane",
@@ -56,6 +53,10 @@ def test_a_family_registers_beside_its_sampler_once_from_a_module_the_registry_n
         "mesh",
         "container",
     ]
+    with pytest.raises(ValueError, match="registered twice"):  # the other registries handed down likewise
+        from clearstereo.scenes.description.config import layout
+
+        layout("room")(teapot_rand)
     assert occluder_families() == ("container", "mug", "carton", "can")
 
 

@@ -13,7 +13,6 @@ from typing import ClassVar, Literal, Protocol
 import numpy as np
 
 from clearstereo.errors import UserError
-from clearstereo.registry import resolve
 from clearstereo.scenes.description.scene import Scene
 from clearstereo.scenes.geometry.mesh import TriangleMesh
 
@@ -172,11 +171,25 @@ class BlenderOptions:
     threads: int | None = _option(None, "Blender: fixed CPU thread count (default: all cores)")
 
 
-# name -> (options class, "module:class"); the module is imported only when the backend is built.
-BACKENDS: dict[str, tuple[type, str]] = {
-    "mitsuba": (MitsubaOptions, "clearstereo.render.backends.mitsuba:MitsubaBackend"),
-    "blender": (BlenderOptions, "clearstereo.render.backends.blender:BlenderBackend"),
+# name -> (options class, backend class): the options here (the CLI's flags and the config's fields need no
+# renderer), the class registered by its module (@backend; the render package imports it), so this module
+# names none of the modules that import it.
+BACKENDS: dict[str, tuple[type, type | None]] = {
+    "mitsuba": (MitsubaOptions, None),
+    "blender": (BlenderOptions, None),
 }
+
+
+def backend(name: str):
+    """Registers the decorated class as the backend `name` (whose options class BACKENDS holds)."""
+
+    def register(cls):
+        if name not in BACKENDS or BACKENDS[name][1] is not None:
+            raise ValueError(f"backend {name!r}: {'registered twice' if name in BACKENDS else 'no options class in BACKENDS'}")
+        BACKENDS[name] = (BACKENDS[name][0], cls)
+        return cls
+
+    return register
 
 
 def preset_defaults(preset: str | None, backend: str | None) -> dict:
@@ -235,4 +248,4 @@ def backend_options(name: str, **options):
 
 def make_backend(name: str, **options) -> Backend:
     opts = backend_options(name, **options)  # an unknown name or option is the user's error, said first
-    return resolve(BACKENDS[name][1])(opts)
+    return BACKENDS[name][1](opts)

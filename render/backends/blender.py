@@ -16,7 +16,7 @@ from clearstereo.bpymodule import BlenderMissing, bpy_module, quiet_stdout
 from clearstereo.fileio import read_exr
 from clearstereo.materials.spec import Material
 from clearstereo.materials.surface_maps import normal_image
-from clearstereo.render.backends import MEDIUM_MAX_DEPTH, BackendUnavailable, BlenderOptions, path_depth, view_seed
+from clearstereo.render.backends import MEDIUM_MAX_DEPTH, BackendUnavailable, BlenderOptions, backend, path_depth, view_seed
 from clearstereo.render.backends.blender_shaders import SHADERS, Tree, volume_shader
 from clearstereo.render.backends.blender_world import add_camera, add_light, add_world
 from clearstereo.scenes.description.scene import Scene
@@ -49,6 +49,7 @@ def _with_normals(mesh: TriangleMesh) -> TriangleMesh:
     return TriangleMesh(vertices=tri.reshape(-1, 3), faces=np.arange(3 * len(tri)).reshape(-1, 3), normals=np.repeat(n, 3, axis=0))
 
 
+@backend("blender")
 class BlenderBackend:
     name = "blender"
 

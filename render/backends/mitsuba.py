@@ -17,6 +17,7 @@ from clearstereo.render.backends import (
     MEDIUM_MAX_DEPTH,
     BackendUnavailable,
     MitsubaOptions,
+    backend,
     path_depth,
     require_square_pixels,
     spot_up,
@@ -95,6 +96,7 @@ def multijitter_keeps(spp: int) -> bool:
     return spp % math.isqrt(spp) == 0
 
 
+@backend("mitsuba")
 class MitsubaBackend:
     name = "mitsuba"
 

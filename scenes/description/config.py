@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Literal
 
@@ -397,15 +398,23 @@ class RoomConfig:
             raise ValueError("room.other_support_count: expected 0 <= lo <= hi")
 
 
-# Every layout, the sampler of a whole scene `(rng_cam, rng_obj, rng_light, cfg, builder) -> StereoRig`, named:
-# the samplers stand above the description (scenes.samplers.layouts.scene_rand calls them).
-LAYOUTS = {
-    "tabletop": "clearstereo.scenes.samplers.layouts:tabletop_rand",
-    "flying": "clearstereo.scenes.samplers.layouts:flying_rand",
-    "tiny": "clearstereo.scenes.samplers.layouts:tiny_rand",
-    "room": "clearstereo.scenes.samplers.room:room_rand",
-    "blend": "clearstereo.scenes.worlds.blendroom:blend_rand",
-}
+# Every layout by name; its sampler of a whole scene `(rng_cam, rng_obj, rng_light, cfg, builder) -> StereoRig`
+# stands above the description and registers itself here (@layout above it; the scenes package imports it), so
+# the description names no module above it.
+LAYOUTS = ("tabletop", "flying", "tiny", "room", "blend")
+LAYOUT_SAMPLERS: dict[str, Callable] = {}
+
+
+def layout(name: str) -> Callable:
+    """Registers the decorated function as the sampler of layout `name` (one of LAYOUTS)."""
+
+    def register(sampler: Callable) -> Callable:
+        if name not in LAYOUTS or name in LAYOUT_SAMPLERS:
+            raise ValueError(f"layout {name!r}: {'registered twice' if name in LAYOUTS else 'not one of ' + ', '.join(LAYOUTS)}")
+        LAYOUT_SAMPLERS[name] = sampler
+        return sampler
+
+    return register
 
 
 @dataclass

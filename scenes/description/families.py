@@ -4,30 +4,20 @@ the layouts, `check`, the CLI and the registry test read `FAMILIES`.
 
 A sampler is `(rng, *the ObjectConfig fields it reads) -> (kind, parts)`: the object's kind (its name in the
 scene) and its `Part`s, each with its family and material role. The registry belongs to the scene's
-description (the config checks its weights against it) and its samplers to the layers above, so it names the
-modules that register families (`PROVIDERS`, as a package names its entry points) and imports them when first
-read, never at import; then the modules of the `clearstereo.families` entry points of the user's own packages
-(clearstereo.plugins), whose families follow the built-in ones.
+description (the config checks its weights against it) and its samplers to the layers above, which register
+themselves: the scenes package imports them (clearstereo/scenes/__init__.py) and hands their order down
+(`FAMILIES.seal`), so no module here names one above it. On first read after that, the modules of the
+`clearstereo.families` entry points of the user's own packages (clearstereo.plugins) are imported, and their
+families follow the built-in ones.
 """
 
 from __future__ import annotations
 
-import importlib
 from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass
 
 from clearstereo import plugins
 from clearstereo.scenes.description.scene import Shape
-
-# The modules whose samplers are families, in the order FAMILIES lists them (a room draws its occluder by
-# index among them; within a module, the order of definition).
-PROVIDERS = (
-    "clearstereo.scenes.samplers.objects",
-    "clearstereo.scenes.samplers.vessels",
-    "clearstereo.scenes.samplers.everyday",
-    "clearstereo.scenes.samplers.shaped",
-    "clearstereo.scenes.worlds.assets",
-)
 
 
 @dataclass
@@ -53,7 +43,7 @@ class Part:
 class Family:
     name: str
     sample: Callable  # (rng, *the `reads` fields of cfg.objects) -> (kind, parts)
-    module: str  # where it is registered (one of PROVIDERS, or a plugin's module)
+    module: str  # where it is registered (a provider the scenes package imports, or a plugin's module)
     reads: tuple[str, ...] = ()  # the ObjectConfig fields the sampler takes after rng
     role: str | None = None  # a one-part family: its material role
     glass: bool = False  # rooms place it first, in the cluster the rig frames (objects.glass_count of them)
@@ -75,17 +65,19 @@ class Family:
 
 
 class _Registry(Mapping):
-    """name -> Family, complete on first read: importing PROVIDERS, then the plugins, registers them all."""
+    """name -> Family: the built-in ones once the scenes package has imported their modules and sealed the
+    registry with their order (`seal`), then, on first read, the plugins'."""
 
     def __init__(self):
         self._families: dict[str, Family] = {}
+        self.providers: tuple[str, ...] | None = None  # the modules that register built-in families, in order
         self._loaded = False
 
     def add(self, family: Family) -> None:
-        if family.module not in PROVIDERS and plugins.of_module(family.module) is None:
+        if self.providers is not None and family.module not in self.providers and plugins.of_module(family.module) is None:
             raise ValueError(
-                f"object family {family.name!r}: registered in {family.module}, which neither "
-                "clearstereo.scenes.description.families.PROVIDERS nor a package's clearstereo.families entry point "
+                f"object family {family.name!r}: registered in {family.module}, which neither the scenes package's "
+                "providers (clearstereo/scenes/__init__.py) nor a package's clearstereo.families entry point "
                 "names (declare the module as one in your package's pyproject.toml)"
             )
         if family.name in self._families:
@@ -93,24 +85,31 @@ class _Registry(Mapping):
             raise ValueError(f"object family {family.name!r} is registered twice (first in {first}, again in {family.module})")
         self._families[family.name] = family
 
+    def seal(self, providers: tuple[str, ...]) -> None:
+        """The built-in families are registered: `providers`, the modules that did, in the order FAMILIES lists
+        them (a room draws its occluder by index among them; within a module, the order of definition). A family
+        registered elsewhere would be missing from a process that does not import its module: refused."""
+        stray = sorted({f.module for f in self._families.values()} - set(providers))
+        if stray:
+            raise ValueError(f"object families registered in {', '.join(stray)}, which the scenes package does not name")
+        self.providers = tuple(providers)
+        self._families = dict(sorted(self._families.items(), key=lambda item: self.providers.index(item[1].module)))
+
     def _all(self) -> dict[str, Family]:
-        if not self._loaded:
+        if self.providers is not None and not self._loaded:
             self._loaded = True
-            for module in PROVIDERS:
-                importlib.import_module(module)
             found = plugins.plugins("clearstereo.families")
             for p in found:
                 p.load()
-            # the built-in order first (whichever was imported first), then the plugins': a room's draws by index
-            # among the built-in families are the same with plugins installed
+            # the built-in order first, then the plugins': a room's draws by index among the built-in families
+            # are the same with plugins installed
             self._families = dict(sorted(self._families.items(), key=lambda item: self.rank(item[1].module, found)))
         return self._families
 
-    @staticmethod
-    def rank(module: str, found) -> int:
-        if module in PROVIDERS:
-            return PROVIDERS.index(module)
-        return len(PROVIDERS) + found.index(plugins.of_module(module))
+    def rank(self, module: str, found) -> int:
+        if module in self.providers:
+            return self.providers.index(module)
+        return len(self.providers) + found.index(plugins.of_module(module))
 
     def plugin(self, name: str) -> plugins.Plugin | None:
         """The plugin that registered family `name`; None for a built-in one."""

@@ -7,7 +7,6 @@ from pathlib import Path
 
 import numpy as np
 
-from clearstereo.registry import resolve
 from clearstereo.scenes.geometry.loft import loft
 from clearstereo.scenes.geometry.mesh import TriangleMesh, box, cylinder, drop_degenerate, orient_outward, quad, revolve, sphere, torus
 from clearstereo.scenes.geometry.outline import extrude, sweep
@@ -37,8 +36,8 @@ def load_mesh_file(path: str, size: float = 1.0) -> TriangleMesh:
     return drop_degenerate(mesh)
 
 
-# A kind read from the user's files is built by the module that reads those files, named here and imported
-# when a scene has such a shape: the description of a scene does not import the worlds it may describe.
+# A kind read from the user's files (gltf, blend) is built by the module that reads those files, which registers
+# its builder here (@shape_builder; the scenes package imports it): geometry imports no world it may describe.
 BUILDERS = {
     "revolve": revolve,
     "loft": loft,
@@ -50,9 +49,19 @@ BUILDERS = {
     "extrude": extrude,
     "sweep": sweep,
     "file": load_mesh_file,
-    "gltf": "clearstereo.scenes.worlds.assets:load_gltf_part",  # one material's part of a glTF asset
-    "blend": "clearstereo.scenes.worlds.blendfile:load_blend_part",  # one material's triangles of a .blend world
 }
+
+
+def shape_builder(kind: str):
+    """Registers the decorated `(**params) -> TriangleMesh` as the builder of shape kind `kind`."""
+
+    def register(fn):
+        if kind in BUILDERS:
+            raise ValueError(f"shape kind {kind!r} is registered twice")
+        BUILDERS[kind] = fn
+        return fn
+
+    return register
 
 
 def build_mesh(kind: str, params: dict, where: str = "shape") -> TriangleMesh:
@@ -61,7 +70,7 @@ def build_mesh(kind: str, params: dict, where: str = "shape") -> TriangleMesh:
 
     if kind not in BUILDERS:
         raise ValueError(f"{where}.kind: unknown shape {kind!r} (expected one of: {', '.join(BUILDERS)})")
-    fn = resolve(BUILDERS[kind])
+    fn = BUILDERS[kind]
     allowed = inspect.signature(fn).parameters
     for name in params:
         if name not in allowed:

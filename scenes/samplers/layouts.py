@@ -1,4 +1,4 @@
-"""Seeded scene layouts (named in `scenes.description.config.LAYOUTS`): tabletop (ClearGrasp/TranScene-like), flying (FlyingThings-like),
+"""Seeded scene layouts (each registered under its name in `scenes.description.config.LAYOUTS`): tabletop (ClearGrasp/TranScene-like), flying (FlyingThings-like),
 tiny, room (`scenes.samplers.room`) and blend (a user's .blend, `scenes.worlds.blendroom`), and the scene builder they share.
 
 A sample's randomness comes from one SeedSequence of (dataset seed, sample index); each stream (camera,
@@ -13,8 +13,7 @@ import numpy as np
 from clearstereo import seeds
 from clearstereo.fileio import user_folder_files
 from clearstereo.materials.library import load_library
-from clearstereo.registry import resolve
-from clearstereo.scenes.description.config import LAYOUTS, SceneConfig, SensorConfig
+from clearstereo.scenes.description.config import LAYOUT_SAMPLERS, SceneConfig, SensorConfig, layout
 from clearstereo.scenes.description.families import FAMILIES
 from clearstereo.scenes.description.presets import SENSOR_PROFILES
 from clearstereo.scenes.description.scene import (
@@ -76,6 +75,7 @@ def _area_lights(
         b.emitter(f"light{k}", m, size, radiance, colour_temperature(rng, cfg)[0])
 
 
+@layout("tabletop")
 def tabletop_rand(rng_cam, rng_obj, rng_light, cfg: SceneConfig, b: Builder) -> StereoRig:
     cam = cfg.camera
     target = np.array([0.0, 0.0, 0.05])
@@ -99,6 +99,7 @@ def tabletop_rand(rng_cam, rng_obj, rng_light, cfg: SceneConfig, b: Builder) -> 
     return rig
 
 
+@layout("flying")
 def flying_rand(rng_cam, rng_obj, rng_light, cfg: SceneConfig, b: Builder, depth=(1.5, 7.0), backdrop=(9.0, 14.0)) -> StereoRig:
     eye = np.array([0.0, 0.0, 1.5])
     target = eye + np.array([rng_cam.uniform(-0.15, 0.15), 1.0, rng_cam.uniform(-0.1, 0.1)])
@@ -132,6 +133,7 @@ def flying_rand(rng_cam, rng_obj, rng_light, cfg: SceneConfig, b: Builder, depth
     return rig
 
 
+@layout("tiny")
 def tiny_rand(rng_cam, rng_obj, rng_light, cfg: SceneConfig, b: Builder) -> StereoRig:
     return flying_rand(rng_cam, rng_obj, rng_light, cfg, b, depth=(1.0, 2.5), backdrop=(3.0, 4.0))
 
@@ -184,7 +186,7 @@ def scene_rand(seed: np.random.SeedSequence, cfg: SceneConfig, library: dict[str
     library = load_library(cfg.materials.library) if library is None else library
     rng_cam, rng_obj, rng_mat, rng_light = (seeds.rng(seed, k) for k in (seeds.CAMERA, seeds.OBJECTS, seeds.MATERIALS, seeds.LIGHTS))
     b = Builder(cfg, library, rng_mat)
-    rig = resolve(LAYOUTS[cfg.layout])(rng_cam, rng_obj, rng_light, cfg, b)
+    rig = LAYOUT_SAMPLERS[cfg.layout](rng_cam, rng_obj, rng_light, cfg, b)
     env = b.environment or _environment(rng_light, cfg)
     camera = _camera_processing(seed, cfg)
     if camera is not None:

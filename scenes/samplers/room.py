@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from clearstereo.scenes.description.config import layout
 from clearstereo.scenes.description.families import early_families, glass_families, occluder_families
 from clearstereo.scenes.description.scene import StereoRig, look_at, to_matrix
 from clearstereo.scenes.samplers.lights import add_sun, lamp_rand
@@ -172,6 +173,7 @@ def _light(rng, cfg, b, main: Support, shell: Shell) -> None:
         add_sun(rng, cfg, b, towards=np.array([0.0, 1.0]))  # the window's outside
 
 
+@layout("room")
 def room_rand(rng_cam, rng_obj, rng_light, cfg, b) -> StereoRig:
     shell = shell_rand(rng_obj, cfg, b)
     supports = shell.supports

@@ -5,12 +5,22 @@ from __future__ import annotations
 import difflib
 
 from clearstereo.fileio import user_folder_files
-from clearstereo.registry import resolve
 from clearstereo.scenes.description.config import SceneConfig
 from clearstereo.scenes.description.families import FAMILIES
 from clearstereo.scenes.samplers.builder import IMAGE_SUFFIXES
 
 ENV_SUFFIXES = (".exr", ".hdr")
+WORLD_CHECKS: dict = {}  # layout -> (cfg, library) -> None: a world's own checks, registered where it is read
+
+
+def world_check(layout: str):
+    """Registers the decorated `(cfg, library) -> None` as layout `layout`'s world check (raises SchemaError)."""
+
+    def register(check):
+        WORLD_CHECKS[layout] = check
+        return check
+
+    return register
 
 
 def validate(cfg: SceneConfig, library: dict[str, dict]) -> None:
@@ -60,5 +70,5 @@ def validate(cfg: SceneConfig, library: dict[str, dict]) -> None:
             except ValueError as e:
                 detail = str(e).removeprefix(f"objects.{folder}: ").removeprefix("path: ")
                 raise SchemaError(f"scene.objects.{folder}: {detail}") from None
-    if cfg.layout == "blend":  # the world's own checks (named: the worlds stand above this module)
-        resolve("clearstereo.scenes.worlds.blendroom:check_world")(cfg, library)
+    if cfg.layout in WORLD_CHECKS:  # the world's own checks (registered by the worlds, which stand above)
+        WORLD_CHECKS[cfg.layout](cfg, library)

@@ -21,6 +21,7 @@ from clearstereo.materials.pbr import gltf_material, uv_transform
 from clearstereo.scenes.description.families import Part, family
 from clearstereo.scenes.description.scene import Shape
 from clearstereo.scenes.geometry.mesh import TriangleMesh, concat_meshes
+from clearstereo.scenes.geometry.shapes import shape_builder
 
 log = logging.getLogger("clearstereo.scenes")
 
@@ -64,6 +65,7 @@ def material_groups(path: str | Path) -> dict[int, TriangleMesh]:
         raise GltfError(f"{path}: malformed glTF ({type(e).__name__}: {e})") from None
 
 
+@shape_builder("gltf")  # one material's part of a glTF asset
 def load_gltf_part(path: str, material: int, scale: float = 1.0) -> TriangleMesh:
     """The shape builder of an asset part: the triangles of glTF material `material`, scaled by `scale`."""
     groups = material_groups(path)

@@ -26,6 +26,7 @@ import numpy as np
 from clearstereo.bpymodule import bpy_module, quiet_stdout
 from clearstereo.fileio import atomic_write
 from clearstereo.scenes.geometry.mesh import TriangleMesh, concat_meshes
+from clearstereo.scenes.geometry.shapes import shape_builder
 from clearstereo.scenes.worlds.blenddata import camera_record, light_record, node_tree, sequence_image
 
 NO_MATERIAL = "(none)"  # triangles without a material: Cycles shades them a plain grey diffuse
@@ -211,6 +212,7 @@ def read_blend(path: str | Path) -> BlendWorld:
         raise BlendError(f"{path}: cannot read it ({e.strerror})") from None
 
 
+@shape_builder("blend")  # one material's triangles of a .blend world
 def load_blend_part(path: str, material: str, uv_transform: list | None = None) -> TriangleMesh:
     """The shape builder of a world part: the file's triangles of one material, in world space (metres), with
     its UVs moved by `uv_transform` (2x3 affine: the Mapping node its images are read through)."""

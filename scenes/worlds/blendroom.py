@@ -13,9 +13,11 @@ from __future__ import annotations
 import numpy as np
 
 from clearstereo.materials.blendmat import EXACT, Unclassified, blend_material
+from clearstereo.scenes.description.config import layout
 from clearstereo.scenes.description.families import glass_families
 from clearstereo.scenes.description.scene import Environment, Light, Shape, StereoRig, to_matrix, trs
 from clearstereo.scenes.samplers.placement import place_objects
+from clearstereo.scenes.samplers.validate import world_check
 from clearstereo.scenes.worlds.blendfile import BlendWorld, read_blend
 from clearstereo.scenes.worlds.worldgeometry import MIN_ROOM, disc_points, find_supports, support_proposer, table_side_rig, world_geometry
 from clearstereo.schema import SchemaError
@@ -201,6 +203,7 @@ def _cluster_and_rig(rng_cam, rng_obj, cfg, geo, supports):
     )
 
 
+@layout("blend")
 def blend_rand(rng_cam, rng_obj, rng_light, cfg, b) -> StereoRig:
     """Glass first (in the cluster the rig frames, or where the file's camera sees a support), then everything
     else the families weight where the left camera sees a support."""
@@ -242,6 +245,7 @@ def blend_rand(rng_cam, rng_obj, rng_light, cfg, b) -> StereoRig:
     return rig
 
 
+@world_check("blend")
 def check_world(cfg, library: dict[str, dict]) -> None:
     """The .blend reads, has triangles, every material is classified and every override names a known kind or
     template (SchemaError naming the file, material or field)."""

@@ -11,7 +11,6 @@ from conftest import facing_camera, loft_scene, make_scene, rig
 from clearstereo.dataset.check import _interior
 from clearstereo.groundtruth.compute import compute_ground_truth
 from clearstereo.materials.spec import MATERIAL_KINDS
-from clearstereo.registry import resolve
 from clearstereo.render.backends import BACKENDS, make_backend, preset_defaults, resolved
 from clearstereo.scenes.description.scene import Shape, trs
 
@@ -32,8 +31,8 @@ def cross_check_scene():
 
 @pytest.mark.parametrize("name", sorted(BACKENDS))
 def test_a_handler_for_every_material_kind_and_the_preset_defaults(name):
-    options, ref = BACKENDS[name]
-    assert set(resolve(ref).kinds()) == set(MATERIAL_KINDS)
+    options, cls = BACKENDS[name]
+    assert set(cls.kinds()) == set(MATERIAL_KINDS)
     fields = {f.name for f in dataclasses.fields(options)}
     assert all(set(d) <= fields for d in options.PRESET_DEFAULTS.values())
     for preset in PRESETS_WITH_DEFAULTS:  # a preset that brings defaults to one backend brings them to all
