@@ -464,11 +464,6 @@ def survey(
     return out
 
 
-def check_dataset(root: Path, workers: int = 1, shard: tuple[int, int] = (0, 1)) -> dict[str, list[str]]:
-    """{sample name: problems} for every bad sample, plus dataset-level problems under 'manifest.json'."""
-    return survey(root, workers, shard).bad
-
-
 def _worlds(manifest: dict | None) -> dict[str, set[str]]:
     """{file name: the hashes its samples may have}: the user's .blend when the dataset was started and the
     dataset's own copy of it (which a moved dataset renders from)."""
@@ -493,13 +488,6 @@ def _renderer_key(meta: dict) -> str | None:
     if not isinstance(r, dict):
         return None
     return " ".join(str(r.get(k)) for k in ("backend", *pinned_options(r.get("backend"))) if r.get(k) is not None)
-
-
-def renderer_mix(root: Path) -> dict[str, int]:
-    """{backend and the options it pins: sample count}: more than one entry means the images were made differently."""
-    counts = collections.Counter(_renderer_key(_json_or_empty(f / "meta.json")) for f in sample_format.sample_folders(root))
-    counts.pop(None, None)
-    return dict(counts)
 
 
 def room_records(scene: dict) -> dict:

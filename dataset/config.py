@@ -10,7 +10,7 @@ from typing import Literal
 from clearstereo.errors import UserError
 from clearstereo.render.backends import BACKENDS, option_fields, option_type, pinned_options, preset_defaults, resolved
 from clearstereo.sample_format import OPTIONAL_LABELS, STORAGES
-from clearstereo.scenes.description.config import MaterialConfig, SceneConfig
+from clearstereo.scenes.description.config import USER_FILES, MaterialConfig, SceneConfig, user_folders
 from clearstereo.scenes.description.presets import PRESETS, preset
 from clearstereo.schema import SchemaError, layered_config, read_mapping, resolve_path, to_dict
 
@@ -131,16 +131,12 @@ def _resolve_file_paths(data: dict, base: Path) -> None:
     scene = data.get("scene")
     if not isinstance(scene, dict):
         return
-    objects, materials, lights, world = (scene.get(k) for k in ("objects", "materials", "lights", "world"))
-    for section, key in (
-        (objects, "mesh_dir"),
-        (objects, "asset_dir"),
-        (materials, "texture_dir"),
-        (lights, "environment_dir"),
-        (world, "blend"),
-    ):
+    for field_name in (*user_folders(), *USER_FILES):
+        group, key = field_name.split(".")
+        section = scene.get(group)
         if isinstance(section, dict) and isinstance(section.get(key), str):
             section[key] = resolve_path(section[key], base)
+    materials = scene.get("materials")
     if isinstance(materials, dict) and isinstance(materials.get("library"), list):
         materials["library"] = [resolve_path(p, base) if isinstance(p, str) else p for p in materials["library"]]
 

@@ -11,16 +11,13 @@ from pathlib import Path
 from clearstereo.dataset.config import DatasetConfig, DatasetError
 from clearstereo.dataset.sample import ASSETS
 from clearstereo.fileio import atomic_write, file_sha256
+from clearstereo.scenes.description.config import USER_FILES, user_folders
 
 log = logging.getLogger("clearstereo.render")
 
 
-USER_FOLDERS = ("materials.texture_dir", "lights.environment_dir", "objects.mesh_dir", "objects.asset_dir")  # scene fields naming a folder
-USER_FILES = ("world.blend",)  # scene fields naming a file
-
-
-def _folder_fields(cfg: DatasetConfig, fields=USER_FOLDERS):
-    for field_name in fields:
+def _folder_fields(cfg: DatasetConfig, fields=None):
+    for field_name in user_folders() if fields is None else fields:
         group, name = field_name.split(".")
         yield field_name, getattr(cfg.scene, group), name
 

@@ -283,9 +283,8 @@ class Study:
             return probe_errors(model, root, device, model.iterations.valid, families)
 
     def evaluate_run(self, run: Run) -> None:
-        import torch
 
-        from clearstereo.training.evaluation.evalset import EvalSet
+        from clearstereo.training.evaluation.evalset import EvalSet, evaluate_sets
         from clearstereo.training.evaluation.tables import write_results
         from clearstereo.training.mix import parse_spec
 
@@ -294,15 +293,10 @@ class Study:
             return
         model, device = self.eval_model(run.checkpoint())
         t0 = time.perf_counter()
-        results = []
-        with torch.no_grad():
-            for text in self.cfg.evaluate:
-                es = EvalSet(
-                    parse_spec(self.resolve(text), "evaluate", weighted=False), resolution=self.cfg.resolution, limit=self.cfg.limit
-                )
-                es.iters = model.iterations.valid
-                r = es.run(model, device, progress=self.progress)
-                results.append({**r, "set": text})
+        specs = [parse_spec(self.resolve(text), "evaluate", weighted=False) for text in self.cfg.evaluate]
+        sets = [EvalSet(spec, resolution=self.cfg.resolution, limit=self.cfg.limit) for spec in specs]
+        found = evaluate_sets(model, sets, device, model.iterations.valid, progress=self.progress)
+        results = [{**r, "set": text} for r, text in zip(found, self.cfg.evaluate)]
         log.info("evaluate %s: %d sets in %.0f s", run.name, len(results), time.perf_counter() - t0)
         path.parent.mkdir(parents=True, exist_ok=True)
         sets = {text: self.data_root(split_spec(text)[1]) for text in self.cfg.evaluate}

@@ -13,8 +13,9 @@ from conftest import ROOT, train_cli
 SUBPACKAGES = ("scenes", "materials", "groundtruth", "render", "dataset", "training", "model", "study")
 # clearstereo.<key> must not import clearstereo.<value>. The layers, bottom up: scenes -> materials -> groundtruth
 # (labels from geometry) and render (the renderer: backends, camera) -> dataset (the pipeline that writes the
-# files: config, shards, manifest, workers, sample writer, check, preview, stats) -> files on disk -> training
-# <-> model; a study drives them all from above, and nothing imports it.
+# files: config, shards, manifest, workers, sample writer, check, preview, stats) -> files on disk -> training,
+# which drives the model (model imports nothing of training); a study drives them all from above, and nothing
+# imports it. Names in strings count as imports (named_modules).
 FORBIDDEN = {
     "scenes": {"groundtruth", "render", "dataset", "model", "training", "study"},
     "materials": {"groundtruth", "render", "dataset", "model", "training", "study"},

@@ -55,7 +55,7 @@ def cmd_evaluate(args) -> int:
     require_torch()
     from clearstereo.fileio import check_writable_dir, check_writable_file
     from clearstereo.model.runtime import load_for_inference
-    from clearstereo.training.evaluation.evalset import EvalSet
+    from clearstereo.training.evaluation.evalset import EvalSet, evaluate_sets
     from clearstereo.training.evaluation.tables import markdown_table, write_results
     from clearstereo.training.mix import parse_spec
 
@@ -73,10 +73,7 @@ def cmd_evaluate(args) -> int:
     for es in sets:
         es.open()  # every dataset is checked before the model is loaded
     model, iters, device = load_for_inference(args)
-    results = []
-    for es in sets:
-        es.iters = iters
-        results.append(es.run(model, device, progress=not args.quiet))
+    results = evaluate_sets(model, sets, device, iters, progress=not args.quiet)
     print(markdown_table(results))
     if args.out:
         write_results(results, args.out, {f"{spec.kind}={spec.root}": spec.root for spec in specs})

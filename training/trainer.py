@@ -299,15 +299,16 @@ class _Validator:
     def __init__(self, cfg: TrainConfig, device: torch.device):
         from clearstereo.training.evaluation.evalset import EvalSet
 
-        self.sets = [EvalSet(parse_spec(s, "--val", weighted=False), iters=cfg.valid_iters, limit=cfg.val_samples) for s in cfg.val]
+        self.sets = [EvalSet(parse_spec(s, "--val", weighted=False), limit=cfg.val_samples) for s in cfg.val]
+        self.iters = cfg.valid_iters
         self.device = device
 
-    @torch.no_grad()
     def __call__(self, model: StereoModel) -> dict:
-        model.eval()
+        from clearstereo.training.evaluation.evalset import evaluate_sets
+
         out = {}
-        for s in self.sets:
-            summary = s.run(model, self.device)["summary"]
+        for s, result in zip(self.sets, evaluate_sets(model, self.sets, self.device, self.iters)):
+            summary = result["summary"]
             all_key = next(iter(summary))
             for k, v in summary[all_key].items():
                 if k != "images" and not math.isnan(v):

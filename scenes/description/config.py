@@ -398,6 +398,17 @@ class RoomConfig:
             raise ValueError("room.other_support_count: expected 0 <= lo <= hi")
 
 
+# The scene fields that name a user's folder or file (mirrored into a dataset, resolved against the folder of
+# the config file that names them): the textures' and environment maps' folders, every family's `folder`
+# (objects.<folder>, from the registry: a new folder family is mirrored and resolved as these are) and the world.
+OTHER_USER_FOLDERS = ("materials.texture_dir", "lights.environment_dir")
+USER_FILES = ("world.blend",)
+
+
+def user_folders() -> tuple[str, ...]:
+    return OTHER_USER_FOLDERS + tuple(dict.fromkeys(f"objects.{f.folder}" for f in FAMILIES.values() if f.folder))
+
+
 # Every layout by name; its sampler of a whole scene `(rng_cam, rng_obj, rng_light, cfg, builder) -> StereoRig`
 # stands above the description and registers itself here (@layout above it; the scenes package imports it), so
 # the description names no module above it.

@@ -107,6 +107,20 @@ class EvalSet:
 ERROR_MAP_MAX_PX = 8.0  # error maps saturate here (bad-x thresholds are 1-8 px)
 
 
+def evaluate_sets(model, sets: list[EvalSet], device, iters: int, progress: bool = False) -> list[dict]:
+    """The model on every set at `iters` iterations, in eval mode and without gradients: each set's results
+    (EvalSet.run). The one loop of `evaluate`, a study's evaluations and training's validation."""
+    import torch
+
+    model.eval()
+    out = []
+    with torch.no_grad():
+        for es in sets:
+            es.iters = iters
+            out.append(es.run(model, device, progress=progress))
+    return out
+
+
 def save_maps(stem: Path, pred: np.ndarray, gt: np.ndarray, valid: np.ndarray) -> None:
     """STEM_disp.png (the prediction, coloured over the ground truth's range) and STEM_error.png (|error|,
     0 to 8 px, black where there is no ground truth), each with a colour bar below that states its range."""
