@@ -1,4 +1,4 @@
-"""The README's measured tables, made from the result files kept in the repository (bench/results/).
+"""The measured tables of the README and docs/, made from the result files kept in the repository (bench/results/).
 
   python bench/tables.py            rewrite every generated table in README.md and docs/*.md from its file
   python bench/tables.py --check    exit 1 naming each table that differs from what its file gives, each kept

@@ -221,7 +221,7 @@ def _render_parser(sub, formatter) -> None:
 
     r = sub.add_parser("render", formatter_class=formatter, help="generate a dataset of rendered stereo pairs with exact ground truth")
     r.add_argument("--preset", help=f"{' | '.join(PRESETS)} (default: the config's, else tabletop)")
-    r.add_argument("--config", help="YAML/TOML/JSON dataset config (see README; default: none, the preset alone)")
+    r.add_argument("--config", help="YAML/TOML/JSON dataset config (see docs/scenes.md; default: none, the preset alone)")
     r.add_argument("--out", required=True, help="output dataset folder")
     r.add_argument("--num-scenes", type=int, help="number of samples (default: the config's)")
     r.add_argument("--seed", type=int, help="dataset seed (default: the config's)")

@@ -16,7 +16,7 @@ def require_torch() -> None:
         import torch  # noqa: F401
     except ImportError as e:
         raise UserError(
-            f"PyTorch is not installed ({e}): pip install torch (the CPU build or a CUDA build, see the README), "
+            f"PyTorch is not installed ({e}): pip install torch (the CPU build or a CUDA build, see docs/model.md), "
             "then pip install -e '.[train]'"
         ) from None
 

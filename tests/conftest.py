@@ -16,6 +16,14 @@ from clearstereo.materials.spec import Material
 from clearstereo.scenes.description.scene import Environment, Scene, SceneObject, StereoRig, trs
 
 ROOT = Path(__file__).resolve().parents[1]
+DOC_PAGES = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]  # the front door, then docs/
+
+
+def docs_text() -> str:
+    """Every documentation page's text, the README first."""
+    return "\n".join(p.read_text() for p in DOC_PAGES)
+
+
 REF = ROOT / "tests" / "reference" / "fused-model"  # official outputs, copied from shared/ (see its README)
 
 

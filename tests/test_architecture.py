@@ -358,7 +358,7 @@ def test_the_readme_layout_table_lists_every_module_and_no_other():
     a module added, removed or renamed without the table fails here."""
     import re
 
-    text = (ROOT / "README.md").read_text()
+    text = (ROOT / "docs" / "contributing.md").read_text()
     table = text[text.index("| folder | package | modules |") : text.index("Plus `configs/`")]
     rows = [r for r in table.splitlines() if r.startswith("| `")]
     assert [re.match(r"\| `([^`]+)/`", r).group(1) for r in rows] == list(SOURCE_DIRS)

@@ -183,7 +183,7 @@ def _model_for(cfg: TrainConfig, env: _Dist, resume: bool) -> tuple[StereoModel,
     if cfg.model.fused and not cfg.init and not cfg.mono_weights and not resume:
         log.warning(
             "the DepthAnything V2 encoder starts from random weights: give --init (an official checkpoint) or "
-            "--mono-weights depth_anything_v2_%s.pth (see README) to start from the released ones",
+            "--mono-weights depth_anything_v2_%s.pth (see docs/model.md) to start from the released ones",
             cfg.model.mono_encoder,
         )
     names = set(trainable_parameters(model, cfg.stage, cfg.train_mono))

@@ -115,7 +115,7 @@ class MitsubaOptions:
     # more noise (bench/render_bench.py --preset room --rr-depth 5 2). Rooms (ours and a user's .blend) are
     # denoised where the denoiser is installed (the `denoise` extra). With lights picked by contribution
     # (mitsuba_lights) and stratified samples (a 2 x 4 grid), 8 denoised spp are as clean as the 16 of before on
-    # glass, metal and matte pixels, and as consistent between the views (README, "Speed").
+    # glass, metal and matte pixels, and as consistent between the views (docs/speed.md).
     PRESET_DEFAULTS: ClassVar[dict] = {
         "room": {"spp": 8, "rr_depth": 2, "denoise": "if installed"},
         "blend": {"spp": 16, "rr_depth": 2, "denoise": "if installed"},
@@ -134,7 +134,7 @@ class MitsubaOptions:
     # settings for both views (as Cycles' --denoise).
     denoise: bool = False
     # Samples per pixel of the denoiser's guide pass (albedo and normals): 4, a quarter of the 16 it was; with
-    # it, the room's defaults denoise as cleanly as before (README, "Speed").
+    # it, the room's defaults denoise as cleanly as before (docs/speed.md).
     guide_spp: int = _option(4, "Mitsuba: samples per pixel of the denoiser's albedo/normal guides (default 4)")
     # Which light a light sample goes to: in proportion to what each contributes where the camera looks
     # (render.backends.mitsuba_lights; the same expected image, less noise where one light dominates), or
@@ -158,7 +158,7 @@ class MitsubaOptions:
 class BlenderOptions:
     PINNED: ClassVar[tuple[str, ...]] = ("device",)
     DRAWS_BLEND_ITSELF: ClassVar[bool] = True  # Cycles renders the file's own materials, lights and world
-    # Rooms denoised with Cycles' own OIDN: 16 spp denoised is cleaner than 64 raw (README, "Clean images") at a
+    # Rooms denoised with Cycles' own OIDN: 16 spp denoised is cleaner than 64 raw (docs/speed.md, "Clean images") at a
     # quarter of the time.
     PRESET_DEFAULTS: ClassVar[dict] = {"room": {"spp": 16, "denoise": True}, "blend": {"spp": 16, "denoise": True}}
     DENOISER: ClassVar[str | None] = None  # built into Cycles

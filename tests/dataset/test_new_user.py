@@ -7,7 +7,7 @@ import shutil
 
 import numpy as np
 import pytest
-from conftest import ROOT, moved_and_repaired, run_cli, small_model, train_args
+from conftest import DOC_PAGES, ROOT, docs_text, moved_and_repaired, run_cli, small_model, train_args
 from PIL import Image
 
 TINY = ["--preset", "tiny", "--spp", "2"]
@@ -146,25 +146,36 @@ def test_help_shows_the_value_used_never_none_and_never_twice():
                 assert "default" in formatted, (name, action.option_strings, h)
 
 
-def test_every_flag_the_readme_and_messages_name_exists():
-    """`clearstereo SUB ... --flag` in the README's commands, `python bench/X.py ... --flag`, and every --flag a
-    message of the package names, exist in the parser they belong to."""
+@pytest.mark.parametrize("page", [p.relative_to(ROOT).as_posix() for p in DOC_PAGES])
+def test_every_command_and_flag_a_page_names_exists(page):
+    """`clearstereo SUB ... --flag` in a page's commands (the README and each of docs/), `python bench/X.py ...
+    --flag`, and every --flag its prose names exist in the parser they belong to; every page names some."""
+    _check_flags((ROOT / page).read_text(), least=0 if page == "docs/contributing.md" else 3)
+
+
+def test_every_flag_the_messages_name_exists():
+    """Every --flag a message of the package names exists in the parser it belongs to."""
+    _check_flags("", least=0)
+
+
+def _check_flags(readme: str, least: int) -> None:
     import subprocess
     import sys
 
     top, subs = _parser_flags()
     known = {name: set(sp._option_string_actions) | set(top._option_string_actions) for name, sp in subs.items()}
     every = set().union(*known.values())
-    readme = (ROOT / "README.md").read_text()
     checked = 0
-    for block in re.findall(r"```bash\n(.*?)```", readme, re.S):
-        for command in block.replace("\\\n", " ").splitlines():
-            for m in re.finditer(r"clearstereo (\w[\w-]*)(.*?)(?=&&|\||$|#)", command):
-                sub, rest = m.group(1), m.group(2)
-                if sub in known:
-                    for flag in re.findall(r"(?<![\w-])--[a-z][a-z0-9-]*", rest):
-                        assert flag in known[sub], (sub, flag, command)
-                        checked += 1
+    commands = [c for b in re.findall(r"```bash\n(.*?)```", readme, re.S) for c in b.replace("\\\n", " ").splitlines()]
+    commands += [c.replace("\n", " ") for c in re.findall(r"`(clearstereo [^`]*)`", readme)]  # in the prose
+    for command in commands:
+        for m in re.finditer(r"clearstereo (\w[\w-]*)(.*?)(?=&&|\||$|#)", command):
+            sub, rest = m.group(1), m.group(2)
+            assert sub in known or sub.isupper(), f"`clearstereo {sub}` is no subcommand: {command}"  # SUB: a placeholder
+            if sub in known:
+                for flag in re.findall(r"(?<![\w-])--[a-z][a-z0-9-]*", rest):
+                    assert flag in known[sub], (sub, flag, command)
+                    checked += 1
     benches = {}
     for m in re.finditer(r"python bench/(\w+)\.py([^`\n]*)", readme):
         script, rest = m.group(1), m.group(2)
@@ -178,7 +189,10 @@ def test_every_flag_the_readme_and_messages_name_exists():
     external = {"--array", "--nproc_per_node", "--index-url", "--cpus-per-task", "--time"}  # sbatch, torchrun, pip
     for flag in re.findall(r"`(--[a-z][a-z0-9_-]*)", readme):  # flags named in the prose
         assert flag in every or flag in external or any(flag in b for b in benches.values()), flag
-    assert checked > 40
+        checked += 1
+    assert checked >= least, checked
+    if readme:
+        return
     for folder in ("clearstereo", "scenes", "materials", "groundtruth", "render", "training", "model"):
         for path in (ROOT / folder).rglob("*.py"):
             for literal in _message_strings(path):
@@ -423,7 +437,7 @@ def test_the_readme_shows_the_folder_each_reader_expects():
     """Issue 30: the Booster layout was only in an error message."""
     from clearstereo.training.readers import READERS
 
-    readme = (ROOT / "README.md").read_text()
+    readme = docs_text()
     for kind, reader in READERS.items():
         assert f"| `{kind}` | `{reader.layout}` |" in readme, kind
 
@@ -434,3 +448,21 @@ def test_colour_maps_draw_missing_values_black():
 
     img = colourise(np.array([[np.nan, np.inf, -1.0, 0.0, 2.0, 9.0]]), 1.0, 8.0)
     assert (img[0, :4] == 0).all() and img[0, 4].any() and img[0, 5].any() and img.dtype == np.uint8
+
+
+def test_the_readme_is_a_front_door_and_every_page_it_links_is_there():
+    """The README: the pitch, the two commands first, what a dataset holds, the commands, a paragraph each for the
+    model and studies, and a link to every page of docs/; each link of every page leads to a file that is there;
+    figures say what hardware they came from, not "this machine"."""
+    readme = (ROOT / "README.md").read_text()
+    assert len(readme.splitlines()) < 150
+    blocks = re.findall(r"```bash\n(.*?)```", readme, re.S)
+    assert "clearstereo render --preset room" in blocks[0] and "clearstereo preview" in blocks[0] and blocks[1].strip() == "bash .ci/run"
+    linked = set(re.findall(r"\]\((docs/[\w-]+\.md)\)", readme))
+    assert linked == {p.relative_to(ROOT).as_posix() for p in (ROOT / "docs").glob("*.md")}
+    for page in DOC_PAGES:
+        for target in re.findall(r"\]\(([^)#\s]+)\)", page.read_text()):
+            if "://" not in target:
+                assert (page.parent / target).exists(), (page.name, target)
+    for phrase in ("this 2-core", "this machine", "this CPU", "here)"):
+        assert phrase not in readme, phrase

@@ -1,4 +1,4 @@
-"""A user's own package adds a family, a material template and a reader through entry points: the README's
+"""A user's own package adds a family, a material template and a reader through entry points: docs/plugins.md's
 package, file for file, installed with pip (a real pyproject.toml, built by setuptools) into a folder each
 command's process finds on its path, and every command run on it; broken plugins are one line, exit 2."""
 
@@ -20,8 +20,8 @@ KITCHEN += ["--set", "scene.materials.clutter={jade_glaze: 1, ceramic: 1}", *SIZ
 
 
 def readme_package() -> dict[str, str]:
-    """The plugin package's files as the README shows them (<!-- plugin: PATH --> above each block)."""
-    text = (ROOT / "README.md").read_text()
+    """The plugin package's files as docs/plugins.md shows them (<!-- plugin: PATH --> above each block)."""
+    text = (ROOT / "docs" / "plugins.md").read_text()
     return dict(re.findall(r"<!-- plugin: (\S+) -->\n```\w*\n(.*?)```", text, re.S))
 
 

@@ -6,7 +6,7 @@ import importlib.util
 import json
 import shutil
 
-from conftest import ROOT
+from conftest import ROOT, docs_text
 
 from clearstereo.provenance import provenance
 from clearstereo.study.config import load_study
@@ -20,13 +20,12 @@ spec.loader.exec_module(tables)
 
 def test_every_table_in_the_docs_is_what_its_kept_file_gives():
     assert [p for path in tables.docs() for p in tables.problems(path)] == []
-    text = (ROOT / "README.md").read_text()
-    assert text.count("<!-- table ") >= 4  # the studies' and the benches' tables are generated, not typed
+    assert docs_text().count("<!-- table ") >= 4  # the studies' and the benches' tables are generated, not typed
 
 
 def test_a_stale_number_a_loose_table_and_an_unmarked_typed_table_are_found(tmp_path):
-    readme = tmp_path / "README.md"
-    text = (ROOT / "README.md").read_text()
+    readme = tmp_path / "speed.md"
+    text = (ROOT / "docs" / "speed.md").read_text()
     row = next(line for line in text.splitlines() if line.startswith("| 1,000 | "))  # the scale table's first row
     cells = row.split(" | ")
     planted = " | ".join([cells[0], f"{float(cells[1]) + 0.1:.1f}", *cells[2:]])
