@@ -302,15 +302,20 @@ class MitsubaBackend:
         """The material kinds this backend has a handler for (mitsuba_bsdfs.BSDFS)."""
         return tuple(BSDFS)
 
-    def depth_pass(self, scene: Scene, meshes: list[TriangleMesh], view: str) -> np.ndarray:
-        """Mitsuba's own planar depth at pixel centres, through its sensor and ray intersector; missed pixels 0."""
+    def pixel_rays(self, scene: Scene, meshes: list[TriangleMesh], view: str):
+        """(the loaded scene, its sensor's rays through the pixel centres of `view`, row by row)."""
         mi = self.mi
         ms = self.load(scene, meshes)
         sensor = {s.id(): s for s in ms.sensors()}[view]
         r = scene.rig
         jj, ii = np.meshgrid(np.arange(r.width), np.arange(r.height))
         uv = mi.Point2f(((jj.ravel() + 0.5) / r.width).astype(np.float32), ((ii.ravel() + 0.5) / r.height).astype(np.float32))
-        ray, _ = sensor.sample_ray(0.0, 0.0, uv, mi.Point2f(0.5, 0.5))
+        return ms, sensor.sample_ray(0.0, 0.0, uv, mi.Point2f(0.5, 0.5))[0]
+
+    def depth_pass(self, scene: Scene, meshes: list[TriangleMesh], view: str) -> np.ndarray:
+        """Mitsuba's own planar depth at pixel centres, through its sensor and ray intersector; missed pixels 0."""
+        ms, ray = self.pixel_rays(scene, meshes, view)
+        r = scene.rig
         si = ms.ray_intersect(ray)
         p = np.array(si.p, dtype=np.float64)
         p = p.reshape(3, -1).T if p.shape[0] == 3 else p  # the vectorised variants give (3, N), scalar (N, 3)

@@ -18,30 +18,12 @@ def backend():
     return make_backend("mitsuba", spp=16)
 
 
-def _mitsuba_rays(be, scene, view):
-    """Mitsuba's own planar depth and ray directions at pixel centres, through its sensor and ray intersector
-    (the depth alone: the backend's depth_pass, held to the ground truth in test_conformance.py)."""
-    mi = be.mi
-    ms = be.load(scene, scene.world_meshes())
-    sensor = {s.id(): s for s in ms.sensors()}[view]
-    r = scene.rig
-    jj, ii = np.meshgrid(np.arange(r.width), np.arange(r.height))
-    uv = mi.Point2f(((jj.ravel() + 0.5) / r.width).astype(np.float32), ((ii.ravel() + 0.5) / r.height).astype(np.float32))
-    ray, _ = sensor.sample_ray(0.0, 0.0, uv, mi.Point2f(0.5, 0.5))
-    si = ms.ray_intersect(ray)
-    p = np.array(si.p, dtype=np.float64).reshape(3, -1).T if np.array(si.p).shape[0] == 3 else np.array(si.p, dtype=np.float64)
-    d = np.array(ray.d, dtype=np.float64)
-    d = d.reshape(3, -1).T if d.shape[0] == 3 else d
-    valid = np.array(si.is_valid()).ravel()
-    cam = r.camera_to_world(view)
-    z = (p - cam[:3, 3]) @ cam[:3, 2]
-    return np.where(valid, z, 0).reshape(r.height, r.width), d
-
-
 def test_sensor_rays_match_rig(backend):
     r = rig(width=40, height=30, f=33.0, baseline=0.1, cx=17.2, cy=16.9)
     scene = make_scene([(Shape("quad", {"size": [50.0, 50.0]}), "matte", facing_camera(3.0))], r=r)
-    _, d = _mitsuba_rays(backend, scene, "left")
+    _, ray = backend.pixel_rays(scene, scene.world_meshes(), "left")
+    d = np.array(ray.d, dtype=np.float64)
+    d = d.reshape(3, -1).T if d.shape[0] == 3 else d  # the vectorised variants give (3, N), scalar (N, 3)
     _, ours = r.pixel_rays("left")
     ours = ours / np.linalg.norm(ours, axis=1, keepdims=True)
     assert np.abs(d - ours).max() < 2e-6
