@@ -161,8 +161,9 @@ def new_manifest(cfg: DatasetConfig, renderer: dict, old: dict | None) -> dict:
     )
     from clearstereo import plugins
 
-    if plugins.installed():  # the user packages that may have made its samples (each sample's meta.json: which did)
-        manifest["plugins"] = plugins.installed()
+    installed = plugins.installed()
+    if installed:  # the user packages that may have made its samples (each sample's meta.json: which did)
+        manifest["plugins"] = installed
     return empty_counts(manifest) if old is None else manifest
 
 
