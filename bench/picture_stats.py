@@ -92,7 +92,7 @@ def main() -> None:
         if subprocess.run(cmd).returncode:  # render said why (a refused --keep folder, a --set): its one line stands
             sys.exit(2)
         clipped, black, exposures, per_image, looks, coverage, in_view, objects = 0, 0, [], [], [], [], [], []
-        lumas, evs, gains, setups, noises, slopes, profiles = [], [], [], [], [], [], []
+        lumas, evs, gains, setups, noises, slopes, profiles, lamps = [], [], [], [], [], [], [], []
         total, classes = 0, np.zeros(5)
         for folder in sample_format.sample_folders(out):
             img = sample_format.read(folder, "left").astype(np.float64)
@@ -120,6 +120,7 @@ def main() -> None:
             coverage.append(share)
             in_view.append(n)
             objects.append(k)
+            lamps.append(_lamps(folder))
     per, looks = np.array(per_image), np.array(looks)
     print(
         record.dumps(
@@ -160,11 +161,56 @@ def main() -> None:
                 "noise_chroma_min_max": [float(min(n["chroma"] for n in noises)), float(max(n["chroma"] for n in noises))],
                 "spectrum_slope_median": float(np.median(slopes)),
                 "spectrum_slope_min_max": [float(min(slopes)), float(max(slopes))],
+                "samples_with_every_lamp_sized": float(np.mean([all_sized for all_sized, _ in lamps])),
+                "key_penumbra_mm_median": _median([w for _, w in lamps if w is not None]),
+                "key_penumbra_mm_p10_p90": _p10_p90([w for _, w in lamps if w is not None]),
+                "samples_with_a_sized_key": sum(w is not None for _, w in lamps),
                 "photographs": photographs(args.photos),
-                "definitions": f"clipped: any sRGB channel >= {CLIPPED}; near black: sRGB luminance < {BLACK}",
+                "definitions": f"clipped: any sRGB channel >= {CLIPPED}; near black: sRGB luminance < {BLACK}; "
+                "key penumbra: the median over the placed things of the width 2 r h / (H - h) of the penumbra a key "
+                "light of radius r, H above a thing's base, throws behind the thing's top edge h above that base, "
+                "across the shadow's edge (from the scene's geometry: a photograph has none to read)",
             }
         )
     )
+
+
+def _median(values: list[float]) -> float | None:
+    return float(np.median(values)) if values else None
+
+
+def _p10_p90(values: list[float]) -> list[float] | None:
+    return [float(np.percentile(values, 10)), float(np.percentile(values, 90))] if values else None
+
+
+def _lamps(folder) -> tuple[bool, float | None]:
+    """Whether every lamp and spot of a sample has a size (no point or spot Light is left: each is a fixture),
+    and the key light's penumbra at the things placed (mm; None without a sized key light)."""
+    from clearstereo.dataset.stats import placed_objects
+    from clearstereo.groundtruth.intersect import compound_of
+    from clearstereo.scenes.description.scene import load_scene
+
+    scene = load_scene(folder / "scene.json")
+    all_sized = not any(light.kind in ("point", "spot") for light in scene.lights)
+    key = next((f for f in scene.info.get("fixtures", []) if f["key"]), None)
+    if key is None:
+        return all_sized, None
+    names = [o.name for o in scene.objects]
+    centre = scene.world_meshes(only=[names.index(key["emitter"])])[0].vertices.mean(0)
+    things = {o["name"] for o in placed_objects([{"name": o.name, "family": o.family} for o in scene.objects])}
+    parts: dict[str, list[int]] = {}
+    for k, name in enumerate(names):
+        owner = compound_of(name, set(names))
+        if owner in things:
+            parts.setdefault(owner, []).append(k)
+    widths = []
+    for ks in parts.values():
+        z = np.concatenate([m.vertices[:, 2] for m in scene.world_meshes(only=ks)])
+        base, h = float(z.min()), float(z.max() - z.min())
+        height = float(centre[2]) - base
+        if height > h > 0:
+            widths.append(2 * key["radius"] * h / (height - h) * 1000.0)
+    return all_sized, (float(np.median(widths)) if widths else None)
 
 
 def photographs(paths: list[Path] | None) -> dict:

@@ -16,6 +16,7 @@ SENSOR = 4  # the optional sensor model's parameters
 ILLUMINATION = 5  # illumination k >= 1: (ILLUMINATION, k)
 EXPOSURE = 6  # a metered exposure's offset in EV
 KEY_LIGHT = 7  # the room's dominant light
+LAMP_SIZE = 8  # the sizes of lamps made fixtures (scenes.samplers.fixtures)
 
 # A render's streams (children of the render seed) per view k (0 left, 1 right). The renderers' own sampler
 # seeds stay render_seed * 2 + k, as images were made before this module.

@@ -327,6 +327,12 @@ class LightConfig:
     key_ratio: Range = (3.0, 8.0)
     key_distance: Range = (0.8, 1.8)
     key_height: Range = (0.5, 1.4)
+    # Lamps with a size (scenes.samplers.fixtures): the radius in metres of a lamp's bulb or of the disc in a
+    # spot's shade, for the room's lamps and for its key light; None keeps them points (knife-edged shadows).
+    # A key light of radius r at distance d casts a penumbra about 2 r h / d wide behind an edge h above its
+    # support: 0.02-0.12 m gives millimetres to centimetres at the objects.
+    lamp_radius: Range | None = None
+    key_radius: Range | None = None
 
     def __post_init__(self):
         if self.lamps[0] < 0 or self.lamps[1] < self.lamps[0]:
@@ -339,6 +345,11 @@ class LightConfig:
                 raise ValueError("lights.temperature_k: expected kelvin in 1000..40000")
         for name in ("key_ratio", "key_distance", "key_height"):
             _check_range(f"lights.{name}", getattr(self, name), positive=True)
+        for name in ("lamp_radius", "key_radius"):
+            if getattr(self, name) is not None:
+                _check_range(f"lights.{name}", getattr(self, name), positive=True)
+                if getattr(self, name)[1] > 0.5:
+                    raise ValueError(f"lights.{name}: expected a radius in metres of at most 0.5, got {getattr(self, name)[1]}")
         for name in ("spot_share", "sun", "key"):
             if not 0.0 <= getattr(self, name) <= 1.0:
                 raise ValueError(f"lights.{name}: expected a probability in 0..1, got {getattr(self, name)}")

@@ -131,6 +131,8 @@ PRESETS: dict[str, dict] = {
             "temperature_k": [2700.0, 6500.0],
             "sun": 0.6,
             "key": 0.85,  # most rooms: a lamp or spot from the side, 3-8x the fill
+            "lamp_radius": [0.02, 0.06],  # bulbs and spots with a size: shadows with a penumbra
+            "key_radius": [0.02, 0.12],
         },
     },
     "tiny": {

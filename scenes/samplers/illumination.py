@@ -2,10 +2,11 @@
 the same geometry, materials and cameras (so the same ground truth, computed once), other lights.
 
 An illumination changes only what emits or lights: the key light brought from another side; lamps moved,
-dimmed, re-coloured or switched off; ceiling panels dimmed, re-coloured or off (a panel that is off is a dark
-panel, still there); the sun turned about the vertical or gone (window light off); the sky or environment map turned and made brighter or darker. Each
-illumination k >= 1 draws from its own stream, (seeds.ILLUMINATION, k) of the sample's seed, so illumination k
-is the same whatever K is.
+dimmed, re-coloured or switched off; lamps with a size (fixtures: geometry the labels see) left where they stand,
+the key's fixture off and its other side's on, the others dimmed, re-coloured or off; ceiling panels dimmed, re-coloured or off (a
+panel that is off is a dark panel, still there); the sun turned about the vertical or gone (window light off); the
+sky or environment map turned and made brighter or darker. Each illumination k >= 1 draws from its own stream,
+(seeds.ILLUMINATION, k) of the sample's seed, so illumination k is the same whatever K is.
 """
 
 from __future__ import annotations
@@ -16,8 +17,10 @@ import dataclasses
 import numpy as np
 
 from clearstereo import seeds
+from clearstereo.materials.spec import Material
 from clearstereo.scenes.description.scene import Scene
-from clearstereo.scenes.samplers.lights import beside_any, colour_temperature, fan
+from clearstereo.scenes.samplers.fixtures import OFF
+from clearstereo.scenes.samplers.lights import colour_temperature, other_side
 
 
 def relight(scene: Scene, seed: np.random.SeedSequence, k: int, cfg) -> Scene:
@@ -55,9 +58,23 @@ def relight(scene: Scene, seed: np.random.SeedSequence, k: int, cfg) -> Scene:
             moved["direction"] = tuple(float(v) for v in (aim - pos) / np.linalg.norm(aim - pos))
         lights.append(dataclasses.replace(light, **moved))
     out.lights = lights
+    # Lamps with a size are geometry: they stay. The key light's fixture goes off and its other side's comes on
+    # (x0.5-1.5 the power); the other lamps are dimmed, re-coloured or switched off.
+    fixtures = {f["emitter"]: f for f in scene.info.get("fixtures", [])}
+    material_of = {o.name: o.material for o in out.objects}
+    keys = [fx for fx in fixtures.values() if fx.get("other_side")]
+    for fx in keys:
+        on, off = material_of[fx["other_side"]], material_of[fx["emitter"]]
+        out.materials[on] = Material(kind="emitter", color=_scaled(out.materials[off].color, rng, (0.5, 1.5)))
+        out.materials[off] = dataclasses.replace(OFF)
+    done = {fx["emitter"] for fx in keys} | {fx["other_side"] for fx in keys}
     for obj in out.objects:
         m = out.materials[obj.material]
-        if m.kind != "emitter":
+        if m.kind != "emitter" or obj.name in done:
+            continue
+        if obj.name in fixtures:
+            colour = (0.0, 0.0, 0.0) if rng.random() < 0.3 else _recoloured(m.color, fixtures[obj.name]["temperature_k"], rng, cfg)[0]
+            out.materials[obj.material] = dataclasses.replace(m, color=tuple(colour))
             continue
         off = rng.random() < 0.3
         radiance = 0.0 if off else float(rng.uniform(*cfg.lights.area_radiance))
@@ -76,10 +93,7 @@ def relight(scene: Scene, seed: np.random.SeedSequence, k: int, cfg) -> Scene:
 def _key_moved(light, target: np.ndarray, rng, room: np.ndarray):
     """The key light turned 60-180 degrees about the vertical through the objects (the other way where a wall
     stands that way), at the same distance where the walls allow, its power x0.5-1.5."""
-    v = np.asarray(light.position, float) - target
-    turn = float(rng.choice([-1.0, 1.0]) * rng.uniform(60.0, 180.0))
-    dist, az = float(np.hypot(v[0], v[1])), float(np.arctan2(v[1], v[0]))
-    _, pos = beside_any(target, az, fan(turn, 60, 180), dist, v[2], room)
+    pos = other_side(light.position, target, rng, room)
     moved = {"position": tuple(float(x) for x in pos), "color": _scaled(light.color, rng, (0.5, 1.5))}
     if light.kind == "spot":
         moved["direction"] = tuple(float(x) for x in (target - pos) / np.linalg.norm(target - pos))

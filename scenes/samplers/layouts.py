@@ -27,6 +27,7 @@ from clearstereo.scenes.description.scene import (
 from clearstereo.scenes.geometry.texel import fit_resolutions, texel_width
 from clearstereo.scenes.samplers import objects as fam
 from clearstereo.scenes.samplers.builder import Builder
+from clearstereo.scenes.samplers.fixtures import size_lamps
 from clearstereo.scenes.samplers.lights import add_sun, colour_temperature, key_light
 from clearstereo.scenes.samplers.placement import Resting, bounds, place_objects, rig_rand
 from clearstereo.scenes.samplers.validate import ENV_SUFFIXES
@@ -198,6 +199,10 @@ def scene_rand(seed: np.random.SeedSequence, cfg: SceneConfig, library: dict[str
     scene = Scene(rig=rig, objects=b.objects, materials=b.materials, environment=env, lights=b.lights, info=info)
     if b.aim is not None and cfg.lights.key > 0:  # its own stream, after everything else: no other draw moves
         scene.info["key_light"] = key_light(seeds.rng(seed, seeds.KEY_LIGHT), cfg, scene, **b.aim)
+    if cfg.lights.lamp_radius is not None or cfg.lights.key_radius is not None:  # its own stream too, and last
+        fixtures = size_lamps(scene, seeds.rng(seed, seeds.LAMP_SIZE), cfg)
+        if fixtures:
+            scene.info["fixtures"] = fixtures
     if cfg.materials.texel_width is not None:
         fit_resolutions(scene, texel_width(cfg.materials.texel_width, cfg.width))
     return scene

@@ -163,6 +163,15 @@ def beside_any(target, view: float, offsets: list[float], dist: float, height: f
     return float(best[1]), best[2]
 
 
+def other_side(position, target: np.ndarray, rng: np.random.Generator, room) -> np.ndarray:
+    """Where a key light at `position` stands from another side: turned 60-180 degrees about the vertical through
+    `target` (the other way where a wall stands that way), at the same distance and height where the walls allow."""
+    v = np.asarray(position, float) - target
+    turn = float(rng.choice([-1.0, 1.0]) * rng.uniform(60.0, 180.0))
+    dist, az = float(np.hypot(v[0], v[1])), float(np.arctan2(v[1], v[0]))
+    return beside_any(target, az, fan(turn, 60, 180), dist, v[2], room)[1]
+
+
 def key_light(rng: np.random.Generator, cfg, scene, target, eye, size, ceiling: bool) -> dict:
     """With probability cfg.lights.key, a dominant lamp or spot beside the table (a desk lamp, a spot, a bright
     window's light), from the side: 40-140 degrees of azimuth from the camera, `key_height` metres above the

@@ -9,7 +9,7 @@ from clearstereo.groundtruth.compute import compute_ground_truth
 from clearstereo.materials.spec import Material, Medium, Texture, material_class
 from clearstereo.render.backends import make_backend
 from clearstereo.render.backends.environment import environment_image
-from clearstereo.scenes.description.scene import Environment, Light, Shape, look_at, trs
+from clearstereo.scenes.description.scene import Environment, Light, SceneObject, Shape, look_at, trs
 from clearstereo.scenes.samplers.lights import blackbody_rgb
 
 ALBEDO = 0.6
@@ -329,3 +329,101 @@ def test_the_enclosed_media_integrator_gives_volpaths_image_where_milk_is():
     assert not scene.has_media and ours.scene_dict(scene, meshes)["integrator"]["type"] == "path"
     clear = ours.render(scene, meshes, seed=0)["left"]
     assert np.abs(clear[liquid].mean(0) - v[liquid].mean(0)).max() > 10 * noise + 0.05 * v[liquid].mean()
+
+
+def _fixture_scene(light: Light, radius: float, card: bool):
+    """The lit plane with `light` made the fixture it is in a room (scenes.samplers.fixtures) and, with `card`, a
+    thin square card between them that casts a shadow."""
+    from clearstereo.scenes.samplers.fixtures import fixture
+
+    scene = _lit_plane(light)
+    scene.lights = []
+    fixture(light, radius, "lamp", scene.objects, scene.materials)
+    if card:
+        scene.materials["card"] = Material(kind="diffuse", color=(0.0, 0.0, 0.0))
+        scene.objects.append(SceneObject("card", Shape("box", {"size": list(CARD_SIZE)}), "card", trs(CARD_AT)))
+    return scene
+
+
+def _plane_pixels(scene) -> np.ndarray:
+    """The plane's pixels 3 or more pixels from anything else (the pixel filter spreads a lamp's radiance)."""
+    near = compute_ground_truth(scene).instance_left != 1
+    for _ in range(2):
+        near = near | np.roll(near, 1, 0) | np.roll(near, -1, 0) | np.roll(near, 1, 1) | np.roll(near, -1, 1)
+    return ~near
+
+
+CARD_AT, CARD_SIZE = (0.1, 0.0, 0.9), (0.2, 0.2, 0.01)
+
+
+def _soft_shadow_reference(scene, light: Light, radius: float) -> np.ndarray:
+    """The plane's radiance at each pixel centre under a sphere of radiance I / (pi r^2) shadowed by the card:
+    the irradiance summed over 6,000 equal-area points of the sphere facing the pixel's point, each blocked or not
+    by the card (a box: slab test on the segment)."""
+    o, d = scene.rig.pixel_rays("left")
+    p = o + d * PLANE_Z
+    k = np.arange(6000) + 0.5
+    z = 1 - 2 * k / len(k)
+    phi = np.pi * (1 + 5**0.5) * k
+    normal = np.stack([np.sqrt(1 - z**2) * np.cos(phi), np.sqrt(1 - z**2) * np.sin(phi), z], 1)
+    s = np.asarray(light.position) + radius * normal
+    v = s[None] - p[:, None]  # pixel point -> sphere point
+    dist = np.linalg.norm(v, axis=2)
+    cos_plane = np.clip(-v[..., 2] / dist, 0, None)  # the plane's normal is -z
+    cos_sphere = np.clip(-(v * normal[None]).sum(2) / dist, 0, None)
+    lo, hi = np.subtract(CARD_AT, np.divide(CARD_SIZE, 2)), np.add(CARD_AT, np.divide(CARD_SIZE, 2))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t0, t1 = (lo - p[:, None]) / v, (hi - p[:, None]) / v
+    near = np.nan_to_num(np.minimum(t0, t1), nan=-np.inf).max(2)
+    far = np.nan_to_num(np.maximum(t0, t1), nan=np.inf).min(2)
+    blocked = (near <= far) & (far > 0) & (near < 1)
+    area = 4 * np.pi * radius**2 / len(k)
+    radiance = np.asarray(light.color) / (np.pi * radius**2)
+    e = (cos_plane * cos_sphere * ~blocked / dist**2).sum(1) * area
+    return (ALBEDO / np.pi * e[:, None] * radiance).reshape(scene.rig.height, scene.rig.width, 3)
+
+
+@pytest.mark.parametrize("backend", ["mitsuba", "blender"])
+def test_a_lamp_with_a_size_keeps_its_intensity_and_casts_the_penumbra_of_its_size(backend):
+    """A bulb of radius 6 cm over the plane, a card between them: the plane's radiance is the sphere's closed form
+    (unshadowed: the point light's, I cos / d^2), and across the card's shadow the penumbra a sphere of that
+    size casts (hundreds of pixels between a fifth and four fifths lit, where a point light has none), in
+    Mitsuba and in Cycles; the bulb itself is a surface the labels see."""
+    if backend == "blender":
+        pytest.importorskip("bpy", reason="Blender's Python module is not installed")
+    light, radius = Light(kind="point", color=(2.0, 1.5, 1.0), position=(0.2, -0.1, 0.5)), 0.06
+    scene = _fixture_scene(light, radius, card=True)
+    assert (compute_ground_truth(scene).instance_left == 2).sum() > 10  # the bulb, seen and labelled like any surface
+    plane = _plane_pixels(scene)
+    ref = _soft_shadow_reference(scene, light, radius)
+    open_ref = _expected(scene, light)
+    penumbra = plane & (ref[..., 1] > 0.2 * open_ref[..., 1]) & (ref[..., 1] < 0.8 * open_ref[..., 1])
+    lit = plane & (ref[..., 1] > 0.99 * open_ref[..., 1])
+    assert penumbra.sum() > 100 and lit.sum() > 300
+    assert np.allclose(ref[lit], open_ref[lit], rtol=0.02)  # a sphere wholly in view lights as its centre's point
+    img = make_backend(backend, spp=64).render(scene, scene.world_meshes(), seed=0)["left"]
+    # the sphere is 16 x 32 facets: its outline is 1-2 % short of the circle's
+    assert abs(img[lit].mean() / ref[lit].mean() - 1) < 0.04
+    assert abs(img[penumbra].mean() / ref[penumbra].mean() - 1) < 0.06
+    assert np.median(np.abs(img[penumbra] - ref[penumbra])) < 0.1 * open_ref[penumbra].mean()
+
+
+def test_a_spot_with_a_size_keeps_its_intensity_on_its_axis_and_its_shade_cuts_the_beam():
+    """A 4 cm disc in its shade, aimed at the plane: on the axis, the disc's closed form L pi r^2 / (r^2 + d^2)
+    (the spot's I / d^2 to 0.1 %); half the beam's intensity about where the spot's cone was; dark beyond it."""
+    light = Light(kind="spot", color=(3.0, 3.0, 3.0), position=(0.4, 0.0, 0.5), direction=(0.0, 0.0, 1.0), cone_deg=15.0)
+    scene = _fixture_scene(light, 0.04, card=False)
+    plane = _plane_pixels(scene)
+    img = make_backend("mitsuba", spp=64).render(scene, scene.world_meshes(), seed=0)["left"]
+    axis = np.array([[light.position[0] * 40.0 / PLANE_Z + 24 - 0.5, 18 - 0.5]])  # the pixel the axis meets
+    col, row = int(axis[0, 0]), int(axis[0, 1])
+    d = PLANE_Z - light.position[2]
+    on_axis = ALBEDO / np.pi * 3.0 / (np.pi * 0.04**2) * np.pi * 0.04**2 / (0.04**2 + d**2)
+    assert img[row - 1 : row + 2, col - 1 : col + 2, 1].mean() == pytest.approx(on_axis, rel=0.05)
+    o, dirs = scene.rig.pixel_rays("left")
+    p = (o + dirs * PLANE_Z).reshape(36, 48, 3)
+    off = np.degrees(np.arctan2(np.hypot(p[..., 0] - 0.4, p[..., 1]), d))
+    beyond = img[plane & (off > 30), 1]  # outside the beam: only what the shade's black inside sends on
+    assert len(beyond) > 100 and beyond.mean() < 0.01 * on_axis and np.percentile(beyond, 99) < 0.05 * on_axis
+    ring = plane & (off > 13) & (off < 17)
+    assert 0.25 < img[ring, 1].mean() / on_axis < 0.75  # about half lit where the cone was

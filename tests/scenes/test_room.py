@@ -11,7 +11,7 @@ from conftest import MATTE, make_scene, rig, run_cli, tumbler
 
 from clearstereo.groundtruth import compute_ground_truth
 from clearstereo.materials.spec import Material, Texture
-from clearstereo.scenes.description.scene import Shape, look_at, trs
+from clearstereo.scenes.description.scene import Light, Shape, look_at, trs
 from clearstereo.scenes.geometry.shapes import build_mesh
 from clearstereo.scenes.samplers.vessels import container_rand
 
@@ -248,7 +248,14 @@ def test_room_lights_lamps_sun_and_sky_are_sampled_and_recorded():
     kinds, suns = set(), 0
     for i in range(16):
         scene = scene_rand(sample_seed(0, i), cfg)
-        for light in scene.lights:
+        # the lamps and spots are fixtures (lamps with a size): each records the light it was
+        for light in [
+            *scene.lights,
+            *(
+                Light(f["kind"].replace("bulb", "point"), tuple(f["intensity"]), temperature_k=f["temperature_k"])
+                for f in scene.info.get("fixtures", [])
+            ),
+        ]:
             kinds.add(light.kind)
             assert light.temperature_k is not None
             c = np.asarray(light.color)  # a black body's colour times the strength: its chromaticity
@@ -276,8 +283,10 @@ def test_lamps_without_a_colour_temperature_are_white():
     data = preset("room")
     data["lights"].update(temperature_k=None, lamps=[2, 2], key=1.0)
     scene = scene_rand(sample_seed(0, 0), from_dict(SceneConfig, data))
-    lamps = [light for light in scene.lights if light.kind != "sun"]  # two lamps and the key light
-    assert len(lamps) == 3 and all(light.temperature_k is None and len(set(light.color)) == 1 for light in lamps)
+    lamps = scene.info["fixtures"]  # two lamps and the key light, each made a fixture
+    assert len(lamps) == 3 and all(f["temperature_k"] is None and len(set(f["intensity"])) == 1 for f in lamps)
+    emitters = [scene.materials[o.material].color for o in scene.objects if o.name in {f["emitter"] for f in lamps}]
+    assert len(emitters) == 3 and all(len(set(c)) == 1 for c in emitters)
 
 
 def _rooms(n: int, **objects):
@@ -503,6 +512,7 @@ def test_most_rooms_have_a_key_light_from_the_side_several_times_the_fill():
     from clearstereo.schema import from_dict
 
     data = {**preset("room"), "width": 48, "height": 27}
+    data["lights"] = {**data["lights"], "lamp_radius": None, "key_radius": None}  # points: the key moves (fixtures stay)
     cfg = from_dict(SceneConfig, data)
     off = from_dict(SceneConfig, {**data, "lights": {**data["lights"], "key": 0.0}})
     placed = 0
@@ -529,3 +539,58 @@ def test_most_rooms_have_a_key_light_from_the_side_several_times_the_fill():
         turn = np.degrees(np.arccos(np.clip(a @ b / np.linalg.norm(a) / np.linalg.norm(b), -1, 1)))
         assert turn >= 60.0 - 1e-6, turn  # another side
     assert placed >= 10, placed
+
+
+def test_lamps_with_a_size_are_fixtures_the_labels_see_and_nothing_else_moves():
+    """The room's lamps and key light with a size (scenes.samplers.fixtures): each point lamp a bulb, each spot a
+    disc in its shade, keeping its intensity (radiance x pi r^2 = I) and its place; drawn last from their own
+    stream, so every other object, material and light is what it is without sizes, and the ground truth is
+    byte-identical wherever no fixture is in view (the lamps hang under the ceiling and the key light stands beside
+    the table, out of the camera's downward view: none is in view in these 12, nor in 60 of seed 3 at 160 x 90)."""
+    from clearstereo.scenes.description.config import SceneConfig
+    from clearstereo.scenes.description.presets import preset
+    from clearstereo.scenes.samplers.illumination import relight
+    from clearstereo.scenes.samplers.layouts import sample_seed, scene_rand
+    from clearstereo.schema import from_dict, to_dict
+
+    data = {**preset("room"), "width": 160, "height": 90}
+    sized = from_dict(SceneConfig, data)
+    points = from_dict(SceneConfig, {**data, "lights": {**data["lights"], "lamp_radius": None, "key_radius": None}})
+    every_lamp_sized = 0
+    for i in range(12):
+        seed = sample_seed(3, i)
+        a, b = scene_rand(seed, sized), scene_rand(seed, points)
+        n = len(b.objects)
+        assert to_dict(a.objects[:n]) == to_dict(b.objects) and all(to_dict(a.materials[k]) == to_dict(m) for k, m in b.materials.items())
+        assert a.lights == [light for light in b.lights if light.kind == "sun"]
+        lamps = [light for light in b.lights if light.kind != "sun"]
+        fixtures = a.info.get("fixtures", [])
+        assert [f["kind"] for f in fixtures] == [{"point": "bulb", "spot": "spot"}[light.kind] for light in lamps]
+        every_lamp_sized += not any(light.kind in ("point", "spot") for light in a.lights)
+        names = [o.name for o in a.objects]
+        for f, light in zip(fixtures, lamps):
+            emitter = a.objects[names.index(f["emitter"])]
+            m = a.materials[emitter.material]
+            assert m.kind == "emitter" and np.allclose(np.asarray(m.color) * np.pi * f["radius"] ** 2, light.color, rtol=1e-5)
+            assert np.allclose(np.asarray(emitter.transform)[:3, 3], light.position)  # where the lamp was
+            if light.kind == "spot":  # the shade opens along the spot's direction: local -z
+                assert np.allclose(-np.asarray(emitter.transform)[:3, 2], light.direction, atol=1e-6)
+                assert f"{f['emitter'][: -len('_emitter')]}_shade" in names
+            lo, hi = (0.02, 0.12) if f["key"] else (0.02, 0.06)
+            assert lo <= f["radius"] <= hi
+        assert sum(f["key"] for f in fixtures) == int(bool(b.info["key_light"]["placed"]))
+        for f in (f for f in fixtures if f["key"]):  # its other side: a lamp of its own, off until a set-up lights it
+            key, other = (a.objects[names.index(f[k])] for k in ("emitter", "other_side"))
+            target = np.asarray(b.info["key_light"]["target"])
+            u, v = (np.asarray(o.transform)[:2, 3] - target[:2] for o in (key, other))
+            assert np.degrees(np.arccos(u @ v / np.linalg.norm(u) / np.linalg.norm(v))) >= 60.0 - 1e-6
+            lit = relight(a, seed, 1, sized)
+            assert [a.materials[o.material].kind for o in (key, other)] == ["emitter", "diffuse"]
+            assert [lit.materials[o.material].kind for o in (key, other)] == ["diffuse", "emitter"]
+            ratio = np.asarray(lit.materials[other.material].color) / np.asarray(a.materials[key.material].color)
+            assert np.allclose(ratio, ratio[0]) and 0.5 <= ratio[0] <= 1.5
+        ga, gb = compute_ground_truth(a), compute_ground_truth(b)
+        ids = np.unique(np.concatenate([ga.instance_left.ravel(), ga.layers_instance.ravel()]))
+        assert not {names[j - 1] for j in ids if j > 0} & set(names[n:]), i  # no fixture in view here
+        assert all(np.array_equal(getattr(ga, k), getattr(gb, k)) for k, v in vars(gb).items() if isinstance(v, np.ndarray)), i
+    assert every_lamp_sized == 12
