@@ -80,13 +80,24 @@ def fixture(light: Light, radius: float, name: str, objects: list, materials: di
     return {**record, "shade_depth": round(float(depth), 6), "cone_deg": light.cone_deg}
 
 
+CEILING_GAP = 0.05  # metres between a fixture's top and the ceiling (the panels hang 2-3 cm under it)
+
+
+def _below_ceiling(position, radius: float, scene) -> tuple[float, float, float]:
+    """`position` lowered where a fixture of `radius` (its shade's wall too, at any tilt) would reach within
+    CEILING_GAP of the room's ceiling."""
+    height = (scene.info.get("room") or {}).get("size", [0.0, 0.0, np.inf])[2]
+    x, y, z = (float(c) for c in position)
+    return x, y, min(z, height - CEILING_GAP - radius - SHADE_WALL)
+
+
 def _other_side(light: Light, radius: float, key: dict, scene, rng: np.random.Generator) -> dict:
     """The key light's fixture on another side of the objects (lights.other_side), switched off; a spot aimed at
     the objects from there."""
     target = np.asarray(key["target"], float)
     room = np.asarray(scene.info.get("room", {}).get("size", [np.inf, np.inf, np.inf]), float)
     pos = other_side(light.position, target, rng, room)
-    moved = {"position": tuple(round(float(x), 6) for x in pos)}
+    moved = {"position": _below_ceiling(np.round(pos, 6), radius, scene)}
     if light.kind == "spot":
         moved["direction"] = tuple(float(x) for x in (target - pos) / np.linalg.norm(target - pos))
     return fixture(dataclasses.replace(light, **moved), radius, "key_lamp_other", scene.objects, scene.materials, lit=False)
@@ -105,7 +116,8 @@ def size_lamps(scene, rng: np.random.Generator, cfg) -> list[dict]:
         if light.kind == "sun" or sizes is None:
             kept.append(light)
             continue
-        radius = float(rng.uniform(*sizes))
+        radius = round(float(rng.uniform(*sizes)), 6)
+        light = dataclasses.replace(light, position=_below_ceiling(light.position, radius, scene))
         name = "key_lamp" if is_key else f"lamp{len(records)}"
         record = fixture(light, radius, name, scene.objects, scene.materials)
         records.append({**record, "key": is_key, "intensity": list(light.color), "temperature_k": light.temperature_k})

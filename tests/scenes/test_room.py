@@ -342,7 +342,7 @@ def test_rooms_hold_together_over_50_rooms():
                 v = mesh.vertices
                 assert (np.abs(v[:, :2]) < box).all() and (v[:, 2] > 0).all() and (v[:, 2] < h).all(), (k, obj.name)
                 n = np.cross(*(mesh.triangles[0, 1:] - mesh.triangles[0, 0]))
-                assert n[2] < 0, (k, obj.name)  # the emitting side faces down into the room
+                assert obj.shape.kind != "quad" or n[2] < 0, (k, obj.name)  # a ceiling panel emits down into the room
         for light in scene.lights:
             if light.kind != "sun":
                 p = np.asarray(light.position)
@@ -572,7 +572,9 @@ def test_lamps_with_a_size_are_fixtures_the_labels_see_and_nothing_else_moves():
             emitter = a.objects[names.index(f["emitter"])]
             m = a.materials[emitter.material]
             assert m.kind == "emitter" and np.allclose(np.asarray(m.color) * np.pi * f["radius"] ** 2, light.color, rtol=1e-5)
-            assert np.allclose(np.asarray(emitter.transform)[:3, 3], light.position)  # where the lamp was
+            at = np.asarray(emitter.transform)[:3, 3]  # where the lamp was, lowered where the ceiling is near
+            assert np.allclose(at[:2], light.position[:2]) and at[2] <= light.position[2] + 1e-12
+            assert at[2] + f["radius"] <= a.info["room"]["size"][2] - 0.05
             if light.kind == "spot":  # the shade opens along the spot's direction: local -z
                 assert np.allclose(-np.asarray(emitter.transform)[:3, 2], light.direction, atol=1e-6)
                 assert f"{f['emitter'][: -len('_emitter')]}_shade" in names
