@@ -15,7 +15,7 @@ The detail kept (render.picture): the window's luma power at 0.2-0.5 cycles a pi
 (`fine_power_ratio`: 1 the reference's fine detail, below 1 smoothed away, above 1 noise added) and both
 spectrum slopes, per scene and their mean.
 
-Usage: python bench/quality_bench.py --preset room --scenes 4 --size 960x540 --reference-window 320x180
+Usage: python bench/quality_bench.py --preset room --scenes 4 --size 960x540 --reference-window 320x180 [--reference-denoise]
        --config main:spp=16,denoise=true,rr_depth=2,media=volpath,light_sampling=uniform,guide_spp=16
        --config new:spp=16,denoise=true,rr_depth=2
 """
@@ -92,16 +92,18 @@ def window(classes: np.ndarray, size: tuple[int, int]) -> tuple[int, int, int, i
     return int(x), int(y), cw, ch
 
 
-def reference_mitsuba(scene, meshes, spp: int, win, cache: Path | None = None) -> np.ndarray:
+def reference_mitsuba(scene, meshes, spp: int, win, cache: Path | None = None, denoised: bool = False) -> np.ndarray:
     """Left view over the window, `spp` samples in passes, with Mitsuba's own integrators (volpath where a
     medium is), uniform light picks and independent samples: an estimator independent of the ones under test.
-    `cache`: a folder keeping references between runs (by scene, window and spp)."""
+    `denoised`: then through OIDN with guides of as many samples (the noise a raw reference keeps through glass
+    would count as fine detail; at 1024 spp the denoiser has little left to remove and no reason to smooth).
+    `cache`: a folder keeping references between runs (by scene, window, spp and denoising)."""
     from clearstereo.render.backends import make_backend
 
     camera = scene.info.get("camera")
     if camera and "sensor" in camera:  # the camera's sensor acts after the renderer: not part of a linear reference
         scene = dataclasses.replace(scene, info={**scene.info, "camera": {k: v for k, v in camera.items() if k != "sensor"}})
-    key = hashlib.sha256(f"{scene.to_json()}{win}{spp}".encode()).hexdigest()[:16]
+    key = hashlib.sha256(f"{scene.to_json()}{win}{spp}{'denoised' if denoised else ''}".encode()).hexdigest()[:16]
     if cache is not None and (cache / f"{key}.npy").exists():
         return np.load(cache / f"{key}.npy")
     be = make_backend("mitsuba", spp=PASS_SPP, media="volpath", light_sampling="uniform", sampler="independent")
@@ -111,11 +113,18 @@ def reference_mitsuba(scene, meshes, spp: int, win, cache: Path | None = None) -
     d.pop("right")
     mscene = be.mi.load_dict(d)
     passes = max(1, spp // PASS_SPP)
-    acc = sum(np.array(be.mi.render(mscene, spp=PASS_SPP, seed=1000 + k), dtype=np.float64)[..., :3] for k in range(passes))
+    ref = sum(np.array(be.mi.render(mscene, spp=PASS_SPP, seed=1000 + k), dtype=np.float64)[..., :3] for k in range(passes)) / passes
+    if denoised:
+        from clearstereo.render.backends.oidn import denoise
+
+        aux = sum(
+            np.array(be.mi.render(mscene, spp=PASS_SPP, seed=5000 + k, integrator=be._aux()), dtype=np.float64) for k in range(passes)
+        )
+        ref = denoise(ref.astype(np.float32), (aux / passes).astype(np.float32)).astype(np.float64)
     if cache is not None:
         cache.mkdir(parents=True, exist_ok=True)
-        np.save(cache / f"{key}.npy", acc / passes)
-    return acc / passes
+        np.save(cache / f"{key}.npy", ref)
+    return ref
 
 
 def parse_config(text: str) -> tuple[str, str, dict]:
@@ -135,6 +144,7 @@ def main() -> None:
     ap.add_argument("--reference-spp", type=int, default=1024)
     ap.add_argument("--reference-window", default=None, help="WxH window the reference covers (default: the frame)")
     ap.add_argument("--reference-cache", type=Path, default=None, help="folder keeping references between runs")
+    ap.add_argument("--reference-denoise", action="store_true", help="denoise the reference too (OIDN, guides of as many samples)")
     ap.add_argument("--backends", nargs="+", default=["mitsuba", "blender"], help="without --config: these backends")
     args = ap.parse_args()
     from clearstereo.render.backends import make_backend
@@ -157,12 +167,16 @@ def main() -> None:
         "size": args.size,
         "scenes": args.scenes,
         "reference_spp": args.reference_spp,
+        "reference_denoised": args.reference_denoise,
         "reference_windows": wins,
         "cpu_count": os.cpu_count(),
         "results": {},
     }
     t0 = time.perf_counter()
-    refs = [reference_mitsuba(s, m, args.reference_spp, win, args.reference_cache) for s, m, win in zip(scenes, meshes, wins)]
+    refs = [
+        reference_mitsuba(s, m, args.reference_spp, win, args.reference_cache, args.reference_denoise)
+        for s, m, win in zip(scenes, meshes, wins)
+    ]
     report["reference_s"] = round(time.perf_counter() - t0, 1)
     scale = None  # per scene: white balance x exposure, metered on the first configuration's left view
 

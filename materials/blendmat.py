@@ -226,7 +226,7 @@ def _branch(t: Tree, node: str, ident: str, where: str) -> Material:
 
 
 def _surface(name: str, tree: dict | None) -> tuple[Material, list[str], str, list | None]:
-    """(our material, Mitsuba's refusals, where it came from, the UV transform its images are read through)."""
+    """(our material, what it does not hold of the file's, where it came from, the UV transform its images are read through)."""
     if tree is None:  # a material without nodes, or triangles without a material: Cycles' default grey
         return Material(kind="diffuse", color=(0.8, 0.8, 0.8)), [], "no node tree: Blender's default grey", None
     t = Tree(name, tree)
@@ -258,7 +258,7 @@ def blend_material(
     name: str, tree: dict | None, overrides: dict[str, str], library: dict[str, dict], rng
 ) -> tuple[Material, dict, list[str]]:
     """Our material for Blender material `name`, its record (class, kind, where it came from, and whether a
-    backend drawing our material, not the file's, draws it as Cycles renders it: `mitsuba`) and what our
+    backend drawing our material, not the file's, draws it as Cycles renders it: `translation`) and what our
     material does not hold of the file's (empty: nothing). Unclassifiable trees raise Unclassified unless
     overridden."""
     hit = override_for(name, overrides)
@@ -270,10 +270,10 @@ def blend_material(
             from clearstereo.materials.library import material_rand
 
             m = material_rand(rng, library[value], f"scene.world.materials.{pattern}")
-        record, refusals = {"from": f"override {pattern!r} -> {value}", "mitsuba": f"renders the override {value!r}"}, []
+        record, refusals = {"from": f"override {pattern!r} -> {value}", "translation": f"the override {value!r}"}, []
     else:
         m, refusals, source, mapping = _surface(name, tree)
-        record = {"from": source, "mitsuba": "as Cycles" if not refusals else "refused: " + "; ".join(refusals)}
+        record = {"from": source, "translation": "as Cycles" if not refusals else "not as Cycles: " + "; ".join(refusals)}
         if mapping is not None:  # the 2x3 affine map of the UVs the images are read through (a Mapping node)
             record["uv_transform"] = mapping
     record = {"kind": m.kind, "class": material_class(m), "transparent": m.transparent, **record}

@@ -17,7 +17,7 @@ class Unclassified(ValueError):
 class Tree:
     def __init__(self, name: str, tree: dict):
         self.name, self.nodes = name, tree["nodes"]
-        self.refusals: list[str] = []  # why Mitsuba's material would not be what Cycles renders
+        self.refusals: list[str] = []  # why our material would not be what Cycles renders
         self.mappings: list[np.ndarray] = []  # the UV transform of each image read for Mitsuba (3x3)
 
     def refuse(self, why: str) -> None:

@@ -258,7 +258,8 @@ class MitsubaBackend:
 
     def scene_dict(self, scene: Scene, meshes: list[TriangleMesh]) -> dict:
         world = scene.info.get("world", {})
-        refusal = world_refusal("mitsuba", world.get("file", ""), world.get("mitsuba_refusals", []))
+        untranslated = world.get("untranslated", world.get("mitsuba_refusals", []))  # the old name: an older scene.json
+        refusal = world_refusal("mitsuba", world.get("file", ""), untranslated)
         if refusal:  # a .blend world (scenes.worlds.blendroom) holding what its translation does not as Cycles renders it
             raise SchemaError(refusal)
         self._activate()

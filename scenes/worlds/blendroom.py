@@ -3,7 +3,7 @@
 The file's triangles become one object per material (shape kind `blend`, family `world`), classed by
 `materials.blendmat`; its lights and world are converted for renderers other than Blender, which renders the
 file itself, and what the translation does not hold as Cycles renders it is listed (`translation_refused`;
-`scene.info.world.mitsuba_refusals`, what a backend drawing the translation, Mitsuba, refuses). Supports,
+`scene.info.world.untranslated`, which a backend drawing the translation, not the file, refuses). Supports,
 placement and the rig come from the geometry (`scenes.worlds.worldgeometry`); or the rig is one of the file's cameras
 (`world.cameras`), the objects standing where it sees a support.
 """
@@ -240,7 +240,7 @@ def blend_rand(rng_cam, rng_obj, rng_light, cfg, b) -> StereoRig:
         "camera": camera_name,
         "objects_placed": len(placed),
         "materials": records,
-        "mitsuba_refusals": refusals,  # the name Mitsuba's refusal reads (render.backends.world_refusal)
+        "untranslated": refusals,  # what a backend drawing the translation refuses (render.backends.world_refusal)
     }
     return rig
 

@@ -154,12 +154,12 @@ def _tree(bsdf, **extra):
 def test_blender_alpha_and_specular_level_are_kept(tmp_path):
     rng = np.random.default_rng(0)
     film, rec, _ = blend_material("film", _tree(_principled(Alpha=0.4)), {}, {}, rng)
-    assert (film.kind, film.alpha, rec["class"], rec["transparent"], rec["mitsuba"]) == ("plastic", 0.4, 3, True, "as Cycles")
+    assert (film.kind, film.alpha, rec["class"], rec["transparent"], rec["translation"]) == ("plastic", 0.4, 3, True, "as Cycles")
     png = _alpha_png(tmp_path / "leaf.png")
     image = {"name": "leaf", "path": png, "packed": False, "colorspace": "sRGB", "source": "FILE", "mean": [0.3, 0.3, 0.3, 0.5]}
     tex = {"type": "ShaderNodeTexImage", "mute": False, "inputs": {}, "image": image, "interpolation": "Closest", "extension": "REPEAT"}
     leaf, rec, _ = blend_material("leaf", _tree(_principled(Alpha={"link": ["Tex", "Alpha"]}), Tex=tex), {}, {}, rng)
-    assert leaf.alpha_map == AlphaMap(path=png, filter="nearest") and rec["class"] == 1 and rec["mitsuba"] == "as Cycles"
+    assert leaf.alpha_map == AlphaMap(path=png, filter="nearest") and rec["class"] == 1 and rec["translation"] == "as Cycles"
     assert rec["cut_out"] == png
     # Cycles reflects F0(IOR) x 2 x level; our coat keeps that reflectance
     half, _, _ = blend_material("half", _tree(_principled(**{"Specular IOR Level": 0.25})), {}, {}, rng)
@@ -167,7 +167,7 @@ def test_blender_alpha_and_specular_level_are_kept(tmp_path):
     assert f0(coat_ior(half.specular)) == pytest.approx(f0(1.5) * 0.5, rel=1e-5)
     assert coat_ior(1.0) == PLASTIC_IOR
     glass, rec, _ = blend_material("g", _tree(_principled(**{"Transmission Weight": 1.0, "Alpha": 0.5})), {}, {}, rng)
-    assert glass.alpha == 1.0 and "alpha on glass" in rec["mitsuba"]
+    assert glass.alpha == 1.0 and "alpha on glass" in rec["translation"]
 
 
 def test_gltf_alpha_modes_and_specular(tmp_path):
@@ -288,7 +288,7 @@ def test_a_blend_worlds_alpha_image_and_view_layer_flags(tmp_path, mapped):
             params["uv_transform"] = records[name]["uv_transform"]
         objects.append((Shape("blend", params), name, trs()))
     leaf = records["leaf"]
-    assert mats["leaf"].alpha_map.filter == "nearest" and leaf["mitsuba"] == "as Cycles"
+    assert mats["leaf"].alpha_map.filter == "nearest" and leaf["translation"] == "as Cycles"
     mapping = [[0.0, -1.0, 0.25], [2.0, 0.0, 0.0]] if mapped else None  # location + turn (scale x uv)
     assert np.allclose(leaf.get("uv_transform", np.eye(3)[:2]), mapping if mapped else np.eye(3)[:2], atol=1e-6)  # Blender stores float32
     scene = make_scene(objects, materials=mats, r=rig(width=64, height=48, f=50.0, baseline=0.12))
@@ -357,13 +357,13 @@ def test_mappings_mitsuba_cannot_draw_alike_are_refused(tmp_path):
     bsdf = _principled(**{"Base Color": {"link": ["T1", "Color"]}, "Alpha": {"link": ["T2", "Alpha"]}})
     same = _tree(bsdf, T1=tex(["M1", "Vector"]), T2=tex(["M1", "Vector"]), M1=mapping(scale=(3, 3, 1)), UV=uv)
     _, rec, _ = blend_material("tiles", same, {}, {}, rng)
-    assert rec["mitsuba"] == "as Cycles" and np.allclose(rec["uv_transform"], [[3, 0, 0], [0, 3, 0]])
+    assert rec["translation"] == "as Cycles" and np.allclose(rec["uv_transform"], [[3, 0, 0], [0, 3, 0]])
     differ = _tree(bsdf, T1=tex(["M1", "Vector"]), T2=tex(["M2", "Vector"]), M1=mapping(scale=(3, 3, 1)), M2=mapping(), UV=uv)
     _, rec, _ = blend_material("tiles", differ, {}, {}, rng)
-    assert "different Mappings" in rec["mitsuba"] and "uv_transform" not in rec
+    assert "different Mappings" in rec["translation"] and "uv_transform" not in rec
     tilted = _tree(bsdf, T1=tex(["M1", "Vector"]), T2=tex(["M1", "Vector"]), M1=mapping(rotation=(0.3, 0, 0)), UV=uv)
     _, rec, _ = blend_material("tiles", tilted, {}, {}, rng)
-    assert "base colour image 'leaf' read through Mapping 'M1' turned about X or Y (0.3, 0 rad)" in rec["mitsuba"]
+    assert "base colour image 'leaf' read through Mapping 'M1' turned about X or Y (0.3, 0 rad)" in rec["translation"]
 
 
 def test_a_bad_alpha_cutoff_is_one_line(tmp_path):

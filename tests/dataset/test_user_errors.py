@@ -127,7 +127,10 @@ CASES = [
         "felt: roughness_map: only metals and dielectrics",
     ),
     ("render --preset room --out {w}/o --set scene.lights.sun=2", "lights.sun: expected a probability in 0..1"),
-    ("render --preset room --out {w}/o --set scene.lights.key_radius=[0.05,0.9]", "lights.key_radius: expected a radius in metres of at most 0.5"),
+    (
+        "render --preset room --out {w}/o --set scene.lights.key_radius=[0.05,0.9]",
+        "lights.key_radius: expected a radius in metres of at most 0.5",
+    ),
     ("render --preset room --out {w}/o --set scene.lights.lamp_radius=[0,0.05]", "lights.lamp_radius: expected positive values"),
     (
         "render --preset room --out {w}/o --set scene.lights.temperature_k=[500,3000]",

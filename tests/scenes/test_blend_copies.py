@@ -85,7 +85,7 @@ def test_an_image_sequence_is_the_frame_it_shows(tmp_path):
     image = read_blend(tmp_path / "tv.blend").materials["screen"]["nodes"][node]["image"]
     assert (Path(image["path"]).name, image["source"], image["sequence"]) == ("tile_0003.png", "FILE", "tile_0001.png")
     m, rec, _ = blend_material("screen", read_blend(tmp_path / "tv.blend").materials["screen"], {}, {}, np.random.default_rng(0))
-    assert Path(m.texture.path).name == "tile_0003.png" and rec["mitsuba"] == "as Cycles"
+    assert Path(m.texture.path).name == "tile_0003.png" and rec["translation"] == "as Cycles"
     copy = packed_copy(tmp_path / "tv.blend", tmp_path / "copy" / "tv.blend")
     for f in seq.iterdir():
         f.unlink()

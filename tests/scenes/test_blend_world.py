@@ -166,7 +166,7 @@ def test_classes_from_node_trees_and_our_objects_on_the_table(room):
     mats = info["materials"]
     assert (mats["glass"]["class"], mats["glass"]["kind"], mats["glass"]["ior"]) == (3, "dielectric", 1.45)
     assert (mats["metal"]["class"], mats["floor"]["class"], mats["wood"]["class"]) == (2, 0, 0)
-    assert all(m["mitsuba"] == "as Cycles" for m in mats.values()) and info["mitsuba_refusals"] == []
+    assert all(m["translation"] == "as Cycles" for m in mats.values()) and info["untranslated"] == []
     assert scene.materials[mats["floor"]["key"]].texture.kind == "image"
     assert [s["top"] for s in info["supports"]] == [pytest.approx(0.6)]  # the table top; the floor is too low
     ours = [(o, m) for o, m in zip(scene.objects, scene.world_meshes()) if o.family not in ("world", "world_light")]
@@ -244,7 +244,7 @@ def test_node_trees_by_their_dominant_branch():
         ["mix", "Shader"],
     )
     m, rec, refused = blend_material("water", tree, {}, {}, rng)
-    assert (m.kind, rec["class"], m.ior) == ("dielectric", 3, 1.33) and rec["mitsuba"] == "refused: " + "; ".join(refused)
+    assert (m.kind, rec["class"], m.ior) == ("dielectric", 3, 1.33) and rec["translation"] == "not as Cycles: " + "; ".join(refused)
     assert refused[0].startswith("Mix Shader")
     # an emission added to a diffuse surface: the surface
     tree = _tree(
@@ -256,7 +256,7 @@ def test_node_trees_by_their_dominant_branch():
         ["add", "Shader"],
     )
     m, rec, _ = blend_material("lamp_shade", tree, {}, {}, rng)
-    assert (m.kind, rec["class"]) == ("diffuse", 0) and "Add Shader" in rec["mitsuba"]
+    assert (m.kind, rec["class"]) == ("diffuse", 0) and "Add Shader" in rec["translation"]
     # a constant mix factor picks its branch exactly
     tree = _tree(
         {
@@ -267,7 +267,7 @@ def test_node_trees_by_their_dominant_branch():
         ["mix", "Shader"],
     )
     m, rec, _ = blend_material("chrome", tree, {}, {}, rng)
-    assert (m.kind, rec["class"], rec["mitsuba"]) == ("conductor", 2, "as Cycles") and m.roughness == pytest.approx(0.01)
+    assert (m.kind, rec["class"], rec["translation"]) == ("conductor", 2, "as Cycles") and m.roughness == pytest.approx(0.01)
     # a shader we cannot tell: one line naming material and node, unless the override table names it
     tree = _tree({"t": _node("ShaderNodeBsdfToon", Color=[1, 1, 1, 1])}, ["t", "BSDF"])
     with pytest.raises(Unclassified, match=r"material 'cel': node 't' \(ShaderNodeBsdfToon\)"):
@@ -417,7 +417,7 @@ def test_the_demo_kitchen_holds_supports_rigs_and_a_users_asset(tmp_path):
         scene = scene_rand(sample_seed(0, i), cfg)
         info = scene.info["world"]
         tops |= {s["top"] for s in info["supports"]}
-        assert info["mitsuba_refusals"] == [] and info["objects_placed"] >= 3
+        assert info["untranslated"] == [] and info["objects_placed"] >= 3
         classes = {m["class"] for m in info["materials"].values()}
         assert classes == {0, 1, 2, 3}
     assert {0.9, 0.76} <= tops  # the counter and the table
