@@ -5,7 +5,8 @@ luminance gradient, Hasler-Suesstrunk colourfulness), brightness as a camera sho
 each image, the metered exposure and its EV offset, the sensor's gain) and, with --illuminations K, how much the
 lighting set-ups of one scene differ (mean |set-up k - set-up 0| of the 8-bit images, over 255). With --shadows N,
 the shadows the objects cast on their support, in N scenes rendered twice (with their objects and without them,
-same lights): over the support pixels seen in both, the share darkened by 25 % or more and their median darkening.
+same lights): over the support pixels seen in both, the share darkened by 25 % or more, their median darkening
+and the width of the shadows' soft edge (the penumbra, in pixels and millimetres).
 
 Beside real photographs: each left view's noise (luma and chroma sigma, 8-bit units, from the finest diagonal
 wavelet band) and its spectrum slope (render.picture), and the same of every photograph given with --photos
@@ -249,7 +250,7 @@ def shadow_stats(args) -> dict:
     w, h = (int(v) for v in args.size.split("x"))
     cfg = load_config(args.preset, sets=[f"scene.width={w}", f"scene.height={h}", *args.set])
     backend = make_backend("mitsuba", spp=args.spp, denoise=True, rr_depth=2)
-    shares, darkening, keys = [], [], 0
+    shares, darkening, keys, penumbra_px, penumbra_mm = [], [], 0, [], []
     for i in range(args.shadows):
         scene = scene_rand(sample_seed(args.seed, i), cfg.scene)
         keys += bool((scene.info.get("key_light") or {}).get("placed"))
@@ -270,6 +271,10 @@ def shadow_stats(args) -> dict:
         d = 1.0 - lum["with"][both] / lum["without"][both]
         shares.append(float((d >= 0.25).mean()))
         darkening.append(float(np.median(d[d >= 0.25])) if (d >= 0.25).any() else 0.0)
+        width = _penumbra_px(np.where(both, 1.0 - lum["with"] / np.maximum(lum["without"], 1e-12), 0.0), both)
+        if width is not None:
+            penumbra_px.append(width)
+            penumbra_mm.append(width * float(np.median(gt.depth_left[both])) / scene.rig.fx * 1000.0)
     return {
         "preset": args.preset,
         "set": args.set,
@@ -280,8 +285,29 @@ def shadow_stats(args) -> dict:
         "support_share_in_shadow_median": float(np.median(shares)),
         "support_share_in_shadow_p25_p75": [float(np.percentile(shares, 25)), float(np.percentile(shares, 75))],
         "shadow_darkening_median": float(np.median(darkening)),
-        "definitions": "in shadow: a support pixel at least 25 % darker (linear luminance) with the objects than without",
+        "penumbra_px_median": _median(penumbra_px),
+        "penumbra_px_p25_p75": [float(np.percentile(penumbra_px, 25)), float(np.percentile(penumbra_px, 75))] if penumbra_px else None,
+        "penumbra_mm_median": _median(penumbra_mm),
+        "definitions": "in shadow: a support pixel at least 25 % darker (linear luminance) with the objects than without; "
+        "penumbra: the pixels whose darkening is 20-80 % of the umbra's (the 90th percentile of the shadowed pixels') per "
+        "pixel of the shadow's outline (where it crosses half the umbra's), over 0.6 (the share of a linear ramp "
+        "between 20 and 80 %): its width across the edge in pixels, and in millimetres at the support's median depth "
+        "(Z / fx a pixel, the support's slant aside)",
     }
+
+
+def _penumbra_px(darkening: np.ndarray, support: np.ndarray) -> float | None:
+    """The mean width (pixels) of the soft edge of the shadows on the support (see shadow_stats' definitions);
+    None where too few pixels are in shadow to tell."""
+    shadowed = support & (darkening >= 0.25)
+    if shadowed.sum() < 20:
+        return None
+    umbra = float(np.percentile(darkening[shadowed], 90))
+    ramp = support & (darkening > 0.2 * umbra) & (darkening < 0.8 * umbra)
+    half = support & (darkening >= 0.5 * umbra)
+    lit = support & ~half
+    outline = half & (np.roll(lit, 1, 0) | np.roll(lit, -1, 0) | np.roll(lit, 1, 1) | np.roll(lit, -1, 1))
+    return float(ramp.sum() / outline.sum() / 0.6) if outline.sum() >= 10 else None
 
 
 def _looks(img: np.ndarray, lum: np.ndarray) -> tuple[float, float, float]:
