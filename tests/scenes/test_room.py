@@ -560,6 +560,7 @@ def test_lamps_with_a_size_are_fixtures_the_labels_see_and_nothing_else_moves():
     for i in range(12):
         seed = sample_seed(3, i)
         a, b = scene_rand(seed, sized), scene_rand(seed, points)
+        assert to_dict(scene_rand(seed, sized)) == to_dict(a)  # the same seed, the same fixtures
         n = len(b.objects)
         assert to_dict(a.objects[:n]) == to_dict(b.objects) and all(to_dict(a.materials[k]) == to_dict(m) for k, m in b.materials.items())
         assert a.lights == [light for light in b.lights if light.kind == "sun"]
