@@ -245,6 +245,7 @@ def shadow_stats(args) -> dict:
     from clearstereo.dataset.stats import placed_objects
     from clearstereo.groundtruth import compute_ground_truth
     from clearstereo.render.backends import make_backend
+    from clearstereo.render.picture import penumbra_width
     from clearstereo.scenes.samplers.layouts import sample_seed, scene_rand
 
     w, h = (int(v) for v in args.size.split("x"))
@@ -271,7 +272,7 @@ def shadow_stats(args) -> dict:
         d = 1.0 - lum["with"][both] / lum["without"][both]
         shares.append(float((d >= 0.25).mean()))
         darkening.append(float(np.median(d[d >= 0.25])) if (d >= 0.25).any() else 0.0)
-        width = _penumbra_px(np.where(both, 1.0 - lum["with"] / np.maximum(lum["without"], 1e-12), 0.0), both)
+        width = penumbra_width(np.where(both, 1.0 - lum["with"] / np.maximum(lum["without"], 1e-12), 0.0), both)
         if width is not None:
             penumbra_px.append(width)
             penumbra_mm.append(width * float(np.median(gt.depth_left[both])) / scene.rig.fx * 1000.0)
@@ -289,25 +290,9 @@ def shadow_stats(args) -> dict:
         "penumbra_px_p25_p75": [float(np.percentile(penumbra_px, 25)), float(np.percentile(penumbra_px, 75))] if penumbra_px else None,
         "penumbra_mm_median": _median(penumbra_mm),
         "definitions": "in shadow: a support pixel at least 25 % darker (linear luminance) with the objects than without; "
-        "penumbra: the pixels whose darkening is 20-80 % of the umbra's (the 90th percentile of the shadowed pixels') per "
-        "pixel of the shadow's outline (where it crosses half the umbra's), over 0.6 (the share of a linear ramp "
-        "between 20 and 80 %): its width across the edge in pixels, and in millimetres at the support's median depth "
-        "(Z / fx a pixel, the support's slant aside)",
+        "penumbra: render.picture.penumbra_width of the darkening (the soft edge's width across it, pixels), and in "
+        "millimetres at the support's median depth (Z / fx a pixel, the support's slant aside)",
     }
-
-
-def _penumbra_px(darkening: np.ndarray, support: np.ndarray) -> float | None:
-    """The mean width (pixels) of the soft edge of the shadows on the support (see shadow_stats' definitions);
-    None where too few pixels are in shadow to tell."""
-    shadowed = support & (darkening >= 0.25)
-    if shadowed.sum() < 20:
-        return None
-    umbra = float(np.percentile(darkening[shadowed], 90))
-    ramp = support & (darkening > 0.2 * umbra) & (darkening < 0.8 * umbra)
-    half = support & (darkening >= 0.5 * umbra)
-    lit = support & ~half
-    outline = half & (np.roll(lit, 1, 0) | np.roll(lit, -1, 0) | np.roll(lit, 1, 1) | np.roll(lit, -1, 1))
-    return float(ramp.sum() / outline.sum() / 0.6) if outline.sum() >= 10 else None
 
 
 def _looks(img: np.ndarray, lum: np.ndarray) -> tuple[float, float, float]:

@@ -63,3 +63,19 @@ def spectrum_slope(img8: np.ndarray, band: tuple[float, float] = SLOPE_BAND) -> 
             mids.append(np.sqrt(edges[k - 1] * edges[k]))
             power.append(p.ravel()[sel].mean())
     return float(np.polyfit(np.log(mids), np.log(np.maximum(power, 1e-30)), 1)[0])
+
+
+def penumbra_width(darkening: np.ndarray, mask: np.ndarray) -> float | None:
+    """The mean width in pixels of the soft edges of the shadows in `darkening` (1 - lit with the occluders /
+    lit without them) over `mask`: the pixels darkened 20-80 % of the umbra's darkening (the 90th percentile of
+    those darkened 25 % or more) per pixel of the shadows' outline (where they cross half of it), over 0.6, the
+    share of a linear ramp between 20 and 80 %. None where fewer than 20 pixels are in shadow or 10 on its outline."""
+    shadowed = mask & (darkening >= 0.25)
+    if shadowed.sum() < 20:
+        return None
+    umbra = float(np.percentile(darkening[shadowed], 90))
+    ramp = mask & (darkening > 0.2 * umbra) & (darkening < 0.8 * umbra)
+    half = mask & (darkening >= 0.5 * umbra)
+    lit = mask & ~half
+    outline = half & (np.roll(lit, 1, 0) | np.roll(lit, -1, 0) | np.roll(lit, 1, 1) | np.roll(lit, -1, 1))
+    return float(ramp.sum() / outline.sum() / 0.6) if outline.sum() >= 10 else None

@@ -9,7 +9,7 @@ from conftest import make_scene, run_cli
 
 from clearstereo.render import sensor as S
 from clearstereo.render.camera import develop
-from clearstereo.render.picture import fine_power, noise, noise_sigma, spectrum_slope
+from clearstereo.render.picture import fine_power, noise, noise_sigma, penumbra_width, spectrum_slope
 
 
 def _ramp(h=24, w=32):
@@ -114,6 +114,20 @@ def test_the_noise_measure_reads_a_known_sigma_through_texture_and_the_slope_a_k
     assert fine_power(field, field) == pytest.approx(1.0)
     assert fine_power(S.gaussian_blur(field[..., None], 1.0)[..., 0], field) < 0.2
     assert fine_power(field + 15.0 * rng.standard_normal(field.shape), field) > 1.5
+
+
+@pytest.mark.parametrize("width", [1.0, 6.0, 15.0])
+def test_the_penumbra_measure_reads_the_width_of_a_shadow_edge(width):
+    """A square shadow (umbra darkened 60 %) whose edges ramp linearly over `width` pixels: the measure reads the
+    width within 20 %, a hard edge (a pixel) under 2 px, and a blurred copy reads wider."""
+    y, x = np.mgrid[0:200, 0:200].astype(float)
+    inside = np.minimum.reduce([x - 50, 150 - x, y - 50, 150 - y])  # signed distance to the square's edge
+    darkening = 0.6 * np.clip(inside / width + 0.5, 0.0, 1.0)
+    support = np.ones(darkening.shape, bool)
+    measured = penumbra_width(darkening, support)
+    assert measured < 2.0 if width <= 1 else measured == pytest.approx(width, rel=0.2)
+    assert penumbra_width(S.gaussian_blur(darkening[..., None], 3.0)[..., 0], support) > measured
+    assert penumbra_width(np.zeros_like(darkening), support) is None  # no shadow: nothing to read
 
 
 def test_camera_profiles_are_drawn_per_scene_by_weight_and_recorded(tmp_path):
