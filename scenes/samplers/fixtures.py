@@ -17,7 +17,7 @@ import dataclasses
 import numpy as np
 
 from clearstereo.materials.spec import Material
-from clearstereo.scenes.description.scene import Light, SceneObject, Shape, material_key, to_matrix, trs
+from clearstereo.scenes.description.scene import Light, SceneObject, Shape, material_key, trs
 from clearstereo.scenes.samplers.lights import other_side
 
 SHADE_WALL = 0.004  # metres: the shade's sheet
@@ -67,7 +67,7 @@ def fixture(light: Light, radius: float, name: str, objects: list, materials: di
     depth = radius / np.tan(np.deg2rad(light.cone_deg))
     rot = axis_to(light.direction)
     # the can's closed end sits at the light's position, so its disc sits where the lamp was
-    pose = to_matrix(np.asarray(trs(light.position, rot)))
+    pose = trs(light.position, rot)
     disc = [[0.0, -DISC_INSET], [radius, -DISC_INSET]]  # drawn outwards: its front (the emitting face) is -z
     objects.append(
         SceneObject(f"{name}_emitter", Shape("revolve", {"profile": disc, "segments": 32, "outward": "right"}), emit, pose, "light")
