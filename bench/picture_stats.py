@@ -197,16 +197,17 @@ def _lamps(folder) -> tuple[bool, float | None]:
     if key is None:
         return all_sized, None
     names = [o.name for o in scene.objects]
-    centre = scene.world_meshes(only=[names.index(key["emitter"])])[0].vertices.mean(0)
+    meshes = scene.world_meshes()
+    centre = meshes[names.index(key["emitter"])].vertices.mean(0)
     things = {o["name"] for o in placed_objects([{"name": o.name, "family": o.family} for o in scene.objects])}
-    parts: dict[str, list[int]] = {}
+    every, parts = set(names), {}
     for k, name in enumerate(names):
-        owner = compound_of(name, set(names))
+        owner = compound_of(name, every)
         if owner in things:
             parts.setdefault(owner, []).append(k)
     widths = []
     for ks in parts.values():
-        z = np.concatenate([m.vertices[:, 2] for m in scene.world_meshes(only=ks)])
+        z = np.concatenate([meshes[k].vertices[:, 2] for k in ks])
         base, h = float(z.min()), float(z.max() - z.min())
         height = float(centre[2]) - base
         if height > h > 0:
@@ -269,10 +270,11 @@ def shadow_stats(args) -> dict:
         both = lum["with_support"] & lum["without_support"] & (lum["without"] > 1e-4)
         if both.sum() < 20:
             continue
-        d = 1.0 - lum["with"][both] / lum["without"][both]
+        dark = np.where(both, 1.0 - lum["with"] / np.maximum(lum["without"], 1e-12), 0.0)
+        d = dark[both]
         shares.append(float((d >= 0.25).mean()))
         darkening.append(float(np.median(d[d >= 0.25])) if (d >= 0.25).any() else 0.0)
-        width = penumbra_width(np.where(both, 1.0 - lum["with"] / np.maximum(lum["without"], 1e-12), 0.0), both)
+        width = penumbra_width(dark, both)
         if width is not None:
             penumbra_px.append(width)
             penumbra_mm.append(width * float(np.median(gt.depth_left[both])) / scene.rig.fx * 1000.0)

@@ -346,10 +346,11 @@ class LightConfig:
         for name in ("key_ratio", "key_distance", "key_height"):
             _check_range(f"lights.{name}", getattr(self, name), positive=True)
         for name in ("lamp_radius", "key_radius"):
-            if getattr(self, name) is not None:
-                _check_range(f"lights.{name}", getattr(self, name), positive=True)
-                if getattr(self, name)[1] > 0.5:
-                    raise ValueError(f"lights.{name}: expected a radius in metres of at most 0.5, got {getattr(self, name)[1]}")
+            radius = getattr(self, name)
+            if radius is not None:
+                _check_range(f"lights.{name}", radius, positive=True)
+                if radius[1] > 0.5:
+                    raise ValueError(f"lights.{name}: expected a radius in metres of at most 0.5, got {radius[1]}")
         for name in ("spot_share", "sun", "key"):
             if not 0.0 <= getattr(self, name) <= 1.0:
                 raise ValueError(f"lights.{name}: expected a probability in 0..1, got {getattr(self, name)}")

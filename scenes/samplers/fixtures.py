@@ -92,15 +92,11 @@ def _below_ceiling(position, radius: float, scene) -> tuple[float, float, float]
 
 
 def _other_side(light: Light, radius: float, key: dict, scene, rng: np.random.Generator) -> dict:
-    """The key light's fixture on another side of the objects (lights.other_side), switched off; a spot aimed at
-    the objects from there."""
-    target = np.asarray(key["target"], float)
+    """The key light's fixture on another side of the objects (lights.other_side), switched off."""
     room = np.asarray(scene.info.get("room", {}).get("size", [np.inf, np.inf, np.inf]), float)
-    pos = other_side(light.position, target, rng, room)
-    moved = {"position": _below_ceiling(np.round(pos, 6), radius, scene)}
-    if light.kind == "spot":
-        moved["direction"] = tuple(float(x) for x in (target - pos) / np.linalg.norm(target - pos))
-    return fixture(dataclasses.replace(light, **moved), radius, "key_lamp_other", scene.objects, scene.materials, lit=False)
+    moved = other_side(light, np.asarray(key["target"], float), rng, room)
+    moved = dataclasses.replace(moved, position=_below_ceiling(np.round(moved.position, 6), radius, scene))
+    return fixture(moved, radius, "key_lamp_other", scene.objects, scene.materials, lit=False)
 
 
 def size_lamps(scene, rng: np.random.Generator, cfg) -> list[dict]:

@@ -93,11 +93,8 @@ def relight(scene: Scene, seed: np.random.SeedSequence, k: int, cfg) -> Scene:
 def _key_moved(light, target: np.ndarray, rng, room: np.ndarray):
     """The key light turned 60-180 degrees about the vertical through the objects (the other way where a wall
     stands that way), at the same distance where the walls allow, its power x0.5-1.5."""
-    pos = other_side(light.position, target, rng, room)
-    moved = {"position": tuple(float(x) for x in pos), "color": _scaled(light.color, rng, (0.5, 1.5))}
-    if light.kind == "spot":
-        moved["direction"] = tuple(float(x) for x in (target - pos) / np.linalg.norm(target - pos))
-    return dataclasses.replace(light, **moved)
+    moved = other_side(light, target, rng, room)
+    return dataclasses.replace(moved, color=_scaled(light.color, rng, (0.5, 1.5)))
 
 
 def _scaled(colour, rng, factor=(0.4, 1.6)) -> tuple[float, float, float]:

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 
 from clearstereo.colour import LUMA
@@ -163,13 +165,18 @@ def beside_any(target, view: float, offsets: list[float], dist: float, height: f
     return float(best[1]), best[2]
 
 
-def other_side(position, target: np.ndarray, rng: np.random.Generator, room) -> np.ndarray:
-    """Where a key light at `position` stands from another side: turned 60-180 degrees about the vertical through
-    `target` (the other way where a wall stands that way), at the same distance and height where the walls allow."""
-    v = np.asarray(position, float) - target
+def other_side(light: Light, target: np.ndarray, rng: np.random.Generator, room) -> Light:
+    """The key light from another side: turned 60-180 degrees about the vertical through `target` (the other way
+    where a wall stands that way), at the same distance and height where the walls allow; a spot aimed at `target`
+    from there."""
+    v = np.asarray(light.position, float) - target
     turn = float(rng.choice([-1.0, 1.0]) * rng.uniform(60.0, 180.0))
     dist, az = float(np.hypot(v[0], v[1])), float(np.arctan2(v[1], v[0]))
-    return beside_any(target, az, fan(turn, 60, 180), dist, v[2], room)[1]
+    pos = beside_any(target, az, fan(turn, 60, 180), dist, v[2], room)[1]
+    moved = {"position": tuple(float(x) for x in pos)}
+    if light.kind == "spot":
+        moved["direction"] = tuple(float(x) for x in (target - pos) / np.linalg.norm(target - pos))
+    return dataclasses.replace(light, **moved)
 
 
 def key_light(rng: np.random.Generator, cfg, scene, target, eye, size, ceiling: bool) -> dict:
