@@ -5,41 +5,55 @@ from __future__ import annotations
 import numpy as np
 
 
+def _axis(res: int, n: int):
+    x = np.arange(res) * n / res
+    i0 = np.floor(x).astype(int)
+    f = x - i0
+    return i0 % n, (i0 + 1) % n, f * f * (3 - 2 * f)
+
+
+def _rows(rng: np.random.Generator, res: int, cells: int, cells_x: int):
+    """The grid drawn and interpolated down the rows: (res, cells_x), and the columns' cells and weights."""
+    grid = rng.random((cells, cells_x))
+    (r0, r1, fr), (c0, c1, fc) = _axis(res, cells), _axis(res, cells_x)
+    rows = grid[r0] * (1 - fr)[:, None] + grid[r1] * fr[:, None]
+    return rows, c0, c1, 1 - fc, fc
+
+
 def periodic_value_noise(rng: np.random.Generator, res: int, cells: int, cells_x: int | None = None) -> np.ndarray:
     """Smooth periodic noise: a random `cells` (rows) x `cells_x` grid, bilinearly interpolated with smoothstep
     weights (cells_x defaults to cells)."""
-    cells_x = cells if cells_x is None else cells_x
-    grid = rng.random((cells, cells_x))
+    from clearstereo.materials.kernels import expand_columns
 
-    def axis(n):
-        x = np.arange(res) * n / res
-        i0 = np.floor(x).astype(int)
-        f = x - i0
-        return i0 % n, (i0 + 1) % n, f * f * (3 - 2 * f)
-
-    (r0, r1, fr), (c0, c1, fc) = axis(cells), axis(cells_x)
-    rows = grid[r0] * (1 - fr)[:, None] + grid[r1] * fr[:, None]
-    # rows[:, c0] * (1 - fc) + rows[:, c1] * fc, in place: the same sums, half the time of the expression
-    out = np.take(rows, c0, axis=1)
-    out *= 1 - fc
-    right = np.take(rows, c1, axis=1)
-    right *= fc
-    out += right
+    rows, c0, c1, w0, w1 = _rows(rng, res, cells, cells if cells_x is None else cells_x)
+    out = np.empty((res, res))
+    expand_columns(rows, c0, c1, w0, w1, out)
     return out
+
+
+def octaves_into(w: np.ndarray, rng: np.random.Generator, cells: int, octaves: int, gain: float) -> float:
+    """w += amp_k * noise_k over the octaves (cells doubling, amp times `gain` from 1, none finer than the
+    image); returns the sum of the amplitudes."""
+    from clearstereo.materials.kernels import add_expanded
+
+    res = w.shape[0]
+    amp, total = 1.0, 0.0
+    for _ in range(octaves):
+        if cells > res:
+            break
+        add_expanded(*_rows(rng, res, cells, cells), w, amp)
+        total += amp
+        amp *= gain
+        cells *= 2
+    return total
 
 
 def fbm(rng: np.random.Generator, res: int, cells: int, octaves: int = 5, gain: float = 0.55) -> np.ndarray:
     """Periodic fractal value noise in [0, 1]."""
     cells = min(cells, res)  # at least one octave, also on a texture smaller than the noise's first cells
-    w, amp, total = np.zeros((res, res)), 1.0, 0.0
-    for _ in range(octaves):
-        if cells > res:
-            break
-        w += amp * periodic_value_noise(rng, res, cells)
-        total += amp
-        amp *= gain
-        cells *= 2
-    return w / total
+    w = np.zeros((res, res))
+    w /= octaves_into(w, rng, cells, octaves, gain)  # in place: a room's maps are up to 4096 pixels square
+    return w
 
 
 def fibres(rng, res: int, along: int, across: int) -> np.ndarray:

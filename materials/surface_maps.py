@@ -8,13 +8,19 @@ import numpy as np
 
 from clearstereo.materials.noise import fbm, periodic_value_noise
 from clearstereo.materials.spec import AlphaMap, BumpMap, RoughnessMap
-from clearstereo.materials.textures import cached_image, gltf_image
+from clearstereo.materials.textures import cached_image, gltf_image, images_held, texture_job
 
 
 def _brushed(rng, res: int, n: int) -> np.ndarray:
     """Brushing marks: fine streaks running along u (rows of the image vary, columns barely)."""
-    streaks = periodic_value_noise(rng, res, min(res, 48 * n), 2) * 0.6 + periodic_value_noise(rng, res, min(res, 12 * n), 4) * 0.4
-    return np.clip((streaks - streaks.mean()) * 3.0 + 0.5, 0, 1)
+    # clip((streaks - mean) * 3 + 0.5, 0, 1) of streaks = noise * 0.6 + noise * 0.4, in place (the same bits)
+    streaks = periodic_value_noise(rng, res, min(res, 48 * n), 2)
+    streaks *= 0.6
+    streaks += periodic_value_noise(rng, res, min(res, 12 * n), 4) * 0.4
+    streaks -= streaks.mean()
+    streaks *= 3.0
+    streaks += 0.5
+    return np.clip(streaks, 0, 1, out=streaks)
 
 
 def _scratched(rng, res: int, n: int) -> np.ndarray:
@@ -36,9 +42,15 @@ def _scratched(rng, res: int, n: int) -> np.ndarray:
 
 def _smudged(rng, res: int, n: int) -> np.ndarray:
     """Smudges and fingerprints: soft blotches of a greasy, rougher film over a cleaner surface."""
-    blotch = fbm(rng, res, max(2, n), octaves=4)
-    t = np.clip((blotch - 0.52) / 0.18, 0, 1)
-    return t * t * (3 - 2 * t)
+    t = fbm(rng, res, max(2, n), octaves=4)
+    t -= 0.52
+    t /= 0.18
+    np.clip(t, 0, 1, out=t)
+    s = 2 * t
+    np.subtract(3, s, out=s)
+    t *= t
+    t *= s  # t * t * (3 - 2 t), in place (the same operations)
+    return t
 
 
 def _stamp(out: np.ndarray, centre, reach: float, mark) -> None:
@@ -149,11 +161,21 @@ _ROUGHNESS_PATTERNS = {
 
 def roughness_image(base: float, rm: RoughnessMap) -> np.ndarray:
     """(res, res) float32 GGX alpha: `base` where the pattern is 0, rm.high where it is 1 (an image: (high * its
-    green channel)^2, glTF's metallic-roughness texture). Row 0 is v = 1."""
+    green channel)^2, glTF's metallic-roughness texture). Row 0 is v = 1. Read-only, kept as textures are."""
+    return cached_image(*_roughness_job(base, rm))
+
+
+def _roughness_job(base: float, rm: RoughnessMap) -> tuple:
+    return ("roughness", float(base), repr(rm)), lambda: _roughness_image(base, rm)
+
+
+def _roughness_image(base: float, rm: RoughnessMap) -> np.ndarray:
     if rm.kind == "image":
         return np.clip((rm.high * gltf_image(rm.path, rm.image, rm.resolution)[..., 1]) ** 2, 1e-3, 1.0).astype(np.float32)
     w = _ROUGHNESS_PATTERNS[rm.kind](np.random.default_rng(rm.seed), rm.resolution, max(1, int(round(rm.scale))))
-    return np.clip(base + (rm.high - base) * w, 1e-3, 1.0).astype(np.float32)
+    w = (rm.high - base) * w
+    w += base
+    return np.clip(w, 1e-3, 1.0, out=w).astype(np.float32)  # base + (high - base) w, clipped: one image's memory
 
 
 def _ripple(rng, res: int, n: int) -> np.ndarray:
@@ -207,7 +229,15 @@ def _normal_map_image(bm: BumpMap) -> np.ndarray:
 def normal_image(bm: BumpMap) -> np.ndarray:
     """(res, res, 3) float32 tangent-space normal map, OpenGL convention (x along u, y along v, z out), encoded
     as 0.5 + 0.5 n. Row 0 is v = 1. Normals come from the height field's periodic central differences, scaled
-    so the mean feature slope is BUMP_SLOPE * strength."""
+    so the mean feature slope is BUMP_SLOPE * strength. Read-only, kept as textures are."""
+    return cached_image(*_normal_job(bm))
+
+
+def _normal_job(bm: BumpMap) -> tuple:
+    return ("normal", repr(bm)), lambda: _normal_image(bm)
+
+
+def _normal_image(bm: BumpMap) -> np.ndarray:
     if bm.kind == "image":
         return _normal_map_image(bm)
     res, n = bm.resolution, max(1, int(round(bm.scale)))
@@ -216,15 +246,42 @@ def normal_image(bm: BumpMap) -> np.ndarray:
     dh_dv = -(np.roll(h, -1, axis=0) - np.roll(h, 1, axis=0)) / 2  # rows run down, v runs up
     mean = np.sqrt(dh_du**2 + dh_dv**2).mean()
     k = BUMP_SLOPE * bm.strength / max(mean, 1e-12)
-    normal = np.stack([-k * dh_du, -k * dh_dv, np.ones_like(h)], -1)
-    normal /= np.linalg.norm(normal, axis=-1, keepdims=True)
-    return (0.5 + 0.5 * normal).astype(np.float32)
+    # n = (-k dh_du, -k dh_dv, 1) / |n|, encoded 0.5 + 0.5 n: channel by channel, each operation as numpy's
+    # norm over the stacked channels does it ((x^2 + y^2) + 1^2), without the (res, res, 3) float64 stacks
+    x, y = -k * dh_du, -k * dh_dv
+    length = x * x
+    length += y * y
+    length += 1.0
+    np.sqrt(length, out=length)
+    out = np.empty((*h.shape, 3), np.float32)
+    for c, part in enumerate((x, y, np.ones_like(h))):
+        part /= length
+        part *= 0.5
+        part += 0.5
+        out[..., c] = part
+    return out
 
 
 def alpha_image(am: AlphaMap) -> np.ndarray:
     """(H, W) float32 opacity at the image's own resolution: factor x its alpha channel; with a cutoff, already
     0 or 1 (what the renderers draw and the labels see are then the same texels)."""
-    return cached_image(("alpha", repr(am)), lambda: _alpha_image(am))  # the labels ask once per view and layer
+    return cached_image(*_alpha_job(am))  # the labels ask once per view and layer
+
+
+def _alpha_job(am: AlphaMap) -> tuple:
+    return ("alpha", repr(am)), lambda: _alpha_image(am)
+
+
+def material_maps(materials):
+    """A context holding every colour, roughness, normal and cut-out image of `materials` over its block, made
+    on every core at its start (textures.images_held): what a renderer's scene translation asks for."""
+    jobs = []
+    for m in materials:
+        jobs += [texture_job(m.texture)] if m.texture is not None else []
+        jobs += [_roughness_job(m.roughness, m.roughness_map)] if m.roughness_map is not None else []
+        jobs += [_normal_job(m.bump_map)] if m.bump_map is not None else []
+        jobs += [_alpha_job(m.alpha_map)] if m.alpha_map is not None else []
+    return images_held(dict(jobs))
 
 
 def _alpha_image(am: AlphaMap) -> np.ndarray:

@@ -2,10 +2,14 @@
 
 from __future__ import annotations
 
+import os
+from concurrent.futures import ThreadPoolExecutor
+from contextlib import contextmanager
+
 import numpy as np
 
 from clearstereo.colour import srgb_to_linear
-from clearstereo.materials.noise import fbm, fibres, periodic_value_noise
+from clearstereo.materials.noise import fbm, fibres, octaves_into, periodic_value_noise
 from clearstereo.materials.prints import print_image
 from clearstereo.materials.spec import PRINT_KINDS, Texture
 
@@ -20,22 +24,54 @@ def _wood(rng, u, v, res, n):
     y = v * n
     board = np.floor(y).astype(int) % n
     local = y - np.floor(y)
+    # The image-sized steps run in place (a table's wood is up to 4096 pixels square), each the operation
+    # the plain expression in its comment does, in its order: the same bits at a fraction of the memory.
     # the rings: a board's across-position bent by slow noise stretched along the grain, and a cathedral arch
-    bend = fibres(rng, res, 2, 2 * n) * 0.7 + fibres(rng, res, 5, 6 * n) * 0.3
-    arch = np.abs(np.sin(np.pi * (u * rng.integers(1, 3, n)[board] + rng.uniform(0, 1, n)[board])))
-    rings = (local - 0.5) ** 2 * rng.uniform(8, 20, n)[board] + 1.2 * bend + 0.8 * arch + rng.uniform(0, 10, n)[board]
-    f = rings * rng.uniform(1.5, 3.0, n)[board]
-    f = f - np.floor(f)
-    late = np.clip((f - 0.45) / 0.45, 0, 1) ** 1.5  # early wood light, grading into dark late wood
+    bend = fibres(rng, res, 2, 2 * n)  # bend = fibres * 0.7 + fibres * 0.3
+    bend *= 0.7
+    bend += fibres(rng, res, 5, 6 * n) * 0.3
+    arch = u * rng.integers(1, 3, n)[board]  # arch = |sin(pi (u k + phase))|
+    arch += rng.uniform(0, 1, n)[board]
+    arch *= np.pi
+    np.abs(np.sin(arch, out=arch), out=arch)
+    rings = (local - 0.5) ** 2 * rng.uniform(8, 20, n)[board]  # rings = this + 1.2 bend + 0.8 arch + offset
+    f = 1.2 * bend
+    f += rings
+    arch *= 0.8
+    f += arch
+    f += rng.uniform(0, 10, n)[board]
+    f *= rng.uniform(1.5, 3.0, n)[board]
+    f -= np.floor(f)  # the ring's phase
+    late = f  # late = clip((f - 0.45) / 0.45, 0, 1) ** 1.5: early wood light, grading into dark late wood
+    late -= 0.45
+    late /= 0.45
+    np.power(np.clip(late, 0, 1, out=late), 1.5, out=late)
     streaks = fibres(rng, res, 4, res // 16)  # colour streaks along the grain
-    grain = fibres(rng, res, 16, res // 2) * 0.6 + fibres(rng, res, 48, res // 4) * 0.4
-    pores = np.clip((fibres(rng, res, 96, res // 2) - 0.75) / 0.1, 0, 1)
-    w = 0.85 - 0.5 * late + 0.25 * (streaks - 0.5) + 0.35 * (grain - 0.5) - 0.15 * pores
+    grain = fibres(rng, res, 16, res // 2)  # grain = fibres * 0.6 + fibres * 0.4
+    grain *= 0.6
+    grain += fibres(rng, res, 48, res // 4) * 0.4
+    pores = fibres(rng, res, 96, res // 2)  # pores = clip((fibres - 0.75) / 0.1, 0, 1)
+    pores -= 0.75
+    pores /= 0.1
+    np.clip(pores, 0, 1, out=pores)
+    # w = 0.85 - 0.5 late + 0.25 (streaks - 0.5) + 0.35 (grain - 0.5) - 0.15 pores, then a board's shade
+    w = late
+    w *= 0.5
+    np.subtract(0.85, w, out=w)
+    streaks -= 0.5
+    streaks *= 0.25
+    w += streaks
+    grain -= 0.5
+    grain *= 0.35
+    w += grain
+    pores *= 0.15
+    w -= pores
     w *= rng.uniform(0.85, 1.05, n)[board]
     joint = np.minimum(local, 1 - local) < 0.004 * n  # about 1.5 mm at 0.4 m tiles
     ends = rng.uniform(0, 1, n)[board]  # one butt joint per board per tile, at its own place
     butt = (np.abs(((u - ends + 0.5) % 1.0) - 0.5) < 0.0015) & (n > 2)
-    return np.clip(np.where(joint | butt, 0.1, w), 0, 1)
+    w[joint | butt] = 0.1  # dark joints
+    return np.clip(w, 0, 1, out=w)
 
 
 def _marble(rng, u, v, res, n):
@@ -93,8 +129,17 @@ def _fabric(rng, u, v, res, n):
 
 def _plaster(rng, u, v, res, n):
     """Painted plaster: low-contrast blotches and fine grit (enough texture for a matcher, still a wall)."""
-    grit = fbm(rng, res, 128, octaves=2) * 0.6 + periodic_value_noise(rng, res, max(2, res // 4)) * 0.4
-    return np.clip(0.55 + 0.5 * (fbm(rng, res, max(2, n)) - 0.5) + 0.35 * (grit - 0.5), 0, 1)
+    grit = fbm(rng, res, 128, octaves=2)  # grit = fbm * 0.6 + noise * 0.4, then as below, in place (the same bits)
+    grit *= 0.6
+    grit += periodic_value_noise(rng, res, max(2, res // 4)) * 0.4
+    w = fbm(rng, res, max(2, n))  # clip(0.55 + 0.5 (fbm - 0.5) + 0.35 (grit - 0.5), 0, 1)
+    w -= 0.5
+    w *= 0.5
+    w += 0.55
+    grit -= 0.5
+    grit *= 0.35
+    w += grit
+    return np.clip(w, 0, 1, out=w)
 
 
 def _paper(rng, u, v, res, n):
@@ -130,15 +175,23 @@ def texture_image(tex: Texture, base_dir: str | None = None) -> np.ndarray:
     """(res, res, 3) float32 linear RGB. Row 0 is the top of the image (v = 1). Read-only: the last few are
     kept, since a scene's walls, or a table's top and legs, share one texture and each backend asks per
     object."""
-    return cached_image(("texture", repr(tex), base_dir), lambda: _texture_image(tex, base_dir))
+    return cached_image(*texture_job(tex, base_dir))
+
+
+def texture_job(tex: Texture, base_dir: str | None = None) -> tuple:
+    """(the cache's key, the function making the image): what `cached_image` and `images_held` take."""
+    return ("texture", repr(tex), base_dir), lambda: _texture_image(tex, base_dir)
 
 
 _CACHE: dict[tuple, np.ndarray] = {}
 CACHE_SIZE = 12
+_HELD: dict[tuple, np.ndarray] = {}  # what `images_held` made for the block it holds them over
 
 
 def cached_image(key: tuple, make) -> np.ndarray:
     """The image `make()` gives for `key`, read-only; the last CACHE_SIZE asked for are kept."""
+    if key in _HELD:
+        return _HELD[key]
     if key in _CACHE:
         _CACHE[key] = _CACHE.pop(key)  # most recently used last
         return _CACHE[key]
@@ -148,6 +201,32 @@ def cached_image(key: tuple, make) -> np.ndarray:
     while len(_CACHE) > CACHE_SIZE:
         del _CACHE[next(iter(_CACHE))]
     return img
+
+
+@contextmanager
+def images_held(jobs: dict, threads: int | None = None):
+    """Makes the images `jobs` names (key -> make, as `cached_image` takes them) that are not cached, `threads`
+    at a time (default: the usable cores, at most 4), and holds every one over the block: a scene's translation
+    asks for each once per mesh, and a room holds more than CACHE_SIZE. The maps are pure functions of their
+    fields (each draws from its own seed), so the order they are made in changes no bit. Numpy's loops, Pillow
+    and the noise kernels let go of the interpreter's lock, so a renderer's one-process translation, which
+    left a core idle, uses both."""
+    todo = {k: make for k, make in jobs.items() if k not in _CACHE and k not in _HELD}
+    threads = threads or min(4, len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1)
+    if len(todo) > 1 and threads > 1:
+        with ThreadPoolExecutor(threads) as pool:
+            made = dict(zip(todo, pool.map(lambda make: make(), todo.values())))
+    else:
+        made = {k: make() for k, make in todo.items()}
+    for img in made.values():
+        img.setflags(write=False)
+    _HELD.update(made)
+    try:
+        yield
+    finally:
+        for key, img in made.items():  # into the cache, as if asked for one by one
+            _HELD.pop(key, None)
+            cached_image(key, lambda img=img: img)
 
 
 def clear_image_cache() -> None:
@@ -171,15 +250,8 @@ def _texture_image(tex: Texture, base_dir: str | None = None) -> np.ndarray:
     elif tex.kind == "noise":
         rng = np.random.default_rng(tex.seed)
         w = np.zeros((res, res))
-        amp, total = 1.0, 0.0
-        cells = min(max(2, int(round(tex.scale))), res)
-        for _ in range(5):  # fractal octaves: fine detail gives stereo matching something to hold on to
-            if cells > res:
-                break
-            w += amp * periodic_value_noise(rng, res, cells)
-            total += amp
-            amp *= 0.55
-            cells *= 2
+        # five fractal octaves: fine detail gives stereo matching something to hold on to
+        total = octaves_into(w, rng, min(max(2, int(round(tex.scale))), res), 5, 0.55)
         w /= total
         w = np.clip((w - w.mean()) * 2.5 + 0.5, 0, 1)
     elif tex.kind in PRINT_KINDS:
@@ -209,7 +281,13 @@ def _texture_image(tex: Texture, base_dir: str | None = None) -> np.ndarray:
         return (srgb_to_linear(srgb) * np.asarray(tex.factor)).astype(np.float32)
     else:  # pragma: no cover - Literal-checked on load
         raise ValueError(f"texture.kind: unknown {tex.kind!r}")
-    return (c0 * (1 - w[..., None]) + c1 * w[..., None]).astype(np.float32)
+    # c0 (1 - w) + c1 w, channel by channel (the same operations, without (res, res, 3) float64 temporaries)
+    rest, out = 1 - w, np.empty((*w.shape, 3), np.float32)
+    for c in range(3):
+        mix = c0[c] * rest
+        mix += c1[c] * w
+        out[..., c] = mix
+    return out
 
 
 def gltf_image(path: str, image: int | None, res: int | None = None, mode: str = "RGB") -> np.ndarray:

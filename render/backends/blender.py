@@ -15,7 +15,7 @@ import numpy as np
 from clearstereo.bpymodule import BlenderMissing, bpy_module, quiet_stdout
 from clearstereo.fileio import read_exr
 from clearstereo.materials.spec import Material
-from clearstereo.materials.surface_maps import normal_image
+from clearstereo.materials.surface_maps import material_maps, normal_image
 from clearstereo.render.backends import MEDIUM_MAX_DEPTH, BackendUnavailable, BlenderOptions, backend, path_depth, view_seed
 from clearstereo.render.backends.blender_shaders import SHADERS, Tree, volume_shader
 from clearstereo.render.backends.blender_world import add_camera, add_light, add_world
@@ -155,19 +155,23 @@ class BlenderBackend:
         bs = bpy.context.scene
         volumes: dict[str, list] = {}
         made: dict = {}  # our materials by key (a user's file may hold materials of any name)
-        for k, (obj, mesh) in enumerate(zip(scene.objects, meshes)):
-            if not len(mesh.faces) or (blend is not None and obj.family in WORLD_FAMILIES):
-                continue
-            key, m = obj.material, scene.materials[obj.material]
-            if m.medium is not None:
-                volumes.setdefault(_volume_key(m), []).append((key, mesh))
-                continue
-            mat = made.get(key) or made.setdefault(key, self._material(key, m))
-            o = self._mesh_object(f"{k:05d}_{obj.name}", mesh, mat)
-            o["clearstereo_family"] = obj.family
-            o["clearstereo_transparent"] = m.transparent
-        for g, members in enumerate(volumes.values()):
-            self._volume_object(f"volume{g:03d}", [(mesh, scene.materials[key]) for key, mesh in members])
+        shown = [
+            (k, obj, mesh)
+            for k, (obj, mesh) in enumerate(zip(scene.objects, meshes))
+            if len(mesh.faces) and not (blend is not None and obj.family in WORLD_FAMILIES)
+        ]
+        with material_maps({obj.material: scene.materials[obj.material] for _, obj, _ in shown}.values()):
+            for k, obj, mesh in shown:
+                key, m = obj.material, scene.materials[obj.material]
+                if m.medium is not None:
+                    volumes.setdefault(_volume_key(m), []).append((key, mesh))
+                    continue
+                mat = made.get(key) or made.setdefault(key, self._material(key, m))
+                o = self._mesh_object(f"{k:05d}_{obj.name}", mesh, mat)
+                o["clearstereo_family"] = obj.family
+                o["clearstereo_transparent"] = m.transparent
+            for g, members in enumerate(volumes.values()):
+                self._volume_object(f"volume{g:03d}", [(mesh, scene.materials[key]) for key, mesh in members])
         if blend is None:  # a .blend world's lights and world are the file's own (scene.lights converts them)
             for k, light in enumerate(scene.lights):
                 add_light(self.bpy, f"lamp{k:03d}", light)

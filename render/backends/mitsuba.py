@@ -10,7 +10,7 @@ import numpy as np
 
 from clearstereo import seeds
 from clearstereo.materials.spec import Material, Medium
-from clearstereo.materials.surface_maps import alpha_image, normal_image
+from clearstereo.materials.surface_maps import alpha_image, material_maps, normal_image
 from clearstereo.render.backends import (
     CLIP_FAR,
     CLIP_NEAR,
@@ -270,9 +270,13 @@ class MitsubaBackend:
         d: dict = {"type": "scene", "integrator": integrator}
         for view in ("left", "right"):
             d[view] = self._sensor(scene, view)
-        for k, (obj, mesh) in enumerate(zip(scene.objects, meshes)):
-            if len(mesh.faces):
-                d[f"obj{k:05d}"] = self._mesh(obj.name, mesh, scene.materials[obj.material])
+        shown = [(k, obj, mesh) for k, (obj, mesh) in enumerate(zip(scene.objects, meshes)) if len(mesh.faces)]
+        with material_maps({obj.material: scene.materials[obj.material] for _, obj, _ in shown}.values()):
+            try:
+                for k, obj, mesh in shown:
+                    d[f"obj{k:05d}"] = self._mesh(obj.name, mesh, scene.materials[obj.material])
+            finally:
+                self.inputs.forget()
         for k, light in enumerate(scene.lights):
             d[f"lamp{k:03d}"] = self.light(light)
         env = scene.environment

@@ -22,13 +22,23 @@ class Inputs:
 
     def __init__(self, mi):
         self.mi = mi
+        # One Mitsuba bitmap an image while a scene is translated (`forget` after it): a material shared by
+        # many meshes (walls, a table's legs) is flipped and copied once. Keyed by the pixels' memory, which
+        # the held maps (surface_maps.material_maps) keep alive over the translation.
+        self._bitmaps: dict[tuple, object] = {}
+
+    def forget(self) -> None:
+        self._bitmaps.clear()
 
     def bitmap(self, img: np.ndarray) -> dict:
         """A repeating texture of our image pixels (colour, roughness or normals, taken as they are). Our images
         store row 0 at v = 1 (OpenGL/Blender); Mitsuba looks rows up from v = 0 downward, so flip."""
+        key = (img.__array_interface__["data"][0], img.shape, img.strides, img.dtype.str)
+        if key not in self._bitmaps:
+            self._bitmaps[key] = (img, self.mi.Bitmap(np.ascontiguousarray(img[::-1])))  # the image kept: its memory is the key
         return {
             "type": "bitmap",
-            "bitmap": self.mi.Bitmap(np.ascontiguousarray(img[::-1])),
+            "bitmap": self._bitmaps[key][1],
             "filter_type": "bilinear",
             "wrap_mode": "repeat",
             "raw": True,
