@@ -13,6 +13,7 @@ beside it (as it used to run; `sequential=true` says the same), `ground_truth=sk
 configuration with and without it says what the ground truth adds to a pair.
 Prints one JSON object. Usage: python bench/render_bench.py [--preset room] [--scenes 2] [--sizes 480x270 960x540] [--denoise]
        [--config main:sequential=true,spp=16,denoise=true,rr_depth=2,media=volpath,light_sampling=uniform,guide_spp=16 ...]
+       [--set lights.lamp_radius=null ...] (the preset's scene config changed, as render --set scene.KEY does)
 """
 
 from __future__ import annotations
@@ -34,7 +35,7 @@ from clearstereo.materials.textures import clear_image_cache
 from clearstereo.scenes.description.config import SceneConfig
 from clearstereo.scenes.description.presets import preset
 from clearstereo.scenes.samplers.layouts import sample_seed, scene_rand
-from clearstereo.schema import from_dict
+from clearstereo.schema import apply_overrides, from_dict
 
 STAGES = (
     "meshes_s",
@@ -81,13 +82,14 @@ def main() -> None:
     ap.add_argument("--rr-depth", nargs="+", type=int, default=[5], help="Mitsuba Russian-roulette depths to compare")
     ap.add_argument("--denoise", action="store_true", help="Mitsuba also with --denoise (OIDN)")
     ap.add_argument("--config", action="append", default=[], help="NAME:key=value,... backend options (repeatable)")
+    ap.add_argument("--set", action="append", default=[], help="KEY=VALUE on the preset's scene config (e.g. lights.lamp_radius=null)")
     args = ap.parse_args()
     from clearstereo.render.backends import make_backend
 
-    report = {"preset": args.preset, "cpu_count": os.cpu_count(), "results": []}
+    report = {"preset": args.preset, "set": args.set, "cpu_count": os.cpu_count(), "results": []}
     for size in args.sizes:
         w, h = map(int, size.split("x"))
-        cfg = from_dict(SceneConfig, {**preset(args.preset), "width": w, "height": h})
+        cfg = from_dict(SceneConfig, apply_overrides({**preset(args.preset), "width": w, "height": h}, args.set))
         scenes = [scene_rand(sample_seed(0, i), cfg) for i in range(args.scenes)]
         meshes = [s.world_meshes() for s in scenes]
         compute_ground_truth(scenes[0], meshes[0])  # warm-up (and the kernels' compilation on a fresh install)

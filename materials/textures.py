@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import threading
 from concurrent.futures import ThreadPoolExecutor
 from contextlib import contextmanager
 
@@ -185,22 +186,29 @@ def texture_job(tex: Texture, base_dir: str | None = None) -> tuple:
 
 _CACHE: dict[tuple, np.ndarray] = {}
 CACHE_SIZE = 12
-_HELD: dict[tuple, np.ndarray] = {}  # what `images_held` made for the block it holds them over
+_HELD: dict[tuple, np.ndarray] = {}  # what `images_held` made, for the block it holds them over
+_LOCK = threading.Lock()  # the labels' thread (cut-outs) asks beside the renderer's translation
 
 
 def cached_image(key: tuple, make) -> np.ndarray:
     """The image `make()` gives for `key`, read-only; the last CACHE_SIZE asked for are kept."""
-    if key in _HELD:
-        return _HELD[key]
-    if key in _CACHE:
-        _CACHE[key] = _CACHE.pop(key)  # most recently used last
-        return _CACHE[key]
-    img = make()
+    with _LOCK:
+        img = _HELD.get(key)
+        if img is None and key in _CACHE:
+            img = _CACHE[key] = _CACHE.pop(key)  # most recently used last
+    if img is not None:
+        return img
+    img = make()  # outside the lock: two threads asking at once make the same pixels twice, nothing worse
     img.setflags(write=False)
-    _CACHE[key] = img
-    while len(_CACHE) > CACHE_SIZE:
-        del _CACHE[next(iter(_CACHE))]
+    _keep(key, img)
     return img
+
+
+def _keep(key: tuple, img: np.ndarray) -> None:
+    with _LOCK:
+        _CACHE[key] = img
+        while len(_CACHE) > CACHE_SIZE:
+            del _CACHE[next(iter(_CACHE))]
 
 
 @contextmanager
@@ -211,7 +219,8 @@ def images_held(jobs: dict, threads: int | None = None):
     fields (each draws from its own seed), so the order they are made in changes no bit. Numpy's loops, Pillow
     and the noise kernels let go of the interpreter's lock, so a renderer's one-process translation, which
     left a core idle, uses both."""
-    todo = {k: make for k, make in jobs.items() if k not in _CACHE and k not in _HELD}
+    with _LOCK:
+        todo = {k: make for k, make in jobs.items() if k not in _CACHE and k not in _HELD}
     threads = threads or min(4, len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1)
     if len(todo) > 1 and threads > 1:
         with ThreadPoolExecutor(threads) as pool:
@@ -220,18 +229,21 @@ def images_held(jobs: dict, threads: int | None = None):
         made = {k: make() for k, make in todo.items()}
     for img in made.values():
         img.setflags(write=False)
-    _HELD.update(made)
+    with _LOCK:
+        _HELD.update(made)
     try:
         yield
     finally:
         for key, img in made.items():  # into the cache, as if asked for one by one
-            _HELD.pop(key, None)
-            cached_image(key, lambda img=img: img)
+            with _LOCK:
+                _HELD.pop(key, None)
+            _keep(key, img)
 
 
 def clear_image_cache() -> None:
     """Forget the images kept (benches time each scene as a worker's first sight of its textures)."""
-    _CACHE.clear()
+    with _LOCK:
+        _CACHE.clear()
 
 
 def _texture_image(tex: Texture, base_dir: str | None = None) -> np.ndarray:
