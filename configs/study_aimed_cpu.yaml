@@ -1,4 +1,4 @@
-# Aimed against uniform generation (issue: a data engine that aims), at CPU scale: about 2 hours on a 2-core CPU
+# Aimed against uniform generation (issue: a data engine that aims), at CPU scale: about 100 minutes on a 2-core CPU (102 min measured, 25 Dec 2026)
 # by the glass CPU study's parts (pre-training 11 min; a run's 90 room renders ~4 min and 300 steps ~11 min; the
 # aimed runs' 48 probe pairs ~2 min); --shard I/N splits it over machines.
 #   clearstereo study configs/study_aimed_cpu.yaml --out out/study_aimed   (Motorcycle: pip install 'clearstereo[real]')
