@@ -35,7 +35,7 @@ from clearstereo.materials.textures import clear_image_cache
 from clearstereo.scenes.description.config import SceneConfig
 from clearstereo.scenes.description.presets import preset
 from clearstereo.scenes.samplers.layouts import sample_seed, scene_rand
-from clearstereo.schema import apply_overrides, from_dict
+from clearstereo.schema import SchemaError, apply_overrides, from_dict
 
 STAGES = (
     "meshes_s",
@@ -87,9 +87,15 @@ def main() -> None:
     from clearstereo.render.backends import make_backend
 
     report = {"preset": args.preset, "set": args.set, "cpu_count": os.cpu_count(), "results": []}
-    for size in args.sizes:
-        w, h = map(int, size.split("x"))
-        cfg = from_dict(SceneConfig, apply_overrides({**preset(args.preset), "width": w, "height": h}, args.set))
+    try:  # every size's scene config before anything renders: a bad --set is one line
+        cfgs = {}
+        for size in args.sizes:
+            w, h = map(int, size.split("x"))
+            cfgs[size] = from_dict(SceneConfig, apply_overrides({**preset(args.preset), "width": w, "height": h}, args.set))
+    except SchemaError as e:
+        print(f"render_bench: {e}", file=sys.stderr)
+        sys.exit(2)
+    for size, cfg in cfgs.items():
         scenes = [scene_rand(sample_seed(0, i), cfg) for i in range(args.scenes)]
         meshes = [s.world_meshes() for s in scenes]
         compute_ground_truth(scenes[0], meshes[0])  # warm-up (and the kernels' compilation on a fresh install)

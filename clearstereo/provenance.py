@@ -68,12 +68,17 @@ def cpu_model() -> str:
     return platform.processor() or platform.machine()
 
 
+def usable_cpus() -> int:
+    """The cores this process may run on (its affinity where the system has one)."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:
+        return os.cpu_count() or 1
+
+
 def machine() -> dict:
     """CPU, cores this process may use, the thread settings in force and, where torch is loaded, its GPU."""
-    try:
-        usable = len(os.sched_getaffinity(0))
-    except AttributeError:
-        usable = os.cpu_count()
+    usable = usable_cpus()
     out = {
         "system": f"{platform.system()} {platform.release()}",
         "cpu": cpu_model(),

@@ -1,7 +1,7 @@
 """The procedural maps' inner loops, compiled (numba): value noise widened from its interpolated rows to the
 whole image in one pass. As numpy it took two gathers and three passes over the image, each a full image of
 float64 (a 4096-pixel smudge map is 128 MB a pass). The arithmetic is numpy's, operation for operation (no fused
-multiply-add, no fast-math): the maps keep their bits (tests/materials/test_noise.py holds them to the numpy)."""
+multiply-add, no fast-math): the maps keep their bits (tests/materials/test_maps.py holds them to the numpy)."""
 
 from __future__ import annotations
 

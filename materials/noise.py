@@ -31,13 +31,13 @@ def periodic_value_noise(rng: np.random.Generator, res: int, cells: int, cells_x
     return out
 
 
-def octaves_into(w: np.ndarray, rng: np.random.Generator, cells: int, octaves: int, gain: float) -> float:
-    """w += amp_k * noise_k over the octaves (cells doubling, amp times `gain` from 1, none finer than the
-    image); returns the sum of the amplitudes."""
+def fbm(rng: np.random.Generator, res: int, cells: int, octaves: int = 5, gain: float = 0.55) -> np.ndarray:
+    """Periodic fractal value noise in [0, 1]: octaves of cells doubling, amplitudes times `gain`, none finer than
+    the image, summed in place (a room's maps are up to 4096 pixels square)."""
     from clearstereo.materials.kernels import add_expanded
 
-    res = w.shape[0]
-    amp, total = 1.0, 0.0
+    cells = min(cells, res)  # at least one octave, also on a texture smaller than the noise's first cells
+    w, amp, total = np.zeros((res, res)), 1.0, 0.0
     for _ in range(octaves):
         if cells > res:
             break
@@ -45,14 +45,7 @@ def octaves_into(w: np.ndarray, rng: np.random.Generator, cells: int, octaves: i
         total += amp
         amp *= gain
         cells *= 2
-    return total
-
-
-def fbm(rng: np.random.Generator, res: int, cells: int, octaves: int = 5, gain: float = 0.55) -> np.ndarray:
-    """Periodic fractal value noise in [0, 1]."""
-    cells = min(cells, res)  # at least one octave, also on a texture smaller than the noise's first cells
-    w = np.zeros((res, res))
-    w /= octaves_into(w, rng, cells, octaves, gain)  # in place: a room's maps are up to 4096 pixels square
+    w /= total
     return w
 
 

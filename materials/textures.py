@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import os
 import threading
 from concurrent.futures import ThreadPoolExecutor
 from contextlib import contextmanager
@@ -10,9 +9,10 @@ from contextlib import contextmanager
 import numpy as np
 
 from clearstereo.colour import srgb_to_linear
-from clearstereo.materials.noise import fbm, fibres, octaves_into, periodic_value_noise
+from clearstereo.materials.noise import fbm, fibres, periodic_value_noise
 from clearstereo.materials.prints import print_image
 from clearstereo.materials.spec import PRINT_KINDS, Texture
+from clearstereo.provenance import usable_cpus
 
 
 def _wood(rng, u, v, res, n):
@@ -221,7 +221,7 @@ def images_held(jobs: dict, threads: int | None = None):
     left a core idle, uses both."""
     with _LOCK:
         todo = {k: make for k, make in jobs.items() if k not in _CACHE and k not in _HELD}
-    threads = threads or min(4, len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1)
+    threads = threads or min(4, usable_cpus())
     if len(todo) > 1 and threads > 1:
         with ThreadPoolExecutor(threads) as pool:
             made = dict(zip(todo, pool.map(lambda make: make(), todo.values())))
@@ -260,11 +260,8 @@ def _texture_image(tex: Texture, base_dir: str | None = None) -> np.ndarray:
         phase = u if abs(np.cos(a)) >= abs(np.sin(a)) else v
         w = 0.5 + 0.5 * np.sin(2 * np.pi * n * phase)
     elif tex.kind == "noise":
-        rng = np.random.default_rng(tex.seed)
-        w = np.zeros((res, res))
-        # five fractal octaves: fine detail gives stereo matching something to hold on to
-        total = octaves_into(w, rng, min(max(2, int(round(tex.scale))), res), 5, 0.55)
-        w /= total
+        # five fractal octaves (fbm's): fine detail gives stereo matching something to hold on to
+        w = fbm(np.random.default_rng(tex.seed), res, max(2, int(round(tex.scale))))
         w = np.clip((w - w.mean()) * 2.5 + 0.5, 0, 1)
     elif tex.kind in PRINT_KINDS:
         return print_image(tex)

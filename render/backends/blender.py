@@ -160,7 +160,7 @@ class BlenderBackend:
             for k, (obj, mesh) in enumerate(zip(scene.objects, meshes))
             if len(mesh.faces) and not (blend is not None and obj.family in WORLD_FAMILIES)
         ]
-        with material_maps({obj.material: scene.materials[obj.material] for _, obj, _ in shown}.values()):
+        with material_maps(scene.materials[obj.material] for _, obj, _ in shown):
             for k, obj, mesh in shown:
                 key, m = obj.material, scene.materials[obj.material]
                 if m.medium is not None:

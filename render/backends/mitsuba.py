@@ -271,7 +271,7 @@ class MitsubaBackend:
         for view in ("left", "right"):
             d[view] = self._sensor(scene, view)
         shown = [(k, obj, mesh) for k, (obj, mesh) in enumerate(zip(scene.objects, meshes)) if len(mesh.faces)]
-        with material_maps({obj.material: scene.materials[obj.material] for _, obj, _ in shown}.values()):
+        with material_maps(scene.materials[obj.material] for _, obj, _ in shown):
             try:
                 for k, obj, mesh in shown:
                     d[f"obj{k:05d}"] = self._mesh(obj.name, mesh, scene.materials[obj.material])

@@ -23,8 +23,8 @@ class Inputs:
     def __init__(self, mi):
         self.mi = mi
         # One Mitsuba bitmap an image while a scene is translated (`forget` after it): a material shared by
-        # many meshes (walls, a table's legs) is flipped and copied once. Keyed by the pixels' memory, which
-        # the held maps (surface_maps.material_maps) keep alive over the translation.
+        # many meshes (walls, a table's legs) is flipped and copied once. Keyed by the pixels' memory; the
+        # image is kept beside its bitmap, so that memory stays its own until `forget`.
         self._bitmaps: dict[tuple, object] = {}
 
     def forget(self) -> None:
